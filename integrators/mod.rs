@@ -1,0 +1,8 @@
+//! Integrator plugins, one file each. To add one: write `integrators/NAME.rs` with `NAME` and
+//! `create`, then add its name to the list below.
+
+crate::plugins! {
+    INTEGRATORS: crate::integrator::IntegratorConstructor;
+    whitted,
+    normals,
+}

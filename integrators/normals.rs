@@ -1,0 +1,29 @@
+//! `normals`: shows the shading normal at the first hit as a colour (n · 0.5 + 0.5), black
+//! where the ray escapes. A small second integrator, registered like any other.
+
+use crate::error::Result;
+use crate::geometry::Ray;
+use crate::integrator::Integrator;
+use crate::params::Params;
+use crate::sampler::{SampleCursor, Sampler};
+use crate::world::World;
+use glam::Vec3;
+
+/// Type name in scene files.
+pub const NAME: &str = "normals";
+
+/// The normals integrator.
+pub struct Normals;
+
+/// Creates the integrator; it takes no parameters.
+pub fn create(_p: &Params) -> Result<Box<dyn Integrator>> {
+    Ok(Box::new(Normals))
+}
+
+impl Integrator for Normals {
+    fn li(&self, ray: &Ray, world: &World, _: &dyn Sampler, _: &mut SampleCursor) -> Vec3 {
+        world
+            .intersect(ray)
+            .map_or(Vec3::ZERO, |isect| isect.ns * 0.5 + 0.5)
+    }
+}

@@ -1,0 +1,100 @@
+//! `whitted`: pbrt-v3's WhittedIntegrator (src/integrators/whitted.cpp).
+//!
+//! At each hit: the surface's own emission, one sample of every light through the BSDF with a
+//! shadow ray, and, while depth + 1 < max_depth, recursion into the specular reflection and
+//! transmission lobes. A ray that escapes returns the environment's radiance.
+
+use crate::error::Result;
+use crate::geometry::{Frame, Ray};
+use crate::integrator::Integrator;
+use crate::material::SpecularSample;
+use crate::params::Params;
+use crate::sampler::{SampleCursor, Sampler};
+use crate::world::{Intersection, World};
+use glam::Vec3;
+
+/// Type name in scene files.
+pub const NAME: &str = "whitted";
+
+/// The Whitted integrator.
+pub struct Whitted {
+    max_depth: u32,
+}
+
+/// Creates the integrator: `max_depth` (default 5, as pbrt's maxdepth).
+pub fn create(p: &Params) -> Result<Box<dyn Integrator>> {
+    Ok(Box::new(Whitted {
+        max_depth: p.u32("max_depth", 5)?,
+    }))
+}
+
+impl Integrator for Whitted {
+    fn li(&self, ray: &Ray, world: &World, sampler: &dyn Sampler, c: &mut SampleCursor) -> Vec3 {
+        self.li_depth(ray, world, sampler, c, 0)
+    }
+}
+
+impl Whitted {
+    fn li_depth(
+        &self,
+        ray: &Ray,
+        world: &World,
+        sampler: &dyn Sampler,
+        c: &mut SampleCursor,
+        depth: u32,
+    ) -> Vec3 {
+        let Some(isect) = world.intersect(ray) else {
+            return world.escaped(ray);
+        };
+        let wo = -ray.dir;
+        let frame = Frame::from_normal(isect.ns);
+        let wo_local = frame.to_local(wo);
+        let mut l = isect
+            .light
+            .map_or(Vec3::ZERO, |light| light.emitted(isect.point.n, wo));
+        for light in world.lights() {
+            let u = sampler.get_2d(c);
+            let Some(ls) = light.sample_li(&isect.point, u) else {
+                continue;
+            };
+            let reflect = ls.wi.dot(isect.point.n) * wo.dot(isect.point.n) > 0.0;
+            let f = isect.material.f(wo_local, frame.to_local(ls.wi), reflect);
+            if f != Vec3::ZERO && !world.occluded(&ls.shadow_ray) {
+                l += f * ls.li * ls.wi.dot(isect.ns).abs() / ls.pdf;
+            }
+        }
+        if depth + 1 < self.max_depth {
+            let reflected = isect.material.sample_specular_reflection(wo_local);
+            l += self.specular(reflected, &isect, &frame, world, sampler, c, depth);
+            let transmitted = isect.material.sample_specular_transmission(wo_local);
+            l += self.specular(transmitted, &isect, &frame, world, sampler, c, depth);
+        }
+        l
+    }
+
+    /// pbrt's SpecularReflect / SpecularTransmit: f · Li · |cos| / pdf along the sampled lobe.
+    /// Takes one 2D sample either way, as pbrt's BSDF::Sample_f does.
+    #[allow(clippy::too_many_arguments)]
+    fn specular(
+        &self,
+        sample: Option<SpecularSample>,
+        isect: &Intersection,
+        frame: &Frame,
+        world: &World,
+        sampler: &dyn Sampler,
+        c: &mut SampleCursor,
+        depth: u32,
+    ) -> Vec3 {
+        let _ = sampler.get_2d(c);
+        let Some(s) = sample else {
+            return Vec3::ZERO;
+        };
+        let wi = frame.to_world(s.wi);
+        let cos = wi.dot(isect.ns).abs();
+        if cos == 0.0 {
+            return Vec3::ZERO;
+        }
+        let next = isect.point.spawn(wi);
+        s.f * self.li_depth(&next, world, sampler, c, depth + 1) * cos
+    }
+}

@@ -1,0 +1,276 @@
+//! `halton`: pbrt-v3's HaltonSampler (src/samplers/halton.cpp).
+//!
+//! The first two dimensions are the unpermuted radical inverses in bases 2 and 3 over the whole
+//! image, tiled every 128 pixels, so each pixel gets its own samples of one global sequence;
+//! the sample index of (pixel, i) is found by inverting the radical inverse (the Chinese
+//! remainder theorem over 2^j · 3^k). Dimensions from 2 on are radical inverses in the next
+//! primes, each with a digit permutation drawn once, as pbrt does, from a PCG32 with its
+//! default state. Arithmetic follows pbrt's f32 steps so values match pbrt's.
+
+use crate::error::Result;
+use crate::params::Params;
+use crate::sampler::{
+    hashed_value, samples_per_pixel, SampleCursor, Sampler, SamplerContext, ONE_MINUS_EPSILON,
+};
+use glam::UVec2;
+use std::sync::OnceLock;
+
+/// Type name in scene files.
+pub const NAME: &str = "halton";
+
+/// pbrt's kMaxResolution: the pixel tile over which the first two dimensions are spread.
+const MAX_RESOLUTION: u32 = 128;
+
+/// Number of prime bases, as pbrt's PrimeTableSize; dimensions beyond fall back to hashed
+/// uniform values (pbrt stops with an error there).
+pub const PRIME_TABLE_SIZE: usize = 1000;
+
+/// The Halton sampler.
+pub struct Halton {
+    spp: u32,
+    base_scales: [u64; 2],
+    base_exponents: [u32; 2],
+    sample_stride: u64,
+    mult_inverse: [u64; 2],
+    center: bool,
+}
+
+/// Creates the sampler: `spp` (default 16), `pixel_center` (default false: pbrt's
+/// samplepixelcenter).
+pub fn create(p: &Params, ctx: &SamplerContext) -> Result<Box<dyn Sampler>> {
+    let spp = samples_per_pixel(p, ctx, 16)?;
+    let center = p.bool("pixel_center", false)?;
+    Ok(Box::new(Halton::new(spp, ctx.resolution, center)))
+}
+
+impl Halton {
+    /// A sampler for an image of `resolution` pixels.
+    pub fn new(spp: u32, resolution: UVec2, center: bool) -> Self {
+        let mut base_scales = [1u64; 2];
+        let mut base_exponents = [0u32; 2];
+        for (i, base) in [2u64, 3].into_iter().enumerate() {
+            let limit = resolution[i].min(MAX_RESOLUTION) as u64;
+            while base_scales[i] < limit {
+                base_scales[i] *= base;
+                base_exponents[i] += 1;
+            }
+        }
+        Halton {
+            spp,
+            base_scales,
+            base_exponents,
+            sample_stride: base_scales[0] * base_scales[1],
+            mult_inverse: [
+                multiplicative_inverse(base_scales[1] as i64, base_scales[0] as i64),
+                multiplicative_inverse(base_scales[0] as i64, base_scales[1] as i64),
+            ],
+            center,
+        }
+    }
+
+    /// pbrt's GetIndexForSample: the global sequence index of sample `n` of `pixel`.
+    pub fn global_index(&self, pixel: UVec2, n: u32) -> u64 {
+        let mut offset = 0u64;
+        if self.sample_stride > 1 {
+            let pm = [pixel.x % MAX_RESOLUTION, pixel.y % MAX_RESOLUTION];
+            for i in 0..2 {
+                let base = if i == 0 { 2 } else { 3 };
+                let dim_offset = inverse_radical_inverse(base, pm[i] as u64, self.base_exponents[i]);
+                offset += dim_offset * (self.sample_stride / self.base_scales[i]) * self.mult_inverse[i];
+            }
+            offset %= self.sample_stride;
+        }
+        offset + n as u64 * self.sample_stride
+    }
+
+    /// pbrt's SampleDimension.
+    pub fn sample_dimension(&self, index: u64, dim: u32) -> f32 {
+        match dim {
+            0 | 1 if self.center => 0.5,
+            0 => radical_inverse(0, index >> self.base_exponents[0]),
+            1 => radical_inverse(1, index / self.base_scales[1]),
+            _ => scrambled_radical_inverse(dim as usize, index, permutation(dim as usize)),
+        }
+    }
+}
+
+impl Sampler for Halton {
+    fn samples_per_pixel(&self) -> u32 {
+        self.spp
+    }
+
+    fn start(&self, pixel: UVec2, index: u32) -> SampleCursor {
+        SampleCursor {
+            pixel,
+            index,
+            dimension: 0,
+            state: self.global_index(pixel, index),
+        }
+    }
+
+    fn get_1d(&self, c: &mut SampleCursor) -> f32 {
+        let dim = c.dimension;
+        c.dimension += 1;
+        if dim as usize >= PRIME_TABLE_SIZE {
+            return hashed_value(c, dim, 0x4a17);
+        }
+        self.sample_dimension(c.state, dim)
+    }
+}
+
+/// pbrt's multiplicativeInverse: x with a·x ≡ 1 (mod n), by the extended Euclid algorithm.
+fn multiplicative_inverse(a: i64, n: i64) -> u64 {
+    fn extended_gcd(a: i64, b: i64) -> (i64, i64) {
+        if b == 0 {
+            return (1, 0);
+        }
+        let (xp, yp) = extended_gcd(b, a % b);
+        (yp, xp - (a / b) * yp)
+    }
+    let (x, _) = extended_gcd(a, n);
+    x.rem_euclid(n) as u64
+}
+
+/// pbrt's InverseRadicalInverse: the integer whose first `digits` reversed base-`base`
+/// digits are `inverse`.
+pub fn inverse_radical_inverse(base: u64, mut inverse: u64, digits: u32) -> u64 {
+    let mut index = 0;
+    for _ in 0..digits {
+        index = index * base + inverse % base;
+        inverse /= base;
+    }
+    index
+}
+
+/// The first `n` primes.
+fn primes(n: usize) -> Vec<u64> {
+    let mut ps: Vec<u64> = Vec::with_capacity(n);
+    let mut k = 2u64;
+    while ps.len() < n {
+        if ps.iter().take_while(|&&p| p * p <= k).all(|&p| k % p != 0) {
+            ps.push(k);
+        }
+        k += 1;
+    }
+    ps
+}
+
+/// The prime bases and the start of each base's permutation in one table.
+struct Tables {
+    primes: Vec<u64>,
+    offsets: Vec<usize>,
+    perms: Vec<u16>,
+}
+
+fn tables() -> &'static Tables {
+    static TABLES: OnceLock<Tables> = OnceLock::new();
+    TABLES.get_or_init(|| {
+        let primes = primes(PRIME_TABLE_SIZE);
+        let mut offsets = Vec::with_capacity(primes.len());
+        let mut perms = Vec::new();
+        let mut rng = Pcg32::pbrt_default();
+        for &p in &primes {
+            offsets.push(perms.len());
+            let start = perms.len();
+            perms.extend(0..p as u16);
+            // pbrt's Shuffle with one dimension.
+            let slice = &mut perms[start..];
+            let count = slice.len() as u32;
+            for i in 0..count {
+                let other = i + rng.uniform_below(count - i);
+                slice.swap(i as usize, other as usize);
+            }
+        }
+        Tables {
+            primes,
+            offsets,
+            perms,
+        }
+    })
+}
+
+/// The digit permutation pbrt uses for dimension `dim`.
+pub fn permutation(dim: usize) -> &'static [u16] {
+    let t = tables();
+    let start = t.offsets[dim];
+    &t.perms[start..start + t.primes[dim] as usize]
+}
+
+/// The `i`-th prime (`i` = 0 is 2).
+pub fn prime(i: usize) -> u64 {
+    tables().primes[i]
+}
+
+/// pbrt's RadicalInverse in the `base_index`-th prime, with pbrt's f32 arithmetic.
+pub fn radical_inverse(base_index: usize, mut a: u64) -> f32 {
+    if base_index == 0 {
+        return ((a.reverse_bits() as f64 * 2f64.powi(-64)) as f32).min(ONE_MINUS_EPSILON);
+    }
+    let base = prime(base_index);
+    let inv_base = 1.0f32 / base as f32;
+    let mut reversed: u64 = 0;
+    let mut inv_base_n = 1.0f32;
+    while a != 0 {
+        let next = a / base;
+        reversed = reversed * base + (a - next * base);
+        inv_base_n *= inv_base;
+        a = next;
+    }
+    (reversed as f32 * inv_base_n).min(ONE_MINUS_EPSILON)
+}
+
+/// pbrt's ScrambledRadicalInverse: digits mapped through `perm`, including the infinite tail
+/// of zero digits (each becoming perm[0]), summed in closed form.
+pub fn scrambled_radical_inverse(base_index: usize, mut a: u64, perm: &[u16]) -> f32 {
+    let base = prime(base_index);
+    let inv_base = 1.0f32 / base as f32;
+    let mut reversed: u64 = 0;
+    let mut inv_base_n = 1.0f32;
+    while a != 0 {
+        let next = a / base;
+        let digit = a - next * base;
+        reversed = reversed * base + perm[digit as usize] as u64;
+        inv_base_n *= inv_base;
+        a = next;
+    }
+    let tail = inv_base * perm[0] as f32 / (1.0 - inv_base);
+    (inv_base_n * (reversed as f32 + tail)).min(ONE_MINUS_EPSILON)
+}
+
+/// pbrt-v3's RNG (PCG32, XSH-RR) in its default-constructed state.
+pub struct Pcg32 {
+    state: u64,
+    inc: u64,
+}
+
+impl Pcg32 {
+    /// The state of pbrt's `RNG()` (PCG32_DEFAULT_STATE, PCG32_DEFAULT_STREAM).
+    pub fn pbrt_default() -> Self {
+        Pcg32 {
+            state: 0x853c_49e6_748f_ea9b,
+            inc: 0xda3e_39cb_94b9_5bdb,
+        }
+    }
+
+    /// Next 32 random bits.
+    pub fn next_u32(&mut self) -> u32 {
+        let old = self.state;
+        self.state = old
+            .wrapping_mul(0x5851_f42d_4c95_7f2d)
+            .wrapping_add(self.inc);
+        let xorshifted = (((old >> 18) ^ old) >> 27) as u32;
+        let rot = (old >> 59) as u32;
+        xorshifted.rotate_right(rot)
+    }
+
+    /// Uniform in 0..b without modulo bias (pbrt's UniformUInt32(b)).
+    pub fn uniform_below(&mut self, b: u32) -> u32 {
+        let threshold = b.wrapping_neg() % b;
+        loop {
+            let r = self.next_u32();
+            if r >= threshold {
+                return r % b;
+            }
+        }
+    }
+}

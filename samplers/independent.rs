@@ -1,0 +1,34 @@
+//! `independent`: uniform values hashed from (pixel, sample index, dimension, seed).
+
+use crate::error::Result;
+use crate::params::Params;
+use crate::sampler::{hashed_value, samples_per_pixel, SampleCursor, Sampler, SamplerContext};
+
+/// Type name in scene files.
+pub const NAME: &str = "independent";
+
+/// Independent uniform samples.
+pub struct Independent {
+    spp: u32,
+    seed: u64,
+}
+
+/// Creates the sampler: `spp` (default 16), `seed` (default 0).
+pub fn create(p: &Params, ctx: &SamplerContext) -> Result<Box<dyn Sampler>> {
+    Ok(Box::new(Independent {
+        spp: samples_per_pixel(p, ctx, 16)?,
+        seed: p.u32("seed", 0)? as u64,
+    }))
+}
+
+impl Sampler for Independent {
+    fn samples_per_pixel(&self) -> u32 {
+        self.spp
+    }
+
+    fn get_1d(&self, c: &mut SampleCursor) -> f32 {
+        let v = hashed_value(c, c.dimension, self.seed);
+        c.dimension += 1;
+        v
+    }
+}

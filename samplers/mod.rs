@@ -1,0 +1,9 @@
+//! Sampler plugins, one file each. To add one: write `samplers/NAME.rs` with `NAME` and
+//! `create`, then add its name to the list below.
+
+crate::plugins! {
+    SAMPLERS: crate::sampler::SamplerConstructor;
+    halton,
+    stratified,
+    independent,
+}

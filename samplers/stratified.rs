@@ -1,0 +1,125 @@
+//! `stratified`: jittered strata in every dimension, strata shuffled independently per
+//! (pixel, dimension) so dimensions do not correlate.
+
+use crate::error::Result;
+use crate::params::Params;
+use crate::sampler::{hash, samples_per_pixel, unit_f32, SampleCursor, Sampler, SamplerContext};
+use glam::Vec2;
+
+/// Type name in scene files.
+pub const NAME: &str = "stratified";
+
+/// Jittered stratified samples: N strata in 1D, an nx × ny grid (nx·ny = N) in 2D.
+pub struct Stratified {
+    spp: u32,
+    nx: u32,
+    jitter: bool,
+    seed: u64,
+}
+
+/// Creates the sampler: `spp` (default 16), `jitter` (default true), `seed` (default 0).
+pub fn create(p: &Params, ctx: &SamplerContext) -> Result<Box<dyn Sampler>> {
+    let spp = samples_per_pixel(p, ctx, 16)?;
+    // The most square grid with exactly spp cells.
+    let nx = (1..=spp).filter(|d| spp % d == 0 && d * d <= spp).max().unwrap_or(1);
+    Ok(Box::new(Stratified {
+        spp,
+        nx,
+        jitter: p.bool("jitter", true)?,
+        seed: p.u32("seed", 0)? as u64,
+    }))
+}
+
+/// Kensler's hashed permutation ("Correlated Multi-Jittered Sampling", 2013): element `i` of
+/// a pseudo-random permutation of 0..n chosen by `seed`, without storing it.
+fn permute(mut i: u32, n: u32, seed: u32) -> u32 {
+    let p = seed;
+    let mut w = n.wrapping_sub(1);
+    w |= w >> 1;
+    w |= w >> 2;
+    w |= w >> 4;
+    w |= w >> 8;
+    w |= w >> 16;
+    loop {
+        i ^= p;
+        i = i.wrapping_mul(0xe170893d);
+        i ^= p >> 16;
+        i ^= (i & w) >> 4;
+        i ^= p >> 8;
+        i = i.wrapping_mul(0x0929eb3f);
+        i ^= p >> 23;
+        i ^= (i & w) >> 1;
+        i = i.wrapping_mul(1 | p >> 27);
+        i = i.wrapping_mul(0x6935fa69);
+        i ^= (i & w) >> 11;
+        i = i.wrapping_mul(0x74dcb303);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0x9e501cc3);
+        i ^= (i & w) >> 2;
+        i = i.wrapping_mul(0xc860a3df);
+        i &= w;
+        i ^= i >> 5;
+        if i < n {
+            break;
+        }
+    }
+    (i.wrapping_add(p)) % n
+}
+
+impl Stratified {
+    fn words(&self, c: &SampleCursor, dim: u32) -> [u64; 4] {
+        [self.seed, c.pixel.x as u64, c.pixel.y as u64, dim as u64]
+    }
+
+    fn stratum(&self, c: &SampleCursor, dim: u32) -> u32 {
+        permute(c.index % self.spp, self.spp, hash(&self.words(c, dim)) as u32)
+    }
+
+    fn jitter(&self, c: &SampleCursor, dim: u32, axis: u64) -> f32 {
+        if !self.jitter {
+            return 0.5;
+        }
+        let [a, b, d, e] = self.words(c, dim);
+        unit_f32(hash(&[a, b, d, e, c.index as u64, axis]))
+    }
+}
+
+impl Sampler for Stratified {
+    fn samples_per_pixel(&self) -> u32 {
+        self.spp
+    }
+
+    fn get_1d(&self, c: &mut SampleCursor) -> f32 {
+        let dim = c.dimension;
+        c.dimension += 1;
+        let s = self.stratum(c, dim);
+        ((s as f32 + self.jitter(c, dim, 0)) / self.spp as f32).min(crate::sampler::ONE_MINUS_EPSILON)
+    }
+
+    fn get_2d(&self, c: &mut SampleCursor) -> Vec2 {
+        let dim = c.dimension;
+        c.dimension += 2;
+        let s = self.stratum(c, dim);
+        let ny = self.spp / self.nx;
+        let (sx, sy) = (s % self.nx, s / self.nx);
+        Vec2::new(
+            (sx as f32 + self.jitter(c, dim, 0)) / self.nx as f32,
+            (sy as f32 + self.jitter(c, dim, 1)) / ny as f32,
+        )
+        .min(Vec2::splat(crate::sampler::ONE_MINUS_EPSILON))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn permute_is_a_permutation() {
+        for n in [1u32, 2, 7, 16, 100] {
+            let mut seen: Vec<u32> = (0..n).map(|i| permute(i, n, 12345)).collect();
+            seen.sort_unstable();
+            assert_eq!(seen, (0..n).collect::<Vec<_>>());
+        }
+    }
+}

@@ -1,0 +1,187 @@
+//! Film buffers: linear RGB f32, saved as EXR (linear) or PNG (sRGB, 8-bit), always through a
+//! temporary file renamed into place so that no half-written image is ever left behind.
+
+use crate::error::{Error as ParallaxError, Result};
+use glam::{UVec2, Vec3};
+use std::path::{Path, PathBuf};
+
+/// A rendered image: linear RGB, row-major, top row first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Film {
+    /// Width and height in pixels.
+    pub resolution: UVec2,
+    /// Pixel values.
+    pub pixels: Vec<Vec3>,
+    /// Samples whose radiance was NaN or infinite, replaced by black (as pbrt does).
+    pub dropped_samples: u64,
+}
+
+/// Bytes a film of `resolution` needs while it renders (the film plus per-tile buffers).
+pub fn film_bytes(resolution: UVec2) -> Option<u64> {
+    (resolution.x as u64)
+        .checked_mul(resolution.y as u64)?
+        .checked_mul(2 * std::mem::size_of::<Vec3>() as u64)
+}
+
+/// Total memory of this machine (from /proc/meminfo; 8 GiB if unknown).
+pub fn machine_memory() -> u64 {
+    std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|s| {
+            let line = s.lines().find(|l| l.starts_with("MemTotal:"))?;
+            let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+            Some(kb * 1024)
+        })
+        .unwrap_or(8 << 30)
+}
+
+/// Errors when a film of `resolution` would not fit in this machine's memory.
+pub fn check_fits(resolution: UVec2, path: &str) -> Result<()> {
+    let mem = machine_memory();
+    match film_bytes(resolution) {
+        Some(b) if b <= mem / 2 => Ok(()),
+        b => Err(ParallaxError::at(
+            path,
+            format!(
+                "{}×{} needs {} of memory; this machine has {}",
+                resolution.x,
+                resolution.y,
+                b.map_or("more than 2^64 bytes".into(), gib),
+                gib(mem)
+            ),
+        )),
+    }
+}
+
+fn gib(b: u64) -> String {
+    format!("{:.1} GiB", b as f64 / (1u64 << 30) as f64)
+}
+
+/// Linear to sRGB-encoded, 8 bits.
+pub fn srgb8(linear: f32) -> u8 {
+    let v = linear.clamp(0.0, 1.0);
+    let s = if v <= 0.0031308 {
+        12.92 * v
+    } else {
+        1.055 * v.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0 + 0.5) as u8
+}
+
+/// The image formats films are saved in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// OpenEXR, linear f32.
+    Exr,
+    /// PNG, sRGB 8-bit.
+    Png,
+}
+
+impl Format {
+    /// The format a file name asks for, by extension.
+    pub fn from_path(path: &Path) -> Result<Self> {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("exr") => Ok(Format::Exr),
+            Some("png") => Ok(Format::Png),
+            _ => Err(ParallaxError::io(
+                path,
+                "unsupported image format; use .exr or .png",
+            )),
+        }
+    }
+}
+
+/// A sibling path to write to before renaming onto `path`.
+fn partial_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.partial-{}", std::process::id()))
+}
+
+/// Writes with `write` to a temporary file, then renames it onto `path`.
+pub fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    let tmp = partial_path(path);
+    let result = write(&tmp)
+        .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| ParallaxError::io(path, e)));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+impl Film {
+    /// A black film.
+    pub fn new(resolution: UVec2) -> Self {
+        Film {
+            resolution,
+            pixels: vec![Vec3::ZERO; (resolution.x * resolution.y) as usize],
+            dropped_samples: 0,
+        }
+    }
+
+    /// The pixel at (x, y).
+    pub fn get(&self, x: u32, y: u32) -> Vec3 {
+        self.pixels[(y * self.resolution.x + x) as usize]
+    }
+
+    /// Saves in the format the extension names.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let format = Format::from_path(path)?;
+        write_atomically(path, |tmp| match format {
+            Format::Exr => self.write_exr(tmp).map_err(|e| e.in_file(path)),
+            Format::Png => self.write_png(tmp).map_err(|e| e.in_file(path)),
+        })
+    }
+
+    fn write_exr(&self, path: &Path) -> Result<()> {
+        let (w, h) = (self.resolution.x as usize, self.resolution.y as usize);
+        exr::prelude::write_rgb_file(path, w, h, |x, y| {
+            let p = self.pixels[y * w + x];
+            (p.x, p.y, p.z)
+        })
+        .map_err(|e| ParallaxError::io(path, e))
+    }
+
+    fn write_png(&self, path: &Path) -> Result<()> {
+        let bytes: Vec<u8> = self
+            .pixels
+            .iter()
+            .flat_map(|p| [srgb8(p.x), srgb8(p.y), srgb8(p.z)])
+            .collect();
+        image::save_buffer_with_format(
+            path,
+            &bytes,
+            self.resolution.x,
+            self.resolution.y,
+            image::ExtendedColorType::Rgb8,
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| ParallaxError::io(path, e))
+    }
+
+    /// Reads a linear RGB EXR file.
+    pub fn read_exr(path: &Path) -> Result<Self> {
+        use exr::prelude::*;
+        let image = read_first_rgba_layer_from_file(
+            path,
+            |res, _| (res.width(), vec![Vec3::ZERO; res.width() * res.height()]),
+            |(w, px), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+                px[pos.y() * *w + pos.x()] = Vec3::new(r, g, b);
+            },
+        )
+        .map_err(|e| ParallaxError::io(path, e))?;
+        let size = image.layer_data.size;
+        Ok(Film {
+            resolution: UVec2::new(size.width() as u32, size.height() as u32),
+            pixels: image.layer_data.channel_data.pixels.1,
+            dropped_samples: 0,
+        })
+    }
+}

@@ -1,0 +1,32 @@
+//! Parallax: a small physically based renderer for projection-based light field displays.
+//!
+//! Data flows one way: a JSON scene ([`scene`]) becomes a [`world::World`] (primitives in a
+//! BVH, materials, lights) plus a camera, a sampler and an integrator; [`render`] turns them
+//! into a [`film::Film`]. Integrators and samplers are plugins, one file each, in the
+//! top-level `integrators/` and `samplers/` folders.
+
+pub mod accel;
+pub mod camera;
+pub mod error;
+pub mod film;
+pub mod geometry;
+pub mod gltf_loader;
+pub mod integrator;
+pub mod light;
+pub mod material;
+pub mod params;
+pub mod plugins;
+pub mod progress;
+pub mod render;
+pub mod sampler;
+pub mod scene;
+pub mod shape;
+pub mod transform;
+pub mod world;
+
+#[path = "../integrators/mod.rs"]
+pub mod integrators;
+#[path = "../samplers/mod.rs"]
+pub mod samplers;
+
+pub use error::{Error, Result};

@@ -1,0 +1,102 @@
+//! The render loop: tiles in parallel with rayon; each pixel's samples summed by one task in a
+//! fixed order, so the bytes do not depend on the thread count.
+
+use crate::camera::Camera;
+use crate::film::Film;
+use crate::integrator::Integrator;
+use crate::sampler::{Sampler, CAMERA_DIMENSIONS};
+use crate::world::World;
+use glam::{UVec2, Vec3};
+use indicatif::ProgressBar;
+use rayon::prelude::*;
+
+/// Edge of the square tiles work is split into.
+pub const TILE: u32 = 16;
+
+/// Everything one image needs: what to see, from where, and how.
+#[derive(Clone, Copy)]
+pub struct RenderJob<'a> {
+    /// The world, with its BVH.
+    pub world: &'a World,
+    /// The camera.
+    pub camera: &'a dyn Camera,
+    /// The sampler.
+    pub sampler: &'a dyn Sampler,
+    /// The integrator.
+    pub integrator: &'a dyn Integrator,
+    /// Film resolution.
+    pub resolution: UVec2,
+}
+
+/// Number of tiles of an image, for sizing progress bars.
+pub fn tile_count(resolution: UVec2) -> u64 {
+    (resolution.x.div_ceil(TILE) as u64) * (resolution.y.div_ceil(TILE) as u64)
+}
+
+impl RenderJob<'_> {
+    /// Mean radiance of the pixel's samples, and the count of non-finite samples dropped.
+    pub fn pixel(&self, pixel: UVec2) -> (Vec3, u64) {
+        let spp = self.sampler.samples_per_pixel();
+        let mut sum = [0f64; 3];
+        let mut dropped = 0;
+        for i in 0..spp {
+            let mut cursor = self.sampler.start(pixel, i);
+            let film = pixel.as_vec2() + self.sampler.get_2d(&mut cursor);
+            cursor.dimension = CAMERA_DIMENSIONS;
+            let Some(ray) = self.camera.generate_ray(film, self.resolution) else {
+                continue;
+            };
+            let l = self
+                .integrator
+                .li(&ray, self.world, self.sampler, &mut cursor);
+            if l.is_finite() {
+                sum[0] += l.x as f64;
+                sum[1] += l.y as f64;
+                sum[2] += l.z as f64;
+            } else {
+                dropped += 1;
+            }
+        }
+        let n = spp as f64;
+        let mean = Vec3::new(
+            (sum[0] / n) as f32,
+            (sum[1] / n) as f32,
+            (sum[2] / n) as f32,
+        );
+        (mean, dropped)
+    }
+
+    /// Renders the whole image, advancing `progress` by one per tile.
+    pub fn render(&self, progress: &ProgressBar) -> Film {
+        let res = self.resolution;
+        let (tx, ty) = (res.x.div_ceil(TILE), res.y.div_ceil(TILE));
+        let tiles: Vec<(UVec2, Vec<Vec3>, u64)> = (0..tx * ty)
+            .into_par_iter()
+            .map(|t| {
+                let origin = UVec2::new(t % tx, t / tx) * TILE;
+                let end = (origin + TILE).min(res);
+                let mut px = Vec::with_capacity((TILE * TILE) as usize);
+                let mut dropped = 0;
+                for y in origin.y..end.y {
+                    for x in origin.x..end.x {
+                        let (v, d) = self.pixel(UVec2::new(x, y));
+                        px.push(v);
+                        dropped += d;
+                    }
+                }
+                progress.inc(1);
+                (origin, px, dropped)
+            })
+            .collect();
+        let mut film = Film::new(res);
+        for (origin, px, dropped) in tiles {
+            let w = (origin.x + TILE).min(res.x) - origin.x;
+            for (i, v) in px.into_iter().enumerate() {
+                let (x, y) = (origin.x + i as u32 % w, origin.y + i as u32 / w);
+                film.pixels[(y * res.x + x) as usize] = v;
+            }
+            film.dropped_samples += dropped;
+        }
+        film
+    }
+}

@@ -1,0 +1,397 @@
+//! JSON scene files: parsing, plugin look-up and the building of the world.
+//!
+//! The format is documented in docs/scene-format.md. Every object is read through
+//! [`Params`], so unknown keys, unknown types and wrong value types are errors naming the file
+//! and the JSON path.
+
+use crate::camera::{Camera, Pinhole};
+use crate::error::{Error, Result};
+use crate::film::check_fits;
+use crate::gltf_loader;
+use crate::integrator::Integrator;
+use crate::integrators::INTEGRATORS;
+use crate::light::Light;
+use crate::material::Material;
+use crate::params::{type_name, Params};
+use crate::plugins::lookup;
+use crate::sampler::{Sampler, SamplerContext};
+use crate::samplers::SAMPLERS;
+use crate::transform;
+use crate::world::{Emission, World, WorldBuilder};
+use glam::{Mat4, UVec2, Vec3};
+use serde_json::{Map, Value};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Shape type names accepted in `shapes[i].type`.
+pub const SHAPE_TYPES: &[&str] = &["mesh", "sphere", "quad", "gltf"];
+
+/// Command-line overrides applied while loading.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LoadOptions {
+    /// Samples per pixel, replacing the sampler's `spp`.
+    pub spp: Option<u32>,
+    /// Film resolution, replacing `film.resolution`.
+    pub resolution: Option<UVec2>,
+}
+
+/// A loaded scene: the world with its BVH, and the plugins that render it.
+pub struct Scene {
+    /// The world.
+    pub world: World,
+    /// The camera.
+    pub camera: Box<dyn Camera>,
+    /// The sampler.
+    pub sampler: Box<dyn Sampler>,
+    /// The integrator.
+    pub integrator: Box<dyn Integrator>,
+    /// Film resolution.
+    pub resolution: UVec2,
+    /// `film.output`, if given.
+    pub output: Option<PathBuf>,
+    /// Things skipped while loading, one line each.
+    pub warnings: Vec<String>,
+}
+
+impl Scene {
+    /// The render job of this scene's own camera.
+    pub fn job(&self) -> crate::render::RenderJob<'_> {
+        crate::render::RenderJob {
+            world: &self.world,
+            camera: self.camera.as_ref(),
+            sampler: self.sampler.as_ref(),
+            integrator: self.integrator.as_ref(),
+            resolution: self.resolution,
+        }
+    }
+}
+
+/// Loads a scene file.
+pub fn load(path: &Path, opts: LoadOptions) -> Result<Scene> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let base = path.parent().unwrap_or(Path::new("."));
+    from_str(&text, base, opts).map_err(|e| e.in_file(path))
+}
+
+/// Parses JSON text into a value; syntax errors carry line and column.
+pub fn parse_json(text: &str) -> Result<Value> {
+    serde_json::from_str(text).map_err(|e| {
+        Error::msg(format!(
+            "line {}, column {}: invalid JSON: {e}",
+            e.line(),
+            e.column()
+        ))
+    })
+}
+
+/// Loads a scene from JSON text; relative asset paths resolve against `base`.
+pub fn from_str(text: &str, base: &Path, opts: LoadOptions) -> Result<Scene> {
+    let root = parse_json(text)?;
+    let top = Params::new(&root, "")?;
+    let empty = Value::Object(Map::new());
+
+    let film = Params::new(top.get("film").unwrap_or(&empty), "film")?;
+    let resolution = match opts.resolution {
+        Some(r) => r,
+        None => UVec2::from(film.resolution("resolution", [640, 480])?),
+    };
+    check_fits(resolution, "film.resolution")?;
+    let output = film.opt_string("output")?.map(PathBuf::from);
+    film.finish()?;
+
+    let cam = top
+        .get("camera")
+        .ok_or_else(|| Error::msg("missing key \"camera\""))?;
+    let cam = Params::new(cam, "camera")?;
+    let camera = Pinhole::from_params(&cam, resolution)?;
+    cam.finish()?;
+
+    let default_sampler = serde_json::json!({"type": "halton"});
+    let sampler = plugin_object(&top, "sampler", &default_sampler)?;
+    let ctx = SamplerContext {
+        resolution,
+        spp_override: opts.spp,
+    };
+    let ctor = lookup(SAMPLERS, sampler.type_name()?, "sampler")?;
+    let sampler_plugin = ctor(&sampler, &ctx)?;
+    sampler.finish()?;
+
+    let default_integrator = serde_json::json!({"type": "whitted"});
+    let integ = plugin_object(&top, "integrator", &default_integrator)?;
+    let ctor = lookup(INTEGRATORS, integ.type_name()?, "integrator")?;
+    let integrator = ctor(&integ)?;
+    integ.finish()?;
+
+    let mut builder = WorldBuilder::new();
+    let materials = read_materials(top.get("materials"), &mut builder)?;
+    let mut warnings = Vec::new();
+    let shapes = array(top.get("shapes"), "shapes")?;
+    for (i, shape) in shapes.iter().enumerate() {
+        let p = Params::new(shape, format!("shapes[{i}]"))?;
+        read_shape(&p, base, &materials, &mut builder, &mut warnings)?;
+        p.finish()?;
+    }
+    for (i, light) in array(top.get("lights"), "lights")?.iter().enumerate() {
+        let p = Params::new(light, format!("lights[{i}]"))?;
+        builder.add_light(Light::from_params(&p)?);
+        p.finish()?;
+    }
+    top.finish()?;
+    Ok(Scene {
+        world: builder.build(),
+        camera: Box::new(camera),
+        sampler: sampler_plugin,
+        integrator,
+        resolution,
+        output,
+        warnings,
+    })
+}
+
+/// A plugin object at `key`, or `default` when absent.
+fn plugin_object<'a>(
+    top: &Params<'a>,
+    key: &'static str,
+    default: &'a Value,
+) -> Result<Params<'a>> {
+    Params::new(top.get(key).unwrap_or(default), key)
+}
+
+fn array<'a>(v: Option<&'a Value>, path: &str) -> Result<&'a [Value]> {
+    match v {
+        None => Ok(&[]),
+        Some(Value::Array(a)) => Ok(a),
+        Some(v) => Err(Error::at(
+            path,
+            format!("expected an array, found {}", type_name(v)),
+        )),
+    }
+}
+
+/// Named materials: name → index in the world.
+fn read_materials(v: Option<&Value>, builder: &mut WorldBuilder) -> Result<HashMap<String, u32>> {
+    let mut names = HashMap::new();
+    let Some(v) = v else {
+        return Ok(names);
+    };
+    let map = v.as_object().ok_or_else(|| {
+        Error::at(
+            "materials",
+            format!(
+                "expected an object of named materials, found {}",
+                type_name(v)
+            ),
+        )
+    })?;
+    for (name, m) in map {
+        let p = Params::new(m, format!("materials.{name}"))?;
+        let idx = builder.add_material(Material::from_params(&p)?);
+        p.finish()?;
+        names.insert(name.clone(), idx);
+    }
+    Ok(names)
+}
+
+/// A shape's `material`: a name, an inline object, or absent (`None`).
+fn material_ref(
+    p: &Params,
+    materials: &HashMap<String, u32>,
+    builder: &mut WorldBuilder,
+) -> Result<Option<u32>> {
+    match p.get("material") {
+        None => Ok(None),
+        Some(Value::String(name)) => materials.get(name).copied().map(Some).ok_or_else(|| {
+            let mut known: Vec<&str> = materials.keys().map(String::as_str).collect();
+            known.sort_unstable();
+            p.error(
+                "material",
+                format!(
+                    "no material named \"{name}\"; defined: {}",
+                    known.join(", ")
+                ),
+            )
+        }),
+        Some(v @ Value::Object(_)) => {
+            let mp = Params::new(v, p.key_path("material"))?;
+            let m = Material::from_params(&mp)?;
+            mp.finish()?;
+            Ok(Some(builder.add_material(m)))
+        }
+        Some(v) => Err(p.error(
+            "material",
+            format!("expected a material name or object, found {}", type_name(v)),
+        )),
+    }
+}
+
+fn emission(p: &Params) -> Result<Option<Emission>> {
+    let Some(v) = p.get("emission") else {
+        return Ok(None);
+    };
+    let ep = Params::new(v, p.key_path("emission"))?;
+    let e = Emission {
+        radiance: ep.rgb("radiance", Vec3::ONE)? * ep.f32("scale", 1.0)?,
+        two_sided: ep.bool("two_sided", false)?,
+    };
+    ep.finish()?;
+    Ok(Some(e))
+}
+
+/// pbrt's default material: matte, Kd = 0.5.
+fn default_material(builder: &mut WorldBuilder) -> u32 {
+    builder.add_material(Material::Matte {
+        kd: Vec3::splat(0.5),
+    })
+}
+
+fn read_shape(
+    p: &Params,
+    base: &Path,
+    materials: &HashMap<String, u32>,
+    builder: &mut WorldBuilder,
+    warnings: &mut Vec<String>,
+) -> Result<()> {
+    let ty = p.type_name()?;
+    if !SHAPE_TYPES.contains(&ty) {
+        return Err(crate::params::unknown_type(p.path(), ty, SHAPE_TYPES));
+    }
+    let m = transform::parse(p.get("transform"), &p.key_path("transform"))?;
+    let material = material_ref(p, materials, builder)?;
+    let emission = emission(p)?;
+    let at = |e: Error| Error::at(p.path(), e.message);
+    match ty {
+        "mesh" => {
+            let (positions, tris, normals) = inline_mesh(p)?;
+            let mat = material.unwrap_or_else(|| default_material(builder));
+            builder
+                .add_mesh(&positions, &tris, normals.as_deref(), m, mat, emission)
+                .map_err(at)?;
+        }
+        "quad" => {
+            let size = p.opt_numbers("size")?.unwrap_or(vec![1.0, 1.0]);
+            let [w, h] = size[..] else {
+                return Err(p.error("size", "expected [width, height]"));
+            };
+            if w <= 0.0 || h <= 0.0 {
+                return Err(p.error("size", format!("must be > 0, found [{w}, {h}]")));
+            }
+            let (x, y) = (0.5 * w, 0.5 * h);
+            let corners = [
+                Vec3::new(-x, -y, 0.0),
+                Vec3::new(x, -y, 0.0),
+                Vec3::new(x, y, 0.0),
+                Vec3::new(-x, y, 0.0),
+            ];
+            let mat = material.unwrap_or_else(|| default_material(builder));
+            builder
+                .add_mesh(&corners, &[[0, 1, 2], [0, 2, 3]], None, m, mat, emission)
+                .map_err(at)?;
+        }
+        "sphere" => {
+            let radius = p.positive_f32("radius", 1.0)?;
+            let center = p.vec3("center", Vec3::ZERO)?;
+            let (center, radius) = similarity(m, center, radius).ok_or_else(|| {
+                p.error(
+                    "transform",
+                    "a sphere's transform must not shear or scale unevenly",
+                )
+            })?;
+            let mat = material.unwrap_or_else(|| default_material(builder));
+            builder.add_sphere(center, radius, mat, emission);
+        }
+        _ => read_gltf(p, base, m, material, emission, builder, warnings)?,
+    }
+    Ok(())
+}
+
+/// Centre and radius of a sphere under `m`, if `m` maps spheres to spheres.
+fn similarity(m: Mat4, center: Vec3, radius: f32) -> Option<(Vec3, f32)> {
+    let l = glam::Mat3::from_mat4(m);
+    let s = [l.x_axis.length(), l.y_axis.length(), l.z_axis.length()];
+    let ortho =
+        l.x_axis.dot(l.y_axis).abs() + l.y_axis.dot(l.z_axis).abs() + l.x_axis.dot(l.z_axis).abs();
+    let uniform = (s[0] - s[1]).abs().max((s[1] - s[2]).abs()) <= 1e-5 * s[0];
+    (uniform && ortho <= 1e-5 * s[0] * s[0]).then(|| (m.transform_point3(center), radius * s[0]))
+}
+
+type MeshData = (Vec<Vec3>, Vec<[u32; 3]>, Option<Vec<Vec3>>);
+
+fn inline_mesh(p: &Params) -> Result<MeshData> {
+    let flat = p
+        .opt_numbers("positions")?
+        .ok_or_else(|| Error::at(p.path(), "missing key \"positions\""))?;
+    if flat.len() % 3 != 0 || flat.is_empty() {
+        return Err(p.error("positions", "expected x, y, z triples"));
+    }
+    let positions: Vec<Vec3> = flat.chunks_exact(3).map(Vec3::from_slice).collect();
+    let normals = match p.opt_numbers("normals")? {
+        Some(n) if n.len() != flat.len() => {
+            return Err(p.error("normals", "must have as many entries as positions"))
+        }
+        Some(n) => Some(n.chunks_exact(3).map(Vec3::from_slice).collect()),
+        None => None,
+    };
+    let idx = match p.get("indices") {
+        None => (0..positions.len() as u32).collect::<Vec<_>>(),
+        Some(v) => v
+            .as_array()
+            .and_then(|a| {
+                a.iter()
+                    .map(|x| x.as_u64().and_then(|x| u32::try_from(x).ok()))
+                    .collect()
+            })
+            .ok_or_else(|| p.error("indices", "expected an array of non-negative integers"))?,
+    };
+    if idx.len() % 3 != 0 {
+        return Err(p.error("indices", "expected a multiple of 3 indices"));
+    }
+    Ok((
+        positions,
+        idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        normals,
+    ))
+}
+
+fn read_gltf(
+    p: &Params,
+    base: &Path,
+    m: Mat4,
+    material: Option<u32>,
+    emission: Option<Emission>,
+    builder: &mut WorldBuilder,
+    warnings: &mut Vec<String>,
+) -> Result<()> {
+    let file = p.req_string("file")?;
+    let path = base.join(file);
+    let meshes = gltf_loader::load(&path).map_err(|e| {
+        let msg = match &e.file {
+            Some(f) if e.path.is_none() => format!("{}: {}", f.display(), e.message),
+            _ => e.to_string(),
+        };
+        p.error("file", msg)
+    })?;
+    warnings.extend(
+        meshes
+            .warnings
+            .iter()
+            .map(|w| format!("{}: {w}", path.display())),
+    );
+    for prim in &meshes.primitives {
+        let mat = material.unwrap_or_else(|| {
+            builder.add_material(Material::Matte {
+                kd: prim.base_color,
+            })
+        });
+        builder
+            .add_mesh(
+                &prim.positions,
+                &prim.triangles,
+                prim.normals.as_deref(),
+                m * prim.transform,
+                mat,
+                emission,
+            )
+            .map_err(|e| p.error("file", format!("{}: {}", path.display(), e.message)))?;
+    }
+    Ok(())
+}
