@@ -3,6 +3,7 @@
 
 use crate::geometry::Ray;
 use crate::shape::{HitRecord, Primitive};
+use glam::Vec3;
 use obvhs::cwbvh::{builder::build_cwbvh, CwBvh};
 use obvhs::BvhBuildParams;
 use std::time::Duration;
@@ -51,7 +52,10 @@ impl Accel {
     }
 
     fn obvhs_ray(ray: &Ray) -> obvhs::ray::Ray {
-        obvhs::ray::Ray::new(ray.origin.into(), ray.dir.into(), 0.0, ray.t_max)
+        // `+ 0.0` turns -0.0 into +0.0: obvhs takes the traversal octant from the sign test
+        // `d < 0` but inverts -0.0 to -1/ε, and with the two disagreeing it misses hits.
+        let dir = ray.dir + Vec3::ZERO;
+        obvhs::ray::Ray::new(ray.origin.into(), dir.into(), 0.0, ray.t_max)
     }
 
     /// The nearest hit along `ray` within (0, t_max).
@@ -87,5 +91,41 @@ impl Accel {
                 .intersect(ray)
                 .map_or(f32::INFINITY, |h| h.t)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::{Geometry, Triangle, NO_LIGHT, NO_NORMALS};
+
+    #[test]
+    fn axis_aligned_rays_with_negative_zero_components_hit() {
+        let tri = |p: [Vec3; 3]| Primitive {
+            geometry: Geometry::Triangle(Triangle::new(p, NO_NORMALS)),
+            material: 0,
+            light: NO_LIGHT,
+        };
+        let a = Accel::build(vec![
+            tri([
+                Vec3::new(-1.0, -1.0, 0.0),
+                Vec3::new(1.0, -1.0, 0.0),
+                Vec3::new(1.0, 1.0, 0.0),
+            ]),
+            tri([
+                Vec3::new(-1.0, -1.0, 0.0),
+                Vec3::new(1.0, 1.0, 0.0),
+                Vec3::new(-1.0, 1.0, 0.0),
+            ]),
+        ]);
+        for dir in [-Vec3::Z, Vec3::NEG_Z, Vec3::new(-0.0, 0.0, -1.0)] {
+            let ray = Ray::new(Vec3::new(0.1, 0.2, 5.0), dir);
+            let hit = a.intersect(&ray).expect("hit");
+            assert!((hit.record.t - 5.0).abs() < 1e-6);
+            assert!(a.occluded(&ray));
+        }
+        assert!(Accel::build(vec![])
+            .intersect(&Ray::new(Vec3::ZERO, Vec3::X))
+            .is_none());
     }
 }

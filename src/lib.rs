@@ -11,6 +11,7 @@ pub mod error;
 pub mod film;
 pub mod geometry;
 pub mod gltf_loader;
+pub mod gltf_writer;
 pub mod integrator;
 pub mod light;
 pub mod material;

@@ -259,7 +259,8 @@ mod tests {
             + 0.0171201 * x.powi(3)
             + 0.000640711 * x.powi(4);
         assert!((roughness_to_alpha(0.025) - expect).abs() < 1e-6);
-        assert!(roughness_to_alpha(0.025) > 0.0 && roughness_to_alpha(0.025) < 0.2);
+        // By hand: 1.62142 - 3.02488 + 2.35990 - 0.85950 + 0.11870 = 0.21564.
+        assert!((roughness_to_alpha(0.025) - 0.21564).abs() < 1e-4);
     }
 
     #[test]
