@@ -73,9 +73,8 @@ impl Halton {
         let mut offset = 0u64;
         if self.sample_stride > 1 {
             let pm = [pixel.x % MAX_RESOLUTION, pixel.y % MAX_RESOLUTION];
-            for i in 0..2 {
-                let base = if i == 0 { 2 } else { 3 };
-                let dim_offset = inverse_radical_inverse(base, pm[i] as u64, self.base_exponents[i]);
+            for (i, (base, p)) in [(2, pm[0]), (3, pm[1])].into_iter().enumerate() {
+                let dim_offset = inverse_radical_inverse(base, p as u64, self.base_exponents[i]);
                 offset += dim_offset * (self.sample_stride / self.base_scales[i]) * self.mult_inverse[i];
             }
             offset %= self.sample_stride;
@@ -147,7 +146,7 @@ fn primes(n: usize) -> Vec<u64> {
     let mut ps: Vec<u64> = Vec::with_capacity(n);
     let mut k = 2u64;
     while ps.len() < n {
-        if ps.iter().take_while(|&&p| p * p <= k).all(|&p| k % p != 0) {
+        if ps.iter().take_while(|&&p| p * p <= k).all(|&p| !k.is_multiple_of(p)) {
             ps.push(k);
         }
         k += 1;

@@ -104,7 +104,7 @@ fn read_primitive(
         Some(idx) => idx.into_u32().collect(),
         None => (0..positions.len() as u32).collect(),
     };
-    if flat.len() % 3 != 0 {
+    if !flat.len().is_multiple_of(3) {
         return Err(Error::msg(format!(
             "{label}: index count {} is not a multiple of 3",
             flat.len()

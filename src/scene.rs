@@ -91,10 +91,8 @@ pub fn from_str(text: &str, base: &Path, opts: LoadOptions) -> Result<Scene> {
     let empty = Value::Object(Map::new());
 
     let film = Params::new(top.get("film").unwrap_or(&empty), "film")?;
-    let resolution = match opts.resolution {
-        Some(r) => r,
-        None => UVec2::from(film.resolution("resolution", [640, 480])?),
-    };
+    let resolution = UVec2::from(film.resolution("resolution", [640, 480])?);
+    let resolution = opts.resolution.unwrap_or(resolution);
     check_fits(resolution, "film.resolution")?;
     let output = film.opt_string("output")?.map(PathBuf::from);
     film.finish()?;

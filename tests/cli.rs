@@ -1,0 +1,219 @@
+//! The `parallax` binary: determinism across thread counts and every bad-input path.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn parallax(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_parallax"))
+        .args(args)
+        .output()
+        .expect("run parallax")
+}
+
+fn repo(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn same_scene_same_bytes_on_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = repo("scenes/showcase.json");
+    let mut outputs = Vec::new();
+    for (threads, ext) in [("1", "exr"), ("2", "exr"), ("1", "png"), ("2", "png")] {
+        let out = dir.path().join(format!("t{threads}.{ext}"));
+        let o = parallax(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--resolution",
+            "160x120",
+            "--spp",
+            "2",
+            "--threads",
+            threads,
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(o.stderr.is_empty(), "--quiet prints nothing");
+        outputs.push(std::fs::read(&out).unwrap());
+    }
+    assert!(outputs[0].len() > 1000);
+    assert_eq!(
+        outputs[0], outputs[1],
+        "EXR differs between 1 and 2 threads"
+    );
+    assert_eq!(
+        outputs[2], outputs[3],
+        "PNG differs between 1 and 2 threads"
+    );
+    let film = parallax::film::Film::read_exr(&dir.path().join("t1.exr")).unwrap();
+    assert_eq!(film.resolution, glam::UVec2::new(160, 120));
+    let mean: f32 =
+        film.pixels.iter().map(|p| p.x + p.y + p.z).sum::<f32>() / film.pixels.len() as f32;
+    assert!(mean > 0.05 && mean.is_finite(), "a lit image, mean {mean}");
+}
+
+const CAMERA: &str = r#""camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]}"#;
+
+/// Writes `scene`, renders it, and checks: exit code 2, one line naming the file and `expect`,
+/// no panic, no output image and no temporary file left behind.
+fn assert_bad_scene(scene: &str, expect: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bad.glb"), b"glTF\x02\0\0\0garbage").unwrap();
+    let path = dir.path().join("scene.json");
+    std::fs::write(&path, scene).unwrap();
+    let out = dir.path().join("out.exr");
+    let before = files_in(dir.path());
+    let o = parallax(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    assert!(err.contains("scene.json"), "names the file: {err}");
+    for e in expect {
+        assert!(err.contains(e), "expected {e:?} in: {err}");
+    }
+    assert_eq!(files_in(dir.path()), before, "nothing written");
+}
+
+#[test]
+fn malformed_json_reports_line_and_column() {
+    assert_bad_scene("{\n  \"camera\": {\n", &["line 3, column", "invalid JSON"]);
+}
+
+#[test]
+fn nan_is_rejected() {
+    let s = r#"{"camera": {"type": "perspective", "from": [NaN, 0, 5], "to": [0, 0, 0]}}"#;
+    assert_bad_scene(s, &["line 1, column", "invalid JSON"]);
+    let s = r#"{"camera": {"type": "perspective", "from": [1e300, 0, 5], "to": [0, 0, 0]}}"#;
+    assert_bad_scene(s, &["camera.from[0]", "not a finite"]);
+}
+
+#[test]
+fn unknown_key_names_path_and_lists_known() {
+    let s = format!(r#"{{ {CAMERA}, "integrator": {{"type": "whitted", "max_dpeth": 3}} }}"#);
+    assert_bad_scene(
+        &s,
+        &[
+            "integrator.max_dpeth",
+            "unknown key",
+            "known: max_depth, type",
+        ],
+    );
+    let s = format!(r#"{{ {CAMERA}, "shapes": [], "lihgts": [] }}"#);
+    assert_bad_scene(&s, &["lihgts: unknown key", "known: camera,"]);
+}
+
+#[test]
+fn unknown_type_lists_registered_names() {
+    let s = format!(r#"{{ {CAMERA}, "sampler": {{"type": "sobol"}} }}"#);
+    assert_bad_scene(
+        &s,
+        &[
+            "sampler.type",
+            "\"sobol\"",
+            "halton, stratified, independent",
+        ],
+    );
+    let s = format!(r#"{{ {CAMERA}, "integrator": {{"type": "path"}} }}"#);
+    assert_bad_scene(&s, &["integrator.type", "whitted, normals"]);
+    let s = format!(r#"{{ {CAMERA}, "shapes": [{{"type": "cube"}}] }}"#);
+    assert_bad_scene(&s, &["shapes[0].type", "mesh, sphere, quad, gltf"]);
+    let s = format!(r#"{{ {CAMERA}, "materials": {{"m": {{"type": "metal"}}}} }}"#);
+    assert_bad_scene(&s, &["materials.m.type", "matte, plastic, mirror, glass"]);
+}
+
+#[test]
+fn wrong_value_type_names_expected_type() {
+    let s = format!(r#"{{ {CAMERA}, "shapes": [{{"type": "sphere", "radius": "big"}}] }}"#);
+    assert_bad_scene(
+        &s,
+        &["shapes[0].radius", "expected a number, found a string"],
+    );
+    let s = format!(r#"{{ {CAMERA}, "lights": {{"type": "point"}} }}"#);
+    assert_bad_scene(&s, &["lights: expected an array"]);
+}
+
+#[test]
+fn missing_and_corrupt_gltf() {
+    let s = format!(r#"{{ {CAMERA}, "shapes": [{{"type": "gltf", "file": "nope.glb"}}] }}"#);
+    assert_bad_scene(&s, &["shapes[0].file", "nope.glb"]);
+    let s = format!(r#"{{ {CAMERA}, "shapes": [{{"type": "gltf", "file": "bad.glb"}}] }}"#);
+    assert_bad_scene(&s, &["shapes[0].file", "bad.glb", "glTF"]);
+}
+
+#[test]
+fn zero_and_negative_sizes() {
+    let s = format!(r#"{{ {CAMERA}, "shapes": [{{"type": "quad", "size": [-1, 2]}}] }}"#);
+    assert_bad_scene(&s, &["shapes[0].size", "must be > 0"]);
+    let s = format!(r#"{{ {CAMERA}, "shapes": [{{"type": "sphere", "radius": 0}}] }}"#);
+    assert_bad_scene(&s, &["shapes[0].radius", "must be > 0"]);
+    let s = format!(r#"{{ {CAMERA}, "film": {{"resolution": [0, 10]}} }}"#);
+    assert_bad_scene(&s, &["film.resolution", "positive integers"]);
+    let s = format!(
+        r#"{{ {CAMERA}, "shapes": [{{"type": "mesh", "positions": [0,0,0, 1,0,0, 0,1,0], "transform": [{{"scale": [1, 0, 1]}}]}}] }}"#
+    );
+    assert_bad_scene(&s, &["shapes[0].transform[0].scale", "zero"]);
+}
+
+#[test]
+fn film_too_large_for_memory() {
+    let s = format!(r#"{{ {CAMERA}, "film": {{"resolution": [4000000, 4000000]}} }}"#);
+    assert_bad_scene(&s, &["film.resolution", "needs", "GiB"]);
+}
+
+#[test]
+fn mesh_index_out_of_range() {
+    let s = format!(
+        r#"{{ {CAMERA}, "shapes": [{{"type": "mesh", "positions": [0,0,0, 1,0,0, 0,1,0], "indices": [0, 1, 3]}}] }}"#
+    );
+    assert_bad_scene(&s, &["shapes[0]", "index 3 out of range"]);
+}
+
+#[test]
+fn missing_scene_and_bad_output_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = parallax(&["render", dir.path().join("none.json").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("none.json"));
+
+    let scene = dir.path().join("s.json");
+    std::fs::write(
+        &scene,
+        format!("{{ {CAMERA}, \"film\": {{\"resolution\": [8, 8]}} }}"),
+    )
+    .unwrap();
+    for out in ["out.jpg", "no/such/dir/out.exr"] {
+        let out = dir.path().join(out);
+        let o = parallax(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(out.file_name().unwrap().to_str().unwrap()),
+            "{err}"
+        );
+    }
+    assert_eq!(files_in(dir.path()), vec!["s.json"]);
+    let o = parallax(&["render", scene.to_str().unwrap(), "--threads", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+}
