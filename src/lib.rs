@@ -6,6 +6,7 @@
 //! top-level `integrators/` and `samplers/` folders.
 
 pub mod accel;
+pub mod bench;
 pub mod camera;
 pub mod error;
 pub mod film;
@@ -17,6 +18,7 @@ pub mod light;
 pub mod material;
 pub mod params;
 pub mod plugins;
+pub mod procedural;
 pub mod progress;
 pub mod render;
 pub mod sampler;

@@ -48,6 +48,32 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// Benchmarks; each prints what it measured and how.
+    Bench {
+        #[command(subcommand)]
+        which: BenchCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Whitted render of a ~100k-triangle scene laid out like the paper's killeroo scene.
+    Render {
+        /// Resolution WxH.
+        #[arg(long, value_parser = parse_resolution, default_value = "800x600")]
+        resolution: UVec2,
+        /// Samples per pixel (Halton).
+        #[arg(long, default_value_t = 8)]
+        spp: u32,
+        /// Renders to time; the best is reported.
+        #[arg(long, default_value_t = 3)]
+        repeats: u32,
+        /// Save the rendered image here (.exr or .png).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[command(flatten)]
+        common: Common,
+    },
 }
 
 fn parse_resolution(s: &str) -> std::result::Result<UVec2, String> {
@@ -120,6 +146,47 @@ fn run_render(
     Ok(())
 }
 
+fn run_bench_render(
+    resolution: UVec2,
+    spp: u32,
+    repeats: u32,
+    output: Option<PathBuf>,
+    common: Common,
+) -> Result<()> {
+    if let Some(out) = &output {
+        parallax::film::Format::from_path(out)?;
+    }
+    if spp == 0 {
+        return Err(Error::msg("--spp must be > 0"));
+    }
+    parallax::film::check_fits(resolution, "--resolution")?;
+    let bar = progress::bar(
+        render::tile_count(resolution) * repeats as u64,
+        "bench",
+        common.quiet,
+    );
+    let threads = common.threads.unwrap_or_else(rayon::current_num_threads);
+    let r = with_threads(common.threads, || {
+        parallax::bench::run(resolution, spp, repeats, &bar)
+    })?;
+    bar.finish_and_clear();
+    println!("| triangles | resolution | spp | threads | build s | render s | camera rays/s |");
+    println!("|---|---|---|---|---|---|---|");
+    println!(
+        "| {} | {}x{} | {spp} | {threads} | {:.3} | {:.3} | {:.2} M |",
+        r.triangles,
+        resolution.x,
+        resolution.y,
+        r.build_s,
+        r.render_s,
+        r.camera_rays_per_s / 1e6
+    );
+    if let Some(out) = output {
+        r.film.save(&out)?;
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -130,6 +197,16 @@ fn main() -> ExitCode {
             resolution,
             common,
         } => run_render(&scene, output, LoadOptions { spp, resolution }, common),
+        Command::Bench {
+            which:
+                BenchCommand::Render {
+                    resolution,
+                    spp,
+                    repeats,
+                    output,
+                    common,
+                },
+        } => run_bench_render(resolution, spp, repeats, output, common),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
