@@ -141,12 +141,24 @@ impl Film {
     }
 
     fn write_exr(&self, path: &Path) -> Result<()> {
-        let (w, h) = (self.resolution.x as usize, self.resolution.y as usize);
-        exr::prelude::write_rgb_file(path, w, h, |x, y| {
-            let p = self.pixels[y * w + x];
+        use exr::prelude::*;
+        let w = self.resolution.x as usize;
+        let channels = SpecificChannels::rgb(|pos: Vec2<usize>| {
+            let p = self.pixels[pos.y() * w + pos.x()];
             (p.x, p.y, p.z)
-        })
-        .map_err(|e| ParallaxError::io(path, e))
+        });
+        // Scan lines in increasing order, compressed on this thread: exr's parallel writer
+        // emits blocks in completion order, which would make the bytes depend on timing.
+        let image = Image::from_encoded_channels(
+            (w, self.resolution.y as usize),
+            Encoding::SMALL_LOSSLESS,
+            channels,
+        );
+        image
+            .write()
+            .non_parallel()
+            .to_file(path)
+            .map_err(|e| ParallaxError::io(path, e))
     }
 
     fn write_png(&self, path: &Path) -> Result<()> {

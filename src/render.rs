@@ -100,3 +100,45 @@ impl RenderJob<'_> {
         film
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Pinhole;
+    use crate::geometry::Ray;
+    use crate::sampler::SampleCursor;
+    use crate::samplers::halton::Halton;
+    use crate::world::WorldBuilder;
+    use glam::Vec2;
+
+    /// Returns NaN for odd sample indices, infinity for index 2, else 1.
+    struct Poisoned;
+    impl Integrator for Poisoned {
+        fn li(&self, _: &Ray, _: &World, _: &dyn Sampler, c: &mut SampleCursor) -> Vec3 {
+            match c.index {
+                2 => Vec3::splat(f32::INFINITY),
+                i if i % 2 == 1 => Vec3::splat(f32::NAN),
+                _ => Vec3::ONE,
+            }
+        }
+    }
+
+    #[test]
+    fn non_finite_samples_are_dropped_and_counted() {
+        let world = WorldBuilder::new().build();
+        let res = UVec2::new(20, 10);
+        let camera = Pinhole::through_window(Vec3::Z, Vec3::ZERO, Vec3::X, Vec3::Y, Vec2::ONE);
+        let sampler = Halton::new(8, res, false);
+        let job = RenderJob {
+            world: &world,
+            camera: &camera,
+            sampler: &sampler,
+            integrator: &Poisoned,
+            resolution: res,
+        };
+        let film = job.render(&ProgressBar::hidden());
+        // Of 8 samples, 0, 4, 6 are finite ones: each pixel is 3/8.
+        assert_eq!(film.dropped_samples, 5 * 200);
+        assert!(film.pixels.iter().all(|p| *p == Vec3::splat(3.0 / 8.0)));
+    }
+}
