@@ -14,6 +14,9 @@ pub struct Film {
     pub pixels: Vec<Vec3>,
     /// Samples whose radiance was NaN or infinite, replaced by black (as pbrt does).
     pub dropped_samples: u64,
+    /// Samples for which the camera had no ray (black; a display camera's cone missing the
+    /// viewer line).
+    pub camera_misses: u64,
 }
 
 /// Bytes a film of `resolution` needs while it renders (the film plus per-tile buffers).
@@ -123,7 +126,25 @@ impl Film {
             resolution,
             pixels: vec![Vec3::ZERO; (resolution.x * resolution.y) as usize],
             dropped_samples: 0,
+            camera_misses: 0,
         }
+    }
+
+    /// Films placed left to right on one black canvas as tall as the tallest.
+    pub fn side_by_side(films: &[&Film]) -> Film {
+        let w: u32 = films.iter().map(|f| f.resolution.x).sum();
+        let h = films.iter().map(|f| f.resolution.y).max().unwrap_or(0);
+        let mut out = Film::new(UVec2::new(w.max(1), h.max(1)));
+        let mut x0 = 0;
+        for f in films {
+            for y in 0..f.resolution.y {
+                for x in 0..f.resolution.x {
+                    out.pixels[(y * out.resolution.x + x0 + x) as usize] = f.get(x, y);
+                }
+            }
+            x0 += f.resolution.x;
+        }
+        out
     }
 
     /// The pixel at (x, y).
@@ -194,6 +215,7 @@ impl Film {
             resolution: UVec2::new(size.width() as u32, size.height() as u32),
             pixels: image.layer_data.channel_data.pixels.1,
             dropped_samples: 0,
+            camera_misses: 0,
         })
     }
 }

@@ -8,6 +8,7 @@
 pub mod accel;
 pub mod bench;
 pub mod camera;
+pub mod display;
 pub mod error;
 pub mod film;
 pub mod geometry;
@@ -16,6 +17,7 @@ pub mod gltf_writer;
 pub mod integrator;
 pub mod light;
 pub mod material;
+pub mod metrics;
 pub mod params;
 pub mod plugins;
 pub mod procedural;

@@ -2,6 +2,10 @@
 
 use clap::{Args, Parser, Subcommand};
 use glam::UVec2;
+use parallax::display::perceive::perceive;
+use parallax::display::report::Report;
+use parallax::display::{compare, pipeline};
+use parallax::film::{Film, Format};
 use parallax::scene::{self, LoadOptions};
 use parallax::{progress, render, Error, Result};
 use std::path::{Path, PathBuf};
@@ -48,6 +52,59 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// Render a display scene's ground-truth views and initial projector images, simulate
+    /// what every viewer perceives, and write DIR/report.json.
+    Display {
+        /// The scene file (with a `display` block).
+        scene: PathBuf,
+        /// Output folder.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Image resolution WxH, replacing display.screen.resolution.
+        #[arg(long, value_parser = parse_resolution)]
+        resolution: Option<UVec2>,
+        /// Samples per pixel, replacing the scene's sampler.spp.
+        #[arg(long)]
+        spp: Option<u32>,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// What a viewer anywhere in front of the screen perceives from a display run's images.
+    Simulate {
+        /// A folder written by `parallax display`.
+        dir: PathBuf,
+        /// Viewer position X,Y,Z in display space.
+        #[arg(long, value_parser = parse_point)]
+        viewer: [f64; 3],
+        /// Which saved iteration of the projector images.
+        #[arg(long, default_value_t = 0)]
+        iteration: u32,
+        /// Output image, .exr or .png.
+        #[arg(short, long)]
+        output: PathBuf,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// The pinhole view and the perceived display view from one position, side by side, with
+    /// their difference and MSE/PSNR per channel.
+    Compare {
+        /// The scene file (with a `display` block).
+        scene: PathBuf,
+        /// Output folder.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Viewer: X (the point of the viewer line with that x) or X,Y,Z, display space.
+        #[arg(long, value_parser = parse_viewer, allow_hyphen_values = true)]
+        viewer: Viewer,
+        /// Image resolution WxH, replacing display.screen.resolution.
+        #[arg(long, value_parser = parse_resolution)]
+        resolution: Option<UVec2>,
+        /// Samples per pixel, replacing the scene's sampler.spp.
+        #[arg(long)]
+        spp: Option<u32>,
+        #[command(flatten)]
+        common: Common,
+    },
     /// Benchmarks; each prints what it measured and how.
     Bench {
         #[command(subcommand)]
@@ -89,6 +146,40 @@ fn parse_resolution(s: &str) -> std::result::Result<UVec2, String> {
         return Err("width and height must be > 0".into());
     }
     Ok(UVec2::new(w, h))
+}
+
+/// A viewer given on the command line.
+#[derive(Clone, Copy, Debug)]
+enum Viewer {
+    /// The point of the viewer line with this x.
+    OnLine(f64),
+    /// A point in display space.
+    At([f64; 3]),
+}
+
+fn parse_point(s: &str) -> std::result::Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("bad number \"{x}\""))
+        })
+        .collect::<std::result::Result<_, _>>()?;
+    match v[..] {
+        [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([x, y, z]),
+        _ => Err("expected X,Y,Z (three finite numbers)".into()),
+    }
+}
+
+fn parse_viewer(s: &str) -> std::result::Result<Viewer, String> {
+    if s.contains(',') {
+        return parse_point(s).map(Viewer::At);
+    }
+    match s.trim().parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(Viewer::OnLine(x)),
+        _ => Err("expected X or X,Y,Z".into()),
+    }
 }
 
 fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
@@ -187,6 +278,118 @@ fn run_bench_render(
     Ok(())
 }
 
+fn load_display_scene(path: &Path, opts: LoadOptions) -> Result<scene::Scene> {
+    let scene = scene::load(path, opts)?;
+    if scene.display.is_none() {
+        return Err(Error::io(
+            path,
+            "no \"display\" block: this command needs a display scene",
+        ));
+    }
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(scene)
+}
+
+fn run_display(scene_path: &Path, out: &Path, opts: LoadOptions, common: Common) -> Result<()> {
+    let scene = load_display_scene(scene_path, opts)?;
+    let d = scene.display.as_ref().expect("checked");
+    let bar = progress::bar(pipeline::progress_len(d), "display", common.quiet);
+    let report = with_threads(common.threads, || {
+        pipeline::run(&scene, d, scene_path, out, &bar)
+    })??;
+    bar.finish_and_clear();
+    if !common.quiet {
+        let m = &report.iterations[0];
+        eprintln!(
+            "{}: {} views, {} projectors, {}×{}; perceived MSE×10³ at iteration 0: {:.3} {:.3} {:.3}; {:.1}s",
+            out.join("report.json").display(),
+            d.viewers.len(),
+            d.projectors.len(),
+            d.screen.resolution.x,
+            d.screen.resolution.y,
+            m.mse[0] * 1e3,
+            m.mse[1] * 1e3,
+            m.mse[2] * 1e3,
+            report.timings_s["total"]
+        );
+    }
+    Ok(())
+}
+
+fn run_simulate(
+    dir: &Path,
+    viewer: [f64; 3],
+    iteration: u32,
+    out: &Path,
+    common: Common,
+) -> Result<()> {
+    Format::from_path(out)?;
+    let report = Report::read(dir)?;
+    let d = report
+        .display
+        .to_display()
+        .map_err(|e| e.in_file(&dir.join("report.json")))?;
+    let files = report
+        .files
+        .projectors
+        .get(&iteration.to_string())
+        .ok_or_else(|| {
+            let saved: Vec<&String> = report.files.projectors.keys().collect();
+            Error::io(
+                &dir.join("report.json"),
+                format!("iteration {iteration} was not saved; saved: {saved:?}"),
+            )
+        })?;
+    let films = files
+        .iter()
+        .map(|f| Film::read_exr(&Report::resolve(dir, f)))
+        .collect::<Result<Vec<_>>>()?;
+    let e = glam::DVec3::from(viewer);
+    let seen = with_threads(common.threads, || perceive(&d, &films, e))??;
+    seen.save(out)?;
+    if !common.quiet {
+        eprintln!("{}: viewer {e}, iteration {iteration}", out.display());
+    }
+    Ok(())
+}
+
+fn run_compare(
+    scene_path: &Path,
+    out: &Path,
+    viewer: Viewer,
+    opts: LoadOptions,
+    common: Common,
+) -> Result<()> {
+    let scene = load_display_scene(scene_path, opts)?;
+    let d = scene.display.as_ref().expect("checked");
+    let e = match viewer {
+        Viewer::At(p) => glam::DVec3::from(p),
+        Viewer::OnLine(x) => d.viewer_on_line(x).ok_or_else(|| {
+            Error::msg("--viewer X: the viewer line does not vary in x; give X,Y,Z")
+        })?,
+    };
+    let bar = progress::bar(
+        (d.projectors.len() as u64 + 1) * render::tile_count(d.screen.resolution),
+        "compare",
+        common.quiet,
+    );
+    let result = with_threads(common.threads, || compare::run(&scene, d, e, out, &bar))??;
+    bar.finish_and_clear();
+    let names = ["R", "G", "B"];
+    for (c, name) in names.iter().enumerate() {
+        println!(
+            "{name}: MSE {:.6e}  PSNR {:.2} dB",
+            result.mse[c], result.psnr[c]
+        );
+    }
+    if !common.quiet {
+        eprintln!("{}", out.join("compare.png").display());
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -196,7 +399,57 @@ fn main() -> ExitCode {
             spp,
             resolution,
             common,
-        } => run_render(&scene, output, LoadOptions { spp, resolution }, common),
+        } => run_render(
+            &scene,
+            output,
+            LoadOptions {
+                spp,
+                resolution,
+                display_resolution: None,
+            },
+            common,
+        ),
+        Command::Display {
+            scene,
+            output,
+            resolution,
+            spp,
+            common,
+        } => run_display(
+            &scene,
+            &output,
+            LoadOptions {
+                spp,
+                resolution: None,
+                display_resolution: resolution,
+            },
+            common,
+        ),
+        Command::Simulate {
+            dir,
+            viewer,
+            iteration,
+            output,
+            common,
+        } => run_simulate(&dir, viewer, iteration, &output, common),
+        Command::Compare {
+            scene,
+            output,
+            viewer,
+            resolution,
+            spp,
+            common,
+        } => run_compare(
+            &scene,
+            &output,
+            viewer,
+            LoadOptions {
+                spp,
+                resolution: None,
+                display_resolution: resolution,
+            },
+            common,
+        ),
         Command::Bench {
             which:
                 BenchCommand::Render {

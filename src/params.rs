@@ -261,8 +261,8 @@ impl<'a> Params<'a> {
     }
 
     /// Errors on the first key that no reader asked for, listing the known keys.
-    pub fn finish(self) -> Result<()> {
-        let mut known = self.known.into_inner();
+    pub fn finish(&self) -> Result<()> {
+        let mut known = self.known.borrow().clone();
         known.sort_unstable();
         known.dedup();
         let mut keys: Vec<&String> = self.map.keys().collect();

@@ -28,22 +28,33 @@ pub struct RenderJob<'a> {
     pub resolution: UVec2,
 }
 
+/// Per-pixel tallies of samples that carried no radiance.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SampleCounts {
+    /// Non-finite radiance, replaced by black.
+    pub dropped: u64,
+    /// No camera ray.
+    pub misses: u64,
+}
+
 /// Number of tiles of an image, for sizing progress bars.
 pub fn tile_count(resolution: UVec2) -> u64 {
     (resolution.x.div_ceil(TILE) as u64) * (resolution.y.div_ceil(TILE) as u64)
 }
 
 impl RenderJob<'_> {
-    /// Mean radiance of the pixel's samples, and the count of non-finite samples dropped.
-    pub fn pixel(&self, pixel: UVec2) -> (Vec3, u64) {
+    /// Mean radiance of the pixel's samples, with the counts of non-finite samples dropped
+    /// and of samples the camera had no ray for.
+    pub fn pixel(&self, pixel: UVec2) -> (Vec3, SampleCounts) {
         let spp = self.sampler.samples_per_pixel();
         let mut sum = [0f64; 3];
-        let mut dropped = 0;
+        let mut counts = SampleCounts::default();
         for i in 0..spp {
             let mut cursor = self.sampler.start(pixel, i);
             let film = pixel.as_vec2() + self.sampler.get_2d(&mut cursor);
             cursor.dimension = CAMERA_DIMENSIONS;
             let Some(ray) = self.camera.generate_ray(film, self.resolution) else {
+                counts.misses += 1;
                 continue;
             };
             let l = self
@@ -54,7 +65,7 @@ impl RenderJob<'_> {
                 sum[1] += l.y as f64;
                 sum[2] += l.z as f64;
             } else {
-                dropped += 1;
+                counts.dropped += 1;
             }
         }
         let n = spp as f64;
@@ -63,39 +74,41 @@ impl RenderJob<'_> {
             (sum[1] / n) as f32,
             (sum[2] / n) as f32,
         );
-        (mean, dropped)
+        (mean, counts)
     }
 
     /// Renders the whole image, advancing `progress` by one per tile.
     pub fn render(&self, progress: &ProgressBar) -> Film {
         let res = self.resolution;
         let (tx, ty) = (res.x.div_ceil(TILE), res.y.div_ceil(TILE));
-        let tiles: Vec<(UVec2, Vec<Vec3>, u64)> = (0..tx * ty)
+        let tiles: Vec<(UVec2, Vec<Vec3>, SampleCounts)> = (0..tx * ty)
             .into_par_iter()
             .map(|t| {
                 let origin = UVec2::new(t % tx, t / tx) * TILE;
                 let end = (origin + TILE).min(res);
                 let mut px = Vec::with_capacity((TILE * TILE) as usize);
-                let mut dropped = 0;
+                let mut counts = SampleCounts::default();
                 for y in origin.y..end.y {
                     for x in origin.x..end.x {
-                        let (v, d) = self.pixel(UVec2::new(x, y));
+                        let (v, c) = self.pixel(UVec2::new(x, y));
                         px.push(v);
-                        dropped += d;
+                        counts.dropped += c.dropped;
+                        counts.misses += c.misses;
                     }
                 }
                 progress.inc(1);
-                (origin, px, dropped)
+                (origin, px, counts)
             })
             .collect();
         let mut film = Film::new(res);
-        for (origin, px, dropped) in tiles {
+        for (origin, px, counts) in tiles {
             let w = (origin.x + TILE).min(res.x) - origin.x;
             for (i, v) in px.into_iter().enumerate() {
                 let (x, y) = (origin.x + i as u32 % w, origin.y + i as u32 / w);
                 film.pixels[(y * res.x + x) as usize] = v;
             }
-            film.dropped_samples += dropped;
+            film.dropped_samples += counts.dropped;
+            film.camera_misses += counts.misses;
         }
         film
     }

@@ -5,6 +5,7 @@
 //! and the JSON path.
 
 use crate::camera::{Camera, Pinhole};
+use crate::display::{self, Display};
 use crate::error::{Error, Result};
 use crate::film::check_fits;
 use crate::gltf_loader;
@@ -14,7 +15,7 @@ use crate::light::Light;
 use crate::material::Material;
 use crate::params::{type_name, Params};
 use crate::plugins::lookup;
-use crate::sampler::{Sampler, SamplerContext};
+use crate::sampler::{Sampler, SamplerConstructor, SamplerContext};
 use crate::samplers::SAMPLERS;
 use crate::transform;
 use crate::world::{Emission, World, WorldBuilder};
@@ -33,6 +34,8 @@ pub struct LoadOptions {
     pub spp: Option<u32>,
     /// Film resolution, replacing `film.resolution`.
     pub resolution: Option<UVec2>,
+    /// Display image resolution, replacing `display.screen.resolution`.
+    pub display_resolution: Option<UVec2>,
 }
 
 /// A loaded scene: the world with its BVH, and the plugins that render it.
@@ -51,9 +54,27 @@ pub struct Scene {
     pub output: Option<PathBuf>,
     /// Things skipped while loading, one line each.
     pub warnings: Vec<String>,
+    /// The light field display, if the scene describes one.
+    pub display: Option<Display>,
+    sampler_spec: (Value, SamplerConstructor, Option<u32>),
 }
 
 impl Scene {
+    /// A new instance of the scene's sampler for images of `resolution` (the Halton sampler's
+    /// pixel tiling depends on it).
+    pub fn sampler_for(&self, resolution: UVec2) -> Result<Box<dyn Sampler>> {
+        let (value, ctor, spp_override) = &self.sampler_spec;
+        let p = Params::new(value, "sampler")?;
+        p.type_name()?;
+        ctor(
+            &p,
+            &SamplerContext {
+                resolution,
+                spp_override: *spp_override,
+            },
+        )
+    }
+
     /// The render job of this scene's own camera.
     pub fn job(&self) -> crate::render::RenderJob<'_> {
         crate::render::RenderJob {
@@ -90,19 +111,38 @@ pub fn from_str(text: &str, base: &Path, opts: LoadOptions) -> Result<Scene> {
     let top = Params::new(&root, "")?;
     let empty = Value::Object(Map::new());
 
+    let display = match top.get("display") {
+        Some(v) => Some(display::parse::display(
+            &Params::new(v, "display")?,
+            opts.display_resolution,
+        )?),
+        None => None,
+    };
+
     let film = Params::new(top.get("film").unwrap_or(&empty), "film")?;
-    let resolution = UVec2::from(film.resolution("resolution", [640, 480])?);
+    let default_res = display
+        .as_ref()
+        .map_or([640, 480], |d| d.screen.resolution.to_array());
+    let resolution = UVec2::from(film.resolution("resolution", default_res)?);
     let resolution = opts.resolution.unwrap_or(resolution);
     check_fits(resolution, "film.resolution")?;
     let output = film.opt_string("output")?.map(PathBuf::from);
     film.finish()?;
 
-    let cam = top
-        .get("camera")
-        .ok_or_else(|| Error::msg("missing key \"camera\""))?;
-    let cam = Params::new(cam, "camera")?;
-    let camera = Pinhole::from_params(&cam, resolution)?;
-    cam.finish()?;
+    let camera: Box<dyn Camera> = match (top.get("camera"), &display) {
+        (Some(cam), _) => {
+            let cam = Params::new(cam, "camera")?;
+            let camera = Pinhole::from_params(&cam, resolution)?;
+            cam.finish()?;
+            Box::new(camera)
+        }
+        // A display scene without a camera is seen by its central viewer.
+        (None, Some(d)) => Box::new(display::cameras::viewer_camera(
+            d,
+            d.viewers[d.viewers.len() / 2],
+        )),
+        (None, None) => return Err(Error::msg("missing key \"camera\"")),
+    };
 
     let default_sampler = serde_json::json!({"type": "halton"});
     let sampler = plugin_object(&top, "sampler", &default_sampler)?;
@@ -110,9 +150,14 @@ pub fn from_str(text: &str, base: &Path, opts: LoadOptions) -> Result<Scene> {
         resolution,
         spp_override: opts.spp,
     };
-    let ctor = lookup(SAMPLERS, sampler.type_name()?, "sampler")?;
-    let sampler_plugin = ctor(&sampler, &ctx)?;
+    let sampler_ctor = lookup(SAMPLERS, sampler.type_name()?, "sampler")?;
+    let sampler_plugin = sampler_ctor(&sampler, &ctx)?;
     sampler.finish()?;
+    let sampler_spec = (
+        top.get("sampler").unwrap_or(&default_sampler).clone(),
+        sampler_ctor,
+        opts.spp,
+    );
 
     let default_integrator = serde_json::json!({"type": "whitted"});
     let integ = plugin_object(&top, "integrator", &default_integrator)?;
@@ -137,12 +182,14 @@ pub fn from_str(text: &str, base: &Path, opts: LoadOptions) -> Result<Scene> {
     top.finish()?;
     Ok(Scene {
         world: builder.build(),
-        camera: Box::new(camera),
+        camera,
         sampler: sampler_plugin,
         integrator,
         resolution,
         output,
         warnings,
+        display,
+        sampler_spec,
     })
 }
 

@@ -1,0 +1,50 @@
+//! The display's cameras: a viewer's off-axis pinhole (ground truth) and the display camera of
+//! one projector (paper, section II-B).
+
+use super::Display;
+use crate::camera::{Camera, Pinhole};
+use crate::geometry::Ray;
+use glam::{DVec3, UVec2, Vec2};
+
+/// The ground-truth camera of the viewer at display-space `e`: a pinhole at `e` whose image is
+/// exactly the screen.
+pub fn viewer_camera(d: &Display, e: DVec3) -> Pinhole {
+    let s = &d.screen;
+    Pinhole::through_window(s.to_world(e), s.center, s.right, s.up, s.size.as_vec2())
+}
+
+/// The display camera of one projector: for a screen sample s, the ray p → s has a horizontal
+/// coordinate ρ; the diffuser sends it along the cone of directions with that ρ, which meets
+/// the viewer line at e; the scene is traced along e → s, so objects in front of the screen
+/// are hit before s. Where the cone misses the line there is no ray (the pixel stays black).
+pub struct DisplayCamera<'a> {
+    display: &'a Display,
+    projector: DVec3,
+}
+
+impl<'a> DisplayCamera<'a> {
+    /// The camera of projector `index`.
+    pub fn new(display: &'a Display, index: usize) -> Self {
+        DisplayCamera {
+            display,
+            projector: display.projectors[index],
+        }
+    }
+
+    /// The viewer-line point e that sees screen point `s` lit by this projector.
+    pub fn eye_for(&self, s: DVec3) -> Option<DVec3> {
+        let (rho, _) = self.display.diffuser.rho_eta(s - self.projector);
+        self.display.cone_hit(s, rho)
+    }
+}
+
+impl Camera for DisplayCamera<'_> {
+    fn generate_ray(&self, film: Vec2, _resolution: UVec2) -> Option<Ray> {
+        let screen = &self.display.screen;
+        let s = screen.point(film.x as f64, film.y as f64);
+        let e = self.eye_for(s)?;
+        let origin = screen.to_world(e);
+        let dir = screen.to_world(s) - origin;
+        (dir.length_squared() > 0.0).then(|| Ray::new(origin, dir))
+    }
+}

@@ -1,0 +1,91 @@
+//! `parallax compare`: a pinhole camera and the display, seen from the same position.
+
+use super::cameras::{viewer_camera, DisplayCamera};
+use super::perceive::perceive;
+use super::Display;
+use crate::error::{Error, Result};
+use crate::film::Film;
+use crate::metrics::{mse, psnr};
+use crate::render::RenderJob;
+use crate::scene::Scene;
+use glam::DVec3;
+use indicatif::ProgressBar;
+use serde_json::json;
+use std::path::Path;
+
+/// Per-channel errors of the perceived view against the pinhole view.
+#[derive(Clone, Copy, Debug)]
+pub struct Comparison {
+    /// MSE per channel.
+    pub mse: [f64; 3],
+    /// PSNR per channel (peak 1).
+    pub psnr: [f64; 3],
+}
+
+/// Renders the pinhole view at `e` and the display's projector images, simulates the
+/// perceived view at `e`, and writes pinhole.exr, perceived.exr, difference.exr,
+/// compare.png (the three side by side) and compare.json into `out`.
+pub fn run(
+    scene: &Scene,
+    d: &Display,
+    e: DVec3,
+    out: &Path,
+    bar: &ProgressBar,
+) -> Result<Comparison> {
+    if e.z <= 0.0 {
+        return Err(Error::msg(format!(
+            "--viewer: z = {} is not in front of the screen",
+            e.z
+        )));
+    }
+    std::fs::create_dir_all(out).map_err(|err| Error::io(out, err))?;
+    let sampler = scene.sampler_for(d.screen.resolution)?;
+    let job = |camera: &dyn crate::camera::Camera| {
+        RenderJob {
+            world: &scene.world,
+            camera,
+            sampler: sampler.as_ref(),
+            integrator: scene.integrator.as_ref(),
+            resolution: d.screen.resolution,
+        }
+        .render(bar)
+    };
+    let pinhole = job(&viewer_camera(d, e));
+    let projectors: Vec<Film> = (0..d.projector_count())
+        .map(|i| job(&DisplayCamera::new(d, i)))
+        .collect();
+    let seen = perceive(d, &projectors, e)?;
+    let mut diff = Film::new(d.screen.resolution);
+    for ((o, a), b) in diff
+        .pixels
+        .iter_mut()
+        .zip(&pinhole.pixels)
+        .zip(&seen.pixels)
+    {
+        *o = (*a - *b).abs();
+    }
+    let m = mse(&seen, &pinhole);
+    let result = Comparison {
+        mse: m.to_array(),
+        psnr: psnr(m).to_array(),
+    };
+    pinhole.save(&out.join("pinhole.exr"))?;
+    seen.save(&out.join("perceived.exr"))?;
+    diff.save(&out.join("difference.exr"))?;
+    Film::side_by_side(&[&pinhole, &seen, &diff]).save(&out.join("compare.png"))?;
+    let report = json!({
+        "viewer": e.to_array(),
+        "mse": result.mse,
+        "psnr": result.psnr,
+        "files": {"pinhole": "pinhole.exr", "perceived": "perceived.exr", "difference": "difference.exr", "side_by_side": "compare.png"},
+    });
+    let path = out.join("compare.json");
+    crate::film::write_atomically(&path, |tmp| {
+        std::fs::write(
+            tmp,
+            serde_json::to_string_pretty(&report).expect("json") + "\n",
+        )
+        .map_err(|err| Error::io(&path, err))
+    })?;
+    Ok(result)
+}

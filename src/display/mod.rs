@@ -1,0 +1,223 @@
+//! The light field display of Doronin, Bregović and Gotchev (EUSIPCO 2020), in display space.
+//!
+//! Display space (../shared/DESIGN.md): the screen is the plane z = 0 centred at the origin,
+//! +x right and +y up as the viewers see it, +z toward the viewers. Projectors sit behind the
+//! screen (z < 0), viewers in front (z > 0). Pixel (u, v) of every image of the pipeline is the
+//! screen point x = -W/2 + (u + 0.5)·W/res_x, y = H/2 - (v + 0.5)·H/res_y.
+//!
+//! All display-space arithmetic is f64.
+
+pub mod cameras;
+pub mod compare;
+pub mod parse;
+pub mod perceive;
+pub mod pipeline;
+pub mod report;
+
+use glam::{DVec2, DVec3, UVec2, Vec3};
+
+/// How a direction's horizontal coordinate ρ is measured (paper, eq. 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DiffuserModel {
+    /// ρ = sign(dz)·dx/√(dy² + dz²): the diffuser scatters on cones around the x axis.
+    Conical,
+    /// ρ = dx/dz.
+    Linear,
+}
+
+/// The map applied to differences of ρ and η before the Gaussian (paper, eq. 3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AngleMap {
+    /// a(t) = atan(t), the paper's eq. 3.
+    Atan,
+    /// a(t) = t, as the authors' code does.
+    Tan,
+}
+
+/// The anisotropic diffuser: I = exp(-a(Δρ)²/σρ² - a(Δη)²/ση²).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Diffuser {
+    /// Horizontal width σρ (> 0).
+    pub sigma_rho: f64,
+    /// Vertical width ση (> 0), `None` for no vertical selectivity (ση = ∞).
+    pub sigma_eta: Option<f64>,
+    /// a(t).
+    pub angle: AngleMap,
+    /// How ρ is measured.
+    pub model: DiffuserModel,
+}
+
+/// Where the screen sits in the scene's world, and its image size.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Screen {
+    /// Physical width and height, display (= world) units.
+    pub size: DVec2,
+    /// Pixels of every image of the pipeline.
+    pub resolution: UVec2,
+    /// World position of the screen centre.
+    pub center: Vec3,
+    /// World unit vector of display +x.
+    pub right: Vec3,
+    /// World unit vector of display +y (orthogonal to `right`).
+    pub up: Vec3,
+}
+
+/// The display model: screen, projectors, viewers, diffuser, bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Display {
+    /// The screen.
+    pub screen: Screen,
+    /// Projector positions, display space, z < 0.
+    pub projectors: Vec<DVec3>,
+    /// Viewer positions, display space, z > 0, on one line.
+    pub viewers: Vec<DVec3>,
+    /// Viewer probabilities μ_k, summing to 1.
+    pub viewer_weights: Vec<f64>,
+    /// The diffuser.
+    pub diffuser: Diffuser,
+    /// Bounds of projector values [c_min, c_max].
+    pub bounds: [f64; 2],
+}
+
+impl Screen {
+    /// Display-space screen point of continuous pixel coordinates (u, v) (pixel centres at +0.5).
+    pub fn point(&self, u: f64, v: f64) -> DVec3 {
+        let r = self.resolution.as_dvec2();
+        DVec3::new(
+            -0.5 * self.size.x + u * self.size.x / r.x,
+            0.5 * self.size.y - v * self.size.y / r.y,
+            0.0,
+        )
+    }
+
+    /// The centre of pixel (x, y).
+    pub fn pixel_center(&self, x: u32, y: u32) -> DVec3 {
+        self.point(x as f64 + 0.5, y as f64 + 0.5)
+    }
+
+    /// Display space to world.
+    pub fn to_world(&self, p: DVec3) -> Vec3 {
+        let n = self.right.cross(self.up);
+        self.center + self.right * p.x as f32 + self.up * p.y as f32 + n * p.z as f32
+    }
+}
+
+impl Diffuser {
+    /// (ρ, η) of direction `d` (paper, eq. 2, with the sign of dz so a ray continuing straight
+    /// through the screen keeps its ρ).
+    pub fn rho_eta(&self, d: DVec3) -> (f64, f64) {
+        let rho = match self.model {
+            DiffuserModel::Conical => d.z.signum() * d.x / (d.y * d.y + d.z * d.z).sqrt(),
+            DiffuserModel::Linear => d.x / d.z,
+        };
+        (rho, d.y / d.z)
+    }
+
+    fn a(&self, t: f64) -> f64 {
+        match self.angle {
+            AngleMap::Atan => t.atan(),
+            AngleMap::Tan => t,
+        }
+    }
+
+    /// ln of the unnormalized weight for a ray leaving the screen toward (ρ, η) = `to_viewer`
+    /// from a projector seen in direction (ρ, η) = `to_projector` (eq. 3).
+    pub fn log_weight(&self, to_projector: (f64, f64), to_viewer: (f64, f64)) -> f64 {
+        let dr = self.a(to_projector.0 - to_viewer.0) / self.sigma_rho;
+        let mut e = -dr * dr;
+        if let Some(se) = self.sigma_eta {
+            let de = self.a(to_projector.1 - to_viewer.1) / se;
+            e -= de * de;
+        }
+        e
+    }
+}
+
+impl Display {
+    /// Number of projectors.
+    pub fn projector_count(&self) -> usize {
+        self.projectors.len()
+    }
+
+    /// Normalized weights w_i(e, s) of every projector for viewer `e` at screen point `s`
+    /// (eqs. 3-5), written to `out`. Safe where every raw weight underflows: the largest
+    /// exponent is subtracted before exp, so the largest term is exactly 1 and the sum >= 1.
+    pub fn weights(&self, s: DVec3, e: DVec3, out: &mut [f64]) {
+        let d = &self.diffuser;
+        let to_viewer = d.rho_eta(e - s);
+        let mut max = f64::NEG_INFINITY;
+        for (w, p) in out.iter_mut().zip(&self.projectors) {
+            *w = d.log_weight(d.rho_eta(*p - s), to_viewer);
+            max = max.max(*w);
+        }
+        let mut sum = 0.0;
+        for w in out.iter_mut() {
+            *w = (*w - max).exp();
+            sum += *w;
+        }
+        for w in out.iter_mut() {
+            *w /= sum;
+        }
+    }
+
+    /// The point of the viewer line with x coordinate `x`, if the line varies in x.
+    pub fn viewer_on_line(&self, x: f64) -> Option<DVec3> {
+        let a = self.viewers[0];
+        let b = self.viewers[self.viewers.len() - 1] - a;
+        (b.x.abs() > 1e-12 * b.length()).then(|| a + b * ((x - a.x) / b.x))
+    }
+
+    /// Where the cone of directions around `s` with horizontal coordinate `rho` meets the
+    /// viewer line, on the viewers' side (z > 0) and with the same sign of ρ; `None` where
+    /// it misses.
+    pub fn cone_hit(&self, s: DVec3, rho: f64) -> Option<DVec3> {
+        let a = self.viewers[0];
+        let b = self.viewers[self.viewers.len() - 1] - a;
+        let q0 = a - s;
+        // q(t) = q0 + t·b must satisfy q.x = ρ·√(q.y² + q.z²) (conical) or q.x = ρ·q.z (linear).
+        let ts: Vec<f64> = match self.diffuser.model {
+            DiffuserModel::Linear => {
+                let (c1, c0) = (b.x - rho * b.z, q0.x - rho * q0.z);
+                if c1 == 0.0 {
+                    vec![]
+                } else {
+                    vec![-c0 / c1]
+                }
+            }
+            DiffuserModel::Conical => {
+                let r2 = rho * rho;
+                let qa = b.x * b.x - r2 * (b.y * b.y + b.z * b.z);
+                let qb = 2.0 * (q0.x * b.x - r2 * (q0.y * b.y + q0.z * b.z));
+                let qc = q0.x * q0.x - r2 * (q0.y * q0.y + q0.z * q0.z);
+                solve_quadratic(qa, qb, qc)
+            }
+        };
+        // Squaring admitted -ρ too: keep roots whose q.x has the sign of ρ.
+        ts.into_iter()
+            .map(|t| (t, q0 + b * t))
+            .filter(|(_, q)| q.z > 0.0 && q.x * rho >= 0.0)
+            .min_by(|x, y| (x.0 - 0.5).abs().total_cmp(&(y.0 - 0.5).abs()))
+            .map(|(_, q)| s + q)
+    }
+}
+
+/// Real roots of a·t² + b·t + c = 0 (the linear case when a vanishes), computed without
+/// cancellation.
+fn solve_quadratic(a: f64, b: f64, c: f64) -> Vec<f64> {
+    let scale = a.abs().max(b.abs()).max(c.abs());
+    if scale == 0.0 {
+        return vec![];
+    }
+    if a.abs() <= 1e-14 * scale {
+        return if b == 0.0 { vec![] } else { vec![-c / b] };
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return vec![];
+    }
+    let q = -0.5 * (b + b.signum() * disc.sqrt());
+    if q == 0.0 {
+        return vec![0.0];
+    }
+    vec![q / a, c / q]
+}

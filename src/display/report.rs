@@ -1,0 +1,191 @@
+//! `report.json`: what a display run made and measured. Other tools read it; the names are
+//! documented in docs/display.md and kept stable.
+
+use super::{AngleMap, Diffuser, DiffuserModel, Display, Screen};
+use crate::error::{Error, Result};
+use glam::{DVec2, DVec3, UVec2, Vec3};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// The diffuser, as written.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct DiffuserJson {
+    /// σρ.
+    pub sigma_rho: f64,
+    /// ση, null for infinite.
+    pub sigma_eta: Option<f64>,
+    /// "atan" or "tan".
+    pub angle: String,
+    /// "conical" or "linear".
+    pub model: String,
+}
+
+/// The display, in display space.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct DisplayJson {
+    /// Image resolution [w, h].
+    pub resolution: [u32; 2],
+    /// Screen size [W, H].
+    pub screen_size: [f64; 2],
+    /// Projector positions.
+    pub projectors: Vec<[f64; 3]>,
+    /// Viewer positions.
+    pub viewers: Vec<[f64; 3]>,
+    /// Viewer weights μ_k (sum 1).
+    pub viewer_weights: Vec<f64>,
+    /// The diffuser.
+    pub diffuser: DiffuserJson,
+    /// [c_min, c_max].
+    pub bounds: [f64; 2],
+}
+
+/// Files written, relative to the report's folder (or absolute).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Files {
+    /// Ground-truth views, in viewer order.
+    pub gt: Vec<String>,
+    /// Projector images per saved iteration ("0", "1", ...), in projector order.
+    pub projectors: BTreeMap<String, Vec<String>>,
+}
+
+/// Metrics of one iteration, per channel [r, g, b], averaged over the viewers.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct IterationMetrics {
+    /// The iteration (0 = the ray-traced projector images).
+    pub iteration: u32,
+    /// Mean squared error of the perceived images against the ground truth.
+    pub mse: [f64; 3],
+    /// Mean over viewers of the per-view PSNR (peak 1).
+    pub psnr: [f64; 3],
+}
+
+/// The whole report.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Report {
+    /// The scene file rendered.
+    pub scene: String,
+    /// Samples per pixel of every rendered image.
+    pub spp: u32,
+    /// The display.
+    pub display: DisplayJson,
+    /// Files written.
+    pub files: Files,
+    /// Metrics per iteration.
+    pub iterations: Vec<IterationMetrics>,
+    /// Samples of projector images whose display-camera cone missed the viewer line.
+    pub projector_camera_misses: u64,
+    /// Wall time per stage, seconds.
+    pub timings_s: BTreeMap<String, f64>,
+}
+
+fn arr(v: DVec3) -> [f64; 3] {
+    v.to_array()
+}
+
+impl DisplayJson {
+    /// The display-space description of `d`.
+    pub fn from_display(d: &Display) -> Self {
+        DisplayJson {
+            resolution: d.screen.resolution.to_array(),
+            screen_size: d.screen.size.to_array(),
+            projectors: d.projectors.iter().copied().map(arr).collect(),
+            viewers: d.viewers.iter().copied().map(arr).collect(),
+            viewer_weights: d.viewer_weights.clone(),
+            diffuser: DiffuserJson {
+                sigma_rho: d.diffuser.sigma_rho,
+                sigma_eta: d.diffuser.sigma_eta,
+                angle: match d.diffuser.angle {
+                    AngleMap::Atan => "atan",
+                    AngleMap::Tan => "tan",
+                }
+                .into(),
+                model: match d.diffuser.model {
+                    DiffuserModel::Conical => "conical",
+                    DiffuserModel::Linear => "linear",
+                }
+                .into(),
+            },
+            bounds: d.bounds,
+        }
+    }
+
+    /// The display model (in display space; the screen's world placement is the identity).
+    pub fn to_display(&self) -> Result<Display> {
+        let angle = match self.diffuser.angle.as_str() {
+            "atan" => AngleMap::Atan,
+            "tan" => AngleMap::Tan,
+            o => {
+                return Err(Error::at(
+                    "display.diffuser.angle",
+                    format!("unknown \"{o}\""),
+                ))
+            }
+        };
+        let model = match self.diffuser.model.as_str() {
+            "conical" => DiffuserModel::Conical,
+            "linear" => DiffuserModel::Linear,
+            o => {
+                return Err(Error::at(
+                    "display.diffuser.model",
+                    format!("unknown \"{o}\""),
+                ))
+            }
+        };
+        let d = Display {
+            screen: Screen {
+                size: DVec2::from(self.screen_size),
+                resolution: UVec2::from(self.resolution),
+                center: Vec3::ZERO,
+                right: Vec3::X,
+                up: Vec3::Y,
+            },
+            projectors: self.projectors.iter().map(|p| DVec3::from(*p)).collect(),
+            viewers: self.viewers.iter().map(|p| DVec3::from(*p)).collect(),
+            viewer_weights: self.viewer_weights.clone(),
+            diffuser: Diffuser {
+                sigma_rho: self.diffuser.sigma_rho,
+                sigma_eta: self.diffuser.sigma_eta,
+                angle,
+                model,
+            },
+            bounds: self.bounds,
+        };
+        super::parse::validate(&d, "display")?;
+        if d.viewer_weights.len() != d.viewers.len() {
+            return Err(Error::at(
+                "display.viewer_weights",
+                "one weight per viewer expected",
+            ));
+        }
+        Ok(d)
+    }
+}
+
+impl Report {
+    /// Reads `DIR/report.json`.
+    pub fn read(dir: &Path) -> Result<Self> {
+        let path = dir.join("report.json");
+        let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+        serde_json::from_str(&text).map_err(|e| {
+            Error::io(
+                &path,
+                format!("line {}, column {}: {e}", e.line(), e.column()),
+            )
+        })
+    }
+
+    /// Writes `DIR/report.json` atomically.
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let path = dir.join("report.json");
+        let text = serde_json::to_string_pretty(self).map_err(|e| Error::io(&path, e))?;
+        crate::film::write_atomically(&path, |tmp| {
+            std::fs::write(tmp, text + "\n").map_err(|e| Error::io(&path, e))
+        })
+    }
+
+    /// A file of the report resolved against the report's folder.
+    pub fn resolve(dir: &Path, file: &str) -> std::path::PathBuf {
+        dir.join(file)
+    }
+}
