@@ -2,7 +2,7 @@
 //! by every render of that world.
 
 use crate::geometry::Ray;
-use crate::shape::{HitRecord, Primitive};
+use crate::shape::{HitRecord, Primitive, ShearedRay};
 use glam::Vec3;
 use obvhs::cwbvh::{builder::build_cwbvh, CwBvh};
 use obvhs::BvhBuildParams;
@@ -63,9 +63,9 @@ impl Accel {
         let bvh = self.bvh.as_ref()?;
         let mut best: Option<Hit> = None;
         let mut hit = obvhs::ray::RayHit::none();
-        let mut r = *ray;
+        let sheared = ShearedRay::new(ray);
         bvh.ray_traverse(Self::obvhs_ray(ray), &mut hit, |traversal_ray, id| {
-            r.t_max = traversal_ray.tmax;
+            let r = sheared.with_t_max(traversal_ray.tmax);
             match self.prims[id].geometry.intersect(&r) {
                 Some(record) => {
                     best = Some(Hit {
@@ -85,10 +85,11 @@ impl Accel {
         let Some(bvh) = self.bvh.as_ref() else {
             return false;
         };
+        let sheared = ShearedRay::new(ray);
         !bvh.ray_traverse_miss(Self::obvhs_ray(ray), |_, id| {
             self.prims[id]
                 .geometry
-                .intersect(ray)
+                .intersect(&sheared)
                 .map_or(f32::INFINITY, |h| h.t)
         })
     }

@@ -8,19 +8,57 @@ use obvhs::aabb::Aabb;
 /// Marks a triangle without per-vertex normals.
 pub const NO_NORMALS: u32 = u32::MAX;
 
-/// A triangle in world space, stored as a vertex and two edges for fast intersection.
+/// A triangle in world space. Vertices are stored as given so that triangles sharing an edge
+/// share it bit for bit, which the watertight intersection test needs.
 #[derive(Clone, Copy, Debug)]
 pub struct Triangle {
-    /// First vertex.
-    pub p0: Vec3,
-    /// p1 - p0.
-    pub e1: Vec3,
-    /// p2 - p0.
-    pub e2: Vec3,
+    /// The vertices, counter-clockwise seen from the front.
+    pub p: [Vec3; 3],
     /// Index into the world's per-vertex normal table, or [`NO_NORMALS`].
     pub normals: u32,
 }
 
+/// A ray prepared for the watertight triangle test (pbrt-v3, after Woop, Benthin and Wald
+/// 2013): the axis of largest direction component becomes z, and a shear maps the direction
+/// to +z, so that hits reduce to 2D edge functions evaluated consistently across shared edges.
+#[derive(Clone, Copy, Debug)]
+pub struct ShearedRay {
+    origin: Vec3,
+    dir: Vec3,
+    axes: [usize; 3],
+    shear: Vec3,
+    t_max: f32,
+}
+
+impl ShearedRay {
+    /// Prepares `ray`.
+    pub fn new(ray: &Ray) -> Self {
+        let a = ray.dir.abs();
+        let kz = if a.x > a.y && a.x > a.z {
+            0
+        } else if a.y > a.z {
+            1
+        } else {
+            2
+        };
+        let kx = (kz + 1) % 3;
+        let ky = (kx + 1) % 3;
+        let d = ray.dir;
+        ShearedRay {
+            origin: ray.origin,
+            dir: d,
+            axes: [kx, ky, kz],
+            shear: Vec3::new(-d[kx] / d[kz], -d[ky] / d[kz], 1.0 / d[kz]),
+            t_max: ray.t_max,
+        }
+    }
+
+    /// With a new maximum distance.
+    pub fn with_t_max(mut self, t_max: f32) -> Self {
+        self.t_max = t_max;
+        self
+    }
+}
 /// A sphere in world space.
 #[derive(Clone, Copy, Debug)]
 pub struct Sphere {
@@ -65,75 +103,92 @@ pub struct HitRecord {
 impl Triangle {
     /// A triangle through three points.
     pub fn new(p: [Vec3; 3], normals: u32) -> Self {
-        Triangle {
-            p0: p[0],
-            e1: p[1] - p[0],
-            e2: p[2] - p[0],
-            normals,
-        }
+        Triangle { p, normals }
     }
 
     /// The three vertices.
     pub fn vertices(&self) -> [Vec3; 3] {
-        [self.p0, self.p0 + self.e1, self.p0 + self.e2]
+        self.p
     }
 
     /// Area of the triangle.
     pub fn area(&self) -> f32 {
-        0.5 * self.e1.cross(self.e2).length()
+        0.5 * (self.p[1] - self.p[0])
+            .cross(self.p[2] - self.p[0])
+            .length()
     }
 
-    /// Möller–Trumbore; barycentrics computed here, unscaled.
+    /// pbrt-v3's watertight test: a ray through a shared edge hits one of its triangles.
     #[inline(always)]
-    pub fn intersect(&self, ray: &Ray) -> Option<HitRecord> {
-        let pvec = ray.dir.cross(self.e2);
-        let det = self.e1.dot(pvec);
+    pub fn intersect(&self, ray: &ShearedRay) -> Option<HitRecord> {
+        let [kx, ky, kz] = ray.axes;
+        let s = ray.shear;
+        let prep = |p: Vec3| {
+            let q = p - ray.origin;
+            Vec3::new(q[kx] + s.x * q[kz], q[ky] + s.y * q[kz], q[kz])
+        };
+        let (p0, p1, p2) = (prep(self.p[0]), prep(self.p[1]), prep(self.p[2]));
+        let mut e0 = p1.x * p2.y - p1.y * p2.x;
+        let mut e1 = p2.x * p0.y - p2.y * p0.x;
+        let mut e2 = p0.x * p1.y - p0.y * p1.x;
+        if e0 == 0.0 || e1 == 0.0 || e2 == 0.0 {
+            // On an edge in f32: decide in f64, as pbrt does.
+            let (a, b, c) = (p0.as_dvec3(), p1.as_dvec3(), p2.as_dvec3());
+            e0 = (b.x * c.y - b.y * c.x) as f32;
+            e1 = (c.x * a.y - c.y * a.x) as f32;
+            e2 = (a.x * b.y - a.y * b.x) as f32;
+        }
+        if (e0 < 0.0 || e1 < 0.0 || e2 < 0.0) && (e0 > 0.0 || e1 > 0.0 || e2 > 0.0) {
+            return None;
+        }
+        let det = e0 + e1 + e2;
         if det == 0.0 || !det.is_finite() {
             return None;
         }
+        let t_scaled = (e0 * p0.z + e1 * p1.z + e2 * p2.z) * s.z;
+        let inside = if det < 0.0 {
+            t_scaled < 0.0 && t_scaled > ray.t_max * det
+        } else {
+            t_scaled > 0.0 && t_scaled < ray.t_max * det
+        };
+        if !inside {
+            return None;
+        }
         let inv = 1.0 / det;
-        let tvec = ray.origin - self.p0;
-        let u = tvec.dot(pvec) * inv;
-        if !(0.0..=1.0).contains(&u) {
-            return None;
-        }
-        let qvec = tvec.cross(self.e1);
-        let v = ray.dir.dot(qvec) * inv;
-        if v < 0.0 || u + v > 1.0 {
-            return None;
-        }
-        let t = self.e2.dot(qvec) * inv;
+        let t = t_scaled * inv;
         (t > 0.0 && t < ray.t_max).then_some(HitRecord {
             t,
-            uv: Vec2::new(u, v),
+            uv: Vec2::new(e1 * inv, e2 * inv),
         })
     }
 
     /// The point at barycentrics `uv`, with pbrt's error bound for barycentric interpolation.
     pub fn point_at(&self, uv: Vec2) -> (Vec3, Vec3) {
-        let [p0, p1, p2] = self.vertices();
+        let [p0, p1, p2] = self.p;
         let b0 = 1.0 - uv.x - uv.y;
         let p = p0 * b0 + p1 * uv.x + p2 * uv.y;
         let err = (p0 * b0).abs() + (p1 * uv.x).abs() + (p2 * uv.y).abs();
-        // gamma(7) for the interpolation, and a little more for the rounding of the stored edges.
-        (p, err * gamma(9.0))
+        (p, err * gamma(7.0))
     }
 
     /// Unit geometric normal, counter-clockwise front (right-hand rule on p0, p1, p2).
     pub fn normal(&self) -> Vec3 {
-        self.e1.cross(self.e2).normalize_or_zero()
+        (self.p[1] - self.p[0])
+            .cross(self.p[2] - self.p[0])
+            .normalize_or_zero()
     }
 }
 
 impl Sphere {
     /// Nearest hit in (0, t_max), from either side of the surface.
     #[inline(always)]
-    pub fn intersect(&self, ray: &Ray) -> Option<HitRecord> {
+    pub fn intersect(&self, ray: &ShearedRay) -> Option<HitRecord> {
+        let dir = ray.dir;
         let oc = ray.origin - self.center;
-        let b = oc.dot(ray.dir);
+        let b = oc.dot(dir);
         let c = oc.length_squared() - self.radius * self.radius;
         // Discriminant in the form that keeps its precision far from the sphere.
-        let h = oc - ray.dir * b;
+        let h = oc - dir * b;
         let disc = self.radius * self.radius - h.length_squared();
         if disc < 0.0 {
             return None;
@@ -172,7 +227,7 @@ impl Sphere {
 impl Geometry {
     /// Nearest hit in (0, t_max).
     #[inline(always)]
-    pub fn intersect(&self, ray: &Ray) -> Option<HitRecord> {
+    pub fn intersect(&self, ray: &ShearedRay) -> Option<HitRecord> {
         match self {
             Geometry::Triangle(t) => t.intersect(ray),
             Geometry::Sphere(s) => s.intersect(ray),

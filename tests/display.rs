@@ -1,0 +1,234 @@
+//! The display model against the paper's geometry and closed-form facts.
+
+use glam::{DVec3, UVec2, Vec2, Vec3};
+use parallax::camera::Camera;
+use parallax::display::cameras::{viewer_camera, DisplayCamera};
+use parallax::display::perceive::perceive;
+use parallax::display::Display;
+use parallax::film::Film;
+use parallax::render::RenderJob;
+use parallax::scene::{from_str, LoadOptions, Scene};
+use std::path::Path;
+
+/// The paper's display (41 projectors at z = -400, 101 viewers at z = 400, 400×300 screen).
+fn paper_display(extra: &str, sigma_rho: &str) -> String {
+    format!(
+        r#""display": {{
+        "screen": {{"size": [400, 300], "resolution": [40, 30]}},
+        "projectors": {{"count": 41, "first": [-1000, 0, -400], "last": [1000, 0, -400]}},
+        "observers": {{"count": 101, "first": [-500, 0, 400], "last": [500, 0, 400]}},
+        "diffuser": {{"sigma_rho": {sigma_rho}, "sigma_eta": null, "angle": "tan", "model": "conical"}} {extra} }}"#
+    )
+}
+
+fn load(json: &str) -> Scene {
+    from_str(json, Path::new("."), LoadOptions::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn display(json: &str) -> Display {
+    load(json).display.expect("display block")
+}
+
+#[test]
+fn cone_meets_viewer_line_at_mirror_point_on_every_row() {
+    let d = display(&format!("{{ {} }}", paper_display("", "0.158")));
+    for i in [0usize, 7, 20, 33, 40] {
+        let cam = DisplayCamera::new(&d, i);
+        let xp = d.projectors[i].x;
+        for v in 0..30 {
+            for u in [0u32, 11, 39] {
+                let s = d.screen.pixel_center(u, v);
+                let e = cam
+                    .eye_for(s)
+                    .expect("the paper's cone always meets the line");
+                assert!(
+                    (e.x - (2.0 * s.x - xp)).abs() < 1e-9,
+                    "row {v}: {e} vs {}",
+                    2.0 * s.x - xp
+                );
+                assert!(e.y.abs() < 1e-9 && (e.z - 400.0).abs() < 1e-9, "{e}");
+            }
+        }
+    }
+}
+
+#[test]
+fn display_camera_ray_passes_through_its_screen_point() {
+    let d = display(&format!("{{ {} }}", paper_display("", "0.158")));
+    let cam = DisplayCamera::new(&d, 12);
+    for film in [
+        Vec2::new(0.25, 0.75),
+        Vec2::new(17.5, 3.2),
+        Vec2::new(39.9, 29.9),
+    ] {
+        let ray = cam.generate_ray(film, d.screen.resolution).unwrap();
+        let s = d.screen.point(film.x as f64, film.y as f64).as_vec3();
+        let t = (s - ray.origin).dot(ray.dir);
+        assert!(t > 0.0);
+        assert!((ray.at(t) - s).length() < 1e-3, "{} vs {s}", ray.at(t));
+        assert!(
+            (ray.origin.z - 400.0).abs() < 1e-3,
+            "starts on the viewer line"
+        );
+    }
+}
+
+#[test]
+fn straight_through_projector_has_the_largest_weight_and_weights_sum_to_one() {
+    let d = display(&format!("{{ {} }}", paper_display("", "0.158")));
+    let mut w = vec![0.0; 41];
+    // s = (0, 0, 0), viewer at x = -100: the straight line continues to x = 100 at z = -400,
+    // projector (100 + 1000) / 50 = 22.
+    d.weights(DVec3::ZERO, DVec3::new(-100.0, 0.0, 400.0), &mut w);
+    let best = (0..41).max_by(|&a, &b| w[a].total_cmp(&w[b])).unwrap();
+    assert_eq!(best, 22);
+    assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    // Neighbours differ by 0.125 in tangent: ratio exp(-40·0.125²) = 0.535 (README).
+    assert!(
+        (w[21] / w[22] - (-40.0f64 * 0.125 * 0.125).exp()).abs() < 2e-3,
+        "{}",
+        w[21] / w[22]
+    );
+}
+
+#[test]
+fn weights_stay_finite_for_extreme_widths_and_far_viewers() {
+    for sigma in ["1e-4", "1e-2", "1", "1e3"] {
+        let d = display(&format!("{{ {} }}", paper_display("", sigma)));
+        let mut w = vec![0.0; 41];
+        for e in [
+            DVec3::new(3.0, 0.0, 400.0),
+            DVec3::new(1e6, 0.0, 400.0),
+            DVec3::new(-1e7, 50.0, 1.0),
+        ] {
+            for s in [DVec3::ZERO, d.screen.pixel_center(39, 0)] {
+                d.weights(s, e, &mut w);
+                assert!(
+                    w.iter().all(|x| x.is_finite() && *x >= 0.0),
+                    "σ {sigma}, e {e}: {w:?}"
+                );
+                assert!(
+                    (w.iter().sum::<f64>() - 1.0).abs() < 1e-12,
+                    "σ {sigma}, e {e}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn tiny_sigma_and_viewer_on_the_cone_intersections_reproduce_ground_truth() {
+    // Pixel centres are x = -195 + 10u; with the viewer at x = 10, projector x = 2·s.x - 10
+    // = -400 + 20u: one projector per pixel column, 40 in all, so every pixel's
+    // straight-through projector exists. A glossy plane at screen depth makes shading depend
+    // on the view direction.
+    let scene_json = |sigma: &str| {
+        format!(
+            r#"{{ "display": {{
+            "screen": {{"size": [400, 300], "resolution": [40, 30]}},
+            "projectors": {{"count": 40, "first": [-400, 0, -400], "last": [380, 0, -400]}},
+            "observers": {{"count": 3, "first": [-90, 0, 400], "last": [110, 0, 400]}},
+            "diffuser": {{"sigma_rho": {sigma}, "sigma_eta": null, "angle": "tan", "model": "conical"}} }},
+          "sampler": {{"type": "halton", "spp": 1, "pixel_center": true}},
+          "shapes": [{{"type": "quad", "size": [2000, 2000],
+                      "material": {{"type": "plastic", "kd": [0.2, 0.3, 0.1], "ks": 0.6, "roughness": 0.05}}}}],
+          "lights": [{{"type": "point", "position": [60, 40, 300], "intensity": 2e5}}] }}"#
+        )
+    };
+    let viewer = DVec3::new(10.0, 0.0, 400.0);
+    let run = |sigma: &str| {
+        let scene = load(&scene_json(sigma));
+        let d = scene.display.as_ref().unwrap();
+        let sampler = scene.sampler_for(d.screen.resolution).unwrap();
+        let job = |camera: &dyn Camera| {
+            RenderJob {
+                world: &scene.world,
+                camera,
+                sampler: sampler.as_ref(),
+                integrator: scene.integrator.as_ref(),
+                resolution: d.screen.resolution,
+            }
+            .render(&indicatif::ProgressBar::hidden())
+        };
+        let projectors: Vec<Film> = (0..40).map(|i| job(&DisplayCamera::new(d, i))).collect();
+        let gt = job(&viewer_camera(d, viewer));
+        let seen = perceive(d, &projectors, viewer).unwrap();
+        let max_diff = gt
+            .pixels
+            .iter()
+            .zip(&seen.pixels)
+            .map(|(a, b)| (*a - *b).abs().max_element())
+            .fold(0.0f32, f32::max);
+        let peak = gt
+            .pixels
+            .iter()
+            .map(|p| p.max_element())
+            .fold(0.0f32, f32::max);
+        (max_diff, peak)
+    };
+    let (diff, peak) = run("1e-4");
+    assert!(peak > 0.1, "a lit scene");
+    assert!(
+        diff <= 1e-4 * peak,
+        "max |perceived - gt| = {diff} (peak {peak})"
+    );
+    // With the paper's diffuser, neighbouring projectors blend in and the images differ.
+    let (diff, _) = run("0.158");
+    assert!(diff > 1e-3 * peak, "{diff}");
+}
+
+#[test]
+fn viewer_camera_sees_the_screen_exactly() {
+    let d = display(&format!("{{ {} }}", paper_display("", "0.158")));
+    let cam = viewer_camera(&d, DVec3::new(-250.0, 30.0, 400.0));
+    let res = UVec2::new(40, 30);
+    for (film, x, y) in [
+        (Vec2::ZERO, -200.0, 150.0),
+        (Vec2::new(40.0, 30.0), 200.0, -150.0),
+    ] {
+        let r = cam.generate_ray(film, res).unwrap();
+        let t = -r.origin.z / r.dir.z;
+        assert!((r.at(t) - Vec3::new(x, y, 0.0)).length() < 1e-3);
+    }
+}
+
+#[test]
+fn linear_model_meets_the_line_where_dx_over_dz_matches() {
+    let json = format!("{{ {} }}", paper_display("", "0.158")).replace("conical", "linear");
+    let d = display(&json);
+    let cam = DisplayCamera::new(&d, 5);
+    let s = d.screen.pixel_center(3, 2);
+    let e = cam.eye_for(s).unwrap();
+    let p = d.projectors[5];
+    let rho_p = (s.x - p.x) / (s.z - p.z);
+    assert!(((e.x - s.x) / (e.z - s.z) - rho_p).abs() < 1e-12);
+}
+
+#[test]
+fn cone_missing_the_line_leaves_black_counted_pixels() {
+    // Viewers on a short segment far to the left: the cone of the rightmost projector through
+    // the screen's right edge cannot reach them... the line is infinite, so instead use a
+    // vertical viewer line, which a cone with |ρ| large never meets.
+    let json = format!(
+        r#"{{ "display": {{
+        "screen": {{"size": [400, 300], "resolution": [8, 6]}},
+        "projectors": {{"count": 2, "first": [-1000, 0, -400], "last": [1000, 0, -400]}},
+        "observers": {{"count": 2, "first": [0, -100, 400], "last": [0, 100, 400]}},
+        "diffuser": {{"sigma_rho": 0.158}} }},
+        "sampler": {{"type": "halton", "spp": 2}},
+        "shapes": [{{"type": "quad", "size": [5000, 5000], "emission": {{"radiance": 1}}, "transform": [{{"translate": [0, 0, -10]}}]}}] }}"#
+    );
+    let scene = load(&json);
+    let d = scene.display.as_ref().unwrap();
+    let sampler = scene.sampler_for(d.screen.resolution).unwrap();
+    let film = RenderJob {
+        world: &scene.world,
+        camera: &DisplayCamera::new(d, 0),
+        sampler: sampler.as_ref(),
+        integrator: scene.integrator.as_ref(),
+        resolution: d.screen.resolution,
+    }
+    .render(&indicatif::ProgressBar::hidden());
+    assert_eq!(film.camera_misses, 8 * 6 * 2);
+    assert!(film.pixels.iter().all(|p| *p == Vec3::ZERO));
+}
