@@ -206,17 +206,16 @@ fn linear_model_meets_the_line_where_dx_over_dz_matches() {
 
 #[test]
 fn cone_missing_the_line_leaves_black_counted_pixels() {
-    // Viewers on a short segment far to the left: the cone of the rightmost projector through
-    // the screen's right edge cannot reach them... the line is infinite, so instead use a
-    // vertical viewer line, which a cone with |ρ| large never meets.
-    let json = format!(
-        r#"{{ "display": {{
-        "screen": {{"size": [400, 300], "resolution": [8, 6]}},
-        "projectors": {{"count": 2, "first": [-1000, 0, -400], "last": [1000, 0, -400]}},
-        "observers": {{"count": 2, "first": [0, -100, 400], "last": [0, 100, 400]}},
-        "diffuser": {{"sigma_rho": 0.158}} }},
-        "sampler": {{"type": "halton", "spp": 2}},
-        "shapes": [{{"type": "quad", "size": [5000, 5000], "emission": {{"radiance": 1}}, "transform": [{{"translate": [0, 0, -10]}}]}}] }}"#
+    // A vertical viewer line through x = 0: the cone of a projector far to the side has a
+    // large |ρ| and never meets it.
+    let json = String::from(
+        r#"{ "display": {
+        "screen": {"size": [400, 300], "resolution": [8, 6]},
+        "projectors": {"count": 2, "first": [-1000, 0, -400], "last": [1000, 0, -400]},
+        "observers": {"count": 2, "first": [0, -100, 400], "last": [0, 100, 400]},
+        "diffuser": {"sigma_rho": 0.158} },
+        "sampler": {"type": "halton", "spp": 2},
+        "shapes": [{"type": "quad", "size": [5000, 5000], "emission": {"radiance": 1}, "transform": [{"translate": [0, 0, -10]}]}] }"#,
     );
     let scene = load(&json);
     let d = scene.display.as_ref().unwrap();
