@@ -74,7 +74,7 @@ enum Command {
         /// A folder written by `parallax display`.
         dir: PathBuf,
         /// Viewer position X,Y,Z in display space.
-        #[arg(long, value_parser = parse_point)]
+        #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
         viewer: [f64; 3],
         /// Which saved iteration of the projector images.
         #[arg(long, default_value_t = 0)]

@@ -1,0 +1,385 @@
+//! `parallax display`, `simulate` and `compare` end to end, with the perceived-image MSE
+//! recomputed from the EXR files by code of this test alone (it shares nothing with the
+//! simulator: its own EXR reading, weights and sums).
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn parallax(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_parallax"))
+        .args(args)
+        .output()
+        .expect("run parallax")
+}
+
+fn repo(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
+}
+
+/// RGB pixels of an EXR file, row-major, as f64.
+fn read_rgb(path: &Path) -> (usize, usize, Vec<[f64; 3]>) {
+    use exr::prelude::*;
+    let img = read_first_rgba_layer_from_file(
+        path,
+        |res, _| (res.width(), vec![[0.0f64; 3]; res.width() * res.height()]),
+        |(w, px), pos, (r, g, b, _a): (f32, f32, f32, f32)| {
+            px[pos.y() * *w + pos.x()] = [r as f64, g as f64, b as f64];
+        },
+    )
+    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let size = img.layer_data.size;
+    (
+        size.width(),
+        size.height(),
+        img.layer_data.channel_data.pixels.1,
+    )
+}
+
+fn v3(v: &Value) -> [f64; 3] {
+    let a = v.as_array().unwrap();
+    [
+        a[0].as_f64().unwrap(),
+        a[1].as_f64().unwrap(),
+        a[2].as_f64().unwrap(),
+    ]
+}
+
+/// ρ of a direction for the conical diffuser: sign(dz)·dx/√(dy²+dz²).
+fn rho(d: [f64; 3]) -> f64 {
+    d[2].signum() * d[0] / (d[1] * d[1] + d[2] * d[2]).sqrt()
+}
+
+/// Perceived image of viewer `e`, straight from the paper's eqs. 3-5 with a(t) = t and no
+/// vertical term, weights normalized per pixel (log-sum-exp).
+fn perceived(
+    report: &Value,
+    projectors: &[Vec<[f64; 3]>],
+    e: [f64; 3],
+    w: usize,
+    h: usize,
+) -> Vec<[f64; 3]> {
+    let d = &report["display"];
+    let size = [
+        d["screen_size"][0].as_f64().unwrap(),
+        d["screen_size"][1].as_f64().unwrap(),
+    ];
+    let sigma = d["diffuser"]["sigma_rho"].as_f64().unwrap();
+    let ps: Vec<[f64; 3]> = d["projectors"].as_array().unwrap().iter().map(v3).collect();
+    let mut out = vec![[0.0; 3]; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            let s = [
+                -size[0] / 2.0 + (x as f64 + 0.5) * size[0] / w as f64,
+                size[1] / 2.0 - (y as f64 + 0.5) * size[1] / h as f64,
+                0.0,
+            ];
+            let r_e = rho([e[0] - s[0], e[1] - s[1], e[2] - s[2]]);
+            let logs: Vec<f64> = ps
+                .iter()
+                .map(|p| {
+                    let t = (rho([p[0] - s[0], p[1] - s[1], p[2] - s[2]]) - r_e) / sigma;
+                    -t * t
+                })
+                .collect();
+            let m = logs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let ws: Vec<f64> = logs.iter().map(|l| (l - m).exp()).collect();
+            let total: f64 = ws.iter().sum();
+            for (i, wi) in ws.iter().enumerate() {
+                for c in 0..3 {
+                    out[y * w + x][c] += wi / total * projectors[i][y * w + x][c];
+                }
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn display_run_writes_everything_and_its_mse_is_reproducible_from_the_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let o = parallax(&[
+        "display",
+        repo("scenes/display_paper.json").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--resolution",
+        "40x30",
+        "--spp",
+        "1",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let d = &report["display"];
+    assert_eq!(d["resolution"], serde_json::json!([40, 30]));
+    assert_eq!(d["screen_size"], serde_json::json!([400.0, 300.0]));
+    assert_eq!(d["projectors"].as_array().unwrap().len(), 41);
+    assert_eq!(d["viewers"].as_array().unwrap().len(), 101);
+    assert_eq!(d["viewer_weights"].as_array().unwrap().len(), 101);
+    assert_eq!(d["diffuser"]["sigma_eta"], Value::Null);
+    assert_eq!(d["diffuser"]["angle"], "tan");
+    assert_eq!(d["diffuser"]["model"], "conical");
+    assert_eq!(d["bounds"], serde_json::json!([0.0, 1.0]));
+    let gt: Vec<PathBuf> = report["files"]["gt"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| out.join(f.as_str().unwrap()))
+        .collect();
+    let pj: Vec<PathBuf> = report["files"]["projectors"]["0"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| out.join(f.as_str().unwrap()))
+        .collect();
+    assert_eq!((gt.len(), pj.len()), (101, 41));
+    assert!(
+        gt[7].ends_with("gt/view_007.exr") && pj[3].ends_with("projectors/iter_000/proj_003.exr")
+    );
+    for f in [
+        "preview_gt.png",
+        "preview_perceived.png",
+        "preview_projectors.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+
+    let projectors: Vec<Vec<[f64; 3]>> = pj.iter().map(|p| read_rgb(p).2).collect();
+    let weights: Vec<f64> = d["viewer_weights"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_f64().unwrap())
+        .collect();
+    let mut mse = [0.0f64; 3];
+    for (k, e) in d["viewers"].as_array().unwrap().iter().enumerate() {
+        let (w, h, truth) = read_rgb(&gt[k]);
+        assert_eq!((w, h), (40, 30));
+        let seen = perceived(&report, &projectors, v3(e), w, h);
+        for c in 0..3 {
+            let err: f64 = truth
+                .iter()
+                .zip(&seen)
+                .map(|(a, b)| (a[c] - b[c]).powi(2))
+                .sum::<f64>()
+                / (w * h) as f64;
+            mse[c] += weights[k] * err;
+        }
+    }
+    let reported = v3(&report["iterations"][0]["mse"]);
+    assert_eq!(report["iterations"][0]["iteration"], 0);
+    for c in 0..3 {
+        assert!(mse[c] > 1e-5, "a non-trivial error: {mse:?}");
+        assert!(
+            (mse[c] - reported[c]).abs() < 1e-6,
+            "channel {c}: recomputed {} vs reported {}",
+            mse[c],
+            reported[c]
+        );
+    }
+
+    // simulate at a training viewer equals the independent perceived image.
+    let png = dir.path().join("v.exr");
+    let e = v3(&d["viewers"][30]);
+    let arg = format!("{},{},{}", e[0], e[1], e[2]);
+    let o = parallax(&[
+        "simulate",
+        out.to_str().unwrap(),
+        "--viewer",
+        &arg,
+        "-o",
+        png.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, _, sim) = read_rgb(&png);
+    let mine = perceived(&report, &projectors, e, 40, 30);
+    let worst = sim
+        .iter()
+        .zip(&mine)
+        .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-6, "{worst}");
+
+    // Between training viewers and off the line: still an image.
+    for viewer in ["5,0,400", "-123.4,50,300"] {
+        let o = parallax(&[
+            "simulate",
+            out.to_str().unwrap(),
+            "--viewer",
+            viewer,
+            "-o",
+            png.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(read_rgb(&png)
+            .2
+            .iter()
+            .all(|p| p.iter().all(|c| c.is_finite())));
+    }
+    let o = parallax(&[
+        "simulate",
+        out.to_str().unwrap(),
+        "--viewer",
+        "0,0,400",
+        "--iteration",
+        "7",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("iteration 7 was not saved"));
+}
+
+#[test]
+fn compare_writes_side_by_side_and_metrics() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cmp");
+    let o = parallax(&[
+        "compare",
+        repo("scenes/display_paper.json").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--viewer",
+        "-50",
+        "--resolution",
+        "40x30",
+        "--spp",
+        "1",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        stdout.lines().filter(|l| l.contains("MSE")).count(),
+        3,
+        "{stdout}"
+    );
+    let c: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(c["viewer"], serde_json::json!([-50.0, 0.0, 400.0]));
+    for ch in 0..3 {
+        let m = c["mse"][ch].as_f64().unwrap();
+        assert!(m > 0.0 && m < 0.1, "{m}");
+    }
+    let (w, h, _) = read_rgb(&out.join("difference.exr"));
+    assert_eq!((w, h), (40, 30));
+    assert!(out.join("compare.png").is_file());
+}
+
+const GOOD: &str = r#"{ "display": {
+    "screen": {"size": [400, 300], "resolution": [8, 6]},
+    "projectors": {"count": 3, "first": [-100, 0, -400], "last": [100, 0, -400]},
+    "observers": {"count": 3, "first": [-50, 0, 400], "last": [50, 0, 400]},
+    "diffuser": {"sigma_rho": 0.158, "sigma_eta": null} },
+  "shapes": [{"type": "sphere", "radius": 50}] }"#;
+
+fn assert_bad_display(scene: &str, args: &[&str], expect: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("scene.json");
+    std::fs::write(&path, scene).unwrap();
+    let out = dir.path().join("out");
+    let mut all = vec![
+        "display",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    all.extend_from_slice(args);
+    let o = parallax(&all);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    for e in expect {
+        assert!(err.contains(e), "expected {e:?} in: {err}");
+    }
+    assert!(!out.exists(), "nothing written");
+}
+
+#[test]
+fn good_scene_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("scene.json");
+    std::fs::write(&path, GOOD).unwrap();
+    let o = parallax(&[
+        "display",
+        path.to_str().unwrap(),
+        "-o",
+        dir.path().join("o").to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn bad_display_blocks() {
+    assert_bad_display(
+        &GOOD.replace("[100, 0, -400]", "[100, 0, 40]"),
+        &[],
+        &["display.projectors", "not behind the screen"],
+    );
+    assert_bad_display(
+        &GOOD.replace(
+            r#""count": 3, "first": [-100"#,
+            r#""count": 0, "first": [-100"#,
+        ),
+        &[],
+        &["display.projectors", "no projectors"],
+    );
+    assert_bad_display(
+        &GOOD.replace(
+            r#""count": 3, "first": [-50, 0, 400], "last": [50, 0, 400]"#,
+            r#""positions": [[0, 0, 400], [10, 0, 400], [0, 0, 400]]"#,
+        ),
+        &[],
+        &["display.observers", "coincide"],
+    );
+    assert_bad_display(
+        &GOOD.replace("0.158", "0"),
+        &[],
+        &["display.diffuser.sigma_rho", "must be > 0"],
+    );
+    assert_bad_display(
+        &GOOD.replace("0.158", "-1"),
+        &[],
+        &["display.diffuser.sigma_rho", "must be > 0"],
+    );
+    assert_bad_display(
+        &GOOD.replace(r#""sigma_eta": null"#, r#""sigma_eta": 0"#),
+        &[],
+        &["display.diffuser.sigma_eta"],
+    );
+    assert_bad_display(
+        &GOOD.replace("[50, 0, 400]", "[-50, 0, 900]"),
+        &[],
+        &["display.observers", "parallel to the screen normal"],
+    );
+    assert_bad_display(
+        GOOD,
+        &["--resolution", "300000x300000"],
+        &["display.screen.resolution", "GiB"],
+    );
+    assert_bad_display(
+        &GOOD.replace(
+            r#""sigma_eta": null"#,
+            r#""sigma_eta": null, "modle": "linear""#,
+        ),
+        &[],
+        &["display.diffuser.modle", "unknown key"],
+    );
+    assert_bad_display(
+        &GOOD.replace(r#""display": {"#, r#""display": { "bounds": [1, 0],"#),
+        &[],
+        &["display.bounds", "min < max"],
+    );
+    assert_bad_display(
+        r#"{"camera": {"type": "perspective", "from": [0,0,5], "to": [0,0,0]}}"#,
+        &[],
+        &["no \"display\" block"],
+    );
+}
