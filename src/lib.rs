@@ -18,6 +18,7 @@ pub mod integrator;
 pub mod light;
 pub mod material;
 pub mod metrics;
+pub mod optimizer;
 pub mod params;
 pub mod plugins;
 pub mod procedural;

@@ -67,6 +67,20 @@ enum Command {
         #[arg(long)]
         spp: Option<u32>,
         #[command(flatten)]
+        optimizer: OptimizerArgs,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// Run the optimizer stage again on films a `display` run rendered, without re-rendering.
+    Optimize {
+        /// A folder written by `parallax display`.
+        dir: PathBuf,
+        /// Output folder (default: DIR itself).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[command(flatten)]
+        optimizer: OptimizerArgs,
+        #[command(flatten)]
         common: Common,
     },
     /// What a viewer anywhere in front of the screen perceives from a display run's images.
@@ -146,6 +160,73 @@ fn parse_resolution(s: &str) -> std::result::Result<UVec2, String> {
         return Err("width and height must be > 0".into());
     }
     Ok(UVec2::new(w, h))
+}
+
+/// Options of the optimizer stage.
+#[derive(Args, Clone)]
+struct OptimizerArgs {
+    /// Iterations of the solver (>= 1).
+    #[arg(long, default_value_t = 100)]
+    iterations: u32,
+    /// Solver: paper (the authors' iteration), pgs, exact, or fast (= the recommended one).
+    #[arg(long, default_value = "fast")]
+    solver: String,
+    /// Iterations at which metrics are reported.
+    #[arg(long, value_delimiter = ',', default_value = "0,1,2,3,5,10,20,50,100")]
+    snapshots: Vec<u32>,
+    /// Iterations whose projector images are written, besides 0 and the last.
+    #[arg(long, value_delimiter = ',')]
+    save: Vec<u32>,
+    /// SSIM variant: wang (Wang et al. 2004, as scikit-image) or opencv (the authors').
+    #[arg(long, default_value = "wang")]
+    ssim: String,
+    /// Projector weights below this are dropped from each viewer's row.
+    #[arg(long, default_value_t = 1e-5)]
+    threshold: f64,
+    /// KKT tolerance at which early-stopping solvers stop.
+    #[arg(long, default_value_t = 1e-7)]
+    tolerance: f64,
+}
+
+impl OptimizerArgs {
+    fn to_options(&self) -> Result<pipeline::RunOptions> {
+        if self.iterations == 0 {
+            return Err(Error::msg("--iterations must be >= 1"));
+        }
+        parallax::optimizer::solver(
+            &self.solver,
+            &parallax::optimizer::SolverOptions {
+                tolerance: self.tolerance,
+            },
+        )?;
+        let ssim = match self.ssim.as_str() {
+            "wang" => parallax::metrics::SsimVariant::Wang,
+            "opencv" => parallax::metrics::SsimVariant::OpenCv,
+            o => {
+                return Err(Error::msg(format!(
+                    "--ssim: unknown \"{o}\"; valid: wang, opencv"
+                )))
+            }
+        };
+        if !(0.0..1.0).contains(&self.threshold) {
+            return Err(Error::msg("--threshold must be in [0, 1)"));
+        }
+        if self.tolerance.is_nan() || self.tolerance <= 0.0 {
+            return Err(Error::msg("--tolerance must be > 0"));
+        }
+        Ok(pipeline::RunOptions {
+            stage: parallax::optimizer::stage::StageOptions {
+                solver: self.solver.clone(),
+                iterations: self.iterations,
+                snapshots: self.snapshots.clone(),
+                threshold: self.threshold,
+                tolerance: self.tolerance,
+                ..Default::default()
+            },
+            save: self.save.clone(),
+            ssim,
+        })
+    }
 }
 
 /// A viewer given on the command line.
@@ -292,29 +373,108 @@ fn load_display_scene(path: &Path, opts: LoadOptions) -> Result<scene::Scene> {
     Ok(scene)
 }
 
-fn run_display(scene_path: &Path, out: &Path, opts: LoadOptions, common: Common) -> Result<()> {
+fn run_display(
+    scene_path: &Path,
+    out: &Path,
+    opts: LoadOptions,
+    optimizer: &OptimizerArgs,
+    common: Common,
+) -> Result<()> {
+    let run = optimizer.to_options()?;
     let scene = load_display_scene(scene_path, opts)?;
     let d = scene.display.as_ref().expect("checked");
     let bar = progress::bar(pipeline::progress_len(d), "display", common.quiet);
     let report = with_threads(common.threads, || {
-        pipeline::run(&scene, d, scene_path, out, &bar)
+        pipeline::run(&scene, d, scene_path, out, &run, &bar)
     })??;
     bar.finish_and_clear();
-    if !common.quiet {
-        let m = &report.iterations[0];
-        eprintln!(
-            "{}: {} views, {} projectors, {}×{}; perceived MSE×10³ at iteration 0: {:.3} {:.3} {:.3}; {:.1}s",
-            out.join("report.json").display(),
-            d.viewers.len(),
-            d.projectors.len(),
-            d.screen.resolution.x,
-            d.screen.resolution.y,
-            m.mse[0] * 1e3,
-            m.mse[1] * 1e3,
-            m.mse[2] * 1e3,
-            report.timings_s["total"]
-        );
+    print_summary(&report, out, common);
+    Ok(())
+}
+
+fn print_summary(report: &Report, out: &Path, common: Common) {
+    if common.quiet {
+        return;
     }
+    let path = out.join("report.md");
+    match std::fs::read_to_string(&path) {
+        Ok(md) => println!("{md}"),
+        Err(e) => eprintln!("warning: {}: {e}", path.display()),
+    }
+    eprintln!(
+        "{} ({:.1}s)",
+        out.join("report.json").display(),
+        report.timings_s["total"]
+    );
+}
+
+/// A report path as the new report in `out` should list it.
+fn relocate(dir: &Path, out: &Path, file: &str) -> String {
+    let full = dir.join(file);
+    if dir == out {
+        return file.to_string();
+    }
+    std::fs::canonicalize(&full)
+        .unwrap_or(full)
+        .display()
+        .to_string()
+}
+
+fn run_optimize(
+    dir: &Path,
+    out: Option<PathBuf>,
+    optimizer: &OptimizerArgs,
+    common: Common,
+) -> Result<()> {
+    let run = optimizer.to_options()?;
+    let t = Instant::now();
+    let report_path = dir.join("report.json");
+    let old = Report::read(dir)?;
+    let d = old
+        .display
+        .to_display()
+        .map_err(|e| e.in_file(&report_path))?;
+    let initial_files = old
+        .files
+        .projectors
+        .get("0")
+        .ok_or_else(|| Error::io(&report_path, "files.projectors.0: missing"))?;
+    let load = |files: &[String]| {
+        files
+            .iter()
+            .map(|f| Film::read_exr(&Report::resolve(dir, f)))
+            .collect::<Result<Vec<_>>>()
+    };
+    let gts = load(&old.files.gt)?;
+    let initial = load(initial_files)?;
+    let out = out.unwrap_or_else(|| dir.to_path_buf());
+    let mut timings = std::collections::BTreeMap::new();
+    timings.insert("load".to_string(), t.elapsed().as_secs_f64());
+    let inputs = pipeline::Inputs {
+        scene: old.scene.clone(),
+        spp: old.spp,
+        gt_files: old
+            .files
+            .gt
+            .iter()
+            .map(|f| relocate(dir, &out, f))
+            .collect(),
+        initial_files: initial_files
+            .iter()
+            .map(|f| relocate(dir, &out, f))
+            .collect(),
+        timings,
+    };
+    let bar = progress::bar(d.screen.resolution.y as u64, "optimize", common.quiet);
+    let mut report = with_threads(common.threads, || {
+        pipeline::optimize_and_report(&d, &gts, &initial, inputs, &out, &run, &bar)
+    })??;
+    bar.finish_and_clear();
+    report
+        .timings_s
+        .insert("total".into(), t.elapsed().as_secs_f64());
+    report.write(&out)?;
+    print_summary(&report, &out, common);
     Ok(())
 }
 
@@ -414,6 +574,7 @@ fn main() -> ExitCode {
             output,
             resolution,
             spp,
+            optimizer,
             common,
         } => run_display(
             &scene,
@@ -423,8 +584,15 @@ fn main() -> ExitCode {
                 resolution: None,
                 display_resolution: resolution,
             },
+            &optimizer,
             common,
         ),
+        Command::Optimize {
+            dir,
+            output,
+            optimizer,
+            common,
+        } => run_optimize(&dir, output, &optimizer, common),
         Command::Simulate {
             dir,
             viewer,

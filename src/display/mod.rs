@@ -9,6 +9,7 @@
 
 pub mod cameras;
 pub mod compare;
+pub mod evaluate;
 pub mod parse;
 pub mod perceive;
 pub mod pipeline;

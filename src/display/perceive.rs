@@ -10,6 +10,54 @@ use rayon::prelude::*;
 /// The image the viewer at display-space `e` (anywhere in front of the screen, on the viewer
 /// line or off it) perceives from `projectors` (one film per projector, screen-aligned).
 pub fn perceive(d: &Display, projectors: &[Film], e: DVec3) -> Result<Film> {
+    let mut films = perceive_many(d, &[projectors], e)?;
+    Ok(films.remove(0))
+}
+
+/// What the viewer at `e` perceives from each of several sets of projector images (the
+/// weights are computed once per pixel and shared).
+pub fn perceive_many(d: &Display, sets: &[&[Film]], e: DVec3) -> Result<Vec<Film>> {
+    let res = d.screen.resolution;
+    for projectors in sets {
+        check(d, projectors)?;
+    }
+    if e.z <= 0.0 {
+        return Err(Error::msg(format!(
+            "viewer at z = {} is not in front of the screen",
+            e.z
+        )));
+    }
+    let w = res.x as usize;
+    let rows: Vec<Vec<Vec<Vec3>>> = (0..res.y as usize)
+        .into_par_iter()
+        .map(|y| {
+            let mut wts = vec![0.0; d.projector_count()];
+            let mut out = vec![vec![Vec3::ZERO; w]; sets.len()];
+            for x in 0..w {
+                d.weights(d.screen.pixel_center(x as u32, y as u32), e, &mut wts);
+                let idx = y * w + x;
+                for (o, projectors) in out.iter_mut().zip(sets) {
+                    let v: DVec3 = wts
+                        .iter()
+                        .zip(projectors.iter())
+                        .map(|(wi, f)| f.pixels[idx].as_dvec3() * *wi)
+                        .sum();
+                    o[x] = Vec3::new(v.x as f32, v.y as f32, v.z as f32);
+                }
+            }
+            out
+        })
+        .collect();
+    let mut films: Vec<Film> = sets.iter().map(|_| Film::new(res)).collect();
+    for (y, row) in rows.into_iter().enumerate() {
+        for (f, vals) in films.iter_mut().zip(row) {
+            f.pixels[y * w..(y + 1) * w].copy_from_slice(&vals);
+        }
+    }
+    Ok(films)
+}
+
+fn check(d: &Display, projectors: &[Film]) -> Result<()> {
     let res = d.screen.resolution;
     if projectors.len() != d.projector_count() {
         return Err(Error::msg(format!(
@@ -24,28 +72,5 @@ pub fn perceive(d: &Display, projectors: &[Film], e: DVec3) -> Result<Film> {
             projectors[i].resolution.x, projectors[i].resolution.y, res.x, res.y
         )));
     }
-    if e.z <= 0.0 {
-        return Err(Error::msg(format!(
-            "viewer at z = {} is not in front of the screen",
-            e.z
-        )));
-    }
-    let mut film = Film::new(res);
-    film.pixels
-        .par_chunks_mut(res.x as usize)
-        .enumerate()
-        .for_each(|(y, row)| {
-            let mut w = vec![0.0; d.projector_count()];
-            for (x, out) in row.iter_mut().enumerate() {
-                d.weights(d.screen.pixel_center(x as u32, y as u32), e, &mut w);
-                let idx = y * res.x as usize + x;
-                let v: DVec3 = w
-                    .iter()
-                    .zip(projectors)
-                    .map(|(wi, f)| f.pixels[idx].as_dvec3() * *wi)
-                    .sum();
-                *out = Vec3::new(v.x as f32, v.y as f32, v.z as f32);
-            }
-        });
-    Ok(film)
+    Ok(())
 }

@@ -3,17 +3,18 @@
 //! viewer perceives, and write the images, previews and report.json.
 
 use super::cameras::{viewer_camera, DisplayCamera};
+use super::evaluate::evaluate;
 use super::perceive::perceive;
-use super::report::{DisplayJson, Files, IterationMetrics, Report};
+use super::report::{DisplayJson, Files, IterationMetrics, OptimumJson, Report};
 use super::Display;
 use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::film::Film;
-use crate::metrics::{mse, psnr};
+use crate::metrics::SsimVariant;
+use crate::optimizer::stage::{self, StageOptions};
 use crate::render::{tile_count, RenderJob};
 use crate::sampler::Sampler;
 use crate::scene::Scene;
-use glam::DVec3;
 use indicatif::ProgressBar;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -29,9 +30,10 @@ pub fn projector_path(iteration: u32, i: usize) -> String {
     format!("projectors/iter_{iteration:03}/proj_{i:03}.exr")
 }
 
-/// Progress steps (tiles) of a whole display run.
+/// Progress steps of a whole display run: render tiles, then optimizer rows.
 pub fn progress_len(d: &Display) -> u64 {
     (d.viewers.len() + d.projectors.len()) as u64 * tile_count(d.screen.resolution)
+        + d.screen.resolution.y as u64
 }
 
 fn render(
@@ -59,7 +61,7 @@ fn create_dirs(out: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Up to five evenly spaced entries of `films`.
+/// Up to five evenly spaced entries of `items`.
 fn pick<T>(items: &[T]) -> Vec<&T> {
     let n = items.len();
     let k = n.min(5);
@@ -68,12 +70,38 @@ fn pick<T>(items: &[T]) -> Vec<&T> {
         .collect()
 }
 
-/// Runs the whole stage into `out` and returns the report it wrote.
+/// How the optimizer stage runs and what it writes.
+#[derive(Clone, Debug)]
+pub struct RunOptions {
+    /// The stage's solver, iterations, snapshots and tolerances.
+    pub stage: StageOptions,
+    /// Iterations whose projector images are written, besides 0 and the last.
+    pub save: Vec<u32>,
+    /// The SSIM reported.
+    pub ssim: SsimVariant,
+}
+
+/// What the report says about the inputs of the optimizer stage.
+pub struct Inputs {
+    /// The scene file.
+    pub scene: String,
+    /// Samples per pixel of the renders.
+    pub spp: u32,
+    /// Ground-truth files (as the report lists them).
+    pub gt_files: Vec<String>,
+    /// Iteration-0 projector files (as the report lists them).
+    pub initial_files: Vec<String>,
+    /// Timings so far.
+    pub timings: BTreeMap<String, f64>,
+}
+
+/// Runs the whole display stage into `out` and returns the report it wrote.
 pub fn run(
     scene: &Scene,
     d: &Display,
     scene_path: &Path,
     out: &Path,
+    opts: &RunOptions,
     bar: &ProgressBar,
 ) -> Result<Report> {
     let t_start = Instant::now();
@@ -86,60 +114,144 @@ pub fn run(
         .map(|i| render(scene, d, &DisplayCamera::new(d, i), sampler.as_ref(), bar))
         .collect();
     timings.insert("render_projectors".to_string(), t.elapsed().as_secs_f64());
-    let mut files = Files::default();
-    let mut paths = Vec::new();
-    for (i, film) in projectors.iter().enumerate() {
-        paths.push(projector_path(0, i));
-        film.save(&out.join(&paths[i]))?;
+    let initial_files: Vec<String> = (0..d.projector_count())
+        .map(|i| projector_path(0, i))
+        .collect();
+    for (film, f) in projectors.iter().zip(&initial_files) {
+        film.save(&out.join(f))?;
     }
-    files.projectors.insert("0".into(), paths);
 
-    let (mut t_gt, mut t_metrics) = (0.0, 0.0);
-    let (mut mse_sum, mut psnr_sum) = (DVec3::ZERO, DVec3::ZERO);
-    let mut previews = Vec::new();
+    let t = Instant::now();
+    let gts: Vec<Film> = d
+        .viewers
+        .iter()
+        .map(|&e| render(scene, d, &viewer_camera(d, e), sampler.as_ref(), bar))
+        .collect();
+    timings.insert("render_gt".into(), t.elapsed().as_secs_f64());
+    let gt_files: Vec<String> = (0..gts.len()).map(gt_path).collect();
+    for (film, f) in gts.iter().zip(&gt_files) {
+        film.save(&out.join(f))?;
+    }
+    let inputs = Inputs {
+        scene: scene_path.display().to_string(),
+        spp: sampler.samples_per_pixel(),
+        gt_files,
+        initial_files,
+        timings,
+    };
+    let mut report = optimize_and_report(d, &gts, &projectors, inputs, out, opts, bar)?;
+    report
+        .timings_s
+        .insert("total".into(), t_start.elapsed().as_secs_f64());
+    report.write(out)?;
+    Ok(report)
+}
+
+/// The optimizer stage and the metrics over already rendered films: writes the snapshot
+/// images asked for, the previews and report.md into `out`, and returns the report for the
+/// caller to complete (its total time) and write.
+pub fn optimize_and_report(
+    d: &Display,
+    gts: &[Film],
+    initial: &[Film],
+    inputs: Inputs,
+    out: &Path,
+    opts: &RunOptions,
+    bar: &ProgressBar,
+) -> Result<Report> {
+    let t_start = Instant::now();
+    let mut timings = inputs.timings;
+    let t = Instant::now();
+    let stage = stage::run(d, gts, initial, &opts.stage, bar)?;
+    timings.insert("optimize".into(), t.elapsed().as_secs_f64());
+    timings.insert("optimize_solver_thread_s".into(), stage.solver_seconds);
+    timings.insert("optimize_assembly_thread_s".into(), stage.assembly_seconds);
+
+    let t = Instant::now();
+    let sets: Vec<&[Film]> = stage.films.iter().map(Vec::as_slice).collect();
+    let scores = evaluate(d, &sets, &d.viewers, &d.viewer_weights, gts, opts.ssim)?;
+    timings.insert("metrics".into(), t.elapsed().as_secs_f64());
+
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let mut files = Files {
+        gt: inputs.gt_files,
+        projectors: BTreeMap::new(),
+    };
+    files.projectors.insert("0".into(), inputs.initial_files);
+    let last = *stage.snapshots.last().expect("snapshot 0 at least");
+    for (k, &it) in stage.snapshots.iter().enumerate() {
+        if it == 0 || !(it == last || opts.save.contains(&it)) {
+            continue;
+        }
+        let dir = out.join(format!("projectors/iter_{it:03}"));
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        let paths: Vec<String> = (0..d.projector_count())
+            .map(|i| projector_path(it, i))
+            .collect();
+        for (film, p) in stage.films[k].iter().zip(&paths) {
+            film.save(&out.join(p))?;
+        }
+        files.projectors.insert(it.to_string(), paths);
+    }
+    write_previews(d, gts, stage.films.last().expect("a snapshot"), out)?;
+
+    let opt = stage.optimum;
+    let l_star: f64 = opt.objective.iter().sum();
+    let iterations = stage
+        .stats
+        .iter()
+        .zip(&scores)
+        .map(|(s, sc)| IterationMetrics {
+            iteration: s.iteration,
+            objective: s.objective.iter().sum(),
+            kkt_residual: s.kkt_residual,
+            epsilon: (s.sample_objective.iter().sum::<f64>() - l_star) / l_star,
+            mse: sc.mse.to_array(),
+            psnr: sc.psnr.to_array(),
+            ssim: sc.ssim.to_array(),
+        })
+        .collect();
+    timings.insert(
+        "optimize_and_metrics_total".into(),
+        t_start.elapsed().as_secs_f64(),
+    );
+    let report = Report {
+        scene: inputs.scene,
+        spp: inputs.spp,
+        display: DisplayJson::from_display(d),
+        files,
+        solver: crate::optimizer::resolve_name(&opts.stage.solver).to_string(),
+        ssim_variant: match opts.ssim {
+            SsimVariant::Wang => "wang",
+            SsimVariant::OpenCv => "opencv",
+        }
+        .into(),
+        iterations,
+        optimum: OptimumJson {
+            objective: l_star,
+            mse: opt.objective,
+            pixels: opt.pixels,
+            stride: opt.stride,
+        },
+        projector_camera_misses: initial.iter().map(|f| f.camera_misses).sum(),
+        timings_s: timings,
+    };
+    super::report::write_markdown(&report, out)?;
+    Ok(report)
+}
+
+fn write_previews(d: &Display, gts: &[Film], last: &[Film], out: &Path) -> Result<()> {
     let shown: Vec<usize> = pick(&(0..d.viewers.len()).collect::<Vec<_>>())
         .into_iter()
         .copied()
         .collect();
-    for (k, &e) in d.viewers.iter().enumerate() {
-        let t = Instant::now();
-        let gt = render(scene, d, &viewer_camera(d, e), sampler.as_ref(), bar);
-        t_gt += t.elapsed().as_secs_f64();
-        let t = Instant::now();
-        let seen = perceive(d, &projectors, e)?;
-        let m = mse(&seen, &gt);
-        mse_sum += m * d.viewer_weights[k];
-        psnr_sum += psnr(m) * d.viewer_weights[k];
-        t_metrics += t.elapsed().as_secs_f64();
-        files.gt.push(gt_path(k));
-        gt.save(&out.join(gt_path(k)))?;
-        if shown.contains(&k) {
-            previews.push((gt, seen));
-        }
-    }
-    timings.insert("render_gt".into(), t_gt);
-    timings.insert("metrics".into(), t_metrics);
-
-    let (gts, seens): (Vec<Film>, Vec<Film>) = previews.into_iter().unzip();
-    Film::side_by_side(&gts.iter().collect::<Vec<_>>()).save(&out.join("preview_gt.png"))?;
-    Film::side_by_side(&seens.iter().collect::<Vec<_>>())
+    let seen = shown
+        .iter()
+        .map(|&k| perceive(d, last, d.viewers[k]))
+        .collect::<Result<Vec<_>>>()?;
+    let gt: Vec<&Film> = shown.iter().map(|&k| &gts[k]).collect();
+    Film::side_by_side(&gt).save(&out.join("preview_gt.png"))?;
+    Film::side_by_side(&seen.iter().collect::<Vec<_>>())
         .save(&out.join("preview_perceived.png"))?;
-    Film::side_by_side(&pick(&projectors)).save(&out.join("preview_projectors.png"))?;
-
-    timings.insert("total".into(), t_start.elapsed().as_secs_f64());
-    let report = Report {
-        scene: scene_path.display().to_string(),
-        spp: sampler.samples_per_pixel(),
-        display: DisplayJson::from_display(d),
-        files,
-        iterations: vec![IterationMetrics {
-            iteration: 0,
-            mse: mse_sum.to_array(),
-            psnr: psnr_sum.to_array(),
-        }],
-        projector_camera_misses: projectors.iter().map(|f| f.camera_misses).sum(),
-        timings_s: timings,
-    };
-    report.write(out)?;
-    Ok(report)
+    Film::side_by_side(&pick(last)).save(&out.join("preview_projectors.png"))
 }

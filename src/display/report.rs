@@ -54,10 +54,32 @@ pub struct Files {
 pub struct IterationMetrics {
     /// The iteration (0 = the ray-traced projector images).
     pub iteration: u32,
+    /// Mean over pixels of the optimizer's objective L, summed over channels.
+    pub objective: f64,
+    /// Largest KKT residual over pixels and channels.
+    pub kkt_residual: f64,
+    /// (L − L*)/L* on the optimum's sample of pixels.
+    pub epsilon: f64,
     /// Mean squared error of the perceived images against the ground truth.
     pub mse: [f64; 3],
     /// Mean over viewers of the per-view PSNR (peak 1).
     pub psnr: [f64; 3],
+    /// SSIM (the report's `ssim_variant`).
+    pub ssim: [f64; 3],
+}
+
+/// The exact optimum of the same problem, on a sample of pixels.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct OptimumJson {
+    /// Mean of L* over the sample, summed over channels.
+    pub objective: f64,
+    /// Mean of L* per channel: the viewer-weighted MSE the optimum reaches under the
+    /// optimizer's (thresholded) weights.
+    pub mse: [f64; 3],
+    /// Pixels in the sample.
+    pub pixels: usize,
+    /// Every `stride`-th pixel (row-major) is sampled; 1 = all.
+    pub stride: usize,
 }
 
 /// The whole report.
@@ -71,8 +93,14 @@ pub struct Report {
     pub display: DisplayJson,
     /// Files written.
     pub files: Files,
-    /// Metrics per iteration.
+    /// The solver (`--solver`, with `fast` resolved).
+    pub solver: String,
+    /// "wang" or "opencv".
+    pub ssim_variant: String,
+    /// Metrics per snapshot iteration.
     pub iterations: Vec<IterationMetrics>,
+    /// The exact optimum on a sample of pixels.
+    pub optimum: OptimumJson,
     /// Samples of projector images whose display-camera cone missed the viewer line.
     pub projector_camera_misses: u64,
     /// Wall time per stage, seconds.
@@ -188,4 +216,56 @@ impl Report {
     pub fn resolve(dir: &Path, file: &str) -> std::path::PathBuf {
         dir.join(file)
     }
+}
+
+/// Writes `DIR/report.md`: the paper's Table I layout (MSE×10³ and SSIM×10² per channel per
+/// iteration) with the excess over the optimum ε = (L − L*)/L*.
+pub fn write_markdown(r: &Report, dir: &Path) -> Result<()> {
+    use std::fmt::Write;
+    let mut md = String::new();
+    let _ = writeln!(md, "# Optimization report\n");
+    let _ = writeln!(
+        md,
+        "Scene `{}`, {} projectors, {} viewers, {}×{}, solver `{}`, SSIM `{}`.\n",
+        r.scene,
+        r.display.projectors.len(),
+        r.display.viewers.len(),
+        r.display.resolution[0],
+        r.display.resolution[1],
+        r.solver,
+        r.ssim_variant
+    );
+    let _ = writeln!(
+        md,
+        "| iteration | MSE×10³ R | G | B | SSIM×10² R | G | B | ε = (L − L*)/L* |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for it in &r.iterations {
+        let _ = writeln!(
+            md,
+            "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3e} |",
+            it.iteration,
+            it.mse[0] * 1e3,
+            it.mse[1] * 1e3,
+            it.mse[2] * 1e3,
+            it.ssim[0] * 1e2,
+            it.ssim[1] * 1e2,
+            it.ssim[2] * 1e2,
+            it.epsilon
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nOptimum (exact solve on {} pixels, every {}th): L* = {:.6e}, weighted MSE×10³ {:.3} {:.3} {:.3}.",
+        r.optimum.pixels,
+        r.optimum.stride,
+        r.optimum.objective,
+        r.optimum.mse[0] * 1e3,
+        r.optimum.mse[1] * 1e3,
+        r.optimum.mse[2] * 1e3
+    );
+    let path = dir.join("report.md");
+    crate::film::write_atomically(&path, |tmp| {
+        std::fs::write(tmp, &md).map_err(|e| Error::io(&path, e))
+    })
 }

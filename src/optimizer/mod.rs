@@ -1,0 +1,198 @@
+//! The post-render stage of the paper (section III): per screen pixel, the projector values
+//! that minimize the viewers' expected squared error, under bounds.
+//!
+//! For pixel s with viewer weights μ_k and each viewer's projector weights w_k (entries below
+//! a threshold dropped, the rest renormalized to sum 1, as the authors did):
+//!
+//! B = Σ_k μ_k w_k w_kᵀ (shared by the channels), β = Σ_k μ_k w_k v_gt,k, γ = Σ_k μ_k v_gt,k²,
+//!
+//! and the objective per channel is L(c) = cᵀBc − 2βᵀc + γ = Σ_k μ_k (w_kᵀc − v_gt,k)², the
+//! viewer-weighted squared error of the perceived value, minimized over c_min <= c <= c_max.
+//! B is banded (a viewer sees a few neighbouring projectors) and is stored as a band, built
+//! pixel by pixel and never kept for more than one pixel per thread. All arithmetic is f64.
+
+pub mod band;
+pub mod stage;
+
+crate::plugins! {
+    SOLVERS: SolverConstructor;
+    paper,
+    pgs,
+    exact,
+}
+
+use crate::display::Display;
+use crate::film::Film;
+use band::Band;
+
+/// The name `fast` always selects the recommended fast solver.
+pub const FAST: &str = "pgs";
+
+/// One pixel's problem.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Problem {
+    /// B, banded.
+    pub b: Band,
+    /// β per channel.
+    pub beta: [Vec<f64>; 3],
+    /// γ per channel (the constant that makes L the squared error).
+    pub gamma: [f64; 3],
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+}
+
+/// Options every solver gets.
+#[derive(Clone, Copy, Debug)]
+pub struct SolverOptions {
+    /// Stop when the KKT residual falls to this (solvers that stop early).
+    pub tolerance: f64,
+}
+
+/// A bound-constrained quadratic solver plugin.
+pub trait Solver: Send + Sync {
+    /// Improves `c` (feasible or not) for channel `ch` of `p`, calling `at(t, c)` after each
+    /// iteration t = 1..=iterations (with the final c repeated once it has converged).
+    fn solve(
+        &self,
+        p: &Problem,
+        ch: usize,
+        c: &mut [f64],
+        iterations: u32,
+        at: &mut dyn FnMut(u32, &[f64]),
+    );
+}
+
+/// A solver constructor as registered above.
+pub type SolverConstructor = fn(&SolverOptions) -> Box<dyn Solver>;
+
+/// The registered name behind `name` (`fast` becomes [`FAST`]).
+pub fn resolve_name(name: &str) -> &str {
+    if name == "fast" {
+        FAST
+    } else {
+        name
+    }
+}
+
+/// Looks up a solver by name (`fast` = [`FAST`]); the error lists the valid names.
+pub fn solver(name: &str, opts: &SolverOptions) -> crate::Result<Box<dyn Solver>> {
+    let name = resolve_name(name);
+    let ctor = SOLVERS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, c)| *c)
+        .ok_or_else(|| {
+            let mut names: Vec<&str> = SOLVERS.iter().map(|(n, _)| *n).collect();
+            names.push("fast");
+            crate::Error::msg(format!(
+                "--solver: unknown solver \"{name}\"; valid: {}",
+                names.join(", ")
+            ))
+        })?;
+    Ok(ctor(opts))
+}
+
+impl Problem {
+    /// Number of unknowns (projectors).
+    pub fn n(&self) -> usize {
+        self.b.n()
+    }
+
+    /// g = Bc − β (half the objective's gradient).
+    pub fn gradient(&self, ch: usize, c: &[f64], g: &mut [f64]) {
+        self.b.mul(c, g);
+        for (gi, bi) in g.iter_mut().zip(&self.beta[ch]) {
+            *gi -= bi;
+        }
+    }
+
+    /// L(c) = cᵀBc − 2βᵀc + γ.
+    pub fn objective(&self, ch: usize, c: &[f64]) -> f64 {
+        let lin: f64 = c.iter().zip(&self.beta[ch]).map(|(x, b)| x * b).sum();
+        self.b.quad(c) - 2.0 * lin + self.gamma[ch]
+    }
+
+    /// The KKT residual max_i |c_i − clamp(c_i − g_i)|: zero exactly at the optimum.
+    pub fn kkt_residual(&self, ch: usize, c: &[f64]) -> f64 {
+        let mut g = vec![0.0; self.n()];
+        self.gradient(ch, c, &mut g);
+        c.iter()
+            .zip(&g)
+            .map(|(x, gi)| (x - (x - gi).clamp(self.lo, self.hi)).abs())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Reusable buffers of [`assemble`].
+#[derive(Default)]
+pub struct Scratch {
+    w: Vec<f64>,
+    rows: Vec<(usize, usize, f64, Vec<f64>)>,
+}
+
+/// Builds pixel (x, y)'s problem from the display geometry and the ground-truth films;
+/// weights below `threshold` are dropped.
+pub fn assemble(
+    d: &Display,
+    gts: &[Film],
+    x: u32,
+    y: u32,
+    threshold: f64,
+    s: &mut Scratch,
+) -> Problem {
+    let m = d.projector_count();
+    let point = d.screen.pixel_center(x, y);
+    s.w.resize(m, 0.0);
+    s.rows.clear();
+    let mut band = 0;
+    for (k, &e) in d.viewers.iter().enumerate() {
+        d.weights(point, e, &mut s.w);
+        let keep = |w: f64| w >= threshold;
+        let Some(lo) = s.w.iter().position(|&w| keep(w)) else {
+            continue;
+        };
+        let hi = s.w.iter().rposition(|&w| keep(w)).expect("lo exists");
+        let vals: Vec<f64> = s.w[lo..=hi]
+            .iter()
+            .map(|&w| if keep(w) { w } else { 0.0 })
+            .collect();
+        let sum: f64 = vals.iter().sum();
+        band = band.max(hi - lo);
+        s.rows.push((
+            k,
+            lo,
+            d.viewer_weights[k],
+            vals.into_iter().map(|w| w / sum).collect(),
+        ));
+    }
+    let mut b = Band::zeros(m, band);
+    let mut beta = [vec![0.0; m], vec![0.0; m], vec![0.0; m]];
+    let mut gamma = [0.0; 3];
+    let idx = (y * d.screen.resolution.x + x) as usize;
+    for (k, lo, mu, w) in &s.rows {
+        let v = gts[*k].pixels[idx].as_dvec3().to_array();
+        for (a, wa) in w.iter().enumerate() {
+            if *wa == 0.0 {
+                continue;
+            }
+            for (bb, wb) in w.iter().enumerate().skip(a) {
+                b.add(lo + a, lo + bb, mu * wa * wb);
+            }
+            for c in 0..3 {
+                beta[c][lo + a] += mu * wa * v[c];
+            }
+        }
+        for c in 0..3 {
+            gamma[c] += mu * v[c] * v[c];
+        }
+    }
+    Problem {
+        b,
+        beta,
+        gamma,
+        lo: d.bounds[0],
+        hi: d.bounds[1],
+    }
+}

@@ -1,0 +1,59 @@
+//! `paper`: the projected, diagonally scaled gradient descent with exact line search of the
+//! paper's section III (eqs. 10-14), step for step as the authors coded it
+//! (../shared/reference/README.md, "The authors' optimizer, as coded"), so that our
+//! iteration counts mean what theirs mean. Their bounds [0, 1] become [c_min, c_max].
+
+use super::{Problem, Solver, SolverOptions};
+
+/// Type name for `--solver`.
+pub const NAME: &str = "paper";
+
+/// The authors' iteration.
+pub struct Paper;
+
+/// Creates the solver (it has no options; it never stops early).
+pub fn create(_: &SolverOptions) -> Box<dyn Solver> {
+    Box::new(Paper)
+}
+
+/// Below this a diagonal entry counts as zero (the authors' 1e-5).
+pub const DIAG_EPS: f64 = 1e-5;
+/// Below this the curvature along the direction counts as zero (the authors' 1e-6).
+pub const CURVATURE_EPS: f64 = 1e-6;
+
+impl Paper {
+    /// One iteration on channel `ch`.
+    pub fn step(p: &Problem, ch: usize, c: &mut [f64], g: &mut [f64], d: &mut [f64], bd: &mut [f64]) {
+        // The gradient (up to a factor 2): g = Bc − β.
+        p.gradient(ch, c, g);
+        // The direction, scaled by the diagonal: d_i = g_i / B_ii, 0 where B_ii is ~0.
+        for i in 0..c.len() {
+            let bii = p.b.diag(i);
+            d[i] = if bii <= DIAG_EPS { 0.0 } else { g[i] / bii };
+            // No step out of an active bound.
+            if (d[i] < 0.0 && c[i] >= p.hi) || (d[i] > 0.0 && c[i] <= p.lo) {
+                d[i] = 0.0;
+            }
+        }
+        // Exact line search along -d: λ = dᵀg / dᵀBd, 0 where dᵀBd is ~0.
+        p.b.mul(d, bd);
+        let dbd: f64 = d.iter().zip(bd.iter()).map(|(a, b)| a * b).sum();
+        let dg: f64 = d.iter().zip(g.iter()).map(|(a, b)| a * b).sum();
+        let lambda = if dbd <= CURVATURE_EPS { 0.0 } else { dg / dbd };
+        // Step and projection onto the bounds.
+        for i in 0..c.len() {
+            c[i] = (c[i] - lambda * d[i]).clamp(p.lo, p.hi);
+        }
+    }
+}
+
+impl Solver for Paper {
+    fn solve(&self, p: &Problem, ch: usize, c: &mut [f64], iterations: u32, at: &mut dyn FnMut(u32, &[f64])) {
+        let n = c.len();
+        let (mut g, mut d, mut bd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for t in 1..=iterations {
+            Self::step(p, ch, c, &mut g, &mut d, &mut bd);
+            at(t, c);
+        }
+    }
+}

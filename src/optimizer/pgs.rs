@@ -1,0 +1,59 @@
+//! `pgs` (also `fast`): projected Gauss-Seidel with over-relaxation on the band. Each sweep
+//! minimizes the objective exactly along one coordinate at a time and clamps, so the
+//! objective never increases; for positive semi-definite B it converges to the bounded
+//! optimum. It stops when the KKT residual falls below the tolerance.
+
+use super::{Problem, Solver, SolverOptions};
+
+/// Type name for `--solver`.
+pub const NAME: &str = "pgs";
+
+/// Projected SOR.
+pub struct Pgs {
+    tolerance: f64,
+    omega: f64,
+}
+
+/// Creates the solver with the stage's tolerance and ω = 1 (plain Gauss-Seidel: over-relaxed
+/// steps can overshoot and be cut by the bounds, losing monotonicity).
+pub fn create(opts: &SolverOptions) -> Box<dyn Solver> {
+    Box::new(Pgs {
+        tolerance: opts.tolerance,
+        omega: 1.0,
+    })
+}
+
+impl Pgs {
+    /// One sweep over all coordinates; returns the largest change.
+    pub fn sweep(&self, p: &Problem, ch: usize, c: &mut [f64]) -> f64 {
+        let mut change: f64 = 0.0;
+        for i in 0..c.len() {
+            let bii = p.b.diag(i);
+            if bii <= 0.0 {
+                // No viewer sees projector i here: it does not affect the objective.
+                continue;
+            }
+            let g = p.b.row_dot(i, c) - p.beta[ch][i];
+            let new = (c[i] - self.omega * g / bii).clamp(p.lo, p.hi);
+            change = change.max((new - c[i]).abs());
+            c[i] = new;
+        }
+        change
+    }
+}
+
+impl Solver for Pgs {
+    fn solve(&self, p: &Problem, ch: usize, c: &mut [f64], iterations: u32, at: &mut dyn FnMut(u32, &[f64])) {
+        for x in c.iter_mut() {
+            *x = x.clamp(p.lo, p.hi);
+        }
+        let mut done = false;
+        for t in 1..=iterations {
+            if !done {
+                self.sweep(p, ch, c);
+                done = p.kkt_residual(ch, c) <= self.tolerance;
+            }
+            at(t, c);
+        }
+    }
+}

@@ -1,0 +1,264 @@
+//! The optimizer stage over the film buffers: every pixel's problem assembled and solved in
+//! parallel (rows), with snapshots of the projector values at the iterations asked for, the
+//! objective and KKT residual at each, and the exact optimum on a sample of pixels.
+
+use super::{assemble, exact, solver, Scratch, SolverOptions};
+use crate::display::Display;
+use crate::error::{Error, Result};
+use crate::film::Film;
+use glam::Vec3;
+use indicatif::ProgressBar;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// What the stage is asked to do.
+#[derive(Clone, Debug)]
+pub struct StageOptions {
+    /// Solver name (`paper`, `pgs`, `exact`, or `fast`).
+    pub solver: String,
+    /// Iterations to run.
+    pub iterations: u32,
+    /// Iterations to snapshot (0 is the ray-traced start); those above `iterations` are ignored.
+    pub snapshots: Vec<u32>,
+    /// Projector weights below this are dropped from each viewer's row (the authors' 1e-5).
+    pub threshold: f64,
+    /// KKT tolerance for solvers that stop early.
+    pub tolerance: f64,
+    /// At most this many pixels get the exact solve for the optimum (evenly strided).
+    pub optimum_pixels: usize,
+}
+
+impl Default for StageOptions {
+    fn default() -> Self {
+        StageOptions {
+            solver: "fast".into(),
+            iterations: 100,
+            snapshots: vec![0, 1, 2, 3, 5, 10, 20, 50, 100],
+            threshold: 1e-5,
+            tolerance: 1e-7,
+            optimum_pixels: 20_000,
+        }
+    }
+}
+
+/// Objective and KKT residual at one snapshot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SnapshotStats {
+    /// The iteration.
+    pub iteration: u32,
+    /// Mean over pixels of L per channel (the viewer-weighted squared error).
+    pub objective: [f64; 3],
+    /// Largest KKT residual over pixels and channels.
+    pub kkt_residual: f64,
+    /// Mean of L per channel over the optimum's sample of pixels.
+    pub sample_objective: [f64; 3],
+}
+
+/// The exact optimum on the sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Optimum {
+    /// Mean of L* per channel over the sample.
+    pub objective: [f64; 3],
+    /// Pixels in the sample.
+    pub pixels: usize,
+    /// Every `stride`-th pixel (row-major) is in the sample.
+    pub stride: usize,
+}
+
+/// The stage's results.
+pub struct StageOutput {
+    /// Snapshot iterations, ascending, starting at 0.
+    pub snapshots: Vec<u32>,
+    /// Projector films per snapshot.
+    pub films: Vec<Vec<Film>>,
+    /// Objective and residual per snapshot.
+    pub stats: Vec<SnapshotStats>,
+    /// The optimum on the sample.
+    pub optimum: Optimum,
+    /// Seconds spent in the solver itself (summed over threads), excluding assembly.
+    pub solver_seconds: f64,
+    /// Seconds spent assembling B and β (summed over threads).
+    pub assembly_seconds: f64,
+}
+
+fn check_films(films: &[Film], what: &str, count: usize, d: &Display) -> Result<()> {
+    if films.len() != count {
+        return Err(Error::msg(format!(
+            "{what}: {} images for {count}",
+            films.len()
+        )));
+    }
+    for (i, f) in films.iter().enumerate() {
+        if f.resolution != d.screen.resolution {
+            return Err(Error::at(
+                format!("{what}[{i}]"),
+                format!(
+                    "{}×{} image, the display is {}×{}",
+                    f.resolution.x, f.resolution.y, d.screen.resolution.x, d.screen.resolution.y
+                ),
+            ));
+        }
+        if let Some(p) = f.pixels.iter().position(|v| !v.is_finite()) {
+            let w = f.resolution.x as usize;
+            return Err(Error::at(
+                format!("{what}[{i}]"),
+                format!("non-finite value at pixel ({}, {})", p % w, p / w),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// One row's results, before they are scattered into films.
+struct Row {
+    /// [snapshot][projector][x] values.
+    values: Vec<Vec<Vec<Vec3>>>,
+    objective: Vec<[f64; 3]>,
+    kkt: Vec<f64>,
+    sample_objective: Vec<[f64; 3]>,
+    optimum: [f64; 3],
+    sampled: usize,
+    solver_s: f64,
+    assembly_s: f64,
+}
+
+/// Runs the stage. `gts` in viewer order, `initial` (iteration 0) in projector order.
+pub fn run(
+    d: &Display,
+    gts: &[Film],
+    initial: &[Film],
+    opts: &StageOptions,
+    bar: &ProgressBar,
+) -> Result<StageOutput> {
+    check_films(gts, "files.gt", d.viewers.len(), d)?;
+    check_films(initial, "files.projectors.0", d.projector_count(), d)?;
+    let solver = solver(
+        &opts.solver,
+        &SolverOptions {
+            tolerance: opts.tolerance,
+        },
+    )?;
+    let mut snapshots: Vec<u32> = opts
+        .snapshots
+        .iter()
+        .copied()
+        .filter(|&s| s <= opts.iterations)
+        .collect();
+    snapshots.push(0);
+    snapshots.push(opts.iterations);
+    snapshots.sort_unstable();
+    snapshots.dedup();
+    let res = d.screen.resolution;
+    let (w, m, ns) = (res.x as usize, d.projector_count(), snapshots.len());
+    let pixels = w * res.y as usize;
+    let stride = pixels.div_ceil(opts.optimum_pixels.max(1)).max(1);
+
+    let rows: Vec<Row> = (0..res.y)
+        .into_par_iter()
+        .map(|y| {
+            let mut row = Row {
+                values: vec![vec![vec![Vec3::ZERO; w]; m]; ns],
+                objective: vec![[0.0; 3]; ns],
+                kkt: vec![0.0; ns],
+                sample_objective: vec![[0.0; 3]; ns],
+                optimum: [0.0; 3],
+                sampled: 0,
+                solver_s: 0.0,
+                assembly_s: 0.0,
+            };
+            let mut scratch = Scratch::default();
+            for x in 0..w {
+                let t = Instant::now();
+                let p = assemble(d, gts, x as u32, y, opts.threshold, &mut scratch);
+                row.assembly_s += t.elapsed().as_secs_f64();
+                let idx = y as usize * w + x;
+                let sampled = idx.is_multiple_of(stride);
+                row.sampled += sampled as usize;
+                for ch in 0..3 {
+                    let mut c: Vec<f64> =
+                        initial.iter().map(|f| f.pixels[idx][ch] as f64).collect();
+                    let mut record = |k: usize, c: &[f64]| {
+                        for (i, v) in c.iter().enumerate() {
+                            row.values[k][i][x][ch] = *v as f32;
+                        }
+                        let l = p.objective(ch, c);
+                        row.objective[k][ch] += l;
+                        if sampled {
+                            row.sample_objective[k][ch] += l;
+                        }
+                        row.kkt[k] = row.kkt[k].max(p.kkt_residual(ch, c));
+                    };
+                    record(0, &c);
+                    let t = Instant::now();
+                    let mut next = 1;
+                    solver.solve(&p, ch, &mut c, opts.iterations, &mut |it, c| {
+                        if next < snapshots.len() && snapshots[next] == it {
+                            record(next, c);
+                            next += 1;
+                        }
+                    });
+                    row.solver_s += t.elapsed().as_secs_f64();
+                    if sampled {
+                        // Warm start from where the solver ended: the optimum value is unique.
+                        let mut star = c.clone();
+                        exact::solve(&p, ch, &mut star);
+                        row.optimum[ch] += p.objective(ch, &star);
+                    }
+                }
+            }
+            bar.inc(1);
+            row
+        })
+        .collect();
+
+    let mut films: Vec<Vec<Film>> = (0..ns)
+        .map(|_| (0..m).map(|_| Film::new(res)).collect())
+        .collect();
+    let mut stats: Vec<SnapshotStats> = snapshots
+        .iter()
+        .map(|&iteration| SnapshotStats {
+            iteration,
+            objective: [0.0; 3],
+            kkt_residual: 0.0,
+            sample_objective: [0.0; 3],
+        })
+        .collect();
+    let mut optimum = [0.0; 3];
+    let (mut sampled, mut solver_seconds, mut assembly_seconds) = (0, 0.0, 0.0);
+    for (y, row) in rows.into_iter().enumerate() {
+        for (k, per_proj) in row.values.into_iter().enumerate() {
+            for (i, vals) in per_proj.into_iter().enumerate() {
+                films[k][i].pixels[y * w..(y + 1) * w].copy_from_slice(&vals);
+            }
+            for ch in 0..3 {
+                stats[k].objective[ch] += row.objective[k][ch];
+                stats[k].sample_objective[ch] += row.sample_objective[k][ch];
+            }
+            stats[k].kkt_residual = stats[k].kkt_residual.max(row.kkt[k]);
+        }
+        for (o, r) in optimum.iter_mut().zip(row.optimum) {
+            *o += r;
+        }
+        sampled += row.sampled;
+        solver_seconds += row.solver_s;
+        assembly_seconds += row.assembly_s;
+    }
+    for s in &mut stats {
+        for ch in 0..3 {
+            s.objective[ch] /= pixels as f64;
+            s.sample_objective[ch] /= sampled as f64;
+        }
+    }
+    Ok(StageOutput {
+        snapshots,
+        films,
+        stats,
+        optimum: Optimum {
+            objective: optimum.map(|o| o / sampled as f64),
+            pixels: sampled,
+            stride,
+        },
+        solver_seconds,
+        assembly_seconds,
+    })
+}

@@ -1,0 +1,362 @@
+//! The solvers against the exact solver and brute force, and the metrics against their
+//! formulas evaluated directly.
+
+use glam::{UVec2, Vec3};
+use parallax::film::Film;
+use parallax::metrics::{mse, ssim, SsimVariant};
+use parallax::optimizer::band::Band;
+use parallax::optimizer::{exact, solver, Problem, SolverOptions, SOLVERS};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+
+/// A display-like problem: `k` viewers, each seeing a window of up to `b + 1` neighbouring
+/// projectors out of `n`, ground truth in [-0.2, 1.2] (so bounds bind). Few viewers make B
+/// singular; `unseen` projectors get no weight at all (B_ii = 0).
+fn random_problem(rng: &mut Pcg64, n: usize, b: usize, k: usize, unseen: &[usize]) -> Problem {
+    let mut band = Band::zeros(n, b);
+    let mut beta = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    let mut gamma = [0.0; 3];
+    let mu = 1.0 / k as f64;
+    for _ in 0..k {
+        let lo = rng.random_range(0..n);
+        let hi = (lo + rng.random_range(0..=b)).min(n - 1);
+        let mut w: Vec<f64> = (lo..=hi)
+            .map(|i| {
+                if unseen.contains(&i) {
+                    0.0
+                } else {
+                    rng.random_range(0.01..1.0)
+                }
+            })
+            .collect();
+        let s: f64 = w.iter().sum();
+        if s == 0.0 {
+            continue;
+        }
+        w.iter_mut().for_each(|x| *x /= s);
+        let v: [f64; 3] = std::array::from_fn(|_| rng.random_range(-0.2..1.2));
+        for (a, wa) in w.iter().enumerate() {
+            for (bb, wb) in w.iter().enumerate().skip(a) {
+                band.add(lo + a, lo + bb, mu * wa * wb);
+            }
+            for c in 0..3 {
+                beta[c][lo + a] += mu * wa * v[c];
+            }
+        }
+        for c in 0..3 {
+            gamma[c] += mu * v[c] * v[c];
+        }
+    }
+    Problem {
+        b: band,
+        beta,
+        gamma,
+        lo: 0.0,
+        hi: 1.0,
+    }
+}
+
+fn problems() -> Vec<Problem> {
+    let mut rng = Pcg64::seed_from_u64(7);
+    let mut ps = Vec::new();
+    for trial in 0..30 {
+        let n = 5 + trial % 37;
+        let b = 1 + trial % 8;
+        let k = if trial % 3 == 0 { n / 3 + 1 } else { 3 * n };
+        let unseen: Vec<usize> = if trial % 4 == 0 {
+            vec![0, n / 2]
+        } else {
+            vec![]
+        };
+        ps.push(random_problem(&mut rng, n, b, k, &unseen));
+    }
+    ps
+}
+
+fn start(n: usize, seed: u64) -> Vec<f64> {
+    let mut rng = Pcg64::seed_from_u64(seed);
+    (0..n).map(|_| rng.random_range(-0.5..1.5)).collect()
+}
+
+#[test]
+fn exact_satisfies_kkt_and_beats_every_feasible_point() {
+    for (t, p) in problems().iter().enumerate() {
+        for ch in 0..3 {
+            let mut c = start(p.n(), t as u64);
+            exact::solve(p, ch, &mut c);
+            assert!(c.iter().all(|x| (0.0..=1.0).contains(x)));
+            assert!(
+                p.kkt_residual(ch, &c) < 1e-10,
+                "problem {t}: kkt {}",
+                p.kkt_residual(ch, &c)
+            );
+            let best = p.objective(ch, &c);
+            let mut rng = Pcg64::seed_from_u64(100 + t as u64);
+            for _ in 0..50 {
+                let y: Vec<f64> = (0..p.n()).map(|_| rng.random_range(0.0..1.0)).collect();
+                assert!(p.objective(ch, &y) >= best - 1e-12);
+            }
+        }
+    }
+}
+
+/// The minimum over every choice of {at lower bound, at upper bound, free} per variable, each
+/// free subproblem solved by Gaussian elimination: the textbook definition of the optimum.
+fn brute_force(p: &Problem, ch: usize) -> f64 {
+    let n = p.n();
+    let mut best = f64::INFINITY;
+    for code in 0..3usize.pow(n as u32) {
+        let mut state = vec![0u8; n];
+        let mut k = code;
+        for s in state.iter_mut() {
+            *s = (k % 3) as u8;
+            k /= 3;
+        }
+        let mut c: Vec<f64> = state
+            .iter()
+            .map(|&s| if s == 1 { 1.0 } else { 0.0 })
+            .collect();
+        let free: Vec<usize> = (0..n).filter(|&i| state[i] == 2).collect();
+        let m = free.len();
+        let mut a = vec![vec![0.0; m + 1]; m];
+        for (r, &i) in free.iter().enumerate() {
+            for (s, &j) in free.iter().enumerate() {
+                a[r][s] = p.b.get(i, j);
+            }
+            a[r][m] = p.beta[ch][i]
+                - (0..n)
+                    .filter(|j| state[*j] != 2)
+                    .map(|j| p.b.get(i, j) * c[j])
+                    .sum::<f64>();
+        }
+        let mut ok = true;
+        for col in 0..m {
+            let piv = (col..m)
+                .max_by(|&x, &y| a[x][col].abs().total_cmp(&a[y][col].abs()))
+                .unwrap();
+            if a[piv][col].abs() < 1e-12 {
+                ok = false;
+                break;
+            }
+            a.swap(col, piv);
+            for r in 0..m {
+                if r != col {
+                    let f = a[r][col] / a[col][col];
+                    let pivot_row = a[col].clone();
+                    for (x, p) in a[r].iter_mut().zip(pivot_row).skip(col) {
+                        *x -= f * p;
+                    }
+                }
+            }
+        }
+        if !ok {
+            continue;
+        }
+        for (r, &i) in free.iter().enumerate() {
+            c[i] = a[r][m] / a[r][r];
+        }
+        if c.iter().all(|x| (-1e-12..=1.0 + 1e-12).contains(x)) {
+            best = best.min(p.objective(ch, &c));
+        }
+    }
+    best
+}
+
+#[test]
+fn exact_matches_brute_force_on_small_problems() {
+    let mut rng = Pcg64::seed_from_u64(3);
+    for t in 0..40 {
+        let p = random_problem(&mut rng, 5, 2, 12, &[]);
+        for ch in 0..3 {
+            let mut c = start(5, t);
+            exact::solve(&p, ch, &mut c);
+            let (got, want) = (p.objective(ch, &c), brute_force(&p, ch));
+            assert!(
+                (got - want).abs() <= 1e-12 * (1.0 + want.abs()),
+                "trial {t}: {got} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn every_solver_keeps_bounds_never_increases_the_objective_and_approaches_the_optimum() {
+    for (name, _) in SOLVERS.iter().chain(&[("fast", SOLVERS[0].1)]) {
+        let s = solver(name, &SolverOptions { tolerance: 1e-12 }).unwrap();
+        for (t, p) in problems().iter().enumerate() {
+            for ch in 0..3 {
+                let mut star = start(p.n(), 99);
+                exact::solve(p, ch, &mut star);
+                let l_star = p.objective(ch, &star);
+                let mut c: Vec<f64> = start(p.n(), t as u64)
+                    .iter()
+                    .map(|x| x.clamp(0.0, 1.0))
+                    .collect();
+                let mut last = p.objective(ch, &c);
+                let initial_gap = last - l_star;
+                let mut increases = 0;
+                s.solve(p, ch, &mut c, 3000, &mut |_, x| {
+                    assert!(
+                        x.iter().all(|v| (0.0..=1.0).contains(v)),
+                        "{name}: out of bounds"
+                    );
+                    let l = p.objective(ch, x);
+                    if l > last + 1e-13 * (1.0 + last.abs()) {
+                        increases += 1;
+                    }
+                    last = l;
+                });
+                assert_eq!(increases, 0, "{name}, problem {t}: the objective increased");
+                let gap = p.objective(ch, &c) - l_star;
+                assert!(
+                    gap >= -1e-12 * (1.0 + l_star),
+                    "{name} below the exact optimum: {gap}"
+                );
+                if *name == "paper" {
+                    // A first-order method: after 3000 iterations it has closed all but a
+                    // thousandth of the initial gap.
+                    assert!(
+                        gap <= 1e-3 * initial_gap,
+                        "paper, problem {t} ch {ch}: gap {gap} of {initial_gap}"
+                    );
+                } else {
+                    assert!(
+                        gap <= 1e-9 * (1.0 + l_star),
+                        "{name}, problem {t} ch {ch}: gap {gap}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn one_paper_iteration_by_hand() {
+    // B = [[2,1,0],[1,2,1],[0,1,2]], β = [1, 0, 3], c = [0.5, 0.5, 0.5]:
+    // g = Bc − β = [0.5, 2, −1.5]; d = g / diag(B) = [0.25, 1, −0.75]; Bd = [1.5, 1.5, −0.5];
+    // λ = dᵀg / dᵀBd = 3.25 / 2.25 = 13/9; c − λd = [5/36, −17/18, 19/12] → clamp → [5/36, 0, 1].
+    let mut b = Band::zeros(3, 1);
+    for (i, j, v) in [
+        (0, 0, 2.0),
+        (1, 1, 2.0),
+        (2, 2, 2.0),
+        (0, 1, 1.0),
+        (1, 2, 1.0),
+    ] {
+        b.add(i, j, v);
+    }
+    let p = Problem {
+        b,
+        beta: [vec![1.0, 0.0, 3.0], vec![0.0; 3], vec![0.0; 3]],
+        gamma: [0.0; 3],
+        lo: 0.0,
+        hi: 1.0,
+    };
+    let s = solver("paper", &SolverOptions { tolerance: 0.0 }).unwrap();
+    let mut c = vec![0.5; 3];
+    s.solve(&p, 0, &mut c, 1, &mut |_, _| {});
+    let expect = [5.0 / 36.0, 0.0, 1.0];
+    for i in 0..3 {
+        assert!((c[i] - expect[i]).abs() < 1e-15, "{c:?}");
+    }
+}
+
+fn film(w: u32, h: u32, f: impl Fn(u32, u32) -> Vec3) -> Film {
+    let mut film = Film::new(UVec2::new(w, h));
+    for y in 0..h {
+        for x in 0..w {
+            film.pixels[(y * w + x) as usize] = f(x, y);
+        }
+    }
+    film
+}
+
+/// SSIM straight from its definition: 2D Gaussian-weighted window statistics per pixel.
+fn ssim_direct(a: &Film, b: &Film, ch: usize, opencv: bool) -> f64 {
+    let (w, h) = (a.resolution.x as i64, a.resolution.y as i64);
+    let g: Vec<f64> = (-5..=5)
+        .map(|x: i64| (-(x * x) as f64 / (2.0 * 2.25)).exp())
+        .collect();
+    let gs: f64 = g.iter().sum();
+    let (c1, c2) = if opencv {
+        (6.5025, 58.5225)
+    } else {
+        (1e-4, 9e-4)
+    };
+    let refl = |i: i64, n: i64| {
+        if i < 0 {
+            -i
+        } else if i >= n {
+            2 * n - 2 - i
+        } else {
+            i
+        }
+    };
+    let (mut sum, mut count) = (0.0, 0.0);
+    let (lo, hix, hiy) = if opencv { (0, w, h) } else { (5, w - 5, h - 5) };
+    for y in lo..hiy {
+        for x in lo..hix {
+            let (mut mx, mut my, mut mxx, mut myy, mut mxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            for dy in -5..=5 {
+                for dx in -5..=5 {
+                    let wgt = g[(dx + 5) as usize] * g[(dy + 5) as usize] / (gs * gs);
+                    let (xx, yy) = (refl(x + dx, w), refl(y + dy, h));
+                    let va = a.get(xx as u32, yy as u32)[ch] as f64;
+                    let vb = b.get(xx as u32, yy as u32)[ch] as f64;
+                    mx += wgt * va;
+                    my += wgt * vb;
+                    mxx += wgt * va * va;
+                    myy += wgt * vb * vb;
+                    mxy += wgt * va * vb;
+                }
+            }
+            let (vx, vy, vxy) = (mxx - mx * mx, myy - my * my, mxy - mx * my);
+            sum += ((2.0 * mx * my + c1) * (2.0 * vxy + c2))
+                / ((mx * mx + my * my + c1) * (vx + vy + c2));
+            count += 1.0;
+        }
+    }
+    sum / count
+}
+
+#[test]
+fn ssim_and_mse_match_their_formulas() {
+    let a = film(23, 17, |x, y| {
+        Vec3::new(
+            (x as f32 * 0.37).sin().abs(),
+            (y as f32 * 0.11).fract(),
+            ((x * y) % 7) as f32 / 7.0,
+        )
+    });
+    let b = film(23, 17, |x, y| {
+        Vec3::new(
+            ((x + y) as f32 * 0.29).cos().abs(),
+            (x as f32 * 0.05).fract(),
+            ((x + 2 * y) % 5) as f32 / 5.0,
+        )
+    });
+    for (variant, opencv) in [(SsimVariant::Wang, false), (SsimVariant::OpenCv, true)] {
+        let s = ssim(&a, &b, variant);
+        for ch in 0..3 {
+            let d = ssim_direct(&a, &b, ch, opencv);
+            assert!(
+                (s[ch] - d).abs() < 1e-12,
+                "{variant:?} ch {ch}: {} vs {d}",
+                s[ch]
+            );
+        }
+        let same = ssim(&a, &a, variant);
+        assert!((same - glam::DVec3::ONE).abs().max_element() < 1e-12);
+    }
+    let m = mse(&a, &b);
+    for ch in 0..3 {
+        let direct: f64 = a
+            .pixels
+            .iter()
+            .zip(&b.pixels)
+            .map(|(x, y)| (x[ch] as f64 - y[ch] as f64).powi(2))
+            .sum::<f64>()
+            / (23.0 * 17.0);
+        assert!((m[ch] - direct).abs() < 1e-15);
+    }
+}
