@@ -195,7 +195,7 @@ fn every_solver_keeps_bounds_never_increases_the_objective_and_approaches_the_op
                 let mut last = p.objective(ch, &c);
                 let initial_gap = last - l_star;
                 let mut increases = 0;
-                s.solve(p, ch, &mut c, 3000, &mut |_, x| {
+                s.solve(p, ch, &mut c, None, 3000, &mut |_, x| {
                     assert!(
                         x.iter().all(|v| (0.0..=1.0).contains(v)),
                         "{name}: out of bounds"
@@ -254,7 +254,7 @@ fn one_paper_iteration_by_hand() {
     };
     let s = solver("paper", &SolverOptions { tolerance: 0.0 }).unwrap();
     let mut c = vec![0.5; 3];
-    s.solve(&p, 0, &mut c, 1, &mut |_, _| {});
+    s.solve(&p, 0, &mut c, None, 1, &mut |_, _| {});
     let expect = [5.0 / 36.0, 0.0, 1.0];
     for i in 0..3 {
         assert!((c[i] - expect[i]).abs() < 1e-15, "{c:?}");
@@ -358,5 +358,33 @@ fn ssim_and_mse_match_their_formulas() {
             .sum::<f64>()
             / (23.0 * 17.0);
         assert!((m[ch] - direct).abs() < 1e-15);
+    }
+}
+
+#[test]
+fn warm_started_solvers_reach_the_same_optimum() {
+    // The neighbour's solution as a warm start: a nearby problem's optimum.
+    let ps = problems();
+    for name in ["active", "pgs"] {
+        let s = solver(name, &SolverOptions { tolerance: 1e-12 }).unwrap();
+        for pair in ps.windows(2) {
+            let (a, b) = (&pair[0], &pair[1]);
+            if a.n() != b.n() {
+                continue;
+            }
+            let mut warm = start(a.n(), 5);
+            exact::solve(a, 0, &mut warm);
+            let mut star = start(b.n(), 6);
+            exact::solve(b, 0, &mut star);
+            let mut c = start(b.n(), 7);
+            s.solve(b, 0, &mut c, Some(&warm), 3000, &mut |_, x| {
+                assert!(x.iter().all(|v| (0.0..=1.0).contains(v)));
+            });
+            let gap = b.objective(0, &c) - b.objective(0, &star);
+            assert!(
+                gap.abs() <= 1e-9 * (1.0 + b.objective(0, &star)),
+                "{name}: {gap}"
+            );
+        }
     }
 }

@@ -1,10 +1,11 @@
 //! `exact`: an active-set solve of the bounded quadratic to machine precision, the reference
 //! of the tests and the "limit" in reports.
 //!
-//! A primal active-set method: Newton steps on the free variables (Cholesky of B restricted to
-//! them, with iterative refinement; a ridge of 1e-14·max B_ii keeps singular problems
-//! solvable), bounds joining and leaving the working set one at a time, then coordinate sweeps
-//! to polish the last digits.
+//! A primal active-set method: Newton steps on the free variables (dense Cholesky of B
+//! restricted to them, with iterative refinement; a ridge of 1e-14·max B_ii keeps singular
+//! problems solvable), bounds joining and leaving the working set one at a time, then
+//! coordinate sweeps to polish the last digits. The `active` solver runs the same method on
+//! the band from a warm start.
 
 use super::{Problem, Solver, SolverOptions};
 
@@ -20,7 +21,15 @@ pub fn create(_: &SolverOptions) -> Box<dyn Solver> {
 }
 
 impl Solver for Exact {
-    fn solve(&self, p: &Problem, ch: usize, c: &mut [f64], iterations: u32, at: &mut dyn FnMut(u32, &[f64])) {
+    fn solve(
+        &self,
+        p: &Problem,
+        ch: usize,
+        c: &mut [f64],
+        _warm: Option<&[f64]>,
+        iterations: u32,
+        at: &mut dyn FnMut(u32, &[f64]),
+    ) {
         solve(p, ch, c);
         for t in 1..=iterations {
             at(t, c);
@@ -28,13 +37,36 @@ impl Solver for Exact {
     }
 }
 
-/// Solves channel `ch` of `p` in place from `c`; returns the number of active-set steps.
-///
-/// The primal active-set method (Nocedal and Wright, section 16.5): the working set holds
-/// variables fixed at a bound; the Newton step on the rest is cut at the first bound it meets
-/// (which joins the working set); when the step vanishes, the variable whose multiplier has the
-/// wrong sign leaves the working set, and when none has, the point is optimal.
+/// How the active-set method solves its Newton systems.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Linear {
+    /// Dense Cholesky of the free block: the reference.
+    Dense,
+    /// Band Cholesky of the free block (it keeps B's bandwidth): O(n·b²).
+    Band,
+}
+
+/// Solves channel `ch` of `p` in place from `c` to machine precision; returns the number of
+/// active-set steps.
 pub fn solve(p: &Problem, ch: usize, c: &mut [f64]) -> u32 {
+    let steps = active_set(p, ch, c, Linear::Dense, u32::MAX, &mut |_, _| {});
+    polish(p, ch, c);
+    steps
+}
+
+/// The primal active-set method (Nocedal and Wright, section 16.5) from `c`, at most
+/// `max_steps` steps, calling `at(step, c)` after each: the working set holds variables fixed
+/// at a bound; the Newton step on the rest is cut at the first bound it meets (which joins the
+/// working set); when the step vanishes, the variable whose multiplier has the wrong sign
+/// leaves the working set, and when none has, the point is optimal.
+pub fn active_set(
+    p: &Problem,
+    ch: usize,
+    c: &mut [f64],
+    linear: Linear,
+    max_steps: u32,
+    at: &mut dyn FnMut(u32, &[f64]),
+) -> u32 {
     let n = c.len();
     for x in c.iter_mut() {
         *x = x.clamp(p.lo, p.hi);
@@ -44,24 +76,30 @@ pub fn solve(p: &Problem, ch: usize, c: &mut [f64]) -> u32 {
         return 0;
     }
     let ridge = 1e-14 * max_diag;
+    let g_tol = 1e-13 * (1.0 + p.beta[ch].iter().fold(0.0f64, |a, b| a.max(b.abs())) + max_diag);
     // Unseen variables (B_ii = 0) do not enter the objective: they stay where they are.
     let seen: Vec<bool> = (0..n).map(|i| p.b.diag(i) > 0.0).collect();
     let mut fixed: Vec<bool> = (0..n).map(|i| seen[i] && (c[i] <= p.lo || c[i] >= p.hi)).collect();
     let mut g = vec![0.0; n];
-    let mut steps = 0;
-    while steps < 50 * n as u32 + 50 {
-        steps += 1;
+    let (mut steps, mut releases) = (0, 0u32);
+    // Dense (the reference) releases one bound at a time, the textbook rule; the band variant
+    // releases all wrong-signed bounds at once for its first 2n releases, then falls back.
+    let block = linear == Linear::Band;
+    while steps < max_steps.min(50 * n as u32 + 50) {
         p.gradient(ch, c, &mut g);
         let free: Vec<usize> = (0..n).filter(|&i| seen[i] && !fixed[i]).collect();
         // Gradient at rounding level on the free set: its minimum is reached (a Newton step
         // here would only amplify rounding through near-singular directions).
-        let g_tol = 1e-13 * (1.0 + p.beta[ch].iter().fold(0.0f64, |a, b| a.max(b.abs())) + max_diag);
         let stationary = free.iter().all(|&i| g[i].abs() <= g_tol);
-        let delta = if free.is_empty() || stationary {
+        let delta = if stationary {
             Vec::new()
         } else {
             let rhs: Vec<f64> = free.iter().map(|&i| -g[i]).collect();
-            match solve_refined(&restrict(p, &free, ridge), &rhs, &free, p) {
+            let solved = match linear {
+                Linear::Dense => solve_dense(p, &free, &rhs, ridge),
+                Linear::Band => solve_band(p, &free, &rhs, ridge),
+            };
+            match solved {
                 Some(d) => d,
                 None => break,
             }
@@ -69,16 +107,41 @@ pub fn solve(p: &Problem, ch: usize, c: &mut [f64]) -> u32 {
         let scale = 1.0 + free.iter().map(|&i| c[i].abs()).fold(0.0, f64::max);
         if stationary || delta.iter().all(|d| d.abs() <= 1e-13 * scale) {
             // Multipliers: at the lower bound g_i must be >= 0, at the upper bound <= 0.
-            let worst = (0..n)
-                .filter(|&i| fixed[i])
-                .map(|i| (i, if c[i] <= p.lo { g[i] } else { -g[i] }))
-                .min_by(|a, b| a.1.total_cmp(&b.1));
-            match worst {
-                Some((i, m)) if m < -g_tol => {
-                    fixed[i] = false;
-                    continue;
+            let multiplier = |i: usize| if c[i] <= p.lo { g[i] } else { -g[i] };
+            let wrong: Vec<usize> = (0..n).filter(|&i| fixed[i] && multiplier(i) < -g_tol).collect();
+            if wrong.is_empty() {
+                break;
+            }
+            releases += 1;
+            if block && releases <= 2 * n as u32 {
+                // Block release (the fast solver's first steps): every wrong sign at once.
+                wrong.iter().for_each(|&i| fixed[i] = false);
+            } else {
+                let worst = wrong.into_iter().min_by(|&a, &b| multiplier(a).total_cmp(&multiplier(b)));
+                fixed[worst.expect("not empty")] = false;
+            }
+            continue;
+        }
+        if block && releases <= 2 * n as u32 {
+            // Projected Newton: the whole step clipped to the box, every clipped variable
+            // joining the working set, when that is at least as good as the cut step.
+            let mut projected = c.to_vec();
+            for (k, &i) in free.iter().enumerate() {
+                projected[i] = (c[i] + delta[k]).clamp(p.lo, p.hi);
+            }
+            let (alpha, _) = ratio_test(p, c, &free, &delta);
+            let mut cut = c.to_vec();
+            for (k, &i) in free.iter().enumerate() {
+                cut[i] = (c[i] + alpha * delta[k]).clamp(p.lo, p.hi);
+            }
+            if p.objective(ch, &projected) <= p.objective(ch, &cut) {
+                c.copy_from_slice(&projected);
+                for &i in &free {
+                    fixed[i] = c[i] <= p.lo || c[i] >= p.hi;
                 }
-                _ => break,
+                steps += 1;
+                at(steps, c);
+                continue;
             }
         }
         let (alpha, blocking) = ratio_test(p, c, &free, &delta);
@@ -89,8 +152,9 @@ pub fn solve(p: &Problem, ch: usize, c: &mut [f64]) -> u32 {
             c[free[k]] = bound;
             fixed[free[k]] = true;
         }
+        steps += 1;
+        at(steps, c);
     }
-    polish(p, ch, c);
     steps
 }
 
@@ -147,7 +211,7 @@ fn restrict(p: &Problem, idx: &[usize], ridge: f64) -> Vec<f64> {
     a
 }
 
-/// In-place Cholesky factor (lower), `None` if not positive definite.
+/// In-place dense Cholesky factor (lower), `None` if not positive definite.
 fn cholesky(a: &mut [f64], m: usize) -> Option<()> {
     for j in 0..m {
         let mut d = a[j * m + j];
@@ -187,20 +251,78 @@ fn cholesky_solve(l: &[f64], m: usize, b: &[f64]) -> Vec<f64> {
     y
 }
 
-/// Solves (B_FF + ridge) x = rhs, then refines twice against B_FF itself.
-fn solve_refined(dense: &[f64], rhs: &[f64], free: &[usize], p: &Problem) -> Option<Vec<f64>> {
-    let m = free.len();
-    let mut l = dense.to_vec();
-    cholesky(&mut l, m)?;
-    let mut x = cholesky_solve(&l, m, rhs);
+/// B_FF·x for the free set `free`.
+fn free_mul(p: &Problem, free: &[usize], x: &[f64]) -> Vec<f64> {
+    let bw = p.b.bandwidth();
+    (0..free.len())
+        .map(|a| {
+            let lo = a.saturating_sub(bw);
+            let hi = (a + bw + 1).min(free.len());
+            (lo..hi).map(|b| p.b.get(free[a], free[b]) * x[b]).sum()
+        })
+        .collect()
+}
+
+/// Solves (B_FF + ridge) x = rhs with `solve`, then refines twice against B_FF itself.
+fn refined(p: &Problem, free: &[usize], rhs: &[f64], solve: impl Fn(&[f64]) -> Vec<f64>) -> Vec<f64> {
+    let mut x = solve(rhs);
     for _ in 0..2 {
-        let r: Vec<f64> = (0..m)
-            .map(|a| rhs[a] - (0..m).map(|b| p.b.get(free[a], free[b]) * x[b]).sum::<f64>())
-            .collect();
-        let dx = cholesky_solve(&l, m, &r);
-        for (xi, di) in x.iter_mut().zip(dx) {
+        let bx = free_mul(p, free, &x);
+        let r: Vec<f64> = rhs.iter().zip(bx).map(|(a, b)| a - b).collect();
+        for (xi, di) in x.iter_mut().zip(solve(&r)) {
             *xi += di;
         }
     }
-    Some(x)
+    x
+}
+
+fn solve_dense(p: &Problem, free: &[usize], rhs: &[f64], ridge: f64) -> Option<Vec<f64>> {
+    let m = free.len();
+    let mut l = restrict(p, free, ridge);
+    cholesky(&mut l, m)?;
+    Some(refined(p, free, rhs, |b| cholesky_solve(&l, m, b)))
+}
+
+/// Band Cholesky of the free block: indices of `free` are sorted, so entries more than the
+/// bandwidth b apart in the block are more than b apart in B, hence zero.
+fn solve_band(p: &Problem, free: &[usize], rhs: &[f64], ridge: f64) -> Option<Vec<f64>> {
+    let m = free.len();
+    let bw = p.b.bandwidth();
+    // l[i * (bw + 1) + (i - j)] = L_ij for i - bw <= j <= i.
+    let w = bw + 1;
+    let mut l = vec![0.0; m * w];
+    for i in 0..m {
+        for j in i.saturating_sub(bw)..=i {
+            let mut s = p.b.get(free[i], free[j]) + if i == j { ridge } else { 0.0 };
+            for k in i.saturating_sub(bw).max(j.saturating_sub(bw))..j {
+                s -= l[i * w + (i - k)] * l[j * w + (j - k)];
+            }
+            if i == j {
+                if s <= 0.0 || !s.is_finite() {
+                    return None;
+                }
+                l[i * w] = s.sqrt();
+            } else {
+                l[i * w + (i - j)] = s / l[j * w];
+            }
+        }
+    }
+    let solve = |b: &[f64]| {
+        let mut y = b.to_vec();
+        for i in 0..m {
+            for k in i.saturating_sub(bw)..i {
+                y[i] -= l[i * w + (i - k)] * y[k];
+            }
+            y[i] /= l[i * w];
+        }
+        for i in (0..m).rev() {
+            for k in i + 1..(i + bw + 1).min(m) {
+                y[i] -= l[k * w + (k - i)] * y[k];
+            }
+            y[i] /= l[i * w];
+        }
+        y
+    };
+    // No refinement: the fast solver needs descent directions, not the last digits.
+    Some(solve(rhs))
 }

@@ -17,6 +17,7 @@ pub mod stage;
 crate::plugins! {
     SOLVERS: SolverConstructor;
     paper,
+    active,
     pgs,
     exact,
 }
@@ -26,7 +27,7 @@ use crate::film::Film;
 use band::Band;
 
 /// The name `fast` always selects the recommended fast solver.
-pub const FAST: &str = "pgs";
+pub const FAST: &str = "active";
 
 /// One pixel's problem.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,12 +54,14 @@ pub struct SolverOptions {
 /// A bound-constrained quadratic solver plugin.
 pub trait Solver: Send + Sync {
     /// Improves `c` (feasible or not) for channel `ch` of `p`, calling `at(t, c)` after each
-    /// iteration t = 1..=iterations (with the final c repeated once it has converged).
+    /// iteration t = 1..=iterations (with the final c repeated once it has converged). `warm`
+    /// is a neighbouring pixel's solution, which solvers may start from instead of `c`.
     fn solve(
         &self,
         p: &Problem,
         ch: usize,
         c: &mut [f64],
+        warm: Option<&[f64]>,
         iterations: u32,
         at: &mut dyn FnMut(u32, &[f64]),
     );

@@ -48,7 +48,15 @@ impl Paper {
 }
 
 impl Solver for Paper {
-    fn solve(&self, p: &Problem, ch: usize, c: &mut [f64], iterations: u32, at: &mut dyn FnMut(u32, &[f64])) {
+    fn solve(
+        &self,
+        p: &Problem,
+        ch: usize,
+        c: &mut [f64],
+        _warm: Option<&[f64]>,
+        iterations: u32,
+        at: &mut dyn FnMut(u32, &[f64]),
+    ) {
         let n = c.len();
         let (mut g, mut d, mut bd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         for t in 1..=iterations {

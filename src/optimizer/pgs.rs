@@ -43,7 +43,15 @@ impl Pgs {
 }
 
 impl Solver for Pgs {
-    fn solve(&self, p: &Problem, ch: usize, c: &mut [f64], iterations: u32, at: &mut dyn FnMut(u32, &[f64])) {
+    fn solve(
+        &self,
+        p: &Problem,
+        ch: usize,
+        c: &mut [f64],
+        _warm: Option<&[f64]>,
+        iterations: u32,
+        at: &mut dyn FnMut(u32, &[f64]),
+    ) {
         for x in c.iter_mut() {
             *x = x.clamp(p.lo, p.hi);
         }

@@ -167,6 +167,7 @@ pub fn run(
                 assembly_s: 0.0,
             };
             let mut scratch = Scratch::default();
+            let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
             for x in 0..w {
                 let t = Instant::now();
                 let p = assemble(d, gts, x as u32, y, opts.threshold, &mut scratch);
@@ -174,7 +175,7 @@ pub fn run(
                 let idx = y as usize * w + x;
                 let sampled = idx.is_multiple_of(stride);
                 row.sampled += sampled as usize;
-                for ch in 0..3 {
+                for (ch, warm) in warms.iter_mut().enumerate() {
                     let mut c: Vec<f64> =
                         initial.iter().map(|f| f.pixels[idx][ch] as f64).collect();
                     let mut record = |k: usize, c: &[f64]| {
@@ -191,13 +192,21 @@ pub fn run(
                     record(0, &c);
                     let t = Instant::now();
                     let mut next = 1;
-                    solver.solve(&p, ch, &mut c, opts.iterations, &mut |it, c| {
-                        if next < snapshots.len() && snapshots[next] == it {
-                            record(next, c);
-                            next += 1;
-                        }
-                    });
+                    solver.solve(
+                        &p,
+                        ch,
+                        &mut c,
+                        warm.as_deref(),
+                        opts.iterations,
+                        &mut |it, c| {
+                            if next < snapshots.len() && snapshots[next] == it {
+                                record(next, c);
+                                next += 1;
+                            }
+                        },
+                    );
                     row.solver_s += t.elapsed().as_secs_f64();
+                    *warm = Some(c.clone());
                     if sampled {
                         // Warm start from where the solver ended: the optimum value is unique.
                         let mut star = c.clone();

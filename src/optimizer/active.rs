@@ -1,0 +1,53 @@
+//! `active` (also `fast`): the active-set method of `exact` on the band (O(n·b²) per Newton
+//! step), warm-started from the solution of the neighbouring pixel, whose active bounds are
+//! usually this pixel's too, so that a few steps reach the optimum. One iteration is one
+//! active-set step; it stops at the optimum (or when the KKT residual is below tolerance).
+
+use super::exact::{active_set, Linear};
+use super::{Problem, Solver, SolverOptions};
+
+/// Type name for `--solver`.
+pub const NAME: &str = "active";
+
+/// The warm-started band active-set solver.
+pub struct Active {
+    tolerance: f64,
+}
+
+/// Creates the solver with the stage's tolerance.
+pub fn create(opts: &SolverOptions) -> Box<dyn Solver> {
+    Box::new(Active {
+        tolerance: opts.tolerance,
+    })
+}
+
+impl Solver for Active {
+    fn solve(
+        &self,
+        p: &Problem,
+        ch: usize,
+        c: &mut [f64],
+        warm: Option<&[f64]>,
+        iterations: u32,
+        at: &mut dyn FnMut(u32, &[f64]),
+    ) {
+        // The warm start only if it is the better point (it comes from another pixel).
+        if let Some(w) = warm {
+            let clamped: Vec<f64> = c.iter().map(|x| x.clamp(p.lo, p.hi)).collect();
+            if p.objective(ch, w) < p.objective(ch, &clamped) {
+                c.copy_from_slice(w);
+            }
+        }
+        let mut last = 0;
+        if p.kkt_residual(ch, c) > self.tolerance {
+            last = active_set(p, ch, c, Linear::Band, iterations, &mut |t, x| at(t, x));
+        } else {
+            for x in c.iter_mut() {
+                *x = x.clamp(p.lo, p.hi);
+            }
+        }
+        for t in last + 1..=iterations {
+            at(t, c);
+        }
+    }
+}
