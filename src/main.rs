@@ -145,6 +145,19 @@ enum BenchCommand {
         #[command(flatten)]
         common: Common,
     },
+    /// ε = (L − L*)/L* against wall time for every solver, on a display run's films.
+    Optimize {
+        /// A folder written by `parallax display`.
+        dir: PathBuf,
+        /// Pixels sampled (evenly strided).
+        #[arg(long, default_value_t = 20000)]
+        pixels: usize,
+        /// Iteration counts measured.
+        #[arg(long, value_delimiter = ',', default_value = "1,2,3,5,10,20,50,100")]
+        iterations: Vec<u32>,
+        #[command(flatten)]
+        common: Common,
+    },
 }
 
 fn parse_resolution(s: &str) -> std::result::Result<UVec2, String> {
@@ -550,6 +563,70 @@ fn run_compare(
     Ok(())
 }
 
+fn load_run(dir: &Path) -> Result<(parallax::display::Display, Vec<Film>, Vec<Film>, Report)> {
+    let report_path = dir.join("report.json");
+    let report = Report::read(dir)?;
+    let d = report
+        .display
+        .to_display()
+        .map_err(|e| e.in_file(&report_path))?;
+    let load = |files: &[String]| {
+        files
+            .iter()
+            .map(|f| Film::read_exr(&Report::resolve(dir, f)))
+            .collect::<Result<Vec<_>>>()
+    };
+    let initial_files = report
+        .files
+        .projectors
+        .get("0")
+        .ok_or_else(|| Error::io(&report_path, "files.projectors.0: missing"))?;
+    let gts = load(&report.files.gt)?;
+    let initial = load(initial_files)?;
+    Ok((d, gts, initial, report))
+}
+
+fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Common) -> Result<()> {
+    use parallax::optimizer::bench;
+    let (d, gts, initial, _) = load_run(dir)?;
+    let threads = common.threads.unwrap_or_else(rayon::current_num_threads);
+    with_threads(common.threads, || -> Result<()> {
+        let s = bench::sample(&d, &gts, &initial, pixels, 1e-5);
+        println!(
+            "{} sampled pixels of {}×{}, {} projectors, {} viewers, {threads} threads; assembly {:.3}s, exact solve {:.3}s",
+            s.len(), d.screen.resolution.x, d.screen.resolution.y, d.projectors.len(), d.viewers.len(), s.assembly_s, s.exact_s
+        );
+        println!("\n| solver | iterations | seconds | ε |\n|---|---|---|---|");
+        let mut points = Vec::new();
+        for name in ["paper", "fast", "pgs"] {
+            for &it in iterations {
+                let p = bench::measure(&s, name, it, 1e-9)?;
+                println!(
+                    "| {} | {} | {:.4} | {:.3e} |",
+                    p.solver, p.iterations, p.seconds, p.epsilon
+                );
+                points.push(p);
+            }
+        }
+        let paper100 = points
+            .iter()
+            .find(|p| p.solver == "paper" && p.iterations == 100);
+        let fast = parallax::optimizer::FAST;
+        let first = points
+            .iter()
+            .filter(|p| p.solver == fast && p.epsilon <= 1e-3)
+            .min_by(|a, b| a.seconds.total_cmp(&b.seconds));
+        match (paper100, first) {
+            (Some(a), Some(b)) => println!(
+                "\nspeed-up of `{fast}` to ε ≤ 1e-3 ({} iterations, {:.4}s, ε {:.2e}) over 100 `paper` iterations ({:.4}s, ε {:.2e}): {:.1}×",
+                b.iterations, b.seconds, b.epsilon, a.seconds, a.epsilon, a.seconds / b.seconds
+            ),
+            _ => println!("\n(no speed-up: 100 paper iterations not measured or `{fast}` never reached ε ≤ 1e-3)"),
+        }
+        Ok(())
+    })?
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -628,6 +705,15 @@ fn main() -> ExitCode {
                     common,
                 },
         } => run_bench_render(resolution, spp, repeats, output, common),
+        Command::Bench {
+            which:
+                BenchCommand::Optimize {
+                    dir,
+                    pixels,
+                    iterations,
+                    common,
+                },
+        } => run_bench_optimize(&dir, pixels, &iterations, common),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,10 +1,15 @@
-//! `active` (also `fast`): the active-set method of `exact` on the band (O(n·b²) per Newton
-//! step), warm-started from the solution of the neighbouring pixel, whose active bounds are
-//! usually this pixel's too, so that a few steps reach the optimum. One iteration is one
-//! active-set step; it stops at the optimum (or when the KKT residual is below tolerance).
+//! `active` (also `fast`): three projected Gauss-Seidel sweeps to find most active bounds,
+//! then the active-set method of `exact` on the band (O(n·b²) per Newton step, block releases,
+//! projected Newton steps). It starts from the neighbouring pixel's solution when that is the
+//! better point. One iteration is one active-set step; it stops at the optimum (or when the
+//! KKT residual is below tolerance).
 
 use super::exact::{active_set, Linear};
+use super::pgs::sweep;
 use super::{Problem, Solver, SolverOptions};
+
+/// Coordinate sweeps before the active-set steps.
+const SWEEPS: usize = 3;
 
 /// Type name for `--solver`.
 pub const NAME: &str = "active";
@@ -40,6 +45,14 @@ impl Solver for Active {
         }
         let mut last = 0;
         if p.kkt_residual(ch, c) > self.tolerance {
+            // A few coordinate sweeps find most of the active bounds cheaply; the active-set
+            // steps then only correct the rest.
+            for x in c.iter_mut() {
+                *x = x.clamp(p.lo, p.hi);
+            }
+            for _ in 0..SWEEPS {
+                sweep(p, ch, c, 1.0);
+            }
             last = active_set(p, ch, c, Linear::Band, iterations, &mut |t, x| at(t, x));
         } else {
             for x in c.iter_mut() {

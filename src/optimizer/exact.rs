@@ -188,13 +188,7 @@ fn polish(p: &Problem, ch: usize, c: &mut [f64]) {
         if p.kkt_residual(ch, c) <= 1e-13 * scale {
             return;
         }
-        for i in 0..c.len() {
-            let bii = p.b.diag(i);
-            if bii > 0.0 {
-                let g = p.b.row_dot(i, c) - p.beta[ch][i];
-                c[i] = (c[i] - g / bii).clamp(p.lo, p.hi);
-            }
-        }
+        super::pgs::sweep(p, ch, c, 1.0);
     }
 }
 

@@ -12,6 +12,7 @@
 //! pixel by pixel and never kept for more than one pixel per thread. All arithmetic is f64.
 
 pub mod band;
+pub mod bench;
 pub mod stage;
 
 crate::plugins! {

@@ -23,23 +23,22 @@ pub fn create(opts: &SolverOptions) -> Box<dyn Solver> {
     })
 }
 
-impl Pgs {
-    /// One sweep over all coordinates; returns the largest change.
-    pub fn sweep(&self, p: &Problem, ch: usize, c: &mut [f64]) -> f64 {
-        let mut change: f64 = 0.0;
-        for i in 0..c.len() {
-            let bii = p.b.diag(i);
-            if bii <= 0.0 {
-                // No viewer sees projector i here: it does not affect the objective.
-                continue;
-            }
-            let g = p.b.row_dot(i, c) - p.beta[ch][i];
-            let new = (c[i] - self.omega * g / bii).clamp(p.lo, p.hi);
-            change = change.max((new - c[i]).abs());
-            c[i] = new;
+/// One projected Gauss-Seidel sweep over all coordinates with relaxation `omega`; returns the
+/// largest change.
+pub fn sweep(p: &Problem, ch: usize, c: &mut [f64], omega: f64) -> f64 {
+    let mut change: f64 = 0.0;
+    for i in 0..c.len() {
+        let bii = p.b.diag(i);
+        if bii <= 0.0 {
+            // No viewer sees projector i here: it does not affect the objective.
+            continue;
         }
-        change
+        let g = p.b.row_dot(i, c) - p.beta[ch][i];
+        let new = (c[i] - omega * g / bii).clamp(p.lo, p.hi);
+        change = change.max((new - c[i]).abs());
+        c[i] = new;
     }
+    change
 }
 
 impl Solver for Pgs {
@@ -58,7 +57,7 @@ impl Solver for Pgs {
         let mut done = false;
         for t in 1..=iterations {
             if !done {
-                self.sweep(p, ch, c);
+                sweep(p, ch, c, self.omega);
                 done = p.kkt_residual(ch, c) <= self.tolerance;
             }
             at(t, c);

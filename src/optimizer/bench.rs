@@ -1,0 +1,121 @@
+//! `parallax bench optimize`: objective excess ε = (L − L*)/L* against solver wall time, on
+//! problems assembled once from a display run's films.
+
+use super::{assemble, exact, solver, Problem, Scratch, SolverOptions};
+use crate::display::Display;
+use crate::film::Film;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// One measurement: a solver run for a number of iterations on every sampled problem.
+#[derive(Clone, Debug)]
+pub struct Point {
+    /// Solver name.
+    pub solver: String,
+    /// Iterations asked for.
+    pub iterations: u32,
+    /// Wall seconds for all sampled problems and channels.
+    pub seconds: f64,
+    /// (ΣL − ΣL*)/ΣL* over the sample.
+    pub epsilon: f64,
+}
+
+/// The sampled problems with their starts and optimum.
+pub struct Sample {
+    problems: Vec<(Problem, [Vec<f64>; 3])>,
+    l_star: f64,
+    /// Seconds to assemble the sample.
+    pub assembly_s: f64,
+    /// Seconds of the exact solves.
+    pub exact_s: f64,
+}
+
+impl Sample {
+    /// Number of sampled pixels.
+    pub fn len(&self) -> usize {
+        self.problems.len()
+    }
+
+    /// Whether the sample is empty.
+    pub fn is_empty(&self) -> bool {
+        self.problems.is_empty()
+    }
+}
+
+/// Assembles the problems of at most `pixels` evenly strided pixels, and their optimum.
+pub fn sample(
+    d: &Display,
+    gts: &[Film],
+    initial: &[Film],
+    pixels: usize,
+    threshold: f64,
+) -> Sample {
+    let res = d.screen.resolution;
+    let total = (res.x * res.y) as usize;
+    let stride = total.div_ceil(pixels.max(1)).max(1);
+    let t = Instant::now();
+    let problems: Vec<(Problem, [Vec<f64>; 3])> = (0..total)
+        .step_by(stride)
+        .collect::<Vec<_>>()
+        .par_iter()
+        .map_init(Scratch::default, |s, &idx| {
+            let (x, y) = ((idx % res.x as usize) as u32, (idx / res.x as usize) as u32);
+            let p = assemble(d, gts, x, y, threshold, s);
+            let start = std::array::from_fn(|ch| {
+                initial.iter().map(|f| f.pixels[idx][ch] as f64).collect()
+            });
+            (p, start)
+        })
+        .collect();
+    let assembly_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let l_star = problems
+        .par_iter()
+        .map(|(p, start)| {
+            (0..3)
+                .map(|ch| {
+                    let mut c = start[ch].clone();
+                    exact::solve(p, ch, &mut c);
+                    p.objective(ch, &c)
+                })
+                .sum::<f64>()
+        })
+        .sum();
+    Sample {
+        problems,
+        l_star,
+        assembly_s,
+        exact_s: t.elapsed().as_secs_f64(),
+    }
+}
+
+/// Runs `name` for `iterations` on every problem of the sample (from the ray-traced start,
+/// warm starts along the sample's order as in the stage) and measures it.
+pub fn measure(s: &Sample, name: &str, iterations: u32, tolerance: f64) -> crate::Result<Point> {
+    let solver = solver(name, &SolverOptions { tolerance })?;
+    let t = Instant::now();
+    // Chunks of consecutive sampled pixels, each chunk warm-starting along itself.
+    let l: f64 = s
+        .problems
+        .par_chunks(64)
+        .map(|chunk| {
+            let mut warm: [Option<Vec<f64>>; 3] = [None, None, None];
+            let mut sum = 0.0;
+            for (p, start) in chunk {
+                for (ch, w) in warm.iter_mut().enumerate() {
+                    let mut c = start[ch].clone();
+                    solver.solve(p, ch, &mut c, w.as_deref(), iterations, &mut |_, _| {});
+                    sum += p.objective(ch, &c);
+                    *w = Some(c);
+                }
+            }
+            sum
+        })
+        .sum();
+    Ok(Point {
+        solver: super::resolve_name(name).to_string(),
+        iterations,
+        seconds: t.elapsed().as_secs_f64(),
+        epsilon: (l - s.l_star) / s.l_star,
+    })
+}
