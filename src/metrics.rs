@@ -18,13 +18,14 @@ pub fn mse(a: &Film, b: &Film) -> DVec3 {
     sum / a.pixels.len() as f64
 }
 
-/// PSNR per channel for a peak of 1: 10·log10(1 / MSE) (infinite for identical images).
+/// Highest PSNR reported: identical images (MSE 0) get this instead of infinity, which JSON
+/// cannot hold.
+pub const PSNR_MAX: f64 = 200.0;
+
+/// PSNR per channel for a peak of 1: 10·log10(1 / MSE), at most [`PSNR_MAX`].
 pub fn psnr(mse: DVec3) -> DVec3 {
-    DVec3::new(
-        -10.0 * mse.x.log10(),
-        -10.0 * mse.y.log10(),
-        -10.0 * mse.z.log10(),
-    )
+    let one = |m: f64| (-10.0 * m.log10()).min(PSNR_MAX);
+    DVec3::new(one(mse.x), one(mse.y), one(mse.z))
 }
 
 /// Which SSIM.

@@ -276,7 +276,9 @@ const GOOD: &str = r#"{ "display": {
     "projectors": {"count": 3, "first": [-100, 0, -400], "last": [100, 0, -400]},
     "observers": {"count": 3, "first": [-50, 0, 400], "last": [50, 0, 400]},
     "diffuser": {"sigma_rho": 0.158, "sigma_eta": null} },
-  "shapes": [{"type": "sphere", "radius": 50}] }"#;
+  "shapes": [{"type": "sphere", "radius": 50, "material": {"type": "plastic", "kd": [0.6, 0.3, 0.1]}},
+             {"type": "quad", "size": [2000, 2000], "transform": [{"translate": [0, 0, -300]}]}],
+  "lights": [{"type": "distant", "direction": [0.4, 0.5, 1], "radiance": 2}] }"#;
 
 fn assert_bad_display(scene: &str, args: &[&str], expect: &[&str]) {
     let dir = tempfile::tempdir().unwrap();
@@ -382,4 +384,180 @@ fn bad_display_blocks() {
         &[],
         &["no \"display\" block"],
     );
+}
+
+fn display_run(dir: &Path, extra: &[&str]) -> Value {
+    let mut args: Vec<&str> = Vec::new();
+    let scene = dir.join("scene.json");
+    std::fs::write(&scene, GOOD.replace("[8, 6]", "[24, 18]")).unwrap();
+    let out = dir.join("run");
+    args.extend([
+        "display",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    args.extend_from_slice(extra);
+    let o = parallax(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn display_optimizes_with_snapshots_and_reports_table_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let r = display_run(
+        dir.path(),
+        &[
+            "--solver",
+            "paper",
+            "--iterations",
+            "3",
+            "--snapshots",
+            "0,1,3",
+            "--save",
+            "1",
+        ],
+    );
+    assert_eq!(r["solver"], "paper");
+    let its = r["iterations"].as_array().unwrap();
+    assert_eq!(
+        its.iter()
+            .map(|i| i["iteration"].as_u64().unwrap())
+            .collect::<Vec<_>>(),
+        vec![0, 1, 3]
+    );
+    let mut last = f64::INFINITY;
+    for it in its {
+        for key in ["objective", "kkt_residual", "epsilon"] {
+            assert!(it[key].is_number(), "{key}: {}", it[key]);
+            assert!(it[key].as_f64().unwrap().is_finite(), "{key}");
+        }
+        for key in ["mse", "psnr", "ssim"] {
+            assert_eq!(it[key].as_array().unwrap().len(), 3, "{key}");
+        }
+        let l = it["objective"].as_f64().unwrap();
+        if it["iteration"] != 0 {
+            assert!(l <= last + 1e-15, "objective increased: {l} after {last}");
+        }
+        last = l;
+        assert!(it["epsilon"].as_f64().unwrap() >= -1e-9);
+    }
+    let keys: Vec<&String> = r["files"]["projectors"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .collect();
+    assert_eq!(keys, vec!["0", "1", "3"]);
+    assert!(r["optimum"]["objective"].as_f64().unwrap() > 0.0);
+    for stage in [
+        "render_gt",
+        "render_projectors",
+        "optimize",
+        "metrics",
+        "total",
+    ] {
+        assert!(r["timings_s"][stage].as_f64().is_some(), "{stage}");
+    }
+    let md = std::fs::read_to_string(dir.path().join("run/report.md")).unwrap();
+    assert!(
+        md.contains("| iteration | MSE×10³ R | G | B | SSIM×10² R | G | B |"),
+        "{md}"
+    );
+    assert_eq!(
+        md.lines()
+            .filter(|l| l.starts_with("| ") && !l.starts_with("| iteration"))
+            .count(),
+        3
+    );
+}
+
+#[test]
+fn optimize_reruns_on_rendered_films_and_exact_reaches_the_optimum() {
+    let dir = tempfile::tempdir().unwrap();
+    display_run(dir.path(), &["--iterations", "1"]);
+    let run = dir.path().join("run");
+    let out = dir.path().join("again");
+    let o = parallax(&[
+        "optimize",
+        run.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--solver",
+        "exact",
+        "--iterations",
+        "1",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let last = r["iterations"].as_array().unwrap().last().unwrap().clone();
+    assert!(last["epsilon"].as_f64().unwrap().abs() < 1e-9, "{last}");
+    // Files that stayed in the first run are listed with absolute paths.
+    let gt0 = r["files"]["gt"][0].as_str().unwrap();
+    assert!(
+        Path::new(gt0).is_absolute() && Path::new(gt0).is_file(),
+        "{gt0}"
+    );
+    let p1 = r["files"]["projectors"]["1"][0].as_str().unwrap();
+    assert!(out.join(p1).is_file());
+}
+
+#[test]
+fn optimize_bad_inputs_change_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    display_run(dir.path(), &["--iterations", "1"]);
+    let run = dir.path().join("run");
+    let report = run.join("report.json");
+    let original = std::fs::read_to_string(&report).unwrap();
+    let check = |args: &[&str], expect: &str| {
+        let mut all = vec!["optimize", run.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let o = parallax(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(expect), "expected {expect:?} in {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        assert_eq!(
+            std::fs::read_to_string(&report).unwrap(),
+            original,
+            "report untouched"
+        );
+    };
+    check(&["--iterations", "0"], "--iterations must be >= 1");
+    check(
+        &["--solver", "newton"],
+        "valid: paper, active, pgs, exact, fast",
+    );
+    std::fs::write(
+        &report,
+        original.replace(
+            "\"bounds\": [\n      0.0,\n      1.0\n    ]",
+            "\"bounds\": [\n      1.0,\n      0.0\n    ]",
+        ),
+    )
+    .unwrap();
+    let o = parallax(&["optimize", run.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("display.bounds"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    std::fs::write(&report, &original).unwrap();
+
+    let gt3 = run.join("gt/view_001.exr");
+    let saved = std::fs::read(&gt3).unwrap();
+    let mut small = parallax::film::Film::new(glam::UVec2::new(4, 4));
+    small.save(&gt3).unwrap();
+    check(&[], "files.gt[1]");
+    small = parallax::film::Film::new(glam::UVec2::new(24, 18));
+    small.pixels[5] = glam::Vec3::splat(f32::NAN);
+    small.save(&gt3).unwrap();
+    check(&[], "non-finite");
+    std::fs::remove_file(&gt3).unwrap();
+    check(&[], "view_001.exr");
+    std::fs::write(&gt3, saved).unwrap();
 }

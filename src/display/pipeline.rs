@@ -205,7 +205,8 @@ pub fn optimize_and_report(
             iteration: s.iteration,
             objective: s.objective.iter().sum(),
             kkt_residual: s.kkt_residual,
-            epsilon: (s.sample_objective.iter().sum::<f64>() - l_star) / l_star,
+            epsilon: (l_star > 0.0)
+                .then(|| (s.sample_objective.iter().sum::<f64>() - l_star) / l_star),
             mse: sc.mse.to_array(),
             psnr: sc.psnr.to_array(),
             ssim: sc.ssim.to_array(),

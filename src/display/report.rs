@@ -58,8 +58,8 @@ pub struct IterationMetrics {
     pub objective: f64,
     /// Largest KKT residual over pixels and channels.
     pub kkt_residual: f64,
-    /// (L − L*)/L* on the optimum's sample of pixels.
-    pub epsilon: f64,
+    /// (L − L*)/L* on the optimum's sample of pixels; null where L* = 0.
+    pub epsilon: Option<f64>,
     /// Mean squared error of the perceived images against the ground truth.
     pub mse: [f64; 3],
     /// Mean over viewers of the per-view PSNR (peak 1).
@@ -243,7 +243,7 @@ pub fn write_markdown(r: &Report, dir: &Path) -> Result<()> {
     for it in &r.iterations {
         let _ = writeln!(
             md,
-            "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3e} |",
+            "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} |",
             it.iteration,
             it.mse[0] * 1e3,
             it.mse[1] * 1e3,
@@ -251,7 +251,7 @@ pub fn write_markdown(r: &Report, dir: &Path) -> Result<()> {
             it.ssim[0] * 1e2,
             it.ssim[1] * 1e2,
             it.ssim[2] * 1e2,
-            it.epsilon
+            it.epsilon.map_or("–".to_string(), |e| format!("{e:.3e}"))
         );
     }
     let _ = writeln!(
