@@ -193,7 +193,7 @@ fn diffuser(p: &Params) -> Result<Diffuser> {
 /// Checks the geometry the model needs; errors name `path`'s keys.
 pub fn validate(d: &Display, path: &str) -> Result<()> {
     let at = |key: &str, msg: String| Error::at(crate::params::join(path, key), msg);
-    if !(d.bounds[0] < d.bounds[1]) {
+    if d.bounds[0] >= d.bounds[1] || d.bounds.iter().any(|b| !b.is_finite()) {
         return Err(at(
             "bounds",
             format!("expected [min, max] with min < max, found {:?}", d.bounds),

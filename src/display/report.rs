@@ -49,8 +49,10 @@ pub struct Files {
     pub projectors: BTreeMap<String, Vec<String>>,
 }
 
-/// Metrics of one iteration, per channel [r, g, b], averaged over the viewers.
+/// Metrics of one iteration, per channel [r, g, b], averaged over the viewers. Fields other
+/// tools may lack (older reports) read as zero.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(default)]
 pub struct IterationMetrics {
     /// The iteration (0 = the ray-traced projector images).
     pub iteration: u32,
@@ -69,7 +71,7 @@ pub struct IterationMetrics {
 }
 
 /// The exact optimum of the same problem, on a sample of pixels.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct OptimumJson {
     /// Mean of L* over the sample, summed over channels.
     pub objective: f64,
@@ -94,12 +96,15 @@ pub struct Report {
     /// Files written.
     pub files: Files,
     /// The solver (`--solver`, with `fast` resolved).
+    #[serde(default)]
     pub solver: String,
     /// "wang" or "opencv".
+    #[serde(default)]
     pub ssim_variant: String,
     /// Metrics per snapshot iteration.
     pub iterations: Vec<IterationMetrics>,
     /// The exact optimum on a sample of pixels.
+    #[serde(default)]
     pub optimum: OptimumJson,
     /// Samples of projector images whose display-camera cone missed the viewer line.
     pub projector_camera_misses: u64,
@@ -109,6 +114,20 @@ pub struct Report {
 
 fn arr(v: DVec3) -> [f64; 3] {
     v.to_array()
+}
+
+impl Default for IterationMetrics {
+    fn default() -> Self {
+        IterationMetrics {
+            iteration: 0,
+            objective: 0.0,
+            kkt_residual: 0.0,
+            epsilon: None,
+            mse: [0.0; 3],
+            psnr: [0.0; 3],
+            ssim: [0.0; 3],
+        }
+    }
 }
 
 impl DisplayJson {
