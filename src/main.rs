@@ -199,6 +199,10 @@ struct OptimizerArgs {
     /// KKT tolerance at which early-stopping solvers stop.
     #[arg(long, default_value_t = 1e-7)]
     tolerance: f64,
+    /// Also score viewers halfway between the training viewers (display renders their ground
+    /// truth; optimize reuses it when the run has it).
+    #[arg(long)]
+    holdout: bool,
 }
 
 impl OptimizerArgs {
@@ -238,6 +242,7 @@ impl OptimizerArgs {
             },
             save: self.save.clone(),
             ssim,
+            holdout: self.holdout,
         })
     }
 }
@@ -396,7 +401,11 @@ fn run_display(
     let run = optimizer.to_options()?;
     let scene = load_display_scene(scene_path, opts)?;
     let d = scene.display.as_ref().expect("checked");
-    let bar = progress::bar(pipeline::progress_len(d), "display", common.quiet);
+    let bar = progress::bar(
+        pipeline::progress_len(d, run.holdout),
+        "display",
+        common.quiet,
+    );
     let report = with_threads(common.threads, || {
         pipeline::run(&scene, d, scene_path, out, &run, &bar)
     })??;
@@ -441,42 +450,40 @@ fn run_optimize(
 ) -> Result<()> {
     let run = optimizer.to_options()?;
     let t = Instant::now();
-    let report_path = dir.join("report.json");
-    let old = Report::read(dir)?;
-    let d = old
-        .display
-        .to_display()
-        .map_err(|e| e.in_file(&report_path))?;
-    let initial_files = old
-        .files
-        .projectors
-        .get("0")
-        .ok_or_else(|| Error::io(&report_path, "files.projectors.0: missing"))?;
-    let load = |files: &[String]| {
-        files
+    let (d, gts, initial, old) = load_run(dir)?;
+    let holdout = if run.holdout {
+        if old.files.holdout.is_empty() {
+            return Err(Error::io(
+                &dir.join("report.json"),
+                "--holdout: this run has no held-out views (render them with `display --holdout`)",
+            ));
+        }
+        let films = old
+            .files
+            .holdout
             .iter()
             .map(|f| Film::read_exr(&Report::resolve(dir, f)))
-            .collect::<Result<Vec<_>>>()
+            .collect::<Result<Vec<_>>>()?;
+        Some(films)
+    } else {
+        None
     };
-    let gts = load(&old.files.gt)?;
-    let initial = load(initial_files)?;
     let out = out.unwrap_or_else(|| dir.to_path_buf());
+    let relocated = |files: &[String]| {
+        files
+            .iter()
+            .map(|f| relocate(dir, &out, f))
+            .collect::<Vec<_>>()
+    };
     let mut timings = std::collections::BTreeMap::new();
     timings.insert("load".to_string(), t.elapsed().as_secs_f64());
     let inputs = pipeline::Inputs {
         scene: old.scene.clone(),
         spp: old.spp,
-        gt_files: old
-            .files
-            .gt
-            .iter()
-            .map(|f| relocate(dir, &out, f))
-            .collect(),
-        initial_files: initial_files
-            .iter()
-            .map(|f| relocate(dir, &out, f))
-            .collect(),
+        gt_files: relocated(&old.files.gt),
+        initial_files: relocated(&old.files.projectors["0"]),
         timings,
+        holdout: holdout.map(|films| (films, relocated(&old.files.holdout))),
     };
     let bar = progress::bar(d.screen.resolution.y as u64, "optimize", common.quiet);
     let mut report = with_threads(common.threads, || {

@@ -161,6 +161,17 @@ impl Display {
         }
     }
 
+    /// The held-out viewers: halfway between consecutive training viewers, equal weights.
+    pub fn holdout_viewers(&self) -> (Vec<DVec3>, Vec<f64>) {
+        let mids: Vec<DVec3> = self
+            .viewers
+            .windows(2)
+            .map(|w| (w[0] + w[1]) * 0.5)
+            .collect();
+        let n = mids.len();
+        (mids, vec![1.0 / n as f64; n])
+    }
+
     /// The point of the viewer line with x coordinate `x`, if the line varies in x.
     pub fn viewer_on_line(&self, x: f64) -> Option<DVec3> {
         let a = self.viewers[0];

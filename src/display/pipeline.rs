@@ -5,7 +5,7 @@
 use super::cameras::{viewer_camera, DisplayCamera};
 use super::evaluate::evaluate;
 use super::perceive::perceive;
-use super::report::{DisplayJson, Files, IterationMetrics, OptimumJson, Report};
+use super::report::{DisplayJson, Files, HoldoutMetrics, IterationMetrics, OptimumJson, Report};
 use super::Display;
 use crate::camera::Camera;
 use crate::error::{Error, Result};
@@ -31,9 +31,10 @@ pub fn projector_path(iteration: u32, i: usize) -> String {
 }
 
 /// Progress steps of a whole display run: render tiles, then optimizer rows.
-pub fn progress_len(d: &Display) -> u64 {
-    (d.viewers.len() + d.projectors.len()) as u64 * tile_count(d.screen.resolution)
-        + d.screen.resolution.y as u64
+pub fn progress_len(d: &Display, holdout: bool) -> u64 {
+    let views =
+        d.viewers.len() + d.projectors.len() + if holdout { d.viewers.len() - 1 } else { 0 };
+    views as u64 * tile_count(d.screen.resolution) + d.screen.resolution.y as u64
 }
 
 fn render(
@@ -79,6 +80,8 @@ pub struct RunOptions {
     pub save: Vec<u32>,
     /// The SSIM reported.
     pub ssim: SsimVariant,
+    /// Also render and score the held-out viewers (halfway between training viewers).
+    pub holdout: bool,
 }
 
 /// What the report says about the inputs of the optimizer stage.
@@ -93,6 +96,13 @@ pub struct Inputs {
     pub initial_files: Vec<String>,
     /// Timings so far.
     pub timings: BTreeMap<String, f64>,
+    /// Held-out ground truth (one per held-out viewer) and its files, if any.
+    pub holdout: Option<(Vec<Film>, Vec<String>)>,
+}
+
+/// Relative path of held-out view `k`.
+pub fn holdout_path(k: usize) -> String {
+    format!("holdout/view_{k:03}.exr")
 }
 
 /// Runs the whole display stage into `out` and returns the report it wrote.
@@ -132,12 +142,31 @@ pub fn run(
     for (film, f) in gts.iter().zip(&gt_files) {
         film.save(&out.join(f))?;
     }
+    let holdout = if opts.holdout {
+        let t = Instant::now();
+        let (mids, _) = d.holdout_viewers();
+        let films: Vec<Film> = mids
+            .iter()
+            .map(|&e| render(scene, d, &viewer_camera(d, e), sampler.as_ref(), bar))
+            .collect();
+        timings.insert("render_holdout".into(), t.elapsed().as_secs_f64());
+        let dir = out.join("holdout");
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        let files: Vec<String> = (0..films.len()).map(holdout_path).collect();
+        for (film, f) in films.iter().zip(&files) {
+            film.save(&out.join(f))?;
+        }
+        Some((films, files))
+    } else {
+        None
+    };
     let inputs = Inputs {
         scene: scene_path.display().to_string(),
         spp: sampler.samples_per_pixel(),
         gt_files,
         initial_files,
         timings,
+        holdout,
     };
     let mut report = optimize_and_report(d, &gts, &projectors, inputs, out, opts, bar)?;
     report
@@ -170,12 +199,29 @@ pub fn optimize_and_report(
     let t = Instant::now();
     let sets: Vec<&[Film]> = stage.films.iter().map(Vec::as_slice).collect();
     let scores = evaluate(d, &sets, &d.viewers, &d.viewer_weights, gts, opts.ssim)?;
+    let (holdout_films, holdout_files) = inputs.holdout.unwrap_or_default();
+    let holdout = if holdout_films.is_empty() {
+        Vec::new()
+    } else {
+        let (mids, weights) = d.holdout_viewers();
+        evaluate(d, &sets, &mids, &weights, &holdout_films, opts.ssim)?
+            .iter()
+            .zip(&stage.snapshots)
+            .map(|(s, &iteration)| HoldoutMetrics {
+                iteration,
+                mse: s.mse.to_array(),
+                psnr: s.psnr.to_array(),
+                ssim: s.ssim.to_array(),
+            })
+            .collect()
+    };
     timings.insert("metrics".into(), t.elapsed().as_secs_f64());
 
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut files = Files {
         gt: inputs.gt_files,
         projectors: BTreeMap::new(),
+        holdout: holdout_files,
     };
     files.projectors.insert("0".into(), inputs.initial_files);
     let last = *stage.snapshots.last().expect("snapshot 0 at least");
@@ -228,6 +274,7 @@ pub fn optimize_and_report(
         }
         .into(),
         iterations,
+        holdout,
         optimum: OptimumJson {
             objective: l_star,
             mse: opt.objective,

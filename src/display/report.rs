@@ -47,11 +47,27 @@ pub struct Files {
     pub gt: Vec<String>,
     /// Projector images per saved iteration ("0", "1", ...), in projector order.
     pub projectors: BTreeMap<String, Vec<String>>,
+    /// Ground truth at the held-out viewers (halfway between training viewers), if rendered.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub holdout: Vec<String>,
+}
+
+/// Metrics at the held-out viewers for one iteration.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct HoldoutMetrics {
+    /// The iteration.
+    pub iteration: u32,
+    /// MSE per channel, averaged over the held-out viewers.
+    pub mse: [f64; 3],
+    /// PSNR per channel.
+    pub psnr: [f64; 3],
+    /// SSIM per channel.
+    pub ssim: [f64; 3],
 }
 
 /// Metrics of one iteration, per channel [r, g, b], averaged over the viewers. Fields other
 /// tools may lack (older reports) read as zero.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 #[serde(default)]
 pub struct IterationMetrics {
     /// The iteration (0 = the ray-traced projector images).
@@ -106,6 +122,9 @@ pub struct Report {
     /// The exact optimum on a sample of pixels.
     #[serde(default)]
     pub optimum: OptimumJson,
+    /// Metrics at the held-out viewers per snapshot iteration (empty without `--holdout`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub holdout: Vec<HoldoutMetrics>,
     /// Samples of projector images whose display-camera cone missed the viewer line.
     pub projector_camera_misses: u64,
     /// Wall time per stage, seconds.
@@ -114,20 +133,6 @@ pub struct Report {
 
 fn arr(v: DVec3) -> [f64; 3] {
     v.to_array()
-}
-
-impl Default for IterationMetrics {
-    fn default() -> Self {
-        IterationMetrics {
-            iteration: 0,
-            objective: 0.0,
-            kkt_residual: 0.0,
-            epsilon: None,
-            mse: [0.0; 3],
-            psnr: [0.0; 3],
-            ssim: [0.0; 3],
-        }
-    }
 }
 
 impl DisplayJson {
@@ -283,6 +288,27 @@ pub fn write_markdown(r: &Report, dir: &Path) -> Result<()> {
         r.optimum.mse[1] * 1e3,
         r.optimum.mse[2] * 1e3
     );
+    if !r.holdout.is_empty() {
+        let _ = writeln!(
+            md,
+            "\nHeld-out viewers (halfway between training viewers):\n"
+        );
+        let _ = writeln!(md, "| iteration | MSE×10³ R | G | B | SSIM×10² R | G | B |");
+        let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+        for h in &r.holdout {
+            let _ = writeln!(
+                md,
+                "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+                h.iteration,
+                h.mse[0] * 1e3,
+                h.mse[1] * 1e3,
+                h.mse[2] * 1e3,
+                h.ssim[0] * 1e2,
+                h.ssim[1] * 1e2,
+                h.ssim[2] * 1e2
+            );
+        }
+    }
     let path = dir.join("report.md");
     crate::film::write_atomically(&path, |tmp| {
         std::fs::write(tmp, &md).map_err(|e| Error::io(&path, e))
