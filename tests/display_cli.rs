@@ -561,3 +561,36 @@ fn optimize_bad_inputs_change_nothing() {
     check(&[], "view_001.exr");
     std::fs::write(&gt3, saved).unwrap();
 }
+
+#[test]
+fn display_and_optimizer_output_is_independent_of_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.json");
+    std::fs::write(&scene, GOOD.replace("[8, 6]", "[24, 18]")).unwrap();
+    let mut reports = Vec::new();
+    let mut images = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("t{threads}"));
+        let o = parallax(&[
+            "display",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--iterations",
+            "5",
+            "--snapshots",
+            "0,2,5",
+            "--threads",
+            threads,
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap())
+                .unwrap();
+        reports.push((r["iterations"].clone(), r["optimum"].clone()));
+        images.push(std::fs::read(out.join("projectors/iter_005/proj_001.exr")).unwrap());
+    }
+    assert_eq!(reports[0], reports[1]);
+    assert!(images[0] == images[1], "optimized projector images differ");
+}

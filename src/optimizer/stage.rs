@@ -109,6 +109,9 @@ fn check_films(films: &[Film], what: &str, count: usize, d: &Display) -> Result<
     Ok(())
 }
 
+/// Rows solved in parallel before their results are scattered into the films.
+const ROW_BATCH: usize = 32;
+
 /// One row's results, before they are scattered into films.
 struct Row {
     /// [snapshot][projector][x] values.
@@ -153,73 +156,6 @@ pub fn run(
     let pixels = w * res.y as usize;
     let stride = pixels.div_ceil(opts.optimum_pixels.max(1)).max(1);
 
-    let rows: Vec<Row> = (0..res.y)
-        .into_par_iter()
-        .map(|y| {
-            let mut row = Row {
-                values: vec![vec![vec![Vec3::ZERO; w]; m]; ns],
-                objective: vec![[0.0; 3]; ns],
-                kkt: vec![0.0; ns],
-                sample_objective: vec![[0.0; 3]; ns],
-                optimum: [0.0; 3],
-                sampled: 0,
-                solver_s: 0.0,
-                assembly_s: 0.0,
-            };
-            let mut scratch = Scratch::default();
-            let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
-            for x in 0..w {
-                let t = Instant::now();
-                let p = assemble(d, gts, x as u32, y, opts.threshold, &mut scratch);
-                row.assembly_s += t.elapsed().as_secs_f64();
-                let idx = y as usize * w + x;
-                let sampled = idx.is_multiple_of(stride);
-                row.sampled += sampled as usize;
-                for (ch, warm) in warms.iter_mut().enumerate() {
-                    let mut c: Vec<f64> =
-                        initial.iter().map(|f| f.pixels[idx][ch] as f64).collect();
-                    let mut record = |k: usize, c: &[f64]| {
-                        for (i, v) in c.iter().enumerate() {
-                            row.values[k][i][x][ch] = *v as f32;
-                        }
-                        let l = p.objective(ch, c);
-                        row.objective[k][ch] += l;
-                        if sampled {
-                            row.sample_objective[k][ch] += l;
-                        }
-                        row.kkt[k] = row.kkt[k].max(p.kkt_residual(ch, c));
-                    };
-                    record(0, &c);
-                    let t = Instant::now();
-                    let mut next = 1;
-                    solver.solve(
-                        &p,
-                        ch,
-                        &mut c,
-                        warm.as_deref(),
-                        opts.iterations,
-                        &mut |it, c| {
-                            if next < snapshots.len() && snapshots[next] == it {
-                                record(next, c);
-                                next += 1;
-                            }
-                        },
-                    );
-                    row.solver_s += t.elapsed().as_secs_f64();
-                    *warm = Some(c.clone());
-                    if sampled {
-                        // Warm start from where the solver ended: the optimum value is unique.
-                        let mut star = c.clone();
-                        exact::solve(&p, ch, &mut star);
-                        row.optimum[ch] += p.objective(ch, &star);
-                    }
-                }
-            }
-            bar.inc(1);
-            row
-        })
-        .collect();
-
     let mut films: Vec<Vec<Film>> = (0..ns)
         .map(|_| (0..m).map(|_| Film::new(res)).collect())
         .collect();
@@ -234,23 +170,93 @@ pub fn run(
         .collect();
     let mut optimum = [0.0; 3];
     let (mut sampled, mut solver_seconds, mut assembly_seconds) = (0, 0.0, 0.0);
-    for (y, row) in rows.into_iter().enumerate() {
-        for (k, per_proj) in row.values.into_iter().enumerate() {
-            for (i, vals) in per_proj.into_iter().enumerate() {
-                films[k][i].pixels[y * w..(y + 1) * w].copy_from_slice(&vals);
+    let solve_row = |y: u32| -> Row {
+        let mut row = Row {
+            values: vec![vec![vec![Vec3::ZERO; w]; m]; ns],
+            objective: vec![[0.0; 3]; ns],
+            kkt: vec![0.0; ns],
+            sample_objective: vec![[0.0; 3]; ns],
+            optimum: [0.0; 3],
+            sampled: 0,
+            solver_s: 0.0,
+            assembly_s: 0.0,
+        };
+        let mut scratch = Scratch::default();
+        let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
+        for x in 0..w {
+            let t = Instant::now();
+            let p = assemble(d, gts, x as u32, y, opts.threshold, &mut scratch);
+            row.assembly_s += t.elapsed().as_secs_f64();
+            let idx = y as usize * w + x;
+            let sampled = idx.is_multiple_of(stride);
+            row.sampled += sampled as usize;
+            for (ch, warm) in warms.iter_mut().enumerate() {
+                let mut c: Vec<f64> = initial.iter().map(|f| f.pixels[idx][ch] as f64).collect();
+                let mut record = |k: usize, c: &[f64]| {
+                    for (i, v) in c.iter().enumerate() {
+                        row.values[k][i][x][ch] = *v as f32;
+                    }
+                    let l = p.objective(ch, c);
+                    row.objective[k][ch] += l;
+                    if sampled {
+                        row.sample_objective[k][ch] += l;
+                    }
+                    row.kkt[k] = row.kkt[k].max(p.kkt_residual(ch, c));
+                };
+                record(0, &c);
+                let t = Instant::now();
+                let mut next = 1;
+                solver.solve(
+                    &p,
+                    ch,
+                    &mut c,
+                    warm.as_deref(),
+                    opts.iterations,
+                    &mut |it, c| {
+                        if next < snapshots.len() && snapshots[next] == it {
+                            record(next, c);
+                            next += 1;
+                        }
+                    },
+                );
+                row.solver_s += t.elapsed().as_secs_f64();
+                *warm = Some(c.clone());
+                if sampled {
+                    // Warm start from where the solver ended: the optimum value is unique.
+                    let mut star = c.clone();
+                    exact::solve(&p, ch, &mut star);
+                    row.optimum[ch] += p.objective(ch, &star);
+                }
             }
-            for ch in 0..3 {
-                stats[k].objective[ch] += row.objective[k][ch];
-                stats[k].sample_objective[ch] += row.sample_objective[k][ch];
+        }
+        bar.inc(1);
+        row
+    };
+
+    // Rows are solved in parallel a batch at a time and scattered into the films at once, so
+    // that only one batch of row results exists besides the films.
+    for batch in (0..res.y).step_by(ROW_BATCH) {
+        let end = (batch + ROW_BATCH as u32).min(res.y);
+        let rows: Vec<Row> = (batch..end).into_par_iter().map(solve_row).collect();
+        for (dy, row) in rows.into_iter().enumerate() {
+            let y = batch as usize + dy;
+            for (k, per_proj) in row.values.into_iter().enumerate() {
+                for (i, vals) in per_proj.into_iter().enumerate() {
+                    films[k][i].pixels[y * w..(y + 1) * w].copy_from_slice(&vals);
+                }
+                for ch in 0..3 {
+                    stats[k].objective[ch] += row.objective[k][ch];
+                    stats[k].sample_objective[ch] += row.sample_objective[k][ch];
+                }
+                stats[k].kkt_residual = stats[k].kkt_residual.max(row.kkt[k]);
             }
-            stats[k].kkt_residual = stats[k].kkt_residual.max(row.kkt[k]);
+            for (o, r) in optimum.iter_mut().zip(row.optimum) {
+                *o += r;
+            }
+            sampled += row.sampled;
+            solver_seconds += row.solver_s;
+            assembly_seconds += row.assembly_s;
         }
-        for (o, r) in optimum.iter_mut().zip(row.optimum) {
-            *o += r;
-        }
-        sampled += row.sampled;
-        solver_seconds += row.solver_s;
-        assembly_seconds += row.assembly_s;
     }
     for s in &mut stats {
         for ch in 0..3 {
