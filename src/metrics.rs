@@ -66,23 +66,30 @@ fn reflect101(i: isize, n: usize) -> usize {
     i as usize
 }
 
-/// Separable 11-tap Gaussian of a w×h map, reflect-101 borders.
+/// Separable 11-tap Gaussian of a w×h map, reflect-101 borders. Interior pixels take the
+/// slice path (no index mapping), which the compiler vectorizes.
 fn blur(src: &[f64], w: usize, h: usize, taps: &[f64; 11]) -> Vec<f64> {
     use rayon::prelude::*;
     let mut tmp = vec![0.0; w * h];
     tmp.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        let s = &src[y * w..(y + 1) * w];
         for (x, out) in row.iter_mut().enumerate() {
-            *out = (0..11)
-                .map(|k| taps[k] * src[y * w + reflect101(x as isize + k as isize - 5, w)])
-                .sum();
+            *out = if x >= 5 && x + 5 < w {
+                s[x - 5..x + 6].iter().zip(taps).map(|(v, t)| v * t).sum()
+            } else {
+                (0..11)
+                    .map(|k| taps[k] * s[reflect101(x as isize + k as isize - 5, w)])
+                    .sum()
+            };
         }
     });
     let mut out = vec![0.0; w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, o) in row.iter_mut().enumerate() {
-            *o = (0..11)
-                .map(|k| taps[k] * tmp[reflect101(y as isize + k as isize - 5, h) * w + x])
-                .sum();
+        for (k, t) in taps.iter().enumerate() {
+            let yy = reflect101(y as isize + k as isize - 5, h);
+            for (o, v) in row.iter_mut().zip(&tmp[yy * w..(yy + 1) * w]) {
+                *o += t * v;
+            }
         }
     });
     out

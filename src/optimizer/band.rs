@@ -1,4 +1,5 @@
-//! A symmetric matrix stored as its upper band: entries (i, j) with 0 <= j - i <= b.
+//! A symmetric band matrix: entries (i, j) with |i − j| <= b, each row stored whole (2b + 1
+//! slots, both triangles) so that a row times a vector is one contiguous dot product.
 
 /// Symmetric band matrix of size n and half-bandwidth b.
 #[derive(Clone, Debug, PartialEq)]
@@ -15,7 +16,7 @@ impl Band {
         Band {
             n,
             b,
-            data: vec![0.0; n * (b + 1)],
+            data: vec![0.0; n * (2 * b + 1)],
         }
     }
 
@@ -29,45 +30,46 @@ impl Band {
         self.b
     }
 
+    #[inline]
+    fn at(&self, i: usize, j: usize) -> usize {
+        i * (2 * self.b + 1) + (j + self.b - i)
+    }
+
     /// Entry (i, j); zero outside the band.
     #[inline]
     pub fn get(&self, i: usize, j: usize) -> f64 {
-        let (i, j) = if i <= j { (i, j) } else { (j, i) };
-        if j - i > self.b {
+        if i.abs_diff(j) > self.b {
             0.0
         } else {
-            self.data[i * (self.b + 1) + (j - i)]
+            self.data[self.at(i, j)]
         }
     }
 
-    /// Adds `v` to (i, j) and (j, i); |i - j| must be within the band.
+    /// Adds `v` to (i, j) and, off the diagonal, to (j, i); |i − j| must be within the band.
     #[inline]
     pub fn add(&mut self, i: usize, j: usize, v: f64) {
-        let (i, j) = if i <= j { (i, j) } else { (j, i) };
-        debug_assert!(j - i <= self.b);
-        self.data[i * (self.b + 1) + (j - i)] += v;
+        debug_assert!(i.abs_diff(j) <= self.b);
+        let k = self.at(i, j);
+        self.data[k] += v;
+        if i != j {
+            let k = self.at(j, i);
+            self.data[k] += v;
+        }
     }
 
     /// Diagonal entry i.
     #[inline]
     pub fn diag(&self, i: usize) -> f64 {
-        self.data[i * (self.b + 1)]
+        self.data[self.at(i, i)]
     }
 
     /// Row i times x.
     #[inline]
     pub fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
         let lo = i.saturating_sub(self.b);
-        let hi = (i + self.b).min(self.n - 1);
-        let mut s = 0.0;
-        for (j, xj) in x.iter().enumerate().take(i).skip(lo) {
-            s += self.data[j * (self.b + 1) + (i - j)] * xj;
-        }
-        let row = &self.data[i * (self.b + 1)..];
-        for j in i..=hi {
-            s += row[j - i] * x[j];
-        }
-        s
+        let hi = (i + self.b + 1).min(self.n);
+        let row = &self.data[self.at(i, lo)..self.at(i, lo) + (hi - lo)];
+        row.iter().zip(&x[lo..hi]).map(|(a, b)| a * b).sum()
     }
 
     /// out = B·x.
