@@ -66,76 +66,79 @@ fn reflect101(i: isize, n: usize) -> usize {
     i as usize
 }
 
-/// Separable 11-tap Gaussian of a w×h map, reflect-101 borders. Interior pixels take the
-/// slice path (no index mapping), which the compiler vectorizes.
-fn blur(src: &[f64], w: usize, h: usize, taps: &[f64; 11]) -> Vec<f64> {
+/// SSIM of one channel: the five local statistics (means, second moments) blurred in one
+/// fused separable pass, then the SSIM map averaged over `rows` × `cols`.
+fn ssim_channel(x: &[f64], y: &[f64], w: usize, h: usize, variant: SsimVariant) -> f64 {
     use rayon::prelude::*;
-    let mut tmp = vec![0.0; w * h];
-    tmp.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        let s = &src[y * w..(y + 1) * w];
-        for (x, out) in row.iter_mut().enumerate() {
-            *out = if x >= 5 && x + 5 < w {
-                s[x - 5..x + 6].iter().zip(taps).map(|(v, t)| v * t).sum()
-            } else {
-                (0..11)
-                    .map(|k| taps[k] * s[reflect101(x as isize + k as isize - 5, w)])
-                    .sum()
-            };
-        }
-    });
-    let mut out = vec![0.0; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (k, t) in taps.iter().enumerate() {
-            let yy = reflect101(y as isize + k as isize - 5, h);
-            for (o, v) in row.iter_mut().zip(&tmp[yy * w..(yy + 1) * w]) {
-                *o += t * v;
+    let taps = gaussian_taps();
+    let (c1, c2) = match variant {
+        SsimVariant::Wang => (0.01f64.powi(2), 0.03f64.powi(2)),
+        SsimVariant::OpenCv => (6.5025, 58.5225),
+    };
+    // Horizontal pass: [x, y, x², y², xy] blurred along rows, reflect-101 at the ends.
+    let mut horiz = vec![[0.0f64; 5]; w * h];
+    horiz.par_chunks_mut(w).enumerate().for_each(|(r, row)| {
+        let (xs, ys) = (&x[r * w..(r + 1) * w], &y[r * w..(r + 1) * w]);
+        for (c, out) in row.iter_mut().enumerate() {
+            let mut acc = [0.0; 5];
+            for (k, t) in taps.iter().enumerate() {
+                let j = if c >= 5 && c + 5 < w {
+                    c + k - 5
+                } else {
+                    reflect101(c as isize + k as isize - 5, w)
+                };
+                let (a, b) = (xs[j], ys[j]);
+                acc[0] += t * a;
+                acc[1] += t * b;
+                acc[2] += t * a * a;
+                acc[3] += t * b * b;
+                acc[4] += t * a * b;
             }
+            *out = acc;
         }
     });
-    out
+    let (rows, cols) = match variant {
+        SsimVariant::Wang => (5..h.saturating_sub(5), 5..w.saturating_sub(5)),
+        SsimVariant::OpenCv => (0..h, 0..w),
+    };
+    let count = rows.len() * cols.len();
+    // Vertical pass and the SSIM map, summed per row.
+    let sum: f64 = rows
+        .into_par_iter()
+        .map(|r| {
+            let mut acc = vec![[0.0f64; 5]; w];
+            for (k, t) in taps.iter().enumerate() {
+                let rr = reflect101(r as isize + k as isize - 5, h);
+                for (a, v) in acc.iter_mut().zip(&horiz[rr * w..(rr + 1) * w]) {
+                    for q in 0..5 {
+                        a[q] += t * v[q];
+                    }
+                }
+            }
+            cols.clone()
+                .map(|c| {
+                    let [ux, uy, xx, yy, xy] = acc[c];
+                    let (vx, vy, vxy) = (xx - ux * ux, yy - uy * uy, xy - ux * uy);
+                    ((2.0 * ux * uy + c1) * (2.0 * vxy + c2))
+                        / ((ux * ux + uy * uy + c1) * (vx + vy + c2))
+                })
+                .sum::<f64>()
+        })
+        .collect::<Vec<f64>>()
+        .into_iter()
+        .sum();
+    sum / count as f64
 }
 
 /// SSIM per channel of `a` against `b` (same size; at least 11×11 for [`SsimVariant::Wang`]).
 pub fn ssim(a: &Film, b: &Film, variant: SsimVariant) -> DVec3 {
     assert_eq!(a.resolution, b.resolution, "films of different sizes");
     let (w, h) = (a.resolution.x as usize, a.resolution.y as usize);
-    let taps = gaussian_taps();
-    let (c1, c2) = match variant {
-        SsimVariant::Wang => (0.01f64.powi(2), 0.03f64.powi(2)),
-        SsimVariant::OpenCv => (6.5025, 58.5225),
-    };
     let mut out = [0.0; 3];
     for (ch, o) in out.iter_mut().enumerate() {
         let x: Vec<f64> = a.pixels.iter().map(|p| p[ch] as f64).collect();
         let y: Vec<f64> = b.pixels.iter().map(|p| p[ch] as f64).collect();
-        let prod = |f: &dyn Fn(usize) -> f64| (0..w * h).map(f).collect::<Vec<f64>>();
-        let mx = blur(&x, w, h, &taps);
-        let my = blur(&y, w, h, &taps);
-        let mxx = blur(&prod(&|i| x[i] * x[i]), w, h, &taps);
-        let myy = blur(&prod(&|i| y[i] * y[i]), w, h, &taps);
-        let mxy = blur(&prod(&|i| x[i] * y[i]), w, h, &taps);
-        let s = |i: usize| {
-            let (ux, uy) = (mx[i], my[i]);
-            let vx = mxx[i] - ux * ux;
-            let vy = myy[i] - uy * uy;
-            let vxy = mxy[i] - ux * uy;
-            ((2.0 * ux * uy + c1) * (2.0 * vxy + c2)) / ((ux * ux + uy * uy + c1) * (vx + vy + c2))
-        };
-        *o = match variant {
-            SsimVariant::Wang => {
-                let (x0, x1, y0, y1) = (5, w.saturating_sub(5), 5, h.saturating_sub(5));
-                let mut sum = 0.0;
-                let mut n = 0usize;
-                for yy in y0..y1 {
-                    for xx in x0..x1 {
-                        sum += s(yy * w + xx);
-                        n += 1;
-                    }
-                }
-                sum / n as f64
-            }
-            SsimVariant::OpenCv => (0..w * h).map(s).sum::<f64>() / (w * h) as f64,
-        };
+        *o = ssim_channel(&x, &y, w, h, variant);
     }
     DVec3::from(out)
 }

@@ -14,6 +14,9 @@ pub fn perceive(d: &Display, projectors: &[Film], e: DVec3) -> Result<Film> {
     Ok(films.remove(0))
 }
 
+/// Weights below this fraction of a pixel's largest weight are left out of the sum.
+pub const SKIP: f64 = 1e-12;
+
 /// What the viewer at `e` perceives from each of several sets of projector images (the
 /// weights are computed once per pixel and shared).
 pub fn perceive_many(d: &Display, sets: &[&[Film]], e: DVec3) -> Result<Vec<Film>> {
@@ -32,15 +35,25 @@ pub fn perceive_many(d: &Display, sets: &[&[Film]], e: DVec3) -> Result<Vec<Film
         .into_par_iter()
         .map(|y| {
             let mut wts = vec![0.0; d.projector_count()];
+            let mut live: Vec<(usize, f64)> = Vec::with_capacity(wts.len());
             let mut out = vec![vec![Vec3::ZERO; w]; sets.len()];
             for x in 0..w {
                 d.weights(d.screen.pixel_center(x as u32, y as u32), e, &mut wts);
+                // The largest weight is >= 1/M; terms below SKIP of it change the sum by less
+                // than M·SKIP relative, far below f32 resolution.
+                let max = wts.iter().fold(0.0f64, |a, &b| a.max(b));
+                live.clear();
+                live.extend(
+                    wts.iter()
+                        .copied()
+                        .enumerate()
+                        .filter(|&(_, wi)| wi >= SKIP * max),
+                );
                 let idx = y * w + x;
                 for (o, projectors) in out.iter_mut().zip(sets) {
-                    let v: DVec3 = wts
+                    let v: DVec3 = live
                         .iter()
-                        .zip(projectors.iter())
-                        .map(|(wi, f)| f.pixels[idx].as_dvec3() * *wi)
+                        .map(|&(i, wi)| projectors[i].pixels[idx].as_dvec3() * wi)
                         .sum();
                     o[x] = Vec3::new(v.x as f32, v.y as f32, v.z as f32);
                 }
