@@ -2,20 +2,11 @@
 //! recomputed from the EXR files by code of this test alone (it shares nothing with the
 //! simulator: its own EXR reading, weights and sums).
 
+mod common;
+use common::{parallax, repo};
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn parallax(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_parallax"))
-        .args(args)
-        .output()
-        .expect("run parallax")
-}
-
-fn repo(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
 
 /// RGB pixels of an EXR file, row-major, as f64.
 fn read_rgb(path: &Path) -> (usize, usize, Vec<[f64; 3]>) {
