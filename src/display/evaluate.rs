@@ -7,6 +7,7 @@ use crate::error::Result;
 use crate::film::Film;
 use crate::metrics::{mse, psnr, ssim, SsimVariant};
 use glam::DVec3;
+use indicatif::ProgressBar;
 
 /// MSE, PSNR (per view, then averaged) and SSIM of one set of projector images.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -20,7 +21,8 @@ pub struct Scores {
 }
 
 /// Scores of each set in `sets` (projector images per set) for viewers `viewers` with
-/// weights `weights` (summing to 1) and ground truths `gts` (one per viewer).
+/// weights `weights` (summing to 1) and ground truths `gts` (one per viewer); `bar` advances
+/// by one per viewer.
 pub fn evaluate(
     d: &Display,
     sets: &[&[Film]],
@@ -28,6 +30,7 @@ pub fn evaluate(
     weights: &[f64],
     gts: &[Film],
     variant: SsimVariant,
+    bar: &ProgressBar,
 ) -> Result<Vec<Scores>> {
     let mut scores = vec![
         Scores {
@@ -45,6 +48,7 @@ pub fn evaluate(
             s.psnr += psnr(m) * *mu;
             s.ssim += ssim(film, gt, variant) * *mu;
         }
+        bar.inc(1);
     }
     Ok(scores)
 }

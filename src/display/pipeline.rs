@@ -30,11 +30,18 @@ pub fn projector_path(iteration: u32, i: usize) -> String {
     format!("projectors/iter_{iteration:03}/proj_{i:03}.exr")
 }
 
-/// Progress steps of a whole display run: render tiles, then optimizer rows.
+/// Progress steps of a whole display run: render tiles, then optimizer rows and scored
+/// viewers ([`stage_progress_len`]).
 pub fn progress_len(d: &Display, holdout: bool) -> u64 {
-    let views =
-        d.viewers.len() + d.projectors.len() + if holdout { d.viewers.len() - 1 } else { 0 };
-    views as u64 * tile_count(d.screen.resolution) + d.screen.resolution.y as u64
+    let held = if holdout { d.viewers.len() - 1 } else { 0 };
+    let views = d.viewers.len() + d.projectors.len() + held;
+    views as u64 * tile_count(d.screen.resolution) + stage_progress_len(d, holdout)
+}
+
+/// Progress steps of the optimizer stage and its metrics: one per row, one per scored viewer.
+pub fn stage_progress_len(d: &Display, holdout: bool) -> u64 {
+    let held = if holdout { d.viewers.len() - 1 } else { 0 };
+    d.screen.resolution.y as u64 + (d.viewers.len() + held) as u64
 }
 
 fn render(
@@ -198,13 +205,13 @@ pub fn optimize_and_report(
 
     let t = Instant::now();
     let sets: Vec<&[Film]> = stage.films.iter().map(Vec::as_slice).collect();
-    let scores = evaluate(d, &sets, &d.viewers, &d.viewer_weights, gts, opts.ssim)?;
+    let scores = evaluate(d, &sets, &d.viewers, &d.viewer_weights, gts, opts.ssim, bar)?;
     let (holdout_films, holdout_files) = inputs.holdout.unwrap_or_default();
     let holdout = if holdout_films.is_empty() {
         Vec::new()
     } else {
         let (mids, weights) = d.holdout_viewers();
-        evaluate(d, &sets, &mids, &weights, &holdout_films, opts.ssim)?
+        evaluate(d, &sets, &mids, &weights, &holdout_films, opts.ssim, bar)?
             .iter()
             .zip(&stage.snapshots)
             .map(|(s, &iteration)| HoldoutMetrics {
