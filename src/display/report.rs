@@ -259,24 +259,14 @@ pub fn write_markdown(r: &Report, dir: &Path) -> Result<()> {
         r.solver,
         r.ssim_variant
     );
+    let header = "| iteration | MSE×10³ R | G | B | SSIM×10² R | G | B |";
     let _ = writeln!(
         md,
-        "| iteration | MSE×10³ R | G | B | SSIM×10² R | G | B | ε = (L − L*)/L* |"
+        "{header} ε = (L − L*)/L* |\n|---|---|---|---|---|---|---|---|"
     );
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
     for it in &r.iterations {
-        let _ = writeln!(
-            md,
-            "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} |",
-            it.iteration,
-            it.mse[0] * 1e3,
-            it.mse[1] * 1e3,
-            it.mse[2] * 1e3,
-            it.ssim[0] * 1e2,
-            it.ssim[1] * 1e2,
-            it.ssim[2] * 1e2,
-            it.epsilon.map_or("–".to_string(), |e| format!("{e:.3e}"))
-        );
+        let eps = it.epsilon.map_or("–".to_string(), |e| format!("{e:.3e}"));
+        let _ = writeln!(md, "{} {eps} |", table_row(it.iteration, &it.mse, &it.ssim));
     }
     let _ = writeln!(
         md,
@@ -293,24 +283,26 @@ pub fn write_markdown(r: &Report, dir: &Path) -> Result<()> {
             md,
             "\nHeld-out viewers (halfway between training viewers):\n"
         );
-        let _ = writeln!(md, "| iteration | MSE×10³ R | G | B | SSIM×10² R | G | B |");
-        let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "{header}\n|---|---|---|---|---|---|---|");
         for h in &r.holdout {
-            let _ = writeln!(
-                md,
-                "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
-                h.iteration,
-                h.mse[0] * 1e3,
-                h.mse[1] * 1e3,
-                h.mse[2] * 1e3,
-                h.ssim[0] * 1e2,
-                h.ssim[1] * 1e2,
-                h.ssim[2] * 1e2
-            );
+            let _ = writeln!(md, "{}", table_row(h.iteration, &h.mse, &h.ssim));
         }
     }
     let path = dir.join("report.md");
     crate::film::write_atomically(&path, |tmp| {
         std::fs::write(tmp, &md).map_err(|e| Error::io(&path, e))
     })
+}
+
+/// One Table I row: the iteration, MSE×10³ and SSIM×10² per channel.
+fn table_row(iteration: u32, mse: &[f64; 3], ssim: &[f64; 3]) -> String {
+    format!(
+        "| {iteration} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} |",
+        mse[0] * 1e3,
+        mse[1] * 1e3,
+        mse[2] * 1e3,
+        ssim[0] * 1e2,
+        ssim[1] * 1e2,
+        ssim[2] * 1e2
+    )
 }
