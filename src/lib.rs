@@ -20,6 +20,7 @@ pub mod material;
 pub mod metrics;
 pub mod optimizer;
 pub mod params;
+pub mod pbrt;
 pub mod plugins;
 pub mod procedural;
 pub mod progress;

@@ -119,6 +119,16 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// Convert a pbrt-v3 scene to the equivalent JSON scene (meshes inline).
+    Import {
+        /// The .pbrt file.
+        scene: PathBuf,
+        /// The JSON scene to write.
+        #[arg(short, long)]
+        output: PathBuf,
+        #[command(flatten)]
+        common: Common,
+    },
     /// Benchmarks; each prints what it measured and how.
     Bench {
         #[command(subcommand)]
@@ -638,6 +648,24 @@ fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Com
     })?
 }
 
+fn run_import(scene: &Path, out: &Path, common: Common) -> Result<()> {
+    let (value, warnings) = parallax::pbrt::to_json(scene)?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    // Check that the result loads before writing it (asset paths stay relative to the .pbrt).
+    let base = scene.parent().unwrap_or(Path::new("."));
+    scene::from_value(&value, base, LoadOptions::default()).map_err(|e| e.in_file(scene))?;
+    let text = serde_json::to_string_pretty(&value).map_err(|e| Error::io(out, e))?;
+    parallax::film::write_atomically(out, |tmp| {
+        std::fs::write(tmp, text + "\n").map_err(|e| Error::io(out, e))
+    })?;
+    if !common.quiet {
+        eprintln!("{}", out.display());
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -675,6 +703,11 @@ fn main() -> ExitCode {
             &optimizer,
             common,
         ),
+        Command::Import {
+            scene,
+            output,
+            common,
+        } => run_import(&scene, &output, common),
         Command::Optimize {
             dir,
             output,

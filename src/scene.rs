@@ -87,10 +87,16 @@ impl Scene {
     }
 }
 
-/// Loads a scene file.
+/// Loads a scene file: JSON, or pbrt-v3 when it ends in `.pbrt`.
 pub fn load(path: &Path, opts: LoadOptions) -> Result<Scene> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let base = path.parent().unwrap_or(Path::new("."));
+    if path.extension().is_some_and(|e| e == "pbrt") {
+        let (value, warnings) = crate::pbrt::to_json(path)?;
+        let mut scene = from_value(&value, base, opts).map_err(|e| e.in_file(path))?;
+        scene.warnings.splice(0..0, warnings);
+        return Ok(scene);
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     from_str(&text, base, opts).map_err(|e| e.in_file(path))
 }
 
@@ -107,8 +113,12 @@ pub fn parse_json(text: &str) -> Result<Value> {
 
 /// Loads a scene from JSON text; relative asset paths resolve against `base`.
 pub fn from_str(text: &str, base: &Path, opts: LoadOptions) -> Result<Scene> {
-    let root = parse_json(text)?;
-    let top = Params::new(&root, "")?;
+    from_value(&parse_json(text)?, base, opts)
+}
+
+/// Loads a scene from a parsed JSON value (what `from_str` and the pbrt-v3 reader produce).
+pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene> {
+    let top = Params::new(root, "")?;
     let empty = Value::Object(Map::new());
 
     let display = match top.get("display") {

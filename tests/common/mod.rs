@@ -1,4 +1,6 @@
-//! Helpers shared by the integration tests that run the `parallax` binary.
+//! Helpers shared by the integration tests that run the `parallax` binary. Each test crate
+//! uses a subset, hence `allow(dead_code)`.
+#![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

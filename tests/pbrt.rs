@@ -1,0 +1,168 @@
+//! The pbrt-v3 reader: transform semantics, parameters, errors, and `render x.pbrt` against
+//! `render` of its imported JSON.
+
+mod common;
+use common::parallax;
+use glam::{DMat4, DVec3};
+use serde_json::Value;
+use std::path::Path;
+
+fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+const HEAD: &str = "LookAt 0 0 10  0 0 0  0 1 0\nCamera \"perspective\" \"float fov\" 40\nFilm \"image\" \"integer xresolution\" 32 \"integer yresolution\" 24\nWorldBegin\n";
+
+fn shape_matrix(v: &Value, k: usize) -> DMat4 {
+    let m: Vec<f64> = v["shapes"][k]["transform"][0]["matrix"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    DMat4::from_cols_array(&m.try_into().unwrap()).transpose()
+}
+
+#[test]
+fn transforms_compose_post_multiplied_and_attributes_restore() {
+    let dir = tempfile::tempdir().unwrap();
+    let tri =
+        "Shape \"trianglemesh\" \"point P\" [1 0 0  0 1 0  0 0 1] \"integer indices\" [0 1 2]\n";
+    let text = format!(
+        "{HEAD}AttributeBegin\nTranslate 1 0 0\nRotate 90 0 0 1\nScale 2 2 2\n{tri}AttributeEnd\n\
+         {tri}TransformBegin\nScale 3 3 3\nTransformEnd\n{tri}WorldEnd\n"
+    );
+    let (v, warnings) = parallax::pbrt::to_json(&write(dir.path(), "t.pbrt", &text)).unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    // Translate · Rotate · Scale applied to (1, 0, 0): scale (2,0,0), rotate (0,2,0), translate (1,2,0).
+    let p = shape_matrix(&v, 0).transform_point3(DVec3::X);
+    assert!((p - DVec3::new(1.0, 2.0, 0.0)).length() < 1e-12, "{p}");
+    // After AttributeEnd and TransformEnd the transform is the identity again.
+    assert_eq!(shape_matrix(&v, 1), DMat4::IDENTITY);
+    assert_eq!(shape_matrix(&v, 2), DMat4::IDENTITY);
+}
+
+#[test]
+fn parameters_materials_lights_and_camera() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{HEAD}LightSource \"point\" \"point from\" [1 2 3] \"color I\" [4 5 6] \"float scale\" 2\n\
+         LightSource \"distant\" \"point from\" [0 0 1] \"point to\" [0 0 0] \"rgb L\" 3\n\
+         AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 2 3] \"bool twosided\" \"true\"\n\
+         Material \"plastic\" \"rgb Kd\" [.1 .2 .3] \"float roughness\" .25 \"bool remaproughness\" \"false\"\n\
+         Shape \"sphere\" \"float radius\" 2\nAttributeEnd\nShape \"sphere\"\nWorldEnd\n"
+    );
+    let (v, _) = parallax::pbrt::to_json(&write(dir.path(), "p.pbrt", &text)).unwrap();
+    assert_eq!(
+        v["lights"][0]["position"],
+        serde_json::json!([1.0, 2.0, 3.0])
+    );
+    assert_eq!(
+        v["lights"][0]["intensity"],
+        serde_json::json!([8.0, 10.0, 12.0])
+    );
+    assert_eq!(
+        v["lights"][1]["direction"],
+        serde_json::json!([0.0, 0.0, 1.0])
+    );
+    let s0 = &v["shapes"][0];
+    assert_eq!(s0["emission"]["two_sided"], true);
+    assert_eq!(s0["material"]["remap_roughness"], false);
+    assert_eq!(s0["material"]["kd"], serde_json::json!([0.1, 0.2, 0.3]));
+    assert!(
+        v["shapes"][1].get("emission").is_none(),
+        "the area light ends with its attribute block"
+    );
+    assert_eq!(v["shapes"][1]["material"]["type"], "matte");
+    // The camera sees through a window one unit ahead; fov spans the shorter (vertical) axis.
+    let win = &v["camera"]["window"];
+    let h = win["size"][1].as_f64().unwrap();
+    assert!((h - 2.0 * 20f64.to_radians().tan()).abs() < 1e-12);
+    assert!((win["size"][0].as_f64().unwrap() / h - 32.0 / 24.0).abs() < 1e-12);
+    // pbrt's image right for this LookAt is camera +x = up × dir = +y × -z = -x.
+    assert_eq!(win["right"], serde_json::json!([-1.0, 0.0, 0.0]));
+}
+
+#[test]
+fn errors_name_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&str, &str); 7] = [
+        ("WorldBegin\nFoo 1 2 3\n", "2: unsupported directive \"Foo\""),
+        ("LookAt 0 0 10 0 0 0 0 1", "file ends where a number was expected"),
+        ("Include \"missing.pbrt\"\n", "missing.pbrt"),
+        ("Camera \"perspective\"\nWorldBegin\nShape \"trianglemesh\" \"point P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 1 7]\n", "3: Shape \"trianglemesh\": index 7 out of range"),
+        ("Camera \"perspective\"\nWorldBegin\nShape \"loopsubdiv\" \"integer nlevels\" 1\n", "unsupported shape \"loopsubdiv\""),
+        ("Camera \"perspective\" \"string name\n", "unterminated string"),
+        ("Camera \"perspective\"\nWorldBegin\nMaterial \"matte\" \"texture Kd\" \"wood\"\nWorldEnd\n", "textures are not"),
+    ];
+    for (i, (text, expect)) in cases.iter().enumerate() {
+        let path = write(dir.path(), &format!("e{i}.pbrt"), text);
+        let o = parallax(&[
+            "render",
+            path.to_str().unwrap(),
+            "-o",
+            dir.path().join("o.png").to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(
+            err.contains(&format!("e{i}.pbrt")) && err.contains(expect),
+            "case {i}: expected {expect:?} in {err}"
+        );
+        assert!(!err.contains("panicked"));
+    }
+    assert!(!dir.path().join("o.png").exists());
+}
+
+#[test]
+fn render_of_pbrt_and_of_its_import_are_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    write(
+        dir.path(),
+        "inc.pbrt",
+        "Material \"glass\" \"float index\" 1.4\nShape \"sphere\" \"float radius\" 1\n",
+    );
+    let text = format!(
+        "{HEAD}LightSource \"spot\" \"point from\" [3 3 6] \"point to\" [0 0 0] \"rgb I\" [600 600 600]\n\
+         LightSource \"infinite\" \"rgb L\" [.1 .1 .1]\n\
+         AttributeBegin\nMaterial \"matte\"\nTranslate 0 0 -2\n\
+         Shape \"trianglemesh\" \"point P\" [-5 -5 0 5 -5 0 5 5 0 -5 5 0] \"integer indices\" [0 1 2 0 2 3] \"float uv\" [0 0 1 0 1 1 0 1]\n\
+         AttributeEnd\nAttributeBegin\nTranslate 1.5 0 0\nInclude \"inc.pbrt\"\nAttributeEnd\nWorldEnd\n"
+    );
+    let pbrt = write(dir.path(), "scene.pbrt", &text);
+    let json = dir.path().join("scene.json");
+    let o = parallax(&[
+        "import",
+        pbrt.to_str().unwrap(),
+        "-o",
+        json.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr)
+        .contains("scene.pbrt:10: Shape \"trianglemesh\": parameter \"float uv\" ignored"));
+    let mut images = Vec::new();
+    for src in [&pbrt, &json] {
+        let out = dir.path().join(format!(
+            "{}.exr",
+            src.extension().unwrap().to_str().unwrap()
+        ));
+        let o = parallax(&[
+            "render",
+            src.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        images.push(std::fs::read(out).unwrap());
+    }
+    assert!(
+        images[0] == images[1],
+        "the two paths give different images"
+    );
+    let film = parallax::film::Film::read_exr(&dir.path().join("pbrt.exr")).unwrap();
+    assert!(film.pixels.iter().any(|p| p.x > 0.2), "a lit image");
+}
