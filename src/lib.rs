@@ -16,6 +16,7 @@ pub mod gltf_loader;
 pub mod gltf_writer;
 pub mod integrator;
 pub mod light;
+pub mod loop_subdiv;
 pub mod material;
 pub mod metrics;
 pub mod optimizer;

@@ -756,9 +756,10 @@ impl Builder {
                 }
                 json!({"type": "sphere", "radius": p.float("radius", 1.0)?})
             }
+            "loopsubdiv" => loop_subdiv_shape(&p)?,
             other => {
                 return Err(p.err(format!(
-                    "unsupported shape \"{other}\" (loopsubdiv and plymesh are not read yet)"
+                    "unsupported shape \"{other}\" (plymesh is not read yet)"
                 )))
             }
         };
@@ -771,6 +772,38 @@ impl Builder {
         self.shapes.push(shape);
         Ok(())
     }
+}
+
+/// pbrt's `loopsubdiv`: the control mesh subdivided `nlevels` times (default 3) and pushed to
+/// the limit surface, as an inline mesh with limit normals.
+fn loop_subdiv_shape(p: &Params) -> Result<Value> {
+    let pts = p
+        .nums("P")?
+        .ok_or_else(|| p.err("missing \"point P\"".into()))?;
+    let idx = p
+        .nums("indices")?
+        .ok_or_else(|| p.err("missing \"integer indices\"".into()))?;
+    if !pts.len().is_multiple_of(3) || !idx.len().is_multiple_of(3) {
+        return Err(p.err("\"P\" and \"indices\" must come in threes".into()));
+    }
+    let levels = p.float("nlevels", 3.0)?;
+    if !(0.0..=8.0).contains(&levels) {
+        return Err(p.err(format!("\"nlevels\" {levels} is outside 0..8")));
+    }
+    let control: Vec<DVec3> = pts
+        .chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect();
+    let tris: Vec<[usize; 3]> = idx
+        .chunks_exact(3)
+        .map(|c| [c[0] as usize, c[1] as usize, c[2] as usize])
+        .collect();
+    let sub = crate::loop_subdiv::subdivide(&control, &tris, levels as u32)
+        .map_err(|e| p.err(e.message))?;
+    Ok(json!({"type": "mesh",
+        "positions": sub.positions.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>(),
+        "normals": sub.normals.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>(),
+        "indices": sub.triangles.iter().flatten().copied().collect::<Vec<usize>>()}))
 }
 
 /// pbrt's perspective camera as an off-axis window: the screen window spans [-1, 1] on the

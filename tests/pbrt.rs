@@ -93,7 +93,7 @@ fn errors_name_file_and_line() {
         ("LookAt 0 0 10 0 0 0 0 1", "file ends where a number was expected"),
         ("Include \"missing.pbrt\"\n", "missing.pbrt"),
         ("Camera \"perspective\"\nWorldBegin\nShape \"trianglemesh\" \"point P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 1 7]\n", "3: Shape \"trianglemesh\": index 7 out of range"),
-        ("Camera \"perspective\"\nWorldBegin\nShape \"loopsubdiv\" \"integer nlevels\" 1\n", "unsupported shape \"loopsubdiv\""),
+        ("Camera \"perspective\"\nWorldBegin\nShape \"plymesh\" \"string filename\" \"a.ply\"\n", "unsupported shape \"plymesh\""),
         ("Camera \"perspective\" \"string name\n", "unterminated string"),
         ("Camera \"perspective\"\nWorldBegin\nMaterial \"matte\" \"texture Kd\" \"wood\"\nWorldEnd\n", "textures are not"),
     ];
@@ -165,4 +165,110 @@ fn render_of_pbrt_and_of_its_import_are_identical() {
     );
     let film = parallax::film::Film::read_exr(&dir.path().join("pbrt.exr")).unwrap();
     assert!(film.pixels.iter().any(|p| p.x > 0.2), "a lit image");
+}
+
+fn tetra() -> (Vec<DVec3>, Vec<[usize; 3]>) {
+    let p = vec![
+        DVec3::new(1.0, 1.0, 1.0),
+        DVec3::new(1.0, -1.0, -1.0),
+        DVec3::new(-1.0, 1.0, -1.0),
+        DVec3::new(-1.0, -1.0, 1.0),
+    ];
+    (p, vec![[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]])
+}
+
+#[test]
+fn loop_tetrahedron_by_hand() {
+    use parallax::loop_subdiv::subdivide;
+    let (p, t) = tetra();
+    let c = p.iter().sum::<DVec3>() / 4.0;
+    // Level 0: every vertex (valence 3, γ = 1/(3 + 3/(8·3/16)) = 1/5) goes to
+    // 2/5·p + 1/5·(sum of the other three) = 1/5·p + 4/5·c.
+    let s = subdivide(&p, &t, 0).unwrap();
+    for (q, v) in s.positions.iter().zip(&p) {
+        assert!((*q - (*v * 0.2 + c * 0.8)).length() < 1e-12);
+    }
+    // Level 1: 4 + 6 vertices, 16 triangles. An even vertex first moves to
+    // 7/16·p + 3/16·(others); its three edge neighbours are 3/8·(a + b) + 1/8·(c + d); then the
+    // limit mask 2/5·self + 1/5·(ring) applies.
+    let s = subdivide(&p, &t, 1).unwrap();
+    assert_eq!((s.positions.len(), s.triangles.len()), (10, 16));
+    let others: DVec3 = p[1] + p[2] + p[3];
+    let even = p[0] * (7.0 / 16.0) + others * (3.0 / 16.0);
+    let odd = |a: usize, b: usize| {
+        let x: Vec<usize> = (0..4).filter(|&i| i != a && i != b).collect();
+        (p[a] + p[b]) * (3.0 / 8.0) + (p[x[0]] + p[x[1]]) * (1.0 / 8.0)
+    };
+    let ring = odd(0, 1) + odd(0, 2) + odd(0, 3);
+    let limit = even * 0.4 + ring * 0.2;
+    assert!(
+        s.positions.iter().any(|q| (*q - limit).length() < 1e-12),
+        "{limit} not among {:?}",
+        s.positions
+    );
+    // Limit normals are unit and, by symmetry, radial at the original corners.
+    let k = s
+        .positions
+        .iter()
+        .position(|q| (*q - limit).length() < 1e-12)
+        .unwrap();
+    let radial = (s.positions[k] - c).normalize();
+    assert!(
+        (s.normals[k].dot(radial).abs() - 1.0).abs() < 1e-9,
+        "{}",
+        s.normals[k]
+    );
+}
+
+#[test]
+fn loop_rejects_non_manifold_meshes() {
+    let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z, DVec3::NEG_Y];
+    let t = vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]];
+    let e = parallax::loop_subdiv::subdivide(&p, &t, 1)
+        .err()
+        .expect("an error");
+    assert!(e.message.contains("non-manifold"), "{e}");
+}
+
+#[test]
+fn killeroo_control_mesh_and_one_level() {
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/killeroo.pbrt");
+    let dir = tempfile::tempdir().unwrap();
+    let scene = write(
+        dir.path(),
+        "k.pbrt",
+        &format!("{HEAD}Include \"{}\"\nWorldEnd\n", reference.display()),
+    );
+    let (v, _) = parallax::pbrt::to_json(&scene).unwrap();
+    let mesh = &v["shapes"][0];
+    let tris = mesh["indices"].as_array().unwrap().len() / 3;
+    let verts = mesh["positions"].as_array().unwrap().len() / 3;
+    assert_eq!(tris, 33264, "8316 control triangles, one level");
+    let text = std::fs::read_to_string(&reference).unwrap();
+    let list = |key: &str| -> Vec<f64> {
+        let after = text.split(key).nth(1).unwrap().split('[').nth(1).unwrap();
+        after
+            .split(']')
+            .next()
+            .unwrap()
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect()
+    };
+    let p_count = list("\"point P\"").len();
+    let idx: Vec<usize> = list("\"integer indices\"")
+        .iter()
+        .map(|&x| x as usize)
+        .collect();
+    assert_eq!(idx.len() / 3, 8316);
+    // One level adds one vertex per edge of the control mesh.
+    let mut edges = std::collections::HashSet::new();
+    for t in idx.chunks_exact(3) {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            edges.insert((a.min(b), a.max(b)));
+        }
+    }
+    assert_eq!(verts, p_count / 3 + edges.len());
+    assert_eq!(p_count / 3, 4290);
 }
