@@ -26,6 +26,7 @@ pub mod plugins;
 pub mod procedural;
 pub mod progress;
 pub mod render;
+pub mod reproduce;
 pub mod sampler;
 pub mod scene;
 pub mod shape;

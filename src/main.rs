@@ -119,6 +119,23 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
+    /// The paper's experiment on its own scene: Table I beside the paper's, for the `paper`
+    /// solver and for a second solver on the same films.
+    Reproduce {
+        /// Folder with killeroo-rgb.pbrt (and its killeroo.pbrt) and table1.json.
+        reference: PathBuf,
+        /// Output folder.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Image resolution WxH (the paper: 800x600).
+        #[arg(long, value_parser = parse_resolution, default_value = "800x600")]
+        resolution: UVec2,
+        /// The second solver, run on the same films after `paper`.
+        #[arg(long, default_value = "fast")]
+        solver: String,
+        #[command(flatten)]
+        common: Common,
+    },
     /// Convert a pbrt-v3 scene to the equivalent JSON scene (meshes inline).
     Import {
         /// The .pbrt file.
@@ -648,6 +665,92 @@ fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Com
     })?
 }
 
+fn run_reproduce(
+    reference: &Path,
+    out: &Path,
+    resolution: UVec2,
+    solver: &str,
+    common: Common,
+) -> Result<()> {
+    use parallax::reproduce;
+    parallax::optimizer::solver(
+        solver,
+        &parallax::optimizer::SolverOptions { tolerance: 1e-7 },
+    )?;
+    let table = reproduce::read_table(&reference.join("table1.json"))?;
+    let (value, warnings) = reproduce::scene(reference, resolution.to_array())?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    let pbrt = reference.join("killeroo-rgb.pbrt");
+    let scene = scene::from_value(&value, reference, LoadOptions::default())
+        .map_err(|e| e.in_file(&pbrt))?;
+    let d = scene
+        .display
+        .as_ref()
+        .expect("the reproduction has a display");
+    let options = |name: &str| pipeline::RunOptions {
+        stage: parallax::optimizer::stage::StageOptions {
+            solver: name.to_string(),
+            ..Default::default()
+        },
+        save: Vec::new(),
+        ssim: parallax::metrics::SsimVariant::Wang,
+        holdout: false,
+    };
+    let bar = progress::bar(pipeline::progress_len(d, false), "reproduce", common.quiet);
+    let paper = with_threads(common.threads, || {
+        pipeline::run(&scene, d, &pbrt, out, &options("paper"), &bar)
+    })??;
+    bar.finish_and_clear();
+    let (d2, gts, initial, _) = load_run(out)?;
+    let second_dir = out.join("second");
+    let inputs = pipeline::Inputs {
+        scene: paper.scene.clone(),
+        spp: paper.spp,
+        gt_files: paper
+            .files
+            .gt
+            .iter()
+            .map(|f| relocate(out, &second_dir, f))
+            .collect(),
+        initial_files: paper.files.projectors["0"]
+            .iter()
+            .map(|f| relocate(out, &second_dir, f))
+            .collect(),
+        timings: Default::default(),
+        holdout: None,
+    };
+    let bar = progress::bar(
+        pipeline::stage_progress_len(&d2, false),
+        "optimize",
+        common.quiet,
+    );
+    let second = with_threads(common.threads, || {
+        pipeline::optimize_and_report(
+            &d2,
+            &gts,
+            &initial,
+            inputs,
+            &second_dir,
+            &options(solver),
+            &bar,
+        )
+    })??;
+    bar.finish_and_clear();
+    second.write(&second_dir)?;
+    let mut md =
+        String::from("# Reproduction of Table I (Doronin, Bregović, Gotchev, EUSIPCO 2020)\n");
+    md += &reproduce::comparison(&paper, &table, "The authors' optimizer");
+    md += &reproduce::comparison(&second, &table, "The fast solver on the same films");
+    let path = out.join("reproduce.md");
+    parallax::film::write_atomically(&path, |tmp| {
+        std::fs::write(tmp, &md).map_err(|e| Error::io(&path, e))
+    })?;
+    println!("{md}");
+    Ok(())
+}
+
 fn run_import(scene: &Path, out: &Path, common: Common) -> Result<()> {
     let (value, warnings) = parallax::pbrt::to_json(scene)?;
     for w in &warnings {
@@ -708,6 +811,13 @@ fn main() -> ExitCode {
             output,
             common,
         } => run_import(&scene, &output, common),
+        Command::Reproduce {
+            reference,
+            output,
+            resolution,
+            solver,
+            common,
+        } => run_reproduce(&reference, &output, resolution, &solver, common),
         Command::Optimize {
             dir,
             output,

@@ -560,7 +560,19 @@ impl Builder {
                     .parent()
                     .unwrap_or(Path::new("."))
                     .to_path_buf();
-                let toks = r.tokenize_file(&base.join(&file), Some(t))?;
+                let mut path = base.join(&file);
+                // pbrt's own scenes keep meshes in geometry/; a copy that flattened the folders
+                // has the file beside the scene. Use it, and say so.
+                let beside = Path::new(&file).file_name().map(|n| base.join(n));
+                if let Some(b) = beside.filter(|b| !path.exists() && b.exists()) {
+                    r.warnings.push(format!(
+                        "{}: Include \"{file}\" not found; using {}",
+                        r.loc(t),
+                        b.display()
+                    ));
+                    path = b;
+                }
+                let toks = r.tokenize_file(&path, Some(t))?;
                 let at = r.pos;
                 r.tokens.splice(at..at, toks);
             }

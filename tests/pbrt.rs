@@ -272,3 +272,39 @@ fn killeroo_control_mesh_and_one_level() {
     assert_eq!(verts, p_count / 3 + edges.len());
     assert_eq!(p_count / 3, 4290);
 }
+
+#[test]
+fn reproduce_runs_the_paper_experiment_at_low_resolution() {
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rep");
+    let o = parallax(&[
+        "reproduce",
+        reference.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--resolution",
+        "40x30",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("reproduce.md")).unwrap();
+    assert_eq!(md.matches("MSE(100)/MSE(0): ours").count(), 2, "{md}");
+    assert!(md.contains("paper 0.634 0.645 0.674"), "{md}");
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(r["solver"], "paper");
+    assert_eq!(r["display"]["projectors"].as_array().unwrap().len(), 41);
+    let its = r["iterations"].as_array().unwrap();
+    assert_eq!(its.len(), 9);
+    // A lit scene, and the optimizer lowers the error.
+    let (m0, m100) = (
+        its[0]["mse"][1].as_f64().unwrap(),
+        its[8]["mse"][1].as_f64().unwrap(),
+    );
+    assert!(m0 > 1e-4 && m100 < m0, "{m0} {m100}");
+    let second: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("second/report.json")).unwrap())
+            .unwrap();
+    assert_eq!(second["solver"], "active");
+}

@@ -61,6 +61,9 @@ pub struct Screen {
     pub right: Vec3,
     /// World unit vector of display +y (orthogonal to `right`).
     pub up: Vec3,
+    /// World unit vector of display +z, toward the viewers (`right × up` unless the scene
+    /// gives one: a mirroring placement, as the paper's scene needs, has `−right × up`).
+    pub normal: Vec3,
 }
 
 /// The display model: screen, projectors, viewers, diffuser, bounds.
@@ -98,8 +101,7 @@ impl Screen {
 
     /// Display space to world.
     pub fn to_world(&self, p: DVec3) -> Vec3 {
-        let n = self.right.cross(self.up);
-        self.center + self.right * p.x as f32 + self.up * p.y as f32 + n * p.z as f32
+        self.center + self.right * p.x as f32 + self.up * p.y as f32 + self.normal * p.z as f32
     }
 }
 

@@ -72,6 +72,19 @@ fn screen(p: &Params, resolution: Option<UVec2>) -> Result<Screen> {
     if right == Vec3::ZERO || up == Vec3::ZERO {
         return Err(p.error("up", "`right` and `up` must be non-zero and not parallel"));
     }
+    let normal = match p.opt_vec3("normal")? {
+        None => right.cross(up),
+        Some(n) => {
+            let n = n.normalize_or_zero();
+            if n.dot(right).abs() > 1e-4 || n.dot(up).abs() > 1e-4 || n == Vec3::ZERO {
+                return Err(p.error(
+                    "normal",
+                    "must be non-zero and orthogonal to `right` and `up`",
+                ));
+            }
+            n
+        }
+    };
     p.finish()?;
     Ok(Screen {
         size: DVec2::new(w as f64, h as f64),
@@ -79,6 +92,7 @@ fn screen(p: &Params, resolution: Option<UVec2>) -> Result<Screen> {
         center,
         right,
         up,
+        normal,
     })
 }
 

@@ -191,6 +191,7 @@ impl DisplayJson {
                 center: Vec3::ZERO,
                 right: Vec3::X,
                 up: Vec3::Y,
+                normal: Vec3::Z,
             },
             projectors: self.projectors.iter().map(|p| DVec3::from(*p)).collect(),
             viewers: self.viewers.iter().map(|p| DVec3::from(*p)).collect(),
