@@ -23,6 +23,7 @@ pub mod optimizer;
 pub mod params;
 pub mod pbrt;
 pub mod plugins;
+pub mod ply;
 pub mod procedural;
 pub mod progress;
 pub mod render;

@@ -769,11 +769,24 @@ impl Builder {
                 json!({"type": "sphere", "radius": p.float("radius", 1.0)?})
             }
             "loopsubdiv" => loop_subdiv_shape(&p)?,
-            other => {
-                return Err(p.err(format!(
-                    "unsupported shape \"{other}\" (plymesh is not read yet)"
-                )))
+            "plymesh" => {
+                let file = p
+                    .string("filename")
+                    .ok_or_else(|| p.err("missing \"string filename\"".into()))?;
+                let base = r.files[t.file]
+                    .parent()
+                    .unwrap_or(Path::new("."))
+                    .to_path_buf();
+                let ply = crate::ply::read(&base.join(&file)).map_err(|e| p.err(e.to_string()))?;
+                let mut s = json!({"type": "mesh",
+                    "positions": ply.positions.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>(),
+                    "indices": ply.triangles.iter().flatten().copied().collect::<Vec<usize>>()});
+                if let Some(n) = ply.normals {
+                    s["normals"] = json!(n.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>());
+                }
+                s
             }
+            other => return Err(p.err(format!("unsupported shape \"{other}\""))),
         };
         p.unused(&mut r.warnings, "no textures or alpha in parallax");
         shape["transform"] = matrix_json(&self.state.ctm);

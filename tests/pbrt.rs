@@ -93,7 +93,7 @@ fn errors_name_file_and_line() {
         ("LookAt 0 0 10 0 0 0 0 1", "file ends where a number was expected"),
         ("Include \"missing.pbrt\"\n", "missing.pbrt"),
         ("Camera \"perspective\"\nWorldBegin\nShape \"trianglemesh\" \"point P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 1 7]\n", "3: Shape \"trianglemesh\": index 7 out of range"),
-        ("Camera \"perspective\"\nWorldBegin\nShape \"plymesh\" \"string filename\" \"a.ply\"\n", "unsupported shape \"plymesh\""),
+        ("Camera \"perspective\"\nWorldBegin\nShape \"plymesh\" \"string filename\" \"a.ply\"\n", "3: Shape \"plymesh\": "),
         ("Camera \"perspective\" \"string name\n", "unterminated string"),
         ("Camera \"perspective\"\nWorldBegin\nMaterial \"matte\" \"texture Kd\" \"wood\"\nWorldEnd\n", "textures are not"),
     ];
@@ -307,4 +307,51 @@ fn reproduce_runs_the_paper_experiment_at_low_resolution() {
         serde_json::from_str(&std::fs::read_to_string(out.join("second/report.json")).unwrap())
             .unwrap();
     assert_eq!(second["solver"], "active");
+}
+
+#[test]
+fn plymesh_ascii_and_binary_give_the_same_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    // A unit square as one quad (fanned into two triangles), with normals.
+    let ascii = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n\
+                 property float nx\nproperty float ny\nproperty float nz\nelement face 1\nproperty list uchar int vertex_indices\n\
+                 end_header\n0 0 0 0 0 1\n1 0 0 0 0 1\n1 1 0 0 0 1\n0 1 0 0 0 1\n4 0 1 2 3\n";
+    std::fs::write(dir.path().join("a.ply"), ascii).unwrap();
+    let mut bin = b"ply\nformat binary_little_endian 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n\
+                    property float nx\nproperty float ny\nproperty float nz\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+        .to_vec();
+    for v in [[0f32, 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.]] {
+        for x in v.iter().chain(&[0., 0., 1.]) {
+            bin.extend(x.to_le_bytes());
+        }
+    }
+    bin.push(4);
+    for i in [0i32, 1, 2, 3] {
+        bin.extend(i.to_le_bytes());
+    }
+    std::fs::write(dir.path().join("b.ply"), bin).unwrap();
+    let a = parallax::ply::read(&dir.path().join("a.ply")).unwrap();
+    let b = parallax::ply::read(&dir.path().join("b.ply")).unwrap();
+    assert_eq!(a.triangles, vec![[0, 1, 2], [0, 2, 3]]);
+    assert_eq!(
+        (a.positions.clone(), a.triangles.clone()),
+        (b.positions.clone(), b.triangles.clone())
+    );
+    assert_eq!(a.normals, b.normals);
+    assert_eq!(a.positions[2], DVec3::new(1.0, 1.0, 0.0));
+    // Through a scene.
+    let text = format!("{HEAD}Shape \"plymesh\" \"string filename\" \"b.ply\"\nWorldEnd\n");
+    let (v, _) = parallax::pbrt::to_json(&write(dir.path(), "s.pbrt", &text)).unwrap();
+    assert_eq!(v["shapes"][0]["indices"].as_array().unwrap().len(), 6);
+    // A truncated body is an error naming the file.
+    let full = std::fs::read(dir.path().join("b.ply")).unwrap();
+    let body = full.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+    std::fs::write(dir.path().join("c.ply"), &full[..body + 20]).unwrap();
+    let e = parallax::ply::read(&dir.path().join("c.ply"))
+        .err()
+        .expect("error");
+    assert!(
+        e.to_string().contains("c.ply") && e.to_string().contains("truncated"),
+        "{e}"
+    );
 }
