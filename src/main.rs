@@ -738,7 +738,12 @@ fn run_reproduce(
         )
     })??;
     bar.finish_and_clear();
+    let mut second = second;
+    second.reproduction = Some(reproduce::reproduction_json(&second, &table));
     second.write(&second_dir)?;
+    let mut paper = paper;
+    paper.reproduction = Some(reproduce::reproduction_json(&paper, &table));
+    paper.write(out)?;
     let mut md =
         String::from("# Reproduction of Table I (Doronin, Bregović, Gotchev, EUSIPCO 2020)\n");
     md += &reproduce::comparison(&paper, &table, "The authors' optimizer");

@@ -103,8 +103,8 @@ pub fn comparison(r: &crate::display::report::Report, paper: &Table, label: &str
             fmt(it.ssim.map(|x| x * 1e2))
         );
     }
-    let (first, last) = (&r.iterations[0], r.iterations.last().expect("iterations"));
-    let ours: Vec<f64> = (0..3).map(|c| last.mse[c] / first.mse[c]).collect();
+    let last = r.iterations.last().expect("iterations");
+    let ours = drop_ratio(r);
     let theirs = match (
         paper.mse.first(),
         paper.mse.iter().find(|p| p.0 == last.iteration),
@@ -123,4 +123,26 @@ pub fn comparison(r: &crate::display::report::Report, paper: &Table, label: &str
         last.iteration, ours[0], ours[1], ours[2]
     );
     md
+}
+
+/// MSE(last)/MSE(0) per channel of a report.
+pub fn drop_ratio(r: &crate::display::report::Report) -> [f64; 3] {
+    let (first, last) = (&r.iterations[0], r.iterations.last().expect("iterations"));
+    std::array::from_fn(|c| last.mse[c] / first.mse[c])
+}
+
+/// The `reproduction` entry of a report: the paper's table and both drops.
+pub fn reproduction_json(r: &crate::display::report::Report, paper: &Table) -> Value {
+    let rows = |t: &[(u32, [f64; 3])]| {
+        t.iter()
+            .map(|(i, v)| (i.to_string(), json!(v)))
+            .collect::<serde_json::Map<_, _>>()
+    };
+    let last = r.iterations.last().map_or(0, |i| i.iteration);
+    let theirs = match (paper.mse.first(), paper.mse.iter().find(|p| p.0 == last)) {
+        (Some(a), Some(b)) => json!([b.1[0] / a.1[0], b.1[1] / a.1[1], b.1[2] / a.1[2]]),
+        _ => Value::Null,
+    };
+    json!({"paper_mse_x1e3": rows(&paper.mse), "paper_ssim_x1e2": rows(&paper.ssim),
+           "mse_drop": drop_ratio(r), "paper_mse_drop": theirs})
 }

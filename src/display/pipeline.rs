@@ -282,6 +282,7 @@ pub fn optimize_and_report(
         .into(),
         iterations,
         holdout,
+        reproduction: None,
         optimum: OptimumJson {
             objective: l_star,
             mse: opt.objective,

@@ -122,6 +122,9 @@ pub struct Report {
     /// The exact optimum on a sample of pixels.
     #[serde(default)]
     pub optimum: OptimumJson,
+    /// `parallax reproduce` only: the paper's Table I and both MSE(last)/MSE(0) drops.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reproduction: Option<serde_json::Value>,
     /// Metrics at the held-out viewers per snapshot iteration (empty without `--holdout`).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub holdout: Vec<HoldoutMetrics>,
