@@ -485,13 +485,7 @@ fn run_optimize(
                 "--holdout: this run has no held-out views (render them with `display --holdout`)",
             ));
         }
-        let films = old
-            .files
-            .holdout
-            .iter()
-            .map(|f| Film::read_exr(&Report::resolve(dir, f)))
-            .collect::<Result<Vec<_>>>()?;
-        Some(films)
+        Some(Report::load_films(dir, &old.files.holdout)?)
     } else {
         None
     };
@@ -553,10 +547,7 @@ fn run_simulate(
                 format!("iteration {iteration} was not saved; saved: {saved:?}"),
             )
         })?;
-    let films = files
-        .iter()
-        .map(|f| Film::read_exr(&Report::resolve(dir, f)))
-        .collect::<Result<Vec<_>>>()?;
+    let films = Report::load_films(dir, files)?;
     let e = glam::DVec3::from(viewer);
     let seen = with_threads(common.threads, || perceive(&d, &films, e))??;
     seen.save(out)?;
@@ -608,19 +599,13 @@ fn load_run(dir: &Path) -> Result<(parallax::display::Display, Vec<Film>, Vec<Fi
         .display
         .to_display()
         .map_err(|e| e.in_file(&report_path))?;
-    let load = |files: &[String]| {
-        files
-            .iter()
-            .map(|f| Film::read_exr(&Report::resolve(dir, f)))
-            .collect::<Result<Vec<_>>>()
-    };
     let initial_files = report
         .files
         .projectors
         .get("0")
         .ok_or_else(|| Error::io(&report_path, "files.projectors.0: missing"))?;
-    let gts = load(&report.files.gt)?;
-    let initial = load(initial_files)?;
+    let gts = Report::load_films(dir, &report.files.gt)?;
+    let initial = Report::load_films(dir, initial_files)?;
     Ok((d, gts, initial, report))
 }
 

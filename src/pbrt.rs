@@ -154,6 +154,14 @@ impl Reader {
         Ok(out)
     }
 
+    /// The folder of the file `t` came from: relative paths in it resolve there.
+    fn dir_of(&self, t: &Token) -> PathBuf {
+        self.files[t.file]
+            .parent()
+            .unwrap_or(Path::new("."))
+            .to_path_buf()
+    }
+
     fn err(&self, file: usize, line: u32, msg: &str) -> Error {
         Error::msg(format!("{}:{line}: {msg}", self.files[file].display()))
     }
@@ -556,10 +564,7 @@ impl Builder {
             }
             "Include" => {
                 let file = r.string()?;
-                let base = r.files[t.file]
-                    .parent()
-                    .unwrap_or(Path::new("."))
-                    .to_path_buf();
+                let base = r.dir_of(t);
                 let mut path = base.join(&file);
                 // pbrt's own scenes keep meshes in geometry/; a copy that flattened the folders
                 // has the file beside the scene. Use it, and say so.
@@ -773,10 +778,7 @@ impl Builder {
                 let file = p
                     .string("filename")
                     .ok_or_else(|| p.err("missing \"string filename\"".into()))?;
-                let base = r.files[t.file]
-                    .parent()
-                    .unwrap_or(Path::new("."))
-                    .to_path_buf();
+                let base = r.dir_of(t);
                 let ply = crate::ply::read(&base.join(&file)).map_err(|e| p.err(e.to_string()))?;
                 let mut s = json!({"type": "mesh",
                     "positions": ply.positions.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>(),

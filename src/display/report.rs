@@ -240,9 +240,12 @@ impl Report {
         })
     }
 
-    /// A file of the report resolved against the report's folder.
-    pub fn resolve(dir: &Path, file: &str) -> std::path::PathBuf {
-        dir.join(file)
+    /// Reads the films `files` lists, paths relative to `dir` (or absolute).
+    pub fn load_films(dir: &Path, files: &[String]) -> Result<Vec<crate::film::Film>> {
+        files
+            .iter()
+            .map(|f| crate::film::Film::read_exr(&dir.join(f)))
+            .collect()
     }
 }
 

@@ -51,7 +51,7 @@ impl Solver for Active {
                 *x = x.clamp(p.lo, p.hi);
             }
             for _ in 0..SWEEPS {
-                sweep(p, ch, c, 1.0);
+                sweep(p, ch, c);
             }
             last = active_set(p, ch, c, Linear::Band, iterations, &mut |t, x| at(t, x));
         } else {

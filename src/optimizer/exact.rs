@@ -188,7 +188,7 @@ fn polish(p: &Problem, ch: usize, c: &mut [f64]) {
         if p.kkt_residual(ch, c) <= 1e-13 * scale {
             return;
         }
-        super::pgs::sweep(p, ch, c, 1.0);
+        super::pgs::sweep(p, ch, c);
     }
 }
 

@@ -120,11 +120,13 @@ impl Problem {
 
     /// The KKT residual max_i |c_i − clamp(c_i − g_i)|: zero exactly at the optimum.
     pub fn kkt_residual(&self, ch: usize, c: &[f64]) -> f64 {
-        let mut g = vec![0.0; self.n()];
-        self.gradient(ch, c, &mut g);
+        // Row by row, without a gradient buffer: it runs after every solver sweep.
         c.iter()
-            .zip(&g)
-            .map(|(x, gi)| (x - (x - gi).clamp(self.lo, self.hi)).abs())
+            .enumerate()
+            .map(|(i, x)| {
+                let g = self.b.row_dot(i, c) - self.beta[ch][i];
+                (x - (x - g).clamp(self.lo, self.hi)).abs()
+            })
             .fold(0.0, f64::max)
     }
 }

@@ -11,21 +11,18 @@ pub const NAME: &str = "pgs";
 /// Projected SOR.
 pub struct Pgs {
     tolerance: f64,
-    omega: f64,
 }
 
-/// Creates the solver with the stage's tolerance and ω = 1 (plain Gauss-Seidel: over-relaxed
-/// steps can overshoot and be cut by the bounds, losing monotonicity).
+/// Creates the solver with the stage's tolerance. Plain Gauss-Seidel, not over-relaxed:
+/// over-relaxed steps can overshoot and be cut by the bounds, losing monotonicity.
 pub fn create(opts: &SolverOptions) -> Box<dyn Solver> {
     Box::new(Pgs {
         tolerance: opts.tolerance,
-        omega: 1.0,
     })
 }
 
-/// One projected Gauss-Seidel sweep over all coordinates with relaxation `omega`; returns the
-/// largest change.
-pub fn sweep(p: &Problem, ch: usize, c: &mut [f64], omega: f64) -> f64 {
+/// One projected Gauss-Seidel sweep over all coordinates; returns the largest change.
+pub fn sweep(p: &Problem, ch: usize, c: &mut [f64]) -> f64 {
     let mut change: f64 = 0.0;
     for i in 0..c.len() {
         let bii = p.b.diag(i);
@@ -34,7 +31,7 @@ pub fn sweep(p: &Problem, ch: usize, c: &mut [f64], omega: f64) -> f64 {
             continue;
         }
         let g = p.b.row_dot(i, c) - p.beta[ch][i];
-        let new = (c[i] - omega * g / bii).clamp(p.lo, p.hi);
+        let new = (c[i] - g / bii).clamp(p.lo, p.hi);
         change = change.max((new - c[i]).abs());
         c[i] = new;
     }
@@ -57,7 +54,7 @@ impl Solver for Pgs {
         let mut done = false;
         for t in 1..=iterations {
             if !done {
-                sweep(p, ch, c, self.omega);
+                sweep(p, ch, c);
                 done = p.kkt_residual(ch, c) <= self.tolerance;
             }
             at(t, c);
