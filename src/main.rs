@@ -176,7 +176,7 @@ enum BenchCommand {
     Optimize {
         /// A folder written by `parallax display`.
         dir: PathBuf,
-        /// Pixels sampled (evenly strided).
+        /// Pixels sampled (whole rows, evenly strided).
         #[arg(long, default_value_t = 20000)]
         pixels: usize,
         /// Iteration counts measured.

@@ -47,6 +47,7 @@ fn random_problem(rng: &mut Pcg64, n: usize, b: usize, k: usize, unseen: &[usize
             gamma[c] += mu * v[c] * v[c];
         }
     }
+    band.trim();
     Problem {
         b: band,
         beta,
@@ -258,6 +259,52 @@ fn one_paper_iteration_by_hand() {
     let expect = [5.0 / 36.0, 0.0, 1.0];
     for i in 0..3 {
         assert!((c[i] - expect[i]).abs() < 1e-15, "{c:?}");
+    }
+}
+
+/// The authors' iteration as they coded it, with the gradient recomputed every time.
+fn paper_reference(p: &Problem, ch: usize, c: &mut [f64], iterations: u32) {
+    let n = c.len();
+    let (mut g, mut bd) = (vec![0.0; n], vec![0.0; n]);
+    for _ in 0..iterations {
+        p.gradient(ch, c, &mut g);
+        let d: Vec<f64> = (0..n)
+            .map(|i| {
+                let bii = p.b.diag(i);
+                let di = if bii <= 1e-5 { 0.0 } else { g[i] / bii };
+                let blocked = (di < 0.0 && c[i] >= p.hi) || (di > 0.0 && c[i] <= p.lo);
+                if blocked {
+                    0.0
+                } else {
+                    di
+                }
+            })
+            .collect();
+        p.b.mul(&d, &mut bd);
+        let dbd: f64 = d.iter().zip(&bd).map(|(a, b)| a * b).sum();
+        let dg: f64 = d.iter().zip(&g).map(|(a, b)| a * b).sum();
+        let lambda = if dbd <= 1e-6 { 0.0 } else { dg / dbd };
+        for i in 0..n {
+            c[i] = (c[i] - lambda * d[i]).clamp(p.lo, p.hi);
+        }
+    }
+}
+
+#[test]
+fn paper_solver_follows_the_authors_iterates() {
+    // Ours carries the gradient from step to step; theirs recomputes it. Same iterates up to
+    // rounding, after 100 steps, on problems whose bounds bind.
+    let s = solver("paper", &SolverOptions { tolerance: 0.0 }).unwrap();
+    for (t, p) in problems().iter().enumerate() {
+        for ch in 0..3 {
+            let c0 = start(p.n(), t as u64 * 3 + ch as u64);
+            let (mut ours, mut theirs) = (c0.clone(), c0);
+            s.solve(p, ch, &mut ours, None, 100, &mut |_, _| {});
+            paper_reference(p, ch, &mut theirs, 100);
+            for (a, b) in ours.iter().zip(&theirs) {
+                assert!((a - b).abs() < 1e-9, "problem {t} ch {ch}: {a} vs {b}");
+            }
+        }
     }
 }
 

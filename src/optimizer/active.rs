@@ -37,27 +37,25 @@ impl Solver for Active {
         at: &mut dyn FnMut(u32, &[f64]),
     ) {
         // The warm start only if it is the better point (it comes from another pixel).
+        for x in c.iter_mut() {
+            *x = x.clamp(p.lo, p.hi);
+        }
+        let (l, mut kkt) = p.objective_and_kkt(ch, c);
         if let Some(w) = warm {
-            let clamped: Vec<f64> = c.iter().map(|x| x.clamp(p.lo, p.hi)).collect();
-            if p.objective(ch, w) < p.objective(ch, &clamped) {
+            let (lw, kw) = p.objective_and_kkt(ch, w);
+            if lw < l {
                 c.copy_from_slice(w);
+                kkt = kw;
             }
         }
         let mut last = 0;
-        if p.kkt_residual(ch, c) > self.tolerance {
+        if kkt > self.tolerance {
             // A few coordinate sweeps find most of the active bounds cheaply; the active-set
             // steps then only correct the rest.
-            for x in c.iter_mut() {
-                *x = x.clamp(p.lo, p.hi);
-            }
             for _ in 0..SWEEPS {
                 sweep(p, ch, c);
             }
             last = active_set(p, ch, c, Linear::Band, iterations, &mut |t, x| at(t, x));
-        } else {
-            for x in c.iter_mut() {
-                *x = x.clamp(p.lo, p.hi);
-            }
         }
         for t in last + 1..=iterations {
             at(t, c);

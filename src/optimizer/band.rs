@@ -1,5 +1,7 @@
 //! A symmetric band matrix: entries (i, j) with |i − j| <= b, each row stored whole (2b + 1
 //! slots, both triangles) so that a row times a vector is one contiguous dot product.
+//! Products skip the rows outside the span of nonzero diagonals: for a positive semi-definite
+//! matrix a zero diagonal entry means a zero row and column (a projector no viewer sees).
 
 /// Symmetric band matrix of size n and half-bandwidth b.
 #[derive(Clone, Debug, PartialEq)]
@@ -7,6 +9,8 @@ pub struct Band {
     n: usize,
     b: usize,
     data: Vec<f64>,
+    /// Rows `span.0..span.1` hold every nonzero diagonal entry.
+    span: (usize, usize),
 }
 
 impl Band {
@@ -17,7 +21,22 @@ impl Band {
             n,
             b,
             data: vec![0.0; n * (2 * b + 1)],
+            span: (0, n),
         }
+    }
+
+    /// Narrows the products to the rows with a nonzero diagonal entry; call it once the
+    /// matrix is built, and only on positive semi-definite matrices.
+    pub fn trim(&mut self) {
+        let nonzero = |i: &usize| self.diag(*i) != 0.0;
+        let lo = (0..self.n).find(nonzero).unwrap_or(0);
+        let hi = (0..self.n).rev().find(nonzero).map_or(lo, |i| i + 1);
+        self.span = (lo, hi);
+    }
+
+    /// The rows the products visit: every other row and column is zero.
+    pub fn span(&self) -> std::ops::Range<usize> {
+        self.span.0..self.span.1
     }
 
     /// Size.
@@ -66,22 +85,99 @@ impl Band {
     /// Row i times x.
     #[inline]
     pub fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
-        let lo = i.saturating_sub(self.b);
-        let hi = (i + self.b + 1).min(self.n);
+        let lo = i.saturating_sub(self.b).max(self.span.0);
+        let hi = (i + self.b + 1).min(self.span.1);
+        if lo >= hi {
+            return 0.0;
+        }
         let row = &self.data[self.at(i, lo)..self.at(i, lo) + (hi - lo)];
         row.iter().zip(&x[lo..hi]).map(|(a, b)| a * b).sum()
     }
 
+    /// out += s·(column i of B).
+    #[inline]
+    pub fn add_column(&self, i: usize, s: f64, out: &mut [f64]) {
+        if !self.span().contains(&i) {
+            return;
+        }
+        // B is symmetric: column i is row i.
+        let lo = i.saturating_sub(self.b).max(self.span.0);
+        let hi = (i + self.b + 1).min(self.span.1);
+        let row = &self.data[self.at(i, lo)..self.at(i, lo) + (hi - lo)];
+        for (o, r) in out[lo..hi].iter_mut().zip(row) {
+            *o += s * r;
+        }
+    }
+
     /// out = B·x.
     pub fn mul(&self, x: &[f64], out: &mut [f64]) {
-        for (i, o) in out.iter_mut().enumerate() {
-            *o = self.row_dot(i, x);
+        out.fill(0.0);
+        for i in self.span() {
+            out[i] = self.row_dot(i, x);
         }
     }
 
     /// xᵀ·B·x.
     pub fn quad(&self, x: &[f64]) -> f64 {
-        (0..self.n).map(|i| x[i] * self.row_dot(i, x)).sum()
+        self.span().map(|i| x[i] * self.row_dot(i, x)).sum()
+    }
+}
+
+/// The Cholesky factor L (lower, banded) of B restricted to a sorted index set, plus a ridge
+/// on the diagonal. Entries of the restricted matrix more than b apart are more than b apart
+/// in B, hence zero, so L keeps B's bandwidth: O(n·b²) to factor, O(n·b) to solve.
+pub struct BandCholesky {
+    m: usize,
+    w: usize,
+    /// l[i·w + (i − j)] = L_ij for i − b <= j <= i.
+    l: Vec<f64>,
+}
+
+impl BandCholesky {
+    /// Factors B restricted to `idx` (ascending) plus `ridge`·I; `None` if that is not
+    /// numerically positive definite.
+    pub fn factor(b: &Band, idx: &[usize], ridge: f64) -> Option<Self> {
+        let m = idx.len();
+        let bw = b.bandwidth();
+        let w = bw + 1;
+        let mut l = vec![0.0; m * w];
+        for i in 0..m {
+            for j in i.saturating_sub(bw)..=i {
+                let mut s = b.get(idx[i], idx[j]);
+                for k in i.saturating_sub(bw)..j {
+                    s -= l[i * w + (i - k)] * l[j * w + (j - k)];
+                }
+                if i == j {
+                    s += ridge;
+                    if s <= 0.0 || !s.is_finite() {
+                        return None;
+                    }
+                    l[i * w] = s.sqrt();
+                } else {
+                    l[i * w + (i - j)] = s / l[j * w];
+                }
+            }
+        }
+        Some(BandCholesky { m, w, l })
+    }
+
+    /// Overwrites `y` (indexed like `idx`) with (L·Lᵀ)⁻¹·y.
+    pub fn solve(&self, y: &mut [f64]) {
+        let (m, w, l) = (self.m, self.w, &self.l);
+        for i in 0..m {
+            let mut s = y[i];
+            for k in i.saturating_sub(w - 1)..i {
+                s -= l[i * w + (i - k)] * y[k];
+            }
+            y[i] = s / l[i * w];
+        }
+        for i in (0..m).rev() {
+            let mut s = y[i];
+            for k in i + 1..(i + w).min(m) {
+                s -= l[k * w + (k - i)] * y[k];
+            }
+            y[i] = s / l[i * w];
+        }
     }
 }
 

@@ -42,7 +42,8 @@ impl Sample {
     }
 }
 
-/// Assembles the problems of at most `pixels` evenly strided pixels, and their optimum.
+/// Assembles the problems of whole rows, evenly strided, about `pixels` pixels in all (so
+/// that warm starts come from true neighbours, as in the stage), and their optimum.
 pub fn sample(
     d: &Display,
     gts: &[Film],
@@ -51,11 +52,14 @@ pub fn sample(
     threshold: f64,
 ) -> Sample {
     let res = d.screen.resolution;
-    let total = (res.x * res.y) as usize;
-    let stride = total.div_ceil(pixels.max(1)).max(1);
+    let (w, h) = (res.x as usize, res.y as usize);
+    let rows = pixels.div_ceil(w).clamp(1, h);
     let t = Instant::now();
-    let problems: Vec<(Problem, [Vec<f64>; 3])> = (0..total)
-        .step_by(stride)
+    let problems: Vec<(Problem, [Vec<f64>; 3])> = (0..rows)
+        .flat_map(|r| {
+            let y = r * h / rows;
+            (y * w..(y + 1) * w).collect::<Vec<_>>()
+        })
         .collect::<Vec<_>>()
         .par_iter()
         .map_init(Scratch::default, |s, &idx| {
@@ -94,10 +98,10 @@ pub fn sample(
 pub fn measure(s: &Sample, name: &str, iterations: u32, tolerance: f64) -> crate::Result<Point> {
     let solver = solver(name, &SolverOptions { tolerance })?;
     let t = Instant::now();
-    // Chunks of consecutive sampled pixels, each chunk warm-starting along itself.
+    // Chunks of consecutive pixels, each chunk warm-starting along itself.
     let l: f64 = s
         .problems
-        .par_chunks(64)
+        .par_chunks(80)
         .map(|chunk| {
             let mut warm: [Option<Vec<f64>>; 3] = [None, None, None];
             let mut sum = 0.0;

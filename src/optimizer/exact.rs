@@ -7,6 +7,7 @@
 //! coordinate sweeps to polish the last digits. The `active` solver runs the same method on
 //! the band from a warm start.
 
+use super::band::BandCholesky;
 use super::{Problem, Solver, SolverOptions};
 
 /// Type name for `--solver`.
@@ -277,46 +278,11 @@ fn solve_dense(p: &Problem, free: &[usize], rhs: &[f64], ridge: f64) -> Option<V
     Some(refined(p, free, rhs, |b| cholesky_solve(&l, m, b)))
 }
 
-/// Band Cholesky of the free block: indices of `free` are sorted, so entries more than the
-/// bandwidth b apart in the block are more than b apart in B, hence zero.
+/// Band Cholesky of the free block, without refinement: the fast solver needs descent
+/// directions, not the last digits.
 fn solve_band(p: &Problem, free: &[usize], rhs: &[f64], ridge: f64) -> Option<Vec<f64>> {
-    let m = free.len();
-    let bw = p.b.bandwidth();
-    // l[i * (bw + 1) + (i - j)] = L_ij for i - bw <= j <= i.
-    let w = bw + 1;
-    let mut l = vec![0.0; m * w];
-    for i in 0..m {
-        for j in i.saturating_sub(bw)..=i {
-            let mut s = p.b.get(free[i], free[j]) + if i == j { ridge } else { 0.0 };
-            for k in i.saturating_sub(bw).max(j.saturating_sub(bw))..j {
-                s -= l[i * w + (i - k)] * l[j * w + (j - k)];
-            }
-            if i == j {
-                if s <= 0.0 || !s.is_finite() {
-                    return None;
-                }
-                l[i * w] = s.sqrt();
-            } else {
-                l[i * w + (i - j)] = s / l[j * w];
-            }
-        }
-    }
-    let solve = |b: &[f64]| {
-        let mut y = b.to_vec();
-        for i in 0..m {
-            for k in i.saturating_sub(bw)..i {
-                y[i] -= l[i * w + (i - k)] * y[k];
-            }
-            y[i] /= l[i * w];
-        }
-        for i in (0..m).rev() {
-            for k in i + 1..(i + bw + 1).min(m) {
-                y[i] -= l[k * w + (k - i)] * y[k];
-            }
-            y[i] /= l[i * w];
-        }
-        y
-    };
-    // No refinement: the fast solver needs descent directions, not the last digits.
-    Some(solve(rhs))
+    let f = BandCholesky::factor(&p.b, free, ridge)?;
+    let mut x = rhs.to_vec();
+    f.solve(&mut x);
+    Some(x)
 }

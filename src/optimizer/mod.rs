@@ -118,6 +118,17 @@ impl Problem {
         self.b.quad(c) - 2.0 * lin + self.gamma[ch]
     }
 
+    /// L(c) and the KKT residual from one product with B: L = cᵀg − βᵀc + γ with g = Bc − β.
+    pub fn objective_and_kkt(&self, ch: usize, c: &[f64]) -> (f64, f64) {
+        let (mut l, mut kkt) = (self.gamma[ch], 0.0f64);
+        for (i, (x, b)) in c.iter().zip(&self.beta[ch]).enumerate() {
+            let g = self.b.row_dot(i, c) - b;
+            l += x * g - b * x;
+            kkt = kkt.max((x - (x - g).clamp(self.lo, self.hi)).abs());
+        }
+        (l, kkt)
+    }
+
     /// The KKT residual max_i |c_i − clamp(c_i − g_i)|: zero exactly at the optimum.
     pub fn kkt_residual(&self, ch: usize, c: &[f64]) -> f64 {
         // Row by row, without a gradient buffer: it runs after every solver sweep.
@@ -194,6 +205,7 @@ pub fn assemble(
             gamma[c] += mu * v[c] * v[c];
         }
     }
+    b.trim();
     Problem {
         b,
         beta,

@@ -22,10 +22,14 @@ pub const DIAG_EPS: f64 = 1e-5;
 pub const CURVATURE_EPS: f64 = 1e-6;
 
 impl Paper {
-    /// One iteration on channel `ch`.
-    pub fn step(p: &Problem, ch: usize, c: &mut [f64], g: &mut [f64], d: &mut [f64], bd: &mut [f64]) {
-        // The gradient (up to a factor 2): g = Bc − β.
-        p.gradient(ch, c, g);
+    /// One iteration; `g` holds the gradient Bc − β at `c` (up to a factor 2)
+    /// on entry and is brought up to date for the new `c` on exit.
+    ///
+    /// The authors recompute g = Bc − β each iteration; we update it from Bd, which the line
+    /// search needs anyway: c moves by Δ = −λd except where the projection clips, so
+    /// BΔ = −λ·Bd + Σ_clipped e_i·B_i with e_i the clipped amount. The iterates are theirs up
+    /// to rounding, at half the products.
+    pub fn step(p: &Problem, c: &mut [f64], g: &mut [f64], d: &mut [f64], bd: &mut [f64]) {
         // The direction, scaled by the diagonal: d_i = g_i / B_ii, 0 where B_ii is ~0.
         for i in 0..c.len() {
             let bii = p.b.diag(i);
@@ -40,9 +44,17 @@ impl Paper {
         let dbd: f64 = d.iter().zip(bd.iter()).map(|(a, b)| a * b).sum();
         let dg: f64 = d.iter().zip(g.iter()).map(|(a, b)| a * b).sum();
         let lambda = if dbd <= CURVATURE_EPS { 0.0 } else { dg / dbd };
-        // Step and projection onto the bounds.
+        // Step and projection onto the bounds, then the gradient at the new point.
+        for (gi, bdi) in g.iter_mut().zip(bd.iter()) {
+            *gi -= lambda * bdi;
+        }
         for i in 0..c.len() {
-            c[i] = (c[i] - lambda * d[i]).clamp(p.lo, p.hi);
+            let free = c[i] - lambda * d[i];
+            let new = free.clamp(p.lo, p.hi);
+            c[i] = new;
+            if new != free {
+                p.b.add_column(i, new - free, g);
+            }
         }
     }
 }
@@ -59,8 +71,9 @@ impl Solver for Paper {
     ) {
         let n = c.len();
         let (mut g, mut d, mut bd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        p.gradient(ch, c, &mut g);
         for t in 1..=iterations {
-            Self::step(p, ch, c, &mut g, &mut d, &mut bd);
+            Self::step(p, c, &mut g, &mut d, &mut bd);
             at(t, c);
         }
     }
