@@ -230,6 +230,18 @@ struct OptimizerArgs {
     /// truth; optimize reuses it when the run has it).
     #[arg(long)]
     holdout: bool,
+    /// Pixels whose ground truth is the same for every viewer take their closed-form optimum
+    /// without a solve: on or off (default: on for every solver but paper).
+    #[arg(long, value_parser = parse_on_off)]
+    skip_uniform: Option<bool>,
+}
+
+fn parse_on_off(s: &str) -> std::result::Result<bool, String> {
+    match s {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        o => Err(format!("\"{o}\": expected on or off")),
+    }
 }
 
 impl OptimizerArgs {
@@ -265,6 +277,7 @@ impl OptimizerArgs {
                 snapshots: self.snapshots.clone(),
                 threshold: self.threshold,
                 tolerance: self.tolerance,
+                skip_uniform: self.skip_uniform,
                 ..Default::default()
             },
             save: self.save.clone(),
@@ -619,13 +632,24 @@ fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Com
             "{} sampled pixels of {}×{}, {} projectors, {} viewers, {threads} threads; assembly {:.3}s, exact solve {:.3}s",
             s.len(), d.screen.resolution.x, d.screen.resolution.y, d.projectors.len(), d.viewers.len(), s.assembly_s, s.exact_s
         );
-        println!("\n| solver | iterations | seconds | ε |\n|---|---|---|---|");
+        println!(
+            "{} of {} pixel channels have the same ground truth for every viewer.",
+            s.uniform_count(),
+            3 * s.len()
+        );
+        println!("\n| solver | uniform skip | iterations | seconds | ε |\n|---|---|---|---|---|");
         let mut points = Vec::new();
-        for name in ["paper", "fast", "pgs"] {
+        for (name, skip) in [
+            ("paper", false),
+            ("fast", true),
+            ("fast", false),
+            ("pgs", true),
+        ] {
             for &it in iterations {
-                let p = bench::measure(&s, name, it, 1e-9)?;
+                let p = bench::measure(&s, name, it, 1e-9, skip)?;
+                let on = if skip { "on" } else { "off" };
                 println!(
-                    "| {} | {} | {:.4} | {:.3e} |",
+                    "| {} | {on} | {} | {:.4} | {:.3e} |",
                     p.solver, p.iterations, p.seconds, p.epsilon
                 );
                 points.push(p);
@@ -635,16 +659,21 @@ fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Com
             .iter()
             .find(|p| p.solver == "paper" && p.iterations == 100);
         let fast = parallax::optimizer::FAST;
-        let first = points
-            .iter()
-            .filter(|p| p.solver == fast && p.epsilon <= 1e-3)
-            .min_by(|a, b| a.seconds.total_cmp(&b.seconds));
-        match (paper100, first) {
+        let first = |skip: bool| {
+            points
+                .iter()
+                .filter(|p| p.solver == fast && p.skip_uniform == skip && p.epsilon <= 1e-3)
+                .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
+        };
+        for skip in [true, false] {
+            let on = if skip { "on" } else { "off" };
+            match (paper100, first(skip)) {
             (Some(a), Some(b)) => println!(
-                "\nspeed-up of `{fast}` to ε ≤ 1e-3 ({} iterations, {:.4}s, ε {:.2e}) over 100 `paper` iterations ({:.4}s, ε {:.2e}): {:.1}×",
+                "\nspeed-up of `{fast}` (uniform skip {on}) to ε ≤ 1e-3 ({} iterations, {:.4}s, ε {:.2e}) over 100 `paper` iterations ({:.4}s, ε {:.2e}): {:.1}×",
                 b.iterations, b.seconds, b.epsilon, a.seconds, a.epsilon, a.seconds / b.seconds
             ),
-            _ => println!("\n(no speed-up: 100 paper iterations not measured or `{fast}` never reached ε ≤ 1e-3)"),
+            _ => println!("\n(no speed-up with uniform skip {on}: 100 paper iterations not measured or `{fast}` never reached ε ≤ 1e-3)"),
+            }
         }
         Ok(())
     })?

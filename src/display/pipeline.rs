@@ -291,6 +291,7 @@ pub fn optimize_and_report(
         },
         projector_camera_misses: initial.iter().map(|f| f.camera_misses).sum(),
         timings_s: timings,
+        skips: BTreeMap::from([("uniform_pixel_channels".into(), stage.uniform_skipped)]),
     };
     super::report::write_markdown(&report, out)?;
     Ok(report)

@@ -132,6 +132,10 @@ pub struct Report {
     pub projector_camera_misses: u64,
     /// Wall time per stage, seconds.
     pub timings_s: BTreeMap<String, f64>,
+    /// Work skipped because the scene did not need it, counted per kind
+    /// (`uniform_pixel_channels`: pixel channels given their closed-form optimum).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub skips: BTreeMap<String, u64>,
 }
 
 fn arr(v: DVec3) -> [f64; 3] {

@@ -12,6 +12,8 @@ use std::time::Instant;
 pub struct Point {
     /// Solver name.
     pub solver: String,
+    /// Whether uniform pixels took their closed form.
+    pub skip_uniform: bool,
     /// Iterations asked for.
     pub iterations: u32,
     /// Wall seconds for all sampled problems and channels.
@@ -23,6 +25,8 @@ pub struct Point {
 /// The sampled problems with their starts and optimum.
 pub struct Sample {
     problems: Vec<(Problem, [Vec<f64>; 3])>,
+    /// Per problem and channel, the closed-form optimum where the ground truth is uniform.
+    uniform: Vec<[Option<f64>; 3]>,
     l_star: f64,
     /// Seconds to assemble the sample.
     pub assembly_s: f64,
@@ -34,6 +38,15 @@ impl Sample {
     /// Number of sampled pixels.
     pub fn len(&self) -> usize {
         self.problems.len()
+    }
+
+    /// Pixel channels of the sample whose ground truth is uniform.
+    pub fn uniform_count(&self) -> usize {
+        self.uniform
+            .iter()
+            .flatten()
+            .filter(|u| u.is_some())
+            .count()
     }
 
     /// Whether the sample is empty.
@@ -54,13 +67,14 @@ pub fn sample(
     let res = d.screen.resolution;
     let (w, h) = (res.x as usize, res.y as usize);
     let rows = pixels.div_ceil(w).clamp(1, h);
-    let t = Instant::now();
-    let problems: Vec<(Problem, [Vec<f64>; 3])> = (0..rows)
+    let indices: Vec<usize> = (0..rows)
         .flat_map(|r| {
             let y = r * h / rows;
-            (y * w..(y + 1) * w).collect::<Vec<_>>()
+            y * w..(y + 1) * w
         })
-        .collect::<Vec<_>>()
+        .collect();
+    let t = Instant::now();
+    let problems: Vec<(Problem, [Vec<f64>; 3])> = indices
         .par_iter()
         .map_init(Scratch::default, |s, &idx| {
             let (x, y) = ((idx % res.x as usize) as u32, (idx / res.x as usize) as u32);
@@ -72,6 +86,13 @@ pub fn sample(
         })
         .collect();
     let assembly_s = t.elapsed().as_secs_f64();
+    let uniform = indices
+        .iter()
+        .zip(&problems)
+        .map(|(&idx, (p, _))| {
+            std::array::from_fn(|ch| super::uniform_optimum(gts, idx, ch, p.lo, p.hi))
+        })
+        .collect();
     let t = Instant::now();
     let l_star = problems
         .par_iter()
@@ -87,6 +108,7 @@ pub fn sample(
         .sum();
     Sample {
         problems,
+        uniform,
         l_star,
         assembly_s,
         exact_s: t.elapsed().as_secs_f64(),
@@ -94,21 +116,34 @@ pub fn sample(
 }
 
 /// Runs `name` for `iterations` on every problem of the sample (from the ray-traced start,
-/// warm starts along the sample's order as in the stage) and measures it.
-pub fn measure(s: &Sample, name: &str, iterations: u32, tolerance: f64) -> crate::Result<Point> {
+/// warm starts along the sample's order as in the stage) and measures it; `skip_uniform` as
+/// in the stage.
+pub fn measure(
+    s: &Sample,
+    name: &str,
+    iterations: u32,
+    tolerance: f64,
+    skip_uniform: bool,
+) -> crate::Result<Point> {
     let solver = solver(name, &SolverOptions { tolerance })?;
     let t = Instant::now();
     // Chunks of consecutive pixels, each chunk warm-starting along itself.
     let l: f64 = s
         .problems
         .par_chunks(80)
-        .map(|chunk| {
+        .zip(s.uniform.par_chunks(80))
+        .map(|(chunk, uniform)| {
             let mut warm: [Option<Vec<f64>>; 3] = [None, None, None];
             let mut sum = 0.0;
-            for (p, start) in chunk {
+            for ((p, start), u) in chunk.iter().zip(uniform) {
                 for (ch, w) in warm.iter_mut().enumerate() {
                     let mut c = start[ch].clone();
-                    solver.solve(p, ch, &mut c, w.as_deref(), iterations, &mut |_, _| {});
+                    match u[ch].filter(|_| skip_uniform) {
+                        Some(v) => c.fill(v),
+                        None => {
+                            solver.solve(p, ch, &mut c, w.as_deref(), iterations, &mut |_, _| {})
+                        }
+                    }
                     sum += p.objective(ch, &c);
                     *w = Some(c);
                 }
@@ -118,6 +153,7 @@ pub fn measure(s: &Sample, name: &str, iterations: u32, tolerance: f64) -> crate
         .sum();
     Ok(Point {
         solver: super::resolve_name(name).to_string(),
+        skip_uniform,
         iterations,
         seconds: t.elapsed().as_secs_f64(),
         epsilon: (l - s.l_star) / s.l_star,

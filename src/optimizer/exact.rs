@@ -55,6 +55,13 @@ pub fn solve(p: &Problem, ch: usize, c: &mut [f64]) -> u32 {
     steps
 }
 
+/// Release rounds of the band variant done in blocks, with projected Newton steps; then the
+/// textbook rule. Blocks settle most display pixels at once, but on problems with many
+/// bounds active they can keep trading the same variables.
+const BLOCK_RELEASES: u32 = 8;
+/// Steps of the band variant's block phase.
+const BLOCK_STEPS: u32 = 16;
+
 /// The primal active-set method (Nocedal and Wright, section 16.5) from `c`, at most
 /// `max_steps` steps, calling `at(step, c)` after each: the working set holds variables fixed
 /// at a bound; the Newton step on the rest is cut at the first bound it meets (which joins the
@@ -84,7 +91,7 @@ pub fn active_set(
     let mut g = vec![0.0; n];
     let (mut steps, mut releases) = (0, 0u32);
     // Dense (the reference) releases one bound at a time, the textbook rule; the band variant
-    // releases all wrong-signed bounds at once for its first 2n releases, then falls back.
+    // releases all wrong-signed bounds at once for its first releases, then falls back.
     let block = linear == Linear::Band;
     while steps < max_steps.min(50 * n as u32 + 50) {
         p.gradient(ch, c, &mut g);
@@ -98,7 +105,8 @@ pub fn active_set(
             let rhs: Vec<f64> = free.iter().map(|&i| -g[i]).collect();
             let solved = match linear {
                 Linear::Dense => solve_dense(p, &free, &rhs, ridge),
-                Linear::Band => solve_band(p, &free, &rhs, ridge),
+                Linear::Band => solve_band(p, &free, &rhs, ridge)
+                    .or_else(|| solve_dense(p, &free, &rhs, ridge)),
             };
             match solved {
                 Some(d) => d,
@@ -114,7 +122,7 @@ pub fn active_set(
                 break;
             }
             releases += 1;
-            if block && releases <= 2 * n as u32 {
+            if block && releases <= BLOCK_RELEASES && steps < BLOCK_STEPS {
                 // Block release (the fast solver's first steps): every wrong sign at once.
                 wrong.iter().for_each(|&i| fixed[i] = false);
             } else {
@@ -123,19 +131,27 @@ pub fn active_set(
             }
             continue;
         }
-        if block && releases <= 2 * n as u32 {
-            // Projected Newton: the whole step clipped to the box, every clipped variable
-            // joining the working set, when that is at least as good as the cut step.
+        if block && releases <= BLOCK_RELEASES && steps < BLOCK_STEPS {
+            // Projected Newton (Bertsekas): the step clipped to the box, halved until it
+            // lowers the objective (L(c) comes from the gradient at hand: cᵀg − βᵀc + γ);
+            // every clipped variable joins the working set.
+            let here: f64 = c
+                .iter()
+                .zip(&g)
+                .zip(&p.beta[ch])
+                .map(|((x, gi), b)| x * gi - b * x)
+                .sum::<f64>()
+                + p.gamma[ch];
             let mut projected = c.to_vec();
-            for (k, &i) in free.iter().enumerate() {
-                projected[i] = (c[i] + delta[k]).clamp(p.lo, p.hi);
-            }
-            let (alpha, _) = ratio_test(p, c, &free, &delta);
-            let mut cut = c.to_vec();
-            for (k, &i) in free.iter().enumerate() {
-                cut[i] = (c[i] + alpha * delta[k]).clamp(p.lo, p.hi);
-            }
-            if p.objective(ch, &projected) <= p.objective(ch, &cut) {
+            let mut alpha = 1.0;
+            let accepted = (0..4).any(|_| {
+                for (k, &i) in free.iter().enumerate() {
+                    projected[i] = (c[i] + alpha * delta[k]).clamp(p.lo, p.hi);
+                }
+                alpha *= 0.5;
+                p.objective(ch, &projected) < here
+            });
+            if accepted {
                 c.copy_from_slice(&projected);
                 for &i in &free {
                     fixed[i] = c[i] <= p.lo || c[i] >= p.hi;

@@ -142,6 +142,16 @@ impl Problem {
     }
 }
 
+/// The closed-form optimum of channel `ch` at pixel `idx` when every viewer's ground truth
+/// there is the same value v inside the bounds: every projector at v. Each viewer's weights
+/// sum to 1, so each perceives exactly v and L = 0. `None` otherwise.
+pub fn uniform_optimum(gts: &[Film], idx: usize, ch: usize, lo: f64, hi: f64) -> Option<f64> {
+    let v = gts.first()?.pixels[idx][ch];
+    let same = gts.iter().all(|f| f.pixels[idx][ch] == v);
+    let v = v as f64;
+    (same && (lo..=hi).contains(&v)).then_some(v)
+}
+
 /// Reusable buffers of [`assemble`].
 #[derive(Default)]
 pub struct Scratch {

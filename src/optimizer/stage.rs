@@ -26,6 +26,10 @@ pub struct StageOptions {
     pub tolerance: f64,
     /// At most this many pixels get the exact solve for the optimum (evenly strided).
     pub optimum_pixels: usize,
+    /// Pixels whose ground truth is the same for every viewer take their closed-form optimum
+    /// instead of a solve ([`super::uniform_optimum`]). `None`: on for every solver but
+    /// `paper`, whose iterates are the authors'.
+    pub skip_uniform: Option<bool>,
 }
 
 impl Default for StageOptions {
@@ -37,6 +41,7 @@ impl Default for StageOptions {
             threshold: 1e-5,
             tolerance: 1e-7,
             optimum_pixels: 20_000,
+            skip_uniform: None,
         }
     }
 }
@@ -79,6 +84,8 @@ pub struct StageOutput {
     pub solver_seconds: f64,
     /// Seconds spent assembling B and β (summed over threads).
     pub assembly_seconds: f64,
+    /// Pixel channels given their closed-form optimum instead of a solve.
+    pub uniform_skipped: u64,
 }
 
 fn check_films(films: &[Film], what: &str, count: usize, d: &Display) -> Result<()> {
@@ -123,6 +130,7 @@ struct Row {
     sampled: usize,
     solver_s: f64,
     assembly_s: f64,
+    uniform: u64,
 }
 
 /// Runs the stage. `gts` in viewer order, `initial` (iteration 0) in projector order.
@@ -170,6 +178,10 @@ pub fn run(
         .collect();
     let mut optimum = [0.0; 3];
     let (mut sampled, mut solver_seconds, mut assembly_seconds) = (0, 0.0, 0.0);
+    let mut uniform_skipped = 0;
+    let skip_uniform = opts
+        .skip_uniform
+        .unwrap_or(super::resolve_name(&opts.solver) != super::paper::NAME);
     let solve_row = |y: u32| -> Row {
         let mut row = Row {
             values: vec![vec![vec![Vec3::ZERO; w]; m]; ns],
@@ -180,6 +192,7 @@ pub fn run(
             sampled: 0,
             solver_s: 0.0,
             assembly_s: 0.0,
+            uniform: 0,
         };
         let mut scratch = Scratch::default();
         let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
@@ -192,36 +205,51 @@ pub fn run(
             row.sampled += sampled as usize;
             for (ch, warm) in warms.iter_mut().enumerate() {
                 let mut c: Vec<f64> = initial.iter().map(|f| f.pixels[idx][ch] as f64).collect();
+                // Converged solvers repeat their last point: its statistics are reused.
+                let mut last: Option<(Vec<f64>, f64, f64)> = None;
                 let mut record = |k: usize, c: &[f64]| {
                     for (i, v) in c.iter().enumerate() {
                         row.values[k][i][x][ch] = *v as f32;
                     }
-                    let l = p.objective(ch, c);
+                    let (l, kkt) = match &last {
+                        Some((prev, l, kkt)) if prev.as_slice() == c => (*l, *kkt),
+                        _ => {
+                            let (l, kkt) = p.objective_and_kkt(ch, c);
+                            last = Some((c.to_vec(), l, kkt));
+                            (l, kkt)
+                        }
+                    };
                     row.objective[k][ch] += l;
                     if sampled {
                         row.sample_objective[k][ch] += l;
                     }
-                    row.kkt[k] = row.kkt[k].max(p.kkt_residual(ch, c));
+                    row.kkt[k] = row.kkt[k].max(kkt);
                 };
                 record(0, &c);
                 let t = Instant::now();
                 let mut next = 1;
-                solver.solve(
-                    &p,
-                    ch,
-                    &mut c,
-                    warm.as_deref(),
-                    opts.iterations,
-                    &mut |it, c| {
-                        if next < snapshots.len() && snapshots[next] == it {
-                            record(next, c);
-                            next += 1;
-                        }
-                    },
-                );
+                let mut at = |it, c: &[f64]| {
+                    if next < snapshots.len() && snapshots[next] == it {
+                        record(next, c);
+                        next += 1;
+                    }
+                };
+                let closed = skip_uniform
+                    .then(|| super::uniform_optimum(gts, idx, ch, p.lo, p.hi))
+                    .flatten();
+                if let Some(v) = closed {
+                    c.fill(v);
+                    (1..=opts.iterations).for_each(|it| at(it, &c));
+                } else {
+                    let warm = warm.as_deref();
+                    solver.solve(&p, ch, &mut c, warm, opts.iterations, &mut at);
+                }
                 row.solver_s += t.elapsed().as_secs_f64();
+                row.uniform += closed.is_some() as u64;
                 *warm = Some(c.clone());
-                if sampled {
+                if sampled && closed.is_some() {
+                    row.optimum[ch] += p.objective(ch, &c);
+                } else if sampled {
                     // Warm start from where the solver ended: the optimum value is unique.
                     let mut star = c.clone();
                     exact::solve(&p, ch, &mut star);
@@ -256,6 +284,7 @@ pub fn run(
             sampled += row.sampled;
             solver_seconds += row.solver_s;
             assembly_seconds += row.assembly_s;
+            uniform_skipped += row.uniform;
         }
     }
     for s in &mut stats {
@@ -275,5 +304,6 @@ pub fn run(
         },
         solver_seconds,
         assembly_seconds,
+        uniform_skipped,
     })
 }
