@@ -22,6 +22,7 @@ pub mod metrics;
 pub mod optimizer;
 pub mod params;
 pub mod pbrt;
+pub mod plot;
 pub mod plugins;
 pub mod ply;
 pub mod procedural;
@@ -31,6 +32,7 @@ pub mod reproduce;
 pub mod sampler;
 pub mod scene;
 pub mod shape;
+pub mod suite;
 pub mod transform;
 pub mod world;
 

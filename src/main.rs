@@ -146,15 +146,36 @@ enum Command {
         #[command(flatten)]
         common: Common,
     },
-    /// Benchmarks; each prints what it measured and how.
+    /// Benchmarks: with no subcommand, the whole suite (plots and bench.md under -o DIR);
+    /// each subcommand prints what it measured and how.
+    #[command(args_conflicts_with_subcommands = true)]
     Bench {
         #[command(subcommand)]
-        which: BenchCommand,
+        which: Option<BenchCommand>,
+        /// Reduced sizes: the suite in a few minutes.
+        #[arg(long)]
+        quick: bool,
+        /// Output folder of the suite.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[command(flatten)]
+        common: Common,
     },
 }
 
 #[derive(Subcommand)]
 enum BenchCommand {
+    /// One point of the suite's scaling benchmark (run by the suite in a child process):
+    /// prints "seconds peak_kb".
+    #[command(hide = true)]
+    ScalePoint {
+        /// Projectors.
+        #[arg(long)]
+        projectors: usize,
+        /// Resolution WxH.
+        #[arg(long, value_parser = parse_resolution)]
+        resolution: UVec2,
+    },
     /// Whitted render of a ~100k-triangle scene laid out like the paper's killeroo scene.
     Render {
         /// Resolution WxH.
@@ -622,6 +643,17 @@ fn load_run(dir: &Path) -> Result<(parallax::display::Display, Vec<Film>, Vec<Fi
     Ok((d, gts, initial, report))
 }
 
+fn run_suite(quick: bool, output: Option<PathBuf>, common: Common) -> Result<()> {
+    let out = output.ok_or_else(|| Error::msg("bench: -o DIR is required for the suite"))?;
+    let bar = progress::bar(4, "bench", common.quiet);
+    with_threads(common.threads, || parallax::suite::run(quick, &out, &bar))??;
+    bar.finish_and_clear();
+    if !common.quiet {
+        eprintln!("{}", out.join("bench.md").display());
+    }
+    Ok(())
+}
+
 fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Common) -> Result<()> {
     use parallax::optimizer::bench;
     let (d, gts, initial, _) = load_run(dir)?;
@@ -869,23 +901,39 @@ fn main() -> ExitCode {
             common,
         ),
         Command::Bench {
+            which: None,
+            quick,
+            output,
+            common,
+        } => run_suite(quick, output, common),
+        Command::Bench {
             which:
-                BenchCommand::Render {
+                Some(BenchCommand::ScalePoint {
+                    projectors,
+                    resolution,
+                }),
+            ..
+        } => parallax::suite::scale_point_here(projectors, resolution),
+        Command::Bench {
+            which:
+                Some(BenchCommand::Render {
                     resolution,
                     spp,
                     repeats,
                     output,
                     common,
-                },
+                }),
+            ..
         } => run_bench_render(resolution, spp, repeats, output, common),
         Command::Bench {
             which:
-                BenchCommand::Optimize {
+                Some(BenchCommand::Optimize {
                     dir,
                     pixels,
                     iterations,
                     common,
-                },
+                }),
+            ..
         } => run_bench_optimize(&dir, pixels, &iterations, common),
     };
     match result {

@@ -208,3 +208,44 @@ fn missing_scene_and_bad_output_paths() {
     let o = parallax(&["render", scene.to_str().unwrap(), "--threads", "0"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn bench_refuses_impossible_sizes_before_allocating_and_needs_an_output() {
+    let o = parallax(&[
+        "bench",
+        "scale-point",
+        "--projectors",
+        "301",
+        "--resolution",
+        "100000x100000",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("301 projectors at 100000×100000 need about"),
+        "{err}"
+    );
+    let o = parallax(&["bench", "--quick"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("-o DIR"));
+}
+
+#[test]
+fn bench_scale_point_prints_seconds_and_peak_memory() {
+    let o = parallax(&[
+        "bench",
+        "scale-point",
+        "--projectors",
+        "41",
+        "--resolution",
+        "16x12",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let f: Vec<f64> = text
+        .split_whitespace()
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert_eq!(f.len(), 2, "{text}");
+    assert!(f[0] > 0.0 && f[1] > 1000.0, "{text}");
+}
