@@ -59,7 +59,9 @@ impl Whitted {
             };
             let reflect = ls.wi.dot(isect.point.n) * wo.dot(isect.point.n) > 0.0;
             let f = isect.material.f(wo_local, frame.to_local(ls.wi), reflect);
-            if f != Vec3::ZERO && !world.occluded(&ls.shadow_ray) {
+            // No shadow ray where the light could not contribute anyway.
+            let contributes = f != Vec3::ZERO && ls.li != Vec3::ZERO && ls.pdf > 0.0;
+            if contributes && !world.occluded(&ls.shadow_ray) {
                 l += f * ls.li * ls.wi.dot(isect.ns).abs() / ls.pdf;
             }
         }
