@@ -670,41 +670,23 @@ fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Com
             3 * s.len()
         );
         println!("\n| solver | uniform skip | iterations | seconds | ε |\n|---|---|---|---|---|");
-        let mut points = Vec::new();
-        for (name, skip) in [
-            ("paper", false),
-            ("fast", true),
-            ("fast", false),
-            ("pgs", true),
-        ] {
-            for &it in iterations {
-                let p = bench::measure(&s, name, it, 1e-9, skip)?;
-                let on = if skip { "on" } else { "off" };
-                println!(
-                    "| {} | {on} | {} | {:.4} | {:.3e} |",
-                    p.solver, p.iterations, p.seconds, p.epsilon
-                );
-                points.push(p);
-            }
+        let points = bench::measure_all(&s, iterations)?;
+        for p in &points {
+            let on = if p.skip_uniform { "on" } else { "off" };
+            println!(
+                "| {} | {on} | {} | {:.4} | {:.3e} |",
+                p.solver, p.iterations, p.seconds, p.epsilon
+            );
         }
-        let paper100 = points
-            .iter()
-            .find(|p| p.solver == "paper" && p.iterations == 100);
         let fast = parallax::optimizer::FAST;
-        let first = |skip: bool| {
-            points
-                .iter()
-                .filter(|p| p.solver == fast && p.skip_uniform == skip && p.epsilon <= 1e-3)
-                .min_by(|a, b| a.seconds.total_cmp(&b.seconds))
-        };
         for skip in [true, false] {
             let on = if skip { "on" } else { "off" };
-            match (paper100, first(skip)) {
-            (Some(a), Some(b)) => println!(
+            match bench::speed_up(&points, skip) {
+            Some((a, b)) => println!(
                 "\nspeed-up of `{fast}` (uniform skip {on}) to ε ≤ 1e-3 ({} iterations, {:.4}s, ε {:.2e}) over 100 `paper` iterations ({:.4}s, ε {:.2e}): {:.1}×",
                 b.iterations, b.seconds, b.epsilon, a.seconds, a.epsilon, a.seconds / b.seconds
             ),
-            _ => println!("\n(no speed-up with uniform skip {on}: 100 paper iterations not measured or `{fast}` never reached ε ≤ 1e-3)"),
+            None => println!("\n(no speed-up with uniform skip {on}: 100 paper iterations not measured or `{fast}` never reached ε ≤ 1e-3)"),
             }
         }
         Ok(())

@@ -33,7 +33,7 @@ pub fn log_log(series: &[Series], path: &Path) -> Result<()> {
     let pts: Vec<(f64, f64)> = series
         .iter()
         .flat_map(|s| s.points.iter().copied())
-        .filter(|&(x, y)| x > 0.0 && y > 0.0 && x.is_finite() && y.is_finite())
+        .filter(plottable)
         .collect();
     if pts.is_empty() {
         return Err(Error::msg(format!("{}: nothing to plot", path.display())));
@@ -80,8 +80,9 @@ pub fn log_log(series: &[Series], path: &Path) -> Result<()> {
         let p: Vec<(f64, f64)> = s
             .points
             .iter()
-            .filter(|&&(x, y)| x > 0.0 && y > 0.0 && x.is_finite() && y.is_finite())
-            .map(|&(x, y)| to_px(x, y))
+            .copied()
+            .filter(plottable)
+            .map(|(x, y)| to_px(x, y))
             .collect();
         for w in p.windows(2) {
             line(&mut img, w[0], w[1], c);
@@ -98,6 +99,11 @@ pub fn log_log(series: &[Series], path: &Path) -> Result<()> {
         img.save_with_format(tmp, image::ImageFormat::Png)
             .map_err(|e| Error::io(path, e))
     })
+}
+
+/// Points a log-log plot can show.
+fn plottable(&(x, y): &(f64, f64)) -> bool {
+    x > 0.0 && y > 0.0 && x.is_finite() && y.is_finite()
 }
 
 fn put(img: &mut RgbImage, x: i32, y: i32, c: Rgb<u8>) {

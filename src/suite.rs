@@ -237,46 +237,33 @@ fn optimizer(
         3 * s.len()
     )
     .ok();
-    let runs = [
-        ("paper", false),
-        ("fast", true),
-        ("fast", false),
-        ("pgs", true),
-    ];
+    let points = obench::measure_all(&s, &[1, 2, 3, 5, 10, 20, 50, 100])?;
     let mut series = Vec::new();
-    let mut all = Vec::new();
-    for (k, (name, skip)) in runs.iter().enumerate() {
-        let mut points = Vec::new();
-        for it in [1u32, 2, 3, 5, 10, 20, 50, 100] {
-            let p = obench::measure(&s, name, it, 1e-9, *skip)?;
-            let on = if *skip { "on" } else { "off" };
+    for (k, (name, skip)) in obench::RUNS.iter().enumerate() {
+        let name = crate::optimizer::resolve_name(name);
+        let on = if *skip { "on" } else { "off" };
+        let mut line = Vec::new();
+        for p in points
+            .iter()
+            .filter(|p| p.solver == name && p.skip_uniform == *skip)
+        {
             writeln!(
                 md,
-                "| {} ({}) | {on} | {it} | {:.4} | {:.3e} |",
-                p.solver, PALETTE[k].1, p.seconds, p.epsilon
+                "| {name} ({}) | {on} | {} | {:.4} | {:.3e} |",
+                PALETTE[k].1, p.iterations, p.seconds, p.epsilon
             )
             .ok();
-            points.push((p.seconds, p.epsilon.max(1e-16)));
-            all.push(p);
+            line.push((p.seconds, p.epsilon.max(1e-16)));
         }
         series.push(Series {
-            points,
+            points: line,
             color: PALETTE[k].0,
         });
     }
     log_log(&series, &out.join("optimizer.png"))?;
     md.push_str("\n![ε against seconds per solver](optimizer.png)\n\n");
-    let paper = all
-        .iter()
-        .find(|p| p.solver == "paper" && p.iterations == 100);
     for skip in [true, false] {
-        let first = all
-            .iter()
-            .filter(|p| {
-                p.solver == crate::optimizer::FAST && p.skip_uniform == skip && p.epsilon <= 1e-3
-            })
-            .min_by(|a, b| a.seconds.total_cmp(&b.seconds));
-        if let (Some(a), Some(b)) = (paper, first) {
+        if let Some((a, b)) = obench::speed_up(&points, skip) {
             writeln!(
                 md,
                 "Speed-up of `fast` (uniform skip {}) to ε ≤ 1e-3 ({} iterations, {:.4} s) over 100 \

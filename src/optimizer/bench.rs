@@ -159,3 +159,36 @@ pub fn measure(
         epsilon: (l - s.l_star) / s.l_star,
     })
 }
+
+/// The benchmark's solver runs: `paper` as the authors ran it (no skip), `fast` with and
+/// without the uniform skip, `pgs`.
+pub const RUNS: [(&str, bool); 4] = [
+    ("paper", false),
+    ("fast", true),
+    ("fast", false),
+    ("pgs", true),
+];
+
+/// Measures every run of [`RUNS`] at every iteration count, in that order.
+pub fn measure_all(s: &Sample, iterations: &[u32]) -> crate::Result<Vec<Point>> {
+    let mut points = Vec::new();
+    for (name, skip) in RUNS {
+        for &it in iterations {
+            points.push(measure(s, name, it, 1e-9, skip)?);
+        }
+    }
+    Ok(points)
+}
+
+/// 100 `paper` iterations and the quickest `fast` point at ε ≤ 1e-3 with the uniform skip
+/// as given, if both were measured.
+pub fn speed_up(points: &[Point], skip_uniform: bool) -> Option<(&Point, &Point)> {
+    let paper = points
+        .iter()
+        .find(|p| p.solver == "paper" && p.iterations == 100)?;
+    let fast = points
+        .iter()
+        .filter(|p| p.solver == super::FAST && p.skip_uniform == skip_uniform && p.epsilon <= 1e-3)
+        .min_by(|a, b| a.seconds.total_cmp(&b.seconds))?;
+    Some((paper, fast))
+}
