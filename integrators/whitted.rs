@@ -59,13 +59,17 @@ impl Whitted {
             };
             let reflect = ls.wi.dot(isect.point.n) * wo.dot(isect.point.n) > 0.0;
             let f = isect.material.f(wo_local, frame.to_local(ls.wi), reflect);
-            // No shadow ray where the light could not contribute anyway.
+            // No shadow ray where the light could not contribute anyway (unless that skip
+            // is off, to measure it).
             let contributes = f != Vec3::ZERO && ls.li != Vec3::ZERO && ls.pdf > 0.0;
-            if contributes && !world.occluded(&ls.shadow_ray) {
+            let trace = contributes || !world.skips().shadow_rays;
+            if trace && !world.occluded(&ls.shadow_ray) && contributes {
                 l += f * ls.li * ls.wi.dot(isect.ns).abs() / ls.pdf;
             }
         }
-        if depth + 1 < self.max_depth {
+        // Without specular materials no lobe can be sampled: skipping them (and their sample
+        // dimensions, which nothing after them uses) leaves every pixel as it was.
+        if depth + 1 < self.max_depth && !world.skip_specular() {
             let reflected = isect.material.sample_specular_reflection(wo_local);
             l += self.specular(reflected, &isect, &frame, world, sampler, c, depth);
             let transmitted = isect.material.sample_specular_transmission(wo_local);

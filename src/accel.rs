@@ -25,9 +25,10 @@ pub struct Accel {
 }
 
 impl Accel {
-    /// Builds the BVH. Deterministic: obvhs' builder runs without its parallel feature.
-    pub fn build(prims: Vec<Primitive>) -> Self {
-        if prims.is_empty() {
+    /// Builds the BVH; with `skip_empty`, none for no primitives. Deterministic: obvhs'
+    /// builder runs without its parallel feature.
+    pub fn build(prims: Vec<Primitive>, skip_empty: bool) -> Self {
+        if prims.is_empty() && skip_empty {
             return Accel { bvh: None, prims };
         }
         let bvh = build_cwbvh(
@@ -107,26 +108,33 @@ mod tests {
             material: 0,
             light: NO_LIGHT,
         };
-        let a = Accel::build(vec![
-            tri([
-                Vec3::new(-1.0, -1.0, 0.0),
-                Vec3::new(1.0, -1.0, 0.0),
-                Vec3::new(1.0, 1.0, 0.0),
-            ]),
-            tri([
-                Vec3::new(-1.0, -1.0, 0.0),
-                Vec3::new(1.0, 1.0, 0.0),
-                Vec3::new(-1.0, 1.0, 0.0),
-            ]),
-        ]);
+        let a = Accel::build(
+            vec![
+                tri([
+                    Vec3::new(-1.0, -1.0, 0.0),
+                    Vec3::new(1.0, -1.0, 0.0),
+                    Vec3::new(1.0, 1.0, 0.0),
+                ]),
+                tri([
+                    Vec3::new(-1.0, -1.0, 0.0),
+                    Vec3::new(1.0, 1.0, 0.0),
+                    Vec3::new(-1.0, 1.0, 0.0),
+                ]),
+            ],
+            true,
+        );
         for dir in [-Vec3::Z, Vec3::NEG_Z, Vec3::new(-0.0, 0.0, -1.0)] {
             let ray = Ray::new(Vec3::new(0.1, 0.2, 5.0), dir);
             let hit = a.intersect(&ray).expect("hit");
             assert!((hit.record.t - 5.0).abs() < 1e-6);
             assert!(a.occluded(&ray));
         }
-        assert!(Accel::build(vec![])
-            .intersect(&Ray::new(Vec3::ZERO, Vec3::X))
-            .is_none());
+        // An empty world misses, with the skip (no BVH) and without (an empty BVH traversed).
+        for skip in [true, false] {
+            let empty = Accel::build(vec![], skip);
+            assert_eq!(empty.bvh.is_none(), skip);
+            let ray = Ray::new(Vec3::ZERO, Vec3::X);
+            assert!(empty.intersect(&ray).is_none() && !empty.occluded(&ray));
+        }
     }
 }

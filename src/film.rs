@@ -5,6 +5,9 @@ use crate::error::{Error as ParallaxError, Result};
 use glam::{UVec2, Vec3};
 use std::path::{Path, PathBuf};
 
+/// EXR header attribute of a keyed film: its cache key and sample counters.
+pub const KEY_ATTRIBUTE: &str = "parallaxFilm";
+
 /// A rendered image: linear RGB, row-major, top row first.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
@@ -156,12 +159,53 @@ impl Film {
     pub fn save(&self, path: &Path) -> Result<()> {
         let format = Format::from_path(path)?;
         write_atomically(path, |tmp| match format {
-            Format::Exr => self.write_exr(tmp).map_err(|e| e.in_file(path)),
+            Format::Exr => self.write_exr(tmp, &[]).map_err(|e| e.in_file(path)),
             Format::Png => self.write_png(tmp).map_err(|e| e.in_file(path)),
         })
     }
 
-    fn write_exr(&self, path: &Path) -> Result<()> {
+    /// Saves as EXR with `key` and the sample counters in its header (one text attribute,
+    /// [`KEY_ATTRIBUTE`]: exr keeps custom attributes in a hash map, so several would be
+    /// written in an order that changes from run to run), for [`Film::read_keyed`]. `key`
+    /// must be ASCII without `;`.
+    pub fn save_keyed(&self, path: &Path, key: &str) -> Result<()> {
+        if Format::from_path(path)? != Format::Exr {
+            return Err(ParallaxError::io(path, "keyed films are EXR"));
+        }
+        let tag = format!(
+            "key={key};dropped={};misses={}",
+            self.dropped_samples, self.camera_misses
+        );
+        let tags = [(KEY_ATTRIBUTE, tag)];
+        write_atomically(path, |tmp| {
+            self.write_exr(tmp, &tags).map_err(|e| e.in_file(path))
+        })
+    }
+
+    /// The EXR film at `path` if its header carries `key` (as written by
+    /// [`Film::save_keyed`]) and it reads whole; `None` for any other file or none.
+    pub fn read_keyed(path: &Path, key: &str) -> Option<Self> {
+        use exr::meta::attribute::{AttributeValue, Text};
+        let meta = exr::meta::MetaData::read_from_file(path, false).ok()?;
+        let tags = &meta.headers.first()?.own_attributes.other;
+        let tag = match tags.get(&Text::new_or_none(KEY_ATTRIBUTE)?)? {
+            AttributeValue::Text(t) => t.to_string(),
+            _ => return None,
+        };
+        let mut fields = tag.split(';');
+        let mut field = |name: &str| fields.next()?.strip_prefix(name)?.strip_prefix('=');
+        if field("key")? != key {
+            return None;
+        }
+        let dropped = field("dropped")?.parse().ok()?;
+        let misses = field("misses")?.parse().ok()?;
+        let mut film = Film::read_exr(path).ok()?;
+        film.dropped_samples = dropped;
+        film.camera_misses = misses;
+        Some(film)
+    }
+
+    fn write_exr(&self, path: &Path, tags: &[(&str, String)]) -> Result<()> {
         use exr::prelude::*;
         let w = self.resolution.x as usize;
         let channels = SpecificChannels::rgb(|pos: Vec2<usize>| {
@@ -170,11 +214,21 @@ impl Film {
         });
         // Scan lines in increasing order, compressed on this thread: exr's parallel writer
         // emits blocks in completion order, which would make the bytes depend on timing.
-        let image = Image::from_encoded_channels(
+        let mut image = Image::from_encoded_channels(
             (w, self.resolution.y as usize),
             Encoding::SMALL_LOSSLESS,
             channels,
         );
+        for (name, value) in tags {
+            let text = |s: &str| {
+                Text::new_or_none(s).ok_or_else(|| ParallaxError::io(path, "tag is not ASCII"))
+            };
+            image
+                .layer_data
+                .attributes
+                .other
+                .insert(text(name)?, AttributeValue::Text(text(value)?));
+        }
         image
             .write()
             .non_parallel()

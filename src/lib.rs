@@ -11,6 +11,7 @@ pub mod camera;
 pub mod display;
 pub mod error;
 pub mod film;
+pub mod fingerprint;
 pub mod geometry;
 pub mod gltf_loader;
 pub mod gltf_writer;

@@ -1,6 +1,6 @@
 //! The `parallax` command line.
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::UVec2;
 use parallax::display::perceive::perceive;
 use parallax::display::report::Report;
@@ -34,6 +34,58 @@ struct Common {
     quiet: bool,
 }
 
+/// Work-saving skips, each exact (it changes no output) and switchable so that it can be
+/// measured.
+#[derive(ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+enum Skip {
+    /// No shadow ray toward a light sample that cannot contribute (renderer).
+    ShadowRays,
+    /// No specular lobes in a scene without specular materials (renderer).
+    Specular,
+    /// No BVH for a scene without primitives (renderer).
+    EmptyBvh,
+    /// B holds only the band of projectors with a kept weight (optimizer).
+    WeightBand,
+    /// Films whose inputs have not changed are read back instead of rendered (display).
+    FilmCache,
+}
+
+/// The skips a command turns off.
+#[derive(Args, Clone, Default)]
+struct SkipArgs {
+    /// Skips to switch off, comma-separated, to measure what they save.
+    #[arg(long = "no-skip", value_delimiter = ',', value_enum)]
+    no_skip: Vec<Skip>,
+}
+
+impl SkipArgs {
+    /// Errors on a skip the command does not have.
+    fn check(&self, command: &str, allowed: &[Skip]) -> Result<()> {
+        match self.no_skip.iter().find(|s| !allowed.contains(s)) {
+            Some(s) => Err(Error::msg(format!(
+                "--no-skip: `{command}` has no {} skip",
+                s.to_possible_value().expect("not hidden").get_name()
+            ))),
+            None => Ok(()),
+        }
+    }
+
+    fn on(&self, skip: Skip) -> bool {
+        !self.no_skip.contains(&skip)
+    }
+
+    fn render(&self) -> parallax::world::RenderSkips {
+        parallax::world::RenderSkips {
+            shadow_rays: self.on(Skip::ShadowRays),
+            specular: self.on(Skip::Specular),
+            empty_bvh: self.on(Skip::EmptyBvh),
+        }
+    }
+}
+
+/// The renderer's skips.
+const RENDER_SKIPS: [Skip; 3] = [Skip::ShadowRays, Skip::Specular, Skip::EmptyBvh];
+
 #[derive(Subcommand)]
 enum Command {
     /// Render a JSON scene to an EXR (linear) or PNG (sRGB) image.
@@ -49,6 +101,8 @@ enum Command {
         /// Resolution WxH, replacing the scene's film.resolution.
         #[arg(long, value_parser = parse_resolution)]
         resolution: Option<UVec2>,
+        #[command(flatten)]
+        skips: SkipArgs,
         #[command(flatten)]
         common: Common,
     },
@@ -69,6 +123,8 @@ enum Command {
         #[command(flatten)]
         optimizer: OptimizerArgs,
         #[command(flatten)]
+        skips: SkipArgs,
+        #[command(flatten)]
         common: Common,
     },
     /// Run the optimizer stage again on films a `display` run rendered, without re-rendering.
@@ -80,6 +136,8 @@ enum Command {
         output: Option<PathBuf>,
         #[command(flatten)]
         optimizer: OptimizerArgs,
+        #[command(flatten)]
+        skips: SkipArgs,
         #[command(flatten)]
         common: Common,
     },
@@ -116,6 +174,8 @@ enum Command {
         /// Samples per pixel, replacing the scene's sampler.spp.
         #[arg(long)]
         spp: Option<u32>,
+        #[command(flatten)]
+        skips: SkipArgs,
         #[command(flatten)]
         common: Common,
     },
@@ -266,7 +326,7 @@ fn parse_on_off(s: &str) -> std::result::Result<bool, String> {
 }
 
 impl OptimizerArgs {
-    fn to_options(&self) -> Result<pipeline::RunOptions> {
+    fn to_options(&self, skips: &SkipArgs) -> Result<pipeline::RunOptions> {
         if self.iterations == 0 {
             return Err(Error::msg("--iterations must be >= 1"));
         }
@@ -296,7 +356,10 @@ impl OptimizerArgs {
                 solver: self.solver.clone(),
                 iterations: self.iterations,
                 snapshots: self.snapshots.clone(),
-                threshold: self.threshold,
+                assembly: parallax::optimizer::AssembleOptions {
+                    threshold: self.threshold,
+                    weight_band: skips.on(Skip::WeightBand),
+                },
                 tolerance: self.tolerance,
                 skip_uniform: self.skip_uniform,
                 ..Default::default()
@@ -304,6 +367,7 @@ impl OptimizerArgs {
             save: self.save.clone(),
             ssim,
             holdout: self.holdout,
+            film_cache: skips.on(Skip::FilmCache),
         })
     }
 }
@@ -457,9 +521,10 @@ fn run_display(
     out: &Path,
     opts: LoadOptions,
     optimizer: &OptimizerArgs,
+    skips: &SkipArgs,
     common: Common,
 ) -> Result<()> {
-    let run = optimizer.to_options()?;
+    let run = optimizer.to_options(skips)?;
     let scene = load_display_scene(scene_path, opts)?;
     let d = scene.display.as_ref().expect("checked");
     let bar = progress::bar(
@@ -507,9 +572,10 @@ fn run_optimize(
     dir: &Path,
     out: Option<PathBuf>,
     optimizer: &OptimizerArgs,
+    skips: &SkipArgs,
     common: Common,
 ) -> Result<()> {
-    let run = optimizer.to_options()?;
+    let run = optimizer.to_options(skips)?;
     let t = Instant::now();
     let (d, gts, initial, old) = load_run(dir)?;
     let holdout = if run.holdout {
@@ -659,7 +725,7 @@ fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Com
     let (d, gts, initial, _) = load_run(dir)?;
     let threads = common.threads.unwrap_or_else(rayon::current_num_threads);
     with_threads(common.threads, || -> Result<()> {
-        let s = bench::sample(&d, &gts, &initial, pixels, 1e-5);
+        let s = bench::sample(&d, &gts, &initial, pixels, Default::default());
         println!(
             "{} sampled pixels of {}×{}, {} projectors, {} viewers, {threads} threads; assembly {:.3}s, exact solve {:.3}s",
             s.len(), d.screen.resolution.x, d.screen.resolution.y, d.projectors.len(), d.viewers.len(), s.assembly_s, s.exact_s
@@ -725,6 +791,7 @@ fn run_reproduce(
         save: Vec::new(),
         ssim: parallax::metrics::SsimVariant::Wang,
         holdout: false,
+        film_cache: true,
     };
     let bar = progress::bar(pipeline::progress_len(d, false), "reproduce", common.quiet);
     let paper = with_threads(common.threads, || {
@@ -810,35 +877,34 @@ fn main() -> ExitCode {
             output,
             spp,
             resolution,
+            skips,
             common,
-        } => run_render(
-            &scene,
-            output,
-            LoadOptions {
+        } => skips.check("render", &RENDER_SKIPS).and_then(|()| {
+            let opts = LoadOptions {
                 spp,
                 resolution,
                 display_resolution: None,
-            },
-            common,
-        ),
+                skips: skips.render(),
+            };
+            run_render(&scene, output, opts, common)
+        }),
         Command::Display {
             scene,
             output,
             resolution,
             spp,
             optimizer,
+            skips,
             common,
-        } => run_display(
-            &scene,
-            &output,
-            LoadOptions {
+        } => {
+            let opts = LoadOptions {
                 spp,
                 resolution: None,
                 display_resolution: resolution,
-            },
-            &optimizer,
-            common,
-        ),
+                skips: skips.render(),
+            };
+            run_display(&scene, &output, opts, &optimizer, &skips, common)
+        }
         Command::Import {
             scene,
             output,
@@ -855,8 +921,11 @@ fn main() -> ExitCode {
             dir,
             output,
             optimizer,
+            skips,
             common,
-        } => run_optimize(&dir, output, &optimizer, common),
+        } => skips
+            .check("optimize", &[Skip::WeightBand])
+            .and_then(|()| run_optimize(&dir, output, &optimizer, &skips, common)),
         Command::Simulate {
             dir,
             viewer,
@@ -870,18 +939,17 @@ fn main() -> ExitCode {
             viewer,
             resolution,
             spp,
+            skips,
             common,
-        } => run_compare(
-            &scene,
-            &output,
-            viewer,
-            LoadOptions {
+        } => skips.check("compare", &RENDER_SKIPS).and_then(|()| {
+            let opts = LoadOptions {
                 spp,
                 resolution: None,
                 display_resolution: resolution,
-            },
-            common,
-        ),
+                skips: skips.render(),
+            };
+            run_compare(&scene, &output, viewer, opts, common)
+        }),
         Command::Bench {
             which: None,
             quick,

@@ -8,6 +8,7 @@ use crate::camera::{Camera, Pinhole};
 use crate::display::{self, Display};
 use crate::error::{Error, Result};
 use crate::film::check_fits;
+use crate::fingerprint::Fingerprint;
 use crate::gltf_loader;
 use crate::integrator::Integrator;
 use crate::integrators::INTEGRATORS;
@@ -36,6 +37,8 @@ pub struct LoadOptions {
     pub resolution: Option<UVec2>,
     /// Display image resolution, replacing `display.screen.resolution`.
     pub display_resolution: Option<UVec2>,
+    /// The renderer's skips (all on by default).
+    pub skips: crate::world::RenderSkips,
 }
 
 /// A loaded scene: the world with its BVH, and the plugins that render it.
@@ -56,6 +59,9 @@ pub struct Scene {
     pub warnings: Vec<String>,
     /// The light field display, if the scene describes one.
     pub display: Option<Display>,
+    /// A hash of everything that determines the scene's images: its JSON (with the command
+    /// line's overrides) and the world it built (mesh files' contents included).
+    pub fingerprint: Fingerprint,
     sampler_spec: (Value, SamplerConstructor, Option<u32>),
 }
 
@@ -190,8 +196,18 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
         p.finish()?;
     }
     top.finish()?;
+    let world = builder.build_with(opts.skips);
+    // The skips are left out: each leaves every pixel as it was.
+    let mut fingerprint = Fingerprint::default();
+    fingerprint.bytes(root.to_string().as_bytes()).debug(&(
+        opts.spp,
+        opts.resolution,
+        opts.display_resolution,
+    ));
+    world.fingerprint(&mut fingerprint);
     Ok(Scene {
-        world: builder.build(),
+        fingerprint,
+        world,
         camera,
         sampler: sampler_plugin,
         integrator,

@@ -193,6 +193,8 @@ fn display_and_optimizer(
         save: Vec::new(),
         ssim: SsimVariant::Wang,
         holdout: false,
+        // Timed renders: never read back.
+        film_cache: false,
     };
     let report = pipeline::run(&scene, d, scene_path, run_dir, &run, &ProgressBar::hidden())?;
     let t = &report.timings_s;
@@ -225,7 +227,7 @@ fn optimizer(
     out: &Path,
     md: &mut String,
 ) -> Result<()> {
-    let s = obench::sample(d, gts, initial, pixels, 1e-5);
+    let s = obench::sample(d, gts, initial, pixels, Default::default());
     writeln!(
         md,
         "## Optimizer: ε = (L − L*)/L* against time\n\n{} pixels (whole rows) of the run above, \

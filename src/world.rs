@@ -3,6 +3,7 @@
 
 use crate::accel::Accel;
 use crate::error::{Error, Result};
+use crate::fingerprint::Fingerprint;
 use crate::geometry::{Ray, SurfacePoint};
 use crate::light::Light;
 use crate::material::Material;
@@ -33,6 +34,40 @@ pub struct Intersection<'a> {
     pub light: Option<&'a Light>,
 }
 
+/// Work the renderer skips because it cannot change the image. Each skip is exact (the same
+/// bytes with it on or off) and can be switched off to measure what it saves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RenderSkips {
+    /// No shadow ray toward a light sample that carries no radiance, has zero pdf, or meets
+    /// a zero BSDF.
+    pub shadow_rays: bool,
+    /// No specular lobes sampled (nor their sample dimensions drawn) in a scene without
+    /// specular materials.
+    pub specular: bool,
+    /// No BVH built or traversed for a scene without primitives: every ray misses at once.
+    pub empty_bvh: bool,
+}
+
+impl RenderSkips {
+    /// Every skip off.
+    pub const NONE: RenderSkips = RenderSkips {
+        shadow_rays: false,
+        specular: false,
+        empty_bvh: false,
+    };
+}
+
+impl Default for RenderSkips {
+    /// Every skip on.
+    fn default() -> Self {
+        RenderSkips {
+            shadow_rays: true,
+            specular: true,
+            empty_bvh: true,
+        }
+    }
+}
+
 /// Everything a ray can meet.
 pub struct World {
     accel: Accel,
@@ -40,6 +75,7 @@ pub struct World {
     lights: Vec<Light>,
     vertex_normals: Vec<[Vec3; 3]>,
     has_specular: bool,
+    skips: RenderSkips,
 }
 
 /// Collects primitives, materials and lights, then builds the [`World`].
@@ -165,15 +201,21 @@ impl WorldBuilder {
         );
     }
 
-    /// Builds the BVH and freezes the world.
+    /// Builds the BVH and freezes the world, with every skip on.
     pub fn build(self) -> World {
+        self.build_with(RenderSkips::default())
+    }
+
+    /// Builds the BVH (none for no primitives if `skips.empty_bvh`) and freezes the world.
+    pub fn build_with(self, skips: RenderSkips) -> World {
         let has_specular = self.materials.iter().any(Material::is_specular);
         World {
-            accel: Accel::build(self.prims),
+            accel: Accel::build(self.prims, skips.empty_bvh),
             materials: self.materials,
             lights: self.lights,
             vertex_normals: self.vertex_normals,
             has_specular,
+            skips,
         }
     }
 }
@@ -187,6 +229,25 @@ impl World {
     /// Whether any material has a specular lobe.
     pub fn has_specular(&self) -> bool {
         self.has_specular
+    }
+
+    /// Whether integrators may skip specular lobes: no material has one and the skip is on.
+    pub fn skip_specular(&self) -> bool {
+        self.skips.specular && !self.has_specular
+    }
+
+    /// Adds everything a ray can meet to `f`: primitives (in BVH order), materials, lights
+    /// and vertex normals.
+    pub fn fingerprint(&self, f: &mut Fingerprint) {
+        f.debug(&self.accel.primitives())
+            .debug(&self.materials)
+            .debug(&self.lights)
+            .debug(&self.vertex_normals);
+    }
+
+    /// The skips this world was built with.
+    pub fn skips(&self) -> RenderSkips {
+        self.skips
     }
 
     /// Number of primitives in the BVH.

@@ -249,3 +249,69 @@ fn bench_scale_point_prints_seconds_and_peak_memory() {
     assert_eq!(f.len(), 2, "{text}");
     assert!(f[0] > 0.0 && f[1] > 1000.0, "{text}");
 }
+
+/// Renders `scene` (a path) at a small size with `extra` arguments; returns the EXR bytes.
+fn render_bytes(scene: &Path, out: &Path, extra: &[&str]) -> Vec<u8> {
+    let mut args = vec![
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--resolution",
+        "64x48",
+        "--spp",
+        "2",
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    let o = parallax(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::read(out).unwrap()
+}
+
+#[test]
+fn render_skips_change_no_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.exr");
+    let diffuse = dir.path().join("diffuse.json");
+    std::fs::write(
+        &diffuse,
+        format!(
+            r#"{{ {CAMERA}, "shapes": [{{"type": "sphere", "radius": 1}}],
+               "lights": [{{"type": "spot", "position": [0, 3, 3], "target": [0, 0, 0],
+                           "intensity": 20, "cone_angle": 10}}] }}"#
+        ),
+    )
+    .unwrap();
+    let empty = dir.path().join("empty.json");
+    std::fs::write(
+        &empty,
+        format!(
+            r#"{{ {CAMERA}, "lights": [{{"type": "environment", "radiance": [0.2, 0.3, 0.4]}}] }}"#
+        ),
+    )
+    .unwrap();
+    // The showcase has specular materials, a spot light's cone and a one-sided area light;
+    // the diffuse scene has no specular material; the empty scene has no primitive.
+    let showcase = repo("scenes/showcase.json");
+    for scene in [showcase.as_path(), &diffuse, &empty] {
+        let on = render_bytes(scene, &out, &[]);
+        for skip in ["shadow-rays", "specular", "empty-bvh"] {
+            let off = render_bytes(scene, &out, &["--no-skip", skip]);
+            assert!(
+                on == off,
+                "{}: --no-skip {skip} changed the image",
+                scene.display()
+            );
+        }
+    }
+    let o = parallax(&[
+        "render",
+        showcase.to_str().unwrap(),
+        "--no-skip",
+        "weight-band",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("`render` has no weight-band skip"), "{err}");
+}

@@ -585,3 +585,113 @@ fn display_and_optimizer_output_is_independent_of_thread_count() {
     assert_eq!(reports[0], reports[1]);
     assert!(images[0] == images[1], "optimized projector images differ");
 }
+
+/// Every film of a display run (relative path → hash of its bytes).
+fn film_bytes(run: &Path) -> std::collections::BTreeMap<String, String> {
+    let mut out = std::collections::BTreeMap::new();
+    for sub in ["gt", "projectors/iter_000"] {
+        for e in std::fs::read_dir(run.join(sub)).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "exr") {
+                let rel = format!("{sub}/{}", p.file_name().unwrap().to_string_lossy());
+                let mut f = parallax::fingerprint::Fingerprint::default();
+                out.insert(rel, f.bytes(&std::fs::read(&p).unwrap()).hex());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn film_cache_reads_back_unchanged_films_and_never_a_stale_or_broken_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    let first = display_run(dir.path(), &["--iterations", "1"]);
+    assert_eq!(first["skips"]["cached_films"], 0);
+    let films = film_bytes(&run);
+    assert_eq!(films.len(), 6, "3 projectors and 3 viewers");
+    // Only optimizer settings change: every film is read back, and nothing is rewritten.
+    let second = display_run(dir.path(), &["--iterations", "2", "--solver", "paper"]);
+    assert_eq!(second["skips"]["cached_films"], 6);
+    assert_eq!(film_bytes(&run), films);
+    assert_eq!(
+        second["iterations"][0]["mse"],
+        first["iterations"][0]["mse"]
+    );
+    // A truncated film is rendered again, to the same bytes; a leftover partial file is
+    // never read.
+    let gt0 = run.join("gt/view_000.exr");
+    let whole = std::fs::read(&gt0).unwrap();
+    std::fs::write(&gt0, &whole[..whole.len() / 2]).unwrap();
+    std::fs::write(run.join("gt/.view_001.exr.partial-1"), b"not an image").unwrap();
+    let third = display_run(dir.path(), &["--iterations", "1"]);
+    assert_eq!(third["skips"]["cached_films"], 5);
+    assert_eq!(film_bytes(&run), films);
+    // With the skip off everything is rendered, to the same bytes.
+    let fourth = display_run(
+        dir.path(),
+        &["--iterations", "1", "--no-skip", "film-cache"],
+    );
+    assert_eq!(fourth["skips"]["cached_films"], 0);
+    assert_eq!(film_bytes(&run), films);
+    // A different sample count is a different film.
+    let fifth = display_run(dir.path(), &["--iterations", "1", "--spp", "3"]);
+    assert_eq!(fifth["skips"]["cached_films"], 0);
+    assert_ne!(film_bytes(&run), films);
+}
+
+#[test]
+fn an_interrupted_display_run_leaves_only_whole_films_and_resumes_from_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.json");
+    std::fs::write(&scene, GOOD).unwrap();
+    let args = |out: &Path| -> Vec<String> {
+        let args = [
+            "display",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        let rest = [
+            "--resolution",
+            "320x240",
+            "--spp",
+            "16",
+            "--iterations",
+            "1",
+            "--quiet",
+        ];
+        args.iter().chain(&rest).map(|s| s.to_string()).collect()
+    };
+    let run = dir.path().join("run");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_parallax"))
+        .args(args(&run))
+        .spawn()
+        .unwrap();
+    let first = run.join("projectors/iter_000/proj_000.exr");
+    while !first.exists() {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!run.join("report.json").exists(), "killed before the end");
+    let left = film_bytes(&run);
+    assert!(
+        !left.is_empty() && left.len() < 6,
+        "{} films left",
+        left.len()
+    );
+    for rel in left.keys() {
+        parallax::film::Film::read_exr(&run.join(rel)).expect("every film left is whole");
+    }
+    // The resumed run reads back exactly the films left, and ends as a clean run does.
+    let o = parallax(&args(&run).iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let report: Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("report.json")).unwrap()).unwrap();
+    assert_eq!(report["skips"]["cached_films"], left.len() as u64);
+    let clean = dir.path().join("clean");
+    let o = parallax(&args(&clean).iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success());
+    assert_eq!(film_bytes(&run), film_bytes(&clean));
+}

@@ -10,7 +10,7 @@ use indicatif::ProgressBar;
 use parallax::display::Display;
 use parallax::film::Film;
 use parallax::optimizer::stage::{run, StageOptions, StageOutput};
-use parallax::optimizer::{assemble, Scratch};
+use parallax::optimizer::{assemble, AssembleOptions, Scratch};
 use parallax::scene::{from_str, LoadOptions};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -233,7 +233,14 @@ fn unseen_projectors_have_zero_rows_and_stay_put() {
     // The paper's geometry: the outermost projectors reach no viewer (B_ii = 0).
     let d = display(&Setup::default());
     let gts = films(d.viewers.len(), 3, 0.0..1.0);
-    let p = assemble(&d, &gts, 0, 0, 1e-5, &mut Scratch::default());
+    let p = assemble(
+        &d,
+        &gts,
+        0,
+        0,
+        AssembleOptions::default(),
+        &mut Scratch::default(),
+    );
     let zero: Vec<usize> = (0..p.n()).filter(|&i| p.b.diag(i) == 0.0).collect();
     assert!(zero.len() >= 2, "no unseen projector to test: {zero:?}");
     for &i in &zero {
@@ -257,7 +264,11 @@ fn f32_films_accumulate_in_f64() {
             f
         })
         .collect();
-    let p = assemble(&d, &gts, 2, 1, 0.0, &mut Scratch::default());
+    let every_weight = AssembleOptions {
+        threshold: 0.0,
+        ..Default::default()
+    };
+    let p = assemble(&d, &gts, 2, 1, every_weight, &mut Scratch::default());
     let c = vec![1.0; p.n()];
     let expect: f64 = (0..d.viewers.len())
         .map(|k| d.viewer_weights[k] * (k as f64 * ulp as f64).powi(2))
@@ -301,4 +312,53 @@ fn uniform_ground_truth_takes_the_closed_form_and_matches_the_solve() {
         .pixels
         .iter()
         .all(|p| *p == Vec3::new(0.25, 0.5, 0.75)));
+}
+
+#[test]
+fn weight_band_skip_changes_no_entry_and_no_result() {
+    let d = display(&Setup::default());
+    let gts = films(d.viewers.len(), 5, 0.0..1.0);
+    let full = AssembleOptions {
+        weight_band: false,
+        ..Default::default()
+    };
+    for (x, y) in [(0, 0), (2, 1), (RES[0] - 1, RES[1] - 1)] {
+        let band = assemble(
+            &d,
+            &gts,
+            x,
+            y,
+            AssembleOptions::default(),
+            &mut Scratch::default(),
+        );
+        let dense = assemble(&d, &gts, x, y, full, &mut Scratch::default());
+        let m = d.projector_count();
+        assert_eq!(dense.b.bandwidth(), m - 1);
+        assert!(band.b.bandwidth() < m / 2, "the band is narrow here");
+        for i in 0..m {
+            for j in 0..m {
+                assert_eq!(
+                    band.b.get(i, j),
+                    dense.b.get(i, j),
+                    "B[{i}][{j}] at ({x}, {y})"
+                );
+            }
+        }
+        assert_eq!((band.beta, band.gamma), (dense.beta, dense.gamma));
+    }
+    let initial = films(d.projector_count(), 6, 0.0..1.0);
+    let mut opts = StageOptions {
+        iterations: 20,
+        snapshots: vec![0, 1, 20],
+        ..Default::default()
+    };
+    for solver in ["paper", "fast", "pgs"] {
+        opts.solver = solver.into();
+        opts.assembly.weight_band = true;
+        let on = run(&d, &gts, &initial, &opts, &ProgressBar::hidden()).unwrap();
+        opts.assembly.weight_band = false;
+        let off = run(&d, &gts, &initial, &opts, &ProgressBar::hidden()).unwrap();
+        assert_eq!(on.films, off.films, "{solver}: projector images differ");
+        assert_eq!(on.stats, off.stats, "{solver}: objectives differ");
+    }
 }

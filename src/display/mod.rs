@@ -7,6 +7,7 @@
 //!
 //! All display-space arithmetic is f64.
 
+pub mod cache;
 pub mod cameras;
 pub mod compare;
 pub mod evaluate;

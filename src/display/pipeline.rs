@@ -44,21 +44,68 @@ pub fn stage_progress_len(d: &Display, holdout: bool) -> u64 {
     d.screen.resolution.y as u64 + (d.viewers.len() + held) as u64
 }
 
-fn render(
+/// Renders the film at `path` (relative to `out`) through `camera` and saves it with its
+/// cache key, or, with the cache on, reads it back if it is already there with that key.
+/// Returns the film and whether it came from the cache.
+fn film(
     scene: &Scene,
-    d: &Display,
     camera: &dyn Camera,
     sampler: &dyn Sampler,
+    (out, path): (&Path, &str),
+    cache: bool,
     bar: &ProgressBar,
-) -> Film {
-    RenderJob {
+) -> Result<(Film, bool)> {
+    let d = scene.display.as_ref().expect("a display scene");
+    let key = super::cache::film_key(scene, path);
+    let full = out.join(path);
+    if let (true, Some(key)) = (cache, &key) {
+        if let Some(f) =
+            Film::read_keyed(&full, key).filter(|f| f.resolution == d.screen.resolution)
+        {
+            bar.inc(tile_count(d.screen.resolution));
+            return Ok((f, true));
+        }
+    }
+    let f = RenderJob {
         world: &scene.world,
         camera,
         sampler,
         integrator: scene.integrator.as_ref(),
         resolution: d.screen.resolution,
     }
-    .render(bar)
+    .render(bar);
+    match &key {
+        Some(key) => f.save_keyed(&full, key)?,
+        None => f.save(&full)?,
+    }
+    Ok((f, false))
+}
+
+/// Films of one kind, each saved (or read back) as soon as it is done, and how many came
+/// from the cache.
+fn films<'a>(
+    scene: &Scene,
+    cameras: impl Iterator<Item = (String, Box<dyn Camera + 'a>)>,
+    out: &Path,
+    opts: &RunOptions,
+    bar: &ProgressBar,
+) -> Result<(Vec<Film>, Vec<String>, u64)> {
+    let sampler = scene.sampler_for(scene.display.as_ref().expect("display").screen.resolution)?;
+    let (mut films, mut paths, mut cached) = (Vec::new(), Vec::new(), 0);
+    for (path, camera) in cameras {
+        let (f, hit) = film(
+            scene,
+            camera.as_ref(),
+            sampler.as_ref(),
+            (out, &path),
+            opts.film_cache,
+            bar,
+        )?;
+        films.push(f);
+        paths.push(path);
+        cached += hit as u64;
+    }
+    Ok((films, paths, cached))
 }
 
 fn create_dirs(out: &Path) -> Result<()> {
@@ -89,6 +136,9 @@ pub struct RunOptions {
     pub ssim: SsimVariant,
     /// Also render and score the held-out viewers (halfway between training viewers).
     pub holdout: bool,
+    /// Read back films already in the output folder whose inputs are unchanged instead of
+    /// rendering them ([`super::cache`]).
+    pub film_cache: bool,
 }
 
 /// What the report says about the inputs of the optimizer stage.
@@ -123,59 +173,51 @@ pub fn run(
 ) -> Result<Report> {
     let t_start = Instant::now();
     create_dirs(out)?;
-    let sampler = scene.sampler_for(d.screen.resolution)?;
     let mut timings = BTreeMap::new();
 
     let t = Instant::now();
-    let projectors: Vec<Film> = (0..d.projector_count())
-        .map(|i| render(scene, d, &DisplayCamera::new(d, i), sampler.as_ref(), bar))
-        .collect();
+    let cameras = (0..d.projector_count()).map(|i| {
+        let camera: Box<dyn Camera> = Box::new(DisplayCamera::new(d, i));
+        (projector_path(0, i), camera)
+    });
+    let (projectors, initial_files, mut cached) = films(scene, cameras, out, opts, bar)?;
     timings.insert("render_projectors".to_string(), t.elapsed().as_secs_f64());
-    let initial_files: Vec<String> = (0..d.projector_count())
-        .map(|i| projector_path(0, i))
-        .collect();
-    for (film, f) in projectors.iter().zip(&initial_files) {
-        film.save(&out.join(f))?;
-    }
 
     let t = Instant::now();
-    let gts: Vec<Film> = d
-        .viewers
-        .iter()
-        .map(|&e| render(scene, d, &viewer_camera(d, e), sampler.as_ref(), bar))
-        .collect();
+    let cameras = d.viewers.iter().enumerate().map(|(k, &e)| {
+        let camera: Box<dyn Camera> = Box::new(viewer_camera(d, e));
+        (gt_path(k), camera)
+    });
+    let (gts, gt_files, hits) = films(scene, cameras, out, opts, bar)?;
+    cached += hits;
     timings.insert("render_gt".into(), t.elapsed().as_secs_f64());
-    let gt_files: Vec<String> = (0..gts.len()).map(gt_path).collect();
-    for (film, f) in gts.iter().zip(&gt_files) {
-        film.save(&out.join(f))?;
-    }
     let holdout = if opts.holdout {
         let t = Instant::now();
-        let (mids, _) = d.holdout_viewers();
-        let films: Vec<Film> = mids
-            .iter()
-            .map(|&e| render(scene, d, &viewer_camera(d, e), sampler.as_ref(), bar))
-            .collect();
-        timings.insert("render_holdout".into(), t.elapsed().as_secs_f64());
         let dir = out.join("holdout");
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-        let files: Vec<String> = (0..films.len()).map(holdout_path).collect();
-        for (film, f) in films.iter().zip(&files) {
-            film.save(&out.join(f))?;
-        }
+        let (mids, _) = d.holdout_viewers();
+        let cameras = mids.into_iter().enumerate().map(|(k, e)| {
+            let camera: Box<dyn Camera> = Box::new(viewer_camera(d, e));
+            (holdout_path(k), camera)
+        });
+        let (films, files, hits) = films(scene, cameras, out, opts, bar)?;
+        cached += hits;
+        timings.insert("render_holdout".into(), t.elapsed().as_secs_f64());
         Some((films, files))
     } else {
         None
     };
+    let spp = scene.sampler_for(d.screen.resolution)?.samples_per_pixel();
     let inputs = Inputs {
         scene: scene_path.display().to_string(),
-        spp: sampler.samples_per_pixel(),
+        spp,
         gt_files,
         initial_files,
         timings,
         holdout,
     };
     let mut report = optimize_and_report(d, &gts, &projectors, inputs, out, opts, bar)?;
+    report.skips.insert("cached_films".into(), cached);
     report
         .timings_s
         .insert("total".into(), t_start.elapsed().as_secs_f64());

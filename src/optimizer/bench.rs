@@ -1,7 +1,7 @@
 //! `parallax bench optimize`: objective excess ε = (L − L*)/L* against solver wall time, on
 //! problems assembled once from a display run's films.
 
-use super::{assemble, exact, solver, Problem, Scratch, SolverOptions};
+use super::{assemble, exact, solver, AssembleOptions, Problem, Scratch, SolverOptions};
 use crate::display::Display;
 use crate::film::Film;
 use rayon::prelude::*;
@@ -20,6 +20,8 @@ pub struct Point {
     pub seconds: f64,
     /// (ΣL − ΣL*)/ΣL* over the sample.
     pub epsilon: f64,
+    /// ΣL over the sample's pixels and channels.
+    pub objective: f64,
 }
 
 /// The sampled problems with their starts and optimum.
@@ -62,7 +64,7 @@ pub fn sample(
     gts: &[Film],
     initial: &[Film],
     pixels: usize,
-    threshold: f64,
+    assembly: AssembleOptions,
 ) -> Sample {
     let res = d.screen.resolution;
     let (w, h) = (res.x as usize, res.y as usize);
@@ -78,7 +80,7 @@ pub fn sample(
         .par_iter()
         .map_init(Scratch::default, |s, &idx| {
             let (x, y) = ((idx % res.x as usize) as u32, (idx / res.x as usize) as u32);
-            let p = assemble(d, gts, x, y, threshold, s);
+            let p = assemble(d, gts, x, y, assembly, s);
             let start = std::array::from_fn(|ch| {
                 initial.iter().map(|f| f.pixels[idx][ch] as f64).collect()
             });
@@ -157,6 +159,7 @@ pub fn measure(
         iterations,
         seconds: t.elapsed().as_secs_f64(),
         epsilon: (l - s.l_star) / s.l_star,
+        objective: l,
     })
 }
 
@@ -191,4 +194,44 @@ pub fn speed_up(points: &[Point], skip_uniform: bool) -> Option<(&Point, &Point)
         .filter(|p| p.solver == super::FAST && p.skip_uniform == skip_uniform && p.epsilon <= 1e-3)
         .min_by(|a, b| a.seconds.total_cmp(&b.seconds))?;
     Some((paper, fast))
+}
+
+/// The weight-band skip measured on the same pixels: seconds to assemble the sample and solve
+/// it with `fast` (to tolerance), and ΣL at the end, with B as a band and as the full matrix.
+#[derive(Clone, Copy, Debug)]
+pub struct WeightBand {
+    /// Seconds with the skip on: assembly, solve.
+    pub on_s: (f64, f64),
+    /// Seconds with the skip off: assembly, solve.
+    pub off_s: (f64, f64),
+    /// ΣL with the skip on.
+    pub on_objective: f64,
+    /// ΣL with the skip off.
+    pub off_objective: f64,
+}
+
+/// Measures [`WeightBand`] on about `pixels` pixels at the authors' threshold.
+pub fn weight_band(
+    d: &Display,
+    gts: &[Film],
+    initial: &[Film],
+    pixels: usize,
+) -> crate::Result<WeightBand> {
+    let run = |weight_band| -> crate::Result<((f64, f64), f64)> {
+        let opts = AssembleOptions {
+            weight_band,
+            ..AssembleOptions::default()
+        };
+        let s = sample(d, gts, initial, pixels, opts);
+        let p = measure(&s, "fast", 100, 1e-9, true)?;
+        Ok(((s.assembly_s, p.seconds), p.objective))
+    };
+    let (on_s, on_objective) = run(true)?;
+    let (off_s, off_objective) = run(false)?;
+    Ok(WeightBand {
+        on_s,
+        off_s,
+        on_objective,
+        off_objective,
+    })
 }

@@ -159,28 +159,56 @@ pub struct Scratch {
     rows: Vec<(usize, usize, f64, Vec<f64>)>,
 }
 
-/// Builds pixel (x, y)'s problem from the display geometry and the ground-truth films;
-/// weights below `threshold` are dropped.
+/// How [`assemble`] builds B.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AssembleOptions {
+    /// Projector weights below this are dropped from each viewer's row (the authors' 1e-5).
+    pub threshold: f64,
+    /// The weight-band skip: B holds only the band of projectors with a kept weight for some
+    /// viewer, and unseen projectors are trimmed off. Off, B is the full M×M matrix over
+    /// every projector (the same entries, plus zeros): exact either way, it costs only time.
+    pub weight_band: bool,
+}
+
+impl Default for AssembleOptions {
+    fn default() -> Self {
+        AssembleOptions {
+            threshold: 1e-5,
+            weight_band: true,
+        }
+    }
+}
+
+/// Builds pixel (x, y)'s problem from the display geometry and the ground-truth films.
 pub fn assemble(
     d: &Display,
     gts: &[Film],
     x: u32,
     y: u32,
-    threshold: f64,
+    opts: AssembleOptions,
     s: &mut Scratch,
 ) -> Problem {
     let m = d.projector_count();
     let point = d.screen.pixel_center(x, y);
     s.w.resize(m, 0.0);
     s.rows.clear();
-    let mut band = 0;
+    let mut band = if opts.weight_band {
+        0
+    } else {
+        m.saturating_sub(1)
+    };
     for (k, &e) in d.viewers.iter().enumerate() {
         d.weights(point, e, &mut s.w);
-        let keep = |w: f64| w >= threshold;
-        let Some(lo) = s.w.iter().position(|&w| keep(w)) else {
+        let keep = |w: f64| w >= opts.threshold;
+        let Some(first) = s.w.iter().position(|&w| keep(w)) else {
             continue;
         };
-        let hi = s.w.iter().rposition(|&w| keep(w)).expect("lo exists");
+        let last = s.w.iter().rposition(|&w| keep(w)).expect("first exists");
+        let (lo, hi) = if opts.weight_band {
+            (first, last)
+        } else {
+            (0, m - 1)
+        };
         let vals: Vec<f64> = s.w[lo..=hi]
             .iter()
             .map(|&w| if keep(w) { w } else { 0.0 })
@@ -201,7 +229,7 @@ pub fn assemble(
     for (k, lo, mu, w) in &s.rows {
         let v = gts[*k].pixels[idx].as_dvec3().to_array();
         for (a, wa) in w.iter().enumerate() {
-            if *wa == 0.0 {
+            if *wa == 0.0 && opts.weight_band {
                 continue;
             }
             for (bb, wb) in w.iter().enumerate().skip(a) {
@@ -215,7 +243,9 @@ pub fn assemble(
             gamma[c] += mu * v[c] * v[c];
         }
     }
-    b.trim();
+    if opts.weight_band {
+        b.trim();
+    }
     Problem {
         b,
         beta,

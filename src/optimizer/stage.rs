@@ -2,7 +2,7 @@
 //! parallel (rows), with snapshots of the projector values at the iterations asked for, the
 //! objective and KKT residual at each, and the exact optimum on a sample of pixels.
 
-use super::{assemble, exact, solver, Scratch, SolverOptions};
+use super::{assemble, exact, solver, AssembleOptions, Scratch, SolverOptions};
 use crate::display::Display;
 use crate::error::{Error, Result};
 use crate::film::Film;
@@ -20,8 +20,8 @@ pub struct StageOptions {
     pub iterations: u32,
     /// Iterations to snapshot (0 is the ray-traced start); those above `iterations` are ignored.
     pub snapshots: Vec<u32>,
-    /// Projector weights below this are dropped from each viewer's row (the authors' 1e-5).
-    pub threshold: f64,
+    /// How B is built: the weight threshold and the weight-band skip.
+    pub assembly: AssembleOptions,
     /// KKT tolerance for solvers that stop early.
     pub tolerance: f64,
     /// At most this many pixels get the exact solve for the optimum (evenly strided).
@@ -38,7 +38,7 @@ impl Default for StageOptions {
             solver: "fast".into(),
             iterations: 100,
             snapshots: vec![0, 1, 2, 3, 5, 10, 20, 50, 100],
-            threshold: 1e-5,
+            assembly: AssembleOptions::default(),
             tolerance: 1e-7,
             optimum_pixels: 20_000,
             skip_uniform: None,
@@ -198,7 +198,7 @@ pub fn run(
         let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
         for x in 0..w {
             let t = Instant::now();
-            let p = assemble(d, gts, x as u32, y, opts.threshold, &mut scratch);
+            let p = assemble(d, gts, x as u32, y, opts.assembly, &mut scratch);
             row.assembly_s += t.elapsed().as_secs_f64();
             let idx = y as usize * w + x;
             let sampled = idx.is_multiple_of(stride);
