@@ -19,6 +19,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+mod skips;
+
 /// Sizes of one suite run.
 struct Sizes {
     sampler_res: UVec2,
@@ -77,18 +79,20 @@ pub fn run(quick: bool, out: &Path, bar: &ProgressBar) -> Result<()> {
         out.display()
     )
     .ok();
-    bar.set_length(4);
+    bar.set_length(5);
     samplers(&root.join("scenes/showcase.json"), &sizes, out, &mut md)?;
     bar.inc(1);
     let run_dir = out.join("display_run");
+    let mut skip_rows = skips::renderer(&root, sizes.sampler_res)?;
     display_and_optimizer(
         &root.join("scenes/display_paper.json"),
         &sizes,
         &run_dir,
         out,
-        &mut md,
+        (&mut md, &mut skip_rows),
     )?;
-    bar.inc(1);
+    bar.inc(2);
+    skips::write(&skip_rows, &mut md);
     scaling(&sizes, out, &mut md)?;
     bar.inc(2);
     let path = out.join("bench.md");
@@ -172,7 +176,7 @@ fn display_and_optimizer(
     z: &Sizes,
     run_dir: &Path,
     out: &Path,
-    md: &mut String,
+    (md, rows): (&mut String, &mut Vec<skips::Row>),
 ) -> Result<()> {
     let opts = LoadOptions {
         spp: Some(z.display_spp),
@@ -197,6 +201,7 @@ fn display_and_optimizer(
         film_cache: false,
     };
     let report = pipeline::run(&scene, d, scene_path, run_dir, &run, &ProgressBar::hidden())?;
+    rows.push(film_cache(&scene, scene_path, run_dir, run, &report)?);
     let t = &report.timings_s;
     let per = |key: &str, n: usize| t.get(key).copied().unwrap_or(f64::NAN) / n as f64;
     writeln!(
@@ -216,7 +221,35 @@ fn display_and_optimizer(
     .ok();
     let gts = Report::load_films(run_dir, &report.files.gt)?;
     let initial = Report::load_films(run_dir, &report.files.projectors["0"])?;
-    optimizer(d, &gts, &initial, z.optimizer_pixels, out, md)
+    optimizer(d, &gts, &initial, z.optimizer_pixels, out, md, rows)
+}
+
+/// The film cache measured: the same run again into the same folder with the cache on. Its
+/// change is the largest difference of the iteration-0 MSE.
+fn film_cache(
+    scene: &scene::Scene,
+    scene_path: &Path,
+    run_dir: &Path,
+    mut run: RunOptions,
+    first: &Report,
+) -> Result<skips::Row> {
+    let d = scene.display.as_ref().expect("a display scene");
+    run.film_cache = true;
+    let again = pipeline::run(scene, d, scene_path, run_dir, &run, &ProgressBar::hidden())?;
+    let render_s = |r: &Report| r.timings_s["render_gt"] + r.timings_s["render_projectors"];
+    let change = (0..3)
+        .map(|c| (first.iterations[0].mse[c] - again.iterations[0].mse[c]).abs())
+        .fold(0.0, f64::max);
+    Ok(skips::Row {
+        skip: "film-cache",
+        case: format!(
+            "the display run above: its {} films rendered, then read back",
+            d.viewers.len() + d.projector_count()
+        ),
+        on_s: render_s(&again),
+        off_s: render_s(first),
+        change,
+    })
 }
 
 fn optimizer(
@@ -226,6 +259,7 @@ fn optimizer(
     pixels: usize,
     out: &Path,
     md: &mut String,
+    rows: &mut Vec<skips::Row>,
 ) -> Result<()> {
     let s = obench::sample(d, gts, initial, pixels, Default::default());
     writeln!(
@@ -280,6 +314,31 @@ fn optimizer(
             .ok();
         }
     }
+    let fast = |skip: bool| {
+        points.iter().find(|p| {
+            p.solver == crate::optimizer::FAST && p.skip_uniform == skip && p.iterations == 100
+        })
+    };
+    if let (Some(on), Some(off)) = (fast(true), fast(false)) {
+        rows.push(skips::Row {
+            skip: "uniform (--skip-uniform)",
+            case: format!("`fast`, 100 iterations, on the {} pixels above", s.len()),
+            on_s: on.seconds,
+            off_s: off.seconds,
+            change: (on.objective - off.objective).abs() / off.objective,
+        });
+    }
+    let band = obench::weight_band(d, gts, initial, pixels)?;
+    rows.push(skips::Row {
+        skip: "weight-band",
+        case: format!(
+            "assembly and `fast` to tolerance on the {} pixels above",
+            s.len()
+        ),
+        on_s: band.on_s.0 + band.on_s.1,
+        off_s: band.off_s.0 + band.off_s.1,
+        change: (band.on_objective - band.off_objective).abs() / band.off_objective,
+    });
     Ok(())
 }
 
