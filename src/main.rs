@@ -711,8 +711,11 @@ fn load_run(dir: &Path) -> Result<(parallax::display::Display, Vec<Film>, Vec<Fi
 
 fn run_suite(quick: bool, output: Option<PathBuf>, common: Common) -> Result<()> {
     let out = output.ok_or_else(|| Error::msg("bench: -o DIR is required for the suite"))?;
-    let bar = progress::bar(4, "bench", common.quiet);
-    with_threads(common.threads, || parallax::suite::run(quick, &out, &bar))??;
+    let exe = std::env::current_exe().map_err(|e| Error::msg(format!("bench: {e}")))?;
+    let bar = progress::bar(5, "bench", common.quiet);
+    with_threads(common.threads, || {
+        parallax::suite::run(quick, &out, &exe, &bar)
+    })??;
     bar.finish_and_clear();
     if !common.quiet {
         eprintln!("{}", out.join("bench.md").display());

@@ -63,8 +63,9 @@ impl Sizes {
     }
 }
 
-/// Runs the suite into `out`; `bar` shows the sections done.
-pub fn run(quick: bool, out: &Path, bar: &ProgressBar) -> Result<()> {
+/// Runs the suite into `out`; `exe` is the `parallax` binary that runs each scaling point
+/// (`bench scale-point`) in a child process; `bar` shows the sections done.
+pub fn run(quick: bool, out: &Path, exe: &Path, bar: &ProgressBar) -> Result<()> {
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let sizes = Sizes::new(quick);
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
@@ -93,7 +94,7 @@ pub fn run(quick: bool, out: &Path, bar: &ProgressBar) -> Result<()> {
     )?;
     bar.inc(2);
     skips::write(&skip_rows, &mut md);
-    scaling(&sizes, out, &mut md)?;
+    scaling(&sizes, exe, out, &mut md)?;
     bar.inc(2);
     let path = out.join("bench.md");
     crate::film::write_atomically(&path, |tmp| {
@@ -343,8 +344,7 @@ fn optimizer(
 }
 
 /// Seconds and peak memory of one scaling point, from a child process.
-fn scale_point(projectors: usize, res: UVec2) -> Result<(f64, u64)> {
-    let exe = std::env::current_exe().map_err(|e| Error::msg(format!("bench: {e}")))?;
+fn scale_point(exe: &Path, projectors: usize, res: UVec2) -> Result<(f64, u64)> {
     let out = std::process::Command::new(exe)
         .args([
             "bench",
@@ -368,7 +368,7 @@ fn scale_point(projectors: usize, res: UVec2) -> Result<(f64, u64)> {
     }
 }
 
-fn scaling(z: &Sizes, out: &Path, md: &mut String) -> Result<()> {
+fn scaling(z: &Sizes, exe: &Path, out: &Path, md: &mut String) -> Result<()> {
     writeln!(
         md,
         "## Scaling\n\nThe optimizer stage (assembly, `fast` for 5 iterations, snapshots 0 and 5, \
@@ -381,7 +381,7 @@ fn scaling(z: &Sizes, out: &Path, md: &mut String) -> Result<()> {
     .ok();
     let mut by_proj = Vec::new();
     for m in [41usize, 81, 161, 301] {
-        let (s, kb) = scale_point(m, z.projector_res)?;
+        let (s, kb) = scale_point(exe, m, z.projector_res)?;
         let px = (z.projector_res.x * z.projector_res.y) as f64;
         writeln!(
             md,
@@ -396,7 +396,7 @@ fn scaling(z: &Sizes, out: &Path, md: &mut String) -> Result<()> {
     }
     let mut by_res = Vec::new();
     for &r in &z.resolutions {
-        let (s, kb) = scale_point(41, r)?;
+        let (s, kb) = scale_point(exe, 41, r)?;
         let px = (r.x * r.y) as f64;
         writeln!(
             md,
