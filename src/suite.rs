@@ -297,6 +297,13 @@ fn optimizer(
             color: PALETTE[k].0,
         });
     }
+    // The reference itself: ε = 0 by definition, so it is a row, not a point of the plot.
+    writeln!(
+        md,
+        "| exact (not plotted) | off | to the optimum | {:.4} | 0 |",
+        s.exact_s
+    )
+    .ok();
     log_log(&series, &out.join("optimizer.png"))?;
     md.push_str("\n![ε against seconds per solver](optimizer.png)\n\n");
     for skip in [true, false] {
