@@ -59,11 +59,13 @@ impl Whitted {
             };
             let reflect = ls.wi.dot(isect.point.n) * wo.dot(isect.point.n) > 0.0;
             let f = isect.material.f(wo_local, frame.to_local(ls.wi), reflect);
-            // No shadow ray where the light could not contribute anyway (unless that skip
-            // is off, to measure it).
+            // No shadow ray where the light could not contribute anyway (with that skip off,
+            // to measure it, the ray is traced and its answer unused).
             let contributes = f != Vec3::ZERO && ls.li != Vec3::ZERO && ls.pdf > 0.0;
-            let trace = contributes || !world.skips().shadow_rays;
-            if trace && !world.occluded(&ls.shadow_ray) && contributes {
+            if !contributes && world.skips().shadow_rays {
+                continue;
+            }
+            if !world.occluded(&ls.shadow_ray) && contributes {
                 l += f * ls.li * ls.wi.dot(isect.ns).abs() / ls.pdf;
             }
         }

@@ -48,15 +48,6 @@ pub struct RenderSkips {
     pub empty_bvh: bool,
 }
 
-impl RenderSkips {
-    /// Every skip off.
-    pub const NONE: RenderSkips = RenderSkips {
-        shadow_rays: false,
-        specular: false,
-        empty_bvh: false,
-    };
-}
-
 impl Default for RenderSkips {
     /// Every skip on.
     fn default() -> Self {

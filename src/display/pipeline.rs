@@ -51,7 +51,8 @@ fn film(
     scene: &Scene,
     camera: &dyn Camera,
     sampler: &dyn Sampler,
-    (out, path): (&Path, &str),
+    out: &Path,
+    path: &str,
     cache: bool,
     bar: &ProgressBar,
 ) -> Result<(Film, bool)> {
@@ -93,14 +94,8 @@ fn films<'a>(
     let sampler = scene.sampler_for(scene.display.as_ref().expect("display").screen.resolution)?;
     let (mut films, mut paths, mut cached) = (Vec::new(), Vec::new(), 0);
     for (path, camera) in cameras {
-        let (f, hit) = film(
-            scene,
-            camera.as_ref(),
-            sampler.as_ref(),
-            (out, &path),
-            opts.film_cache,
-            bar,
-        )?;
+        let (sampler, cache) = (sampler.as_ref(), opts.film_cache);
+        let (f, hit) = film(scene, camera.as_ref(), sampler, out, &path, cache, bar)?;
         films.push(f);
         paths.push(path);
         cached += hit as u64;
