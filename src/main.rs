@@ -549,6 +549,12 @@ fn print_summary(report: &Report, out: &Path, common: Common) {
         Ok(md) => println!("{md}"),
         Err(e) => eprintln!("warning: {}: {e}", path.display()),
     }
+    if let Some(&n) = report.skips.get("cached_films").filter(|&&n| n > 0) {
+        eprintln!(
+            "{n} films read back from {} (unchanged inputs; --no-skip film-cache renders them)",
+            out.display()
+        );
+    }
     eprintln!(
         "{} ({:.1}s)",
         out.join("report.json").display(),
