@@ -187,6 +187,27 @@ mod tests {
     use super::*;
 
     #[test]
+    fn band_cholesky_solves_the_restricted_system() {
+        let n = 9;
+        let mut b = Band::zeros(n, 3);
+        for i in 0..n {
+            b.add(i, i, 4.0 + i as f64);
+            for j in i + 1..(i + 4).min(n) {
+                b.add(i, j, 1.0 / (1 + i + j) as f64);
+            }
+        }
+        let idx = [0, 2, 3, 4, 7, 8];
+        let f = BandCholesky::factor(&b, &idx, 0.0).expect("positive definite");
+        let rhs: Vec<f64> = (0..idx.len()).map(|k| 1.0 - 0.3 * k as f64).collect();
+        let mut x = rhs.clone();
+        f.solve(&mut x);
+        for (r, &i) in idx.iter().enumerate() {
+            let bx: f64 = idx.iter().zip(&x).map(|(&j, xj)| b.get(i, j) * xj).sum();
+            assert!((bx - rhs[r]).abs() < 1e-13, "row {r}: {bx} vs {}", rhs[r]);
+        }
+    }
+
+    #[test]
     fn band_matches_dense() {
         let n = 7;
         let mut b = Band::zeros(n, 2);

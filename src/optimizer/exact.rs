@@ -88,14 +88,22 @@ pub fn active_set(
     // Unseen variables (B_ii = 0) do not enter the objective: they stay where they are.
     let seen: Vec<bool> = (0..n).map(|i| p.b.diag(i) > 0.0).collect();
     let mut fixed: Vec<bool> = (0..n).map(|i| seen[i] && (c[i] <= p.lo || c[i] >= p.hi)).collect();
-    let mut g = vec![0.0; n];
-    let (mut steps, mut releases) = (0, 0u32);
-    // Dense (the reference) releases one bound at a time, the textbook rule; the band variant
-    // releases all wrong-signed bounds at once for its first releases, then falls back.
+    // Dense (the reference) recomputes the gradient at every step and releases one bound at
+    // a time, the textbook rule. The band variant carries the gradient (g += B·s for each
+    // change s, one product per step) and releases all wrong-signed bounds at once for its
+    // first releases, then falls back.
     let block = linear == Linear::Band;
+    let mut w = Work::new(c);
+    let mut free = Vec::with_capacity(n);
+    p.gradient(ch, c, &mut w.g);
+    let (mut steps, mut releases) = (0, 0u32);
     while steps < max_steps.min(50 * n as u32 + 50) {
-        p.gradient(ch, c, &mut g);
-        let free: Vec<usize> = (0..n).filter(|&i| seen[i] && !fixed[i]).collect();
+        if !block {
+            p.gradient(ch, c, &mut w.g);
+        }
+        let g = &w.g;
+        free.clear();
+        free.extend((0..n).filter(|&i| seen[i] && !fixed[i]));
         // Gradient at rounding level on the free set: its minimum is reached (a Newton step
         // here would only amplify rounding through near-singular directions).
         let stationary = free.iter().all(|&i| g[i].abs() <= g_tol);
@@ -115,6 +123,11 @@ pub fn active_set(
         };
         let scale = 1.0 + free.iter().map(|&i| c[i].abs()).fold(0.0, f64::max);
         if stationary || delta.iter().all(|d| d.abs() <= 1e-13 * scale) {
+            if block {
+                // The carried gradient has drifted by rounding: decide on a fresh one.
+                p.gradient(ch, c, &mut w.g);
+            }
+            let g = &w.g;
             // Multipliers: at the lower bound g_i must be >= 0, at the upper bound <= 0.
             let multiplier = |i: usize| if c[i] <= p.lo { g[i] } else { -g[i] };
             let wrong: Vec<usize> = (0..n).filter(|&i| fixed[i] && multiplier(i) < -g_tol).collect();
@@ -133,26 +146,17 @@ pub fn active_set(
         }
         if block && releases <= BLOCK_RELEASES && steps < BLOCK_STEPS {
             // Projected Newton (Bertsekas): the step clipped to the box, halved until it
-            // lowers the objective (L(c) comes from the gradient at hand: cᵀg − βᵀc + γ);
-            // every clipped variable joins the working set.
-            let here: f64 = c
-                .iter()
-                .zip(&g)
-                .zip(&p.beta[ch])
-                .map(|((x, gi), b)| x * gi - b * x)
-                .sum::<f64>()
-                + p.gamma[ch];
-            let mut projected = c.to_vec();
+            // lowers the objective; every clipped variable joins the working set.
             let mut alpha = 1.0;
             let accepted = (0..4).any(|_| {
                 for (k, &i) in free.iter().enumerate() {
-                    projected[i] = (c[i] + alpha * delta[k]).clamp(p.lo, p.hi);
+                    w.target[i] = (c[i] + alpha * delta[k]).clamp(p.lo, p.hi);
                 }
                 alpha *= 0.5;
-                p.objective(ch, &projected) < here
+                w.descends(p, c)
             });
             if accepted {
-                c.copy_from_slice(&projected);
+                w.take_step(c);
                 for &i in &free {
                     fixed[i] = c[i] <= p.lo || c[i] >= p.hi;
                 }
@@ -163,16 +167,69 @@ pub fn active_set(
         }
         let (alpha, blocking) = ratio_test(p, c, &free, &delta);
         for (k, &i) in free.iter().enumerate() {
-            c[i] = (c[i] + alpha * delta[k]).clamp(p.lo, p.hi);
+            w.target[i] = (c[i] + alpha * delta[k]).clamp(p.lo, p.hi);
         }
         if let Some((k, bound)) = blocking {
-            c[free[k]] = bound;
+            w.target[free[k]] = bound;
             fixed[free[k]] = true;
         }
+        if block {
+            w.step_product(p, c);
+        }
+        w.take_step(c);
         steps += 1;
         at(steps, c);
     }
     steps
+}
+
+/// Buffers of one active-set solve: the gradient g = Bc − β (carried by the band variant),
+/// the next point, and the step s to it with B·s.
+struct Work {
+    g: Vec<f64>,
+    target: Vec<f64>,
+    step: Vec<f64>,
+    b_step: Vec<f64>,
+}
+
+impl Work {
+    fn new(c: &[f64]) -> Self {
+        let n = c.len();
+        Work {
+            g: vec![0.0; n],
+            target: c.to_vec(),
+            step: vec![0.0; n],
+            b_step: vec![0.0; n],
+        }
+    }
+
+    /// s = target − c and B·s.
+    fn step_product(&mut self, p: &Problem, c: &[f64]) {
+        for ((s, t), x) in self.step.iter_mut().zip(&self.target).zip(c) {
+            *s = t - x;
+        }
+        p.b.mul(&self.step, &mut self.b_step);
+    }
+
+    /// Whether the target lowers the objective, from L(c + s) − L(c) = 2gᵀs + sᵀBs (one
+    /// product, and no cancellation against γ); leaves s and B·s for [`Work::take_step`].
+    fn descends(&mut self, p: &Problem, c: &[f64]) -> bool {
+        self.step_product(p, c);
+        let change: f64 = (self.step.iter().zip(&self.g).zip(&self.b_step))
+            .map(|((s, g), bs)| s * (2.0 * g + bs))
+            .sum();
+        change < 0.0
+    }
+
+    /// c = target, g += B·s (from the last [`Work::step_product`]; the dense variant
+    /// recomputes g, and its b_step stays zero), and the target follows c.
+    fn take_step(&mut self, c: &mut [f64]) {
+        c.copy_from_slice(&self.target);
+        for (g, bs) in self.g.iter_mut().zip(&self.b_step) {
+            *g += bs;
+        }
+        self.b_step.fill(0.0);
+    }
 }
 
 /// The largest α <= 1 keeping c + α·δ in the box, and the variable (index into `free`) and
