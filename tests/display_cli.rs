@@ -670,6 +670,11 @@ fn an_interrupted_display_run_leaves_only_whole_films_and_resumes_from_them() {
         .unwrap();
     let first = run.join("projectors/iter_000/proj_000.exr");
     while !first.exists() {
+        let status = child.try_wait().unwrap();
+        assert!(
+            status.is_none(),
+            "the run ended ({status:?}) before its first film"
+        );
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
     child.kill().unwrap();
