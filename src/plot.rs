@@ -39,18 +39,13 @@ pub fn log_log(series: &[Series], path: &Path) -> Result<()> {
         return Err(Error::msg(format!("{}: nothing to plot", path.display())));
     }
     let range = |f: fn(&(f64, f64)) -> f64| {
-        let lo = pts
+        let (min, max) = pts
             .iter()
             .map(f)
-            .fold(f64::INFINITY, f64::min)
-            .log10()
-            .floor();
-        let hi = pts
-            .iter()
-            .map(f)
-            .fold(f64::NEG_INFINITY, f64::max)
-            .log10()
-            .ceil();
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        let (lo, hi) = (min.log10().floor(), max.log10().ceil());
         (lo, if hi > lo { hi } else { lo + 1.0 })
     };
     let (xr, yr) = (range(|p| p.0), range(|p| p.1));

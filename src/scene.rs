@@ -24,6 +24,7 @@ use glam::{Mat4, UVec2, Vec3};
 use serde_json::{Map, Value};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 /// Shape type names accepted in `shapes[i].type`.
 pub const SHAPE_TYPES: &[&str] = &["mesh", "sphere", "quad", "gltf"];
@@ -59,13 +60,31 @@ pub struct Scene {
     pub warnings: Vec<String>,
     /// The light field display, if the scene describes one.
     pub display: Option<Display>,
-    /// A hash of everything that determines the scene's images: its JSON (with the command
-    /// line's overrides) and the world it built (mesh files' contents included).
-    pub fingerprint: Fingerprint,
+    /// The JSON and the overrides it was loaded with, for [`Scene::fingerprint`].
+    source: (Value, LoadOptions),
+    fingerprint: OnceLock<Fingerprint>,
     sampler_spec: (Value, SamplerConstructor, Option<u32>),
 }
 
 impl Scene {
+    /// A hash of everything that determines the scene's images: its JSON (with the command
+    /// line's overrides) and the world it built (mesh files' contents included). Computed on
+    /// first use (only the film cache needs it).
+    pub fn fingerprint(&self) -> Fingerprint {
+        *self.fingerprint.get_or_init(|| {
+            let (root, opts) = &self.source;
+            // The skips are left out: each leaves every pixel as it was.
+            let mut f = Fingerprint::default();
+            f.bytes(root.to_string().as_bytes()).debug(&(
+                opts.spp,
+                opts.resolution,
+                opts.display_resolution,
+            ));
+            self.world.fingerprint(&mut f);
+            f
+        })
+    }
+
     /// A new instance of the scene's sampler for images of `resolution` (the Halton sampler's
     /// pixel tiling depends on it).
     pub fn sampler_for(&self, resolution: UVec2) -> Result<Box<dyn Sampler>> {
@@ -196,18 +215,10 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
         p.finish()?;
     }
     top.finish()?;
-    let world = builder.build_with(opts.skips);
-    // The skips are left out: each leaves every pixel as it was.
-    let mut fingerprint = Fingerprint::default();
-    fingerprint.bytes(root.to_string().as_bytes()).debug(&(
-        opts.spp,
-        opts.resolution,
-        opts.display_resolution,
-    ));
-    world.fingerprint(&mut fingerprint);
     Ok(Scene {
-        fingerprint,
-        world,
+        world: builder.build_with(opts.skips),
+        source: (root.clone(), opts),
+        fingerprint: OnceLock::new(),
         camera,
         sampler: sampler_plugin,
         integrator,

@@ -336,17 +336,25 @@ fn optimizer(
             change: (on.objective - off.objective).abs() / off.objective,
         });
     }
-    let band = obench::weight_band(d, gts, initial, pixels)?;
-    rows.push(skips::Row {
-        skip: "weight-band",
-        case: format!(
-            "assembly and `fast` to tolerance on the {} pixels above",
-            s.len()
-        ),
-        on_s: band.on_s.0 + band.on_s.1,
-        off_s: band.off_s.0 + band.off_s.1,
-        change: (band.on_objective - band.off_objective).abs() / band.off_objective,
-    });
+    // The weight band off: the same pixels assembled as full matrices, then `fast` as above.
+    let full = crate::optimizer::AssembleOptions {
+        weight_band: false,
+        ..Default::default()
+    };
+    let off = obench::sample(d, gts, initial, pixels, full);
+    let off_fast = obench::measure(&off, "fast", 100, 1e-9, true)?;
+    if let Some(on_fast) = fast(true) {
+        rows.push(skips::Row {
+            skip: "weight-band",
+            case: format!(
+                "assembly and `fast` to tolerance on the {} pixels above",
+                s.len()
+            ),
+            on_s: s.assembly_s + on_fast.seconds,
+            off_s: off.assembly_s + off_fast.seconds,
+            change: (on_fast.objective - off_fast.objective).abs() / off_fast.objective,
+        });
+    }
     Ok(())
 }
 

@@ -29,7 +29,7 @@ fn program() -> Option<Fingerprint> {
 /// run; `None` when the program cannot be fingerprinted.
 pub fn film_key(scene: &Scene, path: &str) -> Option<String> {
     let mut f = program()?;
-    f.bytes(scene.fingerprint.hex().as_bytes())
+    f.bytes(scene.fingerprint().hex().as_bytes())
         .bytes(path.as_bytes());
     Some(f.hex())
 }

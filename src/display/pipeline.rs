@@ -44,63 +44,61 @@ pub fn stage_progress_len(d: &Display, holdout: bool) -> u64 {
     d.screen.resolution.y as u64 + (d.viewers.len() + held) as u64
 }
 
-/// Renders the film at `path` (relative to `out`) through `camera` and saves it with its
-/// cache key, or, with the cache on, reads it back if it is already there with that key.
-/// Returns the film and whether it came from the cache.
-fn film(
-    scene: &Scene,
-    camera: &dyn Camera,
-    sampler: &dyn Sampler,
-    out: &Path,
-    path: &str,
+/// What every film of one display run is rendered with, and where it is written.
+struct FilmJob<'a> {
+    scene: &'a Scene,
+    d: &'a Display,
+    sampler: Box<dyn Sampler>,
+    out: &'a Path,
+    /// Read back films whose cache key matches instead of rendering them.
     cache: bool,
-    bar: &ProgressBar,
-) -> Result<(Film, bool)> {
-    let d = scene.display.as_ref().expect("a display scene");
-    let key = super::cache::film_key(scene, path);
-    let full = out.join(path);
-    if let (true, Some(key)) = (cache, &key) {
-        if let Some(f) =
-            Film::read_keyed(&full, key).filter(|f| f.resolution == d.screen.resolution)
-        {
-            bar.inc(tile_count(d.screen.resolution));
-            return Ok((f, true));
-        }
-    }
-    let f = RenderJob {
-        world: &scene.world,
-        camera,
-        sampler,
-        integrator: scene.integrator.as_ref(),
-        resolution: d.screen.resolution,
-    }
-    .render(bar);
-    match &key {
-        Some(key) => f.save_keyed(&full, key)?,
-        None => f.save(&full)?,
-    }
-    Ok((f, false))
 }
 
-/// Films of one kind, each saved (or read back) as soon as it is done, and how many came
-/// from the cache.
-fn films<'a>(
-    scene: &Scene,
-    cameras: impl Iterator<Item = (String, Box<dyn Camera + 'a>)>,
-    out: &Path,
-    opts: &RunOptions,
-    bar: &ProgressBar,
-) -> Result<(Vec<Film>, Vec<String>, u64)> {
-    let sampler = scene.sampler_for(scene.display.as_ref().expect("display").screen.resolution)?;
-    let (mut films, mut paths, mut cached) = (Vec::new(), Vec::new(), 0);
-    for (path, camera) in cameras {
-        let (sampler, cache) = (sampler.as_ref(), opts.film_cache);
-        let (f, hit) = film(scene, camera.as_ref(), sampler, out, &path, cache, bar)?;
-        films.push(f);
-        paths.push(path);
-        cached += hit as u64;
+impl FilmJob<'_> {
+    /// Renders the film at `path` (relative to `out`) through `camera` and saves it with its
+    /// cache key, or, with the cache on, reads it back if it is already there with that key.
+    /// Returns the film and whether it came from the cache.
+    fn film(&self, camera: &dyn Camera, path: &str, bar: &ProgressBar) -> Result<(Film, bool)> {
+        let res = self.d.screen.resolution;
+        let key = super::cache::film_key(self.scene, path);
+        let full = self.out.join(path);
+        if let (true, Some(key)) = (self.cache, &key) {
+            if let Some(f) = Film::read_keyed(&full, key).filter(|f| f.resolution == res) {
+                bar.inc(tile_count(res));
+                return Ok((f, true));
+            }
+        }
+        let f = RenderJob {
+            world: &self.scene.world,
+            camera,
+            sampler: self.sampler.as_ref(),
+            integrator: self.scene.integrator.as_ref(),
+            resolution: res,
+        }
+        .render(bar);
+        match &key {
+            Some(key) => f.save_keyed(&full, key)?,
+            None => f.save(&full)?,
+        }
+        Ok((f, false))
     }
-    Ok((films, paths, cached))
+
+    /// Films of one kind, each saved (or read back) as soon as it is done, their paths, and
+    /// how many came from the cache.
+    fn films<'c>(
+        &self,
+        cameras: impl Iterator<Item = (String, Box<dyn Camera + 'c>)>,
+        bar: &ProgressBar,
+    ) -> Result<(Vec<Film>, Vec<String>, u64)> {
+        let (mut films, mut paths, mut cached) = (Vec::new(), Vec::new(), 0);
+        for (path, camera) in cameras {
+            let (f, hit) = self.film(camera.as_ref(), &path, bar)?;
+            films.push(f);
+            paths.push(path);
+            cached += hit as u64;
+        }
+        Ok((films, paths, cached))
+    }
 }
 
 fn create_dirs(out: &Path) -> Result<()> {
@@ -169,13 +167,20 @@ pub fn run(
     let t_start = Instant::now();
     create_dirs(out)?;
     let mut timings = BTreeMap::new();
+    let job = FilmJob {
+        scene,
+        d,
+        sampler: scene.sampler_for(d.screen.resolution)?,
+        out,
+        cache: opts.film_cache,
+    };
 
     let t = Instant::now();
     let cameras = (0..d.projector_count()).map(|i| {
         let camera: Box<dyn Camera> = Box::new(DisplayCamera::new(d, i));
         (projector_path(0, i), camera)
     });
-    let (projectors, initial_files, mut cached) = films(scene, cameras, out, opts, bar)?;
+    let (projectors, initial_files, mut cached) = job.films(cameras, bar)?;
     timings.insert("render_projectors".to_string(), t.elapsed().as_secs_f64());
 
     let t = Instant::now();
@@ -183,7 +188,7 @@ pub fn run(
         let camera: Box<dyn Camera> = Box::new(viewer_camera(d, e));
         (gt_path(k), camera)
     });
-    let (gts, gt_files, hits) = films(scene, cameras, out, opts, bar)?;
+    let (gts, gt_files, hits) = job.films(cameras, bar)?;
     cached += hits;
     timings.insert("render_gt".into(), t.elapsed().as_secs_f64());
     let holdout = if opts.holdout {
@@ -195,14 +200,14 @@ pub fn run(
             let camera: Box<dyn Camera> = Box::new(viewer_camera(d, e));
             (holdout_path(k), camera)
         });
-        let (films, files, hits) = films(scene, cameras, out, opts, bar)?;
+        let (films, files, hits) = job.films(cameras, bar)?;
         cached += hits;
         timings.insert("render_holdout".into(), t.elapsed().as_secs_f64());
         Some((films, files))
     } else {
         None
     };
-    let spp = scene.sampler_for(d.screen.resolution)?.samples_per_pixel();
+    let spp = job.sampler.samples_per_pixel();
     let inputs = Inputs {
         scene: scene_path.display().to_string(),
         spp,

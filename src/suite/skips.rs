@@ -47,10 +47,10 @@ fn render(value: &Value, base: &Path, res: UVec2, skips: RenderSkips) -> Result<
 }
 
 /// Largest |a − b| over pixels and channels.
-pub fn max_change(a: &[Film], b: &[Film]) -> f64 {
-    a.iter()
-        .zip(b)
-        .flat_map(|(a, b)| a.pixels.iter().zip(&b.pixels))
+fn max_change(a: &Film, b: &Film) -> f64 {
+    a.pixels
+        .iter()
+        .zip(&b.pixels)
         .map(|(p, q)| (*p - *q).abs().max_element() as f64)
         .fold(0.0, f64::max)
 }
@@ -66,36 +66,47 @@ pub fn renderer(root: &Path, res: UVec2) -> Result<Vec<Row>> {
         "camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]},
         "lights": [{"type": "environment", "radiance": [0.2, 0.3, 0.4]}]
     });
+    let on = RenderSkips::default();
     let cases = [
         (
             "shadow-rays",
             "scenes/showcase.json (spot cone, one-sided area light)",
             read("scenes/showcase.json")?,
+            RenderSkips {
+                shadow_rays: false,
+                ..on
+            },
         ),
         (
             "specular",
             "scenes/display_paper.json, central viewer (no specular material)",
             read("scenes/display_paper.json")?,
+            RenderSkips {
+                specular: false,
+                ..on
+            },
         ),
-        ("empty-bvh", "an empty scene lit by an environment", empty),
+        (
+            "empty-bvh",
+            "an empty scene lit by an environment",
+            empty,
+            RenderSkips {
+                empty_bvh: false,
+                ..on
+            },
+        ),
     ];
     let mut rows = Vec::new();
-    for (skip, case, value) in cases {
-        let mut off = RenderSkips::default();
-        match skip {
-            "shadow-rays" => off.shadow_rays = false,
-            "specular" => off.specular = false,
-            _ => off.empty_bvh = false,
-        }
+    for (skip, case, value, off) in cases {
         let base = root.join("scenes");
-        let (a, on_s) = render(&value, &base, res, RenderSkips::default())?;
+        let (a, on_s) = render(&value, &base, res, on)?;
         let (b, off_s) = render(&value, &base, res, off)?;
         rows.push(Row {
             skip,
             case: format!("{case}, {}×{}", res.x, res.y),
             on_s,
             off_s,
-            change: max_change(&[a], &[b]),
+            change: max_change(&a, &b),
         });
     }
     Ok(rows)
