@@ -217,11 +217,6 @@ impl World {
         &self.lights
     }
 
-    /// Whether any material has a specular lobe.
-    pub fn has_specular(&self) -> bool {
-        self.has_specular
-    }
-
     /// Whether integrators may skip specular lobes: no material has one and the skip is on.
     pub fn skip_specular(&self) -> bool {
         self.skips.specular && !self.has_specular
