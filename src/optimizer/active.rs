@@ -55,7 +55,15 @@ impl Solver for Active {
             for _ in 0..SWEEPS {
                 sweep(p, ch, c);
             }
-            last = active_set(p, ch, c, Linear::Band, iterations, &mut |t, x| at(t, x));
+            last = active_set(
+                p,
+                ch,
+                c,
+                Linear::Band,
+                iterations,
+                self.tolerance,
+                &mut |t, x| at(t, x),
+            );
         }
         for t in last + 1..=iterations {
             at(t, c);

@@ -126,11 +126,18 @@ impl Band {
 /// The Cholesky factor L (lower, banded) of B restricted to a sorted index set, plus a ridge
 /// on the diagonal. Entries of the restricted matrix more than b apart are more than b apart
 /// in B, hence zero, so L keeps B's bandwidth: O(n·b²) to factor, O(n·b) to solve.
+///
+/// Stored by columns and factored right-looking (each column scales itself by a reciprocal
+/// and updates the ones after it): the updates of one column are independent of each other,
+/// so the work is not one long chain of dependent divisions and sums, as row by row is.
 pub struct BandCholesky {
     m: usize,
     w: usize,
-    /// l[i·w + (i − j)] = L_ij for i − b <= j <= i.
+    /// l[j·w + (i − j)] = L_ij for j <= i < j + w; w − 1 zero columns of padding at the end
+    /// let every column run the full width.
     l: Vec<f64>,
+    /// 1 / L_jj.
+    inv_diag: Vec<f64>,
 }
 
 impl BandCholesky {
@@ -138,45 +145,63 @@ impl BandCholesky {
     /// numerically positive definite.
     pub fn factor(b: &Band, idx: &[usize], ridge: f64) -> Option<Self> {
         let m = idx.len();
-        let bw = b.bandwidth();
-        let w = bw + 1;
-        let mut l = vec![0.0; m * w];
-        for i in 0..m {
-            for j in i.saturating_sub(bw)..=i {
-                let mut s = b.get(idx[i], idx[j]);
-                for k in i.saturating_sub(bw)..j {
-                    s -= l[i * w + (i - k)] * l[j * w + (j - k)];
+        let w = b.bandwidth() + 1;
+        let mut l = vec![0.0; (m + w) * w];
+        for (j, &bj) in idx.iter().enumerate() {
+            // Column j of the restricted matrix, from row bj of B (B is symmetric).
+            let row = &b.data[bj * (2 * b.b + 1)..(bj + 1) * (2 * b.b + 1)];
+            for (t, &bi) in idx[j..m.min(j + w)].iter().enumerate() {
+                if bi - bj <= b.b {
+                    l[j * w + t] = row[b.b + bi - bj];
                 }
-                if i == j {
-                    s += ridge;
-                    if s <= 0.0 || !s.is_finite() {
-                        return None;
-                    }
-                    l[i * w] = s.sqrt();
-                } else {
-                    l[i * w + (i - j)] = s / l[j * w];
+            }
+            l[j * w] += ridge;
+        }
+        let mut inv_diag = vec![0.0; m];
+        for j in 0..m {
+            let d = l[j * w];
+            if d <= 0.0 || !d.is_finite() {
+                return None;
+            }
+            let ljj = d.sqrt();
+            let r = 1.0 / ljj;
+            inv_diag[j] = r;
+            let (col, rest) = l[j * w..].split_at_mut(w);
+            col[0] = ljj;
+            col[1..].iter_mut().for_each(|v| *v *= r);
+            // A_ik −= L_ij·L_kj for the later columns k = j + t and rows i = k..j + w.
+            for t in 1..w {
+                let lkj = col[t];
+                let target = &mut rest[(t - 1) * w..(t - 1) * w + (w - t)];
+                for (a, lij) in target.iter_mut().zip(&col[t..]) {
+                    *a -= lij * lkj;
                 }
             }
         }
-        Some(BandCholesky { m, w, l })
+        Some(BandCholesky { m, w, l, inv_diag })
     }
 
     /// Overwrites `y` (indexed like `idx`) with (L·Lᵀ)⁻¹·y.
     pub fn solve(&self, y: &mut [f64]) {
         let (m, w, l) = (self.m, self.w, &self.l);
-        for i in 0..m {
-            let mut s = y[i];
-            for k in i.saturating_sub(w - 1)..i {
-                s -= l[i * w + (i - k)] * y[k];
+        // L·z = y by columns: z_j, then its share taken off the rows below.
+        for j in 0..m {
+            let z = y[j] * self.inv_diag[j];
+            y[j] = z;
+            let end = (j + w).min(m);
+            for (yi, lij) in y[j + 1..end].iter_mut().zip(&l[j * w + 1..]) {
+                *yi -= lij * z;
             }
-            y[i] = s / l[i * w];
         }
-        for i in (0..m).rev() {
-            let mut s = y[i];
-            for k in i + 1..(i + w).min(m) {
-                s -= l[k * w + (k - i)] * y[k];
-            }
-            y[i] = s / l[i * w];
+        // Lᵀ·x = z by rows of Lᵀ (columns of L).
+        for j in (0..m).rev() {
+            let end = (j + w).min(m);
+            let s: f64 = y[j + 1..end]
+                .iter()
+                .zip(&l[j * w + 1..])
+                .map(|(a, b)| a * b)
+                .sum();
+            y[j] = (y[j] - s) * self.inv_diag[j];
         }
     }
 }

@@ -130,34 +130,41 @@ pub fn measure(
     let solver = solver(name, &SolverOptions { tolerance })?;
     let t = Instant::now();
     // Chunks of consecutive pixels, each chunk warm-starting along itself.
-    let l: f64 = s
+    let solutions: Vec<[Vec<f64>; 3]> = s
         .problems
         .par_chunks(80)
         .zip(s.uniform.par_chunks(80))
-        .map(|(chunk, uniform)| {
+        .flat_map_iter(|(chunk, uniform)| {
             let mut warm: [Option<Vec<f64>>; 3] = [None, None, None];
-            let mut sum = 0.0;
+            let mut out = Vec::with_capacity(chunk.len());
             for ((p, start), u) in chunk.iter().zip(uniform) {
-                for (ch, w) in warm.iter_mut().enumerate() {
+                let solved: [Vec<f64>; 3] = std::array::from_fn(|ch| {
                     let mut c = start[ch].clone();
                     match u[ch].filter(|_| skip_uniform) {
                         Some(v) => c.fill(v),
                         None => {
-                            solver.solve(p, ch, &mut c, w.as_deref(), iterations, &mut |_, _| {})
+                            let w = warm[ch].as_deref();
+                            solver.solve(p, ch, &mut c, w, iterations, &mut |_, _| {})
                         }
                     }
-                    sum += p.objective(ch, &c);
-                    *w = Some(c);
-                }
+                    c
+                });
+                warm = solved.clone().map(Some);
+                out.push(solved);
             }
-            sum
+            out
         })
+        .collect();
+    let seconds = t.elapsed().as_secs_f64();
+    // The objectives are the measurement, not the solve: outside the timed part.
+    let l: f64 = (s.problems.par_iter().zip(&solutions))
+        .map(|((p, _), c)| (0..3).map(|ch| p.objective(ch, &c[ch])).sum::<f64>())
         .sum();
     Ok(Point {
         solver: super::resolve_name(name).to_string(),
         skip_uniform,
         iterations,
-        seconds: t.elapsed().as_secs_f64(),
+        seconds,
         epsilon: (l - s.l_star) / s.l_star,
         objective: l,
     })

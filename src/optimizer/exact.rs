@@ -50,7 +50,7 @@ pub enum Linear {
 /// Solves channel `ch` of `p` in place from `c` to machine precision; returns the number of
 /// active-set steps.
 pub fn solve(p: &Problem, ch: usize, c: &mut [f64]) -> u32 {
-    let steps = active_set(p, ch, c, Linear::Dense, u32::MAX, &mut |_, _| {});
+    let steps = active_set(p, ch, c, Linear::Dense, u32::MAX, 0.0, &mut |_, _| {});
     polish(p, ch, c);
     steps
 }
@@ -66,13 +66,15 @@ const BLOCK_STEPS: u32 = 16;
 /// `max_steps` steps, calling `at(step, c)` after each: the working set holds variables fixed
 /// at a bound; the Newton step on the rest is cut at the first bound it meets (which joins the
 /// working set); when the step vanishes, the variable whose multiplier has the wrong sign
-/// leaves the working set, and when none has, the point is optimal.
+/// leaves the working set, and when none has, the point is optimal. The band variant also
+/// stops at a face optimum whose KKT residual is at most `tolerance`.
 pub fn active_set(
     p: &Problem,
     ch: usize,
     c: &mut [f64],
     linear: Linear,
     max_steps: u32,
+    tolerance: f64,
     at: &mut dyn FnMut(u32, &[f64]),
 ) -> u32 {
     let n = c.len();
@@ -97,9 +99,25 @@ pub fn active_set(
     let mut free = Vec::with_capacity(n);
     p.gradient(ch, c, &mut w.g);
     let (mut steps, mut releases) = (0, 0u32);
+    // After a full, unclipped Newton step the point is the optimum of its face (up to
+    // rounding): the next Newton step would vanish, so the band variant releases at once
+    // without factoring again.
+    let mut face_optimal = false;
     while steps < max_steps.min(50 * n as u32 + 50) {
         if !block {
             p.gradient(ch, c, &mut w.g);
+        }
+        if std::mem::take(&mut face_optimal) {
+            p.gradient(ch, c, &mut w.g);
+            let in_block = releases < BLOCK_RELEASES && steps < BLOCK_STEPS;
+            if release(p, c, &w.g, &mut fixed, g_tol, in_block) {
+                releases += 1;
+                continue;
+            }
+            if kkt_residual(p, c, &w.g) <= tolerance {
+                break;
+            }
+            // Not within tolerance: confirm stationarity with a Newton step as usual.
         }
         let g = &w.g;
         free.clear();
@@ -127,21 +145,11 @@ pub fn active_set(
                 // The carried gradient has drifted by rounding: decide on a fresh one.
                 p.gradient(ch, c, &mut w.g);
             }
-            let g = &w.g;
-            // Multipliers: at the lower bound g_i must be >= 0, at the upper bound <= 0.
-            let multiplier = |i: usize| if c[i] <= p.lo { g[i] } else { -g[i] };
-            let wrong: Vec<usize> = (0..n).filter(|&i| fixed[i] && multiplier(i) < -g_tol).collect();
-            if wrong.is_empty() {
+            let in_block = block && releases < BLOCK_RELEASES && steps < BLOCK_STEPS;
+            if !release(p, c, &w.g, &mut fixed, g_tol, in_block) {
                 break;
             }
             releases += 1;
-            if block && releases <= BLOCK_RELEASES && steps < BLOCK_STEPS {
-                // Block release (the fast solver's first steps): every wrong sign at once.
-                wrong.iter().for_each(|&i| fixed[i] = false);
-            } else {
-                let worst = wrong.into_iter().min_by(|&a, &b| multiplier(a).total_cmp(&multiplier(b)));
-                fixed[worst.expect("not empty")] = false;
-            }
             continue;
         }
         if block && releases <= BLOCK_RELEASES && steps < BLOCK_STEPS {
@@ -156,6 +164,7 @@ pub fn active_set(
                 w.descends(p, c)
             });
             if accepted {
+                face_optimal = alpha == 0.5 && free.iter().all(|&i| !w.clipped(p, i));
                 w.take_step(c);
                 for &i in &free {
                     fixed[i] = c[i] <= p.lo || c[i] >= p.hi;
@@ -174,6 +183,7 @@ pub fn active_set(
             fixed[free[k]] = true;
         }
         if block {
+            face_optimal = alpha == 1.0 && blocking.is_none();
             w.step_product(p, c);
         }
         w.take_step(c);
@@ -181,6 +191,30 @@ pub fn active_set(
         at(steps, c);
     }
     steps
+}
+
+/// max_i |c_i − clamp(c_i − g_i)| for the gradient g at c.
+fn kkt_residual(p: &Problem, c: &[f64], g: &[f64]) -> f64 {
+    c.iter()
+        .zip(g)
+        .map(|(x, g)| (x - (x - g).clamp(p.lo, p.hi)).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Frees the bounds whose multipliers have the wrong sign (at the lower bound g_i must be at
+/// least 0, at the upper at most 0): all of them in `block` mode, else the worst one.
+/// Returns whether any was wrong (if none, the point is optimal).
+fn release(p: &Problem, c: &[f64], g: &[f64], fixed: &mut [bool], g_tol: f64, block: bool) -> bool {
+    let multiplier = |i: usize| if c[i] <= p.lo { g[i] } else { -g[i] };
+    let wrong = |i: &usize| fixed[*i] && multiplier(*i) < -g_tol;
+    if block {
+        let wrong: Vec<usize> = (0..c.len()).filter(wrong).collect();
+        wrong.iter().for_each(|&i| fixed[i] = false);
+        !wrong.is_empty()
+    } else {
+        let worst = (0..c.len()).filter(wrong).min_by(|&a, &b| multiplier(a).total_cmp(&multiplier(b)));
+        worst.map(|i| fixed[i] = false).is_some()
+    }
 }
 
 /// Buffers of one active-set solve: the gradient g = Bc − β (carried by the band variant),
@@ -201,6 +235,11 @@ impl Work {
             step: vec![0.0; n],
             b_step: vec![0.0; n],
         }
+    }
+
+    /// Whether the last target clipped variable i to a bound.
+    fn clipped(&self, p: &Problem, i: usize) -> bool {
+        self.target[i] <= p.lo || self.target[i] >= p.hi
     }
 
     /// s = target − c and B·s.
