@@ -46,6 +46,9 @@ enum Skip {
     EmptyBvh,
     /// B holds only the band of projectors with a kept weight (optimizer).
     WeightBand,
+    /// A channel whose problem and starts repeat an earlier channel's at the same pixel reuses
+    /// its iterates (optimizer).
+    RepeatedChannels,
     /// Films whose inputs have not changed are read back instead of rendered (display).
     FilmCache,
 }
@@ -362,6 +365,7 @@ impl OptimizerArgs {
                 },
                 tolerance: self.tolerance,
                 skip_uniform: self.skip_uniform,
+                skip_repeated: skips.on(Skip::RepeatedChannels),
                 ..Default::default()
             },
             save: self.save.clone(),
@@ -744,24 +748,27 @@ fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Com
             s.uniform_count(),
             3 * s.len()
         );
-        println!("\n| solver | uniform skip | iterations | seconds | ε |\n|---|---|---|---|---|");
+        println!("\n| solver | skips | iterations | seconds | ε |\n|---|---|---|---|---|");
         let points = bench::measure_all(&s, iterations)?;
         for p in &points {
-            let on = if p.skip_uniform { "on" } else { "off" };
             println!(
-                "| {} | {on} | {} | {:.4} | {:.3e} |",
-                p.solver, p.iterations, p.seconds, p.epsilon
+                "| {} | {} | {} | {:.4} | {:.3e} |",
+                p.solver,
+                p.skips.label(),
+                p.iterations,
+                p.seconds,
+                p.epsilon
             );
         }
         let fast = parallax::optimizer::FAST;
-        for skip in [true, false] {
-            let on = if skip { "on" } else { "off" };
-            match bench::speed_up(&points, skip) {
+        for (fast_skips, paper_skips) in bench::SPEED_UPS {
+            let (f, pp) = (fast_skips.label(), paper_skips.label());
+            match bench::speed_up(&points, fast_skips, paper_skips) {
             Some((a, b)) => println!(
-                "\nspeed-up of `{fast}` (uniform skip {on}) to ε ≤ 1e-3 ({} iterations, {:.4}s, ε {:.2e}) over 100 `paper` iterations ({:.4}s, ε {:.2e}): {:.1}×",
+                "\nspeed-up of `{fast}` (skips: {f}) to ε ≤ 1e-3 ({} iterations, {:.4}s, ε {:.2e}) over 100 `paper` iterations (skips: {pp}; {:.4}s, ε {:.2e}): {:.1}×",
                 b.iterations, b.seconds, b.epsilon, a.seconds, a.epsilon, a.seconds / b.seconds
             ),
-            None => println!("\n(no speed-up with uniform skip {on}: 100 paper iterations not measured or `{fast}` never reached ε ≤ 1e-3)"),
+            None => println!("\n(no speed-up of `{fast}` (skips: {f}) over `paper` (skips: {pp}): 100 paper iterations not measured or `{fast}` never reached ε ≤ 1e-3)"),
             }
         }
         Ok(())
@@ -933,7 +940,7 @@ fn main() -> ExitCode {
             skips,
             common,
         } => skips
-            .check("optimize", &[Skip::WeightBand])
+            .check("optimize", &[Skip::WeightBand, Skip::RepeatedChannels])
             .and_then(|()| run_optimize(&dir, output, &optimizer, &skips, common)),
         Command::Simulate {
             dir,

@@ -268,7 +268,7 @@ fn optimizer(
         "## Optimizer: ε = (L − L*)/L* against time\n\n{} pixels (whole rows) of the run above, \
          solver time only, from the ray-traced start; L* from `exact`. {} of {} pixel channels \
          have the same ground truth for every viewer. Plot `optimizer.png`: x = seconds, y = ε.\n\n\
-         | solver (colour) | uniform skip | iterations | seconds | ε |\n|---|---|---|---|---|",
+         | solver (colour) | skips | iterations | seconds | ε |\n|---|---|---|---|---|",
         s.len(),
         s.uniform_count(),
         3 * s.len()
@@ -276,18 +276,21 @@ fn optimizer(
     .ok();
     let points = obench::measure_all(&s, &[1, 2, 3, 5, 10, 20, 50, 100])?;
     let mut series = Vec::new();
-    for (k, (name, skip)) in obench::RUNS.iter().enumerate() {
+    for (k, (name, skips)) in obench::RUNS.iter().enumerate() {
         let name = crate::optimizer::resolve_name(name);
-        let on = if *skip { "on" } else { "off" };
         let mut line = Vec::new();
         for p in points
             .iter()
-            .filter(|p| p.solver == name && p.skip_uniform == *skip)
+            .filter(|p| p.solver == name && p.skips == *skips)
         {
             writeln!(
                 md,
-                "| {name} ({}) | {on} | {} | {:.4} | {:.3e} |",
-                PALETTE[k].1, p.iterations, p.seconds, p.epsilon
+                "| {name} ({}) | {} | {} | {:.4} | {:.3e} |",
+                PALETTE[k].1,
+                skips.label(),
+                p.iterations,
+                p.seconds,
+                p.epsilon
             )
             .ok();
             line.push((p.seconds, p.epsilon.max(1e-16)));
@@ -300,21 +303,22 @@ fn optimizer(
     // The reference itself: ε = 0 by definition, so it is a row, not a point of the plot.
     writeln!(
         md,
-        "| exact (not plotted) | off | to the optimum | {:.4} | 0 |",
+        "| exact (not plotted) | none | to the optimum | {:.4} | 0 |",
         s.exact_s
     )
     .ok();
     log_log(&series, &out.join("optimizer.png"))?;
     md.push_str("\n![ε against seconds per solver](optimizer.png)\n\n");
-    for skip in [true, false] {
-        if let Some((a, b)) = obench::speed_up(&points, skip) {
+    for (fast_skips, paper_skips) in obench::SPEED_UPS {
+        if let Some((a, b)) = obench::speed_up(&points, fast_skips, paper_skips) {
             writeln!(
                 md,
-                "Speed-up of `fast` (uniform skip {}) to ε ≤ 1e-3 ({} iterations, {:.4} s) over 100 \
-                 `paper` iterations ({:.4} s, ε {:.2e}): **{:.1}×**.\n",
-                if skip { "on" } else { "off" },
+                "Speed-up of `fast` (skips: {}) to ε ≤ 1e-3 ({} iterations, {:.4} s) over 100 \
+                 `paper` iterations (skips: {}; {:.4} s, ε {:.2e}): **{:.1}×**.\n",
+                fast_skips.label(),
                 b.iterations,
                 b.seconds,
+                paper_skips.label(),
                 a.seconds,
                 a.epsilon,
                 a.seconds / b.seconds
@@ -322,15 +326,31 @@ fn optimizer(
             .ok();
         }
     }
-    let fast = |skip: bool| {
-        points.iter().find(|p| {
-            p.solver == crate::optimizer::FAST && p.skip_uniform == skip && p.iterations == 100
-        })
+    let at_100 = |name: &str, skips| {
+        points
+            .iter()
+            .find(|p| p.solver == name && p.skips == skips && p.iterations == 100)
     };
-    if let (Some(on), Some(off)) = (fast(true), fast(false)) {
+    let fast_all = at_100(crate::optimizer::FAST, obench::SolveSkips::ALL);
+    // The uniform skip alone: `fast` with both skips against `fast` with only the other.
+    let fast_repeated = obench::measure(&s, "fast", 100, 1e-9, obench::SolveSkips::REPEATED)?;
+    if let Some(on) = fast_all {
         rows.push(skips::Row {
             skip: "uniform (--skip-uniform)",
             case: format!("`fast`, 100 iterations, on the {} pixels above", s.len()),
+            on_s: on.seconds,
+            off_s: fast_repeated.seconds,
+            change: (on.objective - fast_repeated.objective).abs() / fast_repeated.objective,
+        });
+    }
+    let (paper_on, paper_off) = (
+        at_100("paper", obench::SolveSkips::REPEATED),
+        at_100("paper", obench::SolveSkips::NONE),
+    );
+    if let (Some(on), Some(off)) = (paper_on, paper_off) {
+        rows.push(skips::Row {
+            skip: "repeated-channels",
+            case: format!("`paper`, 100 iterations, on the {} pixels above", s.len()),
             on_s: on.seconds,
             off_s: off.seconds,
             change: (on.objective - off.objective).abs() / off.objective,
@@ -342,8 +362,8 @@ fn optimizer(
         ..Default::default()
     };
     let off = obench::sample(d, gts, initial, pixels, full);
-    let off_fast = obench::measure(&off, "fast", 100, 1e-9, true)?;
-    if let Some(on_fast) = fast(true) {
+    let off_fast = obench::measure(&off, "fast", 100, 1e-9, obench::SolveSkips::ALL)?;
+    if let Some(on_fast) = fast_all {
         rows.push(skips::Row {
             skip: "weight-band",
             case: format!(

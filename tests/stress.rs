@@ -362,3 +362,51 @@ fn weight_band_skip_changes_no_entry_and_no_result() {
         assert_eq!(on.stats, off.stats, "{solver}: objectives differ");
     }
 }
+
+#[test]
+fn repeated_channels_reuse_the_solve_and_change_no_result() {
+    let d = display(&Setup::default());
+    // Blue repeats green at every pixel of every film, ground truth and start alike.
+    let blue_is_green = |mut films: Vec<Film>| {
+        for p in films.iter_mut().flat_map(|f| &mut f.pixels) {
+            p.z = p.y;
+        }
+        films
+    };
+    let gts = blue_is_green(films(d.viewers.len(), 7, 0.0..1.0));
+    let mut initial = blue_is_green(films(d.projector_count(), 8, 0.0..1.0));
+    let pixels = (RES[0] * RES[1]) as u64;
+    let mut opts = StageOptions {
+        iterations: 20,
+        snapshots: vec![0, 1, 3, 20],
+        optimum_pixels: usize::MAX,
+        ..Default::default()
+    };
+    for perturbed in [false, true] {
+        if perturbed {
+            // One start differs at pixel (2, 1): that solve and the warm starts after it in
+            // its row are no longer repeats.
+            initial[20].pixels[RES[0] as usize + 2].z += 0.125;
+        }
+        for solver in ["paper", "fast", "pgs", "exact"] {
+            opts.solver = solver.into();
+            opts.skip_repeated = true;
+            let on = run(&d, &gts, &initial, &opts, &ProgressBar::hidden()).unwrap();
+            opts.skip_repeated = false;
+            let off = run(&d, &gts, &initial, &opts, &ProgressBar::hidden()).unwrap();
+            assert_eq!(on.films, off.films, "{solver}: projector images differ");
+            assert_eq!(on.stats, off.stats, "{solver}: objectives differ");
+            assert_eq!(on.optimum, off.optimum, "{solver}: optima differ");
+            assert_eq!(off.repeated_skipped, 0);
+            if perturbed {
+                assert!(
+                    (RES[0] as u64..pixels).contains(&on.repeated_skipped),
+                    "{solver}: {} repeats",
+                    on.repeated_skipped
+                );
+            } else {
+                assert_eq!(on.repeated_skipped, pixels, "{solver}");
+            }
+        }
+    }
+}

@@ -333,7 +333,10 @@ pub fn optimize_and_report(
         },
         projector_camera_misses: initial.iter().map(|f| f.camera_misses).sum(),
         timings_s: timings,
-        skips: BTreeMap::from([("uniform_pixel_channels".into(), stage.uniform_skipped)]),
+        skips: BTreeMap::from([
+            ("uniform_pixel_channels".into(), stage.uniform_skipped),
+            ("repeated_pixel_channels".into(), stage.repeated_skipped),
+        ]),
     };
     super::report::write_markdown(&report, out)?;
     Ok(report)

@@ -134,7 +134,8 @@ pub struct Report {
     pub timings_s: BTreeMap<String, f64>,
     /// Work skipped because the scene did not need it, counted per kind
     /// (`uniform_pixel_channels`: pixel channels given their closed-form optimum;
-    /// `cached_films`: films read back from the output folder instead of rendered).
+    /// `repeated_pixel_channels`: pixel channels that reused an identical earlier channel's
+    /// solve; `cached_films`: films read back from the output folder instead of rendered).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub skips: BTreeMap<String, u64>,
 }

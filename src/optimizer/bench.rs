@@ -12,8 +12,8 @@ use std::time::Instant;
 pub struct Point {
     /// Solver name.
     pub solver: String,
-    /// Whether uniform pixels took their closed form.
-    pub skip_uniform: bool,
+    /// The solve skips the run used.
+    pub skips: SolveSkips,
     /// Iterations asked for.
     pub iterations: u32,
     /// Wall seconds for all sampled problems and channels.
@@ -22,6 +22,43 @@ pub struct Point {
     pub epsilon: f64,
     /// ΣL over the sample's pixels and channels.
     pub objective: f64,
+}
+
+/// The stage's two solve skips, as a bench run uses them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SolveSkips {
+    /// Uniform pixel channels take their closed form ([`super::uniform_optimum`]).
+    pub uniform: bool,
+    /// A channel repeating an earlier one's solve reuses it ([`super::repeated_channel`]).
+    pub repeated: bool,
+}
+
+impl SolveSkips {
+    /// Both skips.
+    pub const ALL: SolveSkips = SolveSkips {
+        uniform: true,
+        repeated: true,
+    };
+    /// Neither skip: every channel solved, as the authors did.
+    pub const NONE: SolveSkips = SolveSkips {
+        uniform: false,
+        repeated: false,
+    };
+    /// Only the exact repeated-channel skip (it leaves every solver's iterates unchanged).
+    pub const REPEATED: SolveSkips = SolveSkips {
+        uniform: false,
+        repeated: true,
+    };
+
+    /// How tables name the combination.
+    pub fn label(self) -> &'static str {
+        match (self.uniform, self.repeated) {
+            (true, true) => "uniform, repeated",
+            (true, false) => "uniform",
+            (false, true) => "repeated",
+            (false, false) => "none",
+        }
+    }
 }
 
 /// The sampled problems with their starts and optimum.
@@ -118,14 +155,14 @@ pub fn sample(
 }
 
 /// Runs `name` for `iterations` on every problem of the sample (from the ray-traced start,
-/// warm starts along the sample's order as in the stage) and measures it; `skip_uniform` as
-/// in the stage.
+/// warm starts along the sample's order as in the stage) and measures it, with the stage's
+/// solve skips as given.
 pub fn measure(
     s: &Sample,
     name: &str,
     iterations: u32,
     tolerance: f64,
-    skip_uniform: bool,
+    skips: SolveSkips,
 ) -> crate::Result<Point> {
     let solver = solver(name, &SolverOptions { tolerance })?;
     let t = Instant::now();
@@ -135,21 +172,27 @@ pub fn measure(
         .par_chunks(80)
         .zip(s.uniform.par_chunks(80))
         .flat_map_iter(|(chunk, uniform)| {
-            let mut warm: [Option<Vec<f64>>; 3] = [None, None, None];
+            let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
             let mut out = Vec::with_capacity(chunk.len());
-            for ((p, start), u) in chunk.iter().zip(uniform) {
-                let solved: [Vec<f64>; 3] = std::array::from_fn(|ch| {
-                    let mut c = start[ch].clone();
-                    match u[ch].filter(|_| skip_uniform) {
-                        Some(v) => c.fill(v),
-                        None => {
-                            let w = warm[ch].as_deref();
-                            solver.solve(p, ch, &mut c, w, iterations, &mut |_, _| {})
+            for ((p, starts), u) in chunk.iter().zip(uniform) {
+                let mut solved: [Vec<f64>; 3] = Default::default();
+                for ch in 0..3 {
+                    let repeated = skips
+                        .repeated
+                        .then(|| super::repeated_channel(p, ch, starts, &warms))
+                        .flatten();
+                    solved[ch] = match (u[ch].filter(|_| skips.uniform), repeated) {
+                        (Some(v), _) => vec![v; starts[ch].len()],
+                        (None, Some(from)) => solved[from].clone(),
+                        (None, None) => {
+                            let mut c = starts[ch].clone();
+                            let w = warms[ch].as_deref();
+                            solver.solve(p, ch, &mut c, w, iterations, &mut |_, _| {});
+                            c
                         }
-                    }
-                    c
-                });
-                warm = solved.clone().map(Some);
+                    };
+                }
+                warms = solved.clone().map(Some);
                 out.push(solved);
             }
             out
@@ -162,7 +205,7 @@ pub fn measure(
         .sum();
     Ok(Point {
         solver: super::resolve_name(name).to_string(),
-        skip_uniform,
+        skips,
         iterations,
         seconds,
         epsilon: (l - s.l_star) / s.l_star,
@@ -170,35 +213,48 @@ pub fn measure(
     })
 }
 
-/// The benchmark's solver runs: `paper` as the authors ran it (no skip), `fast` with and
-/// without the uniform skip, `pgs`.
-pub const RUNS: [(&str, bool); 4] = [
-    ("paper", false),
-    ("fast", true),
-    ("fast", false),
-    ("pgs", true),
+/// The benchmark's solver runs: `paper` as the authors ran it (no skip) and with the exact
+/// repeated-channel skip, `fast` with both skips and with none, `pgs` with both.
+pub const RUNS: [(&str, SolveSkips); 5] = [
+    ("paper", SolveSkips::NONE),
+    ("paper", SolveSkips::REPEATED),
+    ("fast", SolveSkips::ALL),
+    ("fast", SolveSkips::NONE),
+    ("pgs", SolveSkips::ALL),
 ];
 
 /// Measures every run of [`RUNS`] at every iteration count, in that order.
 pub fn measure_all(s: &Sample, iterations: &[u32]) -> crate::Result<Vec<Point>> {
     let mut points = Vec::new();
-    for (name, skip) in RUNS {
+    for (name, skips) in RUNS {
         for &it in iterations {
-            points.push(measure(s, name, it, 1e-9, skip)?);
+            points.push(measure(s, name, it, 1e-9, skips)?);
         }
     }
     Ok(points)
 }
 
-/// 100 `paper` iterations and the quickest `fast` point at ε ≤ 1e-3 with the uniform skip
-/// as given, if both were measured.
-pub fn speed_up(points: &[Point], skip_uniform: bool) -> Option<(&Point, &Point)> {
+/// 100 `paper` iterations with `paper_skips` and the quickest `fast` point at ε ≤ 1e-3 with
+/// `fast_skips`, if both were measured.
+pub fn speed_up(
+    points: &[Point],
+    fast_skips: SolveSkips,
+    paper_skips: SolveSkips,
+) -> Option<(&Point, &Point)> {
     let paper = points
         .iter()
-        .find(|p| p.solver == "paper" && p.iterations == 100)?;
+        .find(|p| p.solver == "paper" && p.skips == paper_skips && p.iterations == 100)?;
     let fast = points
         .iter()
-        .filter(|p| p.solver == super::FAST && p.skip_uniform == skip_uniform && p.epsilon <= 1e-3)
+        .filter(|p| p.solver == super::FAST && p.skips == fast_skips && p.epsilon <= 1e-3)
         .min_by(|a, b| a.seconds.total_cmp(&b.seconds))?;
     Some((paper, fast))
 }
+
+/// The speed-ups every report states: `fast` with both skips and with none over `paper` as
+/// the authors ran it, and `fast` with both over `paper` with the exact skip it can share.
+pub const SPEED_UPS: [(SolveSkips, SolveSkips); 3] = [
+    (SolveSkips::ALL, SolveSkips::NONE),
+    (SolveSkips::NONE, SolveSkips::NONE),
+    (SolveSkips::ALL, SolveSkips::REPEATED),
+];

@@ -152,6 +152,23 @@ pub fn uniform_optimum(gts: &[Film], idx: usize, ch: usize, lo: f64, hi: f64) ->
     (same && (lo..=hi).contains(&v)).then_some(v)
 }
 
+/// The earlier channel whose solve channel `ch` of `p` would repeat bit for bit: the same β
+/// and γ (B is shared), the same start and the same warm start. Solvers are deterministic,
+/// so that channel's iterates are this one's. `None` when there is none.
+pub fn repeated_channel(
+    p: &Problem,
+    ch: usize,
+    starts: &[Vec<f64>],
+    warms: &[Option<Vec<f64>>],
+) -> Option<usize> {
+    (0..ch).find(|&k| {
+        p.beta[k] == p.beta[ch]
+            && p.gamma[k] == p.gamma[ch]
+            && starts[k] == starts[ch]
+            && warms[k] == warms[ch]
+    })
+}
+
 /// Reusable buffers of [`assemble`].
 #[derive(Default)]
 pub struct Scratch {

@@ -30,6 +30,9 @@ pub struct StageOptions {
     /// instead of a solve ([`super::uniform_optimum`]). `None`: on for every solver but
     /// `paper`, whose iterates are the authors'.
     pub skip_uniform: Option<bool>,
+    /// A channel whose solve would repeat an earlier channel's bit for bit reuses its iterates
+    /// ([`super::repeated_channel`]): exact for every solver.
+    pub skip_repeated: bool,
 }
 
 impl Default for StageOptions {
@@ -42,6 +45,7 @@ impl Default for StageOptions {
             tolerance: 1e-7,
             optimum_pixels: 20_000,
             skip_uniform: None,
+            skip_repeated: true,
         }
     }
 }
@@ -86,6 +90,8 @@ pub struct StageOutput {
     pub assembly_seconds: f64,
     /// Pixel channels given their closed-form optimum instead of a solve.
     pub uniform_skipped: u64,
+    /// Pixel channels that reused an earlier channel's identical solve.
+    pub repeated_skipped: u64,
 }
 
 fn check_films(films: &[Film], what: &str, count: usize, d: &Display) -> Result<()> {
@@ -131,6 +137,30 @@ struct Row {
     solver_s: f64,
     assembly_s: f64,
     uniform: u64,
+    repeated: u64,
+}
+
+impl Row {
+    /// Adds channel `ch`'s objective and KKT residual at snapshot `k`.
+    fn add(&mut self, k: usize, ch: usize, (l, kkt): (f64, f64), sampled: bool) {
+        self.objective[k][ch] += l;
+        if sampled {
+            self.sample_objective[k][ch] += l;
+        }
+        self.kkt[k] = self.kkt[k].max(kkt);
+    }
+
+    /// Channel `ch` of pixel `x` takes channel `from`'s values at every snapshot, with their
+    /// statistics `stats`.
+    fn repeat(&mut self, x: usize, ch: usize, from: usize, stats: &[(f64, f64)], sampled: bool) {
+        for (k, st) in stats.iter().enumerate() {
+            for per_proj in &mut self.values[k] {
+                per_proj[x][ch] = per_proj[x][from];
+            }
+            self.add(k, ch, *st, sampled);
+        }
+        self.repeated += 1;
+    }
 }
 
 /// Runs the stage. `gts` in viewer order, `initial` (iteration 0) in projector order.
@@ -178,7 +208,7 @@ pub fn run(
         .collect();
     let mut optimum = [0.0; 3];
     let (mut sampled, mut solver_seconds, mut assembly_seconds) = (0, 0.0, 0.0);
-    let mut uniform_skipped = 0;
+    let (mut uniform_skipped, mut repeated_skipped) = (0, 0);
     let skip_uniform = opts
         .skip_uniform
         .unwrap_or(super::resolve_name(&opts.solver) != super::paper::NAME);
@@ -193,6 +223,7 @@ pub fn run(
             solver_s: 0.0,
             assembly_s: 0.0,
             uniform: 0,
+            repeated: 0,
         };
         let mut scratch = Scratch::default();
         let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
@@ -203,27 +234,46 @@ pub fn run(
             let idx = y as usize * w + x;
             let sampled = idx.is_multiple_of(stride);
             row.sampled += sampled as usize;
-            for (ch, warm) in warms.iter_mut().enumerate() {
-                let mut c: Vec<f64> = initial.iter().map(|f| f.pixels[idx][ch] as f64).collect();
+            let starts: [Vec<f64>; 3] = std::array::from_fn(|ch| {
+                initial.iter().map(|f| f.pixels[idx][ch] as f64).collect()
+            });
+            // Per channel: the final point, (L, KKT) per snapshot, and L* if sampled.
+            let mut solved: [Vec<f64>; 3] = Default::default();
+            let mut stats: [Vec<(f64, f64)>; 3] = Default::default();
+            let mut stars = [0.0; 3];
+            for ch in 0..3 {
+                let repeated = opts
+                    .skip_repeated
+                    .then(|| super::repeated_channel(&p, ch, &starts, &warms))
+                    .flatten();
+                if let Some(from) = repeated {
+                    let t = Instant::now();
+                    row.repeat(x, ch, from, &stats[from], sampled);
+                    (solved[ch], stats[ch], stars[ch]) =
+                        (solved[from].clone(), stats[from].clone(), stars[from]);
+                    row.solver_s += t.elapsed().as_secs_f64();
+                    if sampled {
+                        row.optimum[ch] += stars[ch];
+                    }
+                    continue;
+                }
+                let mut c = starts[ch].clone();
                 // Converged solvers repeat their last point: its statistics are reused.
-                let mut last: Option<(Vec<f64>, f64, f64)> = None;
+                let mut last: Option<(Vec<f64>, (f64, f64))> = None;
                 let mut record = |k: usize, c: &[f64]| {
                     for (i, v) in c.iter().enumerate() {
                         row.values[k][i][x][ch] = *v as f32;
                     }
-                    let (l, kkt) = match &last {
-                        Some((prev, l, kkt)) if prev.as_slice() == c => (*l, *kkt),
+                    let st = match &last {
+                        Some((prev, st)) if prev.as_slice() == c => *st,
                         _ => {
-                            let (l, kkt) = p.objective_and_kkt(ch, c);
-                            last = Some((c.to_vec(), l, kkt));
-                            (l, kkt)
+                            let st = p.objective_and_kkt(ch, c);
+                            last = Some((c.to_vec(), st));
+                            st
                         }
                     };
-                    row.objective[k][ch] += l;
-                    if sampled {
-                        row.sample_objective[k][ch] += l;
-                    }
-                    row.kkt[k] = row.kkt[k].max(kkt);
+                    row.add(k, ch, st, sampled);
+                    stats[ch].push(st);
                 };
                 record(0, &c);
                 let t = Instant::now();
@@ -241,21 +291,29 @@ pub fn run(
                     c.fill(v);
                     (1..=opts.iterations).for_each(|it| at(it, &c));
                 } else {
-                    let warm = warm.as_deref();
-                    solver.solve(&p, ch, &mut c, warm, opts.iterations, &mut at);
+                    solver.solve(
+                        &p,
+                        ch,
+                        &mut c,
+                        warms[ch].as_deref(),
+                        opts.iterations,
+                        &mut at,
+                    );
                 }
                 row.solver_s += t.elapsed().as_secs_f64();
                 row.uniform += closed.is_some() as u64;
-                *warm = Some(c.clone());
                 if sampled && closed.is_some() {
-                    row.optimum[ch] += p.objective(ch, &c);
+                    stars[ch] = p.objective(ch, &c);
                 } else if sampled {
                     // Warm start from where the solver ended: the optimum value is unique.
                     let mut star = c.clone();
                     exact::solve(&p, ch, &mut star);
-                    row.optimum[ch] += p.objective(ch, &star);
+                    stars[ch] = p.objective(ch, &star);
                 }
+                row.optimum[ch] += stars[ch];
+                solved[ch] = c;
             }
+            warms = solved.map(Some);
         }
         bar.inc(1);
         row
@@ -285,6 +343,7 @@ pub fn run(
             solver_seconds += row.solver_s;
             assembly_seconds += row.assembly_s;
             uniform_skipped += row.uniform;
+            repeated_skipped += row.repeated;
         }
     }
     for s in &mut stats {
@@ -305,5 +364,6 @@ pub fn run(
         solver_seconds,
         assembly_seconds,
         uniform_skipped,
+        repeated_skipped,
     })
 }
