@@ -130,6 +130,7 @@ impl Band {
 /// Stored by columns and factored right-looking (each column scales itself by a reciprocal
 /// and updates the ones after it): the updates of one column are independent of each other,
 /// so the work is not one long chain of dependent divisions and sums, as row by row is.
+#[derive(Default)]
 pub struct BandCholesky {
     m: usize,
     w: usize,
@@ -144,9 +145,18 @@ impl BandCholesky {
     /// Factors B restricted to `idx` (ascending) plus `ridge`·I; `None` if that is not
     /// numerically positive definite.
     pub fn factor(b: &Band, idx: &[usize], ridge: f64) -> Option<Self> {
+        let mut f = BandCholesky::default();
+        f.refactor(b, idx, ridge).then_some(f)
+    }
+
+    /// [`BandCholesky::factor`] into this factor's buffers; false if not positive definite.
+    pub fn refactor(&mut self, b: &Band, idx: &[usize], ridge: f64) -> bool {
         let m = idx.len();
         let w = b.bandwidth() + 1;
-        let mut l = vec![0.0; (m + w) * w];
+        (self.m, self.w) = (m, w);
+        let l = &mut self.l;
+        l.clear();
+        l.resize((m + w) * w, 0.0);
         for (j, &bj) in idx.iter().enumerate() {
             // Column j of the restricted matrix, from row bj of B (B is symmetric).
             let row = &b.data[bj * (2 * b.b + 1)..(bj + 1) * (2 * b.b + 1)];
@@ -157,15 +167,15 @@ impl BandCholesky {
             }
             l[j * w] += ridge;
         }
-        let mut inv_diag = vec![0.0; m];
+        self.inv_diag.clear();
         for j in 0..m {
             let d = l[j * w];
             if d <= 0.0 || !d.is_finite() {
-                return None;
+                return false;
             }
             let ljj = d.sqrt();
             let r = 1.0 / ljj;
-            inv_diag[j] = r;
+            self.inv_diag.push(r);
             let (col, rest) = l[j * w..].split_at_mut(w);
             col[0] = ljj;
             col[1..].iter_mut().for_each(|v| *v *= r);
@@ -178,7 +188,7 @@ impl BandCholesky {
                 }
             }
         }
-        Some(BandCholesky { m, w, l, inv_diag })
+        true
     }
 
     /// Overwrites `y` (indexed like `idx`) with (L·Lᵀ)⁻¹·y.

@@ -97,6 +97,8 @@ pub fn active_set(
     let block = linear == Linear::Band;
     let mut w = Work::new(c);
     let mut free = Vec::with_capacity(n);
+    // The Newton step on the free variables, and the band factor, reused from step to step.
+    let (mut delta, mut chol) = (Vec::with_capacity(n), BandCholesky::default());
     p.gradient(ch, c, &mut w.g);
     let (mut steps, mut releases) = (0, 0u32);
     // After a full, unclipped Newton step the point is the optimum of its face (up to
@@ -125,20 +127,20 @@ pub fn active_set(
         // Gradient at rounding level on the free set: its minimum is reached (a Newton step
         // here would only amplify rounding through near-singular directions).
         let stationary = free.iter().all(|&i| g[i].abs() <= g_tol);
-        let delta = if stationary {
-            Vec::new()
-        } else {
-            let rhs: Vec<f64> = free.iter().map(|&i| -g[i]).collect();
-            let solved = match linear {
-                Linear::Dense => solve_dense(p, &free, &rhs, ridge),
-                Linear::Band => solve_band(p, &free, &rhs, ridge)
-                    .or_else(|| solve_dense(p, &free, &rhs, ridge)),
-            };
-            match solved {
-                Some(d) => d,
-                None => break,
+        delta.clear();
+        if !stationary {
+            delta.extend(free.iter().map(|&i| -g[i]));
+            let band = linear == Linear::Band && chol.refactor(&p.b, &free, ridge);
+            if band {
+                // No refinement: the fast solver needs descent directions, not the last digits.
+                chol.solve(&mut delta);
+            } else {
+                match solve_dense(p, &free, &delta, ridge) {
+                    Some(d) => delta.copy_from_slice(&d),
+                    None => break,
+                }
             }
-        };
+        }
         let scale = 1.0 + free.iter().map(|&i| c[i].abs()).fold(0.0, f64::max);
         if stationary || delta.iter().all(|d| d.abs() <= 1e-13 * scale) {
             if block {
@@ -390,11 +392,3 @@ fn solve_dense(p: &Problem, free: &[usize], rhs: &[f64], ridge: f64) -> Option<V
     Some(refined(p, free, rhs, |b| cholesky_solve(&l, m, b)))
 }
 
-/// Band Cholesky of the free block, without refinement: the fast solver needs descent
-/// directions, not the last digits.
-fn solve_band(p: &Problem, free: &[usize], rhs: &[f64], ridge: f64) -> Option<Vec<f64>> {
-    let f = BandCholesky::factor(&p.b, free, ridge)?;
-    let mut x = rhs.to_vec();
-    f.solve(&mut x);
-    Some(x)
-}
