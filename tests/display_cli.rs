@@ -700,3 +700,46 @@ fn an_interrupted_display_run_leaves_only_whole_films_and_resumes_from_them() {
     assert!(o.status.success());
     assert_eq!(film_bytes(&run), film_bytes(&clean));
 }
+
+#[test]
+fn optimize_without_the_repeated_channel_skip_gives_the_same_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    display_run(dir.path(), &["--iterations", "1"]);
+    let run = dir.path().join("run");
+    let optimize = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec![
+            "optimize",
+            run.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(&["--iterations", "3", "--save", "1,3", "--quiet"]);
+        args.extend_from_slice(extra);
+        let o = parallax(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap())
+                .unwrap();
+        // The optimized images: every file under projectors/iter_NNN, by name.
+        let mut films = std::collections::BTreeMap::new();
+        for it in std::fs::read_dir(out.join("projectors")).unwrap() {
+            for f in std::fs::read_dir(it.unwrap().path()).unwrap() {
+                let p = f.unwrap().path();
+                films.insert(
+                    p.strip_prefix(&out).unwrap().to_owned(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+        (r, films)
+    };
+    let (on, on_films) = optimize("on", &[]);
+    let (off, off_films) = optimize("off", &["--no-skip", "repeated-channels"]);
+    let repeats = on["skips"]["repeated_pixel_channels"].as_u64().unwrap();
+    assert!(repeats > 0, "the grey scene repeats channels");
+    assert_eq!(off["skips"]["repeated_pixel_channels"], 0);
+    assert!(on_films.len() >= 4 && on_films == off_films);
+    assert_eq!(on["iterations"], off["iterations"]);
+    assert_eq!(on["optimum"], off["optimum"]);
+}

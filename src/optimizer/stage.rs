@@ -242,8 +242,11 @@ pub fn run(
             let mut stats: [Vec<(f64, f64)>; 3] = Default::default();
             let mut stars = [0.0; 3];
             for ch in 0..3 {
-                let repeated = opts
-                    .skip_repeated
+                let closed = skip_uniform
+                    .then(|| super::uniform_optimum(gts, idx, ch, p.lo, p.hi))
+                    .flatten();
+                // A uniform channel takes its closed form, counted as such, repeated or not.
+                let repeated = (closed.is_none() && opts.skip_repeated)
                     .then(|| super::repeated_channel(&p, ch, &starts, &warms))
                     .flatten();
                 if let Some(from) = repeated {
@@ -284,9 +287,6 @@ pub fn run(
                         next += 1;
                     }
                 };
-                let closed = skip_uniform
-                    .then(|| super::uniform_optimum(gts, idx, ch, p.lo, p.hi))
-                    .flatten();
                 if let Some(v) = closed {
                     c.fill(v);
                     (1..=opts.iterations).for_each(|it| at(it, &c));
