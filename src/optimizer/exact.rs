@@ -105,13 +105,14 @@ pub fn active_set(
     // rounding): the next Newton step would vanish, so the band variant releases at once
     // without factoring again.
     let mut face_optimal = false;
+    let mut single = false;
     while steps < max_steps.min(50 * n as u32 + 50) {
         if !block {
             p.gradient(ch, c, &mut w.g);
         }
         if std::mem::take(&mut face_optimal) {
             p.gradient(ch, c, &mut w.g);
-            let in_block = releases < BLOCK_RELEASES && steps < BLOCK_STEPS;
+            let in_block = !single && releases < BLOCK_RELEASES && steps < BLOCK_STEPS;
             if release(p, c, &w.g, &mut fixed, g_tol, in_block) {
                 releases += 1;
                 continue;
@@ -147,12 +148,28 @@ pub fn active_set(
                 // The carried gradient has drifted by rounding: decide on a fresh one.
                 p.gradient(ch, c, &mut w.g);
             }
-            let in_block = block && releases < BLOCK_RELEASES && steps < BLOCK_STEPS;
+            let in_block = block && !single && releases < BLOCK_RELEASES && steps < BLOCK_STEPS;
             if !release(p, c, &w.g, &mut fixed, g_tol, in_block) {
                 break;
             }
             releases += 1;
             continue;
+        }
+        if block && !single {
+            // Released bounds the coupled Newton step would cross at once: fixed again, all
+            // together (the textbook method fixes them one zero-length step at a time). The
+            // releases that follow are one at a time, which cannot cycle.
+            let mut outward = false;
+            for (k, &i) in free.iter().enumerate() {
+                if (c[i] <= p.lo && delta[k] < 0.0) || (c[i] >= p.hi && delta[k] > 0.0) {
+                    fixed[i] = true;
+                    outward = true;
+                }
+            }
+            if outward {
+                single = true;
+                continue;
+            }
         }
         if block && releases <= BLOCK_RELEASES && steps < BLOCK_STEPS {
             // Projected Newton (Bertsekas): the step clipped to the box, halved until it
