@@ -179,9 +179,13 @@ impl BandCholesky {
             let (col, rest) = l[j * w..].split_at_mut(w);
             col[0] = ljj;
             col[1..].iter_mut().for_each(|v| *v *= r);
-            // A_ik −= L_ij·L_kj for the later columns k = j + t and rows i = k..j + w.
-            for t in 1..w {
+            // A_ik −= L_ij·L_kj for the later columns k = j + t and rows i = k..j + w (none
+            // past the last column, and none for a zero L_kj: gaps in `idx` leave many).
+            for t in 1..w.min(m - j) {
                 let lkj = col[t];
+                if lkj == 0.0 {
+                    continue;
+                }
                 let target = &mut rest[(t - 1) * w..(t - 1) * w + (w - t)];
                 for (a, lij) in target.iter_mut().zip(&col[t..]) {
                     *a -= lij * lkj;

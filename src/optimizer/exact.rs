@@ -111,8 +111,13 @@ pub fn active_set(
             p.gradient(ch, c, &mut w.g);
         }
         if std::mem::take(&mut face_optimal) {
-            p.gradient(ch, c, &mut w.g);
+            // Releases are decided on the carried gradient; optimality only on a fresh one.
             let in_block = !single && releases < BLOCK_RELEASES && steps < BLOCK_STEPS;
+            if release(p, c, &w.g, &mut fixed, g_tol, in_block) {
+                releases += 1;
+                continue;
+            }
+            p.gradient(ch, c, &mut w.g);
             if release(p, c, &w.g, &mut fixed, g_tol, in_block) {
                 releases += 1;
                 continue;
