@@ -154,9 +154,13 @@ pub fn sample(
     }
 }
 
+/// Timed runs per point; the point keeps the quickest (the runs are identical, so the others
+/// measure only what else the machine was doing).
+pub const REPEATS: usize = 3;
+
 /// Runs `name` for `iterations` on every problem of the sample (from the ray-traced start,
 /// warm starts along the sample's order as in the stage) and measures it, with the stage's
-/// solve skips as given.
+/// solve skips as given: the best of [`REPEATS`] runs.
 pub fn measure(
     s: &Sample,
     name: &str,
@@ -165,12 +169,43 @@ pub fn measure(
     skips: SolveSkips,
 ) -> crate::Result<Point> {
     let solver = solver(name, &SolverOptions { tolerance })?;
-    let t = Instant::now();
-    // Chunks of consecutive pixels, each chunk warm-starting along itself.
-    let solutions: Vec<[Vec<f64>; 3]> = s
-        .problems
+    let mut seconds = f64::INFINITY;
+    let mut solutions = Vec::new();
+    for _ in 0..REPEATS {
+        let t = Instant::now();
+        let run = solve_all(s, solver.as_ref(), iterations, skips);
+        seconds = seconds.min(t.elapsed().as_secs_f64());
+        // The previous run's solutions are freed here, after the clock stopped.
+        solutions = run;
+    }
+    // The objectives are the measurement, not the solve: outside the timed part.
+    let l: f64 = (s.problems.par_iter().zip(&solutions))
+        .map(|((p, _), c)| (0..3).map(|ch| p.objective(ch, &c[ch])).sum::<f64>())
+        .sum();
+    Ok(Point {
+        solver: super::resolve_name(name).to_string(),
+        skips,
+        iterations,
+        seconds,
+        epsilon: (l - s.l_star) / s.l_star,
+        objective: l,
+    })
+}
+
+/// Every problem of the sample solved, in chunks of consecutive pixels, each chunk
+/// warm-starting along itself.
+fn solve_all(
+    s: &Sample,
+    solver: &dyn super::Solver,
+    iterations: u32,
+    skips: SolveSkips,
+) -> Vec<[Vec<f64>; 3]> {
+    s.problems
         .par_chunks(80)
         .zip(s.uniform.par_chunks(80))
+        // One task per chunk: their costs differ by 10× (uniform rows against busy ones), and
+        // rayon's adaptive splitting left the two threads unevenly loaded.
+        .with_max_len(1)
         .flat_map_iter(|(chunk, uniform)| {
             let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
             let mut out = Vec::with_capacity(chunk.len());
@@ -197,20 +232,7 @@ pub fn measure(
             }
             out
         })
-        .collect();
-    let seconds = t.elapsed().as_secs_f64();
-    // The objectives are the measurement, not the solve: outside the timed part.
-    let l: f64 = (s.problems.par_iter().zip(&solutions))
-        .map(|((p, _), c)| (0..3).map(|ch| p.objective(ch, &c[ch])).sum::<f64>())
-        .sum();
-    Ok(Point {
-        solver: super::resolve_name(name).to_string(),
-        skips,
-        iterations,
-        seconds,
-        epsilon: (l - s.l_star) / s.l_star,
-        objective: l,
-    })
+        .collect()
 }
 
 /// The benchmark's solver runs: `paper` as the authors ran it (no skip) and with the exact
