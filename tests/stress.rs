@@ -382,11 +382,24 @@ fn repeated_channels_reuse_the_solve_and_change_no_result() {
         optimum_pixels: usize::MAX,
         ..Default::default()
     };
+    // Films bit for bit: 0.0 and −0.0 are equal as numbers but not as bytes.
+    let bits = |films: &[Vec<Film>]| -> Vec<u32> {
+        let values = films.iter().flatten().flat_map(|f| &f.pixels);
+        values
+            .flat_map(|p| p.to_array())
+            .map(f32::to_bits)
+            .collect()
+    };
     for perturbed in [false, true] {
         if perturbed {
             // One start differs at pixel (2, 1): that solve and the warm starts after it in
-            // its row are no longer repeats.
+            // its row are no longer repeats. At pixel (4, 3) the starts differ only in the
+            // sign of zero, which projectors no viewer sees keep.
             initial[20].pixels[RES[0] as usize + 2].z += 0.125;
+            for f in &mut initial {
+                let p = &mut f.pixels[3 * RES[0] as usize + 4];
+                (p.y, p.z) = (0.0, -0.0);
+            }
         }
         for solver in ["paper", "fast", "pgs", "exact"] {
             opts.solver = solver.into();
@@ -394,7 +407,10 @@ fn repeated_channels_reuse_the_solve_and_change_no_result() {
             let on = run(&d, &gts, &initial, &opts, &ProgressBar::hidden()).unwrap();
             opts.skip_repeated = false;
             let off = run(&d, &gts, &initial, &opts, &ProgressBar::hidden()).unwrap();
-            assert_eq!(on.films, off.films, "{solver}: projector images differ");
+            assert!(
+                bits(&on.films) == bits(&off.films),
+                "{solver}: projector images differ"
+            );
             assert_eq!(on.stats, off.stats, "{solver}: objectives differ");
             assert_eq!(on.optimum, off.optimum, "{solver}: optima differ");
             assert_eq!(off.repeated_skipped, 0);

@@ -212,11 +212,11 @@ fn solve_all(
             for ((p, starts), u) in chunk.iter().zip(uniform) {
                 let mut solved: [Vec<f64>; 3] = Default::default();
                 for ch in 0..3 {
-                    let repeated = skips
-                        .repeated
+                    let closed = u[ch].filter(|_| skips.uniform);
+                    let repeated = (closed.is_none() && skips.repeated)
                         .then(|| super::repeated_channel(p, ch, starts, &warms))
                         .flatten();
-                    solved[ch] = match (u[ch].filter(|_| skips.uniform), repeated) {
+                    solved[ch] = match (closed, repeated) {
                         (Some(v), _) => vec![v; starts[ch].len()],
                         (None, Some(from)) => solved[from].clone(),
                         (None, None) => {

@@ -180,15 +180,19 @@ pub fn active_set(
             // Projected Newton (Bertsekas): the step clipped to the box, halved until it
             // lowers the objective; every clipped variable joins the working set.
             let mut alpha = 1.0;
-            let accepted = (0..4).any(|_| {
+            let mut accepted = false;
+            for _ in 0..4 {
                 for (k, &i) in free.iter().enumerate() {
                     w.target[i] = (c[i] + alpha * delta[k]).clamp(p.lo, p.hi);
                 }
+                accepted = w.descends(p, c);
+                if accepted {
+                    break;
+                }
                 alpha *= 0.5;
-                w.descends(p, c)
-            });
+            }
             if accepted {
-                face_optimal = alpha == 0.5 && free.iter().all(|&i| !w.clipped(p, i));
+                face_optimal = alpha == 1.0 && free.iter().all(|&i| !w.clipped(p, i));
                 w.take_step(c);
                 for &i in &free {
                     fixed[i] = c[i] <= p.lo || c[i] >= p.hi;

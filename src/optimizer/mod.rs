@@ -153,19 +153,28 @@ pub fn uniform_optimum(gts: &[Film], idx: usize, ch: usize, lo: f64, hi: f64) ->
 }
 
 /// The earlier channel whose solve channel `ch` of `p` would repeat bit for bit: the same β
-/// and γ (B is shared), the same start and the same warm start. Solvers are deterministic,
-/// so that channel's iterates are this one's. `None` when there is none.
+/// and γ (B is shared), the same start and the same warm start, compared bit for bit (0.0 and
+/// −0.0 differ in the films). Solvers are deterministic, so that channel's iterates are this
+/// one's. `None` when there is none.
 pub fn repeated_channel(
     p: &Problem,
     ch: usize,
     starts: &[Vec<f64>],
     warms: &[Option<Vec<f64>>],
 ) -> Option<usize> {
+    let same = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .map(|x| x.to_bits())
+            .eq(b.iter().map(|x| x.to_bits()))
+    };
     (0..ch).find(|&k| {
-        p.beta[k] == p.beta[ch]
-            && p.gamma[k] == p.gamma[ch]
-            && starts[k] == starts[ch]
-            && warms[k] == warms[ch]
+        same(&p.beta[k], &p.beta[ch])
+            && p.gamma[k].to_bits() == p.gamma[ch].to_bits()
+            && same(&starts[k], &starts[ch])
+            && match (&warms[k], &warms[ch]) {
+                (Some(a), Some(b)) => same(a, b),
+                (a, b) => a.is_none() && b.is_none(),
+            }
     })
 }
 

@@ -255,9 +255,7 @@ pub fn run(
                     (solved[ch], stats[ch], stars[ch]) =
                         (solved[from].clone(), stats[from].clone(), stars[from]);
                     row.solver_s += t.elapsed().as_secs_f64();
-                    if sampled {
-                        row.optimum[ch] += stars[ch];
-                    }
+                    row.optimum[ch] += stars[ch];
                     continue;
                 }
                 let mut c = starts[ch].clone();
