@@ -321,7 +321,13 @@ pub fn run(
     // that only one batch of row results exists besides the films.
     for batch in (0..res.y).step_by(ROW_BATCH) {
         let end = (batch + ROW_BATCH as u32).min(res.y);
-        let rows: Vec<Row> = (batch..end).into_par_iter().map(solve_row).collect();
+        // One task per row: rows differ in cost (uniform against busy ones), and rayon's
+        // adaptive splitting would otherwise leave a thread idle at the end of each batch.
+        let rows: Vec<Row> = (batch..end)
+            .into_par_iter()
+            .with_max_len(1)
+            .map(solve_row)
+            .collect();
         for (dy, row) in rows.into_iter().enumerate() {
             let y = batch as usize + dy;
             for (k, per_proj) in row.values.into_iter().enumerate() {
