@@ -335,27 +335,28 @@ fn optimizer(
     let fast_all = at_100(crate::optimizer::FAST, obench::SolveSkips::ALL);
     // The uniform skip alone: `fast` with both skips against `fast` with only the other.
     let fast_repeated = obench::measure(&s, "fast", 100, 1e-9, obench::SolveSkips::REPEATED)?;
+    // A solve skip's row: the same solver and iterations with the skip on and off.
+    let solve_row = |skip, name: &str, on: &obench::Point, off: &obench::Point| skips::Row {
+        skip,
+        case: format!("`{name}`, 100 iterations, on the {} pixels above", s.len()),
+        on_s: on.seconds,
+        off_s: off.seconds,
+        change: (on.objective - off.objective).abs() / off.objective,
+    };
     if let Some(on) = fast_all {
-        rows.push(skips::Row {
-            skip: "uniform (--skip-uniform)",
-            case: format!("`fast`, 100 iterations, on the {} pixels above", s.len()),
-            on_s: on.seconds,
-            off_s: fast_repeated.seconds,
-            change: (on.objective - fast_repeated.objective).abs() / fast_repeated.objective,
-        });
+        rows.push(solve_row(
+            "uniform (--skip-uniform)",
+            "fast",
+            on,
+            &fast_repeated,
+        ));
     }
     let (paper_on, paper_off) = (
         at_100("paper", obench::SolveSkips::REPEATED),
         at_100("paper", obench::SolveSkips::NONE),
     );
     if let (Some(on), Some(off)) = (paper_on, paper_off) {
-        rows.push(skips::Row {
-            skip: "repeated-channels",
-            case: format!("`paper`, 100 iterations, on the {} pixels above", s.len()),
-            on_s: on.seconds,
-            off_s: off.seconds,
-            change: (on.objective - off.objective).abs() / off.objective,
-        });
+        rows.push(solve_row("repeated-channels", "paper", on, off));
     }
     // The weight band off: the same pixels assembled as full matrices, then `fast` as above.
     let full = crate::optimizer::AssembleOptions {

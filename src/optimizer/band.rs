@@ -142,14 +142,8 @@ pub struct BandCholesky {
 }
 
 impl BandCholesky {
-    /// Factors B restricted to `idx` (ascending) plus `ridge`·I; `None` if that is not
-    /// numerically positive definite.
-    pub fn factor(b: &Band, idx: &[usize], ridge: f64) -> Option<Self> {
-        let mut f = BandCholesky::default();
-        f.refactor(b, idx, ridge).then_some(f)
-    }
-
-    /// [`BandCholesky::factor`] into this factor's buffers; false if not positive definite.
+    /// Factors B restricted to `idx` (ascending) plus `ridge`·I into this factor's buffers;
+    /// false if that is not numerically positive definite.
     pub fn refactor(&mut self, b: &Band, idx: &[usize], ridge: f64) -> bool {
         let m = idx.len();
         let w = b.bandwidth() + 1;
@@ -236,7 +230,8 @@ mod tests {
             }
         }
         let idx = [0, 2, 3, 4, 7, 8];
-        let f = BandCholesky::factor(&b, &idx, 0.0).expect("positive definite");
+        let mut f = BandCholesky::default();
+        assert!(f.refactor(&b, &idx, 0.0), "positive definite");
         let rhs: Vec<f64> = (0..idx.len()).map(|k| 1.0 - 0.3 * k as f64).collect();
         let mut x = rhs.clone();
         f.solve(&mut x);

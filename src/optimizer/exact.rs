@@ -112,7 +112,7 @@ pub fn active_set(
         }
         if std::mem::take(&mut face_optimal) {
             // Releases are decided on the carried gradient; optimality only on a fresh one.
-            let in_block = !single && releases < BLOCK_RELEASES && steps < BLOCK_STEPS;
+            let in_block = block_releases(block, single, releases, steps);
             if release(p, c, &w.g, &mut fixed, g_tol, in_block) {
                 releases += 1;
                 continue;
@@ -153,7 +153,7 @@ pub fn active_set(
                 // The carried gradient has drifted by rounding: decide on a fresh one.
                 p.gradient(ch, c, &mut w.g);
             }
-            let in_block = block && !single && releases < BLOCK_RELEASES && steps < BLOCK_STEPS;
+            let in_block = block_releases(block, single, releases, steps);
             if !release(p, c, &w.g, &mut fixed, g_tol, in_block) {
                 break;
             }
@@ -219,6 +219,12 @@ pub fn active_set(
         at(steps, c);
     }
     steps
+}
+
+/// Whether the next release frees every wrong-signed bound at once: only in the band
+/// variant's block phase, and not once released bounds had to be fixed again (`single`).
+fn block_releases(block: bool, single: bool, releases: u32, steps: u32) -> bool {
+    block && !single && releases < BLOCK_RELEASES && steps < BLOCK_STEPS
 }
 
 /// max_i |c_i − clamp(c_i − g_i)| for the gradient g at c.
