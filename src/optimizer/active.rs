@@ -1,15 +1,31 @@
 //! `active` (also `fast`): three projected Gauss-Seidel sweeps to find most active bounds,
-//! then the active-set method of `exact` on the band (O(n·b²) per Newton step, block releases,
+//! then a primal active-set method on the band (O(n·b²) per Newton step, block releases,
 //! projected Newton steps). It starts from the neighbouring pixel's solution when that is the
 //! better point. One iteration is one active-set step; it stops at the optimum (or when the
 //! KKT residual is below tolerance).
+//!
+//! The method is `exact`'s (Nocedal and Wright, section 16.5), tuned for display pixels:
+//! - the gradient is carried (g += B·s for each step s), not recomputed;
+//! - the first releases free every wrong-signed bound at once, with projected Newton steps
+//!   (Bertsekas) that fix every variable they clip; then the textbook one-at-a-time rule;
+//! - after a full, unclipped Newton step the point is its face's optimum, so it releases at
+//!   once, and stops there when the KKT residual is within tolerance;
+//! - its buffers live on the thread and serve every solve: a solve allocates nothing.
 
-use super::exact::{active_set, Linear};
+use super::band::BandCholesky;
+use super::exact::{kkt_residual, ratio_test, release, solve_dense};
 use super::pgs::sweep;
 use super::{Problem, Solver, SolverOptions};
+use std::cell::RefCell;
 
 /// Coordinate sweeps before the active-set steps.
 const SWEEPS: usize = 3;
+/// Release rounds done in blocks, with projected Newton steps; then the textbook rule.
+/// Blocks settle most display pixels at once, but on problems with many bounds active they
+/// can keep trading the same variables.
+const BLOCK_RELEASES: u32 = 8;
+/// Steps of the block phase.
+const BLOCK_STEPS: u32 = 16;
 
 /// Type name for `--solver`.
 pub const NAME: &str = "active";
@@ -26,6 +42,10 @@ pub fn create(opts: &SolverOptions) -> Box<dyn Solver> {
     })
 }
 
+thread_local! {
+    static WORKSPACE: RefCell<Workspace> = RefCell::default();
+}
+
 impl Solver for Active {
     fn solve(
         &self,
@@ -36,18 +56,7 @@ impl Solver for Active {
         iterations: u32,
         at: &mut dyn FnMut(u32, &[f64]),
     ) {
-        // The warm start only if it is the better point (it comes from another pixel).
-        for x in c.iter_mut() {
-            *x = x.clamp(p.lo, p.hi);
-        }
-        let (l, mut kkt) = p.objective_and_kkt(ch, c);
-        if let Some(w) = warm {
-            let (lw, kw) = p.objective_and_kkt(ch, w);
-            if lw < l {
-                c.copy_from_slice(w);
-                kkt = kw;
-            }
-        }
+        let kkt = better_start(p, ch, c, warm);
         let mut last = 0;
         if kkt > self.tolerance {
             // A few coordinate sweeps find most of the active bounds cheaply; the active-set
@@ -55,18 +64,303 @@ impl Solver for Active {
             for _ in 0..SWEEPS {
                 sweep(p, ch, c);
             }
-            last = active_set(
-                p,
-                ch,
-                c,
-                Linear::Band,
-                iterations,
-                self.tolerance,
-                &mut |t, x| at(t, x),
-            );
+            last = WORKSPACE.with(|cell| match cell.try_borrow_mut() {
+                Ok(mut w) => w.run(p, ch, c, iterations, self.tolerance, at),
+                // Only if `at` itself solves on this thread: then with buffers of its own.
+                Err(_) => Workspace::default().run(p, ch, c, iterations, self.tolerance, at),
+            });
         }
         for t in last + 1..=iterations {
             at(t, c);
+        }
+    }
+}
+
+/// Clamps `c` into the box and replaces it by the warm start if that is the better point (it
+/// comes from another pixel); returns the KKT residual of the point kept.
+fn better_start(p: &Problem, ch: usize, c: &mut [f64], warm: Option<&[f64]>) -> f64 {
+    for x in c.iter_mut() {
+        *x = x.clamp(p.lo, p.hi);
+    }
+    let (l, kkt) = p.objective_and_kkt(ch, c);
+    if let Some(w) = warm {
+        let (lw, kw) = p.objective_and_kkt(ch, w);
+        if lw < l {
+            c.copy_from_slice(w);
+            return kw;
+        }
+    }
+    kkt
+}
+
+/// One solve's state, in buffers kept from solve to solve.
+#[derive(Default)]
+struct Workspace {
+    /// g = Bc − β (half the gradient), carried from step to step.
+    g: Vec<f64>,
+    /// Whether variable i is in the working set (fixed at its bound).
+    fixed: Vec<bool>,
+    /// Whether some viewer sees projector i (B_ii > 0); the others stay where they are.
+    seen: Vec<bool>,
+    /// The variables not fixed, ascending.
+    free: Vec<usize>,
+    /// The Newton step on `free`.
+    delta: Vec<f64>,
+    /// The next point, the step s to it and B·s.
+    target: Vec<f64>,
+    step: Vec<f64>,
+    b_step: Vec<f64>,
+    chol: BandCholesky,
+}
+
+/// What a pass of the loop found.
+enum Newton {
+    /// A step was taken.
+    Stepped,
+    /// The working set changed; no step.
+    Changed,
+    /// Optimal, or the Newton system could not be solved.
+    Done,
+}
+
+/// Per-solve constants and counters of the loop.
+struct State {
+    ridge: f64,
+    g_tol: f64,
+    tolerance: f64,
+    steps: u32,
+    releases: u32,
+    /// After a full, unclipped Newton step: the point is optimal on its face.
+    face_optimal: bool,
+    /// Released bounds had to be fixed again: releases go one at a time from now on.
+    single: bool,
+}
+
+impl State {
+    /// Whether the next release frees every wrong-signed bound at once.
+    fn block_releases(&self) -> bool {
+        !self.single && self.releases < BLOCK_RELEASES && self.steps < BLOCK_STEPS
+    }
+}
+
+impl Workspace {
+    /// The active-set steps from `c`, at most `max_steps`, calling `at(step, c)` after each;
+    /// returns the number of steps.
+    fn run(
+        &mut self,
+        p: &Problem,
+        ch: usize,
+        c: &mut [f64],
+        max_steps: u32,
+        tolerance: f64,
+        at: &mut dyn FnMut(u32, &[f64]),
+    ) -> u32 {
+        let Some(mut s) = self.reset(p, ch, c, tolerance) else {
+            return 0;
+        };
+        let limit = max_steps.min(50 * c.len() as u32 + 50);
+        while s.steps < limit {
+            let outcome = if std::mem::take(&mut s.face_optimal) {
+                self.at_face_optimum(p, ch, c, &mut s)
+            } else {
+                self.newton(p, ch, c, &mut s)
+            };
+            match outcome {
+                Newton::Stepped => at(s.steps, c),
+                Newton::Changed => {}
+                Newton::Done => break,
+            }
+        }
+        s.steps
+    }
+
+    /// Sizes the buffers for `c`, clamps it, fixes the bounds it sits on and takes the
+    /// gradient; `None` if B is zero (nothing to solve).
+    fn reset(&mut self, p: &Problem, ch: usize, c: &mut [f64], tolerance: f64) -> Option<State> {
+        let n = c.len();
+        for x in c.iter_mut() {
+            *x = x.clamp(p.lo, p.hi);
+        }
+        let max_diag = (0..n).map(|i| p.b.diag(i)).fold(0.0, f64::max);
+        if max_diag <= 0.0 {
+            return None;
+        }
+        self.seen.clear();
+        self.seen.extend((0..n).map(|i| p.b.diag(i) > 0.0));
+        self.fixed.clear();
+        let at_bound = |i: usize| c[i] <= p.lo || c[i] >= p.hi;
+        self.fixed.extend((0..n).map(|i| self.seen[i] && at_bound(i)));
+        for v in [&mut self.g, &mut self.step, &mut self.b_step] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        self.target.clear();
+        self.target.extend_from_slice(c);
+        p.gradient(ch, c, &mut self.g);
+        let beta_max = p.beta[ch].iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        Some(State {
+            ridge: 1e-14 * max_diag,
+            g_tol: 1e-13 * (1.0 + beta_max + max_diag),
+            tolerance,
+            steps: 0,
+            releases: 0,
+            face_optimal: false,
+            single: false,
+        })
+    }
+
+    /// At a face's optimum: releases decided on the carried gradient, optimality only on a
+    /// fresh one; stops within tolerance, else confirms stationarity with a Newton step.
+    fn at_face_optimum(&mut self, p: &Problem, ch: usize, c: &mut [f64], s: &mut State) -> Newton {
+        if self.release(p, c, s) {
+            return Newton::Changed;
+        }
+        p.gradient(ch, c, &mut self.g);
+        if self.release(p, c, s) {
+            return Newton::Changed;
+        }
+        if kkt_residual(p, c, &self.g) <= s.tolerance {
+            return Newton::Done;
+        }
+        self.newton(p, ch, c, s)
+    }
+
+    /// Frees wrong-signed bounds (all at once in the block phase); whether any was.
+    fn release(&mut self, p: &Problem, c: &[f64], s: &mut State) -> bool {
+        let freed = release(p, c, &self.g, &mut self.fixed, s.g_tol, s.block_releases());
+        s.releases += freed as u32;
+        freed
+    }
+
+    /// One pass: the Newton step on the free variables, then a release if it vanishes, a
+    /// re-fix of bounds it would cross, or the step itself.
+    fn newton(&mut self, p: &Problem, ch: usize, c: &mut [f64], s: &mut State) -> Newton {
+        let n = c.len();
+        self.free.clear();
+        self.free
+            .extend((0..n).filter(|&i| self.seen[i] && !self.fixed[i]));
+        // Gradient at rounding level on the free set: its minimum is reached (a Newton step
+        // here would only amplify rounding through near-singular directions).
+        let stationary = self.free.iter().all(|&i| self.g[i].abs() <= s.g_tol);
+        if !stationary && !self.newton_direction(p, s.ridge) {
+            return Newton::Done;
+        }
+        let scale = 1.0 + self.free.iter().map(|&i| c[i].abs()).fold(0.0, f64::max);
+        if stationary || self.delta.iter().all(|d| d.abs() <= 1e-13 * scale) {
+            // The carried gradient has drifted by rounding: decide on a fresh one.
+            p.gradient(ch, c, &mut self.g);
+            return if self.release(p, c, s) {
+                Newton::Changed
+            } else {
+                Newton::Done
+            };
+        }
+        if !s.single && self.refix_outward(p, c) {
+            s.single = true;
+            return Newton::Changed;
+        }
+        if s.releases <= BLOCK_RELEASES && s.steps < BLOCK_STEPS && self.projected_step(p, c, s) {
+            return Newton::Stepped;
+        }
+        self.ratio_step(p, c, s);
+        Newton::Stepped
+    }
+
+    /// δ = −(B_FF + ridge)⁻¹ g_F into `delta` (band Cholesky, dense if that fails); false if
+    /// neither can solve it.
+    fn newton_direction(&mut self, p: &Problem, ridge: f64) -> bool {
+        self.delta.clear();
+        self.delta.extend(self.free.iter().map(|&i| -self.g[i]));
+        if self.chol.refactor(&p.b, &self.free, ridge) {
+            // No refinement: the steps need descent directions, not the last digits.
+            self.chol.solve(&mut self.delta);
+            return true;
+        }
+        match solve_dense(p, &self.free, &self.delta, ridge) {
+            Some(d) => {
+                self.delta.copy_from_slice(&d);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Fixes again, all together, the released bounds the coupled Newton step would cross at
+    /// once (the textbook method fixes them one zero-length step at a time); whether any.
+    fn refix_outward(&mut self, p: &Problem, c: &[f64]) -> bool {
+        let mut outward = false;
+        for (&i, &d) in self.free.iter().zip(&self.delta) {
+            if (c[i] <= p.lo && d < 0.0) || (c[i] >= p.hi && d > 0.0) {
+                self.fixed[i] = true;
+                outward = true;
+            }
+        }
+        outward
+    }
+
+    /// Projected Newton (Bertsekas): the step clipped to the box, halved until it lowers
+    /// the objective; every clipped variable joins the working set. False if no halving
+    /// descends.
+    fn projected_step(&mut self, p: &Problem, c: &mut [f64], s: &mut State) -> bool {
+        let mut alpha = 1.0;
+        for _ in 0..4 {
+            for (&i, &d) in self.free.iter().zip(&self.delta) {
+                self.target[i] = (c[i] + alpha * d).clamp(p.lo, p.hi);
+            }
+            if self.descends(p, c) {
+                let clipped = |i: &usize| self.target[*i] <= p.lo || self.target[*i] >= p.hi;
+                s.face_optimal = alpha == 1.0 && !self.free.iter().any(clipped);
+                self.take_step(c);
+                for &i in &self.free {
+                    self.fixed[i] = c[i] <= p.lo || c[i] >= p.hi;
+                }
+                s.steps += 1;
+                return true;
+            }
+            alpha *= 0.5;
+        }
+        false
+    }
+
+    /// The Newton step cut at the first bound it meets, which joins the working set.
+    fn ratio_step(&mut self, p: &Problem, c: &mut [f64], s: &mut State) {
+        let (alpha, blocking) = ratio_test(p, c, &self.free, &self.delta);
+        for (&i, &d) in self.free.iter().zip(&self.delta) {
+            self.target[i] = (c[i] + alpha * d).clamp(p.lo, p.hi);
+        }
+        if let Some((k, bound)) = blocking {
+            self.target[self.free[k]] = bound;
+            self.fixed[self.free[k]] = true;
+        }
+        s.face_optimal = alpha == 1.0 && blocking.is_none();
+        self.step_product(p, c);
+        self.take_step(c);
+        s.steps += 1;
+    }
+
+    /// s = target − c and B·s.
+    fn step_product(&mut self, p: &Problem, c: &[f64]) {
+        for ((s, t), x) in self.step.iter_mut().zip(&self.target).zip(c) {
+            *s = t - x;
+        }
+        p.b.mul(&self.step, &mut self.b_step);
+    }
+
+    /// Whether the target lowers the objective, from L(c + s) − L(c) = 2gᵀs + sᵀBs (one
+    /// product, and no cancellation against γ); leaves s and B·s for [`Self::take_step`].
+    fn descends(&mut self, p: &Problem, c: &[f64]) -> bool {
+        self.step_product(p, c);
+        let change: f64 = (self.step.iter().zip(&self.g).zip(&self.b_step))
+            .map(|((s, g), bs)| s * (2.0 * g + bs))
+            .sum();
+        change < 0.0
+    }
+
+    /// c = target and g += B·s, from the last [`Self::step_product`].
+    fn take_step(&mut self, c: &mut [f64]) {
+        c.copy_from_slice(&self.target);
+        for (g, bs) in self.g.iter_mut().zip(&self.b_step) {
+            *g += bs;
         }
     }
 }

@@ -85,13 +85,16 @@ impl Band {
     /// Row i times x.
     #[inline]
     pub fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
+        let (lo, row) = self.row(i);
+        dot(row, &x[lo..])
+    }
+
+    /// Row i's stored entries between the span's ends, and the column of the first.
+    #[inline]
+    pub fn row(&self, i: usize) -> (usize, &[f64]) {
         let lo = i.saturating_sub(self.b).max(self.span.0);
-        let hi = (i + self.b + 1).min(self.span.1);
-        if lo >= hi {
-            return 0.0;
-        }
-        let row = &self.data[self.at(i, lo)..self.at(i, lo) + (hi - lo)];
-        row.iter().zip(&x[lo..hi]).map(|(a, b)| a * b).sum()
+        let hi = (i + self.b + 1).min(self.span.1).max(lo);
+        (lo, &self.data[self.at(i, lo)..self.at(i, lo) + (hi - lo)])
     }
 
     /// out += s·(column i of B).
@@ -121,6 +124,27 @@ impl Band {
     pub fn quad(&self, x: &[f64]) -> f64 {
         self.span().map(|i| x[i] * self.row_dot(i, x)).sum()
     }
+}
+
+/// aᵀb over the shorter length in four partial sums, element t into sum t mod 4, so that a
+/// short dot product is four short chains of additions instead of one long one. The sums
+/// pair up as (0 + 2) + (1 + 3), and addition commutes: the same row stored wider, with
+/// zeros before or after its entries, gives the same result bit for bit.
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (ca, cb) = (a[..n].chunks_exact(4), b[..n].chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    let mut acc = [0.0; 4];
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    for (k, (x, y)) in ra.iter().zip(rb).enumerate() {
+        acc[k] += x * y;
+    }
+    (acc[0] + acc[2]) + (acc[1] + acc[3])
 }
 
 /// The Cholesky factor L (lower, banded) of B restricted to a sorted index set, plus a ridge

@@ -3,6 +3,7 @@
 //! objective never increases; for positive semi-definite B it converges to the bounded
 //! optimum. It stops when the KKT residual falls below the tolerance.
 
+use super::band::dot;
 use super::{Problem, Solver, SolverOptions};
 
 /// Type name for `--solver`.
@@ -24,13 +25,23 @@ pub fn create(opts: &SolverOptions) -> Box<dyn Solver> {
 /// One projected Gauss-Seidel sweep over all coordinates; returns the largest change.
 pub fn sweep(p: &Problem, ch: usize, c: &mut [f64]) -> f64 {
     let mut change: f64 = 0.0;
-    for i in 0..c.len() {
+    for i in p.b.span() {
         let bii = p.b.diag(i);
         if bii <= 0.0 {
             // No viewer sees projector i here: it does not affect the objective.
             continue;
         }
-        let g = p.b.row_dot(i, c) - p.beta[ch][i];
+        let (lo, row) = p.b.row(i);
+        let x = &c[lo..lo + row.len()];
+        // c[i − 1] changed just before: its term enters last, so the rest of the sum need
+        // not wait for it.
+        let bx = if i > lo {
+            let k = i - 1 - lo;
+            dot(&row[..k], x) + dot(&row[k + 1..], &x[k + 1..]) + row[k] * x[k]
+        } else {
+            dot(row, x)
+        };
+        let g = bx - p.beta[ch][i];
         let new = (c[i] - g / bii).clamp(p.lo, p.hi);
         change = change.max((new - c[i]).abs());
         c[i] = new;
