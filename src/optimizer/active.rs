@@ -12,7 +12,7 @@
 //!   once, and stops there when the KKT residual is within tolerance;
 //! - its buffers live on the thread and serve every solve: a solve allocates nothing.
 
-use super::band::BandCholesky;
+use super::band::BandLdlt;
 use super::exact::{kkt_residual, ratio_test, release, solve_dense};
 use super::pgs::sweep;
 use super::{Problem, Solver, SolverOptions};
@@ -110,7 +110,7 @@ struct Workspace {
     target: Vec<f64>,
     step: Vec<f64>,
     b_step: Vec<f64>,
-    chol: BandCholesky,
+    factor: BandLdlt,
 }
 
 /// What a pass of the loop found.
@@ -271,9 +271,9 @@ impl Workspace {
     fn newton_direction(&mut self, p: &Problem, ridge: f64) -> bool {
         self.delta.clear();
         self.delta.extend(self.free.iter().map(|&i| -self.g[i]));
-        if self.chol.refactor(&p.b, &self.free, ridge) {
+        if self.factor.refactor(&p.b, &self.free, ridge) {
             // No refinement: the steps need descent directions, not the last digits.
-            self.chol.solve(&mut self.delta);
+            self.factor.solve(&mut self.delta);
             return true;
         }
         match solve_dense(p, &self.free, &self.delta, ridge) {

@@ -147,93 +147,105 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[2]) + (acc[1] + acc[3])
 }
 
-/// The Cholesky factor L (lower, banded) of B restricted to a sorted index set, plus a ridge
-/// on the diagonal. Entries of the restricted matrix more than b apart are more than b apart
-/// in B, hence zero, so L keeps B's bandwidth: O(n·b²) to factor, O(n·b) to solve.
+/// The factorization L·D·Lᵀ (L unit lower triangular and banded, D diagonal) of B
+/// restricted to a sorted index set, plus a ridge on the diagonal. Entries of the restricted
+/// matrix more than b apart are more than b apart in B, hence zero, so L keeps B's
+/// bandwidth: O(n·b²) to factor, O(n·b) to solve.
 ///
-/// Stored by columns and factored right-looking (each column scales itself by a reciprocal
-/// and updates the ones after it): the updates of one column are independent of each other,
-/// so the work is not one long chain of dependent divisions and sums, as row by row is.
+/// Stored by columns and factored right-looking (each column updates the ones after it, and
+/// those updates are independent of each other). Without the square roots of a Cholesky
+/// factor, the chain from one pivot to the next is one division and one product.
 #[derive(Default)]
-pub struct BandCholesky {
+pub struct BandLdlt {
     m: usize,
     w: usize,
-    /// l[j·w + (i − j)] = L_ij for j <= i < j + w; w − 1 zero columns of padding at the end
-    /// let every column run the full width.
+    /// l[j·w + (i − j)] = L_ij for j < i < j + w (l[j·w] holds D_j while factoring); w − 1
+    /// zero columns of padding at the end let every column run the full width.
     l: Vec<f64>,
-    /// 1 / L_jj.
-    inv_diag: Vec<f64>,
+    /// 1 / D_j.
+    inv_d: Vec<f64>,
+    /// Column j before scaling: the updates need both it and L's column.
+    col: Vec<f64>,
 }
 
-impl BandCholesky {
+impl BandLdlt {
     /// Factors B restricted to `idx` (ascending) plus `ridge`·I into this factor's buffers;
     /// false if that is not numerically positive definite.
     pub fn refactor(&mut self, b: &Band, idx: &[usize], ridge: f64) -> bool {
         let m = idx.len();
         let w = b.bandwidth() + 1;
         (self.m, self.w) = (m, w);
-        let l = &mut self.l;
-        l.clear();
-        l.resize((m + w) * w, 0.0);
-        for (j, &bj) in idx.iter().enumerate() {
-            // Column j of the restricted matrix, from row bj of B (B is symmetric).
-            let row = &b.data[bj * (2 * b.b + 1)..(bj + 1) * (2 * b.b + 1)];
-            for (t, &bi) in idx[j..m.min(j + w)].iter().enumerate() {
-                if bi - bj <= b.b {
-                    l[j * w + t] = row[b.b + bi - bj];
-                }
-            }
-            l[j * w] += ridge;
-        }
-        self.inv_diag.clear();
+        self.gather(b, idx, ridge);
+        self.inv_d.clear();
         for j in 0..m {
-            let d = l[j * w];
+            let (col, rest) = self.l[j * w..].split_at_mut(w);
+            let d = col[0];
             if d <= 0.0 || !d.is_finite() {
                 return false;
             }
-            let ljj = d.sqrt();
-            let r = 1.0 / ljj;
-            self.inv_diag.push(r);
-            let (col, rest) = l[j * w..].split_at_mut(w);
-            col[0] = ljj;
+            let r = 1.0 / d;
+            self.inv_d.push(r);
+            self.col.clear();
+            self.col.extend_from_slice(col);
             col[1..].iter_mut().for_each(|v| *v *= r);
-            // A_ik −= L_ij·L_kj for the later columns k = j + t and rows i = k..j + w (none
-            // past the last column, and none for a zero L_kj: gaps in `idx` leave many).
+            // A_ik −= L_ij·A_kj for the later columns k = j + t and rows i = k..j + w (none
+            // past the last column, and none for a zero A_kj: gaps in `idx` leave many).
             for t in 1..w.min(m - j) {
-                let lkj = col[t];
-                if lkj == 0.0 {
+                let akj = self.col[t];
+                if akj == 0.0 {
                     continue;
                 }
                 let target = &mut rest[(t - 1) * w..(t - 1) * w + (w - t)];
                 for (a, lij) in target.iter_mut().zip(&col[t..]) {
-                    *a -= lij * lkj;
+                    *a -= lij * akj;
                 }
             }
         }
         true
     }
 
-    /// Overwrites `y` (indexed like `idx`) with (L·Lᵀ)⁻¹·y.
+    /// The restricted matrix plus the ridge into `l`, column j from row idx[j] of B (B is
+    /// symmetric).
+    fn gather(&mut self, b: &Band, idx: &[usize], ridge: f64) {
+        let (m, w) = (idx.len(), self.w);
+        let l = &mut self.l;
+        l.clear();
+        l.resize((m + w) * w, 0.0);
+        for (j, (&bj, col)) in idx.iter().zip(l.chunks_exact_mut(w)).enumerate() {
+            let row = &b.data[bj * (2 * b.b + 1) + b.b..(bj + 1) * (2 * b.b + 1)];
+            // Ascending: past the band once, past it for good.
+            for (slot, &bi) in col.iter_mut().zip(&idx[j..]) {
+                match row.get(bi - bj) {
+                    Some(v) => *slot = *v,
+                    None => break,
+                }
+            }
+            col[0] += ridge;
+        }
+    }
+
+    /// Overwrites `y` (indexed like `idx`) with (L·D·Lᵀ)⁻¹·y.
     pub fn solve(&self, y: &mut [f64]) {
         let (m, w, l) = (self.m, self.w, &self.l);
-        // L·z = y by columns: z_j, then its share taken off the rows below.
+        // L·z = y by columns: z_j is final, its share taken off the rows below.
         for j in 0..m {
-            let z = y[j] * self.inv_diag[j];
-            y[j] = z;
+            let z = y[j];
             let end = (j + w).min(m);
             for (yi, lij) in y[j + 1..end].iter_mut().zip(&l[j * w + 1..]) {
                 *yi -= lij * z;
             }
         }
-        // Lᵀ·x = z by rows of Lᵀ (columns of L).
+        for (yj, r) in y.iter_mut().zip(&self.inv_d) {
+            *yj *= r;
+        }
+        // Lᵀ·x = D⁻¹·z by rows of Lᵀ (columns of L); x_{j+1}, found just before, enters last.
         for j in (0..m).rev() {
             let end = (j + w).min(m);
-            let s: f64 = y[j + 1..end]
-                .iter()
-                .zip(&l[j * w + 1..])
-                .map(|(a, b)| a * b)
-                .sum();
-            y[j] = (y[j] - s) * self.inv_diag[j];
+            if end > j + 1 {
+                let col = &l[j * w + 1..j * w + (end - j)];
+                let far = dot(&col[1..], &y[j + 2..end]);
+                y[j] -= far + col[0] * y[j + 1];
+            }
         }
     }
 }
@@ -244,7 +256,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn band_cholesky_solves_the_restricted_system() {
+    fn band_ldlt_solves_the_restricted_system() {
         let n = 9;
         let mut b = Band::zeros(n, 3);
         for i in 0..n {
@@ -254,7 +266,7 @@ mod tests {
             }
         }
         let idx = [0, 2, 3, 4, 7, 8];
-        let mut f = BandCholesky::default();
+        let mut f = BandLdlt::default();
         assert!(f.refactor(&b, &idx, 0.0), "positive definite");
         let rhs: Vec<f64> = (0..idx.len()).map(|k| 1.0 - 0.3 * k as f64).collect();
         let mut x = rhs.clone();

@@ -207,9 +207,11 @@ fn solve_all(
         // rayon's adaptive splitting left the two threads unevenly loaded.
         .with_max_len(1)
         .flat_map_iter(|(chunk, uniform)| {
-            let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
-            let mut out = Vec::with_capacity(chunk.len());
+            let mut out: Vec<[Vec<f64>; 3]> = Vec::with_capacity(chunk.len());
             for ((p, starts), u) in chunk.iter().zip(uniform) {
+                // The previous pixel's solutions, as in the stage.
+                let warms: [Option<&[f64]>; 3] =
+                    std::array::from_fn(|ch| out.last().map(|prev| prev[ch].as_slice()));
                 let mut solved: [Vec<f64>; 3] = Default::default();
                 for ch in 0..3 {
                     let closed = u[ch].filter(|_| skips.uniform);
@@ -221,13 +223,11 @@ fn solve_all(
                         (None, Some(from)) => solved[from].clone(),
                         (None, None) => {
                             let mut c = starts[ch].clone();
-                            let w = warms[ch].as_deref();
-                            solver.solve(p, ch, &mut c, w, iterations, &mut |_, _| {});
+                            solver.solve(p, ch, &mut c, warms[ch], iterations, &mut |_, _| {});
                             c
                         }
                     };
                 }
-                warms = solved.clone().map(Some);
                 out.push(solved);
             }
             out

@@ -160,7 +160,7 @@ pub fn repeated_channel(
     p: &Problem,
     ch: usize,
     starts: &[Vec<f64>],
-    warms: &[Option<Vec<f64>>],
+    warms: &[Option<&[f64]>],
 ) -> Option<usize> {
     let same = |a: &[f64], b: &[f64]| {
         a.iter()
@@ -171,7 +171,7 @@ pub fn repeated_channel(
         same(&p.beta[k], &p.beta[ch])
             && p.gamma[k].to_bits() == p.gamma[ch].to_bits()
             && same(&starts[k], &starts[ch])
-            && match (&warms[k], &warms[ch]) {
+            && match (warms[k], warms[ch]) {
                 (Some(a), Some(b)) => same(a, b),
                 (a, b) => a.is_none() && b.is_none(),
             }

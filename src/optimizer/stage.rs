@@ -247,7 +247,14 @@ pub fn run(
                     .flatten();
                 // A uniform channel takes its closed form, counted as such, repeated or not.
                 let repeated = (closed.is_none() && opts.skip_repeated)
-                    .then(|| super::repeated_channel(&p, ch, &starts, &warms))
+                    .then(|| {
+                        super::repeated_channel(
+                            &p,
+                            ch,
+                            &starts,
+                            &warms.each_ref().map(|w| w.as_deref()),
+                        )
+                    })
                     .flatten();
                 if let Some(from) = repeated {
                     let t = Instant::now();
