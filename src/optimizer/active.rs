@@ -106,6 +106,9 @@ struct Workspace {
     free: Vec<usize>,
     /// The Newton step on `free`.
     delta: Vec<f64>,
+    /// The Newton step over all variables (zero off `free`) and B times it.
+    direction: Vec<f64>,
+    b_direction: Vec<f64>,
     /// The next point, the step s to it and B·s.
     target: Vec<f64>,
     step: Vec<f64>,
@@ -190,7 +193,13 @@ impl Workspace {
         self.fixed.clear();
         let at_bound = |i: usize| c[i] <= p.lo || c[i] >= p.hi;
         self.fixed.extend((0..n).map(|i| self.seen[i] && at_bound(i)));
-        for v in [&mut self.g, &mut self.step, &mut self.b_step] {
+        for v in [
+            &mut self.g,
+            &mut self.step,
+            &mut self.b_step,
+            &mut self.direction,
+            &mut self.b_direction,
+        ] {
             v.clear();
             v.resize(n, 0.0);
         }
@@ -259,6 +268,7 @@ impl Workspace {
             s.single = true;
             return Newton::Changed;
         }
+        self.direction_product(p);
         if s.releases <= BLOCK_RELEASES && s.steps < BLOCK_STEPS && self.projected_step(p, c, s) {
             return Newton::Stepped;
         }
@@ -307,7 +317,7 @@ impl Workspace {
             for (&i, &d) in self.free.iter().zip(&self.delta) {
                 self.target[i] = (c[i] + alpha * d).clamp(p.lo, p.hi);
             }
-            if self.descends(p, c) {
+            if self.descends(p, c, alpha) {
                 let clipped = |i: &usize| self.target[*i] <= p.lo || self.target[*i] >= p.hi;
                 s.face_optimal = alpha == 1.0 && !self.free.iter().any(clipped);
                 self.take_step(c);
@@ -333,23 +343,42 @@ impl Workspace {
             self.fixed[self.free[k]] = true;
         }
         s.face_optimal = alpha == 1.0 && blocking.is_none();
-        self.step_product(p, c);
+        self.step_product(p, c, alpha);
         self.take_step(c);
         s.steps += 1;
     }
 
-    /// s = target − c and B·s.
-    fn step_product(&mut self, p: &Problem, c: &[f64]) {
+    /// δ over all variables and B·δ: one product per direction, however many step lengths
+    /// are tried.
+    fn direction_product(&mut self, p: &Problem) {
+        self.direction.fill(0.0);
+        for (&i, &d) in self.free.iter().zip(&self.delta) {
+            self.direction[i] = d;
+        }
+        p.b.mul(&self.direction, &mut self.b_direction);
+    }
+
+    /// s = target − c, and B·s = α·B·δ plus B's columns times what the box took off the
+    /// entries it clipped (the target of the step of length `alpha` along δ).
+    fn step_product(&mut self, p: &Problem, c: &[f64], alpha: f64) {
         for ((s, t), x) in self.step.iter_mut().zip(&self.target).zip(c) {
             *s = t - x;
         }
-        p.b.mul(&self.step, &mut self.b_step);
+        for (bs, bd) in self.b_step.iter_mut().zip(&self.b_direction) {
+            *bs = alpha * bd;
+        }
+        for (&i, &d) in self.free.iter().zip(&self.delta) {
+            let unclipped = c[i] + alpha * d;
+            if self.target[i] != unclipped {
+                p.b.add_column(i, self.target[i] - unclipped, &mut self.b_step);
+            }
+        }
     }
 
-    /// Whether the target lowers the objective, from L(c + s) − L(c) = 2gᵀs + sᵀBs (one
-    /// product, and no cancellation against γ); leaves s and B·s for [`Self::take_step`].
-    fn descends(&mut self, p: &Problem, c: &[f64]) -> bool {
-        self.step_product(p, c);
+    /// Whether the target lowers the objective, from L(c + s) − L(c) = 2gᵀs + sᵀBs (no
+    /// cancellation against γ); leaves s and B·s for [`Self::take_step`].
+    fn descends(&mut self, p: &Problem, c: &[f64], alpha: f64) -> bool {
+        self.step_product(p, c, alpha);
         let change: f64 = (self.step.iter().zip(&self.g).zip(&self.b_step))
             .map(|((s, g), bs)| s * (2.0 * g + bs))
             .sum();
