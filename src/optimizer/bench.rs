@@ -1,7 +1,10 @@
 //! `parallax bench optimize`: objective excess ε = (L − L*)/L* against solver wall time, on
 //! problems assembled once from a display run's films.
 
-use super::{assemble, exact, solver, AssembleOptions, Problem, Scratch, SolverOptions};
+use super::{
+    assemble, exact, plan_channel, solver, AssembleOptions, ChannelPlan, Problem, Scratch,
+    SolverOptions,
+};
 use crate::display::Display;
 use crate::film::Film;
 use rayon::prelude::*;
@@ -214,14 +217,12 @@ fn solve_all(
                     std::array::from_fn(|ch| out.last().map(|prev| prev[ch].as_slice()));
                 let mut solved: [Vec<f64>; 3] = Default::default();
                 for ch in 0..3 {
-                    let closed = u[ch].filter(|_| skips.uniform);
-                    let repeated = (closed.is_none() && skips.repeated)
-                        .then(|| super::repeated_channel(p, ch, starts, &warms))
-                        .flatten();
-                    solved[ch] = match (closed, repeated) {
-                        (Some(v), _) => vec![v; starts[ch].len()],
-                        (None, Some(from)) => solved[from].clone(),
-                        (None, None) => {
+                    let uniform = u[ch].filter(|_| skips.uniform);
+                    solved[ch] = match plan_channel(uniform, skips.repeated, p, ch, starts, &warms)
+                    {
+                        ChannelPlan::Uniform(v) => vec![v; starts[ch].len()],
+                        ChannelPlan::Repeat(from) => solved[from].clone(),
+                        ChannelPlan::Solve => {
                             let mut c = starts[ch].clone();
                             solver.solve(p, ch, &mut c, warms[ch], iterations, &mut |_, _| {});
                             c

@@ -178,6 +178,37 @@ pub fn repeated_channel(
     })
 }
 
+/// What the stage does with one pixel channel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ChannelPlan {
+    /// Every projector at this value: the closed form of a uniform channel.
+    Uniform(f64),
+    /// This earlier channel's solve, repeated bit for bit ([`repeated_channel`]).
+    Repeat(usize),
+    /// A solve.
+    Solve,
+}
+
+/// The plan for channel `ch` of `p`, in the stage's order: the closed form `uniform` when
+/// given (a uniform channel counts as uniform, repeated or not), else, with `skip_repeated`,
+/// the earlier channel it repeats, else a solve.
+pub fn plan_channel(
+    uniform: Option<f64>,
+    skip_repeated: bool,
+    p: &Problem,
+    ch: usize,
+    starts: &[Vec<f64>],
+    warms: &[Option<&[f64]>],
+) -> ChannelPlan {
+    match uniform {
+        Some(v) => ChannelPlan::Uniform(v),
+        None => skip_repeated
+            .then(|| repeated_channel(p, ch, starts, warms))
+            .flatten()
+            .map_or(ChannelPlan::Solve, ChannelPlan::Repeat),
+    }
+}
+
 /// Reusable buffers of [`assemble`].
 #[derive(Default)]
 pub struct Scratch {

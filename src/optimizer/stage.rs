@@ -2,7 +2,9 @@
 //! parallel (rows), with snapshots of the projector values at the iterations asked for, the
 //! objective and KKT residual at each, and the exact optimum on a sample of pixels.
 
-use super::{assemble, exact, solver, AssembleOptions, Scratch, SolverOptions};
+use super::{
+    assemble, exact, plan_channel, solver, AssembleOptions, ChannelPlan, Scratch, SolverOptions,
+};
 use crate::display::Display;
 use crate::error::{Error, Result};
 use crate::film::Film;
@@ -242,21 +244,12 @@ pub fn run(
             let mut stats: [Vec<(f64, f64)>; 3] = Default::default();
             let mut stars = [0.0; 3];
             for ch in 0..3 {
-                let closed = skip_uniform
+                let uniform = skip_uniform
                     .then(|| super::uniform_optimum(gts, idx, ch, p.lo, p.hi))
                     .flatten();
-                // A uniform channel takes its closed form, counted as such, repeated or not.
-                let repeated = (closed.is_none() && opts.skip_repeated)
-                    .then(|| {
-                        super::repeated_channel(
-                            &p,
-                            ch,
-                            &starts,
-                            &warms.each_ref().map(|w| w.as_deref()),
-                        )
-                    })
-                    .flatten();
-                if let Some(from) = repeated {
+                let warm_refs = warms.each_ref().map(|w| w.as_deref());
+                let plan = plan_channel(uniform, opts.skip_repeated, &p, ch, &starts, &warm_refs);
+                if let ChannelPlan::Repeat(from) = plan {
                     let t = Instant::now();
                     row.repeat(x, ch, from, &stats[from], sampled);
                     (solved[ch], stats[ch], stars[ch]) =
@@ -265,6 +258,10 @@ pub fn run(
                     row.optimum[ch] += stars[ch];
                     continue;
                 }
+                let closed = match plan {
+                    ChannelPlan::Uniform(v) => Some(v),
+                    _ => None,
+                };
                 let mut c = starts[ch].clone();
                 // Converged solvers repeat their last point: its statistics are reused.
                 let mut last: Option<(Vec<f64>, (f64, f64))> = None;
