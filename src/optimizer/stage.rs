@@ -3,7 +3,8 @@
 //! objective and KKT residual at each, and the exact optimum on a sample of pixels.
 
 use super::{
-    assemble, exact, plan_channel, solver, AssembleOptions, ChannelPlan, Scratch, SolverOptions,
+    assemble, exact, plan_channel, solver, AssembleOptions, ChannelPlan, Problem, Scratch, Solver,
+    SolverOptions,
 };
 use crate::display::Display;
 use crate::error::{Error, Result};
@@ -143,6 +144,22 @@ struct Row {
 }
 
 impl Row {
+    /// An empty row of `w` pixels, `ns` snapshots and `m` projectors.
+    fn new(ns: usize, m: usize, w: usize) -> Self {
+        Row {
+            values: vec![vec![vec![Vec3::ZERO; w]; m]; ns],
+            objective: vec![[0.0; 3]; ns],
+            kkt: vec![0.0; ns],
+            sample_objective: vec![[0.0; 3]; ns],
+            optimum: [0.0; 3],
+            sampled: 0,
+            solver_s: 0.0,
+            assembly_s: 0.0,
+            uniform: 0,
+            repeated: 0,
+        }
+    }
+
     /// Adds channel `ch`'s objective and KKT residual at snapshot `k`.
     fn add(&mut self, k: usize, ch: usize, (l, kkt): (f64, f64), sampled: bool) {
         self.objective[k][ch] += l;
@@ -165,6 +182,189 @@ impl Row {
     }
 }
 
+/// What every row's solve reads.
+struct RowJob<'a> {
+    d: &'a Display,
+    gts: &'a [Film],
+    initial: &'a [Film],
+    opts: &'a StageOptions,
+    solver: &'a dyn Solver,
+    snapshots: &'a [u32],
+    /// Every `stride`-th pixel gets the exact solve.
+    stride: usize,
+    skip_uniform: bool,
+}
+
+/// One channel's final point, (L, KKT) per snapshot, and L* (0 if not sampled).
+type Solved = (Vec<f64>, Vec<(f64, f64)>, f64);
+
+impl RowJob<'_> {
+    /// Every pixel of row `y`, left to right, each warm-started from the one before.
+    fn solve_row(&self, y: u32) -> Row {
+        let w = self.d.screen.resolution.x as usize;
+        let mut row = Row::new(self.snapshots.len(), self.d.projector_count(), w);
+        let mut scratch = Scratch::default();
+        let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
+        for x in 0..w {
+            let t = Instant::now();
+            let p = assemble(
+                self.d,
+                self.gts,
+                x as u32,
+                y,
+                self.opts.assembly,
+                &mut scratch,
+            );
+            row.assembly_s += t.elapsed().as_secs_f64();
+            let idx = y as usize * w + x;
+            let sampled = idx.is_multiple_of(self.stride);
+            row.sampled += sampled as usize;
+            let starts: [Vec<f64>; 3] = std::array::from_fn(|ch| {
+                self.initial
+                    .iter()
+                    .map(|f| f.pixels[idx][ch] as f64)
+                    .collect()
+            });
+            let mut solved: [Solved; 3] = Default::default();
+            for ch in 0..3 {
+                let uniform = self
+                    .skip_uniform
+                    .then(|| super::uniform_optimum(self.gts, idx, ch, p.lo, p.hi))
+                    .flatten();
+                let warm_refs = warms.each_ref().map(|w| w.as_deref());
+                let plan = plan_channel(
+                    uniform,
+                    self.opts.skip_repeated,
+                    &p,
+                    ch,
+                    &starts,
+                    &warm_refs,
+                );
+                solved[ch] = match plan {
+                    ChannelPlan::Repeat(from) => {
+                        let t = Instant::now();
+                        row.repeat(x, ch, from, &solved[from].1, sampled);
+                        row.solver_s += t.elapsed().as_secs_f64();
+                        solved[from].clone()
+                    }
+                    _ => {
+                        let closed = match plan {
+                            ChannelPlan::Uniform(v) => Some(v),
+                            _ => None,
+                        };
+                        let warm = warms[ch].as_deref();
+                        self.solve_channel(&mut row, &p, x, ch, &starts[ch], warm, closed, sampled)
+                    }
+                };
+                row.optimum[ch] += solved[ch].2;
+            }
+            warms = solved.map(|(c, _, _)| Some(c));
+        }
+        row
+    }
+
+    /// Channel `ch` of pixel `x`: its closed form if given, else the solver from `start`,
+    /// recorded at every snapshot; with the exact optimum if `sampled`.
+    #[allow(clippy::too_many_arguments)]
+    fn solve_channel(
+        &self,
+        row: &mut Row,
+        p: &Problem,
+        x: usize,
+        ch: usize,
+        start: &[f64],
+        warm: Option<&[f64]>,
+        closed: Option<f64>,
+        sampled: bool,
+    ) -> Solved {
+        let mut c = start.to_vec();
+        let mut stats = Vec::with_capacity(self.snapshots.len());
+        // Converged solvers repeat their last point: its statistics are reused.
+        let mut last: Option<(Vec<f64>, (f64, f64))> = None;
+        let mut record = |k: usize, c: &[f64]| {
+            for (i, v) in c.iter().enumerate() {
+                row.values[k][i][x][ch] = *v as f32;
+            }
+            let st = match &last {
+                Some((prev, st)) if prev.as_slice() == c => *st,
+                _ => {
+                    let st = p.objective_and_kkt(ch, c);
+                    last = Some((c.to_vec(), st));
+                    st
+                }
+            };
+            row.add(k, ch, st, sampled);
+            stats.push(st);
+        };
+        record(0, &c);
+        let t = Instant::now();
+        let mut next = 1;
+        let mut at = |it, c: &[f64]| {
+            if next < self.snapshots.len() && self.snapshots[next] == it {
+                record(next, c);
+                next += 1;
+            }
+        };
+        let iterations = self.opts.iterations;
+        if let Some(v) = closed {
+            c.fill(v);
+            (1..=iterations).for_each(|it| at(it, &c));
+        } else {
+            self.solver.solve(p, ch, &mut c, warm, iterations, &mut at);
+        }
+        row.solver_s += t.elapsed().as_secs_f64();
+        row.uniform += closed.is_some() as u64;
+        let star = if !sampled {
+            0.0
+        } else if closed.is_some() {
+            p.objective(ch, &c)
+        } else {
+            // Warm start from where the solver ended: the optimum value is unique.
+            let mut star = c.clone();
+            exact::solve(p, ch, &mut star);
+            p.objective(ch, &star)
+        };
+        (c, stats, star)
+    }
+}
+
+/// The stage's sums over rows, as rows arrive.
+struct Totals {
+    stats: Vec<SnapshotStats>,
+    optimum: [f64; 3],
+    sampled: usize,
+    solver_s: f64,
+    assembly_s: f64,
+    uniform: u64,
+    repeated: u64,
+}
+
+impl Totals {
+    /// Row `y`'s values into `films` ([snapshot][projector]) and its sums into these.
+    fn absorb(&mut self, films: &mut [Vec<Film>], y: usize, row: Row) {
+        let w = films[0][0].resolution.x as usize;
+        for (k, per_proj) in row.values.into_iter().enumerate() {
+            for (i, vals) in per_proj.into_iter().enumerate() {
+                films[k][i].pixels[y * w..(y + 1) * w].copy_from_slice(&vals);
+            }
+            let s = &mut self.stats[k];
+            for ch in 0..3 {
+                s.objective[ch] += row.objective[k][ch];
+                s.sample_objective[ch] += row.sample_objective[k][ch];
+            }
+            s.kkt_residual = s.kkt_residual.max(row.kkt[k]);
+        }
+        for (o, r) in self.optimum.iter_mut().zip(row.optimum) {
+            *o += r;
+        }
+        self.sampled += row.sampled;
+        self.solver_s += row.solver_s;
+        self.assembly_s += row.assembly_s;
+        self.uniform += row.uniform;
+        self.repeated += row.repeated;
+    }
+}
+
 /// Runs the stage. `gts` in viewer order, `initial` (iteration 0) in projector order.
 pub fn run(
     d: &Display,
@@ -181,6 +381,87 @@ pub fn run(
             tolerance: opts.tolerance,
         },
     )?;
+    let snapshots = snapshot_list(opts);
+    let res = d.screen.resolution;
+    let (m, ns) = (d.projector_count(), snapshots.len());
+    let pixels = res.x as usize * res.y as usize;
+    let stride = pixels.div_ceil(opts.optimum_pixels.max(1)).max(1);
+    let job = RowJob {
+        d,
+        gts,
+        initial,
+        opts,
+        solver: solver.as_ref(),
+        snapshots: &snapshots,
+        stride,
+        skip_uniform: opts
+            .skip_uniform
+            .unwrap_or(super::resolve_name(&opts.solver) != super::paper::NAME),
+    };
+    let mut films: Vec<Vec<Film>> = (0..ns)
+        .map(|_| (0..m).map(|_| Film::new(res)).collect())
+        .collect();
+    let mut totals = Totals {
+        stats: snapshots
+            .iter()
+            .map(|&iteration| SnapshotStats {
+                iteration,
+                objective: [0.0; 3],
+                kkt_residual: 0.0,
+                sample_objective: [0.0; 3],
+            })
+            .collect(),
+        optimum: [0.0; 3],
+        sampled: 0,
+        solver_s: 0.0,
+        assembly_s: 0.0,
+        uniform: 0,
+        repeated: 0,
+    };
+    // Rows are solved in parallel a batch at a time and scattered into the films at once, so
+    // that only one batch of row results exists besides the films.
+    for batch in (0..res.y).step_by(ROW_BATCH) {
+        let end = (batch + ROW_BATCH as u32).min(res.y);
+        // One task per row: rows differ in cost (uniform against busy ones), and rayon's
+        // adaptive splitting would otherwise leave a thread idle at the end of each batch.
+        let rows: Vec<Row> = (batch..end)
+            .into_par_iter()
+            .with_max_len(1)
+            .map(|y| {
+                let row = job.solve_row(y);
+                bar.inc(1);
+                row
+            })
+            .collect();
+        for (dy, row) in rows.into_iter().enumerate() {
+            totals.absorb(&mut films, batch as usize + dy, row);
+        }
+    }
+    let sampled = totals.sampled;
+    for s in &mut totals.stats {
+        for ch in 0..3 {
+            s.objective[ch] /= pixels as f64;
+            s.sample_objective[ch] /= sampled as f64;
+        }
+    }
+    Ok(StageOutput {
+        snapshots,
+        films,
+        stats: totals.stats,
+        optimum: Optimum {
+            objective: totals.optimum.map(|o| o / sampled as f64),
+            pixels: sampled,
+            stride,
+        },
+        solver_seconds: totals.solver_s,
+        assembly_seconds: totals.assembly_s,
+        uniform_skipped: totals.uniform,
+        repeated_skipped: totals.repeated,
+    })
+}
+
+/// The snapshots asked for up to `iterations`, with 0 and `iterations`, ascending.
+fn snapshot_list(opts: &StageOptions) -> Vec<u32> {
     let mut snapshots: Vec<u32> = opts
         .snapshots
         .iter()
@@ -191,187 +472,5 @@ pub fn run(
     snapshots.push(opts.iterations);
     snapshots.sort_unstable();
     snapshots.dedup();
-    let res = d.screen.resolution;
-    let (w, m, ns) = (res.x as usize, d.projector_count(), snapshots.len());
-    let pixels = w * res.y as usize;
-    let stride = pixels.div_ceil(opts.optimum_pixels.max(1)).max(1);
-
-    let mut films: Vec<Vec<Film>> = (0..ns)
-        .map(|_| (0..m).map(|_| Film::new(res)).collect())
-        .collect();
-    let mut stats: Vec<SnapshotStats> = snapshots
-        .iter()
-        .map(|&iteration| SnapshotStats {
-            iteration,
-            objective: [0.0; 3],
-            kkt_residual: 0.0,
-            sample_objective: [0.0; 3],
-        })
-        .collect();
-    let mut optimum = [0.0; 3];
-    let (mut sampled, mut solver_seconds, mut assembly_seconds) = (0, 0.0, 0.0);
-    let (mut uniform_skipped, mut repeated_skipped) = (0, 0);
-    let skip_uniform = opts
-        .skip_uniform
-        .unwrap_or(super::resolve_name(&opts.solver) != super::paper::NAME);
-    let solve_row = |y: u32| -> Row {
-        let mut row = Row {
-            values: vec![vec![vec![Vec3::ZERO; w]; m]; ns],
-            objective: vec![[0.0; 3]; ns],
-            kkt: vec![0.0; ns],
-            sample_objective: vec![[0.0; 3]; ns],
-            optimum: [0.0; 3],
-            sampled: 0,
-            solver_s: 0.0,
-            assembly_s: 0.0,
-            uniform: 0,
-            repeated: 0,
-        };
-        let mut scratch = Scratch::default();
-        let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
-        for x in 0..w {
-            let t = Instant::now();
-            let p = assemble(d, gts, x as u32, y, opts.assembly, &mut scratch);
-            row.assembly_s += t.elapsed().as_secs_f64();
-            let idx = y as usize * w + x;
-            let sampled = idx.is_multiple_of(stride);
-            row.sampled += sampled as usize;
-            let starts: [Vec<f64>; 3] = std::array::from_fn(|ch| {
-                initial.iter().map(|f| f.pixels[idx][ch] as f64).collect()
-            });
-            // Per channel: the final point, (L, KKT) per snapshot, and L* if sampled.
-            let mut solved: [Vec<f64>; 3] = Default::default();
-            let mut stats: [Vec<(f64, f64)>; 3] = Default::default();
-            let mut stars = [0.0; 3];
-            for ch in 0..3 {
-                let uniform = skip_uniform
-                    .then(|| super::uniform_optimum(gts, idx, ch, p.lo, p.hi))
-                    .flatten();
-                let warm_refs = warms.each_ref().map(|w| w.as_deref());
-                let plan = plan_channel(uniform, opts.skip_repeated, &p, ch, &starts, &warm_refs);
-                if let ChannelPlan::Repeat(from) = plan {
-                    let t = Instant::now();
-                    row.repeat(x, ch, from, &stats[from], sampled);
-                    (solved[ch], stats[ch], stars[ch]) =
-                        (solved[from].clone(), stats[from].clone(), stars[from]);
-                    row.solver_s += t.elapsed().as_secs_f64();
-                    row.optimum[ch] += stars[ch];
-                    continue;
-                }
-                let closed = match plan {
-                    ChannelPlan::Uniform(v) => Some(v),
-                    _ => None,
-                };
-                let mut c = starts[ch].clone();
-                // Converged solvers repeat their last point: its statistics are reused.
-                let mut last: Option<(Vec<f64>, (f64, f64))> = None;
-                let mut record = |k: usize, c: &[f64]| {
-                    for (i, v) in c.iter().enumerate() {
-                        row.values[k][i][x][ch] = *v as f32;
-                    }
-                    let st = match &last {
-                        Some((prev, st)) if prev.as_slice() == c => *st,
-                        _ => {
-                            let st = p.objective_and_kkt(ch, c);
-                            last = Some((c.to_vec(), st));
-                            st
-                        }
-                    };
-                    row.add(k, ch, st, sampled);
-                    stats[ch].push(st);
-                };
-                record(0, &c);
-                let t = Instant::now();
-                let mut next = 1;
-                let mut at = |it, c: &[f64]| {
-                    if next < snapshots.len() && snapshots[next] == it {
-                        record(next, c);
-                        next += 1;
-                    }
-                };
-                if let Some(v) = closed {
-                    c.fill(v);
-                    (1..=opts.iterations).for_each(|it| at(it, &c));
-                } else {
-                    solver.solve(
-                        &p,
-                        ch,
-                        &mut c,
-                        warms[ch].as_deref(),
-                        opts.iterations,
-                        &mut at,
-                    );
-                }
-                row.solver_s += t.elapsed().as_secs_f64();
-                row.uniform += closed.is_some() as u64;
-                if sampled && closed.is_some() {
-                    stars[ch] = p.objective(ch, &c);
-                } else if sampled {
-                    // Warm start from where the solver ended: the optimum value is unique.
-                    let mut star = c.clone();
-                    exact::solve(&p, ch, &mut star);
-                    stars[ch] = p.objective(ch, &star);
-                }
-                row.optimum[ch] += stars[ch];
-                solved[ch] = c;
-            }
-            warms = solved.map(Some);
-        }
-        bar.inc(1);
-        row
-    };
-
-    // Rows are solved in parallel a batch at a time and scattered into the films at once, so
-    // that only one batch of row results exists besides the films.
-    for batch in (0..res.y).step_by(ROW_BATCH) {
-        let end = (batch + ROW_BATCH as u32).min(res.y);
-        // One task per row: rows differ in cost (uniform against busy ones), and rayon's
-        // adaptive splitting would otherwise leave a thread idle at the end of each batch.
-        let rows: Vec<Row> = (batch..end)
-            .into_par_iter()
-            .with_max_len(1)
-            .map(solve_row)
-            .collect();
-        for (dy, row) in rows.into_iter().enumerate() {
-            let y = batch as usize + dy;
-            for (k, per_proj) in row.values.into_iter().enumerate() {
-                for (i, vals) in per_proj.into_iter().enumerate() {
-                    films[k][i].pixels[y * w..(y + 1) * w].copy_from_slice(&vals);
-                }
-                for ch in 0..3 {
-                    stats[k].objective[ch] += row.objective[k][ch];
-                    stats[k].sample_objective[ch] += row.sample_objective[k][ch];
-                }
-                stats[k].kkt_residual = stats[k].kkt_residual.max(row.kkt[k]);
-            }
-            for (o, r) in optimum.iter_mut().zip(row.optimum) {
-                *o += r;
-            }
-            sampled += row.sampled;
-            solver_seconds += row.solver_s;
-            assembly_seconds += row.assembly_s;
-            uniform_skipped += row.uniform;
-            repeated_skipped += row.repeated;
-        }
-    }
-    for s in &mut stats {
-        for ch in 0..3 {
-            s.objective[ch] /= pixels as f64;
-            s.sample_objective[ch] /= sampled as f64;
-        }
-    }
-    Ok(StageOutput {
-        snapshots,
-        films,
-        stats,
-        optimum: Optimum {
-            objective: optimum.map(|o| o / sampled as f64),
-            pixels: sampled,
-            stride,
-        },
-        solver_seconds,
-        assembly_seconds,
-        uniform_skipped,
-        repeated_skipped,
-    })
+    snapshots
 }
