@@ -128,6 +128,31 @@ fn check_films(films: &[Film], what: &str, count: usize, d: &Display) -> Result<
 /// Rows solved in parallel before their results are scattered into the films.
 const ROW_BATCH: usize = 32;
 
+/// Sums over pixels that the stage reports.
+#[derive(Default)]
+struct Counts {
+    optimum: [f64; 3],
+    sampled: usize,
+    solver_s: f64,
+    assembly_s: f64,
+    uniform: u64,
+    repeated: u64,
+}
+
+impl Counts {
+    /// Adds `o` to these.
+    fn add(&mut self, o: &Counts) {
+        for (a, b) in self.optimum.iter_mut().zip(o.optimum) {
+            *a += b;
+        }
+        self.sampled += o.sampled;
+        self.solver_s += o.solver_s;
+        self.assembly_s += o.assembly_s;
+        self.uniform += o.uniform;
+        self.repeated += o.repeated;
+    }
+}
+
 /// One row's results, before they are scattered into films.
 struct Row {
     /// [snapshot][projector][x] values.
@@ -135,12 +160,7 @@ struct Row {
     objective: Vec<[f64; 3]>,
     kkt: Vec<f64>,
     sample_objective: Vec<[f64; 3]>,
-    optimum: [f64; 3],
-    sampled: usize,
-    solver_s: f64,
-    assembly_s: f64,
-    uniform: u64,
-    repeated: u64,
+    counts: Counts,
 }
 
 impl Row {
@@ -151,12 +171,7 @@ impl Row {
             objective: vec![[0.0; 3]; ns],
             kkt: vec![0.0; ns],
             sample_objective: vec![[0.0; 3]; ns],
-            optimum: [0.0; 3],
-            sampled: 0,
-            solver_s: 0.0,
-            assembly_s: 0.0,
-            uniform: 0,
-            repeated: 0,
+            counts: Counts::default(),
         }
     }
 
@@ -178,7 +193,7 @@ impl Row {
             }
             self.add(k, ch, *st, sampled);
         }
-        self.repeated += 1;
+        self.counts.repeated += 1;
     }
 }
 
@@ -215,10 +230,10 @@ impl RowJob<'_> {
                 self.opts.assembly,
                 &mut scratch,
             );
-            row.assembly_s += t.elapsed().as_secs_f64();
+            row.counts.assembly_s += t.elapsed().as_secs_f64();
             let idx = y as usize * w + x;
             let sampled = idx.is_multiple_of(self.stride);
-            row.sampled += sampled as usize;
+            row.counts.sampled += sampled as usize;
             let starts: [Vec<f64>; 3] = std::array::from_fn(|ch| {
                 self.initial
                     .iter()
@@ -244,7 +259,7 @@ impl RowJob<'_> {
                     ChannelPlan::Repeat(from) => {
                         let t = Instant::now();
                         row.repeat(x, ch, from, &solved[from].1, sampled);
-                        row.solver_s += t.elapsed().as_secs_f64();
+                        row.counts.solver_s += t.elapsed().as_secs_f64();
                         solved[from].clone()
                     }
                     _ => {
@@ -256,7 +271,7 @@ impl RowJob<'_> {
                         self.solve_channel(&mut row, &p, x, ch, &starts[ch], warm, closed, sampled)
                     }
                 };
-                row.optimum[ch] += solved[ch].2;
+                row.counts.optimum[ch] += solved[ch].2;
             }
             warms = solved.map(|(c, _, _)| Some(c));
         }
@@ -312,8 +327,8 @@ impl RowJob<'_> {
         } else {
             self.solver.solve(p, ch, &mut c, warm, iterations, &mut at);
         }
-        row.solver_s += t.elapsed().as_secs_f64();
-        row.uniform += closed.is_some() as u64;
+        row.counts.solver_s += t.elapsed().as_secs_f64();
+        row.counts.uniform += closed.is_some() as u64;
         let star = if !sampled {
             0.0
         } else if closed.is_some() {
@@ -331,12 +346,7 @@ impl RowJob<'_> {
 /// The stage's sums over rows, as rows arrive.
 struct Totals {
     stats: Vec<SnapshotStats>,
-    optimum: [f64; 3],
-    sampled: usize,
-    solver_s: f64,
-    assembly_s: f64,
-    uniform: u64,
-    repeated: u64,
+    counts: Counts,
 }
 
 impl Totals {
@@ -354,14 +364,7 @@ impl Totals {
             }
             s.kkt_residual = s.kkt_residual.max(row.kkt[k]);
         }
-        for (o, r) in self.optimum.iter_mut().zip(row.optimum) {
-            *o += r;
-        }
-        self.sampled += row.sampled;
-        self.solver_s += row.solver_s;
-        self.assembly_s += row.assembly_s;
-        self.uniform += row.uniform;
-        self.repeated += row.repeated;
+        self.counts.add(&row.counts);
     }
 }
 
@@ -411,12 +414,7 @@ pub fn run(
                 sample_objective: [0.0; 3],
             })
             .collect(),
-        optimum: [0.0; 3],
-        sampled: 0,
-        solver_s: 0.0,
-        assembly_s: 0.0,
-        uniform: 0,
-        repeated: 0,
+        counts: Counts::default(),
     };
     // Rows are solved in parallel a batch at a time and scattered into the films at once, so
     // that only one batch of row results exists besides the films.
@@ -437,7 +435,8 @@ pub fn run(
             totals.absorb(&mut films, batch as usize + dy, row);
         }
     }
-    let sampled = totals.sampled;
+    let c = &totals.counts;
+    let sampled = c.sampled;
     for s in &mut totals.stats {
         for ch in 0..3 {
             s.objective[ch] /= pixels as f64;
@@ -449,14 +448,14 @@ pub fn run(
         films,
         stats: totals.stats,
         optimum: Optimum {
-            objective: totals.optimum.map(|o| o / sampled as f64),
+            objective: c.optimum.map(|o| o / sampled as f64),
             pixels: sampled,
             stride,
         },
-        solver_seconds: totals.solver_s,
-        assembly_seconds: totals.assembly_s,
-        uniform_skipped: totals.uniform,
-        repeated_skipped: totals.repeated,
+        solver_seconds: c.solver_s,
+        assembly_seconds: c.assembly_s,
+        uniform_skipped: c.uniform,
+        repeated_skipped: c.repeated,
     })
 }
 
