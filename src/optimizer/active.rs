@@ -205,6 +205,8 @@ impl Workspace {
         }
         self.target.clear();
         self.target.extend_from_slice(c);
+        // A new B: the last solve's factor is no base for updates.
+        self.factor.forget();
         p.gradient(ch, c, &mut self.g);
         let beta_max = p.beta[ch].iter().fold(0.0f64, |a, b| a.max(b.abs()));
         Some(State {
@@ -281,7 +283,8 @@ impl Workspace {
     fn newton_direction(&mut self, p: &Problem, ridge: f64) -> bool {
         self.delta.clear();
         self.delta.extend(self.free.iter().map(|&i| -self.g[i]));
-        if self.factor.refactor(&p.b, &self.free, ridge) {
+        // Most passes fix one or two more bounds than the last: the factor is updated.
+        if self.factor.update(&p.b, &self.free, ridge) {
             // No refinement: the steps need descent directions, not the last digits.
             self.factor.solve(&mut self.delta);
             return true;

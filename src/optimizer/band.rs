@@ -164,9 +164,16 @@ pub struct BandLdlt {
     l: Vec<f64>,
     /// 1 / D_j.
     inv_d: Vec<f64>,
-    /// Column j before scaling: the updates need both it and L's column.
+    /// Column j before scaling: the updates need both it and L's column. Also the vector of
+    /// a rank-one update.
     col: Vec<f64>,
+    /// The index set factored last, for [`BandLdlt::update`]; empty when there is none.
+    idx: Vec<usize>,
 }
+
+/// Most entries [`BandLdlt::update`] takes out of a factor before it refactors instead: each
+/// costs O(n·b), a refactor O(n·b²).
+pub const MAX_REMOVALS: usize = 2;
 
 impl BandLdlt {
     /// Factors B restricted to `idx` (ascending) plus `ridge`·I into this factor's buffers;
@@ -175,6 +182,7 @@ impl BandLdlt {
         let m = idx.len();
         let w = b.bandwidth() + 1;
         (self.m, self.w) = (m, w);
+        self.idx.clear();
         self.gather(b, idx, ridge);
         self.inv_d.clear();
         for j in 0..m {
@@ -201,7 +209,72 @@ impl BandLdlt {
                 }
             }
         }
+        self.idx.extend_from_slice(idx);
         true
+    }
+
+    /// Forgets the last factorization, so that the next [`Self::update`] refactors. Call it
+    /// whenever B or the ridge changes.
+    pub fn forget(&mut self) {
+        self.idx.clear();
+    }
+
+    /// [`Self::refactor`] for the same B and ridge as the last factorization (the caller's
+    /// promise), updating that factor where `idx` is its index set with at most
+    /// [`MAX_REMOVALS`] entries taken out, and doing nothing where `idx` is the same set.
+    pub fn update(&mut self, b: &Band, idx: &[usize], ridge: f64) -> bool {
+        if self.w == b.bandwidth() + 1 {
+            if let Some((removed, count)) = removals(&self.idx, idx) {
+                // Highest first: a removal moves only the positions after it.
+                for &k in removed[..count].iter().rev() {
+                    self.remove(k);
+                }
+                self.idx.clear();
+                self.idx.extend_from_slice(idx);
+                return true;
+            }
+        }
+        self.refactor(b, idx, ridge)
+    }
+
+    /// Takes position k out of the factor. Columns before k keep their values (their rows
+    /// after k move up by one); the rest gains D_k·z·zᵀ with z = L's column k below the
+    /// diagonal, a rank-one update (Gill, Golub, Murray and Saunders 1974, method C1), which
+    /// keeps every pivot positive.
+    fn remove(&mut self, k: usize) {
+        let (m, w) = (self.m, self.w);
+        let l = &mut self.l;
+        let mut alpha = l[k * w];
+        let z = &mut self.col;
+        z.clear();
+        z.resize(m + w, 0.0);
+        z[k..k + w - 1].copy_from_slice(&l[k * w + 1..(k + 1) * w]);
+        for j in k.saturating_sub(w - 1)..k {
+            let col = &mut l[j * w..(j + 1) * w];
+            col.copy_within(k - j + 1.., k - j);
+            col[w - 1] = 0.0;
+        }
+        l.drain(k * w..(k + 1) * w);
+        l.extend(std::iter::repeat_n(0.0, w));
+        self.inv_d.remove(k);
+        self.m = m - 1;
+        for j in k..m - 1 {
+            let p = z[j];
+            if p == 0.0 {
+                continue;
+            }
+            let d = l[j * w];
+            let d_new = d + alpha * p * p;
+            let beta = p * alpha / d_new;
+            alpha = d * alpha / d_new;
+            l[j * w] = d_new;
+            self.inv_d[j] = 1.0 / d_new;
+            let col = &mut l[j * w + 1..(j + 1) * w];
+            for (zi, lij) in z[j + 1..].iter_mut().zip(col.iter_mut()) {
+                *zi -= p * *lij;
+                *lij += beta * *zi;
+            }
+        }
     }
 
     /// The restricted matrix plus the ridge into `l`, column j from row idx[j] of B (B is
@@ -250,6 +323,26 @@ impl BandLdlt {
     }
 }
 
+/// The positions in `old` (ascending) of the entries that `new` (ascending) lacks, if `new`
+/// is `old` with at most [`MAX_REMOVALS`] taken out and nothing added.
+fn removals(old: &[usize], new: &[usize]) -> Option<([usize; MAX_REMOVALS], usize)> {
+    let count = old.len().checked_sub(new.len())?;
+    if count > MAX_REMOVALS || old.is_empty() {
+        return None;
+    }
+    let mut removed = [0; MAX_REMOVALS];
+    let (mut found, mut next) = (0, new.iter().peekable());
+    for (k, i) in old.iter().enumerate() {
+        if next.peek() == Some(&i) {
+            next.next();
+        } else {
+            *removed.get_mut(found)? = k;
+            found += 1;
+        }
+    }
+    (found == count && next.peek().is_none()).then_some((removed, count))
+}
+
 #[cfg(test)]
 #[allow(clippy::needless_range_loop)] // index arithmetic mirrors the matrix notation
 mod tests {
@@ -275,6 +368,53 @@ mod tests {
             let bx: f64 = idx.iter().zip(&x).map(|(&j, xj)| b.get(i, j) * xj).sum();
             assert!((bx - rhs[r]).abs() < 1e-13, "row {r}: {bx} vs {}", rhs[r]);
         }
+    }
+
+    #[test]
+    fn updates_match_a_refactor() {
+        // A blur-like band (badly conditioned, as on a display) plus a diagonal.
+        let (n, bw) = (30, 6);
+        let mut b = Band::zeros(n, bw);
+        for i in 0..n {
+            b.add(i, i, 0.05 + 0.01 * (i % 3) as f64);
+            for j in i..(i + bw + 1).min(n) {
+                b.add(i, j, (-((j - i) as f64).powi(2) / 8.0).exp());
+            }
+        }
+        let full: Vec<usize> = (0..n).filter(|i| i % 7 != 3).collect();
+        let cases: [&[usize]; 5] = [&[], &[0], &[12], &[full.len() - 1], &[4, 5]];
+        for gone in cases {
+            let mut f = BandLdlt::default();
+            assert!(f.refactor(&b, &full, 1e-14));
+            let idx: Vec<usize> = (full.iter().enumerate())
+                .filter(|(k, _)| !gone.contains(k))
+                .map(|(_, &i)| i)
+                .collect();
+            assert!(f.update(&b, &idx, 1e-14));
+            let mut fresh = BandLdlt::default();
+            assert!(fresh.refactor(&b, &idx, 1e-14));
+            let rhs: Vec<f64> = (0..idx.len()).map(|k| (k as f64 * 0.7).sin()).collect();
+            let (mut x, mut y) = (rhs.clone(), rhs.clone());
+            f.solve(&mut x);
+            fresh.solve(&mut y);
+            let scale = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            for (a, e) in x.iter().zip(&y) {
+                assert!(
+                    (a - e).abs() <= 1e-10 * scale,
+                    "removed {gone:?}: {a} vs {e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn removals_only_for_subsets() {
+        assert_eq!(removals(&[1, 2, 3, 5], &[1, 3, 5]), Some(([1, 0], 1)));
+        assert_eq!(removals(&[1, 2, 3, 5], &[2, 3]), Some(([0, 3], 2)));
+        assert_eq!(removals(&[1, 2, 3], &[1, 2, 3]), Some(([0, 0], 0)));
+        assert_eq!(removals(&[1, 2, 3], &[1, 4]), None, "4 is new");
+        assert_eq!(removals(&[1, 2, 3, 4], &[4]), None, "three removed");
+        assert_eq!(removals(&[], &[]), None, "nothing factored");
     }
 
     #[test]
