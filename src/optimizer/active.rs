@@ -10,6 +10,8 @@
 //!   (Bertsekas) that fix every variable they clip; then the textbook one-at-a-time rule;
 //! - after a full, unclipped Newton step the point is its face's optimum, so it releases at
 //!   once, and stops there when the KKT residual is within tolerance;
+//! - one product B·δ per Newton direction serves every step length tried along it;
+//! - the factor is updated, not refactored, when the free set has only lost a variable or two;
 //! - its buffers live on the thread and serve every solve: a solve allocates nothing.
 
 use super::band::BandLdlt;
