@@ -159,7 +159,7 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 pub struct BandLdlt {
     m: usize,
     w: usize,
-    /// l[j·w + (i − j)] = L_ij for j < i < j + w (l[j·w] holds D_j while factoring); w − 1
+    /// l[j·w + (i − j)] = L_ij for j < i < j + w, and l[j·w] = D_j; w − 1
     /// zero columns of padding at the end let every column run the full width.
     l: Vec<f64>,
     /// 1 / D_j.

@@ -112,12 +112,17 @@ pub(super) fn kkt_residual(p: &Problem, c: &[f64], g: &[f64]) -> f64 {
 /// Returns whether any was wrong (if none, the point is optimal).
 pub(super) fn release(p: &Problem, c: &[f64], g: &[f64], fixed: &mut [bool], g_tol: f64, block: bool) -> bool {
     let multiplier = |i: usize| if c[i] <= p.lo { g[i] } else { -g[i] };
-    let wrong = |i: &usize| fixed[*i] && multiplier(*i) < -g_tol;
     if block {
-        let wrong: Vec<usize> = (0..c.len()).filter(wrong).collect();
-        wrong.iter().for_each(|&i| fixed[i] = false);
-        !wrong.is_empty()
+        let mut any = false;
+        for (i, f) in fixed.iter_mut().enumerate() {
+            if *f && multiplier(i) < -g_tol {
+                *f = false;
+                any = true;
+            }
+        }
+        any
     } else {
+        let wrong = |i: &usize| fixed[*i] && multiplier(*i) < -g_tol;
         let worst = (0..c.len()).filter(wrong).min_by(|&a, &b| multiplier(a).total_cmp(&multiplier(b)));
         worst.map(|i| fixed[i] = false).is_some()
     }
