@@ -743,3 +743,57 @@ fn optimize_without_the_repeated_channel_skip_gives_the_same_bytes() {
     assert_eq!(on["iterations"], off["iterations"]);
     assert_eq!(on["optimum"], off["optimum"]);
 }
+
+#[test]
+fn bench_optimize_epsilon_is_independent_of_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.json");
+    let scene_text = GOOD
+        .replace("[8, 6]", "[48, 36]")
+        .replace(
+            "\"count\": 3, \"first\": [-100",
+            "\"count\": 9, \"first\": [-100",
+        )
+        .replace(
+            "\"count\": 3, \"first\": [-50",
+            "\"count\": 15, \"first\": [-50",
+        );
+    std::fs::write(&scene, scene_text).unwrap();
+    let run = dir.path().join("run");
+    let o = parallax(&[
+        "display",
+        scene.to_str().unwrap(),
+        "-o",
+        run.to_str().unwrap(),
+        "--iterations",
+        "1",
+        "--snapshots",
+        "0,1",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Every measured point's solver, skips, iterations and ε: all but the seconds.
+    let epsilons = |threads: &str| -> Vec<String> {
+        let o = parallax(&[
+            "bench",
+            "optimize",
+            run.to_str().unwrap(),
+            "--iterations",
+            "1,100",
+            "--threads",
+            threads,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let rows: Vec<String> = String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .filter(|l| l.starts_with("| paper") || l.starts_with("| active"))
+            .map(|l| {
+                let cells: Vec<&str> = l.split('|').map(str::trim).collect();
+                format!("{} {} {} {}", cells[1], cells[2], cells[3], cells[5])
+            })
+            .collect();
+        assert!(rows.len() >= 8, "the bench's table: {rows:?}");
+        rows
+    };
+    assert_eq!(epsilons("1"), epsilons("2"));
+}

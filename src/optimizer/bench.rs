@@ -136,18 +136,15 @@ pub fn sample(
         })
         .collect();
     let t = Instant::now();
-    let l_star = problems
-        .par_iter()
-        .map(|(p, start)| {
-            (0..3)
-                .map(|ch| {
-                    let mut c = start[ch].clone();
-                    exact::solve(p, ch, &mut c);
-                    p.objective(ch, &c)
-                })
-                .sum::<f64>()
-        })
-        .sum();
+    let l_star = ordered_sum(problems.par_iter().map(|(p, start)| {
+        (0..3)
+            .map(|ch| {
+                let mut c = start[ch].clone();
+                exact::solve(p, ch, &mut c);
+                p.objective(ch, &c)
+            })
+            .sum::<f64>()
+    }));
     Sample {
         problems,
         uniform,
@@ -155,6 +152,12 @@ pub fn sample(
         assembly_s,
         exact_s: t.elapsed().as_secs_f64(),
     }
+}
+
+/// The sum of per-pixel values computed in parallel, added in pixel order: rayon's own sum
+/// groups the terms as the work was split, which depends on the threads and the run.
+fn ordered_sum(values: impl IndexedParallelIterator<Item = f64>) -> f64 {
+    values.collect::<Vec<f64>>().iter().sum()
 }
 
 /// Timed runs per point; the point keeps the quickest (the runs are identical, so the others
@@ -171,28 +174,48 @@ pub fn measure(
     tolerance: f64,
     skips: SolveSkips,
 ) -> crate::Result<Point> {
-    let solver = solver(name, &SolverOptions { tolerance })?;
-    let mut seconds = f64::INFINITY;
-    let mut solutions = Vec::new();
+    let mut points = measure_many(s, &[(name, skips, iterations)], tolerance)?;
+    Ok(points.remove(0))
+}
+
+/// [`measure`] for every (solver, skips, iterations) of `runs`, timed in [`REPEATS`] rounds
+/// over all of them: a slow spell of a shared machine then falls on every point alike, not
+/// on the few measured during it, and ratios between points stay fair.
+pub fn measure_many(
+    s: &Sample,
+    runs: &[(&str, SolveSkips, u32)],
+    tolerance: f64,
+) -> crate::Result<Vec<Point>> {
+    let opts = SolverOptions { tolerance };
+    let solvers = (runs.iter())
+        .map(|(name, _, _)| solver(name, &opts))
+        .collect::<crate::Result<Vec<_>>>()?;
+    let mut seconds = vec![f64::INFINITY; runs.len()];
+    let mut objective = vec![0.0; runs.len()];
     for _ in 0..REPEATS {
-        let t = Instant::now();
-        let run = solve_all(s, solver.as_ref(), iterations, skips);
-        seconds = seconds.min(t.elapsed().as_secs_f64());
-        // The previous run's solutions are freed here, after the clock stopped.
-        solutions = run;
+        for (k, (&(_, skips, iterations), solver)) in runs.iter().zip(&solvers).enumerate() {
+            let t = Instant::now();
+            let solutions = solve_all(s, solver.as_ref(), iterations, skips);
+            seconds[k] = seconds[k].min(t.elapsed().as_secs_f64());
+            // The objectives are the measurement, not the solve: outside the timed part.
+            objective[k] = ordered_sum(
+                (s.problems.par_iter().zip(&solutions))
+                    .map(|((p, _), c)| (0..3).map(|ch| p.objective(ch, &c[ch])).sum::<f64>()),
+            );
+        }
     }
-    // The objectives are the measurement, not the solve: outside the timed part.
-    let l: f64 = (s.problems.par_iter().zip(&solutions))
-        .map(|((p, _), c)| (0..3).map(|ch| p.objective(ch, &c[ch])).sum::<f64>())
-        .sum();
-    Ok(Point {
-        solver: super::resolve_name(name).to_string(),
-        skips,
-        iterations,
-        seconds,
-        epsilon: (l - s.l_star) / s.l_star,
-        objective: l,
-    })
+    let point = |k: usize| {
+        let (name, skips, iterations) = runs[k];
+        Point {
+            solver: super::resolve_name(name).to_string(),
+            skips,
+            iterations,
+            seconds: seconds[k],
+            epsilon: (objective[k] - s.l_star) / s.l_star,
+            objective: objective[k],
+        }
+    };
+    Ok((0..runs.len()).map(point).collect())
 }
 
 /// Every problem of the sample solved, in chunks of consecutive pixels, each chunk
@@ -246,15 +269,13 @@ pub const RUNS: [(&str, SolveSkips); 5] = [
     ("pgs", SolveSkips::ALL),
 ];
 
-/// Measures every run of [`RUNS`] at every iteration count, in that order.
+/// Measures every run of [`RUNS`] at every iteration count ([`measure_many`]); the points in
+/// that order.
 pub fn measure_all(s: &Sample, iterations: &[u32]) -> crate::Result<Vec<Point>> {
-    let mut points = Vec::new();
-    for (name, skips) in RUNS {
-        for &it in iterations {
-            points.push(measure(s, name, it, 1e-9, skips)?);
-        }
-    }
-    Ok(points)
+    let runs: Vec<(&str, SolveSkips, u32)> = (RUNS.iter())
+        .flat_map(|&(name, skips)| iterations.iter().map(move |&it| (name, skips, it)))
+        .collect();
+    measure_many(s, &runs, 1e-9)
 }
 
 /// 100 `paper` iterations with `paper_skips` and the quickest `fast` point at ε ≤ 1e-3 with
