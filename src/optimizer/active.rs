@@ -84,13 +84,13 @@ fn better_start(p: &Problem, ch: usize, c: &mut [f64], warm: Option<&[f64]>) -> 
     for x in c.iter_mut() {
         *x = x.clamp(p.lo, p.hi);
     }
-    let (l, kkt) = p.objective_and_kkt(ch, c);
-    if let Some(w) = warm {
-        let (lw, kw) = p.objective_and_kkt(ch, w);
-        if lw < l {
-            c.copy_from_slice(w);
-            return kw;
-        }
+    let Some(w) = warm else {
+        return p.objective_and_kkt(ch, c).1;
+    };
+    let [(l, kkt), (lw, kw)] = p.objectives_and_kkt(ch, [c, w]);
+    if lw < l {
+        c.copy_from_slice(w);
+        return kw;
     }
     kkt
 }
