@@ -266,9 +266,9 @@ fn optimizer(
     writeln!(
         md,
         "## Optimizer: ε = (L − L*)/L* against time\n\n{} pixels (whole rows) of the run above, \
-         solver time only (the best of 3 runs, in rounds over all points), from the ray-traced start; L* from `exact`. \
-         {} of {} pixel channels have the same ground truth for every viewer. Plot \
-         `optimizer.png`: x = seconds, y = ε.\n\n\
+         solver time only (the best of 3 runs, in rounds over all points), from the \
+         ray-traced start; L* from `exact`. {} of {} pixel channels have the same ground \
+         truth for every viewer. Plot `optimizer.png`: x = seconds, y = ε.\n\n\
          | solver (colour) | skips | iterations | seconds | ε |\n|---|---|---|---|---|",
         s.len(),
         s.uniform_count(),

@@ -179,13 +179,11 @@ impl Workspace {
         s.steps
     }
 
-    /// Sizes the buffers for `c`, clamps it, fixes the bounds it sits on and takes the
-    /// gradient; `None` if B is zero (nothing to solve).
-    fn reset(&mut self, p: &Problem, ch: usize, c: &mut [f64], tolerance: f64) -> Option<State> {
+    /// Sizes the buffers for `c` (inside the box: [`better_start`] clamped it and sweeps
+    /// keep it there), fixes the bounds it sits on and takes the gradient; `None` if B is zero
+    /// (nothing to solve).
+    fn reset(&mut self, p: &Problem, ch: usize, c: &[f64], tolerance: f64) -> Option<State> {
         let n = c.len();
-        for x in c.iter_mut() {
-            *x = x.clamp(p.lo, p.hi);
-        }
         let max_diag = (0..n).map(|i| p.b.diag(i)).fold(0.0, f64::max);
         if max_diag <= 0.0 {
             return None;

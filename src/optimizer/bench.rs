@@ -192,12 +192,16 @@ pub fn measure_many(
         .collect::<crate::Result<Vec<_>>>()?;
     let mut seconds = vec![f64::INFINITY; runs.len()];
     let mut objective = vec![0.0; runs.len()];
-    for _ in 0..REPEATS {
+    for round in 0..REPEATS {
         for (k, (&(_, skips, iterations), solver)) in runs.iter().zip(&solvers).enumerate() {
             let t = Instant::now();
             let solutions = solve_all(s, solver.as_ref(), iterations, skips);
             seconds[k] = seconds[k].min(t.elapsed().as_secs_f64());
-            // The objectives are the measurement, not the solve: outside the timed part.
+            if round + 1 < REPEATS {
+                continue;
+            }
+            // The objectives are the measurement, not the solve: outside the timed part, and
+            // once (every round gives the same solutions).
             objective[k] = ordered_sum(
                 (s.problems.par_iter().zip(&solutions))
                     .map(|((p, _), c)| (0..3).map(|ch| p.objective(ch, &c[ch])).sum::<f64>()),

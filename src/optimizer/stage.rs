@@ -241,12 +241,12 @@ impl RowJob<'_> {
                     .collect()
             });
             let mut solved: [Solved; 3] = Default::default();
+            let warm_refs = warms.each_ref().map(|w| w.as_deref());
             for ch in 0..3 {
                 let uniform = self
                     .skip_uniform
                     .then(|| super::uniform_optimum(self.gts, idx, ch, p.lo, p.hi))
                     .flatten();
-                let warm_refs = warms.each_ref().map(|w| w.as_deref());
                 let plan = plan_channel(
                     uniform,
                     self.opts.skip_repeated,
@@ -267,7 +267,7 @@ impl RowJob<'_> {
                             ChannelPlan::Uniform(v) => Some(v),
                             _ => None,
                         };
-                        let warm = warms[ch].as_deref();
+                        let warm = warm_refs[ch];
                         self.solve_channel(&mut row, &p, x, ch, &starts[ch], warm, closed, sampled)
                     }
                 };
