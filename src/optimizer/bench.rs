@@ -91,6 +91,11 @@ impl Sample {
             .count()
     }
 
+    /// Unknowns per problem (the display's projectors; every problem has as many).
+    fn unknowns(&self) -> usize {
+        self.problems.first().map_or(0, |(p, _)| p.n())
+    }
+
     /// Whether the sample is empty.
     pub fn is_empty(&self) -> bool {
         self.problems.is_empty()
@@ -192,10 +197,12 @@ pub fn measure_many(
         .collect::<crate::Result<Vec<_>>>()?;
     let mut seconds = vec![f64::INFINITY; runs.len()];
     let mut objective = vec![0.0; runs.len()];
+    // One buffer for every run's solutions: a run allocates nothing per pixel.
+    let mut solutions = Vec::new();
     for round in 0..REPEATS {
         for (k, (&(_, skips, iterations), solver)) in runs.iter().zip(&solvers).enumerate() {
             let t = Instant::now();
-            let solutions = solve_all(s, solver.as_ref(), iterations, skips);
+            solve_all(s, solver.as_ref(), iterations, skips, &mut solutions);
             seconds[k] = seconds[k].min(t.elapsed().as_secs_f64());
             if round + 1 < REPEATS {
                 continue;
@@ -203,8 +210,14 @@ pub fn measure_many(
             // The objectives are the measurement, not the solve: outside the timed part, and
             // once (every round gives the same solutions).
             objective[k] = ordered_sum(
-                (s.problems.par_iter().zip(&solutions))
-                    .map(|((p, _), c)| (0..3).map(|ch| p.objective(ch, &c[ch])).sum::<f64>()),
+                (s.problems
+                    .par_iter()
+                    .zip(solutions.par_chunks(3 * s.unknowns())))
+                .map(|((p, _), c)| {
+                    (0..3)
+                        .map(|ch| p.objective(ch, &c[ch * p.n()..(ch + 1) * p.n()]))
+                        .sum::<f64>()
+                }),
             );
         }
     }
@@ -222,45 +235,51 @@ pub fn measure_many(
     Ok((0..runs.len()).map(point).collect())
 }
 
-/// Every problem of the sample solved, in chunks of consecutive pixels, each chunk
-/// warm-starting along itself.
+/// Pixels per task of [`solve_all`].
+const CHUNK: usize = 80;
+
+/// Every problem of the sample solved into `out` (pixel after pixel, channel after channel),
+/// in chunks of consecutive pixels, each chunk warm-starting along itself.
 fn solve_all(
     s: &Sample,
     solver: &dyn super::Solver,
     iterations: u32,
     skips: SolveSkips,
-) -> Vec<[Vec<f64>; 3]> {
-    s.problems
-        .par_chunks(80)
-        .zip(s.uniform.par_chunks(80))
+    out: &mut Vec<f64>,
+) {
+    let m = s.unknowns();
+    out.resize(s.len() * 3 * m, 0.0);
+    out.par_chunks_mut(CHUNK * 3 * m)
+        .zip(s.problems.par_chunks(CHUNK))
+        .zip(s.uniform.par_chunks(CHUNK))
         // One task per chunk: their costs differ by 10× (uniform rows against busy ones), and
         // rayon's adaptive splitting left the two threads unevenly loaded.
         .with_max_len(1)
-        .flat_map_iter(|(chunk, uniform)| {
-            let mut out: Vec<[Vec<f64>; 3]> = Vec::with_capacity(chunk.len());
-            for ((p, starts), u) in chunk.iter().zip(uniform) {
+        .for_each(|((out, chunk), uniform)| {
+            for (j, ((p, starts), u)) in chunk.iter().zip(uniform).enumerate() {
+                let (done, rest) = out.split_at_mut(j * 3 * m);
                 // The previous pixel's solutions, as in the stage.
+                let prev = (j > 0).then(|| &done[(j - 1) * 3 * m..]);
                 let warms: [Option<&[f64]>; 3] =
-                    std::array::from_fn(|ch| out.last().map(|prev| prev[ch].as_slice()));
-                let mut solved: [Vec<f64>; 3] = Default::default();
+                    std::array::from_fn(|ch| prev.map(|v| &v[ch * m..(ch + 1) * m]));
+                let solved = &mut rest[..3 * m];
                 for ch in 0..3 {
                     let uniform = u[ch].filter(|_| skips.uniform);
-                    solved[ch] = match plan_channel(uniform, skips.repeated, p, ch, starts, &warms)
-                    {
-                        ChannelPlan::Uniform(v) => vec![v; starts[ch].len()],
-                        ChannelPlan::Repeat(from) => solved[from].clone(),
-                        ChannelPlan::Solve => {
-                            let mut c = starts[ch].clone();
-                            solver.solve(p, ch, &mut c, warms[ch], iterations, &mut |_, _| {});
-                            c
+                    let range = ch * m..(ch + 1) * m;
+                    match plan_channel(uniform, skips.repeated, p, ch, starts, &warms) {
+                        ChannelPlan::Uniform(v) => solved[range].fill(v),
+                        ChannelPlan::Repeat(from) => {
+                            solved.copy_within(from * m..(from + 1) * m, ch * m)
                         }
-                    };
+                        ChannelPlan::Solve => {
+                            let c = &mut solved[range];
+                            c.copy_from_slice(&starts[ch]);
+                            solver.solve(p, ch, c, warms[ch], iterations, &mut |_, _| {});
+                        }
+                    }
                 }
-                out.push(solved);
             }
-            out
-        })
-        .collect()
+        });
 }
 
 /// The benchmark's solver runs: `paper` as the authors ran it (no skip) and with the exact
