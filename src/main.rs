@@ -310,6 +310,10 @@ struct OptimizerArgs {
     /// KKT tolerance at which early-stopping solvers stop.
     #[arg(long, default_value_t = 1e-7)]
     tolerance: f64,
+    /// Stop each pixel channel once its objective is certified within this fraction of its
+    /// optimum (fast only; 0: off, run to --tolerance).
+    #[arg(long, default_value_t = 0.0)]
+    gap: f64,
     /// Also score viewers halfway between the training viewers (display renders their ground
     /// truth; optimize reuses it when the run has it).
     #[arg(long)]
@@ -337,6 +341,7 @@ impl OptimizerArgs {
             &self.solver,
             &parallax::optimizer::SolverOptions {
                 tolerance: self.tolerance,
+                gap: self.gap,
             },
         )?;
         let ssim = match self.ssim.as_str() {
@@ -354,6 +359,9 @@ impl OptimizerArgs {
         if self.tolerance.is_nan() || self.tolerance <= 0.0 {
             return Err(Error::msg("--tolerance must be > 0"));
         }
+        if !(0.0..1.0).contains(&self.gap) {
+            return Err(Error::msg("--gap must be in [0, 1)"));
+        }
         Ok(pipeline::RunOptions {
             stage: parallax::optimizer::stage::StageOptions {
                 solver: self.solver.clone(),
@@ -364,6 +372,7 @@ impl OptimizerArgs {
                     weight_band: skips.on(Skip::WeightBand),
                 },
                 tolerance: self.tolerance,
+                gap: self.gap,
                 skip_uniform: self.skip_uniform,
                 skip_repeated: skips.on(Skip::RepeatedChannels),
                 ..Default::default()
@@ -753,7 +762,7 @@ fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Com
         for p in &points {
             println!(
                 "| {} | {} | {} | {:.4} | {:.3e} |",
-                p.solver,
+                bench::run_label(&p.solver, p.gap),
                 p.skips.label(),
                 p.iterations,
                 p.seconds,
@@ -765,8 +774,8 @@ fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Com
             let (f, pp) = (fast_skips.label(), paper_skips.label());
             match bench::speed_up(&points, fast_skips, paper_skips) {
             Some((a, b)) => println!(
-                "\nspeed-up of `{fast}` (skips: {f}) to ε ≤ 1e-3 ({} iterations, {:.4}s, ε {:.2e}) over 100 `paper` iterations (skips: {pp}; {:.4}s, ε {:.2e}): {:.1}×",
-                b.iterations, b.seconds, b.epsilon, a.seconds, a.epsilon, a.seconds / b.seconds
+                "\nspeed-up of `{}` (skips: {f}) to ε ≤ 1e-3 ({} iterations, {:.4}s, ε {:.2e}) over 100 `paper` iterations (skips: {pp}; {:.4}s, ε {:.2e}): {:.1}×",
+                bench::run_label(fast, b.gap), b.iterations, b.seconds, b.epsilon, a.seconds, a.epsilon, a.seconds / b.seconds
             ),
             None => println!("\n(no speed-up of `{fast}` (skips: {f}) over `paper` (skips: {pp}): 100 paper iterations not measured or `{fast}` never reached ε ≤ 1e-3)"),
             }
@@ -783,10 +792,7 @@ fn run_reproduce(
     common: Common,
 ) -> Result<()> {
     use parallax::reproduce;
-    parallax::optimizer::solver(
-        solver,
-        &parallax::optimizer::SolverOptions { tolerance: 1e-7 },
-    )?;
+    parallax::optimizer::solver(solver, &parallax::optimizer::SolverOptions::default())?;
     let table = reproduce::read_table(&reference.join("table1.json"))?;
     let (value, warnings) = reproduce::scene(reference, resolution.to_array())?;
     for w in &warnings {

@@ -277,16 +277,14 @@ fn optimizer(
     .ok();
     let points = obench::measure_all(&s, &[1, 2, 3, 5, 10, 20, 50, 100])?;
     let mut series = Vec::new();
-    for (k, (name, skips)) in obench::RUNS.iter().enumerate() {
+    for (k, &(name, skips, gap)) in obench::RUNS.iter().enumerate() {
         let name = crate::optimizer::resolve_name(name);
+        let label = obench::run_label(name, gap);
         let mut line = Vec::new();
-        for p in points
-            .iter()
-            .filter(|p| p.solver == name && p.skips == *skips)
-        {
+        for p in (points.iter()).filter(|p| p.solver == name && p.skips == skips && p.gap == gap) {
             writeln!(
                 md,
-                "| {name} ({}) | {} | {} | {:.4} | {:.3e} |",
+                "| {label} ({}) | {} | {} | {:.4} | {:.3e} |",
                 PALETTE[k].1,
                 skips.label(),
                 p.iterations,
@@ -330,11 +328,14 @@ fn optimizer(
     let at_100 = |name: &str, skips| {
         points
             .iter()
-            .find(|p| p.solver == name && p.skips == skips && p.iterations == 100)
+            .find(|p| p.solver == name && p.skips == skips && p.gap == 0.0 && p.iterations == 100)
     };
     let fast_all = at_100(crate::optimizer::FAST, obench::SolveSkips::ALL);
     // The uniform skip alone: `fast` with both skips against `fast` with only the other.
-    let fast_repeated = obench::measure(&s, "fast", 100, 1e-9, obench::SolveSkips::REPEATED)?;
+    let fast_repeated = obench::measure(
+        &s,
+        obench::Run::new("fast", obench::SolveSkips::REPEATED, 100),
+    )?;
     // A solve skip's row: the same solver and iterations with the skip on and off.
     let solve_row = |skip, name: &str, on: &obench::Point, off: &obench::Point| skips::Row {
         skip,
@@ -364,7 +365,7 @@ fn optimizer(
         ..Default::default()
     };
     let off = obench::sample(d, gts, initial, pixels, full);
-    let off_fast = obench::measure(&off, "fast", 100, 1e-9, obench::SolveSkips::ALL)?;
+    let off_fast = obench::measure(&off, obench::Run::new("fast", obench::SolveSkips::ALL, 100))?;
     if let Some(on_fast) = fast_all {
         rows.push(skips::Row {
             skip: "weight-band",

@@ -518,6 +518,8 @@ fn optimize_bad_inputs_change_nothing() {
         );
     };
     check(&["--iterations", "0"], "--iterations must be >= 1");
+    check(&["--gap", "1"], "--gap must be in [0, 1)");
+    check(&["--gap=-0.1"], "--gap must be in [0, 1)");
     check(
         &["--solver", "newton"],
         "valid: paper, active, pgs, exact, fast",

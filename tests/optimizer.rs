@@ -183,7 +183,14 @@ fn exact_matches_brute_force_on_small_problems() {
 #[test]
 fn every_solver_keeps_bounds_never_increases_the_objective_and_approaches_the_optimum() {
     for (name, _) in SOLVERS.iter().chain(&[("fast", SOLVERS[0].1)]) {
-        let s = solver(name, &SolverOptions { tolerance: 1e-12 }).unwrap();
+        let s = solver(
+            name,
+            &SolverOptions {
+                tolerance: 1e-12,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         for (t, p) in problems().iter().enumerate() {
             for ch in 0..3 {
                 let mut star = start(p.n(), 99);
@@ -232,6 +239,36 @@ fn every_solver_keeps_bounds_never_increases_the_objective_and_approaches_the_op
 }
 
 #[test]
+fn the_gap_stop_certifies_its_excess_and_stops_early() {
+    for gap in [1e-1, 1e-2, 1e-3] {
+        let opts = SolverOptions {
+            tolerance: 1e-12,
+            gap,
+        };
+        let s = solver("fast", &opts).unwrap();
+        let mut early = 0;
+        for (t, p) in problems().iter().enumerate() {
+            for ch in 0..3 {
+                let mut star = start(p.n(), 99);
+                exact::solve(p, ch, &mut star);
+                let l_star = p.objective(ch, &star);
+                let mut c = start(p.n(), t as u64);
+                s.solve(p, ch, &mut c, None, 3000, &mut |_, _| {});
+                let l = p.objective(ch, &c);
+                assert!(
+                    l - l_star <= gap * l + 1e-12 * (1.0 + l_star),
+                    "gap {gap}, problem {t} ch {ch}: L {l} against L* {l_star}"
+                );
+                early += (l - l_star > 1e-9 * (1.0 + l_star)) as usize;
+            }
+        }
+        if gap >= 1e-2 {
+            assert!(early > 0, "gap {gap}: every solve ran to the optimum");
+        }
+    }
+}
+
+#[test]
 fn one_paper_iteration_by_hand() {
     // B = [[2,1,0],[1,2,1],[0,1,2]], β = [1, 0, 3], c = [0.5, 0.5, 0.5]:
     // g = Bc − β = [0.5, 2, −1.5]; d = g / diag(B) = [0.25, 1, −0.75]; Bd = [1.5, 1.5, −0.5];
@@ -253,7 +290,14 @@ fn one_paper_iteration_by_hand() {
         lo: 0.0,
         hi: 1.0,
     };
-    let s = solver("paper", &SolverOptions { tolerance: 0.0 }).unwrap();
+    let s = solver(
+        "paper",
+        &SolverOptions {
+            tolerance: 0.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let mut c = vec![0.5; 3];
     s.solve(&p, 0, &mut c, None, 1, &mut |_, _| {});
     let expect = [5.0 / 36.0, 0.0, 1.0];
@@ -294,7 +338,14 @@ fn paper_reference(p: &Problem, ch: usize, c: &mut [f64], iterations: u32) {
 fn paper_solver_follows_the_authors_iterates() {
     // Ours carries the gradient from step to step; theirs recomputes it. Same iterates up to
     // rounding, after 100 steps, on problems whose bounds bind.
-    let s = solver("paper", &SolverOptions { tolerance: 0.0 }).unwrap();
+    let s = solver(
+        "paper",
+        &SolverOptions {
+            tolerance: 0.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     for (t, p) in problems().iter().enumerate() {
         for ch in 0..3 {
             let c0 = start(p.n(), t as u64 * 3 + ch as u64);
@@ -413,7 +464,14 @@ fn warm_started_solvers_reach_the_same_optimum() {
     // The neighbour's solution as a warm start: a nearby problem's optimum.
     let ps = problems();
     for name in ["active", "pgs"] {
-        let s = solver(name, &SolverOptions { tolerance: 1e-12 }).unwrap();
+        let s = solver(
+            name,
+            &SolverOptions {
+                tolerance: 1e-12,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         for pair in ps.windows(2) {
             let (a, b) = (&pair[0], &pair[1]);
             if a.n() != b.n() {

@@ -12,7 +12,10 @@
 //!   once, and stops there when the KKT residual is within tolerance;
 //! - one product B·δ per Newton direction serves every step length tried along it;
 //! - the factor is updated, not refactored, when the free set has only lost a variable or two;
-//! - its buffers live on the thread and serve every solve: a solve allocates nothing.
+//! - its buffers live on the thread and serve every solve: a solve allocates nothing;
+//! - with a gap (`--gap`), it stops once L − L* <= gap·L is certified: L* is at least the
+//!   linear lower bound L(x) + min over the box of ∇L(x)ᵀ(y − x) at any point x (convexity),
+//!   taken at every iterate and at every unclipped Newton point, the best one kept.
 
 use super::band::BandLdlt;
 use super::exact::{kkt_residual, ratio_test, release, solve_dense};
@@ -35,12 +38,14 @@ pub const NAME: &str = "active";
 /// The warm-started band active-set solver.
 pub struct Active {
     tolerance: f64,
+    gap: f64,
 }
 
 /// Creates the solver with the stage's tolerance.
 pub fn create(opts: &SolverOptions) -> Box<dyn Solver> {
     Box::new(Active {
         tolerance: opts.tolerance,
+        gap: opts.gap,
     })
 }
 
@@ -61,15 +66,10 @@ impl Solver for Active {
         let kkt = better_start(p, ch, c, warm);
         let mut last = 0;
         if kkt > self.tolerance {
-            // A few coordinate sweeps find most of the active bounds cheaply; the active-set
-            // steps then only correct the rest.
-            for _ in 0..SWEEPS {
-                sweep(p, ch, c);
-            }
             last = WORKSPACE.with(|cell| match cell.try_borrow_mut() {
-                Ok(mut w) => w.run(p, ch, c, iterations, self.tolerance, at),
+                Ok(mut w) => w.run(p, ch, c, iterations, self, at),
                 // Only if `at` itself solves on this thread: then with buffers of its own.
-                Err(_) => Workspace::default().run(p, ch, c, iterations, self.tolerance, at),
+                Err(_) => Workspace::default().run(p, ch, c, iterations, self, at),
             });
         }
         for t in last + 1..=iterations {
@@ -95,6 +95,14 @@ fn better_start(p: &Problem, ch: usize, c: &mut [f64], warm: Option<&[f64]>) -> 
     kkt
 }
 
+/// max over the box of ∇L(c)ᵀ(c − y) = 2 Σ_i g_i (c_i − lo or hi): L(c) − L* is at most
+/// this, by convexity (the Frank-Wolfe gap).
+fn linear_gap(p: &Problem, c: &[f64], g: &[f64]) -> f64 {
+    2.0 * (c.iter().zip(g))
+        .map(|(x, g)| (g * (x - p.lo)).max(g * (x - p.hi)))
+        .sum::<f64>()
+}
+
 /// One solve's state, in buffers kept from solve to solve.
 #[derive(Default)]
 struct Workspace {
@@ -116,6 +124,8 @@ struct Workspace {
     step: Vec<f64>,
     b_step: Vec<f64>,
     factor: BandLdlt,
+    /// B's span: every other variable is unseen.
+    span: std::ops::Range<usize>,
 }
 
 /// What a pass of the loop found.
@@ -139,9 +149,20 @@ struct State {
     face_optimal: bool,
     /// Released bounds had to be fixed again: releases go one at a time from now on.
     single: bool,
+    /// L at the current point, carried with the steps.
+    objective: f64,
+    /// The best lower bound on L* found so far.
+    lower: f64,
+    /// Stop once L − lower <= gap · L.
+    gap: f64,
 }
 
 impl State {
+    /// Whether the gap stop is on and the bounds certify L − L* <= gap · L.
+    fn certified(&self) -> bool {
+        self.gap > 0.0 && self.objective - self.lower <= self.gap * self.objective
+    }
+
     /// Whether the next release frees every wrong-signed bound at once.
     fn block_releases(&self) -> bool {
         !self.single && self.releases < BLOCK_RELEASES && self.steps < BLOCK_STEPS
@@ -157,12 +178,20 @@ impl Workspace {
         ch: usize,
         c: &mut [f64],
         max_steps: u32,
-        tolerance: f64,
+        stop: &Active,
         at: &mut dyn FnMut(u32, &[f64]),
     ) -> u32 {
-        let Some(mut s) = self.reset(p, ch, c, tolerance) else {
+        // A few coordinate sweeps find most of the active bounds cheaply; the active-set
+        // steps then only correct the rest.
+        for _ in 0..SWEEPS {
+            sweep(p, ch, c);
+        }
+        let Some(mut s) = self.reset(p, ch, c, stop) else {
             return 0;
         };
+        if s.certified() {
+            return 0;
+        }
         let limit = max_steps.min(50 * c.len() as u32 + 50);
         while s.steps < limit {
             let outcome = if std::mem::take(&mut s.face_optimal) {
@@ -171,6 +200,10 @@ impl Workspace {
                 self.newton(p, ch, c, &mut s)
             };
             match outcome {
+                Newton::Stepped if s.certified() => {
+                    at(s.steps, c);
+                    break;
+                }
                 Newton::Stepped => at(s.steps, c),
                 Newton::Changed => {}
                 Newton::Done => break,
@@ -182,17 +215,22 @@ impl Workspace {
     /// Sizes the buffers for `c` (inside the box: [`better_start`] clamped it and sweeps
     /// keep it there), fixes the bounds it sits on and takes the gradient; `None` if B is zero
     /// (nothing to solve).
-    fn reset(&mut self, p: &Problem, ch: usize, c: &[f64], tolerance: f64) -> Option<State> {
+    fn reset(&mut self, p: &Problem, ch: usize, c: &[f64], stop: &Active) -> Option<State> {
         let n = c.len();
-        let max_diag = (0..n).map(|i| p.b.diag(i)).fold(0.0, f64::max);
+        let r = p.b.span();
+        let max_diag = r.clone().map(|i| p.b.diag(i)).fold(0.0, f64::max);
         if max_diag <= 0.0 {
             return None;
         }
+        self.span = r.clone();
         self.seen.clear();
-        self.seen.extend((0..n).map(|i| p.b.diag(i) > 0.0));
+        self.seen.resize(n, false);
         self.fixed.clear();
-        let at_bound = |i: usize| c[i] <= p.lo || c[i] >= p.hi;
-        self.fixed.extend((0..n).map(|i| self.seen[i] && at_bound(i)));
+        self.fixed.resize(n, false);
+        for i in r.clone() {
+            self.seen[i] = p.b.diag(i) > 0.0;
+            self.fixed[i] = self.seen[i] && (c[i] <= p.lo || c[i] >= p.hi);
+        }
         for v in [
             &mut self.g,
             &mut self.step,
@@ -208,15 +246,23 @@ impl Workspace {
         // A new B: the last solve's factor is no base for updates.
         self.factor.forget();
         p.gradient(ch, c, &mut self.g);
+        let objective = p.gamma[ch]
+            + (c[r.clone()].iter().zip(&self.g[r.clone()]).zip(&p.beta[ch][r.clone()]))
+                .map(|((x, g), b)| x * (g - b))
+                .sum::<f64>();
+        let lower = objective - linear_gap(p, &c[r.clone()], &self.g[r]);
         let beta_max = p.beta[ch].iter().fold(0.0f64, |a, b| a.max(b.abs()));
         Some(State {
             ridge: 1e-14 * max_diag,
             g_tol: 1e-13 * (1.0 + beta_max + max_diag),
-            tolerance,
+            tolerance: stop.tolerance,
             steps: 0,
             releases: 0,
             face_optimal: false,
             single: false,
+            objective,
+            lower,
+            gap: stop.gap,
         })
     }
 
@@ -230,7 +276,8 @@ impl Workspace {
         if self.release(p, c, s) {
             return Newton::Changed;
         }
-        if kkt_residual(p, c, &self.g) <= s.tolerance {
+        let r = self.span.clone();
+        if kkt_residual(p, &c[r.clone()], &self.g[r]) <= s.tolerance {
             return Newton::Done;
         }
         self.newton(p, ch, c, s)
@@ -238,7 +285,9 @@ impl Workspace {
 
     /// Frees wrong-signed bounds (all at once in the block phase); whether any was.
     fn release(&mut self, p: &Problem, c: &[f64], s: &mut State) -> bool {
-        let freed = release(p, c, &self.g, &mut self.fixed, s.g_tol, s.block_releases());
+        let r = self.span.clone();
+        let fixed = &mut self.fixed[r.clone()];
+        let freed = release(p, &c[r.clone()], &self.g[r], fixed, s.g_tol, s.block_releases());
         s.releases += freed as u32;
         freed
     }
@@ -246,10 +295,9 @@ impl Workspace {
     /// One pass: the Newton step on the free variables, then a release if it vanishes, a
     /// re-fix of bounds it would cross, or the step itself.
     fn newton(&mut self, p: &Problem, ch: usize, c: &mut [f64], s: &mut State) -> Newton {
-        let n = c.len();
         self.free.clear();
         self.free
-            .extend((0..n).filter(|&i| self.seen[i] && !self.fixed[i]));
+            .extend(self.span.clone().filter(|&i| self.seen[i] && !self.fixed[i]));
         // Gradient at rounding level on the free set: its minimum is reached (a Newton step
         // here would only amplify rounding through near-singular directions).
         let stationary = self.free.iter().all(|&i| self.g[i].abs() <= s.g_tol);
@@ -271,6 +319,9 @@ impl Workspace {
             return Newton::Changed;
         }
         self.direction_product(p);
+        if s.gap > 0.0 {
+            self.newton_bound(p, c, s);
+        }
         if s.releases <= BLOCK_RELEASES && s.steps < BLOCK_STEPS && self.projected_step(p, c, s) {
             return Newton::Stepped;
         }
@@ -320,10 +371,11 @@ impl Workspace {
             for (&i, &d) in self.free.iter().zip(&self.delta) {
                 self.target[i] = (c[i] + alpha * d).clamp(p.lo, p.hi);
             }
-            if self.descends(p, c, alpha) {
+            if let Some(change) = self.descends(p, c, alpha) {
                 let clipped = |i: &usize| self.target[*i] <= p.lo || self.target[*i] >= p.hi;
                 s.face_optimal = alpha == 1.0 && !self.free.iter().any(clipped);
                 self.take_step(c);
+                self.bound_after_step(p, c, s, change);
                 for &i in &self.free {
                     self.fixed[i] = c[i] <= p.lo || c[i] >= p.hi;
                 }
@@ -347,14 +399,16 @@ impl Workspace {
         }
         s.face_optimal = alpha == 1.0 && blocking.is_none();
         self.step_product(p, c, alpha);
+        let change = self.change();
         self.take_step(c);
+        self.bound_after_step(p, c, s, change);
         s.steps += 1;
     }
 
     /// δ over all variables and B·δ: one product per direction, however many step lengths
     /// are tried.
     fn direction_product(&mut self, p: &Problem) {
-        self.direction.fill(0.0);
+        self.direction[self.span.clone()].fill(0.0);
         for (&i, &d) in self.free.iter().zip(&self.delta) {
             self.direction[i] = d;
         }
@@ -364,10 +418,11 @@ impl Workspace {
     /// s = target − c, and B·s = α·B·δ plus B's columns times what the box took off the
     /// entries it clipped (the target of the step of length `alpha` along δ).
     fn step_product(&mut self, p: &Problem, c: &[f64], alpha: f64) {
-        for ((s, t), x) in self.step.iter_mut().zip(&self.target).zip(c) {
+        let r = self.span.clone();
+        for ((s, t), x) in self.step[r.clone()].iter_mut().zip(&self.target[r.clone()]).zip(&c[r.clone()]) {
             *s = t - x;
         }
-        for (bs, bd) in self.b_step.iter_mut().zip(&self.b_direction) {
+        for (bs, bd) in self.b_step[r.clone()].iter_mut().zip(&self.b_direction[r]) {
             *bs = alpha * bd;
         }
         for (&i, &d) in self.free.iter().zip(&self.delta) {
@@ -380,18 +435,49 @@ impl Workspace {
 
     /// Whether the target lowers the objective, from L(c + s) − L(c) = 2gᵀs + sᵀBs (no
     /// cancellation against γ); leaves s and B·s for [`Self::take_step`].
-    fn descends(&mut self, p: &Problem, c: &[f64], alpha: f64) -> bool {
+    fn descends(&mut self, p: &Problem, c: &[f64], alpha: f64) -> Option<f64> {
         self.step_product(p, c, alpha);
-        let change: f64 = (self.step.iter().zip(&self.g).zip(&self.b_step))
+        let change = self.change();
+        (change < 0.0).then_some(change)
+    }
+
+    /// L(c + s) − L(c) = 2gᵀs + sᵀBs for the last [`Self::step_product`].
+    fn change(&self) -> f64 {
+        let r = self.span.clone();
+        (self.step[r.clone()].iter().zip(&self.g[r.clone()]).zip(&self.b_step[r]))
             .map(|((s, g), bs)| s * (2.0 * g + bs))
-            .sum();
-        change < 0.0
+            .sum()
+    }
+
+    /// Raises the lower bound with the one at the unclipped Newton point z = c + δ:
+    /// L* >= L(z) + min over the box of ∇L(z)ᵀ(y − z), by convexity (z need not be feasible).
+    fn newton_bound(&mut self, p: &Problem, c: &[f64], s: &mut State) {
+        let mut lz = s.objective;
+        let mut lin = 0.0;
+        for i in self.span.clone() {
+            let (d, bd) = (self.direction[i], self.b_direction[i]);
+            lz += d * (2.0 * self.g[i] + bd);
+            let (z, gz) = (c[i] + d, self.g[i] + bd);
+            lin += (gz * (p.lo - z)).min(gz * (p.hi - z));
+        }
+        s.lower = s.lower.max(lz + 2.0 * lin);
+    }
+
+    /// After a step (with the gap stop on): L carried and the linear bound at the new point.
+    fn bound_after_step(&mut self, p: &Problem, c: &[f64], s: &mut State, change: f64) {
+        if s.gap <= 0.0 {
+            return;
+        }
+        s.objective += change;
+        let r = self.span.clone();
+        s.lower = s.lower.max(s.objective - linear_gap(p, &c[r.clone()], &self.g[r]));
     }
 
     /// c = target and g += B·s, from the last [`Self::step_product`].
     fn take_step(&mut self, c: &mut [f64]) {
-        c.copy_from_slice(&self.target);
-        for (g, bs) in self.g.iter_mut().zip(&self.b_step) {
+        let r = self.span.clone();
+        c[r.clone()].copy_from_slice(&self.target[r.clone()]);
+        for (g, bs) in self.g[r.clone()].iter_mut().zip(&self.b_step[r]) {
             *g += bs;
         }
     }

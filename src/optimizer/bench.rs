@@ -19,6 +19,8 @@ pub struct Point {
     pub skips: SolveSkips,
     /// Iterations asked for.
     pub iterations: u32,
+    /// The solver's certified-gap stop ([`SolverOptions::gap`]; 0: off).
+    pub gap: f64,
     /// Wall seconds for all sampled problems and channels.
     pub seconds: f64,
     /// (ΣL − ΣL*)/ΣL* over the sample.
@@ -169,40 +171,62 @@ fn ordered_sum(values: impl IndexedParallelIterator<Item = f64>) -> f64 {
 /// measure only what else the machine was doing).
 pub const REPEATS: usize = 3;
 
-/// Runs `name` for `iterations` on every problem of the sample (from the ray-traced start,
-/// warm starts along the sample's order as in the stage) and measures it, with the stage's
-/// solve skips as given: the best of [`REPEATS`] runs.
-pub fn measure(
-    s: &Sample,
-    name: &str,
-    iterations: u32,
-    tolerance: f64,
-    skips: SolveSkips,
-) -> crate::Result<Point> {
-    let mut points = measure_many(s, &[(name, skips, iterations)], tolerance)?;
+/// One configuration a bench run measures.
+#[derive(Clone, Copy, Debug)]
+pub struct Run<'a> {
+    /// Solver name (`fast` allowed).
+    pub solver: &'a str,
+    /// The stage's solve skips to use.
+    pub skips: SolveSkips,
+    /// Iterations.
+    pub iterations: u32,
+    /// The solver's options.
+    pub opts: SolverOptions,
+}
+
+impl<'a> Run<'a> {
+    /// `solver` with the bench's [`TOLERANCE`] and no gap stop.
+    pub fn new(solver: &'a str, skips: SolveSkips, iterations: u32) -> Self {
+        Run {
+            solver,
+            skips,
+            iterations,
+            opts: SolverOptions {
+                tolerance: TOLERANCE,
+                gap: 0.0,
+            },
+        }
+    }
+}
+
+/// Runs `run` on every problem of the sample (from the ray-traced start, warm starts along
+/// the sample's order as in the stage) and measures it: the best of [`REPEATS`] runs.
+pub fn measure(s: &Sample, run: Run) -> crate::Result<Point> {
+    let mut points = measure_many(s, &[run])?;
     Ok(points.remove(0))
 }
 
-/// [`measure`] for every (solver, skips, iterations) of `runs`, timed in [`REPEATS`] rounds
-/// over all of them: a slow spell of a shared machine then falls on every point alike, not
-/// on the few measured during it, and ratios between points stay fair.
-pub fn measure_many(
-    s: &Sample,
-    runs: &[(&str, SolveSkips, u32)],
-    tolerance: f64,
-) -> crate::Result<Vec<Point>> {
-    let opts = SolverOptions { tolerance };
+/// [`measure`] for every run of `runs`, timed in [`REPEATS`] rounds over all of them: a slow
+/// spell of a shared machine then falls on every point alike, not on the few measured during
+/// it, and ratios between points stay fair.
+pub fn measure_many(s: &Sample, runs: &[Run]) -> crate::Result<Vec<Point>> {
     let solvers = (runs.iter())
-        .map(|(name, _, _)| solver(name, &opts))
+        .map(|r| solver(r.solver, &r.opts))
         .collect::<crate::Result<Vec<_>>>()?;
     let mut seconds = vec![f64::INFINITY; runs.len()];
     let mut objective = vec![0.0; runs.len()];
     // One buffer for every run's solutions: a run allocates nothing per pixel.
     let mut solutions = Vec::new();
     for round in 0..REPEATS {
-        for (k, (&(_, skips, iterations), solver)) in runs.iter().zip(&solvers).enumerate() {
+        for (k, (run, solver)) in runs.iter().zip(&solvers).enumerate() {
             let t = Instant::now();
-            solve_all(s, solver.as_ref(), iterations, skips, &mut solutions);
+            solve_all(
+                s,
+                solver.as_ref(),
+                run.iterations,
+                run.skips,
+                &mut solutions,
+            );
             seconds[k] = seconds[k].min(t.elapsed().as_secs_f64());
             if round + 1 < REPEATS {
                 continue;
@@ -222,11 +246,12 @@ pub fn measure_many(
         }
     }
     let point = |k: usize| {
-        let (name, skips, iterations) = runs[k];
+        let run = runs[k];
         Point {
-            solver: super::resolve_name(name).to_string(),
-            skips,
-            iterations,
+            solver: super::resolve_name(run.solver).to_string(),
+            skips: run.skips,
+            iterations: run.iterations,
+            gap: run.opts.gap,
             seconds: seconds[k],
             epsilon: (objective[k] - s.l_star) / s.l_star,
             objective: objective[k],
@@ -282,27 +307,49 @@ fn solve_all(
         });
 }
 
-/// The benchmark's solver runs: `paper` as the authors ran it (no skip) and with the exact
-/// repeated-channel skip, `fast` with both skips and with none, `pgs` with both.
-pub const RUNS: [(&str, SolveSkips); 5] = [
-    ("paper", SolveSkips::NONE),
-    ("paper", SolveSkips::REPEATED),
-    ("fast", SolveSkips::ALL),
-    ("fast", SolveSkips::NONE),
-    ("pgs", SolveSkips::ALL),
+/// The KKT tolerance of every bench run: the solvers that stop early run to the optimum
+/// unless their gap stop ends them first.
+pub const TOLERANCE: f64 = 1e-9;
+
+/// The benchmark's solver runs (name, skips, gap): `paper` as the authors ran it (no skip)
+/// and with the exact repeated-channel skip, `fast` with both skips and with none, `fast`
+/// with both and the gap stop at 1e-3 (each pixel channel certified within 0.1% of its
+/// optimum), `pgs` with both.
+pub const RUNS: [(&str, SolveSkips, f64); 6] = [
+    ("paper", SolveSkips::NONE, 0.0),
+    ("paper", SolveSkips::REPEATED, 0.0),
+    ("fast", SolveSkips::ALL, 0.0),
+    ("fast", SolveSkips::NONE, 0.0),
+    ("fast", SolveSkips::ALL, 1e-3),
+    ("pgs", SolveSkips::ALL, 0.0),
 ];
+
+/// How tables name a solver run: the name, with its gap stop if any.
+pub fn run_label(solver: &str, gap: f64) -> String {
+    if gap > 0.0 {
+        format!("{solver}, gap {gap:e}")
+    } else {
+        solver.to_string()
+    }
+}
 
 /// Measures every run of [`RUNS`] at every iteration count ([`measure_many`]); the points in
 /// that order.
 pub fn measure_all(s: &Sample, iterations: &[u32]) -> crate::Result<Vec<Point>> {
-    let runs: Vec<(&str, SolveSkips, u32)> = (RUNS.iter())
-        .flat_map(|&(name, skips)| iterations.iter().map(move |&it| (name, skips, it)))
+    let runs: Vec<Run> = (RUNS.iter())
+        .flat_map(|&(solver, skips, gap)| {
+            iterations.iter().map(move |&iterations| {
+                let mut run = Run::new(solver, skips, iterations);
+                run.opts.gap = gap;
+                run
+            })
+        })
         .collect();
-    measure_many(s, &runs, 1e-9)
+    measure_many(s, &runs)
 }
 
-/// 100 `paper` iterations with `paper_skips` and the quickest `fast` point at ε ≤ 1e-3 with
-/// `fast_skips`, if both were measured.
+/// 100 `paper` iterations with `paper_skips` and the quickest `fast` point (any gap stop) at
+/// ε ≤ 1e-3 with `fast_skips`, if both were measured.
 pub fn speed_up(
     points: &[Point],
     fast_skips: SolveSkips,

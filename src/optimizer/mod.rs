@@ -46,10 +46,24 @@ pub struct Problem {
 }
 
 /// Options every solver gets.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolverOptions {
     /// Stop when the KKT residual falls to this (solvers that stop early).
     pub tolerance: f64,
+    /// Stop a pixel channel once its objective L is certified within this fraction of its
+    /// optimum: L − (a lower bound on L*) <= gap·L (`active` only; 0: off). Over any set of
+    /// pixel channels the excess (ΣL − ΣL*)/ΣL is then at most `gap` as well.
+    pub gap: f64,
+}
+
+impl Default for SolverOptions {
+    /// KKT tolerance 1e-7 (the stage's default), no gap stop.
+    fn default() -> Self {
+        SolverOptions {
+            tolerance: 1e-7,
+            gap: 0.0,
+        }
+    }
 }
 
 /// A bound-constrained quadratic solver plugin.

@@ -27,6 +27,8 @@ pub struct StageOptions {
     pub assembly: AssembleOptions,
     /// KKT tolerance for solvers that stop early.
     pub tolerance: f64,
+    /// The certified-gap stop ([`SolverOptions::gap`]; 0: off).
+    pub gap: f64,
     /// At most this many pixels get the exact solve for the optimum (evenly strided).
     pub optimum_pixels: usize,
     /// Pixels whose ground truth is the same for every viewer take their closed-form optimum
@@ -46,6 +48,7 @@ impl Default for StageOptions {
             snapshots: vec![0, 1, 2, 3, 5, 10, 20, 50, 100],
             assembly: AssembleOptions::default(),
             tolerance: 1e-7,
+            gap: 0.0,
             optimum_pixels: 20_000,
             skip_uniform: None,
             skip_repeated: true,
@@ -382,6 +385,7 @@ pub fn run(
         &opts.solver,
         &SolverOptions {
             tolerance: opts.tolerance,
+            gap: opts.gap,
         },
     )?;
     let snapshots = snapshot_list(opts);
