@@ -1,8 +1,7 @@
-//! `active` (also `fast`): three projected Gauss-Seidel sweeps to find most active bounds,
-//! then a primal active-set method on the band (O(n·b²) per Newton step, block releases,
-//! projected Newton steps). It starts from the neighbouring pixel's solution when that is the
-//! better point. One iteration is one active-set step; it stops at the optimum (or when the
-//! KKT residual is below tolerance).
+//! `active` (also `fast`): a primal active-set method on the band (O(n·b²) per Newton step,
+//! block releases, projected Newton steps), started from the neighbouring pixel's solution
+//! (from the given start where there is none). One iteration is one active-set step; it stops
+//! at the optimum (or when the KKT residual is below tolerance).
 //!
 //! The method is `exact`'s (Nocedal and Wright, section 16.5), tuned for display pixels:
 //! - the gradient is carried (g += B·s for each step s), not recomputed;
@@ -19,12 +18,9 @@
 
 use super::band::BandLdlt;
 use super::exact::{kkt_residual, ratio_test, release, solve_dense};
-use super::pgs::sweep;
 use super::{Problem, Solver, SolverOptions};
 use std::cell::RefCell;
 
-/// Coordinate sweeps before the active-set steps.
-const SWEEPS: usize = 3;
 /// Release rounds done in blocks, with projected Newton steps; then the textbook rule.
 /// Blocks settle most display pixels at once, but on problems with many bounds active they
 /// can keep trading the same variables.
@@ -63,36 +59,24 @@ impl Solver for Active {
         iterations: u32,
         at: &mut dyn FnMut(u32, &[f64]),
     ) {
-        let kkt = better_start(p, ch, c, warm);
-        let mut last = 0;
-        if kkt > self.tolerance {
-            last = WORKSPACE.with(|cell| match cell.try_borrow_mut() {
-                Ok(mut w) => w.run(p, ch, c, iterations, self, at),
-                // Only if `at` itself solves on this thread: then with buffers of its own.
-                Err(_) => Workspace::default().run(p, ch, c, iterations, self, at),
-            });
+        // The neighbour's solution: at the same bounds as this pixel's optimum but for a few
+        // projectors. Comparing it with the ray-traced start, or a few coordinate sweeps
+        // first, cost more than they saved (docs/performance.md).
+        if let Some(w) = warm {
+            c.copy_from_slice(w);
         }
+        for x in c.iter_mut() {
+            *x = x.clamp(p.lo, p.hi);
+        }
+        let last = WORKSPACE.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut w) => w.run(p, ch, c, iterations, self, at),
+            // Only if `at` itself solves on this thread: then with buffers of its own.
+            Err(_) => Workspace::default().run(p, ch, c, iterations, self, at),
+        });
         for t in last + 1..=iterations {
             at(t, c);
         }
     }
-}
-
-/// Clamps `c` into the box and replaces it by the warm start if that is the better point (it
-/// comes from another pixel); returns the KKT residual of the point kept.
-fn better_start(p: &Problem, ch: usize, c: &mut [f64], warm: Option<&[f64]>) -> f64 {
-    for x in c.iter_mut() {
-        *x = x.clamp(p.lo, p.hi);
-    }
-    let Some(w) = warm else {
-        return p.objective_and_kkt(ch, c).1;
-    };
-    let [(l, kkt), (lw, kw)] = p.objectives_and_kkt(ch, [c, w]);
-    if lw < l {
-        c.copy_from_slice(w);
-        return kw;
-    }
-    kkt
 }
 
 /// max over the box of ∇L(c)ᵀ(c − y) = 2 Σ_i g_i (c_i − lo or hi): L(c) − L* is at most
@@ -181,11 +165,6 @@ impl Workspace {
         stop: &Active,
         at: &mut dyn FnMut(u32, &[f64]),
     ) -> u32 {
-        // A few coordinate sweeps find most of the active bounds cheaply; the active-set
-        // steps then only correct the rest.
-        for _ in 0..SWEEPS {
-            sweep(p, ch, c);
-        }
         let Some(mut s) = self.reset(p, ch, c, stop) else {
             return 0;
         };
@@ -212,14 +191,20 @@ impl Workspace {
         s.steps
     }
 
-    /// Sizes the buffers for `c` (inside the box: [`better_start`] clamped it and sweeps
-    /// keep it there), fixes the bounds it sits on and takes the gradient; `None` if B is zero
-    /// (nothing to solve).
+    /// Sizes the buffers for `c` (inside the box: the caller clamped it), fixes the bounds it
+    /// sits on and takes the gradient; `None` if there is nothing to solve: B is zero, or `c`
+    /// is within tolerance already.
     fn reset(&mut self, p: &Problem, ch: usize, c: &[f64], stop: &Active) -> Option<State> {
         let n = c.len();
         let r = p.b.span();
         let max_diag = r.clone().map(|i| p.b.diag(i)).fold(0.0, f64::max);
         if max_diag <= 0.0 {
+            return None;
+        }
+        self.g.clear();
+        self.g.resize(n, 0.0);
+        p.gradient(ch, c, &mut self.g);
+        if kkt_residual(p, &c[r.clone()], &self.g[r.clone()]) <= stop.tolerance {
             return None;
         }
         self.span = r.clone();
@@ -232,7 +217,6 @@ impl Workspace {
             self.fixed[i] = self.seen[i] && (c[i] <= p.lo || c[i] >= p.hi);
         }
         for v in [
-            &mut self.g,
             &mut self.step,
             &mut self.b_step,
             &mut self.direction,
@@ -245,7 +229,6 @@ impl Workspace {
         self.target.extend_from_slice(c);
         // A new B: the last solve's factor is no base for updates.
         self.factor.forget();
-        p.gradient(ch, c, &mut self.g);
         let objective = p.gamma[ch]
             + (c[r.clone()].iter().zip(&self.g[r.clone()]).zip(&p.beta[ch][r.clone()]))
                 .map(|((x, g), b)| x * (g - b))

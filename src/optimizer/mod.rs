@@ -25,7 +25,7 @@ crate::plugins! {
 
 use crate::display::Display;
 use crate::film::Film;
-use band::{dot, Band};
+use band::Band;
 
 /// The name `fast` always selects the recommended fast solver.
 pub const FAST: &str = "active";
@@ -134,25 +134,13 @@ impl Problem {
 
     /// L(c) and the KKT residual from one product with B: L = cᵀg − βᵀc + γ with g = Bc − β.
     pub fn objective_and_kkt(&self, ch: usize, c: &[f64]) -> (f64, f64) {
-        self.objectives_and_kkt(ch, [c])[0]
-    }
-
-    /// [`Self::objective_and_kkt`] at several points, in one pass over B's rows.
-    pub fn objectives_and_kkt<const N: usize>(
-        &self,
-        ch: usize,
-        cs: [&[f64]; N],
-    ) -> [(f64, f64); N] {
-        let mut out = [(self.gamma[ch], 0.0f64); N];
-        for (i, b) in self.beta[ch].iter().enumerate() {
-            let (lo, row) = self.b.row(i);
-            for (c, (l, kkt)) in cs.iter().zip(&mut out) {
-                let (x, g) = (c[i], dot(row, &c[lo..]) - b);
-                *l += x * g - b * x;
-                *kkt = kkt.max((x - (x - g).clamp(self.lo, self.hi)).abs());
-            }
+        let (mut l, mut kkt) = (self.gamma[ch], 0.0f64);
+        for (i, (x, b)) in c.iter().zip(&self.beta[ch]).enumerate() {
+            let g = self.b.row_dot(i, c) - b;
+            l += x * g - b * x;
+            kkt = kkt.max((x - (x - g).clamp(self.lo, self.hi)).abs());
         }
-        out
+        (l, kkt)
     }
 
     /// The KKT residual max_i |c_i − clamp(c_i − g_i)|: zero exactly at the optimum.
