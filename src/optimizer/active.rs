@@ -79,11 +79,22 @@ impl Solver for Active {
     }
 }
 
+/// max(a, b) for numbers (no NaN here: films with NaN are rejected on reading): one
+/// instruction, where `f64::max` also handles NaN.
+#[inline]
+fn larger(a: f64, b: f64) -> f64 {
+    if b > a {
+        b
+    } else {
+        a
+    }
+}
+
 /// max over the box of ∇L(c)ᵀ(c − y) = 2 Σ_i g_i (c_i − lo or hi): L(c) − L* is at most
 /// this, by convexity (the Frank-Wolfe gap).
 fn linear_gap(p: &Problem, c: &[f64], g: &[f64]) -> f64 {
     2.0 * (c.iter().zip(g))
-        .map(|(x, g)| (g * (x - p.lo)).max(g * (x - p.hi)))
+        .map(|(x, g)| larger(g * (x - p.lo), g * (x - p.hi)))
         .sum::<f64>()
 }
 
@@ -197,7 +208,7 @@ impl Workspace {
     fn reset(&mut self, p: &Problem, ch: usize, c: &[f64], stop: &Active) -> Option<State> {
         let n = c.len();
         let r = p.b.span();
-        let max_diag = r.clone().map(|i| p.b.diag(i)).fold(0.0, f64::max);
+        let max_diag = r.clone().map(|i| p.b.diag(i)).fold(0.0, larger);
         if max_diag <= 0.0 {
             return None;
         }
@@ -234,7 +245,7 @@ impl Workspace {
                 .map(|((x, g), b)| x * (g - b))
                 .sum::<f64>();
         let lower = objective - linear_gap(p, &c[r.clone()], &self.g[r]);
-        let beta_max = p.beta[ch].iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let beta_max = p.beta[ch].iter().fold(0.0, |a, b| larger(a, b.abs()));
         Some(State {
             ridge: 1e-14 * max_diag,
             g_tol: 1e-13 * (1.0 + beta_max + max_diag),
@@ -287,7 +298,7 @@ impl Workspace {
         if !stationary && !self.newton_direction(p, s.ridge) {
             return Newton::Done;
         }
-        let scale = 1.0 + self.free.iter().map(|&i| c[i].abs()).fold(0.0, f64::max);
+        let scale = 1.0 + self.free.iter().map(|&i| c[i].abs()).fold(0.0, larger);
         if stationary || self.delta.iter().all(|d| d.abs() <= 1e-13 * scale) {
             // The carried gradient has drifted by rounding: decide on a fresh one.
             p.gradient(ch, c, &mut self.g);
@@ -441,7 +452,7 @@ impl Workspace {
             let (d, bd) = (self.direction[i], self.b_direction[i]);
             lz += d * (2.0 * self.g[i] + bd);
             let (z, gz) = (c[i] + d, self.g[i] + bd);
-            lin += (gz * (p.lo - z)).min(gz * (p.hi - z));
+            lin -= larger(gz * (z - p.lo), gz * (z - p.hi));
         }
         s.lower = s.lower.max(lz + 2.0 * lin);
     }
