@@ -185,32 +185,22 @@ impl BandLdlt {
         self.idx.clear();
         self.gather(b, idx, ridge);
         self.inv_d.clear();
-        for j in 0..m {
-            let (col, rest) = self.l[j * w..].split_at_mut(w);
-            let d = col[0];
-            if d <= 0.0 || !d.is_finite() {
-                return false;
-            }
-            let r = 1.0 / d;
-            self.inv_d.push(r);
-            self.col.clear();
-            self.col.extend_from_slice(col);
-            col[1..].iter_mut().for_each(|v| *v *= r);
-            // A_ik −= L_ij·A_kj for the later columns k = j + t and rows i = k..j + w (none
-            // past the last column, and none for a zero A_kj: gaps in `idx` leave many).
-            for t in 1..w.min(m - j) {
-                let akj = self.col[t];
-                if akj == 0.0 {
-                    continue;
+        let (l, inv_d, col) = (&mut self.l, &mut self.inv_d, &mut self.col);
+        // The common widths with the width a constant, so that the short loops unroll; the
+        // arithmetic is the same.
+        macro_rules! widths {
+            ($($n:literal)*) => {
+                match w {
+                    $($n => factor_columns::<$n>(l, inv_d, col, m, w),)*
+                    _ => factor_columns::<0>(l, inv_d, col, m, w),
                 }
-                let target = &mut rest[(t - 1) * w..(t - 1) * w + (w - t)];
-                for (a, lij) in target.iter_mut().zip(&col[t..]) {
-                    *a -= lij * akj;
-                }
-            }
+            };
         }
-        self.idx.extend_from_slice(idx);
-        true
+        let ok = widths!(2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17);
+        if ok {
+            self.idx.extend_from_slice(idx);
+        }
+        ok
     }
 
     /// Forgets the last factorization, so that the next [`Self::update`] refactors. Call it
@@ -323,6 +313,43 @@ impl BandLdlt {
     }
 }
 
+/// The right-looking LDLᵀ of the gathered columns in `l` (width `W`, or `w` when `W` is 0),
+/// D's inverse into `inv_d`; false at a pivot that is not positive.
+fn factor_columns<const W: usize>(
+    l: &mut [f64],
+    inv_d: &mut Vec<f64>,
+    col: &mut Vec<f64>,
+    m: usize,
+    w: usize,
+) -> bool {
+    let w = if W == 0 { w } else { W };
+    for j in 0..m {
+        let (column, rest) = l[j * w..].split_at_mut(w);
+        let d = column[0];
+        if d <= 0.0 || !d.is_finite() {
+            return false;
+        }
+        let r = 1.0 / d;
+        inv_d.push(r);
+        col.clear();
+        col.extend_from_slice(column);
+        column[1..].iter_mut().for_each(|v| *v *= r);
+        // A_ik −= L_ij·A_kj for the later columns k = j + t and rows i = k..j + w (none
+        // past the last column, and none for a zero A_kj: gaps in `idx` leave many).
+        for t in 1..w.min(m - j) {
+            let akj = col[t];
+            if akj == 0.0 {
+                continue;
+            }
+            let target = &mut rest[(t - 1) * w..(t - 1) * w + (w - t)];
+            for (a, lij) in target.iter_mut().zip(&column[t..]) {
+                *a -= lij * akj;
+            }
+        }
+    }
+    true
+}
+
 /// The positions in `old` (ascending) of the entries that `new` (ascending) lacks, if `new`
 /// is `old` with at most [`MAX_REMOVALS`] taken out and nothing added.
 fn removals(old: &[usize], new: &[usize]) -> Option<([usize; MAX_REMOVALS], usize)> {
@@ -348,26 +375,62 @@ fn removals(old: &[usize], new: &[usize]) -> Option<([usize; MAX_REMOVALS], usiz
 mod tests {
     use super::*;
 
-    #[test]
-    fn band_ldlt_solves_the_restricted_system() {
-        let n = 9;
-        let mut b = Band::zeros(n, 3);
+    /// A diagonally dominant band of half-bandwidth `bw`.
+    fn dominant(n: usize, bw: usize) -> Band {
+        let mut b = Band::zeros(n, bw);
         for i in 0..n {
             b.add(i, i, 4.0 + i as f64);
-            for j in i + 1..(i + 4).min(n) {
+            for j in i + 1..(i + bw + 1).min(n) {
                 b.add(i, j, 1.0 / (1 + i + j) as f64);
             }
         }
-        let idx = [0, 2, 3, 4, 7, 8];
-        let mut f = BandLdlt::default();
-        assert!(f.refactor(&b, &idx, 0.0), "positive definite");
-        let rhs: Vec<f64> = (0..idx.len()).map(|k| 1.0 - 0.3 * k as f64).collect();
-        let mut x = rhs.clone();
-        f.solve(&mut x);
-        for (r, &i) in idx.iter().enumerate() {
-            let bx: f64 = idx.iter().zip(&x).map(|(&j, xj)| b.get(i, j) * xj).sum();
-            assert!((bx - rhs[r]).abs() < 1e-13, "row {r}: {bx} vs {}", rhs[r]);
+        b
+    }
+
+    #[test]
+    fn band_ldlt_solves_the_restricted_system() {
+        // Widths up to 17 take the unrolled path, wider ones the general one.
+        for bw in [1, 3, 8, 16, 20] {
+            let n = 30;
+            let b = dominant(n, bw);
+            let idx: Vec<usize> = (0..n).filter(|i| i % 5 != 1 && i % 7 != 3).collect();
+            let mut f = BandLdlt::default();
+            assert!(f.refactor(&b, &idx, 0.0), "positive definite");
+            let rhs: Vec<f64> = (0..idx.len()).map(|k| 1.0 - 0.3 * k as f64).collect();
+            let mut x = rhs.clone();
+            f.solve(&mut x);
+            for (r, &i) in idx.iter().enumerate() {
+                let bx: f64 = idx.iter().zip(&x).map(|(&j, xj)| b.get(i, j) * xj).sum();
+                assert!(
+                    (bx - rhs[r]).abs() < 1e-13,
+                    "bw {bw} row {r}: {bx} vs {}",
+                    rhs[r]
+                );
+            }
         }
+    }
+
+    #[test]
+    fn unrolled_factor_is_the_general_one_bit_for_bit() {
+        let b = dominant(30, 8);
+        let idx: Vec<usize> = (0..30).filter(|i| i % 4 != 2).collect();
+        let factor = |general: bool| {
+            let mut f = BandLdlt {
+                w: 9,
+                ..Default::default()
+            };
+            f.gather(&b, &idx, 1e-3);
+            let (l, inv_d, col) = (&mut f.l, &mut f.inv_d, &mut f.col);
+            let ok = if general {
+                factor_columns::<0>(l, inv_d, col, idx.len(), 9)
+            } else {
+                factor_columns::<9>(l, inv_d, col, idx.len(), 9)
+            };
+            assert!(ok);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            (bits(&f.l), bits(&f.inv_d))
+        };
+        assert_eq!(factor(true), factor(false));
     }
 
     #[test]
