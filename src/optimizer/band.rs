@@ -255,10 +255,12 @@ impl BandLdlt {
             }
             let d = l[j * w];
             let d_new = d + alpha * p * p;
-            let beta = p * alpha / d_new;
-            alpha = d * alpha / d_new;
+            // One division per column, not three: it is on the chain to the next column.
+            let inv = 1.0 / d_new;
+            let beta = p * alpha * inv;
+            alpha *= d * inv;
             l[j * w] = d_new;
-            self.inv_d[j] = 1.0 / d_new;
+            self.inv_d[j] = inv;
             let col = &mut l[j * w + 1..(j + 1) * w];
             for (zi, lij) in z[j + 1..].iter_mut().zip(col.iter_mut()) {
                 *zi -= p * *lij;
