@@ -497,6 +497,43 @@ fn optimize_reruns_on_rendered_films_and_exact_reaches_the_optimum() {
 }
 
 #[test]
+fn optimize_with_a_gap_records_it_and_stays_within_it() {
+    let dir = tempfile::tempdir().unwrap();
+    display_run(dir.path(), &["--iterations", "1"]);
+    let run = dir.path().join("run");
+    let out = dir.path().join("gap");
+    let o = parallax(&[
+        "optimize",
+        run.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--solver",
+        "fast",
+        "--gap",
+        "0.01",
+        "--snapshots",
+        "0,100",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    assert_eq!(
+        r["stopping"]["gap"].as_f64(),
+        Some(0.01),
+        "{}",
+        r["stopping"]
+    );
+    assert_eq!(r["stopping"]["kkt_tolerance"].as_f64(), Some(1e-7));
+    // ΣL − ΣL* <= gap·ΣL on any set of pixels, so ε <= gap / (1 − gap).
+    let last = r["iterations"].as_array().unwrap().last().unwrap().clone();
+    let eps = last["epsilon"].as_f64().unwrap();
+    assert!((-1e-12..=0.01 / 0.99).contains(&eps), "{last}");
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("certified gap of 1e-2"), "{md}");
+}
+
+#[test]
 fn optimize_bad_inputs_change_nothing() {
     let dir = tempfile::tempdir().unwrap();
     display_run(dir.path(), &["--iterations", "1"]);

@@ -317,6 +317,10 @@ pub fn optimize_and_report(
         display: DisplayJson::from_display(d),
         files,
         solver: crate::optimizer::resolve_name(&opts.stage.solver).to_string(),
+        stopping: super::report::StoppingJson {
+            kkt_tolerance: opts.stage.tolerance,
+            gap: opts.stage.gap,
+        },
         ssim_variant: match opts.ssim {
             SsimVariant::Wang => "wang",
             SsimVariant::OpenCv => "opencv",

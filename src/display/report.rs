@@ -86,6 +86,15 @@ pub struct IterationMetrics {
     pub ssim: [f64; 3],
 }
 
+/// How the solver was told to stop.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct StoppingJson {
+    /// `--tolerance`: the KKT residual at which the solvers that stop early stop.
+    pub kkt_tolerance: f64,
+    /// `--gap`: the certified relative excess at which `active` stops (0: off).
+    pub gap: f64,
+}
+
 /// The exact optimum of the same problem, on a sample of pixels.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct OptimumJson {
@@ -114,6 +123,9 @@ pub struct Report {
     /// The solver (`--solver`, with `fast` resolved).
     #[serde(default)]
     pub solver: String,
+    /// The solver's stopping rule (absent in reports written before it was recorded).
+    #[serde(default)]
+    pub stopping: StoppingJson,
     /// "wang" or "opencv".
     #[serde(default)]
     pub ssim_variant: String,
@@ -263,13 +275,18 @@ pub fn write_markdown(r: &Report, dir: &Path) -> Result<()> {
     let _ = writeln!(md, "# Optimization report\n");
     let _ = writeln!(
         md,
-        "Scene `{}`, {} projectors, {} viewers, {}×{}, solver `{}`, SSIM `{}`.\n",
+        "Scene `{}`, {} projectors, {} viewers, {}×{}, solver `{}`{}, SSIM `{}`.\n",
         r.scene,
         r.display.projectors.len(),
         r.display.viewers.len(),
         r.display.resolution[0],
         r.display.resolution[1],
         r.solver,
+        if r.stopping.gap > 0.0 {
+            format!(" (stopped at a certified gap of {:e})", r.stopping.gap)
+        } else {
+            String::new()
+        },
         r.ssim_variant
     );
     let header = "| iteration | MSE×10³ R | G | B | SSIM×10² R | G | B |";
