@@ -362,6 +362,13 @@ impl OptimizerArgs {
         if !(0.0..1.0).contains(&self.gap) {
             return Err(Error::msg("--gap must be in [0, 1)"));
         }
+        let name = parallax::optimizer::resolve_name(&self.solver);
+        if self.gap > 0.0 && name != parallax::optimizer::FAST {
+            return Err(Error::msg(format!(
+                "--gap: solver \"{name}\" has no gap stop (only {} = fast has)",
+                parallax::optimizer::FAST
+            )));
+        }
         Ok(pipeline::RunOptions {
             stage: parallax::optimizer::stage::StageOptions {
                 solver: self.solver.clone(),

@@ -558,6 +558,10 @@ fn optimize_bad_inputs_change_nothing() {
     check(&["--gap", "1"], "--gap must be in [0, 1)");
     check(&["--gap=-0.1"], "--gap must be in [0, 1)");
     check(
+        &["--solver", "paper", "--gap", "0.01"],
+        "--gap: solver \"paper\" has no gap stop",
+    );
+    check(
         &["--solver", "newton"],
         "valid: paper, active, pgs, exact, fast",
     );

@@ -413,7 +413,8 @@ impl Workspace {
     /// entries it clipped (the target of the step of length `alpha` along δ).
     fn step_product(&mut self, p: &Problem, c: &[f64], alpha: f64) {
         let r = self.span.clone();
-        for ((s, t), x) in self.step[r.clone()].iter_mut().zip(&self.target[r.clone()]).zip(&c[r.clone()]) {
+        let (step, target) = (&mut self.step[r.clone()], &self.target[r.clone()]);
+        for ((s, t), x) in step.iter_mut().zip(target).zip(&c[r.clone()]) {
             *s = t - x;
         }
         for (bs, bd) in self.b_step[r.clone()].iter_mut().zip(&self.b_direction[r]) {
