@@ -144,9 +144,9 @@ struct State {
     face_optimal: bool,
     /// Released bounds had to be fixed again: releases go one at a time from now on.
     single: bool,
-    /// L at the current point, carried with the steps.
+    /// L at the current point, carried with the steps (with the gap stop on).
     objective: f64,
-    /// The best lower bound on L* found so far.
+    /// The best lower bound on L* found so far (with the gap stop on).
     lower: f64,
     /// Stop once L − lower <= gap · L.
     gap: f64,
@@ -240,11 +240,16 @@ impl Workspace {
         self.target.extend_from_slice(c);
         // A new B: the last solve's factor is no base for updates.
         self.factor.forget();
-        let objective = p.gamma[ch]
-            + (c[r.clone()].iter().zip(&self.g[r.clone()]).zip(&p.beta[ch][r.clone()]))
-                .map(|((x, g), b)| x * (g - b))
-                .sum::<f64>();
-        let lower = objective - linear_gap(p, &c[r.clone()], &self.g[r]);
+        // L and its first lower bound, for the gap stop only.
+        let (objective, lower) = if stop.gap > 0.0 {
+            let l = p.gamma[ch]
+                + (c[r.clone()].iter().zip(&self.g[r.clone()]).zip(&p.beta[ch][r.clone()]))
+                    .map(|((x, g), b)| x * (g - b))
+                    .sum::<f64>();
+            (l, l - linear_gap(p, &c[r.clone()], &self.g[r]))
+        } else {
+            (0.0, f64::NEG_INFINITY)
+        };
         let beta_max = p.beta[ch].iter().fold(0.0, |a, b| larger(a, b.abs()));
         Some(State {
             ridge: 1e-14 * max_diag,
