@@ -312,8 +312,9 @@ fn optimizer(
         if let Some((a, b)) = obench::speed_up(&points, fast_skips, paper_skips) {
             writeln!(
                 md,
-                "Speed-up of `fast` (skips: {}) to ε ≤ 1e-3 ({} iterations, {:.4} s) over 100 \
+                "Speed-up of `{}` (skips: {}) to ε ≤ 1e-3 ({} iterations, {:.4} s) over 100 \
                  `paper` iterations (skips: {}; {:.4} s, ε {:.2e}): **{:.1}×**.\n",
+                obench::run_label("fast", b.gap),
                 fast_skips.label(),
                 b.iterations,
                 b.seconds,
