@@ -37,7 +37,7 @@ pub struct Active {
     gap: f64,
 }
 
-/// Creates the solver with the stage's tolerance.
+/// Creates the solver with the stage's KKT tolerance and gap.
 pub fn create(opts: &SolverOptions) -> Box<dyn Solver> {
     Box::new(Active {
         tolerance: opts.tolerance,
