@@ -464,26 +464,31 @@ fn display_optimizes_with_snapshots_and_reports_table_one() {
     );
 }
 
-#[test]
-fn optimize_reruns_on_rendered_films_and_exact_reaches_the_optimum() {
-    let dir = tempfile::tempdir().unwrap();
-    display_run(dir.path(), &["--iterations", "1"]);
-    let run = dir.path().join("run");
-    let out = dir.path().join("again");
-    let o = parallax(&[
+/// `parallax optimize RUN -o OUT ARGS --quiet`, which must succeed; OUT's report.json.
+fn optimize_into(run: &Path, out: &Path, args: &[&str]) -> Value {
+    let mut all = vec![
         "optimize",
         run.to_str().unwrap(),
         "-o",
         out.to_str().unwrap(),
-        "--solver",
-        "exact",
-        "--iterations",
-        "1",
         "--quiet",
-    ]);
+    ];
+    all.extend_from_slice(args);
+    let o = parallax(&all);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let r: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn optimize_reruns_on_rendered_films_and_exact_reaches_the_optimum() {
+    let dir = tempfile::tempdir().unwrap();
+    display_run(dir.path(), &["--iterations", "1"]);
+    let out = dir.path().join("again");
+    let r = optimize_into(
+        &dir.path().join("run"),
+        &out,
+        &["--solver", "exact", "--iterations", "1"],
+    );
     let last = r["iterations"].as_array().unwrap().last().unwrap().clone();
     assert!(last["epsilon"].as_f64().unwrap().abs() < 1e-9, "{last}");
     // Files that stayed in the first run are listed with absolute paths.
@@ -500,24 +505,12 @@ fn optimize_reruns_on_rendered_films_and_exact_reaches_the_optimum() {
 fn optimize_with_a_gap_records_it_and_stays_within_it() {
     let dir = tempfile::tempdir().unwrap();
     display_run(dir.path(), &["--iterations", "1"]);
-    let run = dir.path().join("run");
     let out = dir.path().join("gap");
-    let o = parallax(&[
-        "optimize",
-        run.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--solver",
-        "fast",
-        "--gap",
-        "0.01",
-        "--snapshots",
-        "0,100",
-        "--quiet",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let r: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let r = optimize_into(
+        &dir.path().join("run"),
+        &out,
+        &["--solver", "fast", "--gap", "0.01", "--snapshots", "0,100"],
+    );
     assert_eq!(
         r["stopping"]["gap"].as_f64(),
         Some(0.01),
@@ -751,19 +744,9 @@ fn optimize_without_the_repeated_channel_skip_gives_the_same_bytes() {
     let run = dir.path().join("run");
     let optimize = |name: &str, extra: &[&str]| {
         let out = dir.path().join(name);
-        let mut args = vec![
-            "optimize",
-            run.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ];
-        args.extend_from_slice(&["--iterations", "3", "--save", "1,3", "--quiet"]);
+        let mut args = vec!["--iterations", "3", "--save", "1,3"];
         args.extend_from_slice(extra);
-        let o = parallax(&args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let r: Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap())
-                .unwrap();
+        let r = optimize_into(&run, &out, &args);
         // The optimized images: every file under projectors/iter_NNN, by name.
         let mut films = std::collections::BTreeMap::new();
         for it in std::fs::read_dir(out.join("projectors")).unwrap() {

@@ -5,7 +5,7 @@ use glam::{UVec2, Vec3};
 use parallax::film::Film;
 use parallax::metrics::{mse, ssim, SsimVariant};
 use parallax::optimizer::band::Band;
-use parallax::optimizer::{exact, solver, Problem, SolverOptions, SOLVERS};
+use parallax::optimizer::{exact, solver, Problem, Solver, SolverOptions, SOLVERS};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 
@@ -72,6 +72,15 @@ fn problems() -> Vec<Problem> {
         ps.push(random_problem(&mut rng, n, b, k, &unseen));
     }
     ps
+}
+
+/// Solver `name` with KKT tolerance `tolerance` and no gap stop.
+fn solver_at(name: &str, tolerance: f64) -> Box<dyn Solver> {
+    let opts = SolverOptions {
+        tolerance,
+        ..Default::default()
+    };
+    solver(name, &opts).unwrap()
 }
 
 fn start(n: usize, seed: u64) -> Vec<f64> {
@@ -183,14 +192,7 @@ fn exact_matches_brute_force_on_small_problems() {
 #[test]
 fn every_solver_keeps_bounds_never_increases_the_objective_and_approaches_the_optimum() {
     for (name, _) in SOLVERS.iter().chain(&[("fast", SOLVERS[0].1)]) {
-        let s = solver(
-            name,
-            &SolverOptions {
-                tolerance: 1e-12,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let s = solver_at(name, 1e-12);
         for (t, p) in problems().iter().enumerate() {
             for ch in 0..3 {
                 let mut star = start(p.n(), 99);
@@ -290,14 +292,7 @@ fn one_paper_iteration_by_hand() {
         lo: 0.0,
         hi: 1.0,
     };
-    let s = solver(
-        "paper",
-        &SolverOptions {
-            tolerance: 0.0,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let s = solver_at("paper", 0.0);
     let mut c = vec![0.5; 3];
     s.solve(&p, 0, &mut c, None, 1, &mut |_, _| {});
     let expect = [5.0 / 36.0, 0.0, 1.0];
@@ -338,14 +333,7 @@ fn paper_reference(p: &Problem, ch: usize, c: &mut [f64], iterations: u32) {
 fn paper_solver_follows_the_authors_iterates() {
     // Ours carries the gradient from step to step; theirs recomputes it. Same iterates up to
     // rounding, after 100 steps, on problems whose bounds bind.
-    let s = solver(
-        "paper",
-        &SolverOptions {
-            tolerance: 0.0,
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let s = solver_at("paper", 0.0);
     for (t, p) in problems().iter().enumerate() {
         for ch in 0..3 {
             let c0 = start(p.n(), t as u64 * 3 + ch as u64);
@@ -464,14 +452,7 @@ fn warm_started_solvers_reach_the_same_optimum() {
     // The neighbour's solution as a warm start: a nearby problem's optimum.
     let ps = problems();
     for name in ["active", "pgs"] {
-        let s = solver(
-            name,
-            &SolverOptions {
-                tolerance: 1e-12,
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let s = solver_at(name, 1e-12);
         for pair in ps.windows(2) {
             let (a, b) = (&pair[0], &pair[1]);
             if a.n() != b.n() {

@@ -90,11 +90,17 @@ fn larger(a: f64, b: f64) -> f64 {
     }
 }
 
+/// max over y in [lo, hi] of g·(x − y): one projector's term of [`linear_gap`].
+#[inline]
+fn linear_term(p: &Problem, x: f64, g: f64) -> f64 {
+    larger(g * (x - p.lo), g * (x - p.hi))
+}
+
 /// max over the box of ∇L(c)ᵀ(c − y) = 2 Σ_i g_i (c_i − lo or hi): L(c) − L* is at most
 /// this, by convexity (the Frank-Wolfe gap).
 fn linear_gap(p: &Problem, c: &[f64], g: &[f64]) -> f64 {
     2.0 * (c.iter().zip(g))
-        .map(|(x, g)| larger(g * (x - p.lo), g * (x - p.hi)))
+        .map(|(&x, &g)| linear_term(p, x, g))
         .sum::<f64>()
 }
 
@@ -318,9 +324,7 @@ impl Workspace {
             return Newton::Changed;
         }
         self.direction_product(p);
-        if s.gap > 0.0 {
-            self.newton_bound(p, c, s);
-        }
+        self.newton_bound(p, c, s);
         if s.releases <= BLOCK_RELEASES && s.steps < BLOCK_STEPS && self.projected_step(p, c, s) {
             return Newton::Stepped;
         }
@@ -328,7 +332,7 @@ impl Workspace {
         Newton::Stepped
     }
 
-    /// δ = −(B_FF + ridge)⁻¹ g_F into `delta` (band Cholesky, dense if that fails); false if
+    /// δ = −(B_FF + ridge)⁻¹ g_F into `delta` (band LDLᵀ, dense if that fails); false if
     /// neither can solve it.
     fn newton_direction(&mut self, p: &Problem, ridge: f64) -> bool {
         self.delta.clear();
@@ -451,14 +455,18 @@ impl Workspace {
 
     /// Raises the lower bound with the one at the unclipped Newton point z = c + δ:
     /// L* >= L(z) + min over the box of ∇L(z)ᵀ(y − z), by convexity (z need not be feasible).
+    /// Only with the gap stop on.
     fn newton_bound(&mut self, p: &Problem, c: &[f64], s: &mut State) {
+        if s.gap <= 0.0 {
+            return;
+        }
         let mut lz = s.objective;
         let mut lin = 0.0;
         for i in self.span.clone() {
             let (d, bd) = (self.direction[i], self.b_direction[i]);
             lz += d * (2.0 * self.g[i] + bd);
             let (z, gz) = (c[i] + d, self.g[i] + bd);
-            lin -= larger(gz * (z - p.lo), gz * (z - p.hi));
+            lin -= linear_term(p, z, gz);
         }
         s.lower = s.lower.max(lz + 2.0 * lin);
     }
