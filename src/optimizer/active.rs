@@ -1,12 +1,14 @@
 //! `active` (also `fast`): a primal active-set method on the band (O(n·b²) per Newton step,
-//! block releases, projected Newton steps), started from the neighbouring pixel's solution
+//! projected Newton steps, factor updates), started from the neighbouring pixel's solution
 //! (from the given start where there is none). One iteration is one active-set step; it stops
 //! at the optimum (or when the KKT residual is below tolerance).
 //!
 //! The method is `exact`'s (Nocedal and Wright, section 16.5), tuned for display pixels:
 //! - the gradient is carried (g += B·s for each step s), not recomputed;
-//! - the first releases free every wrong-signed bound at once, with projected Newton steps
-//!   (Bertsekas) that fix every variable they clip; then the textbook one-at-a-time rule;
+//! - until the first release, projected Newton steps (Bertsekas) that fix every variable
+//!   they clip; releases one at a time, by the textbook rule (releasing every wrong-signed
+//!   bound at once cost more directions than it saved: most such blocks had to be partly
+//!   fixed again, docs/performance.md);
 //! - after a full, unclipped Newton step the point is its face's optimum, so it releases at
 //!   once, and stops there when the KKT residual is within tolerance;
 //! - one product B·δ per Newton direction serves every step length tried along it;
@@ -21,12 +23,9 @@ use super::exact::{kkt_residual, ratio_test, release, solve_dense};
 use super::{Problem, Solver, SolverOptions};
 use std::cell::RefCell;
 
-/// Release rounds done in blocks, with projected Newton steps; then the textbook rule.
-/// Blocks settle most display pixels at once, but on problems with many bounds active they
-/// can keep trading the same variables.
-const BLOCK_RELEASES: u32 = 8;
-/// Steps of the block phase.
-const BLOCK_STEPS: u32 = 16;
+/// Most projected Newton steps before the textbook ratio steps take over (they also do
+/// once a bound has been released).
+const PROJECTED_STEPS: u32 = 16;
 
 /// Type name for `--solver`.
 pub const NAME: &str = "active";
@@ -148,8 +147,6 @@ struct State {
     releases: u32,
     /// After a full, unclipped Newton step: the point is optimal on its face.
     face_optimal: bool,
-    /// Released bounds had to be fixed again: releases go one at a time from now on.
-    single: bool,
     /// L at the current point, carried with the steps (with the gap stop on).
     objective: f64,
     /// The best lower bound on L* found so far (with the gap stop on).
@@ -164,9 +161,9 @@ impl State {
         self.gap > 0.0 && self.objective - self.lower <= self.gap * self.objective
     }
 
-    /// Whether the next release frees every wrong-signed bound at once.
-    fn block_releases(&self) -> bool {
-        !self.single && self.releases < BLOCK_RELEASES && self.steps < BLOCK_STEPS
+    /// Whether the next step is a projected Newton step.
+    fn projected(&self) -> bool {
+        self.releases == 0 && self.steps < PROJECTED_STEPS
     }
 }
 
@@ -264,7 +261,6 @@ impl Workspace {
             steps: 0,
             releases: 0,
             face_optimal: false,
-            single: false,
             objective,
             lower,
             gap: stop.gap,
@@ -288,17 +284,17 @@ impl Workspace {
         self.newton(p, ch, c, s)
     }
 
-    /// Frees wrong-signed bounds (all at once in the block phase); whether any was.
+    /// Frees the bound with the most wrong-signed multiplier, if any; whether one was.
     fn release(&mut self, p: &Problem, c: &[f64], s: &mut State) -> bool {
         let r = self.span.clone();
         let fixed = &mut self.fixed[r.clone()];
-        let freed = release(p, &c[r.clone()], &self.g[r], fixed, s.g_tol, s.block_releases());
+        let freed = release(p, &c[r.clone()], &self.g[r], fixed, s.g_tol);
         s.releases += freed as u32;
         freed
     }
 
-    /// One pass: the Newton step on the free variables, then a release if it vanishes, a
-    /// re-fix of bounds it would cross, or the step itself.
+    /// One pass: the Newton step on the free variables, then a release if it vanishes, or
+    /// the step itself.
     fn newton(&mut self, p: &Problem, ch: usize, c: &mut [f64], s: &mut State) -> Newton {
         self.free.clear();
         self.free
@@ -319,13 +315,9 @@ impl Workspace {
                 Newton::Done
             };
         }
-        if !s.single && self.refix_outward(p, c) {
-            s.single = true;
-            return Newton::Changed;
-        }
         self.direction_product(p);
         self.newton_bound(p, c, s);
-        if s.releases <= BLOCK_RELEASES && s.steps < BLOCK_STEPS && self.projected_step(p, c, s) {
+        if s.projected() && self.projected_step(p, c, s) {
             return Newton::Stepped;
         }
         self.ratio_step(p, c, s);
@@ -350,19 +342,6 @@ impl Workspace {
             }
             None => false,
         }
-    }
-
-    /// Fixes again, all together, the released bounds the coupled Newton step would cross at
-    /// once (the textbook method fixes them one zero-length step at a time); whether any.
-    fn refix_outward(&mut self, p: &Problem, c: &[f64]) -> bool {
-        let mut outward = false;
-        for (&i, &d) in self.free.iter().zip(&self.delta) {
-            if (c[i] <= p.lo && d < 0.0) || (c[i] >= p.hi && d > 0.0) {
-                self.fixed[i] = true;
-                outward = true;
-            }
-        }
-        outward
     }
 
     /// Projected Newton (Bertsekas): the step clipped to the box, halved until it lowers

@@ -81,7 +81,7 @@ fn active_set(p: &Problem, ch: usize, c: &mut [f64]) -> u32 {
         }
         let scale = 1.0 + free.iter().map(|&i| c[i].abs()).fold(0.0, f64::max);
         if delta.iter().all(|d| d.abs() <= 1e-13 * scale) {
-            if !release(p, c, &g, &mut fixed, g_tol, false) {
+            if !release(p, c, &g, &mut fixed, g_tol) {
                 break;
             }
             continue;
@@ -107,25 +107,14 @@ pub(super) fn kkt_residual(p: &Problem, c: &[f64], g: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Frees the bounds whose multipliers have the wrong sign (at the lower bound g_i must be at
-/// least 0, at the upper at most 0): all of them in `block` mode, else the worst one.
-/// Returns whether any was wrong (if none, the point is optimal).
-pub(super) fn release(p: &Problem, c: &[f64], g: &[f64], fixed: &mut [bool], g_tol: f64, block: bool) -> bool {
+/// Frees the bound whose multiplier has the most wrong sign (at the lower bound g_i must be
+/// at least 0, at the upper at most 0). Returns whether any was wrong (if none, the point is
+/// optimal).
+pub(super) fn release(p: &Problem, c: &[f64], g: &[f64], fixed: &mut [bool], g_tol: f64) -> bool {
     let multiplier = |i: usize| if c[i] <= p.lo { g[i] } else { -g[i] };
-    if block {
-        let mut any = false;
-        for (i, f) in fixed.iter_mut().enumerate() {
-            if *f && multiplier(i) < -g_tol {
-                *f = false;
-                any = true;
-            }
-        }
-        any
-    } else {
-        let wrong = |i: &usize| fixed[*i] && multiplier(*i) < -g_tol;
-        let worst = (0..c.len()).filter(wrong).min_by(|&a, &b| multiplier(a).total_cmp(&multiplier(b)));
-        worst.map(|i| fixed[i] = false).is_some()
-    }
+    let wrong = |i: &usize| fixed[*i] && multiplier(*i) < -g_tol;
+    let worst = (0..c.len()).filter(wrong).min_by(|&a, &b| multiplier(a).total_cmp(&multiplier(b)));
+    worst.map(|i| fixed[i] = false).is_some()
 }
 
 /// The largest α <= 1 keeping c + α·δ in the box, and the variable (index into `free`) and
