@@ -12,7 +12,8 @@
 //! - after a full, unclipped Newton step the point is its face's optimum, so it releases at
 //!   once, and stops there when the KKT residual is within tolerance;
 //! - one product B·δ per Newton direction serves every step length tried along it;
-//! - the factor is updated, not refactored, when the free set has only lost a variable or two;
+//! - the factor is updated, not refactored, when the free set has only lost a variable or two
+//!   or gained one (a release);
 //! - its buffers live on the thread and serve every solve: a solve allocates nothing;
 //! - with a gap (`--gap`), it stops once L − L* <= gap·L is certified: L* is at least the
 //!   linear lower bound L(x) + min over the box of ∇L(x)ᵀ(y − x) at any point x (convexity),
@@ -329,7 +330,8 @@ impl Workspace {
     fn newton_direction(&mut self, p: &Problem, ridge: f64) -> bool {
         self.delta.clear();
         self.delta.extend(self.free.iter().map(|&i| -self.g[i]));
-        // Most passes fix one or two more bounds than the last: the factor is updated.
+        // Most passes fix one or two more bounds than the last, or release one: the factor is
+        // updated.
         if self.factor.update(&p.b, &self.free, ridge) {
             // No refinement: the steps need descent directions, not the last digits.
             self.factor.solve(&mut self.delta);

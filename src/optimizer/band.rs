@@ -167,6 +167,8 @@ pub struct BandLdlt {
     /// Column j before scaling: the updates need both it and L's column. Also the vector of
     /// a rank-one update.
     col: Vec<f64>,
+    /// An inserted variable's row of L before scaling (its leading part).
+    lead: Vec<f64>,
     /// The index set factored last, for [`BandLdlt::update`]; empty when there is none.
     idx: Vec<usize>,
 }
@@ -211,20 +213,87 @@ impl BandLdlt {
 
     /// [`Self::refactor`] for the same B and ridge as the last factorization (the caller's
     /// promise), updating that factor where `idx` is its index set with at most
-    /// [`MAX_REMOVALS`] entries taken out, and doing nothing where `idx` is the same set.
+    /// [`MAX_REMOVALS`] entries taken out or one added, and doing nothing where `idx` is the
+    /// same set.
     pub fn update(&mut self, b: &Band, idx: &[usize], ridge: f64) -> bool {
-        if self.w == b.bandwidth() + 1 {
-            if let Some((removed, count)) = removals(&self.idx, idx) {
+        if self.w == b.bandwidth() + 1 && !self.idx.is_empty() {
+            let updated = if let Some((removed, count)) = removals(&self.idx, idx) {
                 // Highest first: a removal moves only the positions after it.
                 for &k in removed[..count].iter().rev() {
                     self.remove(k);
                 }
+                true
+            } else {
+                insertion(&self.idx, idx).is_some_and(|k| self.insert(b, k, idx[k], ridge))
+            };
+            if updated {
                 self.idx.clear();
                 self.idx.extend_from_slice(idx);
                 return true;
             }
         }
         self.refactor(b, idx, ridge)
+    }
+
+    /// Puts variable `v` of B in at position k of the factor (between positions k − 1 and k
+    /// of the last index set): L's new row k from the leading block (a forward solve on at
+    /// most b columns), its pivot, its column below, and the rank-one downdate that column
+    /// makes to the trailing block. False where a pivot loses too much to cancellation to be
+    /// trusted; the factor is then spoilt, and the caller refactors.
+    fn insert(&mut self, b: &Band, k: usize, v: usize, ridge: f64) -> bool {
+        let (m, w) = (self.m, self.w);
+        // Leading positions coupled to v: p0..k (at most w − 1 of them).
+        let p0 = (k.saturating_sub(w - 1)..k)
+            .find(|&p| self.idx[p] + b.b >= v)
+            .unwrap_or(k);
+        // z = L₁₁⁻¹·a (a = B's row v on the leading positions; z is zero before p0), then
+        // L's row k is D⁻¹·z and the pivot a_vv − zᵀD⁻¹z.
+        let z = &mut self.lead;
+        z.clear();
+        let mut pivot = b.get(v, v) + ridge;
+        for p in p0..k {
+            let mut zp = b.get(v, self.idx[p]);
+            for (q, zq) in (p0..p).zip(z.iter()) {
+                zp -= self.l[q * w + (p - q)] * zq;
+            }
+            z.push(zp);
+            pivot -= zp * zp * self.inv_d[p];
+        }
+        if pivot <= 1e-8 * (b.get(v, v) + ridge) || !pivot.is_finite() {
+            return false;
+        }
+        // The column below the new pivot, on the old positions k..k + w − 1:
+        // (a − L₃₁·z) / pivot.
+        let below = &mut self.col;
+        below.clear();
+        below.resize(m + 1 + w, 0.0);
+        for q in k..(k + w - 1).min(m) {
+            let mut u = b.get(v, self.idx[q]);
+            for (p, zp) in (p0..k).zip(z.iter()) {
+                if q - p < w {
+                    u -= self.l[p * w + (q - p)] * zp;
+                }
+            }
+            below[q + 1] = u / pivot;
+        }
+        // Row k enters the columns that reach it: their entries from row k on move down one
+        // (the one that leaves the band is zero, B coupling no variables further apart).
+        for p in k.saturating_sub(w - 1)..k {
+            let col = &mut self.l[p * w..(p + 1) * w];
+            if col[w - 1] != 0.0 {
+                return false;
+            }
+            col.copy_within(k - p..w - 1, k - p + 1);
+            col[k - p] = p.checked_sub(p0).map_or(0.0, |t| z[t] * self.inv_d[p]);
+        }
+        // Column k itself, then the downdate of the columns after it.
+        self.l.splice(k * w..k * w, std::iter::repeat_n(0.0, w));
+        self.l.truncate((m + 1 + w) * w);
+        self.l[k * w] = pivot;
+        self.l[k * w + 1..(k + 1) * w].copy_from_slice(&below[k + 1..k + w]);
+        self.inv_d.insert(k, 1.0 / pivot);
+        self.m = m + 1;
+        rank_one(&mut self.l, &mut self.inv_d, below, k + 1, m + 1, w, -pivot)
     }
 
     /// Takes position k out of the factor. Columns before k keep their values (their rows
@@ -234,7 +303,7 @@ impl BandLdlt {
     fn remove(&mut self, k: usize) {
         let (m, w) = (self.m, self.w);
         let l = &mut self.l;
-        let mut alpha = l[k * w];
+        let alpha = l[k * w];
         let z = &mut self.col;
         z.clear();
         z.resize(m + w, 0.0);
@@ -248,25 +317,9 @@ impl BandLdlt {
         l.extend(std::iter::repeat_n(0.0, w));
         self.inv_d.remove(k);
         self.m = m - 1;
-        for j in k..m - 1 {
-            let p = z[j];
-            if p == 0.0 {
-                continue;
-            }
-            let d = l[j * w];
-            let d_new = d + alpha * p * p;
-            // One division per column, not three: it is on the chain to the next column.
-            let inv = 1.0 / d_new;
-            let beta = p * alpha * inv;
-            alpha *= d * inv;
-            l[j * w] = d_new;
-            self.inv_d[j] = inv;
-            let col = &mut l[j * w + 1..(j + 1) * w];
-            for (zi, lij) in z[j + 1..].iter_mut().zip(col.iter_mut()) {
-                *zi -= p * *lij;
-                *lij += beta * *zi;
-            }
-        }
+        // An update (alpha > 0) keeps every pivot positive.
+        let ok = rank_one(l, &mut self.inv_d, z, k, m - 1, w, alpha);
+        debug_assert!(ok);
     }
 
     /// The restricted matrix plus the ridge into `l`, column j from row idx[j] of B (B is
@@ -315,6 +368,44 @@ impl BandLdlt {
     }
 }
 
+/// Columns `from..m` of the factor (L by columns in `l`, width `w`, D's inverse in `inv_d`)
+/// gain alpha·z·zᵀ (z indexed by position, zero before `from`; overwritten): Gill, Golub,
+/// Murray and Saunders' method C1. False if a pivot does not stay positive or keeps less
+/// than 1e-8 of itself (a downdate, alpha < 0, cancelling; an update cannot).
+fn rank_one(
+    l: &mut [f64],
+    inv_d: &mut [f64],
+    z: &mut [f64],
+    from: usize,
+    m: usize,
+    w: usize,
+    mut alpha: f64,
+) -> bool {
+    for j in from..m {
+        let p = z[j];
+        if p == 0.0 {
+            continue;
+        }
+        let d = l[j * w];
+        let d_new = d + alpha * p * p;
+        if d_new <= 1e-8 * d || d_new.is_nan() {
+            return false;
+        }
+        // One division per column, not three: it is on the chain to the next column.
+        let inv = 1.0 / d_new;
+        let beta = p * alpha * inv;
+        alpha *= d * inv;
+        l[j * w] = d_new;
+        inv_d[j] = inv;
+        let col = &mut l[j * w + 1..(j + 1) * w];
+        for (zi, lij) in z[j + 1..].iter_mut().zip(col.iter_mut()) {
+            *zi -= p * *lij;
+            *lij += beta * *zi;
+        }
+    }
+    true
+}
+
 /// The right-looking LDLᵀ of the gathered columns in `l` (width `W`, or `w` when `W` is 0),
 /// D's inverse into `inv_d`; false at a pivot that is not positive.
 fn factor_columns<const W: usize>(
@@ -350,6 +441,18 @@ fn factor_columns<const W: usize>(
         }
     }
     true
+}
+
+/// The position in `new` (ascending) of its one entry that `old` (ascending) lacks, if `new`
+/// is `old` with one entry added and nothing taken out.
+fn insertion(old: &[usize], new: &[usize]) -> Option<usize> {
+    if new.len() != old.len() + 1 {
+        return None;
+    }
+    let k = (old.iter().zip(new))
+        .position(|(a, b)| a != b)
+        .unwrap_or(old.len());
+    (old[k..] == new[k + 1..]).then_some(k)
 }
 
 /// The positions in `old` (ascending) of the entries that `new` (ascending) lacks, if `new`
@@ -435,10 +538,8 @@ mod tests {
         assert_eq!(factor(true), factor(false));
     }
 
-    #[test]
-    fn updates_match_a_refactor() {
-        // A blur-like band (badly conditioned, as on a display) plus a diagonal.
-        let (n, bw) = (30, 6);
+    /// A blur-like band (badly conditioned, as on a display) plus a diagonal.
+    fn blur(n: usize, bw: usize) -> Band {
         let mut b = Band::zeros(n, bw);
         for i in 0..n {
             b.add(i, i, 0.05 + 0.01 * (i % 3) as f64);
@@ -446,6 +547,27 @@ mod tests {
                 b.add(i, j, (-((j - i) as f64).powi(2) / 8.0).exp());
             }
         }
+        b
+    }
+
+    /// `f` (factoring B on `idx`) solves as a fresh factorization does, to 1e-10.
+    fn assert_solves_like_a_refactor(f: &BandLdlt, b: &Band, idx: &[usize], case: &str) {
+        let mut fresh = BandLdlt::default();
+        assert!(fresh.refactor(b, idx, 1e-14));
+        let rhs: Vec<f64> = (0..idx.len()).map(|k| (k as f64 * 0.7).sin()).collect();
+        let (mut x, mut y) = (rhs.clone(), rhs);
+        f.solve(&mut x);
+        fresh.solve(&mut y);
+        let scale = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for (a, e) in x.iter().zip(&y) {
+            assert!((a - e).abs() <= 1e-10 * scale, "{case}: {a} vs {e}");
+        }
+    }
+
+    #[test]
+    fn updates_match_a_refactor() {
+        let (n, bw) = (30, 6);
+        let b = blur(n, bw);
         let full: Vec<usize> = (0..n).filter(|i| i % 7 != 3).collect();
         let cases: [&[usize]; 5] = [&[], &[0], &[12], &[full.len() - 1], &[4, 5]];
         for gone in cases {
@@ -456,20 +578,42 @@ mod tests {
                 .map(|(_, &i)| i)
                 .collect();
             assert!(f.update(&b, &idx, 1e-14));
-            let mut fresh = BandLdlt::default();
-            assert!(fresh.refactor(&b, &idx, 1e-14));
-            let rhs: Vec<f64> = (0..idx.len()).map(|k| (k as f64 * 0.7).sin()).collect();
-            let (mut x, mut y) = (rhs.clone(), rhs.clone());
-            f.solve(&mut x);
-            fresh.solve(&mut y);
-            let scale = y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            for (a, e) in x.iter().zip(&y) {
-                assert!(
-                    (a - e).abs() <= 1e-10 * scale,
-                    "removed {gone:?}: {a} vs {e}"
-                );
-            }
+            assert_solves_like_a_refactor(&f, &b, &idx, &format!("removed {gone:?}"));
         }
+    }
+
+    #[test]
+    fn insertions_match_a_refactor() {
+        let b = blur(30, 6);
+        let full: Vec<usize> = (0..30).filter(|i| i % 7 != 3).collect();
+        // The first, inside, next to a gap, the last.
+        for k in [0, 1, 9, 14, full.len() - 1] {
+            let mut old = full.clone();
+            old.remove(k);
+            let mut f = BandLdlt::default();
+            assert!(f.refactor(&b, &old, 1e-14));
+            assert!(
+                f.insert(&b, k, full[k], 1e-14),
+                "position {k}: downdate refused"
+            );
+            f.idx = full.clone();
+            assert_solves_like_a_refactor(&f, &b, &full, &format!("inserted at {k}"));
+            // And update takes that path.
+            let mut g = BandLdlt::default();
+            assert!(g.refactor(&b, &old, 1e-14));
+            assert!(g.update(&b, &full, 1e-14));
+            assert_solves_like_a_refactor(&g, &b, &full, &format!("updated at {k}"));
+        }
+    }
+
+    #[test]
+    fn insertion_finds_the_one_new_entry() {
+        assert_eq!(insertion(&[1, 3, 5], &[1, 2, 3, 5]), Some(1));
+        assert_eq!(insertion(&[1, 3, 5], &[0, 1, 3, 5]), Some(0));
+        assert_eq!(insertion(&[1, 3, 5], &[1, 3, 5, 9]), Some(3));
+        assert_eq!(insertion(&[], &[4]), Some(0));
+        assert_eq!(insertion(&[1, 3, 5], &[1, 2, 4, 5]), None, "3 is gone");
+        assert_eq!(insertion(&[1, 3, 5], &[1, 2, 3, 4, 5]), None, "two added");
     }
 
     #[test]
