@@ -20,7 +20,7 @@
 //!   taken at every iterate and at every unclipped Newton point, the best one kept.
 
 use super::band::BandLdlt;
-use super::exact::{kkt_residual, ratio_test, release, solve_dense};
+use super::exact::{kkt_residual, kkt_term, ratio_test, release, solve_dense};
 use super::{Problem, Solver, SolverOptions};
 use std::cell::RefCell;
 
@@ -212,45 +212,48 @@ impl Workspace {
     fn reset(&mut self, p: &Problem, ch: usize, c: &[f64], stop: &Active) -> Option<State> {
         let n = c.len();
         let r = p.b.span();
-        let max_diag = r.clone().map(|i| p.b.diag(i)).fold(0.0, larger);
-        if max_diag <= 0.0 {
-            return None;
-        }
-        self.g.clear();
-        self.g.resize(n, 0.0);
-        p.gradient(ch, c, &mut self.g);
-        if kkt_residual(p, &c[r.clone()], &self.g[r.clone()]) <= stop.tolerance {
-            return None;
-        }
-        self.span = r.clone();
-        self.seen.clear();
+        // Buffers sized once: the loops read them only on the span, where each solve writes
+        // them before it reads them (`target` excepted: it starts as c).
         self.seen.resize(n, false);
-        self.fixed.clear();
         self.fixed.resize(n, false);
-        for i in r.clone() {
-            self.seen[i] = p.b.diag(i) > 0.0;
-            self.fixed[i] = self.seen[i] && (c[i] <= p.lo || c[i] >= p.hi);
-        }
         for v in [
+            &mut self.g,
             &mut self.step,
             &mut self.b_step,
             &mut self.direction,
             &mut self.b_direction,
         ] {
-            v.clear();
             v.resize(n, 0.0);
         }
+        let mut max_diag = 0.0;
+        for i in r.clone() {
+            let d = p.b.diag(i);
+            max_diag = larger(max_diag, d);
+            self.seen[i] = d > 0.0;
+            self.fixed[i] = self.seen[i] && (c[i] <= p.lo || c[i] >= p.hi);
+        }
+        if max_diag <= 0.0 {
+            return None;
+        }
+        p.gradient(ch, c, &mut self.g);
+        // The KKT residual, and L and its linear lower bound (for the gap stop), in one pass.
+        let (mut kkt, mut l, mut gap) = (0.0, p.gamma[ch], 0.0);
+        for i in r.clone() {
+            let (x, g) = (c[i], self.g[i]);
+            kkt = larger(kkt, kkt_term(p, x, g));
+            l += x * (g - p.beta[ch][i]);
+            gap += linear_term(p, x, g);
+        }
+        if kkt <= stop.tolerance {
+            return None;
+        }
+        self.span = r;
         self.target.clear();
         self.target.extend_from_slice(c);
         // A new B: the last solve's factor is no base for updates.
         self.factor.forget();
-        // L and its first lower bound, for the gap stop only.
         let (objective, lower) = if stop.gap > 0.0 {
-            let l = p.gamma[ch]
-                + (c[r.clone()].iter().zip(&self.g[r.clone()]).zip(&p.beta[ch][r.clone()]))
-                    .map(|((x, g), b)| x * (g - b))
-                    .sum::<f64>();
-            (l, l - linear_gap(p, &c[r.clone()], &self.g[r]))
+            (l, l - 2.0 * gap)
         } else {
             (0.0, f64::NEG_INFINITY)
         };
