@@ -20,7 +20,7 @@
 //!   taken at every iterate and at every unclipped Newton point, the best one kept.
 
 use super::band::BandLdlt;
-use super::exact::{kkt_residual, kkt_term, ratio_test, release, solve_dense};
+use super::exact::{kkt_residual, ratio_test, release, solve_dense};
 use super::{Problem, Solver, SolverOptions};
 use std::cell::RefCell;
 
@@ -240,7 +240,7 @@ impl Workspace {
         let (mut kkt, mut l, mut gap) = (0.0, p.gamma[ch], 0.0);
         for i in r.clone() {
             let (x, g) = (c[i], self.g[i]);
-            kkt = larger(kkt, kkt_term(p, x, g));
+            kkt = larger(kkt, p.kkt_term(x, g));
             l += x * (g - p.beta[ch][i]);
             gap += linear_term(p, x, g);
         }

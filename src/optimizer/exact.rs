@@ -101,13 +101,7 @@ fn active_set(p: &Problem, ch: usize, c: &mut [f64]) -> u32 {
 
 /// max_i |c_i − clamp(c_i − g_i)| for the gradient g at c.
 pub(super) fn kkt_residual(p: &Problem, c: &[f64], g: &[f64]) -> f64 {
-    c.iter().zip(g).map(|(&x, &g)| kkt_term(p, x, g)).fold(0.0, f64::max)
-}
-
-/// One variable's share of [`kkt_residual`]: |x − clamp(x − g)|.
-#[inline]
-pub(super) fn kkt_term(p: &Problem, x: f64, g: f64) -> f64 {
-    (x - (x - g).clamp(p.lo, p.hi)).abs()
+    c.iter().zip(g).map(|(&x, &g)| p.kkt_term(x, g)).fold(0.0, f64::max)
 }
 
 /// Frees the bound whose multiplier has the most wrong sign (at the lower bound g_i must be

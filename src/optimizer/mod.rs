@@ -138,7 +138,7 @@ impl Problem {
         for (i, (x, b)) in c.iter().zip(&self.beta[ch]).enumerate() {
             let g = self.b.row_dot(i, c) - b;
             l += x * g - b * x;
-            kkt = kkt.max((x - (x - g).clamp(self.lo, self.hi)).abs());
+            kkt = kkt.max(self.kkt_term(*x, g));
         }
         (l, kkt)
     }
@@ -150,9 +150,15 @@ impl Problem {
             .enumerate()
             .map(|(i, x)| {
                 let g = self.b.row_dot(i, c) - self.beta[ch][i];
-                (x - (x - g).clamp(self.lo, self.hi)).abs()
+                self.kkt_term(*x, g)
             })
             .fold(0.0, f64::max)
+    }
+
+    /// One variable's share of the KKT residual: |x − clamp(x − g)| at gradient g.
+    #[inline]
+    pub fn kkt_term(&self, x: f64, g: f64) -> f64 {
+        (x - (x - g).clamp(self.lo, self.hi)).abs()
     }
 }
 
