@@ -219,10 +219,7 @@ impl BandLdlt {
         if self.w == b.bandwidth() + 1 && !self.idx.is_empty() {
             let updated = if let Some((removed, count)) = removals(&self.idx, idx) {
                 // Highest first: a removal moves only the positions after it.
-                for &k in removed[..count].iter().rev() {
-                    self.remove(k);
-                }
-                true
+                removed[..count].iter().rev().all(|&k| self.remove(k))
             } else {
                 insertion(&self.idx, idx).is_some_and(|k| self.insert(b, k, idx[k], ridge))
             };
@@ -299,8 +296,8 @@ impl BandLdlt {
     /// Takes position k out of the factor. Columns before k keep their values (their rows
     /// after k move up by one); the rest gains D_k·z·zᵀ with z = L's column k below the
     /// diagonal, a rank-one update (Gill, Golub, Murray and Saunders 1974, method C1), which
-    /// keeps every pivot positive.
-    fn remove(&mut self, k: usize) {
+    /// keeps every pivot positive; false only if the factor held a NaN (it is then spoilt).
+    fn remove(&mut self, k: usize) -> bool {
         let (m, w) = (self.m, self.w);
         let l = &mut self.l;
         let alpha = l[k * w];
@@ -317,9 +314,7 @@ impl BandLdlt {
         l.extend(std::iter::repeat_n(0.0, w));
         self.inv_d.remove(k);
         self.m = m - 1;
-        // An update (alpha > 0) keeps every pivot positive.
-        let ok = rank_one(l, &mut self.inv_d, z, k, m - 1, w, alpha);
-        debug_assert!(ok);
+        rank_one(l, &mut self.inv_d, z, k, m - 1, w, alpha)
     }
 
     /// The restricted matrix plus the ridge into `l`, column j from row idx[j] of B (B is
