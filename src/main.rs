@@ -776,15 +776,19 @@ fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Com
                 p.epsilon
             );
         }
-        let fast = parallax::optimizer::FAST;
         for (fast_skips, paper_skips) in bench::SPEED_UPS {
-            let (f, pp) = (fast_skips.label(), paper_skips.label());
             match bench::speed_up(&points, fast_skips, paper_skips) {
-            Some((a, b)) => println!(
-                "\nspeed-up of `{}` (skips: {f}) to ε ≤ 1e-3 ({} iterations, {:.4}s, ε {:.2e}) over 100 `paper` iterations (skips: {pp}; {:.4}s, ε {:.2e}): {:.1}×",
-                bench::run_label(fast, b.gap), b.iterations, b.seconds, b.epsilon, a.seconds, a.epsilon, a.seconds / b.seconds
-            ),
-            None => println!("\n(no speed-up of `{fast}` (skips: {f}) over `paper` (skips: {pp}): 100 paper iterations not measured or `{fast}` never reached ε ≤ 1e-3)"),
+                Some((paper, fast)) => println!(
+                    "\n{}: {:.1}×",
+                    bench::speed_up_text(paper, fast),
+                    paper.seconds / fast.seconds
+                ),
+                None => println!(
+                    "\n(no speed-up of `fast` (skips: {}) over `paper` (skips: {}): 100 paper \
+                     iterations not measured or `fast` never reached ε ≤ 1e-3)",
+                    fast_skips.label(),
+                    paper_skips.label()
+                ),
             }
         }
         Ok(())

@@ -309,21 +309,10 @@ fn optimizer(
     log_log(&series, &out.join("optimizer.png"))?;
     md.push_str("\n![ε against seconds per solver](optimizer.png)\n\n");
     for (fast_skips, paper_skips) in obench::SPEED_UPS {
-        if let Some((a, b)) = obench::speed_up(&points, fast_skips, paper_skips) {
-            writeln!(
-                md,
-                "Speed-up of `{}` (skips: {}) to ε ≤ 1e-3 ({} iterations, {:.4} s) over 100 \
-                 `paper` iterations (skips: {}; {:.4} s, ε {:.2e}): **{:.1}×**.\n",
-                obench::run_label("fast", b.gap),
-                fast_skips.label(),
-                b.iterations,
-                b.seconds,
-                paper_skips.label(),
-                a.seconds,
-                a.epsilon,
-                a.seconds / b.seconds
-            )
-            .ok();
+        if let Some((paper, fast)) = obench::speed_up(&points, fast_skips, paper_skips) {
+            let text = obench::speed_up_text(paper, fast);
+            let ratio = paper.seconds / fast.seconds;
+            writeln!(md, "The {text}: **{ratio:.1}×**.\n").ok();
         }
     }
     let at_100 = |name: &str, skips| {

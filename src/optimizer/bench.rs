@@ -365,6 +365,23 @@ pub fn speed_up(
     Some((paper, fast))
 }
 
+/// How reports state a [`speed_up`] (`fast` over `paper`), up to its ratio: "speed-up of
+/// `fast` (skips: …) to ε ≤ 1e-3 (…) over 100 `paper` iterations (…)".
+pub fn speed_up_text(paper: &Point, fast: &Point) -> String {
+    format!(
+        "speed-up of `{}` (skips: {}) to ε ≤ 1e-3 ({} iterations, {:.4} s, ε {:.2e}) over 100 \
+         `paper` iterations (skips: {}; {:.4} s, ε {:.2e})",
+        run_label("fast", fast.gap),
+        fast.skips.label(),
+        fast.iterations,
+        fast.seconds,
+        fast.epsilon,
+        paper.skips.label(),
+        paper.seconds,
+        paper.epsilon
+    )
+}
+
 /// The speed-ups every report states: `fast` with both skips and with none over `paper` as
 /// the authors ran it, and `fast` with both over `paper` with the exact skip it can share.
 pub const SPEED_UPS: [(SolveSkips, SolveSkips); 3] = [
