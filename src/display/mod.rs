@@ -147,11 +147,48 @@ impl Display {
     /// (eqs. 3-5), written to `out`. Safe where every raw weight underflows: the largest
     /// exponent is subtracted before exp, so the largest term is exactly 1 and the sum >= 1.
     pub fn weights(&self, s: DVec3, e: DVec3, out: &mut [f64]) {
+        let to_projectors = self
+            .projectors
+            .iter()
+            .map(|p| self.diffuser.rho_eta(*p - s));
+        self.weights_from(to_projectors, s, e, out);
+    }
+
+    /// The (ρ, η) of every projector seen from screen point `s`, into `out`: they are the
+    /// same for every viewer, so [`Display::weights_toward`] can take them once per point.
+    pub fn projector_directions(&self, s: DVec3, out: &mut Vec<(f64, f64)>) {
+        out.clear();
+        out.extend(
+            self.projectors
+                .iter()
+                .map(|p| self.diffuser.rho_eta(*p - s)),
+        );
+    }
+
+    /// [`Display::weights`] from the projector directions at `s` that
+    /// [`Display::projector_directions`] gave: the same numbers.
+    pub fn weights_toward(
+        &self,
+        to_projectors: &[(f64, f64)],
+        s: DVec3,
+        e: DVec3,
+        out: &mut [f64],
+    ) {
+        self.weights_from(to_projectors.iter().copied(), s, e, out);
+    }
+
+    fn weights_from(
+        &self,
+        to_projectors: impl Iterator<Item = (f64, f64)>,
+        s: DVec3,
+        e: DVec3,
+        out: &mut [f64],
+    ) {
         let d = &self.diffuser;
         let to_viewer = d.rho_eta(e - s);
         let mut max = f64::NEG_INFINITY;
-        for (w, p) in out.iter_mut().zip(&self.projectors) {
-            *w = d.log_weight(d.rho_eta(*p - s), to_viewer);
+        for (w, p) in out.iter_mut().zip(to_projectors) {
+            *w = d.log_weight(p, to_viewer);
             max = max.max(*w);
         }
         let mut sum = 0.0;

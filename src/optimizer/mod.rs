@@ -233,6 +233,8 @@ pub fn plan_channel(
 #[derive(Default)]
 pub struct Scratch {
     w: Vec<f64>,
+    /// (ρ, η) of every projector from the pixel: the same for every viewer.
+    to_projectors: Vec<(f64, f64)>,
     rows: Vec<(usize, usize, f64, Vec<f64>)>,
 }
 
@@ -274,8 +276,9 @@ pub fn assemble(
     } else {
         m.saturating_sub(1)
     };
+    d.projector_directions(point, &mut s.to_projectors);
     for (k, &e) in d.viewers.iter().enumerate() {
-        d.weights(point, e, &mut s.w);
+        d.weights_toward(&s.to_projectors, point, e, &mut s.w);
         let keep = |w: f64| w >= opts.threshold;
         let Some(first) = s.w.iter().position(|&w| keep(w)) else {
             continue;
