@@ -92,6 +92,23 @@ fn straight_through_projector_has_the_largest_weight_and_weights_sum_to_one() {
 }
 
 #[test]
+fn weights_from_shared_projector_directions_are_the_same_numbers() {
+    // The assembly takes the projectors' directions once per pixel for all viewers.
+    let d = display(&format!("{{ {} }}", paper_display("", "0.158")));
+    let mut dirs = Vec::new();
+    let (mut a, mut b) = (vec![0.0; 41], vec![0.0; 41]);
+    for (u, v) in [(0, 0), (17, 9), (39, 29)] {
+        let s = d.screen.pixel_center(u, v);
+        d.projector_directions(s, &mut dirs);
+        for e in [d.viewers[0], d.viewers[50], d.viewers[100]] {
+            d.weights(s, e, &mut a);
+            d.weights_toward(&dirs, s, e, &mut b);
+            assert_eq!(a, b, "pixel ({u}, {v}), viewer {e}");
+        }
+    }
+}
+
+#[test]
 fn weights_stay_finite_for_extreme_widths_and_far_viewers() {
     for sigma in ["1e-4", "1e-2", "1", "1e3"] {
         let d = display(&format!("{{ {} }}", paper_display("", sigma)));
