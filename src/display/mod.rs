@@ -189,7 +189,10 @@ impl Display {
         let mut max = f64::NEG_INFINITY;
         for (w, p) in out.iter_mut().zip(to_projectors) {
             *w = d.log_weight(p, to_viewer);
-            max = max.max(*w);
+            // A NaN never becomes the max, as with f64::max, without its call per weight.
+            if *w > max {
+                max = *w;
+            }
         }
         let mut sum = 0.0;
         for w in out.iter_mut() {

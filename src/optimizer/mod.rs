@@ -235,7 +235,10 @@ pub struct Scratch {
     w: Vec<f64>,
     /// (ρ, η) of every projector from the pixel: the same for every viewer.
     to_projectors: Vec<(f64, f64)>,
-    rows: Vec<(usize, usize, f64, Vec<f64>)>,
+    /// Per viewer with a kept weight: (viewer, first projector, viewer weight, range of
+    /// `vals` holding its normalized weights from that projector on).
+    rows: Vec<(usize, usize, f64, std::ops::Range<usize>)>,
+    vals: Vec<f64>,
 }
 
 /// How [`assemble`] builds B.
@@ -271,6 +274,7 @@ pub fn assemble(
     let point = d.screen.pixel_center(x, y);
     s.w.resize(m, 0.0);
     s.rows.clear();
+    s.vals.clear();
     let mut band = if opts.weight_band {
         0
     } else {
@@ -289,24 +293,22 @@ pub fn assemble(
         } else {
             (0, m - 1)
         };
-        let vals: Vec<f64> = s.w[lo..=hi]
-            .iter()
-            .map(|&w| if keep(w) { w } else { 0.0 })
-            .collect();
+        let start = s.vals.len();
+        let kept = s.w[lo..=hi].iter().map(|&w| if keep(w) { w } else { 0.0 });
+        s.vals.extend(kept);
+        let vals = &mut s.vals[start..];
         let sum: f64 = vals.iter().sum();
+        vals.iter_mut().for_each(|w| *w /= sum);
         band = band.max(hi - lo);
-        s.rows.push((
-            k,
-            lo,
-            d.viewer_weights[k],
-            vals.into_iter().map(|w| w / sum).collect(),
-        ));
+        s.rows
+            .push((k, lo, d.viewer_weights[k], start..s.vals.len()));
     }
     let mut b = Band::zeros(m, band);
     let mut beta = [vec![0.0; m], vec![0.0; m], vec![0.0; m]];
     let mut gamma = [0.0; 3];
     let idx = (y * d.screen.resolution.x + x) as usize;
-    for (k, lo, mu, w) in &s.rows {
+    for (k, lo, mu, range) in &s.rows {
+        let w = &s.vals[range.clone()];
         let v = gts[*k].pixels[idx].as_dvec3().to_array();
         for (a, wa) in w.iter().enumerate() {
             if *wa == 0.0 && opts.weight_band {
