@@ -177,6 +177,7 @@ impl Display {
         self.weights_from(to_projectors.iter().copied(), s, e, out);
     }
 
+    /// The shared body of [`Display::weights`] and [`Display::weights_toward`].
     fn weights_from(
         &self,
         to_projectors: impl Iterator<Item = (f64, f64)>,
