@@ -145,7 +145,8 @@ struct State {
     g_tol: f64,
     tolerance: f64,
     steps: u32,
-    releases: u32,
+    /// A bound has been released: the projected Newton steps are over.
+    released: bool,
     /// After a full, unclipped Newton step: the point is optimal on its face.
     face_optimal: bool,
     /// L at the current point, carried with the steps (with the gap stop on).
@@ -164,7 +165,7 @@ impl State {
 
     /// Whether the next step is a projected Newton step.
     fn projected(&self) -> bool {
-        self.releases == 0 && self.steps < PROJECTED_STEPS
+        !self.released && self.steps < PROJECTED_STEPS
     }
 }
 
@@ -263,7 +264,7 @@ impl Workspace {
             g_tol: 1e-13 * (1.0 + beta_max + max_diag),
             tolerance: stop.tolerance,
             steps: 0,
-            releases: 0,
+            released: false,
             face_optimal: false,
             objective,
             lower,
@@ -293,7 +294,7 @@ impl Workspace {
         let r = self.span.clone();
         let fixed = &mut self.fixed[r.clone()];
         let freed = release(p, &c[r.clone()], &self.g[r], fixed, s.g_tol);
-        s.releases += freed as u32;
+        s.released |= freed;
         freed
     }
 
