@@ -185,8 +185,9 @@ enum Command {
     /// The paper's experiment on its own scene: Table I beside the paper's, for the `paper`
     /// solver and for a second solver on the same films.
     Reproduce {
-        /// Folder with killeroo-rgb.pbrt (and its killeroo.pbrt) and table1.json.
-        reference: PathBuf,
+        /// Folder with killeroo-rgb.pbrt (and its geometry/killeroo.pbrt) and table1.json
+        /// [default: the shipped scenes/killeroo].
+        reference: Option<PathBuf>,
         /// Output folder.
         #[arg(short, long)]
         output: PathBuf,
@@ -949,7 +950,10 @@ fn main() -> ExitCode {
             resolution,
             solver,
             common,
-        } => run_reproduce(&reference, &output, resolution, &solver, common),
+        } => {
+            let reference = reference.unwrap_or_else(parallax::reproduce::shipped_scene);
+            run_reproduce(&reference, &output, resolution, &solver, common)
+        }
         Command::Optimize {
             dir,
             output,

@@ -1,13 +1,25 @@
-//! `parallax reproduce`: the paper's experiment on its own scene. The world comes from
-//! killeroo-rgb.pbrt, the display from ../shared/reference/README.md (41 projectors, 101
-//! viewers, 800×600, σρ = 1/√40, conical, "tan", Halton 8 spp, Whitted); the pipeline runs with
+//! `parallax reproduce`: the paper's experiment on its own scene (shipped in scenes/killeroo/).
+//! The world comes from killeroo-rgb.pbrt, the display from the paper and the authors' code
+//! (41 projectors, 101 viewers, 800×600, σρ = 1/√40, conical, "tan", Halton 8 spp, Whitted,
+//! docs/pbrt.md); the pipeline runs with
 //! the `paper` solver for 100 iterations, then the fast solver on the same films, and the
 //! report sets our Table I beside the paper's (table1.json).
 
 use crate::error::{Error, Result};
 use serde_json::{json, Value};
 use std::fmt::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// The paper's scene as shipped with the project (scenes/killeroo/ of the source tree), or
+/// `scenes/killeroo` under the current folder where the binary was built elsewhere.
+pub fn shipped_scene() -> PathBuf {
+    let built = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/killeroo");
+    if built.is_dir() {
+        built
+    } else {
+        PathBuf::from("scenes/killeroo")
+    }
+}
 
 /// The display of the paper in its scene's world: display x = −world y, display y = world z,
 /// display z = world x (the camera's LookAt 400 0 0 → 0 0 0, up z).

@@ -232,7 +232,7 @@ fn loop_rejects_non_manifold_meshes() {
 
 #[test]
 fn killeroo_control_mesh_and_one_level() {
-    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference/killeroo.pbrt");
+    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/killeroo/geometry/killeroo.pbrt");
     let dir = tempfile::tempdir().unwrap();
     let scene = write(
         dir.path(),
@@ -275,12 +275,11 @@ fn killeroo_control_mesh_and_one_level() {
 
 #[test]
 fn reproduce_runs_the_paper_experiment_at_low_resolution() {
-    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference");
+    // No folder: the scene shipped in scenes/killeroo/.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("rep");
     let o = parallax(&[
         "reproduce",
-        reference.to_str().unwrap(),
         "-o",
         out.to_str().unwrap(),
         "--resolution",

@@ -1,6 +1,6 @@
 //! The light field display of Doronin, Bregović and Gotchev (EUSIPCO 2020), in display space.
 //!
-//! Display space (../shared/DESIGN.md): the screen is the plane z = 0 centred at the origin,
+//! Display space (docs/display.md, "The model"): the screen is the plane z = 0 centred at the origin,
 //! +x right and +y up as the viewers see it, +z toward the viewers. Projectors sit behind the
 //! screen (z < 0), viewers in front (z > 0). Pixel (u, v) of every image of the pipeline is the
 //! screen point x = -W/2 + (u + 0.5)·W/res_x, y = H/2 - (v + 0.5)·H/res_y.

@@ -1,6 +1,6 @@
 //! `paper`: the projected, diagonally scaled gradient descent with exact line search of the
 //! paper's section III (eqs. 10-14), step for step as the authors coded it
-//! (../shared/reference/README.md, "The authors' optimizer, as coded"), so that our
+//! (docs/optimizer.md, the `paper` row, read from their public code), so that our
 //! iteration counts mean what theirs mean. Their bounds [0, 1] become [c_min, c_max].
 
 use super::{Problem, Solver, SolverOptions};
