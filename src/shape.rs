@@ -156,10 +156,29 @@ impl Triangle {
         }
         let inv = 1.0 / det;
         let t = t_scaled * inv;
-        (t > 0.0 && t < ray.t_max).then_some(HitRecord {
+        if t <= Self::t_error_bound([p0, p1, p2], s.z, [e0, e1, e2], inv) {
+            return None;
+        }
+        (t < ray.t_max).then_some(HitRecord {
             t,
             uv: Vec2::new(e1 * inv, e2 * inv),
         })
+    }
+
+    /// pbrt-v3's conservative bound on the rounding error of t (PBR 3.9.6): a hit no farther
+    /// than this may lie behind the ray's origin, as a ray leaving the triangle itself does.
+    /// `p` are the sheared vertices (z not yet scaled by `sz`), `e` the edge functions.
+    #[inline(always)]
+    fn t_error_bound(p: [Vec3; 3], sz: f32, e: [f32; 3], inv_det: f32) -> f32 {
+        let max_abs = |f: fn(&Vec3) -> f32| f(&p[0]).abs().max(f(&p[1]).abs()).max(f(&p[2]).abs());
+        let max_z = max_abs(|v| v.z) * sz.abs();
+        let (max_x, max_y) = (max_abs(|v| v.x), max_abs(|v| v.y));
+        let delta_z = gamma(3.0) * max_z;
+        let delta_x = gamma(5.0) * (max_x + max_z);
+        let delta_y = gamma(5.0) * (max_y + max_z);
+        let delta_e = 2.0 * (gamma(2.0) * max_x * max_y + delta_y * max_x + delta_x * max_y);
+        let max_e = e[0].abs().max(e[1].abs()).max(e[2].abs());
+        3.0 * (gamma(3.0) * max_e * max_z + delta_e * max_z + delta_z * max_e) * inv_det.abs()
     }
 
     /// The point at barycentrics `uv`, with pbrt's error bound for barycentric interpolation.
