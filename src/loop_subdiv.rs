@@ -332,21 +332,32 @@ impl Mesh {
         Mesh { verts, faces }
     }
 
-    /// Limit position and normal of every vertex.
-    fn limit(&self) -> (Vec<DVec3>, Vec<DVec3>) {
-        let mut p = Vec::with_capacity(self.verts.len());
+    /// Moves every vertex to its limit position (all at once: each limit reads the refined
+    /// positions of its neighbours).
+    fn push_to_limit(&mut self) {
+        let limits: Vec<DVec3> = (0..self.verts.len())
+            .map(|i| match &self.verts[i] {
+                v if v.start_face == NONE => v.p,
+                v if v.boundary => self.weight_boundary(i, 1.0 / 5.0),
+                _ => self.weight_one_ring(i, loop_gamma(self.valence(i))),
+            })
+            .collect();
+        for (v, p) in self.verts.iter_mut().zip(limits) {
+            v.p = p;
+        }
+    }
+
+    /// Limit-surface normals from the tangent masks, as pbrt-v3 computes them: after every
+    /// vertex has moved to its limit (the masks read the limit positions of the ring), and
+    /// unnormalized (Cross(S, T)): only the normal interpolated across a triangle is normalized,
+    /// so the lengths weight the interpolation.
+    fn limit_normals(&self) -> Vec<DVec3> {
         let mut n = Vec::with_capacity(self.verts.len());
         for (i, v) in self.verts.iter().enumerate() {
             if v.start_face == NONE {
-                p.push(v.p);
                 n.push(DVec3::ZERO);
                 continue;
             }
-            p.push(if v.boundary {
-                self.weight_boundary(i, 1.0 / 5.0)
-            } else {
-                self.weight_one_ring(i, loop_gamma(self.valence(i)))
-            });
             let ring = self.one_ring(i);
             let k = ring.len();
             let (s, t) = if !v.boundary {
@@ -375,9 +386,9 @@ impl Mesh {
                 };
                 (s, t)
             };
-            n.push(s.cross(t).normalize_or_zero());
+            n.push(s.cross(t));
         }
-        (p, n)
+        n
     }
 }
 
@@ -385,7 +396,7 @@ impl Mesh {
 pub struct Subdivided {
     /// Limit positions.
     pub positions: Vec<DVec3>,
-    /// Limit normals.
+    /// Limit normals, unnormalized as pbrt-v3's (their lengths weight the interpolation).
     pub normals: Vec<DVec3>,
     /// Triangles.
     pub triangles: Vec<[usize; 3]>,
@@ -403,10 +414,10 @@ pub fn subdivide(positions: &[DVec3], triangles: &[[usize; 3]], levels: u32) -> 
     for _ in 0..levels {
         mesh = mesh.refine();
     }
-    let (positions, normals) = mesh.limit();
+    mesh.push_to_limit();
     Ok(Subdivided {
-        positions,
-        normals,
+        normals: mesh.limit_normals(),
+        positions: mesh.verts.iter().map(|v| v.p).collect(),
         triangles: mesh.faces.iter().map(|f| f.v).collect(),
     })
 }

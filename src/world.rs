@@ -147,12 +147,11 @@ impl WorldBuilder {
             .iter()
             .map(|&p| transform.transform_point3(p))
             .collect();
+        // Not normalized, as pbrt-v3: only the normal interpolated across a triangle is, so a
+        // vertex normal's length weights the interpolation.
         let normal_m = Mat3::from_mat4(transform).inverse().transpose();
-        let world_n: Option<Vec<Vec3>> = normals.map(|ns| {
-            ns.iter()
-                .map(|&n| (normal_m * n).normalize_or_zero())
-                .collect()
-        });
+        let world_n: Option<Vec<Vec3>> =
+            normals.map(|ns| ns.iter().map(|&n| normal_m * n).collect());
         let mirror = transform.determinant() < 0.0;
         for &[a, b, c] in indices {
             let [a, b, c] = if mirror { [a, c, b] } else { [a, b, c] };

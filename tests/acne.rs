@@ -58,8 +58,14 @@ fn check(s: f64, extra: &str, centre: DVec3) {
     let scene = floor_scene(s, extra);
     let eye = DVec3::new(0.0, 110.0 * s, 400.0 * s);
     let (black, worst) = black_floor_points(&scene, eye, centre, s);
-    assert_eq!(black, 0, "scale {s:e}, transform +[{extra}]: black floor points");
-    assert!(worst < 1e-3, "scale {s:e}, +[{extra}]: relative error {worst}");
+    assert_eq!(
+        black, 0,
+        "scale {s:e}, transform +[{extra}]: black floor points"
+    );
+    assert!(
+        worst < 1e-3,
+        "scale {s:e}, +[{extra}]: relative error {worst}"
+    );
 }
 
 const SCALES: [f64; 5] = [1e-3, 1e-1, 1.0, 1e2, 1e4];
@@ -75,7 +81,11 @@ fn rotated_floor_has_no_acne_at_any_scale() {
 fn rotated_and_turned_floor_has_no_acne() {
     // A second rotation about the vertical keeps the floor level; its sines round too.
     for s in SCALES {
-        check(s, r#", {"rotate": {"axis": [0, 1, 0], "angle": 37}}"#, DVec3::ZERO);
+        check(
+            s,
+            r#", {"rotate": {"axis": [0, 1, 0], "angle": 37}}"#,
+            DVec3::ZERO,
+        );
     }
 }
 

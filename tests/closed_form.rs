@@ -181,3 +181,20 @@ fn plastic_reflects_more_at_the_mirror_direction() {
     let (mirror, off) = (at(0.0), at(1.0));
     assert!(mirror > 5.0 * off, "highlight {mirror} vs off-peak {off}");
 }
+
+#[test]
+fn vertex_normal_lengths_weight_the_shading_normal() {
+    // pbrt-v3: vertex normals are interpolated as given and only the result is normalized.
+    // At barycentrics (1/3, 1/3, 1/3) of a triangle with normals 3·z, x and z the shading normal
+    // is (3z + x + z)/|·| = (1, 0, 4)/√17, not the mean of unit normals.
+    let s = scene(
+        r#"{ "camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]},
+        "integrator": {"type": "normals"},
+        "shapes": [{"type": "mesh", "positions": [0,0,0, 3,0,0, 0,3,0], "indices": [0, 1, 2],
+                    "normals": [0,0,3, 1,0,0, 0,0,1]}] }"#,
+    );
+    let origin = Vec3::new(1.0, 1.0, 5.0);
+    let ns = trace(&s, Ray::new(origin, Vec3::NEG_Z)) * 2.0 - 1.0;
+    let expect = Vec3::new(1.0, 0.0, 4.0).normalize();
+    assert!(close(ns, expect, 1e-5), "{ns} vs {expect}");
+}

@@ -206,7 +206,7 @@ fn loop_tetrahedron_by_hand() {
         "{limit} not among {:?}",
         s.positions
     );
-    // Limit normals are unit and, by symmetry, radial at the original corners.
+    // Limit normals are, by symmetry, radial at the original corners.
     let k = s
         .positions
         .iter()
@@ -214,10 +214,85 @@ fn loop_tetrahedron_by_hand() {
         .unwrap();
     let radial = (s.positions[k] - c).normalize();
     assert!(
-        (s.normals[k].dot(radial).abs() - 1.0).abs() < 1e-9,
+        (s.normals[k].normalize().dot(radial).abs() - 1.0).abs() < 1e-9,
         "{}",
         s.normals[k]
     );
+}
+
+/// The ring of vertex `v` in a closed mesh, in the order its triangles turn around it.
+fn ring_of(v: usize, tris: &[[usize; 3]]) -> Vec<usize> {
+    // Each triangle (v, a, b) in its own orientation: a follows v, b precedes it.
+    let next: std::collections::HashMap<usize, usize> = tris
+        .iter()
+        .filter_map(|t| {
+            let k = t.iter().position(|&x| x == v)?;
+            Some((t[(k + 1) % 3], t[(k + 2) % 3]))
+        })
+        .collect();
+    let first = *next.keys().min().unwrap();
+    let mut ring = vec![first];
+    while let Some(&n) = next.get(ring.last().unwrap()) {
+        if n == first {
+            break;
+        }
+        ring.push(n);
+    }
+    assert_eq!(ring.len(), next.len(), "a closed fan around {v}");
+    ring
+}
+
+#[test]
+fn loop_normals_follow_pbrt_v3_tangent_masks_on_limit_positions() {
+    // An irregular octahedron (valences 4 after level 0, 4 and 6 after level 1), closed.
+    let p = vec![
+        DVec3::new(1.3, 0.1, 0.0),
+        DVec3::new(-0.8, 0.2, 0.1),
+        DVec3::new(0.1, 2.1, -0.2),
+        DVec3::new(0.0, -0.7, 0.3),
+        DVec3::new(0.2, 0.1, 1.6),
+        DVec3::new(-0.1, 0.0, -0.5),
+    ];
+    let t = vec![
+        [0, 2, 4],
+        [2, 1, 4],
+        [1, 3, 4],
+        [3, 0, 4],
+        [2, 0, 5],
+        [1, 2, 5],
+        [3, 1, 5],
+        [0, 3, 5],
+    ];
+    for levels in [0, 1, 2] {
+        let s = parallax::loop_subdiv::subdivide(&p, &t, levels).unwrap();
+        let mut lengths = Vec::new();
+        for v in 0..s.positions.len() {
+            // pbrt-v3: S = Σ cos(2πj/k)·ring_j, T = Σ sin(2πj/k)·ring_j over the ring's limit
+            // positions, N = S × T unnormalized. A cyclic shift of the ring rotates S and T in
+            // their plane and leaves N alone; the other turning direction flips it.
+            let ring = ring_of(v, &s.triangles);
+            let k = ring.len() as f64;
+            let (mut sv, mut tv) = (DVec3::ZERO, DVec3::ZERO);
+            for (j, &r) in ring.iter().enumerate() {
+                let a = 2.0 * std::f64::consts::PI * j as f64 / k;
+                sv += s.positions[r] * a.cos();
+                tv += s.positions[r] * a.sin();
+            }
+            let n = sv.cross(tv);
+            let got = s.normals[v];
+            let err = (got - n).length().min((got + n).length());
+            assert!(
+                err <= 1e-9 * n.length(),
+                "level {levels}, vertex {v}: {got} against {n}"
+            );
+            lengths.push(got.length());
+        }
+        // Unnormalized: not every length is 1.
+        assert!(
+            lengths.iter().any(|l| (l - 1.0).abs() > 0.05),
+            "level {levels}: {lengths:?}"
+        );
+    }
 }
 
 #[test]
@@ -232,7 +307,8 @@ fn loop_rejects_non_manifold_meshes() {
 
 #[test]
 fn killeroo_control_mesh_and_one_level() {
-    let reference = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/killeroo/geometry/killeroo.pbrt");
+    let reference =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/killeroo/geometry/killeroo.pbrt");
     let dir = tempfile::tempdir().unwrap();
     let scene = write(
         dir.path(),
