@@ -465,6 +465,50 @@ fn display_optimizes_with_snapshots_and_reports_table_one() {
 }
 
 /// `parallax optimize RUN -o OUT ARGS --quiet`, which must succeed; OUT's report.json.
+#[test]
+fn no_solver_is_worse_than_the_start_at_one_or_two_iterations() {
+    // The objective (a sum over pixels of per-pixel objectives) and the MSE per channel over
+    // the snapshots never rise, for every solver, from the first iteration on.
+    let dir = tempfile::tempdir().unwrap();
+    for solver in ["fast", "paper", "pgs", "exact"] {
+        for iterations in ["1", "2"] {
+            let r = display_run(
+                dir.path(),
+                &[
+                    "--solver",
+                    solver,
+                    "--iterations",
+                    iterations,
+                    "--snapshots",
+                    "0,1,2",
+                ],
+            );
+            let its = r["iterations"].as_array().unwrap();
+            for pair in its.windows(2) {
+                let (a, b) = (&pair[0], &pair[1]);
+                let (la, lb) = (
+                    a["objective"].as_f64().unwrap(),
+                    b["objective"].as_f64().unwrap(),
+                );
+                assert!(
+                    lb <= la * (1.0 + 1e-12),
+                    "{solver} at {iterations}: objective {la} → {lb}"
+                );
+                for ch in 0..3 {
+                    let (ma, mb) = (
+                        a["mse"][ch].as_f64().unwrap(),
+                        b["mse"][ch].as_f64().unwrap(),
+                    );
+                    assert!(
+                        mb <= ma * (1.0 + 1e-6),
+                        "{solver} at {iterations}: MSE {ma} → {mb}"
+                    );
+                }
+            }
+        }
+    }
+}
+
 fn optimize_into(run: &Path, out: &Path, args: &[&str]) -> Value {
     let mut all = vec![
         "optimize",

@@ -474,3 +474,40 @@ fn warm_started_solvers_reach_the_same_optimum() {
         }
     }
 }
+
+#[test]
+fn no_solver_ends_an_iteration_above_its_start_even_from_a_bad_warm_start() {
+    // The warm start is a neighbour's solution; across an edge it is the wrong answer. Here
+    // it is the far corner of the box from the optimum: every iterate must still be at or
+    // below this pixel's own (clamped) start, and never rise.
+    let ps = problems();
+    for (name, _) in SOLVERS.iter().chain(&[("fast", SOLVERS[0].1)]) {
+        let s = solver_at(name, 1e-12);
+        for (t, p) in ps.iter().enumerate() {
+            for ch in 0..3 {
+                let mut star = start(p.n(), 3);
+                exact::solve(p, ch, &mut star);
+                let bad: Vec<f64> = star
+                    .iter()
+                    .map(|&x| if x < 0.5 { 1.0 } else { 0.0 })
+                    .collect();
+                let near: Vec<f64> = star.iter().map(|x| (x + 0.01).clamp(0.0, 1.0)).collect();
+                let own = p.objective(ch, &near);
+                assert!(p.objective(ch, &bad) > own, "the warm start is worse");
+                for iterations in [1, 2, 100] {
+                    let mut c = near.clone();
+                    let mut last = own;
+                    s.solve(p, ch, &mut c, Some(&bad), iterations, &mut |it, x| {
+                        let l = p.objective(ch, x);
+                        assert!(
+                            l <= last + 1e-13 * (1.0 + last.abs()),
+                            "{name}, problem {t} ch {ch}, iteration {it} of {iterations}: \
+                             {l} above {last} (start {own})"
+                        );
+                        last = l;
+                    });
+                }
+            }
+        }
+    }
+}

@@ -59,14 +59,15 @@ impl Solver for Active {
         iterations: u32,
         at: &mut dyn FnMut(u32, &[f64]),
     ) {
-        // The neighbour's solution: at the same bounds as this pixel's optimum but for a few
-        // projectors. Comparing it with the ray-traced start, or a few coordinate sweeps
-        // first, cost more than they saved (docs/performance.md).
-        if let Some(w) = warm {
-            c.copy_from_slice(w);
-        }
         for x in c.iter_mut() {
             *x = x.clamp(p.lo, p.hi);
+        }
+        // The neighbour's solution is usually at the same bounds as this pixel's optimum but
+        // for a few projectors; across an edge it can be far worse than this pixel's own
+        // start. Every step lowers the objective, so starting from the better of the two keeps
+        // every iterate at or below the start.
+        if let Some(w) = warm.filter(|w| p.objective(ch, w) < p.objective(ch, c)) {
+            c.copy_from_slice(w);
         }
         let last = WORKSPACE.with(|cell| match cell.try_borrow_mut() {
             Ok(mut w) => w.run(p, ch, c, iterations, self, at),
