@@ -337,6 +337,27 @@ impl Params {
         Error::msg(format!("{}: {}: {msg}", self.at, self.what))
     }
 
+    /// A list of vertex indices: whole numbers >= 0 (pbrt's "integer" values are read as
+    /// numbers, so a negative or fractional entry would otherwise be cast silently).
+    fn indices(&self, name: &str) -> Result<Option<Vec<usize>>> {
+        let Some(v) = self.nums(name)? else {
+            return Ok(None);
+        };
+        v.iter()
+            .enumerate()
+            .map(|(k, &x)| {
+                if x >= 0.0 && x.fract() == 0.0 && x < u32::MAX as f64 {
+                    Ok(x as usize)
+                } else {
+                    Err(self.err(format!(
+                        "\"integer {name}\" entry {k} is {x}, not a vertex index (a whole number >= 0)"
+                    )))
+                }
+            })
+            .collect::<Result<Vec<_>>>()
+            .map(Some)
+    }
+
     fn nums(&self, name: &str) -> Result<Option<Vec<f64>>> {
         match self.find(name) {
             None => Ok(None),
@@ -419,8 +440,9 @@ struct State {
 
 struct Builder {
     state: State,
-    attributes: Vec<State>,
-    transforms: Vec<DMat4>,
+    /// Saved states, each with where its `AttributeBegin` or `TransformBegin` stands.
+    attributes: Vec<(State, String)>,
+    transforms: Vec<(DMat4, String)>,
     named: Map<String, Value>,
     top: Map<String, Value>,
     shapes: Vec<Value>,
@@ -547,20 +569,39 @@ impl Builder {
                 self.in_world = true;
                 self.state.ctm = DMat4::IDENTITY;
             }
-            "WorldEnd" => self.in_world = false,
-            "AttributeBegin" => self.attributes.push(self.state.clone()),
+            "WorldEnd" => {
+                self.in_world = false;
+                // As pbrt-v3: unclosed blocks are dropped at WorldEnd, with a warning each.
+                let open = self
+                    .attributes
+                    .drain(..)
+                    .map(|(_, at)| (at, "AttributeBegin"));
+                let open = open.chain(
+                    self.transforms
+                        .drain(..)
+                        .map(|(_, at)| (at, "TransformBegin")),
+                );
+                for (at, what) in open.collect::<Vec<_>>() {
+                    r.warnings.push(format!(
+                        "{at}: {what} is never closed (ignored at WorldEnd)"
+                    ));
+                }
+            }
+            "AttributeBegin" => self.attributes.push((self.state.clone(), r.loc(t))),
             "AttributeEnd" => {
                 self.state = self
                     .attributes
                     .pop()
-                    .ok_or_else(|| r.err_at(t, "AttributeEnd without AttributeBegin"))?;
+                    .ok_or_else(|| r.err_at(t, "AttributeEnd without AttributeBegin"))?
+                    .0;
             }
-            "TransformBegin" => self.transforms.push(self.state.ctm),
+            "TransformBegin" => self.transforms.push((self.state.ctm, r.loc(t))),
             "TransformEnd" => {
                 self.state.ctm = self
                     .transforms
                     .pop()
-                    .ok_or_else(|| r.err_at(t, "TransformEnd without TransformBegin"))?;
+                    .ok_or_else(|| r.err_at(t, "TransformEnd without TransformBegin"))?
+                    .0;
             }
             "Include" => {
                 let file = r.string()?;
@@ -745,12 +786,12 @@ impl Builder {
                     return Err(p.err("\"P\" must hold x y z triples".into()));
                 }
                 let n = pts.len() / 3;
-                let indices: Vec<u64> = match p.nums("indices")? {
-                    Some(v) => v.iter().map(|&i| i as u64).collect(),
+                let indices: Vec<usize> = match p.indices("indices")? {
+                    Some(v) => v,
                     None if n == 3 => vec![0, 1, 2],
                     None => return Err(p.err("missing \"integer indices\"".into())),
                 };
-                if let Some(bad) = indices.iter().find(|&&i| i as usize >= n) {
+                if let Some(bad) = indices.iter().find(|&&i| i >= n) {
                     return Err(p.err(format!("index {bad} out of range ({n} vertices)")));
                 }
                 if !indices.len().is_multiple_of(3) {
@@ -808,7 +849,7 @@ fn loop_subdiv_shape(p: &Params) -> Result<Value> {
         .nums("P")?
         .ok_or_else(|| p.err("missing \"point P\"".into()))?;
     let idx = p
-        .nums("indices")?
+        .indices("indices")?
         .ok_or_else(|| p.err("missing \"integer indices\"".into()))?;
     if !pts.len().is_multiple_of(3) || !idx.len().is_multiple_of(3) {
         return Err(p.err("\"P\" and \"indices\" must come in threes".into()));
@@ -821,10 +862,7 @@ fn loop_subdiv_shape(p: &Params) -> Result<Value> {
         .chunks_exact(3)
         .map(|c| DVec3::new(c[0], c[1], c[2]))
         .collect();
-    let tris: Vec<[usize; 3]> = idx
-        .chunks_exact(3)
-        .map(|c| [c[0] as usize, c[1] as usize, c[2] as usize])
-        .collect();
+    let tris: Vec<[usize; 3]> = idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
     let sub = crate::loop_subdiv::subdivide(&control, &tris, levels as u32)
         .map_err(|e| p.err(e.message))?;
     Ok(json!({"type": "mesh",

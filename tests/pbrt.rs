@@ -88,7 +88,7 @@ fn parameters_materials_lights_and_camera() {
 #[test]
 fn errors_name_file_and_line() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&str, &str); 7] = [
+    let cases: [(&str, &str); 9] = [
         ("WorldBegin\nFoo 1 2 3\n", "2: unsupported directive \"Foo\""),
         ("LookAt 0 0 10 0 0 0 0 1", "file ends where a number was expected"),
         ("Include \"missing.pbrt\"\n", "missing.pbrt"),
@@ -96,6 +96,8 @@ fn errors_name_file_and_line() {
         ("Camera \"perspective\"\nWorldBegin\nShape \"plymesh\" \"string filename\" \"a.ply\"\n", "3: Shape \"plymesh\": "),
         ("Camera \"perspective\" \"string name\n", "unterminated string"),
         ("Camera \"perspective\"\nWorldBegin\nMaterial \"matte\" \"texture Kd\" \"wood\"\nWorldEnd\n", "textures are not"),
+        ("Camera \"perspective\"\nWorldBegin\nShape \"trianglemesh\" \"point P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 -1 2]\n", "3: Shape \"trianglemesh\": \"integer indices\" entry 1 is -1, not a vertex index"),
+        ("Camera \"perspective\"\nWorldBegin\nShape \"loopsubdiv\" \"point P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 1.5 2]\n", "3: Shape \"loopsubdiv\": \"integer indices\" entry 1 is 1.5"),
     ];
     for (i, (text, expect)) in cases.iter().enumerate() {
         let path = write(dir.path(), &format!("e{i}.pbrt"), text);
@@ -114,6 +116,24 @@ fn errors_name_file_and_line() {
         assert!(!err.contains("panicked"));
     }
     assert!(!dir.path().join("o.png").exists());
+}
+
+#[test]
+fn unclosed_blocks_are_warnings_naming_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let text =
+        format!("{HEAD}AttributeBegin\nTransformBegin\nAttributeBegin\nAttributeEnd\nWorldEnd\n");
+    let (_, warnings) = parallax::pbrt::to_json(&write(dir.path(), "u.pbrt", &text)).unwrap();
+    let at = |line: usize, what: &str| {
+        warnings
+            .iter()
+            .any(|w| w.contains(&format!("u.pbrt:{line}: {what} is never closed")))
+    };
+    assert!(
+        at(5, "AttributeBegin") && at(6, "TransformBegin"),
+        "{warnings:?}"
+    );
+    assert_eq!(warnings.len(), 2, "{warnings:?}");
 }
 
 #[test]
