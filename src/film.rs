@@ -150,6 +150,27 @@ impl Film {
         out
     }
 
+    /// Whether this film can be one of a display's images: `resolution` pixels, every value
+    /// finite. The message says what is wrong and where.
+    pub fn check_display_image(&self, resolution: UVec2) -> std::result::Result<(), String> {
+        if self.resolution != resolution {
+            return Err(format!(
+                "{}×{} image, the display is {}×{}",
+                self.resolution.x, self.resolution.y, resolution.x, resolution.y
+            ));
+        }
+        if let Some(p) = self.pixels.iter().position(|v| !v.is_finite()) {
+            let w = self.resolution.x as usize;
+            return Err(format!(
+                "non-finite value {} at pixel ({}, {})",
+                self.pixels[p],
+                p % w,
+                p / w
+            ));
+        }
+        Ok(())
+    }
+
     /// The pixel at (x, y).
     pub fn get(&self, x: u32, y: u32) -> Vec3 {
         self.pixels[(y * self.resolution.x + x) as usize]

@@ -31,7 +31,9 @@ pub struct GltfMeshes {
 
 /// Loads every triangle primitive reachable from the default scene (or the first scene).
 pub fn load(path: &Path) -> Result<GltfMeshes> {
-    let gltf = gltf::Gltf::open(path).map_err(|e| Error::io(path, format!("glTF: {e}")))?;
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    check_glb_length(&bytes).map_err(|m| Error::io(path, m))?;
+    let gltf = gltf::Gltf::from_slice(&bytes).map_err(|e| Error::io(path, format!("glTF: {e}")))?;
     let base = path.parent().unwrap_or(Path::new("."));
     let buffers = gltf::import_buffers(&gltf.document, Some(base), gltf.blob.clone())
         .map_err(|e| Error::io(path, format!("glTF buffers: {e}")))?;
@@ -47,6 +49,101 @@ pub fn load(path: &Path) -> Result<GltfMeshes> {
     Ok(out)
 }
 
+/// A binary glTF's header states the file's length: a shorter file was cut off (the reader
+/// itself would only say that it failed to fill a buffer).
+fn check_glb_length(bytes: &[u8]) -> std::result::Result<(), String> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok(());
+    }
+    let Some(declared) = bytes.get(8..12) else {
+        return Err(format!(
+            "truncated .glb (binary glTF): {} bytes, less than its 12-byte header",
+            bytes.len()
+        ));
+    };
+    let declared = u32::from_le_bytes(declared.try_into().expect("4 bytes")) as usize;
+    if declared > bytes.len() {
+        return Err(format!(
+            "truncated .glb (binary glTF): its header says {declared} bytes, the file has {}",
+            bytes.len()
+        ));
+    }
+    Ok(())
+}
+
+/// The node's local matrix, refused if an entry is not finite (a value beyond f32's range).
+fn local_matrix(node: &gltf::Node) -> Result<Mat4> {
+    let m = Mat4::from_cols_array_2d(&node.transform().matrix());
+    if m.is_finite() {
+        return Ok(m);
+    }
+    let name = node.name().map_or(String::new(), |n| format!(" (\"{n}\")"));
+    Err(Error::msg(format!(
+        "nodes[{}]{name}: its matrix or translation, rotation, scale has an entry that is not \
+         finite or is beyond 32-bit float range",
+        node.index()
+    )))
+}
+
+/// Checks that `acc` lies inside its buffer view and the view inside its buffer (the reader
+/// otherwise reports a short accessor as a missing one, or reads fewer elements).
+fn check_accessor(acc: &gltf::Accessor, buffers: &[gltf::buffer::Data], what: &str) -> Result<()> {
+    let Some(view) = acc.view() else {
+        return Ok(());
+    };
+    let buffer = view.buffer().index();
+    let have = buffers.get(buffer).map_or(0, |d| d.len());
+    let end = view.offset().saturating_add(view.length());
+    if end > have {
+        return Err(Error::msg(format!(
+            "bufferViews[{}]: offset {} + length {} = {end} is beyond buffers[{buffer}] ({have} bytes)",
+            view.index(),
+            view.offset(),
+            view.length()
+        )));
+    }
+    let elem = acc.size();
+    let stride = view.stride().unwrap_or(elem);
+    if let Some(last) = acc.count().checked_sub(1) {
+        let need = acc
+            .offset()
+            .saturating_add(stride.saturating_mul(last))
+            .saturating_add(elem);
+        if need > view.length() {
+            return Err(Error::msg(format!(
+                "accessors[{}] ({what}): {} elements need {need} bytes of bufferViews[{}], which has {}",
+                acc.index(),
+                acc.count(),
+                view.index(),
+                view.length()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The attribute `semantic` of `prim`, checked in bounds and of float VEC3 type.
+fn float3_attribute<'a>(
+    prim: &gltf::Primitive<'a>,
+    semantic: gltf::Semantic,
+    buffers: &[gltf::buffer::Data],
+    label: &str,
+) -> Result<Option<gltf::Accessor<'a>>> {
+    let Some(acc) = prim.get(&semantic) else {
+        return Ok(None);
+    };
+    let what = format!("{label} {semantic:?}");
+    let (ty, dims) = (acc.data_type(), acc.dimensions());
+    if ty != gltf::accessor::DataType::F32 || dims != gltf::accessor::Dimensions::Vec3 {
+        return Err(Error::msg(format!(
+            "accessors[{}] ({what}): {ty:?} {dims:?}, expected float VEC3",
+            acc.index()
+        )));
+    }
+    check_accessor(&acc, buffers, &what)?;
+    Ok(Some(acc))
+}
+
 fn visit(
     node: &gltf::Node,
     parent: Mat4,
@@ -57,12 +154,19 @@ fn visit(
     if depth > 256 {
         return Err(Error::msg("glTF node hierarchy deeper than 256 (a cycle?)"));
     }
-    let transform = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
+    let transform = parent * local_matrix(node)?;
+    if !transform.is_finite() {
+        return Err(Error::msg(format!(
+            "nodes[{}]: the transform composed with its parents' overflows 32-bit floats",
+            node.index()
+        )));
+    }
     if let Some(mesh) = node.mesh() {
         for prim in mesh.primitives() {
+            let name = mesh.name().map_or(String::new(), |n| format!(" (\"{n}\")"));
             let label = format!(
-                "mesh {} primitive {}",
-                mesh.name().map_or(mesh.index().to_string(), str::to_string),
+                "meshes[{}]{name}.primitives[{}]",
+                mesh.index(),
                 prim.index()
             );
             if prim.mode() != gltf::mesh::Mode::Triangles {
@@ -88,6 +192,13 @@ fn read_primitive(
     buffers: &[gltf::buffer::Data],
     label: &str,
 ) -> Result<GltfPrimitive> {
+    if float3_attribute(prim, gltf::Semantic::Positions, buffers, label)?.is_none() {
+        return Err(Error::msg(format!("{label}: no POSITION attribute")));
+    }
+    float3_attribute(prim, gltf::Semantic::Normals, buffers, label)?;
+    if let Some(acc) = prim.indices() {
+        check_accessor(&acc, buffers, &format!("{label} indices"))?;
+    }
     let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
     let positions: Vec<Vec3> = reader
         .read_positions()

@@ -612,7 +612,7 @@ fn run_optimize(
                 "--holdout: this run has no held-out views (render them with `display --holdout`)",
             ));
         }
-        Some(Report::load_films(dir, &old.files.holdout)?)
+        Some(old.load_films(dir, &old.files.holdout)?)
     } else {
         None
     };
@@ -674,7 +674,7 @@ fn run_simulate(
                 format!("iteration {iteration} was not saved; saved: {saved:?}"),
             )
         })?;
-    let films = Report::load_films(dir, files)?;
+    let films = report.load_films(dir, files)?;
     let e = glam::DVec3::from(viewer);
     let seen = with_threads(common.threads, || perceive(&d, &films, e))??;
     seen.save(out)?;
@@ -731,8 +731,8 @@ fn load_run(dir: &Path) -> Result<(parallax::display::Display, Vec<Film>, Vec<Fi
         .projectors
         .get("0")
         .ok_or_else(|| Error::io(&report_path, "files.projectors.0: missing"))?;
-    let gts = Report::load_films(dir, &report.files.gt)?;
-    let initial = Report::load_films(dir, initial_files)?;
+    let gts = report.load_films(dir, &report.files.gt)?;
+    let initial = report.load_films(dir, initial_files)?;
     Ok((d, gts, initial, report))
 }
 

@@ -345,9 +345,10 @@ fn read_shape(
         "mesh" => {
             let (positions, tris, normals) = inline_mesh(p)?;
             let mat = material.unwrap_or_else(|| default_material(builder));
-            builder
+            let skipped = builder
                 .add_mesh(&positions, &tris, normals.as_deref(), m, mat, emission)
                 .map_err(at)?;
+            warn_skipped(warnings, p, skipped, "");
         }
         "quad" => {
             let size = p.opt_numbers("size")?.unwrap_or(vec![1.0, 1.0]);
@@ -365,9 +366,10 @@ fn read_shape(
                 Vec3::new(-x, y, 0.0),
             ];
             let mat = material.unwrap_or_else(|| default_material(builder));
-            builder
+            let skipped = builder
                 .add_mesh(&corners, &[[0, 1, 2], [0, 2, 3]], None, m, mat, emission)
                 .map_err(at)?;
+            warn_skipped(warnings, p, skipped, "");
         }
         "sphere" => {
             let radius = p.positive_f32("radius", 1.0)?;
@@ -384,6 +386,17 @@ fn read_shape(
         _ => read_gltf(p, base, m, material, emission, builder, warnings)?,
     }
     Ok(())
+}
+
+/// Warns, naming the shape, when `n` of its triangles were skipped (zero area in world space,
+/// as under a glTF node's zero scale); `what` says which part of the shape.
+fn warn_skipped(warnings: &mut Vec<String>, p: &Params, n: usize, what: &str) {
+    if n > 0 {
+        warnings.push(format!(
+            "{}{what}: {n} triangle(s) of zero area after the transform skipped",
+            p.path()
+        ));
+    }
 }
 
 /// Centre and radius of a sphere under `m`, if `m` maps spheres to spheres.
@@ -458,13 +471,14 @@ fn read_gltf(
             .iter()
             .map(|w| format!("{}: {w}", path.display())),
     );
+    let mut skipped_total = 0;
     for prim in &meshes.primitives {
         let mat = material.unwrap_or_else(|| {
             builder.add_material(Material::Matte {
                 kd: prim.base_color,
             })
         });
-        builder
+        let skipped = builder
             .add_mesh(
                 &prim.positions,
                 &prim.triangles,
@@ -474,6 +488,13 @@ fn read_gltf(
                 emission,
             )
             .map_err(|e| p.error("file", format!("{}: {}", path.display(), e.message)))?;
+        skipped_total += skipped;
     }
+    warn_skipped(
+        warnings,
+        p,
+        skipped_total,
+        &format!(" ({})", path.display()),
+    );
     Ok(())
 }

@@ -220,8 +220,8 @@ fn display_and_optimizer(
         per("render_projectors", d.projector_count()),
     )
     .ok();
-    let gts = Report::load_films(run_dir, &report.files.gt)?;
-    let initial = Report::load_films(run_dir, &report.files.projectors["0"])?;
+    let gts = report.load_films(run_dir, &report.files.gt)?;
+    let initial = report.load_films(run_dir, &report.files.projectors["0"])?;
     optimizer(d, &gts, &initial, z.optimizer_pixels, out, md, rows)
 }
 

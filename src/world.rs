@@ -120,7 +120,8 @@ impl WorldBuilder {
     }
 
     /// Adds a triangle mesh in object space under `transform`. Counter-clockwise faces are
-    /// front faces; a mirroring transform keeps them so. Zero-area triangles are skipped.
+    /// front faces; a mirroring transform keeps them so. Triangles of zero (or non-finite)
+    /// area in world space are skipped; returns how many, for the caller to report.
     pub fn add_mesh(
         &mut self,
         positions: &[Vec3],
@@ -129,7 +130,7 @@ impl WorldBuilder {
         transform: Mat4,
         material: u32,
         emission: Option<Emission>,
-    ) -> Result<()> {
+    ) -> Result<usize> {
         if let Some(bad) = indices
             .iter()
             .flatten()
@@ -149,15 +150,20 @@ impl WorldBuilder {
             .collect();
         // Not normalized, as pbrt-v3: only the normal interpolated across a triangle is, so a
         // vertex normal's length weights the interpolation.
+        // A singular transform (a zero scale in a glTF node) has no normal transform: its
+        // triangles keep their geometric normals.
         let normal_m = Mat3::from_mat4(transform).inverse().transpose();
-        let world_n: Option<Vec<Vec3>> =
-            normals.map(|ns| ns.iter().map(|&n| normal_m * n).collect());
+        let world_n: Option<Vec<Vec3>> = normals
+            .filter(|_| normal_m.is_finite())
+            .map(|ns| ns.iter().map(|&n| normal_m * n).collect());
         let mirror = transform.determinant() < 0.0;
+        let mut skipped = 0;
         for &[a, b, c] in indices {
             let [a, b, c] = if mirror { [a, c, b] } else { [a, b, c] };
             let (a, b, c) = (a as usize, b as usize, c as usize);
             let tri = Triangle::new([world_p[a], world_p[b], world_p[c]], NO_NORMALS);
             if tri.area() <= 0.0 || !tri.area().is_finite() {
+                skipped += 1;
                 continue;
             }
             let normals = match &world_n {
@@ -173,7 +179,7 @@ impl WorldBuilder {
                 emission,
             );
         }
-        Ok(())
+        Ok(skipped)
     }
 
     /// Adds a sphere.

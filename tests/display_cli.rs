@@ -333,6 +333,14 @@ fn bad_display_blocks() {
         &["display.observers", "coincide"],
     );
     assert_bad_display(
+        &GOOD.replace(
+            r#""count": 3, "first": [-100, 0, -400], "last": [100, 0, -400]"#,
+            r#""positions": [[-100, 0, -400], [0, 0, -400], [-100, 0, -400]]"#,
+        ),
+        &[],
+        &["display.projectors", "projectors 0 and 2 coincide"],
+    );
+    assert_bad_display(
         &GOOD.replace("0.158", "0"),
         &[],
         &["display.diffuser.sigma_rho", "must be > 0"],
@@ -571,6 +579,61 @@ fn optimize_with_a_gap_records_it_and_stays_within_it() {
 }
 
 #[test]
+fn simulate_refuses_bad_inputs_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    display_run(dir.path(), &["--iterations", "1"]);
+    let run = dir.path().join("run");
+    let out = dir.path().join("seen.exr");
+    let simulate = |args: &[&str], expect: &str| {
+        let mut all = vec![
+            "simulate",
+            run.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        all.extend_from_slice(args);
+        let o = parallax(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(expect), "expected {expect:?} in {err}");
+        assert!(!err.contains("panicked") && !out.exists(), "{err}");
+    };
+    simulate(&["--viewer", "nan,0,400"], "three finite numbers");
+    simulate(&["--viewer", "0,1e999,400"], "three finite numbers");
+    // A NaN in a projector image of the iteration asked for.
+    let proj = run.join("projectors/iter_001/proj_001.exr");
+    let saved = std::fs::read(&proj).unwrap();
+    let mut film = parallax::film::Film::read_exr(&proj).unwrap();
+    film.pixels[30] = glam::Vec3::new(0.5, f32::NAN, 0.5);
+    film.save(&proj).unwrap();
+    simulate(
+        &["--viewer", "0,0,400", "--iteration", "1"],
+        "proj_001.exr: non-finite value",
+    );
+    std::fs::write(&proj, saved).unwrap();
+    // report.json values the scene parser would refuse.
+    let report = run.join("report.json");
+    let original = std::fs::read_to_string(&report).unwrap();
+    let sigma = original
+        .find("\"sigma_rho\": ")
+        .expect("sigma_rho in report.json");
+    let end = sigma + original[sigma..].find(',').unwrap();
+    for (bad, expect) in [
+        ("-0.2", "display.diffuser.sigma_rho: must be > 0"),
+        ("0.0", "must be > 0"),
+    ] {
+        let text = format!(
+            "{}\"sigma_rho\": {bad}{}",
+            &original[..sigma],
+            &original[end..]
+        );
+        std::fs::write(&report, text).unwrap();
+        simulate(&["--viewer", "0,0,400"], expect);
+    }
+    std::fs::write(&report, &original).unwrap();
+}
+
+#[test]
 fn optimize_bad_inputs_change_nothing() {
     let dir = tempfile::tempdir().unwrap();
     display_run(dir.path(), &["--iterations", "1"]);
@@ -623,11 +686,14 @@ fn optimize_bad_inputs_change_nothing() {
     let saved = std::fs::read(&gt3).unwrap();
     let mut small = parallax::film::Film::new(glam::UVec2::new(4, 4));
     small.save(&gt3).unwrap();
-    check(&[], "files.gt[1]");
+    check(&[], "view_001.exr: 4×4 image, the display is 24×18");
     small = parallax::film::Film::new(glam::UVec2::new(24, 18));
     small.pixels[5] = glam::Vec3::splat(f32::NAN);
     small.save(&gt3).unwrap();
-    check(&[], "non-finite");
+    check(
+        &[],
+        "view_001.exr: non-finite value [NaN, NaN, NaN] at pixel (5, 0)",
+    );
     std::fs::remove_file(&gt3).unwrap();
     check(&[], "view_001.exr");
     std::fs::write(&gt3, saved).unwrap();

@@ -154,3 +154,104 @@ fn shipped_asset_loads() {
     assert_eq!(m.primitives[0].triangles.len(), 32000);
     assert!(m.primitives[0].normals.is_some());
 }
+
+/// Loads the hand-made file with `from` replaced by `to` in its JSON; the error's text.
+fn load_changed(from: &str, to: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_hand_made_gltf(dir.path());
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains(from), "{from}");
+    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+    load(&path).expect_err("an error").to_string()
+}
+
+#[test]
+fn bad_files_are_refused_naming_file_and_json_path() {
+    let cases = [
+        // A matrix entry beyond f32's range (JSON has no NaN).
+        (
+            r#"{"translation": [10, 0, 0], "children": [1]}"#,
+            r#"{"matrix": [1e39,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1], "children": [1]}"#,
+            "nodes[0]: its matrix",
+        ),
+        (
+            r#""scale": [2, 2, 2]"#,
+            r#""scale": [2, 4e38, 2]"#,
+            "nodes[1]: its matrix",
+        ),
+        (
+            r#"{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}"#,
+            r#"{"bufferView": 0, "componentType": 5123, "count": 3, "type": "VEC3", "min": [0,0,0], "max": [1,1,0]}"#,
+            "accessors[0] (meshes[0].primitives[0] Positions): U16 Vec3, expected float VEC3",
+        ),
+        (
+            r#""count": 3, "type": "VEC3""#,
+            r#""count": 30, "type": "VEC3""#,
+            "accessors[0] (meshes[0].primitives[0] Positions): 30 elements need 360 bytes of bufferViews[0], which has 36",
+        ),
+        (
+            r#"{"buffer": 0, "byteOffset": 48, "byteLength": 12}"#,
+            r#"{"buffer": 0, "byteOffset": 480, "byteLength": 12}"#,
+            "bufferViews[3]: offset 480 + length 12 = 492 is beyond buffers[0] (60 bytes)",
+        ),
+    ];
+    for (from, to, expect) in cases {
+        let e = load_changed(from, to);
+        assert!(
+            e.contains("hand.gltf") && e.contains(expect),
+            "expected {expect:?} in {e}"
+        );
+    }
+}
+
+#[test]
+fn truncated_glb_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.glb");
+    let mesh = MeshOut {
+        positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+        normals: None,
+        triangles: vec![[0, 1, 2]],
+        base_color: Vec3::ONE,
+        transform: Mat4::IDENTITY,
+    };
+    write_glb(&path, &[mesh]).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    for keep in [5, bytes.len() - 7] {
+        std::fs::write(&path, &bytes[..keep]).unwrap();
+        let e = load(&path).expect_err("an error").to_string();
+        assert!(
+            e.contains("t.glb") && e.contains("truncated .glb"),
+            "{keep}: {e}"
+        );
+    }
+}
+
+#[test]
+fn zero_scale_drops_triangles_with_a_warning_that_counts_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = write_hand_made_gltf(dir.path());
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(
+        &path,
+        text.replace(r#""scale": [2, 2, 2]"#, r#""scale": [0, 0, 0]"#),
+    )
+    .unwrap();
+    let scene = from_str(
+        r#"{"camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]},
+            "shapes": [{"type": "gltf", "file": "hand.gltf"}]}"#,
+        dir.path(),
+        LoadOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(scene.world.primitive_count(), 0);
+    assert!(
+        scene
+            .warnings
+            .iter()
+            .any(|w| w.contains("shapes[0] (")
+                && w.contains("hand.gltf): 4 triangle(s) of zero area")),
+        "{:?}",
+        scene.warnings
+    );
+}

@@ -166,19 +166,11 @@ fn observers(p: &Params) -> Result<(Vec<DVec3>, Vec<f64>)> {
 }
 
 fn diffuser(p: &Params) -> Result<Diffuser> {
+    // Values are checked with the rest of the display in `validate`.
     let sigma_rho = p.req_f32("sigma_rho")? as f64;
-    if sigma_rho <= 0.0 {
-        return Err(p.error("sigma_rho", format!("must be > 0, found {sigma_rho}")));
-    }
     let sigma_eta = match p.get("sigma_eta") {
         None | Some(Value::Null) => None,
-        Some(v) => {
-            let s = crate::params::number(v, &p.key_path("sigma_eta"))? as f64;
-            if s <= 0.0 {
-                return Err(p.error("sigma_eta", format!("must be > 0 or null, found {s}")));
-            }
-            Some(s)
-        }
+        Some(v) => Some(crate::params::number(v, &p.key_path("sigma_eta"))? as f64),
     };
     let angle = match p.opt_string("angle")?.unwrap_or("tan") {
         "tan" => AngleMap::Tan,
@@ -204,9 +196,58 @@ fn diffuser(p: &Params) -> Result<Diffuser> {
     })
 }
 
-/// Checks the geometry the model needs; errors name `path`'s keys.
+/// Checks the values and the geometry the model needs, for a scene's `display` block and for
+/// a report.json's alike; errors name `path`'s keys.
 pub fn validate(d: &Display, path: &str) -> Result<()> {
     let at = |key: &str, msg: String| Error::at(crate::params::join(path, key), msg);
+    let sigma_rho = d.diffuser.sigma_rho;
+    if !(sigma_rho > 0.0 && sigma_rho.is_finite()) {
+        return Err(at(
+            "diffuser.sigma_rho",
+            format!("must be > 0, found {sigma_rho}"),
+        ));
+    }
+    if let Some(s) = d
+        .diffuser
+        .sigma_eta
+        .filter(|s| !(*s > 0.0 && s.is_finite()))
+    {
+        return Err(at(
+            "diffuser.sigma_eta",
+            format!("must be > 0 or null, found {s}"),
+        ));
+    }
+    let size = d.screen.size;
+    if !(size.min_element() > 0.0 && size.is_finite()) {
+        return Err(at("screen.size", format!("must be > 0, found {size}")));
+    }
+    if d.screen.resolution.min_element() == 0 {
+        return Err(at(
+            "screen.resolution",
+            format!("must be >= 1, found {}", d.screen.resolution),
+        ));
+    }
+    if let Some((i, p)) = d
+        .projectors
+        .iter()
+        .enumerate()
+        .find(|(_, p)| !p.is_finite())
+    {
+        return Err(at(
+            "projectors",
+            format!("projector {i} at {p} is not finite"),
+        ));
+    }
+    if let Some((k, e)) = d.viewers.iter().enumerate().find(|(_, e)| !e.is_finite()) {
+        return Err(at("observers", format!("viewer {k} at {e} is not finite")));
+    }
+    let w = &d.viewer_weights;
+    if w.iter().any(|x| !(*x >= 0.0 && x.is_finite())) || w.iter().all(|&x| x == 0.0) {
+        return Err(at(
+            "observers.weights",
+            "must be finite, >= 0 and not all zero".into(),
+        ));
+    }
     if d.bounds[0] >= d.bounds[1] || d.bounds.iter().any(|b| !b.is_finite()) {
         return Err(at(
             "bounds",
@@ -241,16 +282,20 @@ pub fn validate(d: &Display, path: &str) -> Result<()> {
         ));
     }
     let scale = d.viewers.iter().map(|e| e.length()).fold(0.0, f64::max);
-    for (k, e) in d.viewers.iter().enumerate() {
-        if let Some(j) = d.viewers[..k]
-            .iter()
-            .position(|f| (*f - *e).length() <= 1e-12 * scale)
-        {
-            return Err(at(
-                "observers",
-                format!("viewers {j} and {k} coincide at {e}"),
-            ));
-        }
+    if let Some((j, k)) = coincident(&d.viewers, scale) {
+        return Err(at(
+            "observers",
+            format!("viewers {j} and {k} coincide at {}", d.viewers[k]),
+        ));
+    }
+    // Two projectors at one place would make B's rows equal: the problem then has no
+    // unique optimum, and the images of the two cannot be told apart by any viewer.
+    let scale = d.projectors.iter().map(|p| p.length()).fold(0.0, f64::max);
+    if let Some((j, k)) = coincident(&d.projectors, scale) {
+        return Err(at(
+            "projectors",
+            format!("projectors {j} and {k} coincide at {}", d.projectors[k]),
+        ));
     }
     let a = d.viewers[0];
     let dir = (d.viewers[d.viewers.len() - 1] - a).normalize();
@@ -271,4 +316,14 @@ pub fn validate(d: &Display, path: &str) -> Result<()> {
         ));
     }
     Ok(())
+}
+
+/// The first pair (j < k) of points closer than 1e-12·`scale`.
+fn coincident(points: &[DVec3], scale: f64) -> Option<(usize, usize)> {
+    points.iter().enumerate().find_map(|(k, e)| {
+        points[..k]
+            .iter()
+            .position(|f| (*f - *e).length() <= 1e-12 * scale)
+            .map(|j| (j, k))
+    })
 }

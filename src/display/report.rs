@@ -225,13 +225,13 @@ impl DisplayJson {
             },
             bounds: self.bounds,
         };
-        super::parse::validate(&d, "display")?;
         if d.viewer_weights.len() != d.viewers.len() {
             return Err(Error::at(
                 "display.viewer_weights",
                 "one weight per viewer expected",
             ));
         }
+        super::parse::validate(&d, "display")?;
         Ok(d)
     }
 }
@@ -258,11 +258,19 @@ impl Report {
         })
     }
 
-    /// Reads the films `files` lists, paths relative to `dir` (or absolute).
-    pub fn load_films(dir: &Path, files: &[String]) -> Result<Vec<crate::film::Film>> {
+    /// Reads the films `files` lists, paths relative to `dir` (or absolute), each checked to
+    /// be one of this display's images (its size, finite values): errors name the file.
+    pub fn load_films(&self, dir: &Path, files: &[String]) -> Result<Vec<crate::film::Film>> {
+        let resolution = UVec2::from(self.display.resolution);
         files
             .iter()
-            .map(|f| crate::film::Film::read_exr(&dir.join(f)))
+            .map(|f| {
+                let path = dir.join(f);
+                let film = crate::film::Film::read_exr(&path)?;
+                film.check_display_image(resolution)
+                    .map_err(|m| Error::io(&path, m))?;
+                Ok(film)
+            })
             .collect()
     }
 }

@@ -108,22 +108,8 @@ fn check_films(films: &[Film], what: &str, count: usize, d: &Display) -> Result<
         )));
     }
     for (i, f) in films.iter().enumerate() {
-        if f.resolution != d.screen.resolution {
-            return Err(Error::at(
-                format!("{what}[{i}]"),
-                format!(
-                    "{}×{} image, the display is {}×{}",
-                    f.resolution.x, f.resolution.y, d.screen.resolution.x, d.screen.resolution.y
-                ),
-            ));
-        }
-        if let Some(p) = f.pixels.iter().position(|v| !v.is_finite()) {
-            let w = f.resolution.x as usize;
-            return Err(Error::at(
-                format!("{what}[{i}]"),
-                format!("non-finite value at pixel ({}, {})", p % w, p / w),
-            ));
-        }
+        f.check_display_image(d.screen.resolution)
+            .map_err(|m| Error::at(format!("{what}[{i}]"), m))?;
     }
     Ok(())
 }
