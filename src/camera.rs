@@ -43,9 +43,7 @@ impl Pinhole {
         let dir = (to - from).normalize_or_zero();
         let right = dir.cross(up).normalize_or_zero();
         if dir == Vec3::ZERO || right == Vec3::ZERO {
-            return Err(Error::msg(
-                "camera: `from`, `to` and `up` must not be collinear",
-            ));
+            return Err(Error::msg("`from`, `to` and `up` must not be collinear"));
         }
         let true_up = right.cross(dir);
         let half = (fov_deg.to_radians() * 0.5).tan();

@@ -67,3 +67,15 @@ impl fmt::Display for Error {
 }
 
 impl std::error::Error for Error {}
+
+/// A serde_json error as "line L, column C: what" (serde's own text ends with the position,
+/// which would otherwise be said twice).
+pub fn json_message(e: &serde_json::Error) -> String {
+    let text = e.to_string();
+    let at = format!(" at line {} column {}", e.line(), e.column());
+    let what = text.strip_suffix(&at).unwrap_or(&text);
+    if e.line() == 0 {
+        return what.to_string();
+    }
+    format!("line {}, column {}: {what}", e.line(), e.column())
+}

@@ -98,8 +98,8 @@ enum Command {
         /// Output image, .exr or .png (default: the scene's film.output, else SCENE_STEM.exr).
         #[arg(short, long)]
         output: Option<PathBuf>,
-        /// Samples per pixel, replacing the scene's sampler.spp.
-        #[arg(long)]
+        /// Samples per pixel (>= 1), replacing the scene's sampler.spp.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         spp: Option<u32>,
         /// Resolution WxH, replacing the scene's film.resolution.
         #[arg(long, value_parser = parse_resolution)]
@@ -120,8 +120,8 @@ enum Command {
         /// Image resolution WxH, replacing display.screen.resolution.
         #[arg(long, value_parser = parse_resolution)]
         resolution: Option<UVec2>,
-        /// Samples per pixel, replacing the scene's sampler.spp.
-        #[arg(long)]
+        /// Samples per pixel (>= 1), replacing the scene's sampler.spp.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         spp: Option<u32>,
         #[command(flatten)]
         optimizer: OptimizerArgs,
@@ -174,8 +174,8 @@ enum Command {
         /// Image resolution WxH, replacing display.screen.resolution.
         #[arg(long, value_parser = parse_resolution)]
         resolution: Option<UVec2>,
-        /// Samples per pixel, replacing the scene's sampler.spp.
-        #[arg(long)]
+        /// Samples per pixel (>= 1), replacing the scene's sampler.spp.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         spp: Option<u32>,
         #[command(flatten)]
         skips: SkipArgs,

@@ -55,7 +55,8 @@ pub struct Table {
 /// Reads table1.json.
 pub fn read_table(path: &Path) -> Result<Table> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let v: Value = serde_json::from_str(&text).map_err(|e| Error::io(path, e))?;
+    let v: Value =
+        serde_json::from_str(&text).map_err(|e| Error::io(path, crate::error::json_message(&e)))?;
     let rows = |key: &str| -> Result<Vec<(u32, [f64; 3])>> {
         let obj = v[key]
             .as_object()

@@ -128,11 +128,9 @@ pub fn load(path: &Path, opts: LoadOptions) -> Result<Scene> {
 /// Parses JSON text into a value; syntax errors carry line and column.
 pub fn parse_json(text: &str) -> Result<Value> {
     serde_json::from_str(text).map_err(|e| {
-        Error::msg(format!(
-            "line {}, column {}: invalid JSON: {e}",
-            e.line(),
-            e.column()
-        ))
+        let m = crate::error::json_message(&e);
+        // "line L, column C: invalid JSON: what"
+        Error::msg(m.replacen(": ", ": invalid JSON: ", 1))
     })
 }
 

@@ -315,3 +315,51 @@ fn render_skips_change_no_byte() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("`render` has no weight-band skip"), "{err}");
 }
+
+/// Renders the scene text `scene` (and `extra` arguments), expecting exit code 2 and no
+/// output; the error text.
+fn render_error(scene: &str, extra: &[&str]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.json");
+    std::fs::write(&path, scene).unwrap();
+    let out = dir.path().join("o.png");
+    let mut args = vec![
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let o = parallax(&args);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(!out.exists() && !err.contains("panicked"), "{err}");
+    err
+}
+
+#[test]
+fn messages_say_each_thing_once_and_blame_the_right_input() {
+    let err = render_error(
+        r#"{"camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 5]}}"#,
+        &[],
+    );
+    assert!(
+        err.contains("s.json: camera: `from`, `to` and `up` must not be collinear"),
+        "{err}"
+    );
+    assert_eq!(err.matches("camera:").count(), 1, "{err}");
+    let err = render_error("{\"camera\": {\"type\": \"perspective\",,}}", &[]);
+    assert_eq!(err.matches("line 1").count(), 1, "the position once: {err}");
+    assert!(
+        err.contains("s.json: line 1, column 35: invalid JSON: key must be a string"),
+        "{err}"
+    );
+    // --spp 0 is the command line's fault, not the scene file's.
+    let scene = r#"{"camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]},
+                    "sampler": {"type": "halton", "spp": 4}}"#;
+    let err = render_error(scene, &["--spp", "0"]);
+    assert!(
+        err.contains("--spp") && !err.contains("sampler.spp"),
+        "{err}"
+    );
+}

@@ -241,12 +241,7 @@ impl Report {
     pub fn read(dir: &Path) -> Result<Self> {
         let path = dir.join("report.json");
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-        serde_json::from_str(&text).map_err(|e| {
-            Error::io(
-                &path,
-                format!("line {}, column {}: {e}", e.line(), e.column()),
-            )
-        })
+        serde_json::from_str(&text).map_err(|e| Error::io(&path, crate::error::json_message(&e)))
     }
 
     /// Writes `DIR/report.json` atomically.
