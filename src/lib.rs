@@ -21,6 +21,7 @@ pub mod loop_subdiv;
 pub mod material;
 pub mod metrics;
 pub mod optimizer;
+pub mod output;
 pub mod params;
 pub mod pbrt;
 pub mod plot;

@@ -5,7 +5,7 @@ use glam::UVec2;
 use parallax::display::perceive::perceive;
 use parallax::display::report::Report;
 use parallax::display::{compare, pipeline};
-use parallax::film::{Film, Format};
+use parallax::film::Film;
 use parallax::scene::{self, LoadOptions};
 use parallax::{progress, render, Error, Result};
 use std::path::{Path, PathBuf};
@@ -448,11 +448,14 @@ fn run_render(
     common: Common,
 ) -> Result<()> {
     let start = Instant::now();
+    if let Some(out) = &output {
+        parallax::output::check_image(out)?;
+    }
     let scene = scene::load(scene_path, opts)?;
     let out = output.or_else(|| scene.output.clone()).unwrap_or_else(|| {
         PathBuf::from(scene_path.file_stem().unwrap_or_default()).with_extension("exr")
     });
-    parallax::film::Format::from_path(&out)?;
+    parallax::output::check_image(&out)?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
@@ -490,7 +493,7 @@ fn run_bench_render(
     common: Common,
 ) -> Result<()> {
     if let Some(out) = &output {
-        parallax::film::Format::from_path(out)?;
+        parallax::output::check_image(out)?;
     }
     if spp == 0 {
         return Err(Error::msg("--spp must be > 0"));
@@ -546,6 +549,7 @@ fn run_display(
     common: Common,
 ) -> Result<()> {
     let run = optimizer.to_options(skips)?;
+    parallax::output::check_dir(out)?;
     let scene = load_display_scene(scene_path, opts)?;
     let d = scene.display.as_ref().expect("checked");
     let bar = progress::bar(
@@ -603,8 +607,11 @@ fn run_optimize(
     common: Common,
 ) -> Result<()> {
     let run = optimizer.to_options(skips)?;
+    if let Some(out) = &out {
+        parallax::output::check_dir(out)?;
+    }
     let t = Instant::now();
-    let (d, gts, initial, old) = load_run(dir)?;
+    let (d, gts, initial, old) = load_run(dir, Some(&run))?;
     let holdout = if run.holdout {
         if old.files.holdout.is_empty() {
             return Err(Error::io(
@@ -657,7 +664,7 @@ fn run_simulate(
     out: &Path,
     common: Common,
 ) -> Result<()> {
-    Format::from_path(out)?;
+    parallax::output::check_image(out)?;
     let report = Report::read(dir)?;
     let d = report
         .display
@@ -691,6 +698,7 @@ fn run_compare(
     opts: LoadOptions,
     common: Common,
 ) -> Result<()> {
+    parallax::output::check_dir(out)?;
     let scene = load_display_scene(scene_path, opts)?;
     let d = scene.display.as_ref().expect("checked");
     let e = match viewer {
@@ -719,13 +727,21 @@ fn run_compare(
     Ok(())
 }
 
-fn load_run(dir: &Path) -> Result<(parallax::display::Display, Vec<Film>, Vec<Film>, Report)> {
+/// The display, ground truth, start and report of a run in `dir`; for a re-run with `run`,
+/// its memory is checked before the films are read.
+fn load_run(
+    dir: &Path,
+    run: Option<&pipeline::RunOptions>,
+) -> Result<(parallax::display::Display, Vec<Film>, Vec<Film>, Report)> {
     let report_path = dir.join("report.json");
     let report = Report::read(dir)?;
     let d = report
         .display
         .to_display()
         .map_err(|e| e.in_file(&report_path))?;
+    if let Some(run) = run {
+        pipeline::check_memory(&d, run)?;
+    }
     let initial_files = report
         .files
         .projectors
@@ -752,7 +768,7 @@ fn run_suite(quick: bool, output: Option<PathBuf>, common: Common) -> Result<()>
 
 fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Common) -> Result<()> {
     use parallax::optimizer::bench;
-    let (d, gts, initial, _) = load_run(dir)?;
+    let (d, gts, initial, _) = load_run(dir, None)?;
     let threads = common.threads.unwrap_or_else(rayon::current_num_threads);
     with_threads(common.threads, || -> Result<()> {
         let s = bench::sample(&d, &gts, &initial, pixels, Default::default());
@@ -805,6 +821,7 @@ fn run_reproduce(
 ) -> Result<()> {
     use parallax::reproduce;
     parallax::optimizer::solver(solver, &parallax::optimizer::SolverOptions::default())?;
+    parallax::output::check_dir(out)?;
     let table = reproduce::read_table(&reference.join("table1.json"))?;
     let (value, warnings) = reproduce::scene(reference, resolution.to_array())?;
     for w in &warnings {
@@ -832,7 +849,7 @@ fn run_reproduce(
         pipeline::run(&scene, d, &pbrt, out, &options("paper"), &bar)
     })??;
     bar.finish_and_clear();
-    let (d2, gts, initial, _) = load_run(out)?;
+    let (d2, gts, initial, _) = load_run(out, Some(&options(solver)))?;
     let second_dir = out.join("second");
     let inputs = pipeline::Inputs {
         scene: paper.scene.clone(),
@@ -886,6 +903,7 @@ fn run_reproduce(
 }
 
 fn run_import(scene: &Path, out: &Path, common: Common) -> Result<()> {
+    parallax::output::check_file(out)?;
     let (value, warnings) = parallax::pbrt::to_json(scene)?;
     for w in &warnings {
         eprintln!("warning: {w}");

@@ -933,3 +933,82 @@ fn bench_optimize_epsilon_is_independent_of_thread_count() {
     };
     assert_eq!(epsilons("1"), epsilons("2"));
 }
+
+#[test]
+fn output_paths_are_checked_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.json");
+    std::fs::write(&scene, GOOD).unwrap();
+    let file = dir.path().join("a_file");
+    std::fs::write(&file, "x").unwrap();
+    let (s, f, d) = (
+        scene.to_str().unwrap(),
+        file.to_str().unwrap(),
+        dir.path().to_str().unwrap(),
+    );
+    let missing = dir.path().join("missing_dir/x.png");
+    let m = missing.to_str().unwrap();
+    let under_file = file.join("out");
+    let u = under_file.to_str().unwrap();
+    let before = std::fs::read_dir(dir.path()).unwrap().count();
+    let cases: [(&[&str], &str); 8] = [
+        (&["render", s, "-o", m], "missing_dir/x.png: folder"),
+        (&["render", s, "-o", d], "is a folder; give a file name"),
+        (
+            &["display", s, "-o", f],
+            "a_file: exists and is not a folder",
+        ),
+        (&["display", s, "-o", u], "cannot create it"),
+        (
+            &["compare", s, "-o", f, "--viewer", "0"],
+            "a_file: exists and is not a folder",
+        ),
+        (
+            &["simulate", d, "--viewer", "0,0,400", "-o", m],
+            "missing_dir/x.png: folder",
+        ),
+        (
+            &["optimize", d, "-o", f],
+            "a_file: exists and is not a folder",
+        ),
+        (&["import", s, "-o", d], "is a folder"),
+    ];
+    for (args, expect) in cases {
+        let o = parallax(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(expect),
+            "{args:?}: expected {expect:?} in {err}"
+        );
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(!err.contains(".partial"), "names the user's path: {err}");
+    }
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        before,
+        "nothing written"
+    );
+}
+
+#[test]
+fn the_memory_check_covers_the_whole_run_and_names_its_limit() {
+    // One 4000×3000 film fits; 3 views and 3 projectors × 103 snapshots of it do not.
+    let snapshots: Vec<String> = (0..=100).map(|i| i.to_string()).collect();
+    let snapshots = snapshots.join(",");
+    assert_bad_display(
+        GOOD,
+        &[
+            "--resolution",
+            "4000x3000",
+            "--iterations",
+            "100",
+            "--snapshots",
+            &snapshots,
+        ],
+        &[
+            "312 images of 4000×3000",
+            "GiB (half of this machine's memory)",
+        ],
+    );
+}

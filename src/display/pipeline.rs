@@ -44,6 +44,44 @@ pub fn stage_progress_len(d: &Display, holdout: bool) -> u64 {
     d.screen.resolution.y as u64 + (d.viewers.len() + held) as u64
 }
 
+/// Errors, before any work, when the films a whole display run holds at once would not fit in
+/// half of this machine's memory: every view (ground truth, held-out) and the projector
+/// images of the start and of every snapshot the stage keeps.
+pub fn check_memory(d: &Display, opts: &RunOptions) -> Result<()> {
+    let stage = &opts.stage;
+    let snapshots = stage
+        .snapshots
+        .iter()
+        .filter(|&&s| s <= stage.iterations)
+        .count()
+        + 2;
+    let held = if opts.holdout { d.viewers.len() - 1 } else { 0 };
+    let films = (d.viewers.len() + held + d.projectors.len() * snapshots) as u64;
+    let pixels = d.screen.resolution.x as u64 * d.screen.resolution.y as u64;
+    let need = films
+        .saturating_mul(pixels)
+        .saturating_mul(std::mem::size_of::<glam::Vec3>() as u64);
+    let limit = crate::film::machine_memory() / 2;
+    if need <= limit {
+        return Ok(());
+    }
+    let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+    Err(Error::at(
+        "display",
+        format!(
+            "this run holds {films} images of {}×{} ({} views, {} projectors × {snapshots} \
+             snapshots): {:.1} GiB, over the limit of {:.1} GiB (half of this machine's memory); \
+             lower --resolution, or keep fewer --snapshots",
+            d.screen.resolution.x,
+            d.screen.resolution.y,
+            d.viewers.len() + held,
+            d.projectors.len(),
+            gib(need),
+            gib(limit)
+        ),
+    ))
+}
+
 /// What every film of one display run is rendered with, and where it is written.
 struct FilmJob<'a> {
     scene: &'a Scene,
@@ -165,6 +203,7 @@ pub fn run(
     bar: &ProgressBar,
 ) -> Result<Report> {
     let t_start = Instant::now();
+    check_memory(d, opts)?;
     create_dirs(out)?;
     let mut timings = BTreeMap::new();
     let job = FilmJob {
