@@ -1,5 +1,6 @@
 //! The `parallax` command line.
 
+use clap::builder::TypedValueParser as _;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use glam::UVec2;
 use parallax::display::perceive::perceive;
@@ -54,25 +55,44 @@ enum Skip {
 }
 
 /// The skips a command turns off.
-#[derive(Args, Clone, Default)]
+#[derive(Clone, Default)]
 struct SkipArgs {
-    /// Skips to switch off, comma-separated, to measure what they save.
-    #[arg(long = "no-skip", value_delimiter = ',', value_enum)]
     no_skip: Vec<Skip>,
 }
 
-impl SkipArgs {
-    /// Errors on a skip the command does not have.
-    fn check(&self, command: &str, allowed: &[Skip]) -> Result<()> {
-        match self.no_skip.iter().find(|s| !allowed.contains(s)) {
-            Some(s) => Err(Error::msg(format!(
-                "--no-skip: `{command}` has no {} skip",
-                s.to_possible_value().expect("not hidden").get_name()
-            ))),
-            None => Ok(()),
-        }
-    }
+/// `--no-skip` for a command that has the skips `allowed`: its help and its errors list only
+/// those names.
+fn skip_parser(allowed: &'static [Skip]) -> impl clap::builder::TypedValueParser<Value = Skip> {
+    let names = allowed
+        .iter()
+        .map(|s| s.to_possible_value().expect("not hidden"));
+    clap::builder::PossibleValuesParser::new(names)
+        .map(|name| Skip::from_str(&name, false).expect("one of the listed names"))
+}
 
+/// A command's `--no-skip` option over the skips in `$allowed`.
+macro_rules! skip_option {
+    ($name:ident, $allowed:expr) => {
+        #[derive(Args, Clone, Default)]
+        struct $name {
+            /// Skips to switch off, comma-separated, to measure what they save.
+            #[arg(long = "no-skip", value_delimiter = ',', value_parser = skip_parser(&$allowed))]
+            no_skip: Vec<Skip>,
+        }
+
+        impl From<$name> for SkipArgs {
+            fn from(a: $name) -> SkipArgs {
+                SkipArgs { no_skip: a.no_skip }
+            }
+        }
+    };
+}
+
+skip_option!(RenderSkipOption, RENDER_SKIPS);
+skip_option!(DisplaySkipOption, DISPLAY_SKIPS);
+skip_option!(OptimizeSkipOption, OPTIMIZE_SKIPS);
+
+impl SkipArgs {
     fn on(&self, skip: Skip) -> bool {
         !self.no_skip.contains(&skip)
     }
@@ -86,12 +106,23 @@ impl SkipArgs {
     }
 }
 
-/// The renderer's skips.
+/// The renderer's skips (`render`, `compare`).
 const RENDER_SKIPS: [Skip; 3] = [Skip::ShadowRays, Skip::Specular, Skip::EmptyBvh];
+/// The optimizer's skips (`optimize`).
+const OPTIMIZE_SKIPS: [Skip; 2] = [Skip::WeightBand, Skip::RepeatedChannels];
+/// Every skip (`display` renders, optimizes and caches films).
+const DISPLAY_SKIPS: [Skip; 6] = [
+    Skip::ShadowRays,
+    Skip::Specular,
+    Skip::EmptyBvh,
+    Skip::WeightBand,
+    Skip::RepeatedChannels,
+    Skip::FilmCache,
+];
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a JSON scene to an EXR (linear) or PNG (sRGB) image.
+    /// Render a scene (JSON, or pbrt-v3 .pbrt) to an EXR (linear) or PNG (sRGB) image.
     Render {
         /// The scene file.
         scene: PathBuf,
@@ -105,7 +136,7 @@ enum Command {
         #[arg(long, value_parser = parse_resolution)]
         resolution: Option<UVec2>,
         #[command(flatten)]
-        skips: SkipArgs,
+        skips: RenderSkipOption,
         #[command(flatten)]
         common: Common,
     },
@@ -126,7 +157,7 @@ enum Command {
         #[command(flatten)]
         optimizer: OptimizerArgs,
         #[command(flatten)]
-        skips: SkipArgs,
+        skips: DisplaySkipOption,
         #[command(flatten)]
         common: Common,
     },
@@ -140,7 +171,7 @@ enum Command {
         #[command(flatten)]
         optimizer: OptimizerArgs,
         #[command(flatten)]
-        skips: SkipArgs,
+        skips: OptimizeSkipOption,
         #[command(flatten)]
         common: Common,
     },
@@ -151,9 +182,9 @@ enum Command {
         /// Viewer position X,Y,Z in display space.
         #[arg(long, value_parser = parse_point, allow_hyphen_values = true)]
         viewer: [f64; 3],
-        /// Which saved iteration of the projector images.
-        #[arg(long, default_value_t = 0)]
-        iteration: u32,
+        /// Which saved iteration of the projector images [default: the last saved].
+        #[arg(long)]
+        iteration: Option<u32>,
         /// Output image, .exr or .png.
         #[arg(short, long)]
         output: PathBuf,
@@ -177,8 +208,15 @@ enum Command {
         /// Samples per pixel (>= 1), replacing the scene's sampler.spp.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
         spp: Option<u32>,
+        /// A folder written by `parallax display` whose projector images the display shows
+        /// [default: none; the ray-traced images are rendered here].
+        #[arg(long)]
+        run: Option<PathBuf>,
+        /// Which saved iteration of --run's projector images [default: the last saved].
+        #[arg(long, requires = "run")]
+        iteration: Option<u32>,
         #[command(flatten)]
-        skips: SkipArgs,
+        skips: RenderSkipOption,
         #[command(flatten)]
         common: Common,
     },
@@ -581,10 +619,13 @@ fn print_summary(report: &Report, out: &Path, common: Common) {
         );
     }
     eprintln!(
-        "{} ({:.1}s)",
+        "report: {} ({:.1}s); Table I: {}",
         out.join("report.json").display(),
-        report.timings_s["total"]
+        report.timings_s["total"],
+        path.display()
     );
+    let previews = ["gt", "perceived", "projectors"].map(|p| format!("preview_{p}.png"));
+    eprintln!("previews: {} ({})", out.display(), previews.join(", "));
 }
 
 /// A report path as the new report in `out` should list it.
@@ -657,10 +698,31 @@ fn run_optimize(
     Ok(())
 }
 
+/// The projector image files of `iteration` of the run in `dir` (the last saved one if
+/// `None`), and that iteration.
+fn saved_iteration(
+    dir: &Path,
+    report: &Report,
+    iteration: Option<u32>,
+) -> Result<(u32, Vec<String>)> {
+    let saved = &report.files.projectors;
+    let last = saved.keys().filter_map(|k| k.parse::<u32>().ok()).max();
+    let it = iteration.or(last).unwrap_or(0);
+    let files = saved.get(&it.to_string()).ok_or_else(|| {
+        let mut its: Vec<u32> = saved.keys().filter_map(|k| k.parse().ok()).collect();
+        its.sort_unstable();
+        Error::io(
+            &dir.join("report.json"),
+            format!("iteration {it} was not saved; saved: {its:?}"),
+        )
+    })?;
+    Ok((it, files.clone()))
+}
+
 fn run_simulate(
     dir: &Path,
     viewer: [f64; 3],
-    iteration: u32,
+    iteration: Option<u32>,
     out: &Path,
     common: Common,
 ) -> Result<()> {
@@ -670,23 +732,19 @@ fn run_simulate(
         .display
         .to_display()
         .map_err(|e| e.in_file(&dir.join("report.json")))?;
-    let files = report
-        .files
-        .projectors
-        .get(&iteration.to_string())
-        .ok_or_else(|| {
-            let saved: Vec<&String> = report.files.projectors.keys().collect();
-            Error::io(
-                &dir.join("report.json"),
-                format!("iteration {iteration} was not saved; saved: {saved:?}"),
-            )
-        })?;
+    let (iteration, files) = saved_iteration(dir, &report, iteration)?;
+    let files = &files;
     let films = report.load_films(dir, files)?;
     let e = glam::DVec3::from(viewer);
     let seen = with_threads(common.threads, || perceive(&d, &films, e))??;
     seen.save(out)?;
     if !common.quiet {
-        eprintln!("{}: viewer {e}, iteration {iteration}", out.display());
+        eprintln!(
+            "{}: viewer {e}, projector images of iteration {iteration} ({})",
+            out.display(),
+            dir.join(format!("projectors/iter_{iteration:03}"))
+                .display()
+        );
     }
     Ok(())
 }
@@ -695,12 +753,37 @@ fn run_compare(
     scene_path: &Path,
     out: &Path,
     viewer: Viewer,
+    from_run: Option<(&Path, Option<u32>)>,
     opts: LoadOptions,
     common: Common,
 ) -> Result<()> {
     parallax::output::check_dir(out)?;
     let scene = load_display_scene(scene_path, opts)?;
     let d = scene.display.as_ref().expect("checked");
+    let images = match from_run {
+        None => compare::ProjectorImages::Render,
+        Some((dir, iteration)) => {
+            let report = Report::read(dir)?;
+            let (it, files) = saved_iteration(dir, &report, iteration)?;
+            let films = report.load_films(dir, &files)?;
+            if films.len() != d.projector_count() || films[0].resolution != d.screen.resolution {
+                return Err(Error::io(
+                    &dir.join("report.json"),
+                    format!(
+                        "--run: its display ({} projectors, {}×{}) is not this scene's ({} projectors, {}×{})",
+                        films.len(),
+                        films[0].resolution.x,
+                        films[0].resolution.y,
+                        d.projector_count(),
+                        d.screen.resolution.x,
+                        d.screen.resolution.y
+                    ),
+                ));
+            }
+            let label = format!("iteration {it} of {}", dir.display());
+            compare::ProjectorImages::Given(films, label)
+        }
+    };
     let e = match viewer {
         Viewer::At(p) => glam::DVec3::from(p),
         Viewer::OnLine(x) => d.viewer_on_line(x).ok_or_else(|| {
@@ -712,7 +795,9 @@ fn run_compare(
         "compare",
         common.quiet,
     );
-    let result = with_threads(common.threads, || compare::run(&scene, d, e, out, &bar))??;
+    let result = with_threads(common.threads, || {
+        compare::run(&scene, d, e, images, out, &bar)
+    })??;
     bar.finish_and_clear();
     let names = ["R", "G", "B"];
     for (c, name) in names.iter().enumerate() {
@@ -722,7 +807,11 @@ fn run_compare(
         );
     }
     if !common.quiet {
-        eprintln!("{}", out.join("compare.png").display());
+        eprintln!(
+            "{} (projector images: {})",
+            out.join("compare.png").display(),
+            result.projectors
+        );
     }
     Ok(())
 }
@@ -785,12 +874,12 @@ fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Com
         let points = bench::measure_all(&s, iterations)?;
         for p in &points {
             println!(
-                "| {} | {} | {} | {:.4} | {:.3e} |",
+                "| {} | {} | {} | {:.4} | {} |",
                 bench::run_label(&p.solver, p.gap),
                 p.skips.label(),
                 p.iterations,
                 p.seconds,
-                p.epsilon
+                bench::epsilon_text(p.epsilon)
             );
         }
         for (fast_skips, paper_skips) in bench::SPEED_UPS {
@@ -931,7 +1020,8 @@ fn main() -> ExitCode {
             resolution,
             skips,
             common,
-        } => skips.check("render", &RENDER_SKIPS).and_then(|()| {
+        } => {
+            let skips = SkipArgs::from(skips);
             let opts = LoadOptions {
                 spp,
                 resolution,
@@ -939,7 +1029,7 @@ fn main() -> ExitCode {
                 skips: skips.render(),
             };
             run_render(&scene, output, opts, common)
-        }),
+        }
         Command::Display {
             scene,
             output,
@@ -949,6 +1039,7 @@ fn main() -> ExitCode {
             skips,
             common,
         } => {
+            let skips = SkipArgs::from(skips);
             let opts = LoadOptions {
                 spp,
                 resolution: None,
@@ -978,9 +1069,7 @@ fn main() -> ExitCode {
             optimizer,
             skips,
             common,
-        } => skips
-            .check("optimize", &[Skip::WeightBand, Skip::RepeatedChannels])
-            .and_then(|()| run_optimize(&dir, output, &optimizer, &skips, common)),
+        } => run_optimize(&dir, output, &optimizer, &skips.into(), common),
         Command::Simulate {
             dir,
             viewer,
@@ -994,17 +1083,20 @@ fn main() -> ExitCode {
             viewer,
             resolution,
             spp,
+            run,
+            iteration,
             skips,
             common,
-        } => skips.check("compare", &RENDER_SKIPS).and_then(|()| {
+        } => {
             let opts = LoadOptions {
                 spp,
                 resolution: None,
                 display_resolution: resolution,
-                skips: skips.render(),
+                skips: SkipArgs::from(skips).render(),
             };
-            run_compare(&scene, &output, viewer, opts, common)
-        }),
+            let from_run = run.as_deref().map(|dir| (dir, iteration));
+            run_compare(&scene, &output, viewer, from_run, opts, common)
+        }
         Command::Bench {
             which: None,
             quick,

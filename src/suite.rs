@@ -11,7 +11,7 @@ use crate::film::Film;
 use crate::metrics::{mse, SsimVariant};
 use crate::optimizer::bench as obench;
 use crate::optimizer::stage::{self, StageOptions};
-use crate::plot::{log_log, Series, PALETTE};
+use crate::plot::{log_log, Axes, Series, PALETTE};
 use crate::scene::{self, LoadOptions};
 use glam::{UVec2, Vec3};
 use indicatif::ProgressBar;
@@ -161,11 +161,17 @@ fn samplers(scene: &Path, z: &Sizes, out: &Path, md: &mut String) -> Result<()> 
             points.push((secs, err));
         }
         series.push(Series {
+            name: name.to_string(),
             points,
             color: PALETTE[k].0,
         });
     }
-    log_log(&series, &out.join("samplers.png"))?;
+    let axes = Axes {
+        title: "Renderer: MSE against time per sampler",
+        x: "seconds",
+        y: "MSE against the reference",
+    };
+    log_log(&axes, &series, &out.join("samplers.png"))?;
     md.push_str("\n![MSE against seconds per sampler](samplers.png)\n\n");
     Ok(())
 }
@@ -284,17 +290,18 @@ fn optimizer(
         for p in (points.iter()).filter(|p| p.solver == name && p.skips == skips && p.gap == gap) {
             writeln!(
                 md,
-                "| {label} ({}) | {} | {} | {:.4} | {:.3e} |",
+                "| {label} ({}) | {} | {} | {:.4} | {} |",
                 PALETTE[k].1,
                 skips.label(),
                 p.iterations,
                 p.seconds,
-                p.epsilon
+                obench::epsilon_text(p.epsilon)
             )
             .ok();
             line.push((p.seconds, p.epsilon.max(1e-16)));
         }
         series.push(Series {
+            name: format!("{label} ({})", skips.label()),
             points: line,
             color: PALETTE[k].0,
         });
@@ -306,7 +313,12 @@ fn optimizer(
         s.exact_s
     )
     .ok();
-    log_log(&series, &out.join("optimizer.png"))?;
+    let axes = Axes {
+        title: "Optimizer: excess over the optimum against time",
+        x: "seconds",
+        y: "ε = (L − L*) / L*",
+    };
+    log_log(&axes, &series, &out.join("optimizer.png"))?;
     md.push_str("\n![ε against seconds per solver](optimizer.png)\n\n");
     for (fast_skips, paper_skips) in obench::SPEED_UPS {
         if let Some((paper, fast)) = obench::speed_up(&points, fast_skips, paper_skips) {
@@ -437,18 +449,27 @@ fn scaling(z: &Sizes, exe: &Path, out: &Path, md: &mut String) -> Result<()> {
         .ok();
         by_res.push((px, s));
     }
+    let seconds = |name: &str, points| Series {
+        name: name.to_string(),
+        points,
+        color: PALETTE[0].0,
+    };
     log_log(
-        &[Series {
-            points: by_proj,
-            color: PALETTE[0].0,
-        }],
+        &Axes {
+            title: "Display pipeline: time against projectors",
+            x: "projectors",
+            y: "seconds",
+        },
+        &[seconds("101 viewers", by_proj)],
         &out.join("scaling_projectors.png"),
     )?;
     log_log(
-        &[Series {
-            points: by_res,
-            color: PALETTE[1].0,
-        }],
+        &Axes {
+            title: "Display pipeline: time against resolution",
+            x: "pixels",
+            y: "seconds",
+        },
+        &[seconds("41 projectors, 101 viewers", by_res)],
         &out.join("scaling_resolution.png"),
     )?;
     md.push_str(

@@ -313,7 +313,11 @@ fn render_skips_change_no_byte() {
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("`render` has no weight-band skip"), "{err}");
+    assert!(
+        err.contains("invalid value 'weight-band'")
+            && err.contains("[possible values: shadow-rays, specular, empty-bvh]"),
+        "{err}"
+    );
 }
 
 /// Renders the scene text `scene` (and `extra` arguments), expecting exit code 2 and no

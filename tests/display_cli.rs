@@ -181,6 +181,8 @@ fn display_run_writes_everything_and_its_mse_is_reproducible_from_the_files() {
         out.to_str().unwrap(),
         "--viewer",
         &arg,
+        "--iteration",
+        "0",
         "-o",
         png.to_str().unwrap(),
         "--quiet",
@@ -1010,5 +1012,103 @@ fn the_memory_check_covers_the_whole_run_and_names_its_limit() {
             "312 images of 4000×3000",
             "GiB (half of this machine's memory)",
         ],
+    );
+}
+
+#[test]
+fn runs_say_where_their_results_are_and_previews_are_captioned() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.json");
+    std::fs::write(&scene, GOOD).unwrap();
+    let run = dir.path().join("run");
+    let o = parallax(&[
+        "display",
+        scene.to_str().unwrap(),
+        "-o",
+        run.to_str().unwrap(),
+        "--iterations",
+        "2",
+        "--save",
+        "1",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("Table I: ") && err.contains("report.md"),
+        "{err}"
+    );
+    assert!(
+        err.contains("preview_gt.png") && err.contains("preview_projectors.png"),
+        "{err}"
+    );
+    let md = std::fs::read_to_string(run.join("report.md")).unwrap();
+    assert!(md.contains("one in every") && !md.contains("th)"), "{md}");
+    // 8×6 images, three of them (3 viewers), with a caption row below.
+    for name in [
+        "preview_gt.png",
+        "preview_perceived.png",
+        "preview_projectors.png",
+    ] {
+        let size = image::image_dimensions(run.join(name)).unwrap();
+        assert_eq!(size, (24, 6 + parallax::plot::CAPTION_HEIGHT), "{name}");
+    }
+    // simulate: the last saved iteration unless told.
+    let seen = dir.path().join("seen.png");
+    let simulate = |extra: &[&str]| {
+        let mut args = vec!["simulate", run.to_str().unwrap(), "--viewer", "0,0,400"];
+        args.extend_from_slice(extra);
+        args.extend(["-o", seen.to_str().unwrap()]);
+        let o = parallax(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    assert!(simulate(&[]).contains("iteration 2"), "the last");
+    assert!(simulate(&["--iteration", "1"]).contains("iteration 1"));
+    // compare: the ray-traced images, or a run's saved iteration, and it says which.
+    let cmp = dir.path().join("cmp");
+    let compare = |extra: &[&str]| {
+        let mut args = vec![
+            "compare",
+            scene.to_str().unwrap(),
+            "-o",
+            cmp.to_str().unwrap(),
+        ];
+        args.extend(["--viewer", "0", "--quiet"]);
+        args.extend_from_slice(extra);
+        let o = parallax(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: Value =
+            serde_json::from_str(&std::fs::read_to_string(cmp.join("compare.json")).unwrap())
+                .unwrap();
+        v["projectors"].as_str().unwrap().to_string()
+    };
+    assert!(compare(&[]).contains("iteration 0"));
+    let r = run.to_str().unwrap();
+    assert!(compare(&["--run", r]).starts_with("iteration 2 of"));
+    assert!(compare(&["--run", r, "--iteration", "1"]).starts_with("iteration 1 of"));
+}
+
+#[test]
+fn no_skip_lists_only_the_commands_own_skips() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("scene.json");
+    std::fs::write(&scene, GOOD).unwrap();
+    let o = parallax(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--no-skip",
+        "weight-band",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("[possible values: shadow-rays, specular, empty-bvh]"),
+        "{err}"
+    );
+    let help = parallax(&["optimize", "--help"]);
+    let help = String::from_utf8_lossy(&help.stdout);
+    assert!(
+        help.contains("weight-band") && !help.contains("shadow-rays"),
+        "{help}"
     );
 }

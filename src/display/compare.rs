@@ -14,21 +14,32 @@ use serde_json::json;
 use std::path::Path;
 
 /// Per-channel errors of the perceived view against the pinhole view.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Comparison {
     /// MSE per channel.
     pub mse: [f64; 3],
     /// PSNR per channel (peak 1).
     pub psnr: [f64; 3],
+    /// Which projector images the display showed.
+    pub projectors: String,
 }
 
-/// Renders the pinhole view at `e` and the display's projector images, simulates the
+/// The projector images the display shows.
+pub enum ProjectorImages {
+    /// Rendered here: the ray-traced start (iteration 0).
+    Render,
+    /// Given, e.g. one saved iteration of a display run, with a label saying which.
+    Given(Vec<Film>, String),
+}
+
+/// Renders the pinhole view at `e` (and the projector images unless given), simulates the
 /// perceived view at `e`, and writes pinhole.exr, perceived.exr, difference.exr,
 /// compare.png (the three side by side) and compare.json into `out`.
 pub fn run(
     scene: &Scene,
     d: &Display,
     e: DVec3,
+    images: ProjectorImages,
     out: &Path,
     bar: &ProgressBar,
 ) -> Result<Comparison> {
@@ -51,9 +62,15 @@ pub fn run(
         .render(bar)
     };
     let pinhole = job(&viewer_camera(d, e));
-    let projectors: Vec<Film> = (0..d.projector_count())
-        .map(|i| job(&DisplayCamera::new(d, i)))
-        .collect();
+    let (projectors, label) = match images {
+        ProjectorImages::Render => (
+            (0..d.projector_count())
+                .map(|i| job(&DisplayCamera::new(d, i)))
+                .collect(),
+            "ray-traced here (iteration 0)".to_string(),
+        ),
+        ProjectorImages::Given(films, label) => (films, label),
+    };
     let seen = perceive(d, &projectors, e)?;
     let mut diff = Film::new(d.screen.resolution);
     for ((o, a), b) in diff
@@ -68,6 +85,7 @@ pub fn run(
     let result = Comparison {
         mse: m.to_array(),
         psnr: psnr(m).to_array(),
+        projectors: label,
     };
     pinhole.save(&out.join("pinhole.exr"))?;
     seen.save(&out.join("perceived.exr"))?;
@@ -77,6 +95,7 @@ pub fn run(
         "viewer": e.to_array(),
         "mse": result.mse,
         "psnr": result.psnr,
+        "projectors": result.projectors,
         "files": {"pinhole": "pinhole.exr", "perceived": "perceived.exr", "difference": "difference.exr", "side_by_side": "compare.png"},
     });
     let path = out.join("compare.json");

@@ -148,11 +148,11 @@ fn create_dirs(out: &Path) -> Result<()> {
 }
 
 /// Up to five evenly spaced entries of `items`.
-fn pick<T>(items: &[T]) -> Vec<&T> {
-    let n = items.len();
+/// Up to five evenly spaced indices of `n` things, first and last included.
+fn pick(n: usize) -> Vec<usize> {
     let k = n.min(5);
     (0..k)
-        .map(|j| &items[if k > 1 { j * (n - 1) / (k - 1) } else { 0 }])
+        .map(|j| if k > 1 { j * (n - 1) / (k - 1) } else { 0 })
         .collect()
 }
 
@@ -327,7 +327,7 @@ pub fn optimize_and_report(
         }
         files.projectors.insert(it.to_string(), paths);
     }
-    write_previews(d, gts, stage.films.last().expect("a snapshot"), out)?;
+    write_previews(d, gts, stage.films.last().expect("a snapshot"), last, out)?;
 
     let opt = stage.optimum;
     let l_star: f64 = opt.objective.iter().sum();
@@ -385,18 +385,31 @@ pub fn optimize_and_report(
     Ok(report)
 }
 
-fn write_previews(d: &Display, gts: &[Film], last: &[Film], out: &Path) -> Result<()> {
-    let shown: Vec<usize> = pick(&(0..d.viewers.len()).collect::<Vec<_>>())
-        .into_iter()
-        .copied()
-        .collect();
-    let seen = shown
+fn write_previews(
+    d: &Display,
+    gts: &[Film],
+    last: &[Film],
+    iteration: u32,
+    out: &Path,
+) -> Result<()> {
+    use crate::plot::captioned_strip;
+    let (viewers, projectors) = (pick(d.viewers.len()), pick(d.projectors.len()));
+    let seen = viewers
         .iter()
         .map(|&k| perceive(d, last, d.viewers[k]))
         .collect::<Result<Vec<_>>>()?;
-    let gt: Vec<&Film> = shown.iter().map(|&k| &gts[k]).collect();
-    Film::side_by_side(&gt).save(&out.join("preview_gt.png"))?;
-    Film::side_by_side(&seen.iter().collect::<Vec<_>>())
-        .save(&out.join("preview_perceived.png"))?;
-    Film::side_by_side(&pick(last)).save(&out.join("preview_projectors.png"))
+    let viewer = |k: usize| format!("viewer {k} (x = {})", d.viewers[k].x);
+    let gt: Vec<(&Film, String)> = viewers.iter().map(|&k| (&gts[k], viewer(k))).collect();
+    captioned_strip(&gt, &out.join("preview_gt.png"))?;
+    let perceived: Vec<(&Film, String)> = viewers
+        .iter()
+        .zip(&seen)
+        .map(|(&k, f)| (f, format!("{}\niteration {iteration}", viewer(k))))
+        .collect();
+    captioned_strip(&perceived, &out.join("preview_perceived.png"))?;
+    let proj: Vec<(&Film, String)> = projectors
+        .iter()
+        .map(|&i| (&last[i], format!("projector {i}\niteration {iteration}")))
+        .collect();
+    captioned_strip(&proj, &out.join("preview_projectors.png"))
 }

@@ -60,8 +60,10 @@ pub struct HoldoutMetrics {
     /// MSE per channel, averaged over the held-out viewers.
     pub mse: [f64; 3],
     /// PSNR per channel.
+    #[serde(deserialize_with = "metric")]
     pub psnr: [f64; 3],
     /// SSIM per channel.
+    #[serde(deserialize_with = "metric")]
     pub ssim: [f64; 3],
 }
 
@@ -81,9 +83,19 @@ pub struct IterationMetrics {
     /// Mean squared error of the perceived images against the ground truth.
     pub mse: [f64; 3],
     /// Mean over viewers of the per-view PSNR (peak 1).
+    #[serde(deserialize_with = "metric")]
     pub psnr: [f64; 3],
     /// SSIM (the report's `ssim_variant`).
+    #[serde(deserialize_with = "metric")]
     pub ssim: [f64; 3],
+}
+
+/// A metric per channel as report.json holds it: JSON has no NaN or infinity, so serde_json
+/// writes them as null (an SSIM of images smaller than its window, the PSNR of a perfect
+/// view); null reads back as NaN.
+fn metric<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<[f64; 3], D::Error> {
+    let v: [Option<f64>; 3] = Deserialize::deserialize(d)?;
+    Ok(v.map(|x| x.unwrap_or(f64::NAN)))
 }
 
 /// How the solver was told to stop.
@@ -303,7 +315,7 @@ pub fn write_markdown(r: &Report, dir: &Path) -> Result<()> {
     }
     let _ = writeln!(
         md,
-        "\nOptimum (exact solve on {} pixels, every {}th): L* = {:.6e}, weighted MSE×10³ {:.3} {:.3} {:.3}.",
+        "\nOptimum (exact solve on {} pixels, one in every {}): L* = {:.6e}, weighted MSE×10³ {:.3} {:.3} {:.3}.",
         r.optimum.pixels,
         r.optimum.stride,
         r.optimum.objective,

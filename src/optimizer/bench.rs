@@ -369,17 +369,27 @@ pub fn speed_up(
 /// `fast` (skips: …) to ε ≤ 1e-3 (…) over 100 `paper` iterations (…)".
 pub fn speed_up_text(paper: &Point, fast: &Point) -> String {
     format!(
-        "speed-up of `{}` (skips: {}) to ε ≤ 1e-3 ({} iterations, {:.4} s, ε {:.2e}) over 100 \
-         `paper` iterations (skips: {}; {:.4} s, ε {:.2e})",
+        "speed-up of `{}` (skips: {}) to ε ≤ 1e-3 ({} iterations, {:.4} s, ε {}) over 100 \
+         `paper` iterations (skips: {}; {:.4} s, ε {})",
         run_label("fast", fast.gap),
         fast.skips.label(),
         fast.iterations,
         fast.seconds,
-        fast.epsilon,
+        epsilon_text(fast.epsilon),
         paper.skips.label(),
         paper.seconds,
-        paper.epsilon
+        epsilon_text(paper.epsilon)
     )
+}
+
+/// ε as printed: at the optimum, L − L* is rounding (of either sign, about 1e-14 of L*), so
+/// values below 1e-12 in size are printed as such rather than as a negative excess.
+pub fn epsilon_text(epsilon: f64) -> String {
+    if epsilon.abs() < 1e-12 {
+        "< 1e-12 (rounding)".to_string()
+    } else {
+        format!("{epsilon:.3e}")
+    }
 }
 
 /// The speed-ups every report states: `fast` with both skips and with none over `paper` as
@@ -389,3 +399,13 @@ pub const SPEED_UPS: [(SolveSkips, SolveSkips); 3] = [
     (SolveSkips::NONE, SolveSkips::NONE),
     (SolveSkips::ALL, SolveSkips::REPEATED),
 ];
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn rounding_is_printed_as_rounding() {
+        assert_eq!(super::epsilon_text(-2.4e-14), "< 1e-12 (rounding)");
+        assert_eq!(super::epsilon_text(3.0e-14), "< 1e-12 (rounding)");
+        assert_eq!(super::epsilon_text(1.25e-3), "1.250e-3");
+    }
+}
