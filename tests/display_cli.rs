@@ -1112,3 +1112,66 @@ fn no_skip_lists_only_the_commands_own_skips() {
         "{help}"
     );
 }
+
+#[test]
+fn a_rerun_removes_the_films_its_report_does_not_list() {
+    let dir = tempfile::tempdir().unwrap();
+    display_run(dir.path(), &["--iterations", "3", "--save", "1,2"]);
+    let run = dir.path().join("run");
+    let mine = run.join("projectors/notes.txt");
+    std::fs::write(&mine, "the user's").unwrap();
+    // Fewer viewers and fewer saved iterations this time.
+    let scene = dir.path().join("scene.json");
+    let fewer = GOOD.replace("[8, 6]", "[24, 18]").replace(
+        r#""count": 3, "first": [-50"#,
+        r#""count": 2, "first": [-50"#,
+    );
+    std::fs::write(&scene, fewer).unwrap();
+    let o = parallax(&[
+        "display",
+        scene.to_str().unwrap(),
+        "-o",
+        run.to_str().unwrap(),
+        "--iterations",
+        "1",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("report.json")).unwrap()).unwrap();
+    let mut listed: Vec<String> = r["files"]["gt"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .chain(
+            r["files"]["projectors"]
+                .as_object()
+                .unwrap()
+                .values()
+                .flat_map(|v| v.as_array().unwrap()),
+        )
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    listed.sort();
+    let mut on_disk = Vec::new();
+    for sub in [
+        "gt",
+        "projectors/iter_000",
+        "projectors/iter_001",
+        "projectors/iter_002",
+        "projectors/iter_003",
+    ] {
+        if let Ok(entries) = std::fs::read_dir(run.join(sub)) {
+            for e in entries {
+                on_disk.push(format!(
+                    "{sub}/{}",
+                    e.unwrap().file_name().to_string_lossy()
+                ));
+            }
+        }
+    }
+    on_disk.sort();
+    assert_eq!(on_disk, listed, "exactly the films report.json lists");
+    assert!(!run.join("projectors/iter_002").exists() && !run.join("gt/view_002.exr").exists());
+    assert!(mine.exists(), "other files stay");
+}

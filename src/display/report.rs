@@ -256,13 +256,59 @@ impl Report {
         serde_json::from_str(&text).map_err(|e| Error::io(&path, crate::error::json_message(&e)))
     }
 
-    /// Writes `DIR/report.json` atomically.
+    /// Writes `DIR/report.json` atomically, then removes the films an earlier run left in
+    /// DIR that this report does not list (see [`Report::remove_unlisted`]).
     pub fn write(&self, dir: &Path) -> Result<()> {
         let path = dir.join("report.json");
         let text = serde_json::to_string_pretty(self).map_err(|e| Error::io(&path, e))?;
         crate::film::write_atomically(&path, |tmp| {
             std::fs::write(tmp, text + "\n").map_err(|e| Error::io(&path, e))
-        })
+        })?;
+        self.remove_unlisted(dir)
+    }
+
+    /// Removes from `dir` the films of earlier runs that this report does not list, so that a
+    /// folder never holds images its report.json does not describe: `gt/view_NNN.exr`,
+    /// `holdout/view_NNN.exr` and `projectors/iter_NNN/proj_NNN.exr`, and `iter_NNN` folders
+    /// left empty. Files of any other name are the user's and stay.
+    pub fn remove_unlisted(&self, dir: &Path) -> Result<()> {
+        let f = &self.files;
+        let listed: std::collections::HashSet<&str> =
+            f.gt.iter()
+                .chain(&f.holdout)
+                .chain(f.projectors.values().flatten())
+                .map(String::as_str)
+                .collect();
+        // `prefix` + three or more digits + `suffix`: the names the pipeline gives.
+        let numbered = |name: &str, prefix: &str, suffix: &str| {
+            name.strip_prefix(prefix)
+                .and_then(|r| r.strip_suffix(suffix))
+                .is_some_and(|n| n.len() >= 3 && n.bytes().all(|b| b.is_ascii_digit()))
+        };
+        let mut folders = vec![
+            ("gt".to_string(), "view_"),
+            ("holdout".to_string(), "view_"),
+        ];
+        for it in list_dir(&dir.join("projectors"))? {
+            if numbered(&it, "iter_", "") {
+                folders.push((format!("projectors/{it}"), "proj_"));
+            }
+        }
+        for (folder, prefix) in folders {
+            let names = list_dir(&dir.join(&folder))?;
+            for name in names.iter().filter(|n| numbered(n, prefix, ".exr")) {
+                let rel = format!("{folder}/{name}");
+                if !listed.contains(rel.as_str()) {
+                    let p = dir.join(&rel);
+                    std::fs::remove_file(&p).map_err(|e| Error::io(&p, e))?;
+                }
+            }
+            if folder.starts_with("projectors/") {
+                // Only if empty: a folder holding anything else is left alone.
+                let _ = std::fs::remove_dir(dir.join(&folder));
+            }
+        }
+        Ok(())
     }
 
     /// Reads the films `files` lists, paths relative to `dir` (or absolute), each checked to
@@ -350,4 +396,18 @@ fn table_row(iteration: u32, mse: &[f64; 3], ssim: &[f64; 3]) -> String {
         ssim[1] * 1e2,
         ssim[2] * 1e2
     )
+}
+
+/// The names in folder `dir`, none if it does not exist.
+fn list_dir(dir: &Path) -> Result<Vec<String>> {
+    match std::fs::read_dir(dir) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Vec::new()),
+        Err(e) => Err(Error::io(dir, e)),
+        Ok(entries) => entries
+            .map(|e| {
+                e.map(|e| e.file_name().to_string_lossy().into_owned())
+                    .map_err(|err| Error::io(dir, err))
+            })
+            .collect(),
+    }
 }
