@@ -9,9 +9,9 @@ fn main() {
     let out = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("target")
         .join(if full { "bench" } else { "bench-quick" });
-    let bar = parallax::progress::bar(5, "bench", false);
+    let bar = parallax::tools::progress::bar(5, "bench", false);
     let exe = std::path::Path::new(env!("CARGO_BIN_EXE_parallax"));
-    match parallax::suite::run(!full, &out, exe, &bar) {
+    match parallax::tools::suite::run(!full, &out, exe, &bar) {
         Ok(()) => {
             bar.finish_and_clear();
             let md = out.join("bench.md");

@@ -1,8 +1,8 @@
 //! Writes the project's own meshes under scenes/assets/ (run from the repository root):
 //! `cargo run --release --example make_assets`.
 
-use parallax::gltf_writer::write_glb;
-use parallax::procedural::torus_knot;
+use parallax::import::gltf_writer::write_glb;
+use parallax::scene::procedural::torus_knot;
 use std::path::Path;
 
 fn main() {

@@ -1,12 +1,12 @@
 //! `normals`: shows the shading normal at the first hit as a colour (n · 0.5 + 0.5), black
 //! where the ray escapes. A small second integrator, registered like any other.
 
-use crate::error::Result;
-use crate::geometry::Ray;
-use crate::integrator::Integrator;
-use crate::params::Params;
-use crate::sampler::{SampleCursor, Sampler};
-use crate::world::World;
+use crate::core::error::Result;
+use crate::core::geometry::Ray;
+use crate::render::integrator::Integrator;
+use crate::core::params::Params;
+use crate::render::sampler::{SampleCursor, Sampler};
+use crate::scene::world::World;
 use glam::Vec3;
 
 /// Type name in scene files.

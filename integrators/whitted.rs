@@ -4,13 +4,13 @@
 //! shadow ray, and, while depth + 1 < max_depth, recursion into the specular reflection and
 //! transmission lobes. A ray that escapes returns the environment's radiance.
 
-use crate::error::Result;
-use crate::geometry::{Frame, Ray};
-use crate::integrator::Integrator;
-use crate::material::SpecularSample;
-use crate::params::Params;
-use crate::sampler::{SampleCursor, Sampler};
-use crate::world::{Intersection, World};
+use crate::core::error::Result;
+use crate::core::geometry::{Frame, Ray};
+use crate::render::integrator::Integrator;
+use crate::scene::material::SpecularSample;
+use crate::core::params::Params;
+use crate::render::sampler::{SampleCursor, Sampler};
+use crate::scene::world::{Intersection, World};
 use glam::Vec3;
 
 /// Type name in scene files.

@@ -7,9 +7,9 @@
 //! primes, each with a digit permutation drawn once, as pbrt does, from a PCG32 with its
 //! default state. Arithmetic follows pbrt's f32 steps so values match pbrt's.
 
-use crate::error::Result;
-use crate::params::Params;
-use crate::sampler::{
+use crate::core::error::Result;
+use crate::core::params::Params;
+use crate::render::sampler::{
     hashed_value, samples_per_pixel, SampleCursor, Sampler, SamplerContext, ONE_MINUS_EPSILON,
 };
 use glam::UVec2;

@@ -1,8 +1,8 @@
 //! `independent`: uniform values hashed from (pixel, sample index, dimension, seed).
 
-use crate::error::Result;
-use crate::params::Params;
-use crate::sampler::{hashed_value, samples_per_pixel, SampleCursor, Sampler, SamplerContext};
+use crate::core::error::Result;
+use crate::core::params::Params;
+use crate::render::sampler::{hashed_value, samples_per_pixel, SampleCursor, Sampler, SamplerContext};
 
 /// Type name in scene files.
 pub const NAME: &str = "independent";

@@ -1,9 +1,9 @@
 //! `stratified`: jittered strata in every dimension, strata shuffled independently per
 //! (pixel, dimension) so dimensions do not correlate.
 
-use crate::error::Result;
-use crate::params::Params;
-use crate::sampler::{hash, samples_per_pixel, unit_f32, SampleCursor, Sampler, SamplerContext};
+use crate::core::error::Result;
+use crate::core::params::Params;
+use crate::render::sampler::{hash, samples_per_pixel, unit_f32, SampleCursor, Sampler, SamplerContext};
 use glam::Vec2;
 
 /// Type name in scene files.
@@ -93,7 +93,7 @@ impl Sampler for Stratified {
         let dim = c.dimension;
         c.dimension += 1;
         let s = self.stratum(c, dim);
-        ((s as f32 + self.jitter(c, dim, 0)) / self.spp as f32).min(crate::sampler::ONE_MINUS_EPSILON)
+        ((s as f32 + self.jitter(c, dim, 0)) / self.spp as f32).min(crate::render::sampler::ONE_MINUS_EPSILON)
     }
 
     fn get_2d(&self, c: &mut SampleCursor) -> Vec2 {
@@ -106,7 +106,7 @@ impl Sampler for Stratified {
             (sx as f32 + self.jitter(c, dim, 0)) / self.nx as f32,
             (sy as f32 + self.jitter(c, dim, 1)) / ny as f32,
         )
-        .min(Vec2::splat(crate::sampler::ONE_MINUS_EPSILON))
+        .min(Vec2::splat(crate::render::sampler::ONE_MINUS_EPSILON))
     }
 }
 

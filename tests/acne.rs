@@ -4,7 +4,7 @@
 //! depends on the scene's size.
 
 use glam::{DVec3, UVec2, Vec3};
-use parallax::geometry::Ray;
+use parallax::core::geometry::Ray;
 use parallax::scene::{from_str, LoadOptions, Scene};
 use std::path::Path;
 
@@ -41,7 +41,7 @@ fn black_floor_points(scene: &Scene, eye: DVec3, centre: DVec3, s: f64) -> (usiz
             let target = centre + DVec3::new(x, 0.0, z);
             let ray = Ray::new(eye.as_vec3(), (target - eye).as_vec3());
             let mut c = scene.sampler.start(UVec2::new(i, j), 0);
-            c.dimension = parallax::sampler::CAMERA_DIMENSIONS;
+            c.dimension = parallax::render::sampler::CAMERA_DIMENSIONS;
             let l = scene
                 .integrator
                 .li(&ray, &scene.world, scene.sampler.as_ref(), &mut c);

@@ -47,7 +47,7 @@ fn same_scene_same_bytes_on_one_and_two_threads() {
         outputs[2], outputs[3],
         "PNG differs between 1 and 2 threads"
     );
-    let film = parallax::film::Film::read_exr(&dir.path().join("t1.exr")).unwrap();
+    let film = parallax::render::film::Film::read_exr(&dir.path().join("t1.exr")).unwrap();
     assert_eq!(film.resolution, glam::UVec2::new(160, 120));
     let mean: f32 =
         film.pixels.iter().map(|p| p.x + p.y + p.z).sum::<f32>() / film.pixels.len() as f32;

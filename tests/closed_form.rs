@@ -1,7 +1,7 @@
 //! Whitted radiance against closed-form answers, tracing single rays through the library.
 
 use glam::{UVec2, Vec3};
-use parallax::geometry::Ray;
+use parallax::core::geometry::Ray;
 use parallax::scene::{from_str, LoadOptions, Scene};
 use std::path::Path;
 
@@ -11,7 +11,7 @@ fn scene(json: &str) -> Scene {
 
 fn trace(s: &Scene, ray: Ray) -> Vec3 {
     let mut c = s.sampler.start(UVec2::new(3, 4), 0);
-    c.dimension = parallax::sampler::CAMERA_DIMENSIONS;
+    c.dimension = parallax::render::sampler::CAMERA_DIMENSIONS;
     s.integrator.li(&ray, &s.world, s.sampler.as_ref(), &mut c)
 }
 
@@ -158,7 +158,7 @@ fn environment_lights_a_plane_and_is_seen_by_escaping_rays() {
     let mut sum = Vec3::ZERO;
     for i in 0..n {
         let mut c = s.sampler.start(UVec2::new(7, 9), i);
-        c.dimension = parallax::sampler::CAMERA_DIMENSIONS;
+        c.dimension = parallax::render::sampler::CAMERA_DIMENSIONS;
         sum += s.integrator.li(&ray, &s.world, s.sampler.as_ref(), &mut c);
     }
     let mean = sum / n as f32;

@@ -1,11 +1,11 @@
 //! The display model against the paper's geometry and closed-form facts.
 
 use glam::{DVec3, UVec2, Vec2, Vec3};
-use parallax::camera::Camera;
 use parallax::display::cameras::{viewer_camera, DisplayCamera};
 use parallax::display::perceive::perceive;
 use parallax::display::Display;
-use parallax::film::Film;
+use parallax::render::camera::Camera;
+use parallax::render::film::Film;
 use parallax::render::RenderJob;
 use parallax::scene::{from_str, LoadOptions, Scene};
 use std::path::Path;

@@ -605,7 +605,7 @@ fn simulate_refuses_bad_inputs_naming_the_file() {
     // A NaN in a projector image of the iteration asked for.
     let proj = run.join("projectors/iter_001/proj_001.exr");
     let saved = std::fs::read(&proj).unwrap();
-    let mut film = parallax::film::Film::read_exr(&proj).unwrap();
+    let mut film = parallax::render::film::Film::read_exr(&proj).unwrap();
     film.pixels[30] = glam::Vec3::new(0.5, f32::NAN, 0.5);
     film.save(&proj).unwrap();
     simulate(
@@ -686,10 +686,10 @@ fn optimize_bad_inputs_change_nothing() {
 
     let gt3 = run.join("gt/view_001.exr");
     let saved = std::fs::read(&gt3).unwrap();
-    let mut small = parallax::film::Film::new(glam::UVec2::new(4, 4));
+    let mut small = parallax::render::film::Film::new(glam::UVec2::new(4, 4));
     small.save(&gt3).unwrap();
     check(&[], "view_001.exr: 4×4 image, the display is 24×18");
-    small = parallax::film::Film::new(glam::UVec2::new(24, 18));
+    small = parallax::render::film::Film::new(glam::UVec2::new(24, 18));
     small.pixels[5] = glam::Vec3::splat(f32::NAN);
     small.save(&gt3).unwrap();
     check(
@@ -742,7 +742,7 @@ fn film_bytes(run: &Path) -> std::collections::BTreeMap<String, String> {
             let p = e.unwrap().path();
             if p.extension().is_some_and(|x| x == "exr") {
                 let rel = format!("{sub}/{}", p.file_name().unwrap().to_string_lossy());
-                let mut f = parallax::fingerprint::Fingerprint::default();
+                let mut f = parallax::core::fingerprint::Fingerprint::default();
                 out.insert(rel, f.bytes(&std::fs::read(&p).unwrap()).hex());
             }
         }
@@ -835,7 +835,7 @@ fn an_interrupted_display_run_leaves_only_whole_films_and_resumes_from_them() {
         left.len()
     );
     for rel in left.keys() {
-        parallax::film::Film::read_exr(&run.join(rel)).expect("every film left is whole");
+        parallax::render::film::Film::read_exr(&run.join(rel)).expect("every film left is whole");
     }
     // The resumed run reads back exactly the films left, and ends as a clean run does.
     let o = parallax(&args(&run).iter().map(String::as_str).collect::<Vec<_>>());
@@ -1050,7 +1050,11 @@ fn runs_say_where_their_results_are_and_previews_are_captioned() {
         "preview_projectors.png",
     ] {
         let size = image::image_dimensions(run.join(name)).unwrap();
-        assert_eq!(size, (24, 6 + parallax::plot::CAPTION_HEIGHT), "{name}");
+        assert_eq!(
+            size,
+            (24, 6 + parallax::tools::plot::CAPTION_HEIGHT),
+            "{name}"
+        );
     }
     // simulate: the last saved iteration unless told.
     let seen = dir.path().join("seen.png");

@@ -2,9 +2,9 @@
 //! primitive to skip), the .glb writer's round trip, and the shipped asset.
 
 use glam::{Mat4, Vec3};
-use parallax::geometry::Ray;
-use parallax::gltf_loader::load;
-use parallax::gltf_writer::{write_glb, MeshOut};
+use parallax::core::geometry::Ray;
+use parallax::import::gltf_loader::load;
+use parallax::import::gltf_writer::{write_glb, MeshOut};
 use parallax::scene::{from_str, LoadOptions};
 use std::path::Path;
 

@@ -2,10 +2,10 @@
 //! formulas evaluated directly.
 
 use glam::{UVec2, Vec3};
-use parallax::film::Film;
-use parallax::metrics::{mse, ssim, SsimVariant};
 use parallax::optimizer::band::Band;
 use parallax::optimizer::{exact, solver, Problem, Solver, SolverOptions, SOLVERS};
+use parallax::render::film::Film;
+use parallax::render::metrics::{mse, ssim, SsimVariant};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
 

@@ -34,7 +34,8 @@ fn transforms_compose_post_multiplied_and_attributes_restore() {
         "{HEAD}AttributeBegin\nTranslate 1 0 0\nRotate 90 0 0 1\nScale 2 2 2\n{tri}AttributeEnd\n\
          {tri}TransformBegin\nScale 3 3 3\nTransformEnd\n{tri}WorldEnd\n"
     );
-    let (v, warnings) = parallax::pbrt::to_json(&write(dir.path(), "t.pbrt", &text)).unwrap();
+    let (v, warnings) =
+        parallax::import::pbrt::to_json(&write(dir.path(), "t.pbrt", &text)).unwrap();
     assert!(warnings.is_empty(), "{warnings:?}");
     // Translate · Rotate · Scale applied to (1, 0, 0): scale (2,0,0), rotate (0,2,0), translate (1,2,0).
     let p = shape_matrix(&v, 0).transform_point3(DVec3::X);
@@ -54,7 +55,7 @@ fn parameters_materials_lights_and_camera() {
          Material \"plastic\" \"rgb Kd\" [.1 .2 .3] \"float roughness\" .25 \"bool remaproughness\" \"false\"\n\
          Shape \"sphere\" \"float radius\" 2\nAttributeEnd\nShape \"sphere\"\nWorldEnd\n"
     );
-    let (v, _) = parallax::pbrt::to_json(&write(dir.path(), "p.pbrt", &text)).unwrap();
+    let (v, _) = parallax::import::pbrt::to_json(&write(dir.path(), "p.pbrt", &text)).unwrap();
     assert_eq!(
         v["lights"][0]["position"],
         serde_json::json!([1.0, 2.0, 3.0])
@@ -123,7 +124,8 @@ fn unclosed_blocks_are_warnings_naming_file_and_line() {
     let dir = tempfile::tempdir().unwrap();
     let text =
         format!("{HEAD}AttributeBegin\nTransformBegin\nAttributeBegin\nAttributeEnd\nWorldEnd\n");
-    let (_, warnings) = parallax::pbrt::to_json(&write(dir.path(), "u.pbrt", &text)).unwrap();
+    let (_, warnings) =
+        parallax::import::pbrt::to_json(&write(dir.path(), "u.pbrt", &text)).unwrap();
     let at = |line: usize, what: &str| {
         warnings
             .iter()
@@ -183,7 +185,7 @@ fn render_of_pbrt_and_of_its_import_are_identical() {
         images[0] == images[1],
         "the two paths give different images"
     );
-    let film = parallax::film::Film::read_exr(&dir.path().join("pbrt.exr")).unwrap();
+    let film = parallax::render::film::Film::read_exr(&dir.path().join("pbrt.exr")).unwrap();
     assert!(film.pixels.iter().any(|p| p.x > 0.2), "a lit image");
 }
 
@@ -199,7 +201,7 @@ fn tetra() -> (Vec<DVec3>, Vec<[usize; 3]>) {
 
 #[test]
 fn loop_tetrahedron_by_hand() {
-    use parallax::loop_subdiv::subdivide;
+    use parallax::import::loop_subdiv::subdivide;
     let (p, t) = tetra();
     let c = p.iter().sum::<DVec3>() / 4.0;
     // Level 0: every vertex (valence 3, γ = 1/(3 + 3/(8·3/16)) = 1/5) goes to
@@ -284,7 +286,7 @@ fn loop_normals_follow_pbrt_v3_tangent_masks_on_limit_positions() {
         [0, 3, 5],
     ];
     for levels in [0, 1, 2] {
-        let s = parallax::loop_subdiv::subdivide(&p, &t, levels).unwrap();
+        let s = parallax::import::loop_subdiv::subdivide(&p, &t, levels).unwrap();
         let mut lengths = Vec::new();
         for v in 0..s.positions.len() {
             // pbrt-v3: S = Σ cos(2πj/k)·ring_j, T = Σ sin(2πj/k)·ring_j over the ring's limit
@@ -319,7 +321,7 @@ fn loop_normals_follow_pbrt_v3_tangent_masks_on_limit_positions() {
 fn loop_rejects_non_manifold_meshes() {
     let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z, DVec3::NEG_Y];
     let t = vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]];
-    let e = parallax::loop_subdiv::subdivide(&p, &t, 1)
+    let e = parallax::import::loop_subdiv::subdivide(&p, &t, 1)
         .err()
         .expect("an error");
     assert!(e.message.contains("non-manifold"), "{e}");
@@ -335,7 +337,7 @@ fn killeroo_control_mesh_and_one_level() {
         "k.pbrt",
         &format!("{HEAD}Include \"{}\"\nWorldEnd\n", reference.display()),
     );
-    let (v, _) = parallax::pbrt::to_json(&scene).unwrap();
+    let (v, _) = parallax::import::pbrt::to_json(&scene).unwrap();
     let mesh = &v["shapes"][0];
     let tris = mesh["indices"].as_array().unwrap().len() / 3;
     let verts = mesh["positions"].as_array().unwrap().len() / 3;
@@ -425,8 +427,8 @@ fn plymesh_ascii_and_binary_give_the_same_mesh() {
         bin.extend(i.to_le_bytes());
     }
     std::fs::write(dir.path().join("b.ply"), bin).unwrap();
-    let a = parallax::ply::read(&dir.path().join("a.ply")).unwrap();
-    let b = parallax::ply::read(&dir.path().join("b.ply")).unwrap();
+    let a = parallax::import::ply::read(&dir.path().join("a.ply")).unwrap();
+    let b = parallax::import::ply::read(&dir.path().join("b.ply")).unwrap();
     assert_eq!(a.triangles, vec![[0, 1, 2], [0, 2, 3]]);
     assert_eq!(
         (a.positions.clone(), a.triangles.clone()),
@@ -436,13 +438,13 @@ fn plymesh_ascii_and_binary_give_the_same_mesh() {
     assert_eq!(a.positions[2], DVec3::new(1.0, 1.0, 0.0));
     // Through a scene.
     let text = format!("{HEAD}Shape \"plymesh\" \"string filename\" \"b.ply\"\nWorldEnd\n");
-    let (v, _) = parallax::pbrt::to_json(&write(dir.path(), "s.pbrt", &text)).unwrap();
+    let (v, _) = parallax::import::pbrt::to_json(&write(dir.path(), "s.pbrt", &text)).unwrap();
     assert_eq!(v["shapes"][0]["indices"].as_array().unwrap().len(), 6);
     // A truncated body is an error naming the file.
     let full = std::fs::read(dir.path().join("b.ply")).unwrap();
     let body = full.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
     std::fs::write(dir.path().join("c.ply"), &full[..body + 20]).unwrap();
-    let e = parallax::ply::read(&dir.path().join("c.ply"))
+    let e = parallax::import::ply::read(&dir.path().join("c.ply"))
         .err()
         .expect("error");
     assert!(

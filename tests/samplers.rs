@@ -1,8 +1,8 @@
 //! Samplers against values computed by hand from the published algorithms.
 
 use glam::UVec2;
-use parallax::params::Params;
-use parallax::sampler::{Sampler, SamplerContext};
+use parallax::core::params::Params;
+use parallax::render::sampler::{Sampler, SamplerContext};
 use parallax::samplers::halton::{
     inverse_radical_inverse, permutation, radical_inverse, scrambled_radical_inverse, Halton,
 };

@@ -8,9 +8,9 @@
 use glam::{UVec2, Vec3};
 use indicatif::ProgressBar;
 use parallax::display::Display;
-use parallax::film::Film;
 use parallax::optimizer::stage::{run, StageOptions, StageOutput};
 use parallax::optimizer::{assemble, AssembleOptions, Scratch};
+use parallax::render::film::Film;
 use parallax::scene::{from_str, LoadOptions};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;

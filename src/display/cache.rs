@@ -8,7 +8,7 @@
 //! Films are written to a temporary file and renamed into place, so a file at a film's path
 //! is always whole; one that does not read, or whose key differs, is rendered again.
 
-use crate::fingerprint::Fingerprint;
+use crate::core::fingerprint::Fingerprint;
 use crate::scene::Scene;
 use std::sync::OnceLock;
 

@@ -2,8 +2,8 @@
 //! one projector (paper, section II-B).
 
 use super::Display;
-use crate::camera::{Camera, Pinhole};
-use crate::geometry::Ray;
+use crate::core::geometry::Ray;
+use crate::render::camera::{Camera, Pinhole};
 use glam::{DVec3, UVec2, Vec2};
 
 /// The ground-truth camera of the viewer at display-space `e`: a pinhole at `e` whose image is

@@ -3,9 +3,9 @@
 use super::cameras::{viewer_camera, DisplayCamera};
 use super::perceive::perceive;
 use super::Display;
-use crate::error::{Error, Result};
-use crate::film::Film;
-use crate::metrics::{mse, psnr};
+use crate::core::error::{Error, Result};
+use crate::render::film::Film;
+use crate::render::metrics::{mse, psnr};
 use crate::render::RenderJob;
 use crate::scene::Scene;
 use glam::DVec3;
@@ -51,7 +51,7 @@ pub fn run(
     }
     std::fs::create_dir_all(out).map_err(|err| Error::io(out, err))?;
     let sampler = scene.sampler_for(d.screen.resolution)?;
-    let job = |camera: &dyn crate::camera::Camera| {
+    let job = |camera: &dyn crate::render::camera::Camera| {
         RenderJob {
             world: &scene.world,
             camera,
@@ -99,7 +99,7 @@ pub fn run(
         "files": {"pinhole": "pinhole.exr", "perceived": "perceived.exr", "difference": "difference.exr", "side_by_side": "compare.png"},
     });
     let path = out.join("compare.json");
-    crate::film::write_atomically(&path, |tmp| {
+    crate::render::film::write_atomically(&path, |tmp| {
         std::fs::write(
             tmp,
             serde_json::to_string_pretty(&report).expect("json") + "\n",

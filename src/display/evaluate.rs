@@ -3,9 +3,9 @@
 
 use super::perceive::perceive_many;
 use super::Display;
-use crate::error::Result;
-use crate::film::Film;
-use crate::metrics::{mse, psnr, ssim, SsimVariant};
+use crate::core::error::Result;
+use crate::render::film::Film;
+use crate::render::metrics::{mse, psnr, ssim, SsimVariant};
 use glam::DVec3;
 use indicatif::ProgressBar;
 

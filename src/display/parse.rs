@@ -1,9 +1,9 @@
 //! The scene file's `display` block (docs/scene-format.md, "display").
 
 use super::{AngleMap, Diffuser, DiffuserModel, Display, Screen};
-use crate::error::{Error, Result};
-use crate::film::check_fits;
-use crate::params::{type_name, vec3, Params};
+use crate::core::error::{Error, Result};
+use crate::core::params::{type_name, vec3, Params};
+use crate::render::film::check_fits;
 use glam::{DVec2, DVec3, UVec2, Vec3};
 use serde_json::Value;
 
@@ -170,7 +170,7 @@ fn diffuser(p: &Params) -> Result<Diffuser> {
     let sigma_rho = p.req_f32("sigma_rho")? as f64;
     let sigma_eta = match p.get("sigma_eta") {
         None | Some(Value::Null) => None,
-        Some(v) => Some(crate::params::number(v, &p.key_path("sigma_eta"))? as f64),
+        Some(v) => Some(crate::core::params::number(v, &p.key_path("sigma_eta"))? as f64),
     };
     let angle = match p.opt_string("angle")?.unwrap_or("tan") {
         "tan" => AngleMap::Tan,
@@ -199,7 +199,7 @@ fn diffuser(p: &Params) -> Result<Diffuser> {
 /// Checks the values and the geometry the model needs, for a scene's `display` block and for
 /// a report.json's alike; errors name `path`'s keys.
 pub fn validate(d: &Display, path: &str) -> Result<()> {
-    let at = |key: &str, msg: String| Error::at(crate::params::join(path, key), msg);
+    let at = |key: &str, msg: String| Error::at(crate::core::params::join(path, key), msg);
     let sigma_rho = d.diffuser.sigma_rho;
     if !(sigma_rho > 0.0 && sigma_rho.is_finite()) {
         return Err(at(

@@ -2,8 +2,8 @@
 //! normalized over projectors at every pixel.
 
 use super::Display;
-use crate::error::{Error, Result};
-use crate::film::Film;
+use crate::core::error::{Error, Result};
+use crate::render::film::Film;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 

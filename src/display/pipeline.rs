@@ -7,13 +7,13 @@ use super::evaluate::evaluate;
 use super::perceive::perceive;
 use super::report::{DisplayJson, Files, HoldoutMetrics, IterationMetrics, OptimumJson, Report};
 use super::Display;
-use crate::camera::Camera;
-use crate::error::{Error, Result};
-use crate::film::Film;
-use crate::metrics::SsimVariant;
+use crate::core::error::{Error, Result};
 use crate::optimizer::stage::{self, StageOptions};
+use crate::render::camera::Camera;
+use crate::render::film::Film;
+use crate::render::metrics::SsimVariant;
+use crate::render::sampler::Sampler;
 use crate::render::{tile_count, RenderJob};
-use crate::sampler::Sampler;
 use crate::scene::Scene;
 use indicatif::ProgressBar;
 use std::collections::BTreeMap;
@@ -61,7 +61,7 @@ pub fn check_memory(d: &Display, opts: &RunOptions) -> Result<()> {
     let need = films
         .saturating_mul(pixels)
         .saturating_mul(std::mem::size_of::<glam::Vec3>() as u64);
-    let limit = crate::film::machine_memory() / 2;
+    let limit = crate::render::film::machine_memory() / 2;
     if need <= limit {
         return Ok(());
     }
@@ -392,7 +392,7 @@ fn write_previews(
     iteration: u32,
     out: &Path,
 ) -> Result<()> {
-    use crate::plot::captioned_strip;
+    use crate::tools::plot::captioned_strip;
     let (viewers, projectors) = (pick(d.viewers.len()), pick(d.projectors.len()));
     let seen = viewers
         .iter()

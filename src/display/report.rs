@@ -2,7 +2,7 @@
 //! documented in docs/display.md and kept stable.
 
 use super::{AngleMap, Diffuser, DiffuserModel, Display, Screen};
-use crate::error::{Error, Result};
+use crate::core::error::{Error, Result};
 use glam::{DVec2, DVec3, UVec2, Vec3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -253,7 +253,8 @@ impl Report {
     pub fn read(dir: &Path) -> Result<Self> {
         let path = dir.join("report.json");
         let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-        serde_json::from_str(&text).map_err(|e| Error::io(&path, crate::error::json_message(&e)))
+        serde_json::from_str(&text)
+            .map_err(|e| Error::io(&path, crate::core::error::json_message(&e)))
     }
 
     /// Writes `DIR/report.json` atomically, then removes the films an earlier run left in
@@ -261,7 +262,7 @@ impl Report {
     pub fn write(&self, dir: &Path) -> Result<()> {
         let path = dir.join("report.json");
         let text = serde_json::to_string_pretty(self).map_err(|e| Error::io(&path, e))?;
-        crate::film::write_atomically(&path, |tmp| {
+        crate::render::film::write_atomically(&path, |tmp| {
             std::fs::write(tmp, text + "\n").map_err(|e| Error::io(&path, e))
         })?;
         self.remove_unlisted(dir)
@@ -313,13 +314,17 @@ impl Report {
 
     /// Reads the films `files` lists, paths relative to `dir` (or absolute), each checked to
     /// be one of this display's images (its size, finite values): errors name the file.
-    pub fn load_films(&self, dir: &Path, files: &[String]) -> Result<Vec<crate::film::Film>> {
+    pub fn load_films(
+        &self,
+        dir: &Path,
+        files: &[String],
+    ) -> Result<Vec<crate::render::film::Film>> {
         let resolution = UVec2::from(self.display.resolution);
         files
             .iter()
             .map(|f| {
                 let path = dir.join(f);
-                let film = crate::film::Film::read_exr(&path)?;
+                let film = crate::render::film::Film::read_exr(&path)?;
                 film.check_display_image(resolution)
                     .map_err(|m| Error::io(&path, m))?;
                 Ok(film)
@@ -380,7 +385,7 @@ pub fn write_markdown(r: &Report, dir: &Path) -> Result<()> {
         }
     }
     let path = dir.join("report.md");
-    crate::film::write_atomically(&path, |tmp| {
+    crate::render::film::write_atomically(&path, |tmp| {
         std::fs::write(tmp, &md).map_err(|e| Error::io(&path, e))
     })
 }

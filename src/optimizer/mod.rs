@@ -12,19 +12,13 @@
 //! pixel by pixel and never kept for more than one pixel per thread. All arithmetic is f64.
 
 pub mod band;
-pub mod bench;
+pub mod solvers;
 pub mod stage;
 
-crate::plugins! {
-    SOLVERS: SolverConstructor;
-    paper,
-    active,
-    pgs,
-    exact,
-}
+pub use solvers::{active, exact, paper, pgs, SOLVERS};
 
 use crate::display::Display;
-use crate::film::Film;
+use crate::render::film::Film;
 use band::Band;
 
 /// The name `fast` always selects the recommended fast solver.

@@ -6,9 +6,9 @@ use super::{
     assemble, exact, plan_channel, solver, AssembleOptions, ChannelPlan, Problem, Scratch, Solver,
     SolverOptions,
 };
+use crate::core::error::{Error, Result};
 use crate::display::Display;
-use crate::error::{Error, Result};
-use crate::film::Film;
+use crate::render::film::Film;
 use glam::Vec3;
 use indicatif::ProgressBar;
 use rayon::prelude::*;

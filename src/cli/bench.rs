@@ -1,0 +1,195 @@
+//! `parallax bench`: the benchmark suite, and its single benchmarks as subcommands.
+
+use super::common::*;
+use super::run_dir::*;
+use clap::{Args, Subcommand};
+use glam::UVec2;
+use parallax::tools::progress;
+use parallax::{render, Error, Result};
+use std::path::{Path, PathBuf};
+
+#[derive(Args)]
+pub struct BenchArgs {
+    #[command(subcommand)]
+    pub which: Option<BenchCommand>,
+    /// Reduced sizes: the suite in a few minutes.
+    #[arg(long)]
+    pub quick: bool,
+    /// Output folder of the suite.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+#[derive(Subcommand)]
+pub enum BenchCommand {
+    /// One point of the suite's scaling benchmark (run by the suite in a child process):
+    /// prints "seconds peak_kb".
+    #[command(hide = true)]
+    ScalePoint {
+        /// Projectors.
+        #[arg(long)]
+        projectors: usize,
+        /// Resolution WxH.
+        #[arg(long, value_parser = parse_resolution)]
+        resolution: UVec2,
+    },
+    /// Whitted render of a ~100k-triangle scene laid out like the paper's killeroo scene.
+    Render {
+        /// Resolution WxH.
+        #[arg(long, value_parser = parse_resolution, default_value = "800x600")]
+        resolution: UVec2,
+        /// Samples per pixel (Halton).
+        #[arg(long, default_value_t = 8)]
+        spp: u32,
+        /// Renders to time; the best is reported.
+        #[arg(long, default_value_t = 3)]
+        repeats: u32,
+        /// Save the rendered image here (.exr or .png).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        #[command(flatten)]
+        common: Common,
+    },
+    /// ε = (L − L*)/L* against wall time for every solver, on a display run's films.
+    Optimize {
+        /// A folder written by `parallax display`.
+        dir: PathBuf,
+        /// Pixels sampled (whole rows, evenly strided).
+        #[arg(long, default_value_t = 20000)]
+        pixels: usize,
+        /// Iteration counts measured.
+        #[arg(long, value_delimiter = ',', default_value = "1,2,3,5,10,20,50,100")]
+        iterations: Vec<u32>,
+        #[command(flatten)]
+        common: Common,
+    },
+}
+
+impl BenchArgs {
+    /// Runs the suite, or the benchmark named.
+    pub fn run(self) -> Result<()> {
+        match self.which {
+            None => run_suite(self.quick, self.output, self.common),
+            Some(BenchCommand::ScalePoint {
+                projectors,
+                resolution,
+            }) => parallax::tools::suite::scale_point_here(projectors, resolution),
+            Some(BenchCommand::Render {
+                resolution,
+                spp,
+                repeats,
+                output,
+                common,
+            }) => run_bench_render(resolution, spp, repeats, output, common),
+            Some(BenchCommand::Optimize {
+                dir,
+                pixels,
+                iterations,
+                common,
+            }) => run_bench_optimize(&dir, pixels, &iterations, common),
+        }
+    }
+}
+
+fn run_suite(quick: bool, output: Option<PathBuf>, common: Common) -> Result<()> {
+    let out = output.ok_or_else(|| Error::msg("bench: -o DIR is required for the suite"))?;
+    let exe = std::env::current_exe().map_err(|e| Error::msg(format!("bench: {e}")))?;
+    let bar = progress::bar(5, "bench", common.quiet);
+    with_threads(common.threads, || {
+        parallax::tools::suite::run(quick, &out, &exe, &bar)
+    })??;
+    bar.finish_and_clear();
+    if !common.quiet {
+        eprintln!("{}", out.join("bench.md").display());
+    }
+    Ok(())
+}
+
+fn run_bench_render(
+    resolution: UVec2,
+    spp: u32,
+    repeats: u32,
+    output: Option<PathBuf>,
+    common: Common,
+) -> Result<()> {
+    if let Some(out) = &output {
+        parallax::render::output::check_image(out)?;
+    }
+    if spp == 0 {
+        return Err(Error::msg("--spp must be > 0"));
+    }
+    parallax::render::film::check_fits(resolution, "--resolution")?;
+    let bar = progress::bar(
+        render::tile_count(resolution) * repeats as u64,
+        "bench",
+        common.quiet,
+    );
+    let threads = common.threads.unwrap_or_else(rayon::current_num_threads);
+    let r = with_threads(common.threads, || {
+        parallax::tools::bench::run(resolution, spp, repeats, &bar)
+    })?;
+    bar.finish_and_clear();
+    println!("| triangles | resolution | spp | threads | build s | render s | camera rays/s |");
+    println!("|---|---|---|---|---|---|---|");
+    println!(
+        "| {} | {}x{} | {spp} | {threads} | {:.3} | {:.3} | {:.2} M |",
+        r.triangles,
+        resolution.x,
+        resolution.y,
+        r.build_s,
+        r.render_s,
+        r.camera_rays_per_s / 1e6
+    );
+    if let Some(out) = output {
+        r.film.save(&out)?;
+    }
+    Ok(())
+}
+
+fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Common) -> Result<()> {
+    use parallax::tools::optimizer_bench as bench;
+    let (d, gts, initial, _) = load_run(dir, None)?;
+    let threads = common.threads.unwrap_or_else(rayon::current_num_threads);
+    with_threads(common.threads, || -> Result<()> {
+        let s = bench::sample(&d, &gts, &initial, pixels, Default::default());
+        println!(
+            "{} sampled pixels of {}×{}, {} projectors, {} viewers, {threads} threads; assembly {:.3}s, exact solve {:.3}s",
+            s.len(), d.screen.resolution.x, d.screen.resolution.y, d.projectors.len(), d.viewers.len(), s.assembly_s, s.exact_s
+        );
+        println!(
+            "{} of {} pixel channels have the same ground truth for every viewer.",
+            s.uniform_count(),
+            3 * s.len()
+        );
+        println!("\n| solver | skips | iterations | seconds | ε |\n|---|---|---|---|---|");
+        let points = bench::measure_all(&s, iterations)?;
+        for p in &points {
+            println!(
+                "| {} | {} | {} | {:.4} | {} |",
+                bench::run_label(&p.solver, p.gap),
+                p.skips.label(),
+                p.iterations,
+                p.seconds,
+                bench::epsilon_text(p.epsilon)
+            );
+        }
+        for (fast_skips, paper_skips) in bench::SPEED_UPS {
+            match bench::speed_up(&points, fast_skips, paper_skips) {
+                Some((paper, fast)) => println!(
+                    "\n{}: {:.1}×",
+                    bench::speed_up_text(paper, fast),
+                    paper.seconds / fast.seconds
+                ),
+                None => println!(
+                    "\n(no speed-up of `fast` (skips: {}) over `paper` (skips: {}): 100 paper \
+                     iterations not measured or `fast` never reached ε ≤ 1e-3)",
+                    fast_skips.label(),
+                    paper_skips.label()
+                ),
+            }
+        }
+        Ok(())
+    })?
+}

@@ -1,0 +1,50 @@
+//! `parallax import`: a pbrt-v3 scene to the equivalent JSON scene.
+
+use super::common::*;
+use clap::Args;
+use parallax::scene::{self, LoadOptions};
+use parallax::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// Convert a pbrt-v3 scene to the equivalent JSON scene (meshes inline).
+#[derive(Args)]
+pub struct ImportArgs {
+    /// The .pbrt file.
+    pub scene: PathBuf,
+    /// The JSON scene to write.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+impl ImportArgs {
+    /// Runs the command.
+    pub fn run(self) -> Result<()> {
+        let Self {
+            scene,
+            output,
+            common,
+        } = self;
+        run_import(&scene, &output, common)
+    }
+}
+
+fn run_import(scene: &Path, out: &Path, common: Common) -> Result<()> {
+    parallax::render::output::check_file(out)?;
+    let (value, warnings) = parallax::import::pbrt::to_json(scene)?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    // Check that the result loads before writing it (asset paths stay relative to the .pbrt).
+    let base = scene.parent().unwrap_or(Path::new("."));
+    scene::from_value(&value, base, LoadOptions::default()).map_err(|e| e.in_file(scene))?;
+    let text = serde_json::to_string_pretty(&value).map_err(|e| Error::io(out, e))?;
+    parallax::render::film::write_atomically(out, |tmp| {
+        std::fs::write(tmp, text + "\n").map_err(|e| Error::io(out, e))
+    })?;
+    if !common.quiet {
+        eprintln!("{}", out.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,136 @@
+//! `parallax reproduce`: the paper's experiment on its scene, Table I beside the paper's.
+
+use super::common::*;
+use super::run_dir::*;
+use clap::Args;
+use glam::UVec2;
+use parallax::display::pipeline;
+use parallax::scene::{self, LoadOptions};
+use parallax::tools::progress;
+use parallax::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// The paper's experiment on its own scene: Table I beside the paper's, for the `paper`
+/// solver and for a second solver on the same films.
+#[derive(Args)]
+pub struct ReproduceArgs {
+    /// Folder with killeroo-rgb.pbrt (and its geometry/killeroo.pbrt) and table1.json
+    /// [default: the shipped scenes/killeroo].
+    pub reference: Option<PathBuf>,
+    /// Output folder.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Image resolution WxH (the paper: 800x600).
+    #[arg(long, value_parser = parse_resolution, default_value = "800x600")]
+    pub resolution: UVec2,
+    /// The second solver, run on the same films after `paper`.
+    #[arg(long, default_value = "fast")]
+    pub solver: String,
+    #[command(flatten)]
+    pub common: Common,
+}
+
+impl ReproduceArgs {
+    /// Runs the command.
+    pub fn run(self) -> Result<()> {
+        let Self {
+            reference,
+            output,
+            resolution,
+            solver,
+            common,
+        } = self;
+        let reference = reference.unwrap_or_else(parallax::tools::reproduce::shipped_scene);
+        run_reproduce(&reference, &output, resolution, &solver, common)
+    }
+}
+
+fn run_reproduce(
+    reference: &Path,
+    out: &Path,
+    resolution: UVec2,
+    solver: &str,
+    common: Common,
+) -> Result<()> {
+    use parallax::tools::reproduce;
+    parallax::optimizer::solver(solver, &parallax::optimizer::SolverOptions::default())?;
+    parallax::render::output::check_dir(out)?;
+    let table = reproduce::read_table(&reference.join("table1.json"))?;
+    let (value, warnings) = reproduce::scene(reference, resolution.to_array())?;
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    let pbrt = reference.join("killeroo-rgb.pbrt");
+    let scene = scene::from_value(&value, reference, LoadOptions::default())
+        .map_err(|e| e.in_file(&pbrt))?;
+    let d = scene
+        .display
+        .as_ref()
+        .expect("the reproduction has a display");
+    let options = |name: &str| pipeline::RunOptions {
+        stage: parallax::optimizer::stage::StageOptions {
+            solver: name.to_string(),
+            ..Default::default()
+        },
+        save: Vec::new(),
+        ssim: parallax::render::metrics::SsimVariant::Wang,
+        holdout: false,
+        film_cache: true,
+    };
+    let bar = progress::bar(pipeline::progress_len(d, false), "reproduce", common.quiet);
+    let paper = with_threads(common.threads, || {
+        pipeline::run(&scene, d, &pbrt, out, &options("paper"), &bar)
+    })??;
+    bar.finish_and_clear();
+    let (d2, gts, initial, _) = load_run(out, Some(&options(solver)))?;
+    let second_dir = out.join("second");
+    let inputs = pipeline::Inputs {
+        scene: paper.scene.clone(),
+        spp: paper.spp,
+        gt_files: paper
+            .files
+            .gt
+            .iter()
+            .map(|f| relocate(out, &second_dir, f))
+            .collect(),
+        initial_files: paper.files.projectors["0"]
+            .iter()
+            .map(|f| relocate(out, &second_dir, f))
+            .collect(),
+        timings: Default::default(),
+        holdout: None,
+    };
+    let bar = progress::bar(
+        pipeline::stage_progress_len(&d2, false),
+        "optimize",
+        common.quiet,
+    );
+    let second = with_threads(common.threads, || {
+        pipeline::optimize_and_report(
+            &d2,
+            &gts,
+            &initial,
+            inputs,
+            &second_dir,
+            &options(solver),
+            &bar,
+        )
+    })??;
+    bar.finish_and_clear();
+    let mut second = second;
+    second.reproduction = Some(reproduce::reproduction_json(&second, &table));
+    second.write(&second_dir)?;
+    let mut paper = paper;
+    paper.reproduction = Some(reproduce::reproduction_json(&paper, &table));
+    paper.write(out)?;
+    let mut md =
+        String::from("# Reproduction of Table I (Doronin, Bregović, Gotchev, EUSIPCO 2020)\n");
+    md += &reproduce::comparison(&paper, &table, "The authors' optimizer");
+    md += &reproduce::comparison(&second, &table, "The fast solver on the same films");
+    let path = out.join("reproduce.md");
+    parallax::render::film::write_atomically(&path, |tmp| {
+        std::fs::write(tmp, &md).map_err(|e| Error::io(&path, e))
+    })?;
+    println!("{md}");
+    Ok(())
+}

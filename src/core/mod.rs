@@ -1,0 +1,9 @@
+//! What every other room uses and that uses nothing of them: errors, rays and surface
+//! points, transforms, typed JSON parameters, the plugin registry, content fingerprints.
+
+pub mod error;
+pub mod fingerprint;
+pub mod geometry;
+pub mod params;
+pub mod plugins;
+pub mod transform;

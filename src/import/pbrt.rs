@@ -1,0 +1,926 @@
+//! A pbrt-v3 scene reader: turns a `.pbrt` file into the equivalent JSON scene, so that
+//! `parallax render scene.pbrt` and `parallax import scene.pbrt -o scene.json` give the same image.
+//!
+//! pbrt-v3 semantics: the current transform is post-multiplied by each transform directive;
+//! `AttributeBegin/End` save and restore transform, material and area light, `TransformBegin/End`
+//! the transform; the camera's world transform is the inverse of the transform at `Camera`;
+//! `WorldBegin` resets the transform. pbrt's camera is reproduced as an off-axis window, so its
+//! image is not mirrored despite pbrt's left-handed camera space. What the reader does not
+//! support is an error (file and line) when it would change the picture, a warning otherwise.
+
+use crate::core::error::{Error, Result};
+use glam::{DMat4, DVec3};
+use serde_json::{json, Map, Value};
+use std::path::{Path, PathBuf};
+
+/// One token and where it came from.
+#[derive(Clone, Debug, PartialEq)]
+enum Tok {
+    Str(String),
+    Num(f64),
+    Open,
+    Close,
+    Ident(String),
+}
+
+#[derive(Clone, Debug)]
+struct Token {
+    tok: Tok,
+    file: usize,
+    line: u32,
+}
+
+/// A parameter's values.
+#[derive(Clone, Debug)]
+enum Values {
+    Nums(Vec<f64>),
+    Strs(Vec<String>),
+    Bools(Vec<bool>),
+}
+
+#[derive(Clone, Debug)]
+struct Param {
+    ty: String,
+    name: String,
+    values: Values,
+    used: std::cell::Cell<bool>,
+}
+
+/// The parameter list of one directive.
+struct Params {
+    what: String,
+    at: String,
+    items: Vec<Param>,
+}
+
+struct Reader {
+    files: Vec<PathBuf>,
+    tokens: Vec<Token>,
+    pos: usize,
+    warnings: Vec<String>,
+}
+
+/// Converts a pbrt-v3 file to a JSON scene; warnings name file, line and item.
+pub fn to_json(path: &Path) -> Result<(Value, Vec<String>)> {
+    let mut r = Reader {
+        files: Vec::new(),
+        tokens: Vec::new(),
+        pos: 0,
+        warnings: Vec::new(),
+    };
+    r.tokens = r.tokenize_file(path, None)?;
+    let scene = Builder::default().run(&mut r)?;
+    Ok((scene, r.warnings))
+}
+
+impl Reader {
+    fn loc(&self, t: &Token) -> String {
+        format!("{}:{}", self.files[t.file].display(), t.line)
+    }
+
+    fn tokenize_file(&mut self, path: &Path, from: Option<&Token>) -> Result<Vec<Token>> {
+        let text = std::fs::read_to_string(path).map_err(|e| match from {
+            Some(t) => Error::msg(format!(
+                "{}: Include \"{}\": {e}",
+                self.loc(t),
+                path.display()
+            )),
+            None => Error::io(path, e),
+        })?;
+        self.files.push(path.to_path_buf());
+        let file = self.files.len() - 1;
+        let mut out = Vec::new();
+        let mut chars = text.char_indices().peekable();
+        let mut line = 1u32;
+        while let Some((i, c)) = chars.next() {
+            let tok = match c {
+                '\n' => {
+                    line += 1;
+                    continue;
+                }
+                c if c.is_whitespace() => continue,
+                '#' => {
+                    while chars.peek().is_some_and(|(_, c)| *c != '\n') {
+                        chars.next();
+                    }
+                    continue;
+                }
+                '[' => Tok::Open,
+                ']' => Tok::Close,
+                '"' => {
+                    let start = line;
+                    let mut s = String::new();
+                    loop {
+                        match chars.next() {
+                            Some((_, '"')) => break,
+                            Some((_, '\n')) | None => {
+                                return Err(self.err(file, start, "unterminated string"));
+                            }
+                            Some((_, ch)) => s.push(ch),
+                        }
+                    }
+                    Tok::Str(s)
+                }
+                _ => {
+                    let mut end = i + c.len_utf8();
+                    while let Some(&(j, ch)) = chars.peek() {
+                        if ch.is_whitespace() || ch == '[' || ch == ']' || ch == '"' || ch == '#' {
+                            break;
+                        }
+                        end = j + ch.len_utf8();
+                        chars.next();
+                    }
+                    let word = &text[i..end];
+                    match word.parse::<f64>() {
+                        Ok(x) if x.is_finite() => Tok::Num(x),
+                        Ok(_) => {
+                            return Err(self.err(
+                                file,
+                                line,
+                                &format!("\"{word}\" is not a finite number"),
+                            ))
+                        }
+                        Err(_) if word.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) => {
+                            Tok::Ident(word.to_string())
+                        }
+                        Err(_) => {
+                            return Err(self.err(file, line, &format!("unexpected \"{word}\"")))
+                        }
+                    }
+                }
+            };
+            out.push(Token { tok, file, line });
+        }
+        Ok(out)
+    }
+
+    /// The folder of the file `t` came from: relative paths in it resolve there.
+    fn dir_of(&self, t: &Token) -> PathBuf {
+        self.files[t.file]
+            .parent()
+            .unwrap_or(Path::new("."))
+            .to_path_buf()
+    }
+
+    fn err(&self, file: usize, line: u32, msg: &str) -> Error {
+        Error::msg(format!("{}:{line}: {msg}", self.files[file].display()))
+    }
+
+    fn err_at(&self, t: &Token, msg: &str) -> Error {
+        self.err(t.file, t.line, msg)
+    }
+
+    fn last(&self) -> Token {
+        self.tokens
+            .get(self.pos.saturating_sub(1))
+            .cloned()
+            .unwrap_or(Token {
+                tok: Tok::Close,
+                file: 0,
+                line: 1,
+            })
+    }
+
+    fn next(&mut self) -> Option<Token> {
+        let t = self.tokens.get(self.pos).cloned();
+        self.pos += t.is_some() as usize;
+        t
+    }
+
+    fn peek(&self) -> Option<&Tok> {
+        self.tokens.get(self.pos).map(|t| &t.tok)
+    }
+
+    fn num(&mut self) -> Result<f64> {
+        match self.next() {
+            Some(Token {
+                tok: Tok::Num(x), ..
+            }) => Ok(x),
+            Some(t) => Err(self.err_at(&t, "expected a number")),
+            None => Err(self.err_at(&self.last(), "file ends where a number was expected")),
+        }
+    }
+
+    fn nums(&mut self, n: usize) -> Result<Vec<f64>> {
+        (0..n).map(|_| self.num()).collect()
+    }
+
+    /// A bracketed list of numbers, or `n` bare numbers.
+    fn num_list(&mut self, n: usize) -> Result<Vec<f64>> {
+        if self.peek() == Some(&Tok::Open) {
+            self.next();
+            let v = self.nums(n)?;
+            match self.next() {
+                Some(Token {
+                    tok: Tok::Close, ..
+                }) => Ok(v),
+                Some(t) => Err(self.err_at(&t, &format!("expected ] after {n} numbers"))),
+                None => Err(self.err_at(&self.last(), "file ends inside [ ]")),
+            }
+        } else {
+            self.nums(n)
+        }
+    }
+
+    fn string(&mut self) -> Result<String> {
+        match self.next() {
+            Some(Token {
+                tok: Tok::Str(s), ..
+            }) => Ok(s),
+            Some(t) => Err(self.err_at(&t, "expected a quoted string")),
+            None => Err(self.err_at(&self.last(), "file ends where a string was expected")),
+        }
+    }
+
+    /// The parameter list following a directive's type string.
+    fn params(&mut self, what: &str, at: &Token) -> Result<Params> {
+        let mut items = Vec::new();
+        while let Some(Tok::Str(_)) = self.peek() {
+            let decl_tok = self.next().expect("peeked");
+            let Tok::Str(decl) = &decl_tok.tok else {
+                unreachable!()
+            };
+            let mut parts = decl.split_whitespace();
+            let (Some(ty), Some(name), None) = (parts.next(), parts.next(), parts.next()) else {
+                return Err(self.err_at(&decl_tok, &format!("\"{decl}\": expected \"type name\"")));
+            };
+            let mut raw = Vec::new();
+            if self.peek() == Some(&Tok::Open) {
+                self.next();
+                loop {
+                    match self.next() {
+                        Some(Token {
+                            tok: Tok::Close, ..
+                        }) => break,
+                        Some(Token {
+                            tok: t @ (Tok::Num(_) | Tok::Str(_)),
+                            ..
+                        }) => raw.push(t),
+                        Some(t) => return Err(self.err_at(&t, "expected a value or ]")),
+                        None => {
+                            return Err(self.err_at(&decl_tok, "file ends inside a parameter's [ ]"))
+                        }
+                    }
+                }
+            } else {
+                match self.next() {
+                    Some(Token {
+                        tok: t @ (Tok::Num(_) | Tok::Str(_)),
+                        ..
+                    }) => raw.push(t),
+                    _ => return Err(self.err_at(&decl_tok, &format!("\"{decl}\": missing value"))),
+                }
+            }
+            let values =
+                match ty {
+                    "float" | "integer" | "rgb" | "color" | "point" | "point3" | "normal"
+                    | "normal3" | "vector" | "vector3" => Values::Nums(
+                        raw.iter()
+                            .map(|t| match t {
+                                Tok::Num(x) => Ok(*x),
+                                _ => Err(self
+                                    .err_at(&decl_tok, &format!("\"{decl}\": expected numbers"))),
+                            })
+                            .collect::<Result<_>>()?,
+                    ),
+                    "string" | "texture" => Values::Strs(
+                        raw.iter()
+                            .map(|t| match t {
+                                Tok::Str(s) => Ok(s.clone()),
+                                _ => Err(self
+                                    .err_at(&decl_tok, &format!("\"{decl}\": expected strings"))),
+                            })
+                            .collect::<Result<_>>()?,
+                    ),
+                    "bool" => Values::Bools(
+                        raw.iter()
+                            .map(|t| match t {
+                                Tok::Str(s) if s == "true" => Ok(true),
+                                Tok::Str(s) if s == "false" => Ok(false),
+                                _ => Err(self.err_at(
+                                    &decl_tok,
+                                    &format!("\"{decl}\": expected \"true\" or \"false\""),
+                                )),
+                            })
+                            .collect::<Result<_>>()?,
+                    ),
+                    other => {
+                        return Err(self.err_at(
+                            &decl_tok,
+                            &format!("\"{decl}\": unsupported parameter type \"{other}\""),
+                        ))
+                    }
+                };
+            items.push(Param {
+                ty: ty.to_string(),
+                name: name.to_string(),
+                values,
+                used: Default::default(),
+            });
+        }
+        Ok(Params {
+            what: what.to_string(),
+            at: self.loc(at),
+            items,
+        })
+    }
+}
+
+impl Params {
+    fn find(&self, name: &str) -> Option<&Param> {
+        let p = self.items.iter().find(|p| p.name == name)?;
+        p.used.set(true);
+        Some(p)
+    }
+
+    fn err(&self, msg: String) -> Error {
+        Error::msg(format!("{}: {}: {msg}", self.at, self.what))
+    }
+
+    /// A list of vertex indices: whole numbers >= 0 (pbrt's "integer" values are read as
+    /// numbers, so a negative or fractional entry would otherwise be cast silently).
+    fn indices(&self, name: &str) -> Result<Option<Vec<usize>>> {
+        let Some(v) = self.nums(name)? else {
+            return Ok(None);
+        };
+        v.iter()
+            .enumerate()
+            .map(|(k, &x)| {
+                if x >= 0.0 && x.fract() == 0.0 && x < u32::MAX as f64 {
+                    Ok(x as usize)
+                } else {
+                    Err(self.err(format!(
+                        "\"integer {name}\" entry {k} is {x}, not a vertex index (a whole number >= 0)"
+                    )))
+                }
+            })
+            .collect::<Result<Vec<_>>>()
+            .map(Some)
+    }
+
+    fn nums(&self, name: &str) -> Result<Option<Vec<f64>>> {
+        match self.find(name) {
+            None => Ok(None),
+            Some(Param {
+                values: Values::Nums(v),
+                ty,
+                ..
+            }) if ty != "texture" => Ok(Some(v.clone())),
+            Some(p) => Err(self.err(format!(
+                "\"{} {name}\" is not supported here (textures are not)",
+                p.ty
+            ))),
+        }
+    }
+
+    fn float(&self, name: &str, default: f64) -> Result<f64> {
+        match self.nums(name)? {
+            None => Ok(default),
+            Some(v) if v.len() == 1 => Ok(v[0]),
+            Some(_) => Err(self.err(format!("\"{name}\": expected one value"))),
+        }
+    }
+
+    fn triple(&self, name: &str, default: [f64; 3]) -> Result<[f64; 3]> {
+        match self.nums(name)? {
+            None => Ok(default),
+            Some(v) if v.len() == 3 => Ok([v[0], v[1], v[2]]),
+            Some(v) if v.len() == 1 => Ok([v[0]; 3]),
+            Some(_) => Err(self.err(format!("\"{name}\": expected 3 values"))),
+        }
+    }
+
+    fn string(&self, name: &str) -> Option<String> {
+        match self.find(name) {
+            Some(Param {
+                values: Values::Strs(v),
+                ..
+            }) => v.first().cloned(),
+            _ => None,
+        }
+    }
+
+    fn bool(&self, name: &str, default: bool) -> bool {
+        match self.find(name) {
+            Some(Param {
+                values: Values::Bools(v),
+                ..
+            }) => v.first().copied().unwrap_or(default),
+            _ => default,
+        }
+    }
+
+    /// Warnings for parameters nobody read (none of them can change the picture: those that can
+    /// are read and refused where they are handled).
+    fn unused(&self, warnings: &mut Vec<String>, why: &str) {
+        for p in self.items.iter().filter(|p| !p.used.get()) {
+            warnings.push(format!(
+                "{}: {}: parameter \"{} {}\" ignored ({why})",
+                self.at, self.what, p.ty, p.name
+            ));
+        }
+    }
+}
+
+fn rgb(v: [f64; 3]) -> Value {
+    json!(v)
+}
+
+fn matrix_json(m: &DMat4) -> Value {
+    // Row-major, as the JSON `matrix` operation reads it.
+    json!([{ "matrix": m.transpose().to_cols_array() }])
+}
+
+#[derive(Clone)]
+struct State {
+    ctm: DMat4,
+    material: Value,
+    area: Option<Value>,
+}
+
+struct Builder {
+    state: State,
+    /// Saved states, each with where its `AttributeBegin` or `TransformBegin` stands.
+    attributes: Vec<(State, String)>,
+    transforms: Vec<(DMat4, String)>,
+    named: Map<String, Value>,
+    top: Map<String, Value>,
+    shapes: Vec<Value>,
+    lights: Vec<Value>,
+    in_world: bool,
+    /// fov and camera-to-world of the `Camera` directive.
+    camera: Option<(f64, DMat4)>,
+}
+
+impl Default for Builder {
+    fn default() -> Self {
+        Builder {
+            state: State {
+                ctm: DMat4::IDENTITY,
+                material: json!({"type": "matte", "kd": 0.5}),
+                area: None,
+            },
+            attributes: Vec::new(),
+            transforms: Vec::new(),
+            named: Map::new(),
+            top: Map::new(),
+            shapes: Vec::new(),
+            lights: Vec::new(),
+            in_world: false,
+            camera: None,
+        }
+    }
+}
+
+/// pbrt-v3's LookAt: the world-to-camera transform of a camera at `pos` looking at `look`.
+fn look_at(pos: DVec3, look: DVec3, up: DVec3) -> Option<DMat4> {
+    let dir = (look - pos).normalize_or_zero();
+    let right = up.normalize_or_zero().cross(dir).normalize_or_zero();
+    if dir == DVec3::ZERO || right == DVec3::ZERO {
+        return None;
+    }
+    let new_up = dir.cross(right);
+    let cam_to_world = DMat4::from_cols(
+        right.extend(0.0),
+        new_up.extend(0.0),
+        dir.extend(0.0),
+        pos.extend(1.0),
+    );
+    Some(cam_to_world.inverse())
+}
+
+impl Builder {
+    fn run(mut self, r: &mut Reader) -> Result<Value> {
+        while let Some(t) = r.next() {
+            let Tok::Ident(name) = &t.tok else {
+                return Err(r.err_at(&t, "expected a directive"));
+            };
+            self.directive(r, &t, name)?;
+        }
+        if self.in_world {
+            return Err(r.err_at(&r.last(), "file ends before WorldEnd"));
+        }
+        let (fov, m) = self
+            .camera
+            .ok_or_else(|| Error::msg(format!("{}: no Camera directive", r.files[0].display())))?;
+        let mut top = self.top;
+        let film = top
+            .entry("film")
+            .or_insert_with(|| json!({"resolution": [640, 480]}));
+        let res = film["resolution"].clone();
+        top.insert(
+            "camera".into(),
+            camera_json(
+                fov,
+                &m,
+                res[0].as_f64().unwrap_or(640.0),
+                res[1].as_f64().unwrap_or(480.0),
+            ),
+        );
+        top.insert("shapes".into(), Value::Array(self.shapes));
+        top.insert("lights".into(), Value::Array(self.lights));
+        Ok(Value::Object(top))
+    }
+
+    fn mul(&mut self, m: DMat4) {
+        self.state.ctm *= m;
+    }
+
+    fn directive(&mut self, r: &mut Reader, t: &Token, name: &str) -> Result<()> {
+        match name {
+            "Translate" => {
+                let v = r.nums(3)?;
+                self.mul(DMat4::from_translation(DVec3::new(v[0], v[1], v[2])));
+            }
+            "Scale" => {
+                let v = r.nums(3)?;
+                self.mul(DMat4::from_scale(DVec3::new(v[0], v[1], v[2])));
+            }
+            "Rotate" => {
+                let v = r.nums(4)?;
+                let axis = DVec3::new(v[1], v[2], v[3]).normalize_or_zero();
+                if axis == DVec3::ZERO {
+                    return Err(r.err_at(t, "Rotate: zero axis"));
+                }
+                self.mul(DMat4::from_axis_angle(axis, v[0].to_radians()));
+            }
+            "LookAt" => {
+                let v = r.nums(9)?;
+                let m = look_at(
+                    DVec3::new(v[0], v[1], v[2]),
+                    DVec3::new(v[3], v[4], v[5]),
+                    DVec3::new(v[6], v[7], v[8]),
+                )
+                .ok_or_else(|| r.err_at(t, "LookAt: eye, target and up are degenerate"))?;
+                self.mul(m);
+            }
+            "Transform" | "ConcatTransform" => {
+                let v = r.num_list(16)?;
+                // pbrt reads the 16 numbers as the transpose of the matrix applied to column vectors.
+                let m = DMat4::from_cols_array(&v.try_into().expect("16 numbers"));
+                if name == "Transform" {
+                    self.state.ctm = m;
+                } else {
+                    self.mul(m);
+                }
+            }
+            "Identity" => self.state.ctm = DMat4::IDENTITY,
+            "WorldBegin" => {
+                self.in_world = true;
+                self.state.ctm = DMat4::IDENTITY;
+            }
+            "WorldEnd" => {
+                self.in_world = false;
+                // As pbrt-v3: unclosed blocks are dropped at WorldEnd, with a warning each.
+                let open = self
+                    .attributes
+                    .drain(..)
+                    .map(|(_, at)| (at, "AttributeBegin"));
+                let open = open.chain(
+                    self.transforms
+                        .drain(..)
+                        .map(|(_, at)| (at, "TransformBegin")),
+                );
+                for (at, what) in open.collect::<Vec<_>>() {
+                    r.warnings.push(format!(
+                        "{at}: {what} is never closed (ignored at WorldEnd)"
+                    ));
+                }
+            }
+            "AttributeBegin" => self.attributes.push((self.state.clone(), r.loc(t))),
+            "AttributeEnd" => {
+                self.state = self
+                    .attributes
+                    .pop()
+                    .ok_or_else(|| r.err_at(t, "AttributeEnd without AttributeBegin"))?
+                    .0;
+            }
+            "TransformBegin" => self.transforms.push((self.state.ctm, r.loc(t))),
+            "TransformEnd" => {
+                self.state.ctm = self
+                    .transforms
+                    .pop()
+                    .ok_or_else(|| r.err_at(t, "TransformEnd without TransformBegin"))?
+                    .0;
+            }
+            "Include" => {
+                let file = r.string()?;
+                let base = r.dir_of(t);
+                let mut path = base.join(&file);
+                // pbrt's own scenes keep meshes in geometry/; a copy that flattened the folders
+                // has the file beside the scene. Use it, and say so.
+                let beside = Path::new(&file).file_name().map(|n| base.join(n));
+                if let Some(b) = beside.filter(|b| !path.exists() && b.exists()) {
+                    r.warnings.push(format!(
+                        "{}: Include \"{file}\" not found; using {}",
+                        r.loc(t),
+                        b.display()
+                    ));
+                    path = b;
+                }
+                let toks = r.tokenize_file(&path, Some(t))?;
+                let at = r.pos;
+                r.tokens.splice(at..at, toks);
+            }
+            "Camera" => self.camera(r, t)?,
+            "Film" => self.film(r, t)?,
+            "Sampler" => self.sampler(r, t)?,
+            "Integrator" => self.integrator(r, t)?,
+            "Material" => {
+                let ty = r.string()?;
+                let p = r.params(&format!("Material \"{ty}\""), t)?;
+                self.state.material = material(&ty, &p, &mut r.warnings)?;
+            }
+            "MakeNamedMaterial" => {
+                let name = r.string()?;
+                let p = r.params(&format!("MakeNamedMaterial \"{name}\""), t)?;
+                let ty = p
+                    .string("type")
+                    .ok_or_else(|| p.err("missing \"string type\"".into()))?;
+                let m = material(&ty, &p, &mut r.warnings)?;
+                self.named.insert(name, m);
+            }
+            "NamedMaterial" => {
+                let name = r.string()?;
+                self.state.material = self.named.get(&name).cloned().ok_or_else(|| {
+                    r.err_at(t, &format!("NamedMaterial \"{name}\" was never made"))
+                })?;
+            }
+            "LightSource" => self.light(r, t)?,
+            "AreaLightSource" => {
+                let ty = r.string()?;
+                let p = r.params(&format!("AreaLightSource \"{ty}\""), t)?;
+                if ty != "diffuse" {
+                    return Err(p.err("only \"diffuse\" area lights are supported".into()));
+                }
+                let l = p.triple("L", [1.0; 3])?;
+                let scale = p.float("scale", 1.0)?;
+                let two = p.bool("twosided", false);
+                p.unused(&mut r.warnings, "not used by parallax");
+                self.state.area =
+                    Some(json!({"radiance": rgb(l.map(|x| x * scale)), "two_sided": two}));
+            }
+            "Shape" => self.shape(r, t)?,
+            other => return Err(r.err_at(t, &format!("unsupported directive \"{other}\""))),
+        }
+        Ok(())
+    }
+
+    fn camera(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
+        let ty = r.string()?;
+        let p = r.params(&format!("Camera \"{ty}\""), t)?;
+        if ty != "perspective" {
+            return Err(p.err("only \"perspective\" cameras are supported".into()));
+        }
+        if p.float("lensradius", 0.0)? != 0.0 {
+            return Err(p.err("depth of field (\"lensradius\") is not supported".into()));
+        }
+        if p.find("screenwindow").is_some() || p.find("frameaspectratio").is_some() {
+            return Err(p.err("\"screenwindow\" and \"frameaspectratio\" are not supported".into()));
+        }
+        let fov = p.float("fov", 90.0)?;
+        p.unused(&mut r.warnings, "not used by parallax");
+        self.camera = Some((fov, self.state.ctm.inverse()));
+        Ok(())
+    }
+
+    fn film(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
+        let ty = r.string()?;
+        let p = r.params(&format!("Film \"{ty}\""), t)?;
+        if ty != "image" {
+            return Err(p.err("only \"image\" films are supported".into()));
+        }
+        if p.find("cropwindow").is_some() || p.find("pixelbounds").is_some() {
+            return Err(p.err("\"cropwindow\" / \"pixelbounds\" are not supported".into()));
+        }
+        let x = p.float("xresolution", 640.0)?;
+        let y = p.float("yresolution", 480.0)?;
+        let mut film = json!({"resolution": [x as u64, y as u64]});
+        if let Some(f) = p.string("filename") {
+            film["output"] = json!(f);
+        }
+        p.unused(&mut r.warnings, "not used by parallax");
+        self.top.insert("film".into(), film);
+        Ok(())
+    }
+
+    fn sampler(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
+        let ty = r.string()?;
+        let p = r.params(&format!("Sampler \"{ty}\""), t)?;
+        let s = match ty.as_str() {
+            "halton" => json!({"type": "halton", "spp": p.float("pixelsamples", 16.0)? as u64}),
+            "random" => json!({"type": "independent", "spp": p.float("pixelsamples", 4.0)? as u64}),
+            "stratified" => {
+                let n = p.float("xsamples", 4.0)? * p.float("ysamples", 4.0)?;
+                json!({"type": "stratified", "spp": n as u64, "jitter": p.bool("jitter", true)})
+            }
+            other => {
+                r.warnings.push(format!(
+                    "{}: Sampler \"{other}\": not supported; using halton with the same count",
+                    r.loc(t)
+                ));
+                json!({"type": "halton", "spp": p.float("pixelsamples", 16.0)? as u64})
+            }
+        };
+        p.unused(&mut r.warnings, "not used by parallax");
+        self.top.insert("sampler".into(), s);
+        Ok(())
+    }
+
+    fn integrator(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
+        let ty = r.string()?;
+        let p = r.params(&format!("Integrator \"{ty}\""), t)?;
+        if ty != "whitted" {
+            return Err(p.err("only the \"whitted\" integrator is supported".into()));
+        }
+        let depth = p.float("maxdepth", 5.0)?;
+        p.unused(&mut r.warnings, "not used by parallax");
+        self.top.insert(
+            "integrator".into(),
+            json!({"type": "whitted", "max_depth": depth as u64}),
+        );
+        Ok(())
+    }
+
+    fn light(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
+        let ty = r.string()?;
+        let p = r.params(&format!("LightSource \"{ty}\""), t)?;
+        let m = self.state.ctm;
+        let scale = p.float("scale", 1.0)?;
+        let point = |v: [f64; 3]| m.transform_point3(DVec3::from(v)).to_array();
+        let light = match ty.as_str() {
+            "point" => json!({"type": "point", "position": point(p.triple("from", [0.0; 3])?),
+                              "intensity": rgb(p.triple("I", [1.0; 3])?.map(|x| x * scale))}),
+            "spot" => json!({"type": "spot", "position": point(p.triple("from", [0.0; 3])?),
+                             "target": point(p.triple("to", [0.0, 0.0, 1.0])?),
+                             "intensity": rgb(p.triple("I", [1.0; 3])?.map(|x| x * scale)),
+                             "cone_angle": p.float("coneangle", 30.0)?, "cone_delta_angle": p.float("conedeltaangle", 5.0)?}),
+            "distant" => {
+                let from = DVec3::from(p.triple("from", [0.0; 3])?);
+                let to = DVec3::from(p.triple("to", [0.0, 0.0, 1.0])?);
+                let dir = m.transform_vector3(from - to);
+                json!({"type": "distant", "direction": dir.to_array(), "radiance": rgb(p.triple("L", [1.0; 3])?.map(|x| x * scale))})
+            }
+            "infinite" => {
+                if p.string("mapname").is_some() {
+                    return Err(p.err("environment maps (\"mapname\") are not supported".into()));
+                }
+                json!({"type": "environment", "radiance": rgb(p.triple("L", [1.0; 3])?.map(|x| x * scale))})
+            }
+            other => return Err(p.err(format!("unsupported light \"{other}\""))),
+        };
+        p.unused(&mut r.warnings, "not used by parallax");
+        self.lights.push(light);
+        Ok(())
+    }
+
+    fn shape(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
+        let ty = r.string()?;
+        let p = r.params(&format!("Shape \"{ty}\""), t)?;
+        let mut shape = match ty.as_str() {
+            "trianglemesh" => {
+                let pts = p
+                    .nums("P")?
+                    .ok_or_else(|| p.err("missing \"point P\"".into()))?;
+                if pts.len() % 3 != 0 || pts.is_empty() {
+                    return Err(p.err("\"P\" must hold x y z triples".into()));
+                }
+                let n = pts.len() / 3;
+                let indices: Vec<usize> = match p.indices("indices")? {
+                    Some(v) => v,
+                    None if n == 3 => vec![0, 1, 2],
+                    None => return Err(p.err("missing \"integer indices\"".into())),
+                };
+                if let Some(bad) = indices.iter().find(|&&i| i >= n) {
+                    return Err(p.err(format!("index {bad} out of range ({n} vertices)")));
+                }
+                if !indices.len().is_multiple_of(3) {
+                    return Err(p.err("\"indices\" must come in threes".into()));
+                }
+                let mut s = json!({"type": "mesh", "positions": pts, "indices": indices});
+                if let Some(nrm) = p.nums("N")? {
+                    s["normals"] = json!(nrm);
+                }
+                s
+            }
+            "sphere" => {
+                if p.float("zmin", -1e30)? > -1e30
+                    || p.float("zmax", 1e30)? < 1e30
+                    || p.float("phimax", 360.0)? != 360.0
+                {
+                    return Err(
+                        p.err("partial spheres (zmin, zmax, phimax) are not supported".into())
+                    );
+                }
+                json!({"type": "sphere", "radius": p.float("radius", 1.0)?})
+            }
+            "loopsubdiv" => loop_subdiv_shape(&p)?,
+            "plymesh" => {
+                let file = p
+                    .string("filename")
+                    .ok_or_else(|| p.err("missing \"string filename\"".into()))?;
+                let base = r.dir_of(t);
+                let ply = crate::import::ply::read(&base.join(&file))
+                    .map_err(|e| p.err(e.to_string()))?;
+                let mut s = json!({"type": "mesh",
+                    "positions": ply.positions.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>(),
+                    "indices": ply.triangles.iter().flatten().copied().collect::<Vec<usize>>()});
+                if let Some(n) = ply.normals {
+                    s["normals"] = json!(n.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>());
+                }
+                s
+            }
+            other => return Err(p.err(format!("unsupported shape \"{other}\""))),
+        };
+        p.unused(&mut r.warnings, "no textures or alpha in parallax");
+        shape["transform"] = matrix_json(&self.state.ctm);
+        shape["material"] = self.state.material.clone();
+        if let Some(e) = &self.state.area {
+            shape["emission"] = e.clone();
+        }
+        self.shapes.push(shape);
+        Ok(())
+    }
+}
+
+/// pbrt's `loopsubdiv`: the control mesh subdivided `nlevels` times (default 3) and pushed to
+/// the limit surface, as an inline mesh with limit normals.
+fn loop_subdiv_shape(p: &Params) -> Result<Value> {
+    let pts = p
+        .nums("P")?
+        .ok_or_else(|| p.err("missing \"point P\"".into()))?;
+    let idx = p
+        .indices("indices")?
+        .ok_or_else(|| p.err("missing \"integer indices\"".into()))?;
+    if !pts.len().is_multiple_of(3) || !idx.len().is_multiple_of(3) {
+        return Err(p.err("\"P\" and \"indices\" must come in threes".into()));
+    }
+    let levels = p.float("nlevels", 3.0)?;
+    if !(0.0..=8.0).contains(&levels) {
+        return Err(p.err(format!("\"nlevels\" {levels} is outside 0..8")));
+    }
+    let control: Vec<DVec3> = pts
+        .chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect();
+    let tris: Vec<[usize; 3]> = idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let sub = crate::import::loop_subdiv::subdivide(&control, &tris, levels as u32)
+        .map_err(|e| p.err(e.message))?;
+    Ok(json!({"type": "mesh",
+        "positions": sub.positions.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>(),
+        "normals": sub.normals.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>(),
+        "indices": sub.triangles.iter().flatten().copied().collect::<Vec<usize>>()}))
+}
+
+/// pbrt's perspective camera as an off-axis window: the screen window spans [-1, 1] on the
+/// shorter image axis at distance 1, scaled by tan(fov / 2); raster right is camera +x.
+fn camera_json(fov: f64, m: &DMat4, w: f64, h: f64) -> Value {
+    let t = (fov.to_radians() * 0.5).tan();
+    let frame = w / h;
+    let (hw, hh) = if frame > 1.0 {
+        (frame * t, t)
+    } else {
+        (t, t / frame)
+    };
+    let origin = m.transform_point3(DVec3::ZERO);
+    let center = m.transform_point3(DVec3::Z);
+    let right = m.transform_vector3(DVec3::X);
+    let up = m.transform_vector3(DVec3::Y);
+    json!({"type": "perspective", "from": origin.to_array(),
+           "window": {"center": center.to_array(), "right": right.normalize().to_array(),
+                      "up": up.normalize().to_array(),
+                      "size": [2.0 * hw * right.length(), 2.0 * hh * up.length()]}})
+}
+
+fn material(ty: &str, p: &Params, warnings: &mut Vec<String>) -> Result<Value> {
+    let m = match ty {
+        "matte" => {
+            if p.float("sigma", 0.0)? != 0.0 {
+                return Err(p.err("Oren-Nayar matte (\"sigma\" > 0) is not supported".into()));
+            }
+            json!({"type": "matte", "kd": rgb(p.triple("Kd", [0.5; 3])?)})
+        }
+        "plastic" => {
+            json!({"type": "plastic", "kd": rgb(p.triple("Kd", [0.25; 3])?), "ks": rgb(p.triple("Ks", [0.25; 3])?),
+                            "roughness": p.float("roughness", 0.1)?, "remap_roughness": p.bool("remaproughness", true)})
+        }
+        "mirror" => json!({"type": "mirror", "kr": rgb(p.triple("Kr", [0.9; 3])?)}),
+        "glass" => {
+            if p.float("uroughness", 0.0)? != 0.0 || p.float("vroughness", 0.0)? != 0.0 {
+                return Err(p.err("rough glass is not supported".into()));
+            }
+            let eta = match p.nums("eta")? {
+                Some(v) => v[0],
+                None => p.float("index", 1.5)?,
+            };
+            json!({"type": "glass", "kr": rgb(p.triple("Kr", [1.0; 3])?), "kt": rgb(p.triple("Kt", [1.0; 3])?), "eta": eta})
+        }
+        other => return Err(p.err(format!("unsupported material \"{other}\""))),
+    };
+    if p.find("bumpmap").is_some() {
+        return Err(p.err("bump maps are not supported".into()));
+    }
+    p.find("type");
+    p.unused(warnings, "not used by parallax");
+    Ok(m)
+}

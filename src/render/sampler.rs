@@ -1,0 +1,105 @@
+//! The `Sampler` trait: sample values addressed by (pixel, sample index, dimension), so that
+//! every random number of a render is fixed by the scene, whatever the thread count.
+
+use crate::core::error::Result;
+use crate::core::params::Params;
+use glam::{UVec2, Vec2};
+
+/// Where a sampler is in one pixel sample: the pixel, the sample index and the next dimension.
+#[derive(Clone, Copy, Debug)]
+pub struct SampleCursor {
+    /// The pixel.
+    pub pixel: UVec2,
+    /// The sample index within the pixel.
+    pub index: u32,
+    /// The next dimension to hand out.
+    pub dimension: u32,
+    /// Per-sample state a sampler may precompute in [`Sampler::start`] (Halton: the global index).
+    pub state: u64,
+}
+
+/// What a sampler needs to know about the render it serves.
+#[derive(Clone, Copy, Debug)]
+pub struct SamplerContext {
+    /// Film resolution.
+    pub resolution: UVec2,
+    /// Samples per pixel from the command line, overriding the scene.
+    pub spp_override: Option<u32>,
+}
+
+/// Dimensions the camera sample takes, as in pbrt: film (2), time (1), lens (2). Integrators'
+/// first dimension is this one.
+pub const CAMERA_DIMENSIONS: u32 = 5;
+
+/// A sample generator plugin.
+pub trait Sampler: Send + Sync {
+    /// Samples taken in each pixel.
+    fn samples_per_pixel(&self) -> u32;
+
+    /// Starts sample `index` of `pixel`, at dimension 0.
+    fn start(&self, pixel: UVec2, index: u32) -> SampleCursor {
+        SampleCursor {
+            pixel,
+            index,
+            dimension: 0,
+            state: 0,
+        }
+    }
+
+    /// The value of the cursor's next dimension, in [0, 1).
+    fn get_1d(&self, cursor: &mut SampleCursor) -> f32;
+
+    /// The values of the cursor's next two dimensions.
+    fn get_2d(&self, cursor: &mut SampleCursor) -> Vec2 {
+        let x = self.get_1d(cursor);
+        let y = self.get_1d(cursor);
+        Vec2::new(x, y)
+    }
+}
+
+/// A sampler constructor as registered in `samplers/mod.rs`.
+pub type SamplerConstructor = fn(&Params, &SamplerContext) -> Result<Box<dyn Sampler>>;
+
+/// Reads `spp` (default `default`) and applies the command-line override; must be > 0.
+pub fn samples_per_pixel(p: &Params, ctx: &SamplerContext, default: u32) -> Result<u32> {
+    let spp = p.u32("spp", default)?;
+    let spp = ctx.spp_override.unwrap_or(spp);
+    if spp == 0 {
+        return Err(p.error("spp", "must be > 0"));
+    }
+    Ok(spp)
+}
+
+/// A 64-bit mixing hash (the splitmix64 finalizer) of several words.
+pub fn hash(words: &[u64]) -> u64 {
+    let mut h = 0x9E37_79B9_7F4A_7C15u64;
+    for &w in words {
+        h ^= w
+            .wrapping_add(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add(h << 6)
+            .wrapping_add(h >> 2);
+        h = (h ^ (h >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        h = (h ^ (h >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        h ^= h >> 31;
+    }
+    h
+}
+
+/// Maps a hash to [0, 1) with 24 bits, so the result is exactly representable in f32.
+pub fn unit_f32(h: u64) -> f32 {
+    (h >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
+}
+
+/// The hashed uniform value of (pixel, index, dimension), for samplers with no structure.
+pub fn hashed_value(c: &SampleCursor, dimension: u32, salt: u64) -> f32 {
+    unit_f32(hash(&[
+        salt,
+        c.pixel.x as u64,
+        c.pixel.y as u64,
+        c.index as u64,
+        dimension as u64,
+    ]))
+}
+
+/// The largest f32 below 1 (pbrt's OneMinusEpsilon).
+pub const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;

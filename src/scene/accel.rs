@@ -1,0 +1,140 @@
+//! The BVH over every primitive of a world (obvhs' compressed wide BVH), built once and shared
+//! by every render of that world.
+
+use crate::core::geometry::Ray;
+use crate::scene::shape::{HitRecord, Primitive, ShearedRay};
+use glam::Vec3;
+use obvhs::cwbvh::{builder::build_cwbvh, CwBvh};
+use obvhs::BvhBuildParams;
+use std::time::Duration;
+
+/// A closest-hit result: which primitive, and where on it.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit {
+    /// Index into [`Accel::primitives`].
+    pub prim: u32,
+    /// Distance and barycentrics.
+    pub record: HitRecord,
+}
+
+/// Primitives reordered to the BVH's leaf order, and the BVH over them. An empty world has no
+/// BVH, and every query on it misses at once.
+pub struct Accel {
+    bvh: Option<CwBvh>,
+    prims: Vec<Primitive>,
+}
+
+impl Accel {
+    /// Builds the BVH; with `skip_empty`, none for no primitives. Deterministic: obvhs'
+    /// builder runs without its parallel feature.
+    pub fn build(prims: Vec<Primitive>, skip_empty: bool) -> Self {
+        if prims.is_empty() && skip_empty {
+            return Accel { bvh: None, prims };
+        }
+        let bvh = build_cwbvh(
+            &prims,
+            BvhBuildParams::medium_build(),
+            &mut Duration::default(),
+        );
+        let ordered = bvh
+            .primitive_indices
+            .iter()
+            .map(|&i| prims[i as usize])
+            .collect();
+        Accel {
+            bvh: Some(bvh),
+            prims: ordered,
+        }
+    }
+
+    /// The primitives, in the order [`Hit::prim`] indexes.
+    pub fn primitives(&self) -> &[Primitive] {
+        &self.prims
+    }
+
+    fn obvhs_ray(ray: &Ray) -> obvhs::ray::Ray {
+        // `+ 0.0` turns -0.0 into +0.0: obvhs takes the traversal octant from the sign test
+        // `d < 0` but inverts -0.0 to -1/ε, and with the two disagreeing it misses hits.
+        let dir = ray.dir + Vec3::ZERO;
+        obvhs::ray::Ray::new(ray.origin.into(), dir.into(), 0.0, ray.t_max)
+    }
+
+    /// The nearest hit along `ray` within (0, t_max).
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let bvh = self.bvh.as_ref()?;
+        let mut best: Option<Hit> = None;
+        let mut hit = obvhs::ray::RayHit::none();
+        let sheared = ShearedRay::new(ray);
+        bvh.ray_traverse(Self::obvhs_ray(ray), &mut hit, |traversal_ray, id| {
+            let r = sheared.with_t_max(traversal_ray.tmax);
+            match self.prims[id].geometry.intersect(&r) {
+                Some(record) => {
+                    best = Some(Hit {
+                        prim: id as u32,
+                        record,
+                    });
+                    record.t
+                }
+                None => f32::INFINITY,
+            }
+        });
+        best
+    }
+
+    /// Whether anything lies along `ray` within (0, t_max): stops at the first hit.
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        let Some(bvh) = self.bvh.as_ref() else {
+            return false;
+        };
+        let sheared = ShearedRay::new(ray);
+        !bvh.ray_traverse_miss(Self::obvhs_ray(ray), |_, id| {
+            self.prims[id]
+                .geometry
+                .intersect(&sheared)
+                .map_or(f32::INFINITY, |h| h.t)
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::shape::{Geometry, Triangle, NO_LIGHT, NO_NORMALS};
+
+    #[test]
+    fn axis_aligned_rays_with_negative_zero_components_hit() {
+        let tri = |p: [Vec3; 3]| Primitive {
+            geometry: Geometry::Triangle(Triangle::new(p, NO_NORMALS)),
+            material: 0,
+            light: NO_LIGHT,
+        };
+        let a = Accel::build(
+            vec![
+                tri([
+                    Vec3::new(-1.0, -1.0, 0.0),
+                    Vec3::new(1.0, -1.0, 0.0),
+                    Vec3::new(1.0, 1.0, 0.0),
+                ]),
+                tri([
+                    Vec3::new(-1.0, -1.0, 0.0),
+                    Vec3::new(1.0, 1.0, 0.0),
+                    Vec3::new(-1.0, 1.0, 0.0),
+                ]),
+            ],
+            true,
+        );
+        for dir in [-Vec3::Z, Vec3::NEG_Z, Vec3::new(-0.0, 0.0, -1.0)] {
+            let ray = Ray::new(Vec3::new(0.1, 0.2, 5.0), dir);
+            let hit = a.intersect(&ray).expect("hit");
+            assert!((hit.record.t - 5.0).abs() < 1e-6);
+            assert!(a.occluded(&ray));
+        }
+        // An empty world misses, with the skip (no BVH) and without (an empty BVH traversed).
+        for skip in [true, false] {
+            let empty = Accel::build(vec![], skip);
+            assert_eq!(empty.bvh.is_none(), skip);
+            let ray = Ray::new(Vec3::ZERO, Vec3::X);
+            assert!(empty.intersect(&ray).is_none() && !empty.occluded(&ray));
+        }
+    }
+}

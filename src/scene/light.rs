@@ -1,0 +1,240 @@
+//! Lights with pbrt-v3's semantics: point, spot, distant, diffuse area and a constant
+//! environment (pbrt's `infinite` with a constant L).
+
+use crate::core::error::Result;
+use crate::core::geometry::{Ray, SurfacePoint};
+use crate::core::params::{unknown_type, Params};
+use crate::scene::shape::Geometry;
+use glam::{Vec2, Vec3};
+use std::f32::consts::PI;
+
+/// A light source.
+#[derive(Clone, Debug)]
+pub enum Light {
+    /// Isotropic point light of intensity `intensity`.
+    Point {
+        /// Position.
+        position: Vec3,
+        /// Radiant intensity.
+        intensity: Vec3,
+    },
+    /// pbrt spot light: full intensity inside `cos_falloff_start`, smooth (δ⁴) falloff to zero
+    /// at `cos_total_width`.
+    Spot {
+        /// Position.
+        position: Vec3,
+        /// Unit axis of the cone.
+        axis: Vec3,
+        /// Radiant intensity on the axis.
+        intensity: Vec3,
+        /// cos(cone_angle).
+        cos_total_width: f32,
+        /// cos(cone_angle - cone_delta_angle).
+        cos_falloff_start: f32,
+    },
+    /// Light arriving from one direction.
+    Distant {
+        /// Unit direction toward the light.
+        to_light: Vec3,
+        /// Radiance.
+        radiance: Vec3,
+    },
+    /// Constant radiance from every direction that escapes the scene.
+    Environment {
+        /// Radiance.
+        radiance: Vec3,
+    },
+    /// A diffuse emitter on one primitive (pbrt makes one area light per triangle, as here).
+    Area {
+        /// The emitting geometry (a copy, for sampling).
+        geometry: Geometry,
+        /// Emitted radiance.
+        radiance: Vec3,
+        /// Whether both sides emit.
+        two_sided: bool,
+    },
+}
+
+/// Type names accepted in `lights[i].type`.
+pub const LIGHT_TYPES: &[&str] = &["point", "spot", "distant", "environment"];
+
+/// What one light sample delivers to a point.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSample {
+    /// Incident radiance (or intensity / r² for delta lights).
+    pub li: Vec3,
+    /// Unit direction from the point toward the light.
+    pub wi: Vec3,
+    /// Probability density of the sample (1 for delta lights), solid angle measure.
+    pub pdf: f32,
+    /// The ray along which the light must be unoccluded.
+    pub shadow_ray: Ray,
+}
+
+impl Light {
+    /// Creates a light from its JSON object (area lights come from shapes' `emission`).
+    pub fn from_params(p: &Params) -> Result<Self> {
+        let light = match p.type_name()? {
+            "point" => Light::Point {
+                position: p.vec3("position", Vec3::ZERO)?,
+                intensity: p.rgb("intensity", Vec3::ONE)? * p.f32("scale", 1.0)?,
+            },
+            "spot" => {
+                let position = p.vec3("position", Vec3::ZERO)?;
+                let target = p.vec3("target", position + Vec3::NEG_Z)?;
+                let axis = (target - position).normalize_or_zero();
+                if axis == Vec3::ZERO {
+                    return Err(p.error("target", "must differ from position"));
+                }
+                let cone = p.positive_f32("cone_angle", 30.0)?;
+                let delta = p.f32("cone_delta_angle", 5.0)?;
+                if !(0.0..=cone).contains(&delta) {
+                    return Err(p.error(
+                        "cone_delta_angle",
+                        format!("must be in [0, cone_angle], found {delta}"),
+                    ));
+                }
+                Light::Spot {
+                    position,
+                    axis,
+                    intensity: p.rgb("intensity", Vec3::ONE)? * p.f32("scale", 1.0)?,
+                    cos_total_width: cone.to_radians().cos(),
+                    cos_falloff_start: (cone - delta).to_radians().cos(),
+                }
+            }
+            "distant" => {
+                let to_light = p.vec3("direction", Vec3::Z)?.normalize_or_zero();
+                if to_light == Vec3::ZERO {
+                    return Err(p.error("direction", "must not be zero"));
+                }
+                Light::Distant {
+                    to_light,
+                    radiance: p.rgb("radiance", Vec3::ONE)? * p.f32("scale", 1.0)?,
+                }
+            }
+            "environment" => Light::Environment {
+                radiance: p.rgb("radiance", Vec3::ONE)? * p.f32("scale", 1.0)?,
+            },
+            other => return Err(unknown_type(p.path(), other, LIGHT_TYPES)),
+        };
+        Ok(light)
+    }
+
+    /// Radiance carried by a ray that escapes the scene.
+    pub fn le(&self) -> Vec3 {
+        match self {
+            Light::Environment { radiance } => *radiance,
+            _ => Vec3::ZERO,
+        }
+    }
+
+    /// One sample of the light as seen from `at`, from `u` in [0,1)²; `None` when the sample
+    /// carries nothing.
+    pub fn sample_li(&self, at: &SurfacePoint, u: Vec2) -> Option<LightSample> {
+        let (li, wi, pdf, shadow_ray) = match self {
+            Light::Point {
+                position,
+                intensity,
+            } => {
+                let d2 = position.distance_squared(at.p);
+                let ray = at.spawn_to(*position)?;
+                (*intensity / d2, ray.dir, 1.0, ray)
+            }
+            Light::Spot {
+                position,
+                axis,
+                intensity,
+                cos_total_width,
+                cos_falloff_start,
+            } => {
+                let ray = at.spawn_to(*position)?;
+                let cos = (-ray.dir).dot(*axis);
+                let falloff = spot_falloff(cos, *cos_total_width, *cos_falloff_start);
+                let d2 = position.distance_squared(at.p);
+                (*intensity * falloff / d2, ray.dir, 1.0, ray)
+            }
+            Light::Distant { to_light, radiance } => {
+                (*radiance, *to_light, 1.0, at.spawn(*to_light))
+            }
+            Light::Environment { radiance } => {
+                // pbrt's InfiniteAreaLight with a constant map: uniform in (u, v) = (φ, θ)
+                // coordinates, hence a 1/sin θ density in solid angle.
+                let theta = u.y * PI;
+                let phi = u.x * 2.0 * PI;
+                let sin_theta = theta.sin();
+                if sin_theta <= 0.0 {
+                    return None;
+                }
+                let wi = Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), theta.cos());
+                let pdf = 1.0 / (2.0 * PI * PI * sin_theta);
+                (*radiance, wi, pdf, at.spawn(wi))
+            }
+            Light::Area {
+                geometry,
+                radiance,
+                two_sided,
+            } => {
+                let on_light = geometry.sample_area(u);
+                let to = on_light.p - at.p;
+                let d2 = to.length_squared();
+                if d2 == 0.0 {
+                    return None;
+                }
+                let wi = to / d2.sqrt();
+                let cos_light = on_light.n.dot(-wi);
+                if cos_light == 0.0 {
+                    return None;
+                }
+                let pdf = d2 / (cos_light.abs() * geometry.area());
+                let emits = *two_sided || cos_light > 0.0;
+                let li = if emits { *radiance } else { Vec3::ZERO };
+                (li, wi, pdf, at.spawn_to_surface(&on_light)?)
+            }
+        };
+        (li != Vec3::ZERO && pdf > 0.0 && pdf.is_finite()).then_some(LightSample {
+            li,
+            wi,
+            pdf,
+            shadow_ray,
+        })
+    }
+
+    /// Radiance an area light emits from a surface with normal `n` in direction `w`.
+    pub fn emitted(&self, n: Vec3, w: Vec3) -> Vec3 {
+        match self {
+            Light::Area {
+                radiance,
+                two_sided,
+                ..
+            } if *two_sided || n.dot(w) > 0.0 => *radiance,
+            _ => Vec3::ZERO,
+        }
+    }
+}
+
+/// pbrt-v3's SpotLight::Falloff.
+fn spot_falloff(cos: f32, cos_total_width: f32, cos_falloff_start: f32) -> f32 {
+    if cos < cos_total_width {
+        return 0.0;
+    }
+    if cos >= cos_falloff_start {
+        return 1.0;
+    }
+    let delta = (cos - cos_total_width) / (cos_falloff_start - cos_total_width);
+    (delta * delta) * (delta * delta)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spot_falloff_edges() {
+        let (w, s) = (30f32.to_radians().cos(), 25f32.to_radians().cos());
+        assert_eq!(spot_falloff(1.0, w, s), 1.0);
+        assert_eq!(spot_falloff(40f32.to_radians().cos(), w, s), 0.0);
+        let mid = 27.5f32.to_radians().cos();
+        let d = (mid - w) / (s - w);
+        assert!((spot_falloff(mid, w, s) - d.powi(4)).abs() < 1e-6);
+    }
+}

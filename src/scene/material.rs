@@ -1,0 +1,293 @@
+//! Materials with pbrt-v3's semantics: matte, plastic, mirror and glass.
+//!
+//! Every function works in the local shading frame (normal = +z), as pbrt's BxDFs do.
+
+use crate::core::error::Result;
+use crate::core::params::{unknown_type, Params};
+use glam::Vec3;
+use std::f32::consts::PI;
+
+/// A material, created from its JSON object.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Material {
+    /// pbrt `matte` (sigma = 0): Lambertian reflection.
+    Matte {
+        /// Diffuse reflectance.
+        kd: Vec3,
+    },
+    /// pbrt `plastic`: Lambertian plus Trowbridge-Reitz microfacet reflection with the
+    /// dielectric Fresnel term pbrt-v3 uses (eta 1.5 to 1).
+    Plastic {
+        /// Diffuse reflectance.
+        kd: Vec3,
+        /// Glossy reflectance.
+        ks: Vec3,
+        /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
+        alpha: f32,
+    },
+    /// pbrt `mirror`: perfect specular reflection, no Fresnel.
+    Mirror {
+        /// Reflectance.
+        kr: Vec3,
+    },
+    /// pbrt `glass` with zero roughness: specular reflection and transmission, dielectric Fresnel.
+    Glass {
+        /// Reflectance scale.
+        kr: Vec3,
+        /// Transmittance scale.
+        kt: Vec3,
+        /// Index of refraction inside.
+        eta: f32,
+    },
+}
+
+/// Type names accepted in `"type"`.
+pub const MATERIAL_TYPES: &[&str] = &["matte", "plastic", "mirror", "glass"];
+
+/// pbrt-v3's TrowbridgeReitzDistribution::RoughnessToAlpha.
+pub fn roughness_to_alpha(roughness: f32) -> f32 {
+    let x = roughness.max(1e-3).ln();
+    1.62142 + 0.819955 * x + 0.1734 * x * x + 0.0171201 * x * x * x + 0.000640711 * x * x * x * x
+}
+
+/// pbrt-v3's FrDielectric: unpolarized Fresnel reflectance of a dielectric interface.
+pub fn fresnel_dielectric(cos_theta_i: f32, eta_i: f32, eta_t: f32) -> f32 {
+    let mut cos_i = cos_theta_i.clamp(-1.0, 1.0);
+    let (mut eta_i, mut eta_t) = (eta_i, eta_t);
+    if cos_i <= 0.0 {
+        std::mem::swap(&mut eta_i, &mut eta_t);
+        cos_i = cos_i.abs();
+    }
+    let sin_i = (1.0 - cos_i * cos_i).max(0.0).sqrt();
+    let sin_t = eta_i / eta_t * sin_i;
+    if sin_t >= 1.0 {
+        return 1.0;
+    }
+    let cos_t = (1.0 - sin_t * sin_t).max(0.0).sqrt();
+    let r_parl = (eta_t * cos_i - eta_i * cos_t) / (eta_t * cos_i + eta_i * cos_t);
+    let r_perp = (eta_i * cos_i - eta_t * cos_t) / (eta_i * cos_i + eta_t * cos_t);
+    0.5 * (r_parl * r_parl + r_perp * r_perp)
+}
+
+/// Trowbridge-Reitz (GGX) normal distribution D(wh), isotropic.
+fn tr_d(wh: Vec3, alpha: f32) -> f32 {
+    let cos2 = wh.z * wh.z;
+    let tan2 = (1.0 - cos2).max(0.0) / cos2;
+    if !tan2.is_finite() {
+        return 0.0;
+    }
+    let a2 = alpha * alpha;
+    let e = 1.0 + tan2 / a2;
+    1.0 / (PI * a2 * cos2 * cos2 * e * e)
+}
+
+/// Smith's Λ(w) for Trowbridge-Reitz.
+fn tr_lambda(w: Vec3, alpha: f32) -> f32 {
+    let cos2 = w.z * w.z;
+    let tan2 = (1.0 - cos2).max(0.0) / cos2;
+    if !tan2.is_finite() {
+        return 0.0;
+    }
+    0.5 * (-1.0 + (1.0 + alpha * alpha * tan2).sqrt())
+}
+
+/// A specular lobe's sampled direction and value f / |cos θi| already folded in (pbrt returns
+/// f with the 1/|cos| inside; the integrator's |cos| cancels it).
+#[derive(Clone, Copy, Debug)]
+pub struct SpecularSample {
+    /// Incident direction, local frame.
+    pub wi: Vec3,
+    /// BSDF value divided by pdf (pdf = 1 for a delta lobe), including 1/|cos θi|.
+    pub f: Vec3,
+}
+
+impl Material {
+    /// Creates a material from its JSON object.
+    pub fn from_params(p: &Params) -> Result<Self> {
+        let m = match p.type_name()? {
+            "matte" => Material::Matte {
+                kd: p.rgb("kd", Vec3::splat(0.5))?,
+            },
+            "plastic" => {
+                let roughness = p.f32("roughness", 0.1)?;
+                if roughness < 0.0 {
+                    return Err(p.error("roughness", format!("must be >= 0, found {roughness}")));
+                }
+                let remap = p.bool("remap_roughness", true)?;
+                Material::Plastic {
+                    kd: p.rgb("kd", Vec3::splat(0.25))?,
+                    ks: p.rgb("ks", Vec3::splat(0.25))?,
+                    alpha: if remap {
+                        roughness_to_alpha(roughness)
+                    } else {
+                        roughness.max(1e-4)
+                    },
+                }
+            }
+            "mirror" => Material::Mirror {
+                kr: p.rgb("kr", Vec3::splat(0.9))?,
+            },
+            "glass" => Material::Glass {
+                kr: p.rgb("kr", Vec3::ONE)?,
+                kt: p.rgb("kt", Vec3::ONE)?,
+                eta: p.positive_f32("eta", 1.5)?,
+            },
+            other => return Err(unknown_type(p.path(), other, MATERIAL_TYPES)),
+        };
+        Ok(m)
+    }
+
+    /// Whether the material has a delta (specular) lobe the integrator must recurse into.
+    pub fn is_specular(&self) -> bool {
+        matches!(self, Material::Mirror { .. } | Material::Glass { .. })
+    }
+
+    /// Non-delta BSDF value f(wo, wi), local frame. `reflect` says whether wo and wi lie on
+    /// the same side of the geometric surface (pbrt's BSDF::f test).
+    pub fn f(&self, wo: Vec3, wi: Vec3, reflect: bool) -> Vec3 {
+        if !reflect {
+            return Vec3::ZERO;
+        }
+        match *self {
+            Material::Matte { kd } => kd / PI,
+            Material::Plastic { kd, ks, alpha } => {
+                let mut f = kd / PI;
+                if ks != Vec3::ZERO {
+                    f += ks * microfacet_reflection(wo, wi, alpha);
+                }
+                f
+            }
+            Material::Mirror { .. } | Material::Glass { .. } => Vec3::ZERO,
+        }
+    }
+
+    /// The specular reflection lobe (pbrt's SpecularReflection::Sample_f).
+    pub fn sample_specular_reflection(&self, wo: Vec3) -> Option<SpecularSample> {
+        let wi = Vec3::new(-wo.x, -wo.y, wo.z);
+        let cos = wi.z.abs();
+        let f = match *self {
+            Material::Mirror { kr } => kr,
+            Material::Glass { kr, eta, .. } => kr * fresnel_dielectric(wi.z, 1.0, eta),
+            _ => return None,
+        };
+        (cos > 0.0 && f != Vec3::ZERO).then(|| SpecularSample { wi, f: f / cos })
+    }
+
+    /// The specular transmission lobe (pbrt's SpecularTransmission::Sample_f, radiance mode).
+    pub fn sample_specular_transmission(&self, wo: Vec3) -> Option<SpecularSample> {
+        let Material::Glass { kt, eta, .. } = *self else {
+            return None;
+        };
+        let entering = wo.z > 0.0;
+        let (eta_i, eta_t) = if entering { (1.0, eta) } else { (eta, 1.0) };
+        let n = if entering { Vec3::Z } else { -Vec3::Z };
+        let wi = refract(wo, n, eta_i / eta_t)?;
+        let cos = wi.z.abs();
+        let f = kt * (1.0 - fresnel_dielectric(wi.z, 1.0, eta)) * (eta_i * eta_i) / (eta_t * eta_t);
+        (cos > 0.0 && f != Vec3::ZERO).then(|| SpecularSample { wi, f: f / cos })
+    }
+
+    /// Albedo-like colour for simple visualizations.
+    pub fn base_color(&self) -> Vec3 {
+        match *self {
+            Material::Matte { kd } => kd,
+            Material::Plastic { kd, ks, .. } => kd + ks,
+            Material::Mirror { kr } => kr,
+            Material::Glass { kt, .. } => kt,
+        }
+    }
+}
+
+/// Torrance-Sparrow reflection of pbrt's MicrofacetReflection, without the Ks scale, with
+/// pbrt-v3 plastic's Fresnel (FresnelDielectric(1.5, 1)).
+fn microfacet_reflection(wo: Vec3, wi: Vec3, alpha: f32) -> f32 {
+    let cos_o = wo.z.abs();
+    let cos_i = wi.z.abs();
+    if cos_o == 0.0 || cos_i == 0.0 {
+        return 0.0;
+    }
+    let wh = wi + wo;
+    if wh == Vec3::ZERO {
+        return 0.0;
+    }
+    let wh = wh.normalize();
+    let wh_forward = if wh.z < 0.0 { -wh } else { wh };
+    let fresnel = fresnel_dielectric(wi.dot(wh_forward), 1.5, 1.0);
+    let g = 1.0 / (1.0 + tr_lambda(wo, alpha) + tr_lambda(wi, alpha));
+    tr_d(wh, alpha) * g * fresnel / (4.0 * cos_i * cos_o)
+}
+
+/// Refracts `wi` about `n` (same side as wi) with relative index `eta` = eta_i / eta_t;
+/// `None` on total internal reflection.
+fn refract(wi: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
+    let cos_i = n.dot(wi);
+    let sin2_i = (1.0 - cos_i * cos_i).max(0.0);
+    let sin2_t = eta * eta * sin2_i;
+    if sin2_t >= 1.0 {
+        return None;
+    }
+    let cos_t = (1.0 - sin2_t).sqrt();
+    Some(-wi * eta + n * (eta * cos_i - cos_t))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fresnel_normal_incidence_matches_closed_form() {
+        let f = fresnel_dielectric(1.0, 1.0, 1.5);
+        assert!((f - 0.04).abs() < 1e-6, "{f}");
+        // Leaving the dense side gives the same value at normal incidence.
+        assert!((fresnel_dielectric(-1.0, 1.0, 1.5) - 0.04).abs() < 1e-6);
+    }
+
+    #[test]
+    fn fresnel_total_internal_reflection() {
+        // From inside glass at 60° (beyond the 41.8° critical angle).
+        let cos = -(60f32.to_radians().cos());
+        assert_eq!(fresnel_dielectric(cos, 1.0, 1.5), 1.0);
+    }
+
+    #[test]
+    fn roughness_remap_matches_pbrt_polynomial() {
+        // x = ln(0.025); polynomial from pbrt-v3 microfacet.h evaluated by hand.
+        let x = 0.025f32.ln();
+        let expect = 1.62142
+            + 0.819955 * x
+            + 0.1734 * x.powi(2)
+            + 0.0171201 * x.powi(3)
+            + 0.000640711 * x.powi(4);
+        assert!((roughness_to_alpha(0.025) - expect).abs() < 1e-6);
+        // By hand: 1.62142 - 3.02488 + 2.35990 - 0.85950 + 0.11870 = 0.21564.
+        assert!((roughness_to_alpha(0.025) - 0.21564).abs() < 1e-4);
+    }
+
+    #[test]
+    fn glass_transmission_preserves_normal_direction() {
+        let g = Material::Glass {
+            kr: Vec3::ONE,
+            kt: Vec3::ONE,
+            eta: 1.5,
+        };
+        let s = g.sample_specular_transmission(Vec3::Z).unwrap();
+        assert!((s.wi - (-Vec3::Z)).length() < 1e-6);
+        // (1 - F) / eta² at normal incidence, entering.
+        assert!((s.f.x - 0.96 / 2.25).abs() < 1e-5, "{}", s.f);
+    }
+
+    #[test]
+    fn ggx_distribution_is_normalized() {
+        // ∫ D(wh) cos θh dω = 1, by midpoint quadrature over θ.
+        let alpha = 0.3;
+        let n = 20000;
+        let mut sum = 0.0f64;
+        for i in 0..n {
+            let theta = (i as f64 + 0.5) / n as f64 * std::f64::consts::FRAC_PI_2;
+            let wh = Vec3::new(theta.sin() as f32, 0.0, theta.cos() as f32);
+            sum += tr_d(wh, alpha) as f64 * theta.cos() * theta.sin();
+        }
+        sum *= 2.0 * std::f64::consts::PI * std::f64::consts::FRAC_PI_2 / n as f64;
+        assert!((sum - 1.0).abs() < 2e-3, "{sum}");
+    }
+}

@@ -1,0 +1,505 @@
+//! JSON scene files: parsing, plugin look-up and the building of the world.
+//!
+//! The format is documented in docs/scene-format.md. Every object is read through
+//! [`Params`], so unknown keys, unknown types and wrong value types are errors naming the file
+//! and the JSON path.
+
+pub mod accel;
+pub mod light;
+pub mod material;
+pub mod procedural;
+pub mod shape;
+pub mod world;
+
+use crate::core::error::{Error, Result};
+use crate::core::fingerprint::Fingerprint;
+use crate::core::params::{type_name, Params};
+use crate::core::plugins::lookup;
+use crate::core::transform;
+use crate::display::{self, Display};
+use crate::import::gltf_loader;
+use crate::integrators::INTEGRATORS;
+use crate::render::camera::{Camera, Pinhole};
+use crate::render::film::check_fits;
+use crate::render::integrator::Integrator;
+use crate::render::sampler::{Sampler, SamplerConstructor, SamplerContext};
+use crate::samplers::SAMPLERS;
+use crate::scene::light::Light;
+use crate::scene::material::Material;
+use crate::scene::world::{Emission, World, WorldBuilder};
+use glam::{Mat4, UVec2, Vec3};
+use serde_json::{Map, Value};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+/// Shape type names accepted in `shapes[i].type`.
+pub const SHAPE_TYPES: &[&str] = &["mesh", "sphere", "quad", "gltf"];
+
+/// Command-line overrides applied while loading.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LoadOptions {
+    /// Samples per pixel, replacing the sampler's `spp`.
+    pub spp: Option<u32>,
+    /// Film resolution, replacing `film.resolution`.
+    pub resolution: Option<UVec2>,
+    /// Display image resolution, replacing `display.screen.resolution`.
+    pub display_resolution: Option<UVec2>,
+    /// The renderer's skips (all on by default).
+    pub skips: crate::scene::world::RenderSkips,
+}
+
+/// A loaded scene: the world with its BVH, and the plugins that render it.
+pub struct Scene {
+    /// The world.
+    pub world: World,
+    /// The camera.
+    pub camera: Box<dyn Camera>,
+    /// The sampler.
+    pub sampler: Box<dyn Sampler>,
+    /// The integrator.
+    pub integrator: Box<dyn Integrator>,
+    /// Film resolution.
+    pub resolution: UVec2,
+    /// `film.output`, if given.
+    pub output: Option<PathBuf>,
+    /// Things skipped while loading, one line each.
+    pub warnings: Vec<String>,
+    /// The light field display, if the scene describes one.
+    pub display: Option<Display>,
+    /// The JSON and the overrides it was loaded with, for [`Scene::fingerprint`].
+    source: (Value, LoadOptions),
+    fingerprint: OnceLock<Fingerprint>,
+    sampler_spec: (Value, SamplerConstructor, Option<u32>),
+}
+
+impl Scene {
+    /// A hash of everything that determines the scene's images: its JSON (with the command
+    /// line's overrides) and the world it built (mesh files' contents included). Computed on
+    /// first use (only the film cache needs it).
+    pub fn fingerprint(&self) -> Fingerprint {
+        *self.fingerprint.get_or_init(|| {
+            let (root, opts) = &self.source;
+            // The skips are left out: each leaves every pixel as it was.
+            let mut f = Fingerprint::default();
+            f.bytes(root.to_string().as_bytes()).debug(&(
+                opts.spp,
+                opts.resolution,
+                opts.display_resolution,
+            ));
+            self.world.fingerprint(&mut f);
+            f
+        })
+    }
+
+    /// A new instance of the scene's sampler for images of `resolution` (the Halton sampler's
+    /// pixel tiling depends on it).
+    pub fn sampler_for(&self, resolution: UVec2) -> Result<Box<dyn Sampler>> {
+        let (value, ctor, spp_override) = &self.sampler_spec;
+        let p = Params::new(value, "sampler")?;
+        p.type_name()?;
+        ctor(
+            &p,
+            &SamplerContext {
+                resolution,
+                spp_override: *spp_override,
+            },
+        )
+    }
+
+    /// The render job of this scene's own camera.
+    pub fn job(&self) -> crate::render::RenderJob<'_> {
+        crate::render::RenderJob {
+            world: &self.world,
+            camera: self.camera.as_ref(),
+            sampler: self.sampler.as_ref(),
+            integrator: self.integrator.as_ref(),
+            resolution: self.resolution,
+        }
+    }
+}
+
+/// Loads a scene file: JSON, or pbrt-v3 when it ends in `.pbrt`.
+pub fn load(path: &Path, opts: LoadOptions) -> Result<Scene> {
+    let base = path.parent().unwrap_or(Path::new("."));
+    if path.extension().is_some_and(|e| e == "pbrt") {
+        let (value, warnings) = crate::import::pbrt::to_json(path)?;
+        let mut scene = from_value(&value, base, opts).map_err(|e| e.in_file(path))?;
+        scene.warnings.splice(0..0, warnings);
+        return Ok(scene);
+    }
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    from_str(&text, base, opts).map_err(|e| e.in_file(path))
+}
+
+/// Parses JSON text into a value; syntax errors carry line and column.
+pub fn parse_json(text: &str) -> Result<Value> {
+    serde_json::from_str(text).map_err(|e| {
+        let m = crate::core::error::json_message(&e);
+        // "line L, column C: invalid JSON: what"
+        Error::msg(m.replacen(": ", ": invalid JSON: ", 1))
+    })
+}
+
+/// Loads a scene from JSON text; relative asset paths resolve against `base`.
+pub fn from_str(text: &str, base: &Path, opts: LoadOptions) -> Result<Scene> {
+    from_value(&parse_json(text)?, base, opts)
+}
+
+/// Loads a scene from a parsed JSON value (what `from_str` and the pbrt-v3 reader produce).
+pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene> {
+    let top = Params::new(root, "")?;
+    let empty = Value::Object(Map::new());
+
+    let display = match top.get("display") {
+        Some(v) => Some(display::parse::display(
+            &Params::new(v, "display")?,
+            opts.display_resolution,
+        )?),
+        None => None,
+    };
+
+    let film = Params::new(top.get("film").unwrap_or(&empty), "film")?;
+    let default_res = display
+        .as_ref()
+        .map_or([640, 480], |d| d.screen.resolution.to_array());
+    let resolution = UVec2::from(film.resolution("resolution", default_res)?);
+    let resolution = opts.resolution.unwrap_or(resolution);
+    check_fits(resolution, "film.resolution")?;
+    let output = film.opt_string("output")?.map(PathBuf::from);
+    film.finish()?;
+
+    let camera: Box<dyn Camera> = match (top.get("camera"), &display) {
+        (Some(cam), _) => {
+            let cam = Params::new(cam, "camera")?;
+            let camera = Pinhole::from_params(&cam, resolution)?;
+            cam.finish()?;
+            Box::new(camera)
+        }
+        // A display scene without a camera is seen by its central viewer.
+        (None, Some(d)) => Box::new(display::cameras::viewer_camera(
+            d,
+            d.viewers[d.viewers.len() / 2],
+        )),
+        (None, None) => return Err(Error::msg("missing key \"camera\"")),
+    };
+
+    let default_sampler = serde_json::json!({"type": "halton"});
+    let sampler = plugin_object(&top, "sampler", &default_sampler)?;
+    let ctx = SamplerContext {
+        resolution,
+        spp_override: opts.spp,
+    };
+    let sampler_ctor = lookup(SAMPLERS, sampler.type_name()?, "sampler")?;
+    let sampler_plugin = sampler_ctor(&sampler, &ctx)?;
+    sampler.finish()?;
+    let sampler_spec = (
+        top.get("sampler").unwrap_or(&default_sampler).clone(),
+        sampler_ctor,
+        opts.spp,
+    );
+
+    let default_integrator = serde_json::json!({"type": "whitted"});
+    let integ = plugin_object(&top, "integrator", &default_integrator)?;
+    let ctor = lookup(INTEGRATORS, integ.type_name()?, "integrator")?;
+    let integrator = ctor(&integ)?;
+    integ.finish()?;
+
+    let mut builder = WorldBuilder::new();
+    let materials = read_materials(top.get("materials"), &mut builder)?;
+    let mut warnings = Vec::new();
+    let shapes = array(top.get("shapes"), "shapes")?;
+    for (i, shape) in shapes.iter().enumerate() {
+        let p = Params::new(shape, format!("shapes[{i}]"))?;
+        read_shape(&p, base, &materials, &mut builder, &mut warnings)?;
+        p.finish()?;
+    }
+    for (i, light) in array(top.get("lights"), "lights")?.iter().enumerate() {
+        let p = Params::new(light, format!("lights[{i}]"))?;
+        builder.add_light(Light::from_params(&p)?);
+        p.finish()?;
+    }
+    top.finish()?;
+    Ok(Scene {
+        world: builder.build_with(opts.skips),
+        source: (root.clone(), opts),
+        fingerprint: OnceLock::new(),
+        camera,
+        sampler: sampler_plugin,
+        integrator,
+        resolution,
+        output,
+        warnings,
+        display,
+        sampler_spec,
+    })
+}
+
+/// A plugin object at `key`, or `default` when absent.
+fn plugin_object<'a>(
+    top: &Params<'a>,
+    key: &'static str,
+    default: &'a Value,
+) -> Result<Params<'a>> {
+    Params::new(top.get(key).unwrap_or(default), key)
+}
+
+fn array<'a>(v: Option<&'a Value>, path: &str) -> Result<&'a [Value]> {
+    match v {
+        None => Ok(&[]),
+        Some(Value::Array(a)) => Ok(a),
+        Some(v) => Err(Error::at(
+            path,
+            format!("expected an array, found {}", type_name(v)),
+        )),
+    }
+}
+
+/// Named materials: name → index in the world.
+fn read_materials(v: Option<&Value>, builder: &mut WorldBuilder) -> Result<HashMap<String, u32>> {
+    let mut names = HashMap::new();
+    let Some(v) = v else {
+        return Ok(names);
+    };
+    let map = v.as_object().ok_or_else(|| {
+        Error::at(
+            "materials",
+            format!(
+                "expected an object of named materials, found {}",
+                type_name(v)
+            ),
+        )
+    })?;
+    for (name, m) in map {
+        let p = Params::new(m, format!("materials.{name}"))?;
+        let idx = builder.add_material(Material::from_params(&p)?);
+        p.finish()?;
+        names.insert(name.clone(), idx);
+    }
+    Ok(names)
+}
+
+/// A shape's `material`: a name, an inline object, or absent (`None`).
+fn material_ref(
+    p: &Params,
+    materials: &HashMap<String, u32>,
+    builder: &mut WorldBuilder,
+) -> Result<Option<u32>> {
+    match p.get("material") {
+        None => Ok(None),
+        Some(Value::String(name)) => materials.get(name).copied().map(Some).ok_or_else(|| {
+            let mut known: Vec<&str> = materials.keys().map(String::as_str).collect();
+            known.sort_unstable();
+            p.error(
+                "material",
+                format!(
+                    "no material named \"{name}\"; defined: {}",
+                    known.join(", ")
+                ),
+            )
+        }),
+        Some(v @ Value::Object(_)) => {
+            let mp = Params::new(v, p.key_path("material"))?;
+            let m = Material::from_params(&mp)?;
+            mp.finish()?;
+            Ok(Some(builder.add_material(m)))
+        }
+        Some(v) => Err(p.error(
+            "material",
+            format!("expected a material name or object, found {}", type_name(v)),
+        )),
+    }
+}
+
+fn emission(p: &Params) -> Result<Option<Emission>> {
+    let Some(v) = p.get("emission") else {
+        return Ok(None);
+    };
+    let ep = Params::new(v, p.key_path("emission"))?;
+    let e = Emission {
+        radiance: ep.rgb("radiance", Vec3::ONE)? * ep.f32("scale", 1.0)?,
+        two_sided: ep.bool("two_sided", false)?,
+    };
+    ep.finish()?;
+    Ok(Some(e))
+}
+
+/// pbrt's default material: matte, Kd = 0.5.
+fn default_material(builder: &mut WorldBuilder) -> u32 {
+    builder.add_material(Material::Matte {
+        kd: Vec3::splat(0.5),
+    })
+}
+
+fn read_shape(
+    p: &Params,
+    base: &Path,
+    materials: &HashMap<String, u32>,
+    builder: &mut WorldBuilder,
+    warnings: &mut Vec<String>,
+) -> Result<()> {
+    let ty = p.type_name()?;
+    if !SHAPE_TYPES.contains(&ty) {
+        return Err(crate::core::params::unknown_type(p.path(), ty, SHAPE_TYPES));
+    }
+    let m = transform::parse(p.get("transform"), &p.key_path("transform"))?;
+    let material = material_ref(p, materials, builder)?;
+    let emission = emission(p)?;
+    let at = |e: Error| Error::at(p.path(), e.message);
+    match ty {
+        "mesh" => {
+            let (positions, tris, normals) = inline_mesh(p)?;
+            let mat = material.unwrap_or_else(|| default_material(builder));
+            let skipped = builder
+                .add_mesh(&positions, &tris, normals.as_deref(), m, mat, emission)
+                .map_err(at)?;
+            warn_skipped(warnings, p, skipped, "");
+        }
+        "quad" => {
+            let size = p.opt_numbers("size")?.unwrap_or(vec![1.0, 1.0]);
+            let [w, h] = size[..] else {
+                return Err(p.error("size", "expected [width, height]"));
+            };
+            if w <= 0.0 || h <= 0.0 {
+                return Err(p.error("size", format!("must be > 0, found [{w}, {h}]")));
+            }
+            let (x, y) = (0.5 * w, 0.5 * h);
+            let corners = [
+                Vec3::new(-x, -y, 0.0),
+                Vec3::new(x, -y, 0.0),
+                Vec3::new(x, y, 0.0),
+                Vec3::new(-x, y, 0.0),
+            ];
+            let mat = material.unwrap_or_else(|| default_material(builder));
+            let skipped = builder
+                .add_mesh(&corners, &[[0, 1, 2], [0, 2, 3]], None, m, mat, emission)
+                .map_err(at)?;
+            warn_skipped(warnings, p, skipped, "");
+        }
+        "sphere" => {
+            let radius = p.positive_f32("radius", 1.0)?;
+            let center = p.vec3("center", Vec3::ZERO)?;
+            let (center, radius) = similarity(m, center, radius).ok_or_else(|| {
+                p.error(
+                    "transform",
+                    "a sphere's transform must not shear or scale unevenly",
+                )
+            })?;
+            let mat = material.unwrap_or_else(|| default_material(builder));
+            builder.add_sphere(center, radius, mat, emission);
+        }
+        _ => read_gltf(p, base, m, material, emission, builder, warnings)?,
+    }
+    Ok(())
+}
+
+/// Warns, naming the shape, when `n` of its triangles were skipped (zero area in world space,
+/// as under a glTF node's zero scale); `what` says which part of the shape.
+fn warn_skipped(warnings: &mut Vec<String>, p: &Params, n: usize, what: &str) {
+    if n > 0 {
+        warnings.push(format!(
+            "{}{what}: {n} triangle(s) of zero area after the transform skipped",
+            p.path()
+        ));
+    }
+}
+
+/// Centre and radius of a sphere under `m`, if `m` maps spheres to spheres.
+fn similarity(m: Mat4, center: Vec3, radius: f32) -> Option<(Vec3, f32)> {
+    let l = glam::Mat3::from_mat4(m);
+    let s = [l.x_axis.length(), l.y_axis.length(), l.z_axis.length()];
+    let ortho =
+        l.x_axis.dot(l.y_axis).abs() + l.y_axis.dot(l.z_axis).abs() + l.x_axis.dot(l.z_axis).abs();
+    let uniform = (s[0] - s[1]).abs().max((s[1] - s[2]).abs()) <= 1e-5 * s[0];
+    (uniform && ortho <= 1e-5 * s[0] * s[0]).then(|| (m.transform_point3(center), radius * s[0]))
+}
+
+type MeshData = (Vec<Vec3>, Vec<[u32; 3]>, Option<Vec<Vec3>>);
+
+fn inline_mesh(p: &Params) -> Result<MeshData> {
+    let flat = p
+        .opt_numbers("positions")?
+        .ok_or_else(|| Error::at(p.path(), "missing key \"positions\""))?;
+    if flat.len() % 3 != 0 || flat.is_empty() {
+        return Err(p.error("positions", "expected x, y, z triples"));
+    }
+    let positions: Vec<Vec3> = flat.chunks_exact(3).map(Vec3::from_slice).collect();
+    let normals = match p.opt_numbers("normals")? {
+        Some(n) if n.len() != flat.len() => {
+            return Err(p.error("normals", "must have as many entries as positions"))
+        }
+        Some(n) => Some(n.chunks_exact(3).map(Vec3::from_slice).collect()),
+        None => None,
+    };
+    let idx = match p.get("indices") {
+        None => (0..positions.len() as u32).collect::<Vec<_>>(),
+        Some(v) => v
+            .as_array()
+            .and_then(|a| {
+                a.iter()
+                    .map(|x| x.as_u64().and_then(|x| u32::try_from(x).ok()))
+                    .collect()
+            })
+            .ok_or_else(|| p.error("indices", "expected an array of non-negative integers"))?,
+    };
+    if idx.len() % 3 != 0 {
+        return Err(p.error("indices", "expected a multiple of 3 indices"));
+    }
+    Ok((
+        positions,
+        idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        normals,
+    ))
+}
+
+fn read_gltf(
+    p: &Params,
+    base: &Path,
+    m: Mat4,
+    material: Option<u32>,
+    emission: Option<Emission>,
+    builder: &mut WorldBuilder,
+    warnings: &mut Vec<String>,
+) -> Result<()> {
+    let file = p.req_string("file")?;
+    let path = base.join(file);
+    let meshes = gltf_loader::load(&path).map_err(|e| {
+        let msg = match &e.file {
+            Some(f) if e.path.is_none() => format!("{}: {}", f.display(), e.message),
+            _ => e.to_string(),
+        };
+        p.error("file", msg)
+    })?;
+    warnings.extend(
+        meshes
+            .warnings
+            .iter()
+            .map(|w| format!("{}: {w}", path.display())),
+    );
+    let mut skipped_total = 0;
+    for prim in &meshes.primitives {
+        let mat = material.unwrap_or_else(|| {
+            builder.add_material(Material::Matte {
+                kd: prim.base_color,
+            })
+        });
+        let skipped = builder
+            .add_mesh(
+                &prim.positions,
+                &prim.triangles,
+                prim.normals.as_deref(),
+                m * prim.transform,
+                mat,
+                emission,
+            )
+            .map_err(|e| p.error("file", format!("{}: {}", path.display(), e.message)))?;
+        skipped_total += skipped;
+    }
+    warn_skipped(
+        warnings,
+        p,
+        skipped_total,
+        &format!(" ({})", path.display()),
+    );
+    Ok(())
+}

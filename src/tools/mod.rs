@@ -1,0 +1,10 @@
+//! The tools around the renderer, used by the `parallax` command: benchmarks and the
+//! benchmark suite, the paper's reproduction, plots, progress bars. Not part of the renderer:
+//! nothing in core, scene, render, import, display or optimizer depends on them.
+
+pub mod bench;
+pub mod optimizer_bench;
+pub mod plot;
+pub mod progress;
+pub mod reproduce;
+pub mod suite;
