@@ -126,7 +126,8 @@ fn run_reproduce(
     let mut md =
         String::from("# Reproduction of Table I (Doronin, Bregović, Gotchev, EUSIPCO 2020)\n");
     md += &reproduce::comparison(&paper, &table, "The authors' optimizer");
-    md += &reproduce::comparison(&second, &table, "The fast solver on the same films");
+    let label = format!("The `{solver}` solver on the same films");
+    md += &reproduce::comparison(&second, &table, &label);
     let path = out.join("reproduce.md");
     parallax::render::film::write_atomically(&path, |tmp| {
         std::fs::write(tmp, &md).map_err(|e| Error::io(&path, e))

@@ -4,6 +4,7 @@ use super::common::*;
 use super::run_dir::*;
 use clap::Args;
 use parallax::display::perceive::perceive;
+use parallax::display::pipeline;
 use parallax::display::report::Report;
 use parallax::Result;
 use std::path::{Path, PathBuf};
@@ -63,8 +64,7 @@ fn run_simulate(
         eprintln!(
             "{}: viewer {e}, projector images of iteration {iteration} ({})",
             out.display(),
-            dir.join(format!("projectors/iter_{iteration:03}"))
-                .display()
+            dir.join(pipeline::projector_dir(iteration)).display()
         );
     }
     Ok(())

@@ -25,9 +25,14 @@ pub fn gt_path(k: usize) -> String {
     format!("gt/view_{k:03}.exr")
 }
 
+/// Relative path of the folder of the projector images of `iteration`.
+pub fn projector_dir(iteration: u32) -> String {
+    format!("projectors/iter_{iteration:03}")
+}
+
 /// Relative path of projector `i`'s image at `iteration`.
 pub fn projector_path(iteration: u32, i: usize) -> String {
-    format!("projectors/iter_{iteration:03}/proj_{i:03}.exr")
+    format!("{}/proj_{i:03}.exr", projector_dir(iteration))
 }
 
 /// Progress steps of a whole display run: render tiles, then optimizer rows and scored
@@ -317,7 +322,7 @@ pub fn optimize_and_report(
         if it == 0 || !(it == last || opts.save.contains(&it)) {
             continue;
         }
-        let dir = out.join(format!("projectors/iter_{it:03}"));
+        let dir = out.join(projector_dir(it));
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
         let paths: Vec<String> = (0..d.projector_count())
             .map(|i| projector_path(it, i))

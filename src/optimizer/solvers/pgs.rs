@@ -1,4 +1,4 @@
-//! `pgs` (also `fast`): projected Gauss-Seidel with over-relaxation on the band. Each sweep
+//! `pgs`: projected Gauss-Seidel on the band (plain, not over-relaxed). Each sweep
 //! minimizes the objective exactly along one coordinate at a time and clamps, so the
 //! objective never increases; for positive semi-definite B it converges to the bounded
 //! optimum. It stops when the KKT residual falls below the tolerance.
