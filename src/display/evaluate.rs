@@ -5,7 +5,7 @@ use super::perceive::perceive_many;
 use super::Display;
 use crate::core::error::Result;
 use crate::render::film::Film;
-use crate::render::metrics::{mse, psnr, ssim, SsimVariant};
+use crate::render::metrics::{mse, psnr, SsimReference, SsimVariant};
 use glam::DVec3;
 use indicatif::ProgressBar;
 
@@ -42,11 +42,12 @@ pub fn evaluate(
     ];
     for ((e, mu), gt) in viewers.iter().zip(weights).zip(gts) {
         let seen = perceive_many(d, sets, *e)?;
+        let reference = SsimReference::new(gt, variant);
         for (s, film) in scores.iter_mut().zip(&seen) {
             let m = mse(film, gt);
             s.mse += m * *mu;
             s.psnr += psnr(m) * *mu;
-            s.ssim += ssim(film, gt, variant) * *mu;
+            s.ssim += reference.ssim(film) * *mu;
         }
         bar.inc(1);
     }

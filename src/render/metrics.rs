@@ -66,79 +66,160 @@ fn reflect101(i: isize, n: usize) -> usize {
     i as usize
 }
 
-/// SSIM of one channel: the five local statistics (means, second moments) blurred in one
-/// fused separable pass, then the SSIM map averaged over `rows` × `cols`.
-fn ssim_channel(x: &[f64], y: &[f64], w: usize, h: usize, variant: SsimVariant) -> f64 {
+/// The 11×11 Gaussian blur of a `w`×`h` plane, separable, reflect-101 at the borders (rows
+/// in parallel).
+fn blur(src: &[f64], w: usize, h: usize, taps: &[f64; 11]) -> Vec<f64> {
     use rayon::prelude::*;
-    let taps = gaussian_taps();
-    let (c1, c2) = match variant {
-        SsimVariant::Wang => (0.01f64.powi(2), 0.03f64.powi(2)),
-        SsimVariant::OpenCv => (6.5025, 58.5225),
-    };
-    // Horizontal pass: [x, y, x², y², xy] blurred along rows, reflect-101 at the ends.
-    let mut horiz = vec![[0.0f64; 5]; w * h];
-    horiz.par_chunks_mut(w).enumerate().for_each(|(r, row)| {
-        let (xs, ys) = (&x[r * w..(r + 1) * w], &y[r * w..(r + 1) * w]);
-        for (c, out) in row.iter_mut().enumerate() {
-            let mut acc = [0.0; 5];
-            for (k, t) in taps.iter().enumerate() {
-                let j = if c >= 5 && c + 5 < w {
-                    c + k - 5
+    let mut across = vec![0.0; w * h];
+    across
+        .par_chunks_mut(w)
+        .zip(src.par_chunks(w))
+        .for_each(|(out, row)| {
+            for (c, o) in out.iter_mut().enumerate() {
+                *o = if c >= 5 && c + 5 < w {
+                    row[c - 5..c + 6].iter().zip(taps).map(|(a, t)| t * a).sum()
                 } else {
-                    reflect101(c as isize + k as isize - 5, w)
+                    (0..11)
+                        .map(|k| taps[k] * row[reflect101(c as isize + k as isize - 5, w)])
+                        .sum()
                 };
-                let (a, b) = (xs[j], ys[j]);
-                acc[0] += t * a;
-                acc[1] += t * b;
-                acc[2] += t * a * a;
-                acc[3] += t * b * b;
-                acc[4] += t * a * b;
             }
-            *out = acc;
+        });
+    let mut out = vec![0.0; w * h];
+    out.par_chunks_mut(w).enumerate().for_each(|(r, o)| {
+        for (k, t) in taps.iter().enumerate() {
+            let rr = reflect101(r as isize + k as isize - 5, h);
+            for (o, v) in o.iter_mut().zip(&across[rr * w..(rr + 1) * w]) {
+                *o += t * v;
+            }
         }
     });
-    let (rows, cols) = match variant {
-        SsimVariant::Wang => (5..h.saturating_sub(5), 5..w.saturating_sub(5)),
-        SsimVariant::OpenCv => (0..h, 0..w),
-    };
-    let count = rows.len() * cols.len();
-    // Vertical pass and the SSIM map, summed per row.
-    let sum: f64 = rows
-        .into_par_iter()
-        .map(|r| {
-            let mut acc = vec![[0.0f64; 5]; w];
-            for (k, t) in taps.iter().enumerate() {
-                let rr = reflect101(r as isize + k as isize - 5, h);
-                for (a, v) in acc.iter_mut().zip(&horiz[rr * w..(rr + 1) * w]) {
-                    for q in 0..5 {
-                        a[q] += t * v[q];
+    out
+}
+
+/// One channel of a reference image, with the blurred statistics SSIM needs of it alone.
+struct ReferenceChannel {
+    y: Vec<f64>,
+    /// Local mean and local second moment.
+    mean: Vec<f64>,
+    square: Vec<f64>,
+}
+
+/// A reference image prepared for SSIM against any number of images: its own local
+/// statistics (two of the five blurs) are computed once, not once per comparison.
+pub struct SsimReference {
+    w: usize,
+    h: usize,
+    variant: SsimVariant,
+    channels: [ReferenceChannel; 3],
+}
+
+impl SsimReference {
+    /// Prepares `b` as the reference of [`SsimReference::ssim`].
+    pub fn new(b: &Film, variant: SsimVariant) -> Self {
+        let (w, h) = (b.resolution.x as usize, b.resolution.y as usize);
+        let taps = gaussian_taps();
+        let channels = std::array::from_fn(|ch| {
+            let y: Vec<f64> = b.pixels.iter().map(|p| p[ch] as f64).collect();
+            let y2: Vec<f64> = y.iter().map(|v| v * v).collect();
+            ReferenceChannel {
+                mean: blur(&y, w, h, &taps),
+                square: blur(&y2, w, h, &taps),
+                y,
+            }
+        });
+        SsimReference {
+            w,
+            h,
+            variant,
+            channels,
+        }
+    }
+
+    /// SSIM per channel of `a` (the reference's size; at least 11×11 for
+    /// [`SsimVariant::Wang`]) against the reference.
+    pub fn ssim(&self, a: &Film) -> DVec3 {
+        assert_eq!(
+            (a.resolution.x as usize, a.resolution.y as usize),
+            (self.w, self.h),
+            "films of different sizes"
+        );
+        DVec3::from(std::array::from_fn::<f64, 3, _>(|ch| self.channel(a, ch)))
+    }
+
+    /// The SSIM map of one channel, averaged over the pixels the variant counts: the three
+    /// statistics that involve `a` (mean, second moment, cross moment) blurred in one fused
+    /// separable pass, the reference's two taken as prepared.
+    fn channel(&self, a: &Film, ch: usize) -> f64 {
+        use rayon::prelude::*;
+        let (w, h) = (self.w, self.h);
+        let r = &self.channels[ch];
+        let taps = gaussian_taps();
+        let (c1, c2) = match self.variant {
+            SsimVariant::Wang => (0.01f64.powi(2), 0.03f64.powi(2)),
+            SsimVariant::OpenCv => (6.5025, 58.5225),
+        };
+        // Horizontal pass: [x, x², xy] along rows.
+        let mut across = vec![[0.0f64; 3]; w * h];
+        across.par_chunks_mut(w).enumerate().for_each(|(row, out)| {
+            let px = &a.pixels[row * w..(row + 1) * w];
+            let ys = &r.y[row * w..(row + 1) * w];
+            for (c, o) in out.iter_mut().enumerate() {
+                let mut acc = [0.0; 3];
+                for (k, t) in taps.iter().enumerate() {
+                    let j = if c >= 5 && c + 5 < w {
+                        c + k - 5
+                    } else {
+                        reflect101(c as isize + k as isize - 5, w)
+                    };
+                    let (x, y) = (px[j][ch] as f64, ys[j]);
+                    let tx = t * x;
+                    acc[0] += tx;
+                    acc[1] += tx * x;
+                    acc[2] += tx * y;
+                }
+                *o = acc;
+            }
+        });
+        let (rows, cols) = match self.variant {
+            SsimVariant::Wang => (5..h.saturating_sub(5), 5..w.saturating_sub(5)),
+            SsimVariant::OpenCv => (0..h, 0..w),
+        };
+        let count = rows.len() * cols.len();
+        // Vertical pass and the SSIM map, summed per row.
+        let sum: f64 = rows
+            .into_par_iter()
+            .map(|row| {
+                let mut acc = vec![[0.0f64; 3]; w];
+                for (k, t) in taps.iter().enumerate() {
+                    let rr = reflect101(row as isize + k as isize - 5, h);
+                    for (a, v) in acc.iter_mut().zip(&across[rr * w..(rr + 1) * w]) {
+                        a[0] += t * v[0];
+                        a[1] += t * v[1];
+                        a[2] += t * v[2];
                     }
                 }
-            }
-            cols.clone()
-                .map(|c| {
-                    let [ux, uy, xx, yy, xy] = acc[c];
-                    let (vx, vy, vxy) = (xx - ux * ux, yy - uy * uy, xy - ux * uy);
-                    ((2.0 * ux * uy + c1) * (2.0 * vxy + c2))
-                        / ((ux * ux + uy * uy + c1) * (vx + vy + c2))
-                })
-                .sum::<f64>()
-        })
-        .collect::<Vec<f64>>()
-        .into_iter()
-        .sum();
-    sum / count as f64
+                cols.clone()
+                    .map(|c| {
+                        let [ux, xx, xy] = acc[c];
+                        let i = row * w + c;
+                        let (uy, yy) = (r.mean[i], r.square[i]);
+                        let (vx, vy, vxy) = (xx - ux * ux, yy - uy * uy, xy - ux * uy);
+                        ((2.0 * ux * uy + c1) * (2.0 * vxy + c2))
+                            / ((ux * ux + uy * uy + c1) * (vx + vy + c2))
+                    })
+                    .sum::<f64>()
+            })
+            .collect::<Vec<f64>>()
+            .into_iter()
+            .sum();
+        sum / count as f64
+    }
 }
 
 /// SSIM per channel of `a` against `b` (same size; at least 11×11 for [`SsimVariant::Wang`]).
+/// Against one reference many times, [`SsimReference`] blurs the reference once.
 pub fn ssim(a: &Film, b: &Film, variant: SsimVariant) -> DVec3 {
     assert_eq!(a.resolution, b.resolution, "films of different sizes");
-    let (w, h) = (a.resolution.x as usize, a.resolution.y as usize);
-    let mut out = [0.0; 3];
-    for (ch, o) in out.iter_mut().enumerate() {
-        let x: Vec<f64> = a.pixels.iter().map(|p| p[ch] as f64).collect();
-        let y: Vec<f64> = b.pixels.iter().map(|p| p[ch] as f64).collect();
-        *o = ssim_channel(&x, &y, w, h, variant);
-    }
-    DVec3::from(out)
+    SsimReference::new(b, variant).ssim(a)
 }
