@@ -40,9 +40,7 @@ fn run_import(scene: &Path, out: &Path, common: Common) -> Result<()> {
     let base = scene.parent().unwrap_or(Path::new("."));
     scene::from_value(&value, base, LoadOptions::default()).map_err(|e| e.in_file(scene))?;
     let text = serde_json::to_string_pretty(&value).map_err(|e| Error::io(out, e))?;
-    parallax::render::film::write_atomically(out, |tmp| {
-        std::fs::write(tmp, text + "\n").map_err(|e| Error::io(out, e))
-    })?;
+    parallax::core::files::write_text(out, &(text + "\n"))?;
     if !common.quiet {
         eprintln!("{}", out.display());
     }

@@ -7,7 +7,7 @@ use glam::UVec2;
 use parallax::display::pipeline;
 use parallax::scene::{self, LoadOptions};
 use parallax::tools::progress;
-use parallax::{Error, Result};
+use parallax::Result;
 use std::path::{Path, PathBuf};
 
 /// The paper's experiment on its own scene: Table I beside the paper's, for the `paper`
@@ -129,9 +129,7 @@ fn run_reproduce(
     let label = format!("The `{solver}` solver on the same films");
     md += &reproduce::comparison(&second, &table, &label);
     let path = out.join("reproduce.md");
-    parallax::render::film::write_atomically(&path, |tmp| {
-        std::fs::write(tmp, &md).map_err(|e| Error::io(&path, e))
-    })?;
+    parallax::core::files::write_text(&path, &md)?;
     println!("{md}");
     Ok(())
 }

@@ -2,6 +2,7 @@
 //! points, transforms, typed JSON parameters, the plugin registry, content fingerprints.
 
 pub mod error;
+pub mod files;
 pub mod fingerprint;
 pub mod geometry;
 pub mod params;

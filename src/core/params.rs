@@ -233,6 +233,23 @@ impl<'a> Params<'a> {
             .transpose()
     }
 
+    /// A `[width, height]` pair of positive numbers (a size in world units); `default` when
+    /// the key is absent, an error naming the key when it is required and absent.
+    pub fn size(&self, key: &'static str, default: Option<[f32; 2]>) -> Result<[f32; 2]> {
+        let [w, h] = match (self.opt_numbers(key)?, default) {
+            (Some(v), _) => match v[..] {
+                [w, h] => [w, h],
+                _ => return Err(self.error(key, "expected [width, height]")),
+            },
+            (None, Some(d)) => d,
+            (None, None) => return Err(self.error(key, "missing; expected [width, height]")),
+        };
+        if w <= 0.0 || h <= 0.0 {
+            return Err(self.error(key, format!("must be > 0, found [{w}, {h}]")));
+        }
+        Ok([w, h])
+    }
+
     /// A `[width, height]` pair of positive integers.
     pub fn resolution(&self, key: &'static str, default: [u32; 2]) -> Result<[u32; 2]> {
         let Some(v) = self.get(key) else {

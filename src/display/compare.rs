@@ -99,12 +99,7 @@ pub fn run(
         "files": {"pinhole": "pinhole.exr", "perceived": "perceived.exr", "difference": "difference.exr", "side_by_side": "compare.png"},
     });
     let path = out.join("compare.json");
-    crate::render::film::write_atomically(&path, |tmp| {
-        std::fs::write(
-            tmp,
-            serde_json::to_string_pretty(&report).expect("json") + "\n",
-        )
-        .map_err(|err| Error::io(&path, err))
-    })?;
+    let text = serde_json::to_string_pretty(&report).expect("a JSON value") + "\n";
+    crate::core::files::write_text(&path, &text)?;
     Ok(result)
 }

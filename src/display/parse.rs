@@ -51,16 +51,7 @@ fn sub<'a>(p: &Params<'a>, key: &'static str) -> Result<Params<'a>> {
 }
 
 fn screen(p: &Params, resolution: Option<UVec2>) -> Result<Screen> {
-    let size = p.opt_numbers("size")?.unwrap_or_default();
-    let [w, h] = size[..] else {
-        return Err(Error::at(
-            p.path(),
-            "missing or bad \"size\": expected [width, height]",
-        ));
-    };
-    if w <= 0.0 || h <= 0.0 {
-        return Err(p.error("size", format!("must be > 0, found [{w}, {h}]")));
-    }
+    let [w, h] = p.size("size", None)?;
     let res = UVec2::from(p.resolution("resolution", [800, 600])?);
     let res = resolution.unwrap_or(res);
     check_fits(res, &p.key_path("resolution"))?;

@@ -262,9 +262,7 @@ impl Report {
     pub fn write(&self, dir: &Path) -> Result<()> {
         let path = dir.join("report.json");
         let text = serde_json::to_string_pretty(self).map_err(|e| Error::io(&path, e))?;
-        crate::render::film::write_atomically(&path, |tmp| {
-            std::fs::write(tmp, text + "\n").map_err(|e| Error::io(&path, e))
-        })?;
+        crate::core::files::write_text(&path, &(text + "\n"))?;
         self.remove_unlisted(dir)
     }
 
@@ -385,9 +383,7 @@ pub fn write_markdown(r: &Report, dir: &Path) -> Result<()> {
         }
     }
     let path = dir.join("report.md");
-    crate::render::film::write_atomically(&path, |tmp| {
-        std::fs::write(tmp, &md).map_err(|e| Error::io(&path, e))
-    })
+    crate::core::files::write_text(&path, &md)
 }
 
 /// One Table I row: the iteration, MSE×10³ and SSIM×10² per channel.

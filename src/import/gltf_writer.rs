@@ -2,7 +2,7 @@
 //! a base-colour factor. Used to make the project's own assets and by `import`-style tools.
 
 use crate::core::error::{Error, Result};
-use crate::render::film::write_atomically;
+use crate::core::files::write_atomically;
 use glam::{Mat4, Vec3};
 use serde_json::{json, Value};
 use std::path::Path;

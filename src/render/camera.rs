@@ -84,13 +84,7 @@ impl Pinhole {
             let center = wp.req_vec3("center")?;
             let right = wp.vec3("right", Vec3::X)?.normalize_or_zero();
             let up = wp.vec3("up", Vec3::Y)?.normalize_or_zero();
-            let size = wp.opt_numbers("size")?.unwrap_or_default();
-            let [w, h] = size[..] else {
-                return Err(wp.error("size", "expected [width, height]"));
-            };
-            if w <= 0.0 || h <= 0.0 {
-                return Err(wp.error("size", format!("must be > 0, found [{w}, {h}]")));
-            }
+            let [w, h] = wp.size("size", None)?;
             if right == Vec3::ZERO || up == Vec3::ZERO || right.cross(up) == Vec3::ZERO {
                 return Err(wp.error("up", "`right` and `up` must be non-zero and not parallel"));
             }

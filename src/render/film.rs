@@ -3,7 +3,7 @@
 
 use crate::core::error::{Error as ParallaxError, Result};
 use glam::{UVec2, Vec3};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// EXR header attribute of a keyed film: its cache key and sample counters.
 pub const KEY_ATTRIBUTE: &str = "parallaxFilm";
@@ -102,25 +102,7 @@ impl Format {
     }
 }
 
-/// A sibling path to write to before renaming onto `path`.
-fn partial_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy())
-        .unwrap_or_default();
-    path.with_file_name(format!(".{name}.partial-{}", std::process::id()))
-}
-
-/// Writes with `write` to a temporary file, then renames it onto `path`.
-pub fn write_atomically(path: &Path, write: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
-    let tmp = partial_path(path);
-    let result = write(&tmp)
-        .and_then(|()| std::fs::rename(&tmp, path).map_err(|e| ParallaxError::io(path, e)));
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
+use crate::core::files::write_atomically;
 
 impl Film {
     /// A black film.

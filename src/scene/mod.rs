@@ -356,13 +356,7 @@ fn read_shape(
             warn_skipped(warnings, p, skipped, "");
         }
         "quad" => {
-            let size = p.opt_numbers("size")?.unwrap_or(vec![1.0, 1.0]);
-            let [w, h] = size[..] else {
-                return Err(p.error("size", "expected [width, height]"));
-            };
-            if w <= 0.0 || h <= 0.0 {
-                return Err(p.error("size", format!("must be > 0, found [{w}, {h}]")));
-            }
+            let [w, h] = p.size("size", Some([1.0, 1.0]))?;
             let (x, y) = (0.5 * w, 0.5 * h);
             let corners = [
                 Vec3::new(-x, -y, 0.0),

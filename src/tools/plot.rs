@@ -201,7 +201,7 @@ pub fn captioned_strip(images: &[(&Film, String)], path: &Path) -> Result<()> {
 }
 
 fn write_png(path: &Path, rgb: &[u8], (w, h): (u32, u32)) -> Result<()> {
-    crate::render::film::write_atomically(path, |tmp| {
+    crate::core::files::write_atomically(path, |tmp| {
         image::save_buffer_with_format(
             tmp,
             rgb,

@@ -97,9 +97,7 @@ pub fn run(quick: bool, out: &Path, exe: &Path, bar: &ProgressBar) -> Result<()>
     scaling(&sizes, exe, out, &mut md)?;
     bar.inc(2);
     let path = out.join("bench.md");
-    crate::render::film::write_atomically(&path, |tmp| {
-        std::fs::write(tmp, &md).map_err(|e| Error::io(&path, e))
-    })
+    crate::core::files::write_text(&path, &md)
 }
 
 /// Loads `path` with its sampler replaced by `sampler` at `spp`, at `res`.
