@@ -1,7 +1,7 @@
 //! The `parallax` binary: determinism across thread counts and every bad-input path.
 
 mod common;
-use common::{parallax, repo};
+use common::{parallax, refused, repo};
 
 use std::path::Path;
 
@@ -334,10 +334,8 @@ fn render_error(scene: &str, extra: &[&str]) -> String {
         out.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
-    let o = parallax(&args);
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(!out.exists() && !err.contains("panicked"), "{err}");
+    let err = refused(&args);
+    assert!(!out.exists(), "{err}");
     err
 }
 

@@ -3,7 +3,7 @@
 //! simulator: its own EXR reading, weights and sums).
 
 mod common;
-use common::{parallax, repo};
+use common::{parallax, refused, repo};
 
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -594,11 +594,9 @@ fn simulate_refuses_bad_inputs_naming_the_file() {
             out.to_str().unwrap(),
         ];
         all.extend_from_slice(args);
-        let o = parallax(&all);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        let err = refused(&all);
         assert!(err.contains(expect), "expected {expect:?} in {err}");
-        assert!(!err.contains("panicked") && !out.exists(), "{err}");
+        assert!(!out.exists());
     };
     simulate(&["--viewer", "nan,0,400"], "three finite numbers");
     simulate(&["--viewer", "0,1e999,400"], "three finite numbers");
@@ -976,9 +974,7 @@ fn output_paths_are_checked_before_any_work() {
         (&["import", s, "-o", d], "is a folder"),
     ];
     for (args, expect) in cases {
-        let o = parallax(args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        let err = refused(args);
         assert!(
             err.contains(expect),
             "{args:?}: expected {expect:?} in {err}"

@@ -17,3 +17,12 @@ pub fn parallax(args: &[&str]) -> Output {
 pub fn repo(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
+
+/// Runs the binary with `args`, expecting a refusal: exit code 2, no panic. Its stderr.
+pub fn refused(args: &[&str]) -> String {
+    let o = parallax(args);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+    err
+}
