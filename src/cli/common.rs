@@ -59,3 +59,17 @@ pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Sen
         .map_err(|e| Error::msg(format!("cannot start threads: {e}")))?;
     Ok(pool.install(f))
 }
+
+/// Makes glibc's malloc return freed image buffers to the system. By default it raises its
+/// mmap threshold each time a large block is freed, after which blocks of films and SSIM
+/// planes come from the heap and stay with the process when freed: `reproduce`, whose second
+/// stage follows the first, then peaked at twice the memory of either stage (6.1 against
+/// 3.1 GB at 800×600). A fixed threshold (glibc's own default, 128 KiB) keeps every block
+/// that size or larger in its own mapping, unmapped when freed.
+pub fn release_freed_memory_to_the_system() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets an allocator parameter; it is called before any thread starts.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 128 * 1024);
+    }
+}

@@ -151,6 +151,19 @@ impl SsimReference {
     /// statistics that involve `a` (mean, second moment, cross moment) blurred in one fused
     /// separable pass, the reference's two taken as prepared.
     fn channel(&self, a: &Film, ch: usize) -> f64 {
+        // Horizontal pass: [x, x², xy] along rows, into a plane kept on this thread from
+        // call to call (a fresh one per call cost its page faults every time).
+        thread_local! {
+            static ACROSS: std::cell::RefCell<Vec<[f64; 3]>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        ACROSS.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut across) => self.map_sum(a, ch, &mut across),
+            Err(_) => self.map_sum(a, ch, &mut Vec::new()),
+        })
+    }
+
+    /// [`SsimReference::channel`] with `across` as the horizontal pass's plane.
+    fn map_sum(&self, a: &Film, ch: usize, across: &mut Vec<[f64; 3]>) -> f64 {
         use rayon::prelude::*;
         let (w, h) = (self.w, self.h);
         let r = &self.channels[ch];
@@ -159,8 +172,8 @@ impl SsimReference {
             SsimVariant::Wang => (0.01f64.powi(2), 0.03f64.powi(2)),
             SsimVariant::OpenCv => (6.5025, 58.5225),
         };
-        // Horizontal pass: [x, x², xy] along rows.
-        let mut across = vec![[0.0f64; 3]; w * h];
+        across.resize(w * h, [0.0; 3]);
+        let across = &mut across[..];
         across.par_chunks_mut(w).enumerate().for_each(|(row, out)| {
             let px = &a.pixels[row * w..(row + 1) * w];
             let ys = &r.y[row * w..(row + 1) * w];
