@@ -124,3 +124,17 @@ fn stratified_covers_every_stratum_once() {
     }
     assert_eq!(cells, vec![1; 16]);
 }
+
+#[test]
+fn pcg32_gives_pbrt_v3s_numbers() {
+    // pbrt-v3's RNG, default-constructed (src/core/rng.h at commit 13d871f, compiled and run
+    // on its own): its first six UniformUInt32() and then four UniformUInt32(1000).
+    let mut rng = parallax::samplers::halton::Pcg32::pbrt_default();
+    let bits: Vec<u32> = (0..6).map(|_| rng.next_u32()).collect();
+    assert_eq!(
+        bits,
+        [355248013, 41705475, 3406281715, 4186697710, 483882979, 2766312848]
+    );
+    let below: Vec<u32> = (0..4).map(|_| rng.uniform_below(1000)).collect();
+    assert_eq!(below, [421, 30, 493, 365]);
+}
