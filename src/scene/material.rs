@@ -250,17 +250,20 @@ mod tests {
     }
 
     #[test]
-    fn roughness_remap_matches_pbrt_polynomial() {
-        // x = ln(0.025); polynomial from pbrt-v3 microfacet.h evaluated by hand.
-        let x = 0.025f32.ln();
-        let expect = 1.62142
-            + 0.819955 * x
-            + 0.1734 * x.powi(2)
-            + 0.0171201 * x.powi(3)
-            + 0.000640711 * x.powi(4);
-        assert!((roughness_to_alpha(0.025) - expect).abs() < 1e-6);
-        // By hand: 1.62142 - 3.02488 + 2.35990 - 0.85950 + 0.11870 = 0.21564.
-        assert!((roughness_to_alpha(0.025) - 0.21564).abs() < 1e-4);
+    fn roughness_remap_matches_pbrt_v3s_numbers() {
+        // TrowbridgeReitzDistribution::RoughnessToAlpha of pbrt-v3 (commit 13d871f), compiled
+        // and run on its own, in f32; below 1e-3 it clamps.
+        for (roughness, alpha) in [
+            (0.0001, 0.0472692251),
+            (0.001, 0.0472692251),
+            (0.025, 0.215556592),
+            (0.25, 0.774718285),
+            (0.5, 1.13082767),
+            (1.0, 1.62142003),
+        ] {
+            let got = roughness_to_alpha(roughness);
+            assert!((got - alpha).abs() <= 2e-6 * alpha, "{roughness}: {got} vs {alpha}");
+        }
     }
 
     #[test]
