@@ -92,18 +92,34 @@ fn straight_through_projector_has_the_largest_weight_and_weights_sum_to_one() {
 }
 
 #[test]
-fn weights_from_shared_projector_directions_are_the_same_numbers() {
-    // The assembly takes the projectors' directions once per pixel for all viewers.
+fn weights_from_shared_projector_directions_follow_the_model() {
+    // The assembly takes the projectors' directions once per pixel for all viewers; its
+    // weights against the model written out here: conical ρ = sign(dz)·dx/√(dy² + dz²),
+    // "tan" (a(t) = t), no vertical term, w_i ∝ exp(−(ρ_i − ρ_e)²/σρ²), summing to 1.
     let d = display(&format!("{{ {} }}", paper_display("", "0.158")));
+    let sigma = d.diffuser.sigma_rho; // 0.158 as the scene's f32
+    assert_eq!(sigma, 0.158f32 as f64);
+    let rho = |v: DVec3| v.z.signum() * v.x / (v.y * v.y + v.z * v.z).sqrt();
     let mut dirs = Vec::new();
-    let (mut a, mut b) = (vec![0.0; 41], vec![0.0; 41]);
+    let mut got = vec![0.0; 41];
     for (u, v) in [(0, 0), (17, 9), (39, 29)] {
         let s = d.screen.pixel_center(u, v);
         d.projector_directions(s, &mut dirs);
         for e in [d.viewers[0], d.viewers[50], d.viewers[100]] {
-            d.weights(s, e, &mut a);
-            d.weights_toward(&dirs, s, e, &mut b);
-            assert_eq!(a, b, "pixel ({u}, {v}), viewer {e}");
+            d.weights_toward(&dirs, s, e, &mut got);
+            let raw: Vec<f64> = d
+                .projectors
+                .iter()
+                .map(|p| (-((rho(*p - s) - rho(e - s)) / sigma).powi(2)).exp())
+                .collect();
+            let sum: f64 = raw.iter().sum();
+            for (i, (g, r)) in got.iter().zip(&raw).enumerate() {
+                let want = r / sum;
+                assert!(
+                    (g - want).abs() <= 1e-12 + 1e-9 * want,
+                    "pixel ({u}, {v}), viewer {e}, projector {i}: {g} vs {want}"
+                );
+            }
         }
     }
 }

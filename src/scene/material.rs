@@ -262,7 +262,10 @@ mod tests {
             (1.0, 1.62142003),
         ] {
             let got = roughness_to_alpha(roughness);
-            assert!((got - alpha).abs() <= 2e-6 * alpha, "{roughness}: {got} vs {alpha}");
+            assert!(
+                (got - alpha).abs() <= 2e-6 * alpha,
+                "{roughness}: {got} vs {alpha}"
+            );
         }
     }
 
