@@ -254,12 +254,12 @@ mod tests {
         // TrowbridgeReitzDistribution::RoughnessToAlpha of pbrt-v3 (commit 13d871f), compiled
         // and run on its own, in f32; below 1e-3 it clamps.
         for (roughness, alpha) in [
-            (0.0001, 0.0472692251),
-            (0.001, 0.0472692251),
-            (0.025, 0.215556592),
-            (0.25, 0.774718285),
-            (0.5, 1.13082767),
-            (1.0, 1.62142003),
+            (0.0001, 0.047269225),
+            (0.001, 0.047269225),
+            (0.025, 0.21555659),
+            (0.25, 0.77471829),
+            (0.5, 1.1308277),
+            (1.0, 1.62142),
         ] {
             let got = roughness_to_alpha(roughness);
             assert!(
