@@ -1175,3 +1175,24 @@ fn a_rerun_removes_the_films_its_report_does_not_list() {
     assert!(!run.join("projectors/iter_002").exists() && !run.join("gt/view_002.exr").exists());
     assert!(mine.exists(), "other files stay");
 }
+
+#[test]
+fn optimize_in_place_keeps_the_held_out_views_it_does_not_score() {
+    let dir = tempfile::tempdir().unwrap();
+    display_run(dir.path(), &["--iterations", "1", "--holdout"]);
+    let run = dir.path().join("run");
+    let held = run.join("holdout/view_000.exr");
+    assert!(held.exists());
+    let o = parallax(&[
+        "optimize",
+        run.to_str().unwrap(),
+        "--iterations",
+        "2",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(held.exists(), "still there");
+    // ... and still usable: optimize --holdout reads them.
+    let o = parallax(&["optimize", run.to_str().unwrap(), "--holdout", "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -91,6 +91,10 @@ fn run_optimize(
         pipeline::optimize_and_report(&d, &gts, &initial, inputs, &out, &run, &bar)
     })??;
     bar.finish_and_clear();
+    // Held-out views this run did not score are still the run's: listed, so kept.
+    if report.files.holdout.is_empty() {
+        report.files.holdout = relocated(&old.files.holdout);
+    }
     report
         .timings_s
         .insert("total".into(), t.elapsed().as_secs_f64());
