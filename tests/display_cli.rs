@@ -991,7 +991,7 @@ fn output_paths_are_checked_before_any_work() {
 
 #[test]
 fn the_memory_check_covers_the_whole_run_and_names_its_limit() {
-    // One 4000×3000 film fits; 3 views and 3 projectors × 103 snapshots of it do not.
+    // One 4000×3000 film fits; 3 views and 3 projectors × 101 snapshots of it do not.
     let snapshots: Vec<String> = (0..=100).map(|i| i.to_string()).collect();
     let snapshots = snapshots.join(",");
     assert_bad_display(
@@ -1005,7 +1005,7 @@ fn the_memory_check_covers_the_whole_run_and_names_its_limit() {
             &snapshots,
         ],
         &[
-            "312 images of 4000×3000",
+            "306 images of 4000×3000",
             "GiB (half of this machine's memory)",
         ],
     );

@@ -53,13 +53,7 @@ pub fn stage_progress_len(d: &Display, holdout: bool) -> u64 {
 /// half of this machine's memory: every view (ground truth, held-out) and the projector
 /// images of the start and of every snapshot the stage keeps.
 pub fn check_memory(d: &Display, opts: &RunOptions) -> Result<()> {
-    let stage = &opts.stage;
-    let snapshots = stage
-        .snapshots
-        .iter()
-        .filter(|&&s| s <= stage.iterations)
-        .count()
-        + 2;
+    let snapshots = stage::snapshot_list(&opts.stage).len();
     let held = if opts.holdout { d.viewers.len() - 1 } else { 0 };
     let films = (d.viewers.len() + held + d.projectors.len() * snapshots) as u64;
     let pixels = d.screen.resolution.x as u64 * d.screen.resolution.y as u64;

@@ -449,8 +449,9 @@ pub fn run(
     })
 }
 
-/// The snapshots asked for up to `iterations`, with 0 and `iterations`, ascending.
-fn snapshot_list(opts: &StageOptions) -> Vec<u32> {
+/// The snapshots asked for up to `iterations`, with 0 and `iterations`, ascending: those the
+/// stage keeps.
+pub fn snapshot_list(opts: &StageOptions) -> Vec<u32> {
     let mut snapshots: Vec<u32> = opts
         .snapshots
         .iter()
