@@ -1,455 +1,39 @@
-//! A pbrt-v3 scene reader: turns a `.pbrt` file into the equivalent JSON scene, so that
-//! `parallax render scene.pbrt` and `parallax import scene.pbrt -o scene.json` give the same image.
-//!
-//! pbrt-v3 semantics: the current transform is post-multiplied by each transform directive;
-//! `AttributeBegin/End` save and restore transform, material and area light, `TransformBegin/End`
-//! the transform; the camera's world transform is the inverse of the transform at `Camera`;
-//! `WorldBegin` resets the transform. pbrt's camera is reproduced as an off-axis window, so its
-//! image is not mirrored despite pbrt's left-handed camera space. What the reader does not
-//! support is an error (file and line) when it would change the picture, a warning otherwise.
+//! The directives of a pbrt-v3 scene, applied in order, into the equivalent JSON scene.
 
+use super::reader::{Params, Reader, Tok, Token};
 use crate::core::error::{Error, Result};
 use glam::{DMat4, DVec3};
 use serde_json::{json, Map, Value};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// One token and where it came from.
-#[derive(Clone, Debug, PartialEq)]
-enum Tok {
-    Str(String),
-    Num(f64),
-    Open,
-    Close,
-    Ident(String),
-}
-
-#[derive(Clone, Debug)]
-struct Token {
-    tok: Tok,
-    file: usize,
-    line: u32,
-}
-
-/// A parameter's values.
-#[derive(Clone, Debug)]
-enum Values {
-    Nums(Vec<f64>),
-    Strs(Vec<String>),
-    Bools(Vec<bool>),
-}
-
-#[derive(Clone, Debug)]
-struct Param {
-    ty: String,
-    name: String,
-    values: Values,
-    used: std::cell::Cell<bool>,
-}
-
-/// The parameter list of one directive.
-struct Params {
-    what: String,
-    at: String,
-    items: Vec<Param>,
-}
-
-struct Reader {
-    files: Vec<PathBuf>,
-    tokens: Vec<Token>,
-    pos: usize,
-    warnings: Vec<String>,
-}
-
-/// Converts a pbrt-v3 file to a JSON scene; warnings name file, line and item.
-pub fn to_json(path: &Path) -> Result<(Value, Vec<String>)> {
-    let mut r = Reader {
-        files: Vec::new(),
-        tokens: Vec::new(),
-        pos: 0,
-        warnings: Vec::new(),
-    };
-    r.tokens = r.tokenize_file(path, None)?;
-    let scene = Builder::default().run(&mut r)?;
-    Ok((scene, r.warnings))
-}
-
-impl Reader {
-    fn loc(&self, t: &Token) -> String {
-        format!("{}:{}", self.files[t.file].display(), t.line)
-    }
-
-    fn tokenize_file(&mut self, path: &Path, from: Option<&Token>) -> Result<Vec<Token>> {
-        let text = std::fs::read_to_string(path).map_err(|e| match from {
-            Some(t) => Error::msg(format!(
-                "{}: Include \"{}\": {e}",
-                self.loc(t),
-                path.display()
-            )),
-            None => Error::io(path, e),
-        })?;
-        self.files.push(path.to_path_buf());
-        let file = self.files.len() - 1;
-        let mut out = Vec::new();
-        let mut chars = text.char_indices().peekable();
-        let mut line = 1u32;
-        while let Some((i, c)) = chars.next() {
-            let tok = match c {
-                '\n' => {
-                    line += 1;
-                    continue;
-                }
-                c if c.is_whitespace() => continue,
-                '#' => {
-                    while chars.peek().is_some_and(|(_, c)| *c != '\n') {
-                        chars.next();
-                    }
-                    continue;
-                }
-                '[' => Tok::Open,
-                ']' => Tok::Close,
-                '"' => {
-                    let start = line;
-                    let mut s = String::new();
-                    loop {
-                        match chars.next() {
-                            Some((_, '"')) => break,
-                            Some((_, '\n')) | None => {
-                                return Err(self.err(file, start, "unterminated string"));
-                            }
-                            Some((_, ch)) => s.push(ch),
-                        }
-                    }
-                    Tok::Str(s)
-                }
-                _ => {
-                    let mut end = i + c.len_utf8();
-                    while let Some(&(j, ch)) = chars.peek() {
-                        if ch.is_whitespace() || ch == '[' || ch == ']' || ch == '"' || ch == '#' {
-                            break;
-                        }
-                        end = j + ch.len_utf8();
-                        chars.next();
-                    }
-                    let word = &text[i..end];
-                    match word.parse::<f64>() {
-                        Ok(x) if x.is_finite() => Tok::Num(x),
-                        Ok(_) => {
-                            return Err(self.err(
-                                file,
-                                line,
-                                &format!("\"{word}\" is not a finite number"),
-                            ))
-                        }
-                        Err(_) if word.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) => {
-                            Tok::Ident(word.to_string())
-                        }
-                        Err(_) => {
-                            return Err(self.err(file, line, &format!("unexpected \"{word}\"")))
-                        }
-                    }
-                }
-            };
-            out.push(Token { tok, file, line });
-        }
-        Ok(out)
-    }
-
-    /// The folder of the file `t` came from: relative paths in it resolve there.
-    fn dir_of(&self, t: &Token) -> PathBuf {
-        self.files[t.file]
-            .parent()
-            .unwrap_or(Path::new("."))
-            .to_path_buf()
-    }
-
-    fn err(&self, file: usize, line: u32, msg: &str) -> Error {
-        Error::msg(format!("{}:{line}: {msg}", self.files[file].display()))
-    }
-
-    fn err_at(&self, t: &Token, msg: &str) -> Error {
-        self.err(t.file, t.line, msg)
-    }
-
-    fn last(&self) -> Token {
-        self.tokens
-            .get(self.pos.saturating_sub(1))
-            .cloned()
-            .unwrap_or(Token {
-                tok: Tok::Close,
-                file: 0,
-                line: 1,
-            })
-    }
-
-    fn next(&mut self) -> Option<Token> {
-        let t = self.tokens.get(self.pos).cloned();
-        self.pos += t.is_some() as usize;
-        t
-    }
-
-    fn peek(&self) -> Option<&Tok> {
-        self.tokens.get(self.pos).map(|t| &t.tok)
-    }
-
-    fn num(&mut self) -> Result<f64> {
-        match self.next() {
-            Some(Token {
-                tok: Tok::Num(x), ..
-            }) => Ok(x),
-            Some(t) => Err(self.err_at(&t, "expected a number")),
-            None => Err(self.err_at(&self.last(), "file ends where a number was expected")),
-        }
-    }
-
-    fn nums(&mut self, n: usize) -> Result<Vec<f64>> {
-        (0..n).map(|_| self.num()).collect()
-    }
-
-    /// A bracketed list of numbers, or `n` bare numbers.
-    fn num_list(&mut self, n: usize) -> Result<Vec<f64>> {
-        if self.peek() == Some(&Tok::Open) {
-            self.next();
-            let v = self.nums(n)?;
-            match self.next() {
-                Some(Token {
-                    tok: Tok::Close, ..
-                }) => Ok(v),
-                Some(t) => Err(self.err_at(&t, &format!("expected ] after {n} numbers"))),
-                None => Err(self.err_at(&self.last(), "file ends inside [ ]")),
-            }
-        } else {
-            self.nums(n)
-        }
-    }
-
-    fn string(&mut self) -> Result<String> {
-        match self.next() {
-            Some(Token {
-                tok: Tok::Str(s), ..
-            }) => Ok(s),
-            Some(t) => Err(self.err_at(&t, "expected a quoted string")),
-            None => Err(self.err_at(&self.last(), "file ends where a string was expected")),
-        }
-    }
-
-    /// The parameter list following a directive's type string.
-    fn params(&mut self, what: &str, at: &Token) -> Result<Params> {
-        let mut items = Vec::new();
-        while let Some(Tok::Str(_)) = self.peek() {
-            let decl_tok = self.next().expect("peeked");
-            let Tok::Str(decl) = &decl_tok.tok else {
-                unreachable!()
-            };
-            let mut parts = decl.split_whitespace();
-            let (Some(ty), Some(name), None) = (parts.next(), parts.next(), parts.next()) else {
-                return Err(self.err_at(&decl_tok, &format!("\"{decl}\": expected \"type name\"")));
-            };
-            let mut raw = Vec::new();
-            if self.peek() == Some(&Tok::Open) {
-                self.next();
-                loop {
-                    match self.next() {
-                        Some(Token {
-                            tok: Tok::Close, ..
-                        }) => break,
-                        Some(Token {
-                            tok: t @ (Tok::Num(_) | Tok::Str(_)),
-                            ..
-                        }) => raw.push(t),
-                        Some(t) => return Err(self.err_at(&t, "expected a value or ]")),
-                        None => {
-                            return Err(self.err_at(&decl_tok, "file ends inside a parameter's [ ]"))
-                        }
-                    }
-                }
-            } else {
-                match self.next() {
-                    Some(Token {
-                        tok: t @ (Tok::Num(_) | Tok::Str(_)),
-                        ..
-                    }) => raw.push(t),
-                    _ => return Err(self.err_at(&decl_tok, &format!("\"{decl}\": missing value"))),
-                }
-            }
-            let values =
-                match ty {
-                    "float" | "integer" | "rgb" | "color" | "point" | "point3" | "normal"
-                    | "normal3" | "vector" | "vector3" => Values::Nums(
-                        raw.iter()
-                            .map(|t| match t {
-                                Tok::Num(x) => Ok(*x),
-                                _ => Err(self
-                                    .err_at(&decl_tok, &format!("\"{decl}\": expected numbers"))),
-                            })
-                            .collect::<Result<_>>()?,
-                    ),
-                    "string" | "texture" => Values::Strs(
-                        raw.iter()
-                            .map(|t| match t {
-                                Tok::Str(s) => Ok(s.clone()),
-                                _ => Err(self
-                                    .err_at(&decl_tok, &format!("\"{decl}\": expected strings"))),
-                            })
-                            .collect::<Result<_>>()?,
-                    ),
-                    "bool" => Values::Bools(
-                        raw.iter()
-                            .map(|t| match t {
-                                Tok::Str(s) if s == "true" => Ok(true),
-                                Tok::Str(s) if s == "false" => Ok(false),
-                                _ => Err(self.err_at(
-                                    &decl_tok,
-                                    &format!("\"{decl}\": expected \"true\" or \"false\""),
-                                )),
-                            })
-                            .collect::<Result<_>>()?,
-                    ),
-                    other => {
-                        return Err(self.err_at(
-                            &decl_tok,
-                            &format!("\"{decl}\": unsupported parameter type \"{other}\""),
-                        ))
-                    }
-                };
-            items.push(Param {
-                ty: ty.to_string(),
-                name: name.to_string(),
-                values,
-                used: Default::default(),
-            });
-        }
-        Ok(Params {
-            what: what.to_string(),
-            at: self.loc(at),
-            items,
-        })
-    }
-}
-
-impl Params {
-    fn find(&self, name: &str) -> Option<&Param> {
-        let p = self.items.iter().find(|p| p.name == name)?;
-        p.used.set(true);
-        Some(p)
-    }
-
-    fn err(&self, msg: String) -> Error {
-        Error::msg(format!("{}: {}: {msg}", self.at, self.what))
-    }
-
-    /// A list of vertex indices: whole numbers >= 0 (pbrt's "integer" values are read as
-    /// numbers, so a negative or fractional entry would otherwise be cast silently).
-    fn indices(&self, name: &str) -> Result<Option<Vec<usize>>> {
-        let Some(v) = self.nums(name)? else {
-            return Ok(None);
-        };
-        v.iter()
-            .enumerate()
-            .map(|(k, &x)| {
-                if x >= 0.0 && x.fract() == 0.0 && x < u32::MAX as f64 {
-                    Ok(x as usize)
-                } else {
-                    Err(self.err(format!(
-                        "\"integer {name}\" entry {k} is {x}, not a vertex index (a whole number >= 0)"
-                    )))
-                }
-            })
-            .collect::<Result<Vec<_>>>()
-            .map(Some)
-    }
-
-    fn nums(&self, name: &str) -> Result<Option<Vec<f64>>> {
-        match self.find(name) {
-            None => Ok(None),
-            Some(Param {
-                values: Values::Nums(v),
-                ty,
-                ..
-            }) if ty != "texture" => Ok(Some(v.clone())),
-            Some(p) => Err(self.err(format!(
-                "\"{} {name}\" is not supported here (textures are not)",
-                p.ty
-            ))),
-        }
-    }
-
-    fn float(&self, name: &str, default: f64) -> Result<f64> {
-        match self.nums(name)? {
-            None => Ok(default),
-            Some(v) if v.len() == 1 => Ok(v[0]),
-            Some(_) => Err(self.err(format!("\"{name}\": expected one value"))),
-        }
-    }
-
-    fn triple(&self, name: &str, default: [f64; 3]) -> Result<[f64; 3]> {
-        match self.nums(name)? {
-            None => Ok(default),
-            Some(v) if v.len() == 3 => Ok([v[0], v[1], v[2]]),
-            Some(v) if v.len() == 1 => Ok([v[0]; 3]),
-            Some(_) => Err(self.err(format!("\"{name}\": expected 3 values"))),
-        }
-    }
-
-    fn string(&self, name: &str) -> Option<String> {
-        match self.find(name) {
-            Some(Param {
-                values: Values::Strs(v),
-                ..
-            }) => v.first().cloned(),
-            _ => None,
-        }
-    }
-
-    fn bool(&self, name: &str, default: bool) -> bool {
-        match self.find(name) {
-            Some(Param {
-                values: Values::Bools(v),
-                ..
-            }) => v.first().copied().unwrap_or(default),
-            _ => default,
-        }
-    }
-
-    /// Warnings for parameters nobody read (none of them can change the picture: those that can
-    /// are read and refused where they are handled).
-    fn unused(&self, warnings: &mut Vec<String>, why: &str) {
-        for p in self.items.iter().filter(|p| !p.used.get()) {
-            warnings.push(format!(
-                "{}: {}: parameter \"{} {}\" ignored ({why})",
-                self.at, self.what, p.ty, p.name
-            ));
-        }
-    }
-}
-
-fn rgb(v: [f64; 3]) -> Value {
+pub(super) fn rgb(v: [f64; 3]) -> Value {
     json!(v)
 }
 
-fn matrix_json(m: &DMat4) -> Value {
+pub(super) fn matrix_json(m: &DMat4) -> Value {
     // Row-major, as the JSON `matrix` operation reads it.
     json!([{ "matrix": m.transpose().to_cols_array() }])
 }
 
 #[derive(Clone)]
-struct State {
-    ctm: DMat4,
-    material: Value,
-    area: Option<Value>,
+pub(super) struct State {
+    pub(super) ctm: DMat4,
+    pub(super) material: Value,
+    pub(super) area: Option<Value>,
 }
 
-struct Builder {
-    state: State,
+pub(super) struct Builder {
+    pub(super) state: State,
     /// Saved states, each with where its `AttributeBegin` or `TransformBegin` stands.
-    attributes: Vec<(State, String)>,
-    transforms: Vec<(DMat4, String)>,
-    named: Map<String, Value>,
-    top: Map<String, Value>,
-    shapes: Vec<Value>,
-    lights: Vec<Value>,
-    in_world: bool,
+    pub(super) attributes: Vec<(State, String)>,
+    pub(super) transforms: Vec<(DMat4, String)>,
+    pub(super) named: Map<String, Value>,
+    pub(super) top: Map<String, Value>,
+    pub(super) shapes: Vec<Value>,
+    pub(super) lights: Vec<Value>,
+    pub(super) in_world: bool,
     /// fov and camera-to-world of the `Camera` directive.
-    camera: Option<(f64, DMat4)>,
+    pub(super) camera: Option<(f64, DMat4)>,
 }
 
 impl Default for Builder {
@@ -473,7 +57,7 @@ impl Default for Builder {
 }
 
 /// pbrt-v3's LookAt: the world-to-camera transform of a camera at `pos` looking at `look`.
-fn look_at(pos: DVec3, look: DVec3, up: DVec3) -> Option<DMat4> {
+pub(super) fn look_at(pos: DVec3, look: DVec3, up: DVec3) -> Option<DMat4> {
     let dir = (look - pos).normalize_or_zero();
     let right = up.normalize_or_zero().cross(dir).normalize_or_zero();
     if dir == DVec3::ZERO || right == DVec3::ZERO {
@@ -490,7 +74,7 @@ fn look_at(pos: DVec3, look: DVec3, up: DVec3) -> Option<DMat4> {
 }
 
 impl Builder {
-    fn run(mut self, r: &mut Reader) -> Result<Value> {
+    pub(super) fn run(mut self, r: &mut Reader) -> Result<Value> {
         while let Some(t) = r.next() {
             let Tok::Ident(name) = &t.tok else {
                 return Err(r.err_at(&t, "expected a directive"));
@@ -522,11 +106,11 @@ impl Builder {
         Ok(Value::Object(top))
     }
 
-    fn mul(&mut self, m: DMat4) {
+    pub(super) fn mul(&mut self, m: DMat4) {
         self.state.ctm *= m;
     }
 
-    fn directive(&mut self, r: &mut Reader, t: &Token, name: &str) -> Result<()> {
+    pub(super) fn directive(&mut self, r: &mut Reader, t: &Token, name: &str) -> Result<()> {
         match name {
             "Translate" => {
                 let v = r.nums(3)?;
@@ -666,7 +250,7 @@ impl Builder {
         Ok(())
     }
 
-    fn camera(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
+    pub(super) fn camera(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
         let ty = r.string()?;
         let p = r.params(&format!("Camera \"{ty}\""), t)?;
         if ty != "perspective" {
@@ -684,7 +268,7 @@ impl Builder {
         Ok(())
     }
 
-    fn film(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
+    pub(super) fn film(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
         let ty = r.string()?;
         let p = r.params(&format!("Film \"{ty}\""), t)?;
         if ty != "image" {
@@ -704,7 +288,7 @@ impl Builder {
         Ok(())
     }
 
-    fn sampler(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
+    pub(super) fn sampler(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
         let ty = r.string()?;
         let p = r.params(&format!("Sampler \"{ty}\""), t)?;
         let s = match ty.as_str() {
@@ -727,7 +311,7 @@ impl Builder {
         Ok(())
     }
 
-    fn integrator(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
+    pub(super) fn integrator(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
         let ty = r.string()?;
         let p = r.params(&format!("Integrator \"{ty}\""), t)?;
         if ty != "whitted" {
@@ -742,7 +326,7 @@ impl Builder {
         Ok(())
     }
 
-    fn light(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
+    pub(super) fn light(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
         let ty = r.string()?;
         let p = r.params(&format!("LightSource \"{ty}\""), t)?;
         let m = self.state.ctm;
@@ -774,7 +358,7 @@ impl Builder {
         Ok(())
     }
 
-    fn shape(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
+    pub(super) fn shape(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
         let ty = r.string()?;
         let p = r.params(&format!("Shape \"{ty}\""), t)?;
         let mut shape = match ty.as_str() {
@@ -845,7 +429,7 @@ impl Builder {
 
 /// pbrt's `loopsubdiv`: the control mesh subdivided `nlevels` times (default 3) and pushed to
 /// the limit surface, as an inline mesh with limit normals.
-fn loop_subdiv_shape(p: &Params) -> Result<Value> {
+pub(super) fn loop_subdiv_shape(p: &Params) -> Result<Value> {
     let pts = p
         .nums("P")?
         .ok_or_else(|| p.err("missing \"point P\"".into()))?;
@@ -874,7 +458,7 @@ fn loop_subdiv_shape(p: &Params) -> Result<Value> {
 
 /// pbrt's perspective camera as an off-axis window: the screen window spans [-1, 1] on the
 /// shorter image axis at distance 1, scaled by tan(fov / 2); raster right is camera +x.
-fn camera_json(fov: f64, m: &DMat4, w: f64, h: f64) -> Value {
+pub(super) fn camera_json(fov: f64, m: &DMat4, w: f64, h: f64) -> Value {
     let t = (fov.to_radians() * 0.5).tan();
     let frame = w / h;
     let (hw, hh) = if frame > 1.0 {
@@ -892,7 +476,7 @@ fn camera_json(fov: f64, m: &DMat4, w: f64, h: f64) -> Value {
                       "size": [2.0 * hw * right.length(), 2.0 * hh * up.length()]}})
 }
 
-fn material(ty: &str, p: &Params, warnings: &mut Vec<String>) -> Result<Value> {
+pub(super) fn material(ty: &str, p: &Params, warnings: &mut Vec<String>) -> Result<Value> {
     let m = match ty {
         "matte" => {
             if p.float("sigma", 0.0)? != 0.0 {
