@@ -150,7 +150,12 @@ fn run_bench_render(
 
 fn run_bench_optimize(dir: &Path, pixels: usize, iterations: &[u32], common: Common) -> Result<()> {
     use parallax::tools::optimizer_bench as bench;
-    let (d, gts, initial, _) = load_run(dir, None)?;
+    let Run {
+        display: d,
+        gts,
+        initial,
+        ..
+    } = load_run(dir, None)?;
     let threads = common.threads.unwrap_or_else(rayon::current_num_threads);
     with_threads(common.threads, || -> Result<()> {
         let s = bench::sample(&d, &gts, &initial, pixels, Default::default());

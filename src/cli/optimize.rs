@@ -53,7 +53,12 @@ fn run_optimize(
         parallax::render::output::check_dir(out)?;
     }
     let t = Instant::now();
-    let (d, gts, initial, old) = load_run(dir, Some(&run))?;
+    let Run {
+        display: d,
+        gts,
+        initial,
+        report: old,
+    } = load_run(dir, Some(&run))?;
     let holdout = if run.holdout {
         if old.files.holdout.is_empty() {
             return Err(Error::io(

@@ -82,7 +82,12 @@ fn run_reproduce(
         pipeline::run(&scene, d, &pbrt, out, &options("paper"), &bar)
     })??;
     bar.finish_and_clear();
-    let (d2, gts, initial, _) = load_run(out, Some(&options(solver)))?;
+    let Run {
+        display: d2,
+        gts,
+        initial,
+        ..
+    } = load_run(out, Some(&options(solver)))?;
     let second_dir = out.join("second");
     let inputs = pipeline::Inputs {
         scene: paper.scene.clone(),

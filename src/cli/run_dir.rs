@@ -83,10 +83,7 @@ pub fn saved_iteration(
 
 /// The display, ground truth, start and report of a run in `dir`; for a re-run with `run`,
 /// its memory is checked before the films are read.
-pub fn load_run(
-    dir: &Path,
-    run: Option<&pipeline::RunOptions>,
-) -> Result<(parallax::display::Display, Vec<Film>, Vec<Film>, Report)> {
+pub fn load_run(dir: &Path, run: Option<&pipeline::RunOptions>) -> Result<Run> {
     let report_path = dir.join("report.json");
     let report = Report::read(dir)?;
     let d = report
@@ -103,5 +100,22 @@ pub fn load_run(
         .ok_or_else(|| Error::io(&report_path, "files.projectors.0: missing"))?;
     let gts = report.load_films(dir, &report.files.gt)?;
     let initial = report.load_films(dir, initial_files)?;
-    Ok((d, gts, initial, report))
+    Ok(Run {
+        display: d,
+        gts,
+        initial,
+        report,
+    })
+}
+
+/// What a display run left in its folder, read back.
+pub struct Run {
+    /// The display its report.json describes.
+    pub display: parallax::display::Display,
+    /// Ground truth per viewer.
+    pub gts: Vec<Film>,
+    /// The ray-traced projector images (iteration 0).
+    pub initial: Vec<Film>,
+    /// Its report.json.
+    pub report: Report,
 }
