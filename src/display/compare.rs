@@ -6,7 +6,6 @@ use super::Display;
 use crate::core::error::{Error, Result};
 use crate::render::film::Film;
 use crate::render::metrics::{mse, psnr};
-use crate::render::RenderJob;
 use crate::scene::Scene;
 use glam::DVec3;
 use indicatif::ProgressBar;
@@ -52,14 +51,9 @@ pub fn run(
     std::fs::create_dir_all(out).map_err(|err| Error::io(out, err))?;
     let sampler = scene.sampler_for(d.screen.resolution)?;
     let job = |camera: &dyn crate::render::camera::Camera| {
-        RenderJob {
-            world: &scene.world,
-            camera,
-            sampler: sampler.as_ref(),
-            integrator: scene.integrator.as_ref(),
-            resolution: d.screen.resolution,
-        }
-        .render(bar)
+        scene
+            .job_with(camera, sampler.as_ref(), d.screen.resolution)
+            .render(bar)
     };
     let pinhole = job(&viewer_camera(d, e));
     let (projectors, label) = match images {

@@ -13,7 +13,7 @@ use crate::render::camera::Camera;
 use crate::render::film::Film;
 use crate::render::metrics::SsimVariant;
 use crate::render::sampler::Sampler;
-use crate::render::{tile_count, RenderJob};
+use crate::render::tile_count;
 use crate::scene::Scene;
 use indicatif::ProgressBar;
 use std::collections::BTreeMap;
@@ -105,14 +105,10 @@ impl FilmJob<'_> {
                 return Ok((f, true));
             }
         }
-        let f = RenderJob {
-            world: &self.scene.world,
-            camera,
-            sampler: self.sampler.as_ref(),
-            integrator: self.scene.integrator.as_ref(),
-            resolution: res,
-        }
-        .render(bar);
+        let f = self
+            .scene
+            .job_with(camera, self.sampler.as_ref(), res)
+            .render(bar);
         match &key {
             Some(key) => f.save_keyed(&full, key)?,
             None => f.save(&full)?,

@@ -109,12 +109,23 @@ impl Scene {
 
     /// The render job of this scene's own camera.
     pub fn job(&self) -> crate::render::RenderJob<'_> {
+        self.job_with(self.camera.as_ref(), self.sampler.as_ref(), self.resolution)
+    }
+
+    /// A render job of this scene's world and integrator through another camera (a display's
+    /// viewer or projector camera) with a sampler made for `resolution`.
+    pub fn job_with<'a>(
+        &'a self,
+        camera: &'a dyn Camera,
+        sampler: &'a dyn Sampler,
+        resolution: UVec2,
+    ) -> crate::render::RenderJob<'a> {
         crate::render::RenderJob {
             world: &self.world,
-            camera: self.camera.as_ref(),
-            sampler: self.sampler.as_ref(),
+            camera,
+            sampler,
             integrator: self.integrator.as_ref(),
-            resolution: self.resolution,
+            resolution,
         }
     }
 }
