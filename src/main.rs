@@ -42,7 +42,6 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    cli::common::release_freed_memory_to_the_system();
     let result = match Cli::parse().command {
         Command::Render(a) => a.run(),
         Command::Display(a) => a.run(),

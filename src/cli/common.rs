@@ -65,7 +65,8 @@ pub fn with_threads<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Sen
 /// planes come from the heap and stay with the process when freed: `reproduce`, whose second
 /// stage follows the first, then peaked at twice the memory of either stage (6.1 against
 /// 3.1 GB at 800×600). A fixed threshold (glibc's own default, 128 KiB) keeps every block
-/// that size or larger in its own mapping, unmapped when freed.
+/// that size or larger in its own mapping, unmapped when freed. Only the display commands
+/// set it: a single render has nothing to give back and paid 3-4% for the fresh mappings.
 pub fn release_freed_memory_to_the_system() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: mallopt only sets an allocator parameter; it is called before any thread starts.

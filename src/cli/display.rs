@@ -38,6 +38,7 @@ pub struct DisplayArgs {
 impl DisplayArgs {
     /// Runs the command.
     pub fn run(self) -> Result<()> {
+        release_freed_memory_to_the_system();
         let Self {
             scene,
             output,

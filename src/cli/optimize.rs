@@ -30,6 +30,7 @@ pub struct OptimizeArgs {
 impl OptimizeArgs {
     /// Runs the command.
     pub fn run(self) -> Result<()> {
+        release_freed_memory_to_the_system();
         let Self {
             dir,
             output,

@@ -33,6 +33,7 @@ pub struct ReproduceArgs {
 impl ReproduceArgs {
     /// Runs the command.
     pub fn run(self) -> Result<()> {
+        release_freed_memory_to_the_system();
         let Self {
             reference,
             output,
