@@ -511,3 +511,29 @@ fn no_solver_ends_an_iteration_above_its_start_even_from_a_bad_warm_start() {
         }
     }
 }
+
+#[test]
+fn objective_difference_is_the_difference_of_objectives() {
+    let ps = problems();
+    for (t, p) in ps.iter().enumerate() {
+        let a: Vec<f64> = start(p.n(), t as u64)
+            .iter()
+            .map(|x| x.clamp(0.0, 1.0))
+            .collect();
+        // b shares every other coordinate with a.
+        let b: Vec<f64> = a
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| if i % 2 == 0 { x } else { 1.0 - x })
+            .collect();
+        for ch in 0..3 {
+            let want = p.objective(ch, &a) - p.objective(ch, &b);
+            let got = p.objective_difference(ch, &a, &b);
+            assert!(
+                (got - want).abs() <= 1e-12 * (1.0 + want.abs()),
+                "{t} {ch}: {got} vs {want}"
+            );
+            assert_eq!(p.objective_difference(ch, &a, &a), 0.0);
+        }
+    }
+}

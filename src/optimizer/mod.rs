@@ -120,6 +120,26 @@ impl Problem {
         }
     }
 
+    /// L(a) − L(b) = (a − b)ᵀ(B(a + b) − 2β), over the rows where a and b differ only: where
+    /// two points share most coordinates it costs a few rows of B, not two quadratic forms.
+    pub fn objective_difference(&self, ch: usize, a: &[f64], b: &[f64]) -> f64 {
+        let mut diff = 0.0;
+        for (i, (&x, &y)) in a.iter().zip(b).enumerate() {
+            if x == y {
+                continue;
+            }
+            let (lo, row) = self.b.row(i);
+            let b_sum: f64 = row
+                .iter()
+                .zip(&a[lo..])
+                .zip(&b[lo..])
+                .map(|((m, x), y)| m * (x + y))
+                .sum();
+            diff += (x - y) * (b_sum - 2.0 * self.beta[ch][i]);
+        }
+        diff
+    }
+
     /// L(c) = cᵀBc − 2βᵀc + γ.
     pub fn objective(&self, ch: usize, c: &[f64]) -> f64 {
         let lin: f64 = c.iter().zip(&self.beta[ch]).map(|(x, b)| x * b).sum();

@@ -66,7 +66,7 @@ impl Solver for Active {
         // for a few projectors; across an edge it can be far worse than this pixel's own
         // start. Every step lowers the objective, so starting from the better of the two keeps
         // every iterate at or below the start.
-        if let Some(w) = warm.filter(|w| p.objective(ch, w) < p.objective(ch, c)) {
+        if let Some(w) = warm.filter(|w| p.objective_difference(ch, w, c) < 0.0) {
             c.copy_from_slice(w);
         }
         let last = WORKSPACE.with(|cell| match cell.try_borrow_mut() {
