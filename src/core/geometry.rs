@@ -38,7 +38,7 @@ pub fn gamma(n: f32) -> f32 {
 /// A point on a surface with the bound on its floating-point error.
 #[derive(Clone, Copy, Debug)]
 pub struct SurfacePoint {
-    /// The point.
+    /// The point, as computed (within `p_error` of the true surface point).
     pub p: Vec3,
     /// Conservative absolute error of `p`, per axis.
     pub p_error: Vec3,

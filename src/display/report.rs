@@ -55,7 +55,7 @@ pub struct Files {
 /// Metrics at the held-out viewers for one iteration.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct HoldoutMetrics {
-    /// The iteration.
+    /// The iteration these metrics are of (0 = the ray-traced projector images).
     pub iteration: u32,
     /// MSE per channel, averaged over the held-out viewers.
     pub mse: [f64; 3],

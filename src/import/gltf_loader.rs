@@ -12,7 +12,7 @@ pub struct GltfPrimitive {
     pub positions: Vec<Vec3>,
     /// Vertex normals, if the file has them.
     pub normals: Option<Vec<Vec3>>,
-    /// Triangles.
+    /// Vertex indices, three per triangle, counter-clockwise from the front.
     pub triangles: Vec<[u32; 3]>,
     /// The node's composed transform (parents first).
     pub transform: Mat4,

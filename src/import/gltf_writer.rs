@@ -14,7 +14,7 @@ pub struct MeshOut {
     pub positions: Vec<Vec3>,
     /// Vertex normals (same count as positions), if any.
     pub normals: Option<Vec<Vec3>>,
-    /// Triangles.
+    /// Vertex indices, three per triangle, counter-clockwise from the front.
     pub triangles: Vec<[u32; 3]>,
     /// Base-colour factor (RGB, linear).
     pub base_color: Vec3,

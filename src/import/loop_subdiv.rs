@@ -398,7 +398,7 @@ pub struct Subdivided {
     pub positions: Vec<DVec3>,
     /// Limit normals, unnormalized as pbrt-v3's (their lengths weight the interpolation).
     pub normals: Vec<DVec3>,
-    /// Triangles.
+    /// Vertex indices of the refined mesh, three per triangle.
     pub triangles: Vec<[usize; 3]>,
 }
 

@@ -12,7 +12,7 @@ pub struct PlyMesh {
     pub positions: Vec<DVec3>,
     /// Vertex normals, if the file has them.
     pub normals: Option<Vec<DVec3>>,
-    /// Triangles.
+    /// Vertex indices, three per triangle (polygons fanned from their first vertex).
     pub triangles: Vec<[usize; 3]>,
 }
 

@@ -59,7 +59,7 @@ impl Default for StageOptions {
 /// Objective and KKT residual at one snapshot.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SnapshotStats {
-    /// The iteration.
+    /// The iteration of this snapshot (0 = the ray-traced start).
     pub iteration: u32,
     /// Mean over pixels of L per channel (the viewer-weighted squared error).
     pub objective: [f64; 3],

@@ -25,7 +25,7 @@ pub const TILE: u32 = 16;
 pub struct RenderJob<'a> {
     /// The world, with its BVH.
     pub world: &'a World,
-    /// The camera.
+    /// Makes the ray of each film sample.
     pub camera: &'a dyn Camera,
     /// The sampler.
     pub sampler: &'a dyn Sampler,

@@ -53,7 +53,7 @@ pub struct LoadOptions {
 pub struct Scene {
     /// The world.
     pub world: World,
-    /// The camera.
+    /// The scene's own camera (`camera`, or the display's central viewer).
     pub camera: Box<dyn Camera>,
     /// The sampler.
     pub sampler: Box<dyn Sampler>,

@@ -62,7 +62,7 @@ impl ShearedRay {
 /// A sphere in world space.
 #[derive(Clone, Copy, Debug)]
 pub struct Sphere {
-    /// Centre.
+    /// Centre, in world space.
     pub center: Vec3,
     /// Radius (> 0).
     pub radius: f32,
@@ -71,16 +71,16 @@ pub struct Sphere {
 /// The geometry of one primitive.
 #[derive(Clone, Copy, Debug)]
 pub enum Geometry {
-    /// A triangle.
+    /// A triangle, watertight against its neighbours.
     Triangle(Triangle),
-    /// A sphere.
+    /// A whole sphere, hit from either side.
     Sphere(Sphere),
 }
 
 /// A primitive: its geometry, its material and its area light.
 #[derive(Clone, Copy, Debug)]
 pub struct Primitive {
-    /// The geometry.
+    /// What rays hit: a triangle or a sphere, in world space.
     pub geometry: Geometry,
     /// Index into the world's materials.
     pub material: u32,

@@ -14,7 +14,7 @@ pub struct Series {
     pub name: String,
     /// The points, in drawing order.
     pub points: Vec<(f64, f64)>,
-    /// Line colour.
+    /// Line and marker colour, sRGB.
     pub color: [u8; 3],
 }
 
