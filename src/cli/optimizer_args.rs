@@ -63,15 +63,8 @@ impl OptimizerArgs {
                 gap: self.gap,
             },
         )?;
-        let ssim = match self.ssim.as_str() {
-            "wang" => parallax::render::metrics::SsimVariant::Wang,
-            "opencv" => parallax::render::metrics::SsimVariant::OpenCv,
-            o => {
-                return Err(Error::msg(format!(
-                    "--ssim: unknown \"{o}\"; valid: wang, opencv"
-                )))
-            }
-        };
+        let ssim = parallax::render::metrics::SsimVariant::parse(&self.ssim)
+            .map_err(|m| Error::msg(format!("--ssim: {m}")))?;
         if !(0.0..1.0).contains(&self.threshold) {
             return Err(Error::msg("--threshold must be in [0, 1)"));
         }

@@ -36,6 +36,15 @@ pub enum AngleMap {
     Tan,
 }
 
+crate::names!(DiffuserModel {
+    Conical => "conical",
+    Linear => "linear",
+});
+crate::names!(AngleMap {
+    Atan => "atan",
+    Tan => "tan",
+});
+
 /// The anisotropic diffuser: I = exp(-a(Δρ)²/σρ² - a(Δη)²/ση²).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Diffuser {

@@ -163,21 +163,10 @@ fn diffuser(p: &Params) -> Result<Diffuser> {
         None | Some(Value::Null) => None,
         Some(v) => Some(crate::core::params::number(v, &p.key_path("sigma_eta"))? as f64),
     };
-    let angle = match p.opt_string("angle")?.unwrap_or("tan") {
-        "tan" => AngleMap::Tan,
-        "atan" => AngleMap::Atan,
-        other => return Err(p.error("angle", format!("unknown \"{other}\"; valid: atan, tan"))),
-    };
-    let model = match p.opt_string("model")?.unwrap_or("conical") {
-        "conical" => DiffuserModel::Conical,
-        "linear" => DiffuserModel::Linear,
-        other => {
-            return Err(p.error(
-                "model",
-                format!("unknown \"{other}\"; valid: conical, linear"),
-            ))
-        }
-    };
+    let angle = AngleMap::parse(p.opt_string("angle")?.unwrap_or("tan"))
+        .map_err(|m| p.error("angle", m))?;
+    let model = DiffuserModel::parse(p.opt_string("model")?.unwrap_or("conical"))
+        .map_err(|m| p.error("model", m))?;
     p.finish()?;
     Ok(Diffuser {
         sigma_rho,

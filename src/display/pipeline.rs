@@ -355,11 +355,7 @@ pub fn optimize_and_report(
             kkt_tolerance: opts.stage.tolerance,
             gap: opts.stage.gap,
         },
-        ssim_variant: match opts.ssim {
-            SsimVariant::Wang => "wang",
-            SsimVariant::OpenCv => "opencv",
-        }
-        .into(),
+        ssim_variant: opts.ssim.name().into(),
         iterations,
         holdout,
         reproduction: None,

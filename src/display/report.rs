@@ -180,16 +180,8 @@ impl DisplayJson {
             diffuser: DiffuserJson {
                 sigma_rho: d.diffuser.sigma_rho,
                 sigma_eta: d.diffuser.sigma_eta,
-                angle: match d.diffuser.angle {
-                    AngleMap::Atan => "atan",
-                    AngleMap::Tan => "tan",
-                }
-                .into(),
-                model: match d.diffuser.model {
-                    DiffuserModel::Conical => "conical",
-                    DiffuserModel::Linear => "linear",
-                }
-                .into(),
+                angle: d.diffuser.angle.name().into(),
+                model: d.diffuser.model.name().into(),
             },
             bounds: d.bounds,
         }
@@ -197,26 +189,10 @@ impl DisplayJson {
 
     /// The display model (in display space; the screen's world placement is the identity).
     pub fn to_display(&self) -> Result<Display> {
-        let angle = match self.diffuser.angle.as_str() {
-            "atan" => AngleMap::Atan,
-            "tan" => AngleMap::Tan,
-            o => {
-                return Err(Error::at(
-                    "display.diffuser.angle",
-                    format!("unknown \"{o}\""),
-                ))
-            }
-        };
-        let model = match self.diffuser.model.as_str() {
-            "conical" => DiffuserModel::Conical,
-            "linear" => DiffuserModel::Linear,
-            o => {
-                return Err(Error::at(
-                    "display.diffuser.model",
-                    format!("unknown \"{o}\""),
-                ))
-            }
-        };
+        let angle = AngleMap::parse(&self.diffuser.angle)
+            .map_err(|m| Error::at("display.diffuser.angle", m))?;
+        let model = DiffuserModel::parse(&self.diffuser.model)
+            .map_err(|m| Error::at("display.diffuser.model", m))?;
         let d = Display {
             screen: Screen {
                 size: DVec2::from(self.screen_size),

@@ -42,6 +42,11 @@ pub enum SsimVariant {
     OpenCv,
 }
 
+crate::names!(SsimVariant {
+    Wang => "wang",
+    OpenCv => "opencv",
+});
+
 /// The 11 normalized taps of a Gaussian of σ = 1.5.
 fn gaussian_taps() -> [f64; 11] {
     let mut t = [0.0; 11];
