@@ -218,10 +218,9 @@ fn write_png(path: &Path, rgb: &[u8], (w, h): (u32, u32)) -> Result<()> {
 mod tests {
     use super::*;
 
+    /// A path in the system's temporary folder, unique to this process and `name`.
     fn temp(name: &str) -> std::path::PathBuf {
-        let dir = std::env::temp_dir().join(format!("parallax-plot-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        dir.join(name)
+        std::env::temp_dir().join(format!("parallax-plot-{}-{name}", std::process::id()))
     }
 
     #[test]
