@@ -86,8 +86,19 @@ fn perceived(
     out
 }
 
-#[test]
-fn display_run_writes_everything_and_its_mse_is_reproducible_from_the_files() {
+/// A run of the paper-like display at 40×30, 1 spp, in a folder of its own.
+struct PaperRun {
+    /// The temporary folder, removed when the run is dropped.
+    dir: tempfile::TempDir,
+    /// The run's folder in it.
+    out: PathBuf,
+    report: Value,
+    /// Ground-truth and iteration-0 projector files, as report.json lists them.
+    gt: Vec<PathBuf>,
+    pj: Vec<PathBuf>,
+}
+
+fn paper_run() -> PaperRun {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let o = parallax(&[
@@ -104,6 +115,33 @@ fn display_run_writes_everything_and_its_mse_is_reproducible_from_the_files() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let report: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap();
+    let listed = |key: &Value| -> Vec<PathBuf> {
+        key.as_array()
+            .unwrap()
+            .iter()
+            .map(|f| out.join(f.as_str().unwrap()))
+            .collect()
+    };
+    let gt = listed(&report["files"]["gt"]);
+    let pj = listed(&report["files"]["projectors"]["0"]);
+    PaperRun {
+        dir,
+        out,
+        report,
+        gt,
+        pj,
+    }
+}
+
+#[test]
+fn display_run_writes_the_display_and_every_file() {
+    let PaperRun {
+        out,
+        report,
+        gt,
+        pj,
+        dir: _dir, // kept until the test ends: dropping it removes the run
+    } = paper_run();
     let d = &report["display"];
     assert_eq!(d["resolution"], serde_json::json!([40, 30]));
     assert_eq!(d["screen_size"], serde_json::json!([400.0, 300.0]));
@@ -114,18 +152,6 @@ fn display_run_writes_everything_and_its_mse_is_reproducible_from_the_files() {
     assert_eq!(d["diffuser"]["angle"], "tan");
     assert_eq!(d["diffuser"]["model"], "conical");
     assert_eq!(d["bounds"], serde_json::json!([0.0, 1.0]));
-    let gt: Vec<PathBuf> = report["files"]["gt"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|f| out.join(f.as_str().unwrap()))
-        .collect();
-    let pj: Vec<PathBuf> = report["files"]["projectors"]["0"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|f| out.join(f.as_str().unwrap()))
-        .collect();
     assert_eq!((gt.len(), pj.len()), (101, 41));
     assert!(
         gt[7].ends_with("gt/view_007.exr") && pj[3].ends_with("projectors/iter_000/proj_003.exr")
@@ -137,7 +163,18 @@ fn display_run_writes_everything_and_its_mse_is_reproducible_from_the_files() {
     ] {
         assert!(out.join(f).is_file(), "{f}");
     }
+}
 
+#[test]
+fn display_runs_mse_is_reproducible_from_the_files() {
+    let PaperRun {
+        report,
+        gt,
+        pj,
+        dir: _dir,
+        ..
+    } = paper_run();
+    let d = &report["display"];
     let projectors: Vec<Vec<[f64; 3]>> = pj.iter().map(|p| read_rgb(p).2).collect();
     let weights: Vec<f64> = d["viewer_weights"]
         .as_array()
@@ -171,8 +208,19 @@ fn display_run_writes_everything_and_its_mse_is_reproducible_from_the_files() {
             reported[c]
         );
     }
+}
 
-    // simulate at a training viewer equals the independent perceived image.
+#[test]
+fn simulate_at_a_training_viewer_is_the_perceived_image() {
+    let PaperRun {
+        dir,
+        out,
+        report,
+        pj,
+        ..
+    } = paper_run();
+    let d = &report["display"];
+    let projectors: Vec<Vec<[f64; 3]>> = pj.iter().map(|p| read_rgb(p).2).collect();
     let png = dir.path().join("v.exr");
     let e = v3(&d["viewers"][30]);
     let arg = format!("{},{},{}", e[0], e[1], e[2]);
@@ -196,7 +244,12 @@ fn display_run_writes_everything_and_its_mse_is_reproducible_from_the_files() {
         .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
         .fold(0.0, f64::max);
     assert!(worst < 1e-6, "{worst}");
+}
 
+#[test]
+fn simulate_anywhere_in_front_and_only_saved_iterations() {
+    let PaperRun { dir, out, .. } = paper_run();
+    let png = dir.path().join("v.exr");
     // Between training viewers and off the line: still an image.
     for viewer in ["5,0,400", "-123.4,50,300"] {
         let o = parallax(&[
