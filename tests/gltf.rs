@@ -3,8 +3,9 @@
 
 use glam::{Mat4, Vec3};
 use parallax::core::geometry::Ray;
+use parallax::core::mesh::TriangleMesh;
 use parallax::import::gltf_loader::load;
-use parallax::import::gltf_writer::{write_glb, MeshOut};
+use parallax::import::gltf_writer::write_glb;
 use parallax::scene::{from_str, LoadOptions};
 use std::path::Path;
 
@@ -128,7 +129,7 @@ fn scene_places_gltf_under_its_own_transform_with_base_colour_material() {
 fn glb_writer_round_trips() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("t.glb");
-    let mesh = MeshOut {
+    let mesh = TriangleMesh {
         positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ONE],
         normals: Some(vec![Vec3::Z; 4]),
         triangles: vec![[0, 1, 2], [1, 3, 2]],
@@ -208,7 +209,7 @@ fn bad_files_are_refused_naming_file_and_json_path() {
 fn truncated_glb_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("t.glb");
-    let mesh = MeshOut {
+    let mesh = TriangleMesh {
         positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
         normals: None,
         triangles: vec![[0, 1, 2]],

@@ -5,6 +5,7 @@ pub mod error;
 pub mod files;
 pub mod fingerprint;
 pub mod geometry;
+pub mod mesh;
 pub mod names;
 pub mod params;
 pub mod plugins;

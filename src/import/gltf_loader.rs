@@ -2,29 +2,15 @@
 //! default scene with its node transforms composed, and its base-colour factor.
 
 use crate::core::error::{Error, Result};
+use crate::core::mesh::TriangleMesh;
 use glam::{Mat4, Vec3};
 use std::path::Path;
-
-/// One triangle primitive of a glTF file, in the file's world space.
-#[derive(Clone, Debug)]
-pub struct GltfPrimitive {
-    /// Vertex positions (object space of the primitive's node).
-    pub positions: Vec<Vec3>,
-    /// Vertex normals, if the file has them.
-    pub normals: Option<Vec<Vec3>>,
-    /// Vertex indices, three per triangle, counter-clockwise from the front.
-    pub triangles: Vec<[u32; 3]>,
-    /// The node's composed transform (parents first).
-    pub transform: Mat4,
-    /// RGB of the material's base-colour factor (white when the primitive has no material).
-    pub base_color: Vec3,
-}
 
 /// What loading found: primitives and warnings (skipped primitives).
 #[derive(Clone, Debug, Default)]
 pub struct GltfMeshes {
     /// Triangle primitives.
-    pub primitives: Vec<GltfPrimitive>,
+    pub primitives: Vec<TriangleMesh>,
     /// One line per skipped item.
     pub warnings: Vec<String>,
 }
@@ -191,7 +177,7 @@ fn read_primitive(
     transform: Mat4,
     buffers: &[gltf::buffer::Data],
     label: &str,
-) -> Result<GltfPrimitive> {
+) -> Result<TriangleMesh> {
     if float3_attribute(prim, gltf::Semantic::Positions, buffers, label)?.is_none() {
         return Err(Error::msg(format!("{label}: no POSITION attribute")));
     }
@@ -223,7 +209,7 @@ fn read_primitive(
     }
     let triangles = flat.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
     let [r, g, b, _] = prim.material().pbr_metallic_roughness().base_color_factor();
-    Ok(GltfPrimitive {
+    Ok(TriangleMesh {
         positions,
         normals,
         triangles,

@@ -3,24 +3,10 @@
 
 use crate::core::error::{Error, Result};
 use crate::core::files::write_atomically;
-use glam::{Mat4, Vec3};
+use crate::core::mesh::TriangleMesh;
+use glam::Vec3;
 use serde_json::{json, Value};
 use std::path::Path;
-
-/// One mesh to write.
-#[derive(Clone, Debug)]
-pub struct MeshOut {
-    /// Vertex positions.
-    pub positions: Vec<Vec3>,
-    /// Vertex normals (same count as positions), if any.
-    pub normals: Option<Vec<Vec3>>,
-    /// Vertex indices, three per triangle, counter-clockwise from the front.
-    pub triangles: Vec<[u32; 3]>,
-    /// Base-colour factor (RGB, linear).
-    pub base_color: Vec3,
-    /// The node's transform.
-    pub transform: Mat4,
-}
 
 fn pad4(bytes: &mut Vec<u8>, fill: u8) {
     while !bytes.len().is_multiple_of(4) {
@@ -29,7 +15,7 @@ fn pad4(bytes: &mut Vec<u8>, fill: u8) {
 }
 
 /// Writes `meshes` as one .glb file (atomically).
-pub fn write_glb(path: &Path, meshes: &[MeshOut]) -> Result<()> {
+pub fn write_glb(path: &Path, meshes: &[TriangleMesh]) -> Result<()> {
     let mut bin: Vec<u8> = Vec::new();
     let (mut views, mut accessors, mut nodes, mut gl_meshes, mut materials) =
         (vec![], vec![], vec![], vec![], vec![]);

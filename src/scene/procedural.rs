@@ -1,11 +1,11 @@
 //! Procedural meshes the project makes itself (its assets and its benchmark scenes).
 
-use crate::import::gltf_writer::MeshOut;
+use crate::core::mesh::TriangleMesh;
 use glam::{Mat4, Vec3};
 use std::f32::consts::TAU;
 
 /// A tube of radius `r` around the (p, q) torus knot, `n` rings of `m` vertices.
-pub fn torus_knot(p: f32, q: f32, r: f32, n: u32, m: u32) -> MeshOut {
+pub fn torus_knot(p: f32, q: f32, r: f32, n: u32, m: u32) -> TriangleMesh {
     let curve = |t: f32| {
         let rr = 2.0 + (q * t).cos();
         Vec3::new(rr * (p * t).cos(), rr * (p * t).sin(), -(q * t).sin())
@@ -44,7 +44,7 @@ pub fn torus_knot(p: f32, q: f32, r: f32, n: u32, m: u32) -> MeshOut {
     if (pb - pa).cross(pc - pa).dot(normals[a as usize]) < 0.0 {
         triangles.iter_mut().for_each(|t| t.swap(1, 2));
     }
-    MeshOut {
+    TriangleMesh {
         positions,
         normals: Some(normals),
         triangles,
