@@ -57,12 +57,7 @@ impl CompareArgs {
             skips,
             common,
         } = self;
-        let opts = LoadOptions {
-            spp,
-            resolution: None,
-            display_resolution: resolution,
-            skips: SkipArgs::from(skips).render(),
-        };
+        let opts = display_load_options(spp, resolution, &SkipArgs::from(skips));
         let from_run = run.as_deref().map(|dir| (dir, iteration));
         run_compare(&scene, &output, viewer, from_run, opts, common)
     }

@@ -49,12 +49,7 @@ impl DisplayArgs {
             common,
         } = self;
         let skips = SkipArgs::from(skips);
-        let opts = LoadOptions {
-            spp,
-            resolution: None,
-            display_resolution: resolution,
-            skips: skips.render(),
-        };
+        let opts = display_load_options(spp, resolution, &skips);
         run_display(&scene, &output, opts, &optimizer, &skips, common)
     }
 }

@@ -59,14 +59,22 @@ fn run_render(
     common: Common,
 ) -> Result<()> {
     let start = Instant::now();
+    // A path given on the command line is checked before the scene loads; one that comes
+    // from the scene (or its name) as soon as it is known.
     if let Some(out) = &output {
         parallax::render::output::check_image(out)?;
     }
     let scene = scene::load(scene_path, opts)?;
-    let out = output.or_else(|| scene.output.clone()).unwrap_or_else(|| {
-        PathBuf::from(scene_path.file_stem().unwrap_or_default()).with_extension("exr")
-    });
-    parallax::render::output::check_image(&out)?;
+    let out = match output {
+        Some(out) => out,
+        None => {
+            let out = scene.output.clone().unwrap_or_else(|| {
+                PathBuf::from(scene_path.file_stem().unwrap_or_default()).with_extension("exr")
+            });
+            parallax::render::output::check_image(&out)?;
+            out
+        }
+    };
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }

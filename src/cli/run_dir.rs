@@ -9,6 +9,21 @@ use parallax::scene::{self, LoadOptions};
 use parallax::{Error, Result};
 use std::path::Path;
 
+/// How `display` and `compare` load their scene: `--spp` and `--resolution` (the display's
+/// screen resolution), and the renderer's skips.
+pub fn display_load_options(
+    spp: Option<u32>,
+    resolution: Option<glam::UVec2>,
+    skips: &super::skips::SkipArgs,
+) -> LoadOptions {
+    LoadOptions {
+        spp,
+        resolution: None,
+        display_resolution: resolution,
+        skips: skips.render(),
+    }
+}
+
 pub fn load_display_scene(path: &Path, opts: LoadOptions) -> Result<scene::Scene> {
     let scene = scene::load(path, opts)?;
     if scene.display.is_none() {
