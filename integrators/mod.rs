@@ -2,7 +2,7 @@
 //! `create`, then add its name to the list below.
 
 crate::plugins! {
-    INTEGRATORS: crate::render::integrator::IntegratorConstructor;
+    INTEGRATORS: crate::render::integrator::IntegratorConstructor, "integrator";
     whitted,
     normals,
 }

@@ -5,7 +5,7 @@ use crate::core::error::Result;
 use crate::core::geometry::Ray;
 use crate::render::integrator::Integrator;
 use crate::core::params::Params;
-use crate::render::sampler::{SampleCursor, Sampler};
+use crate::render::sampler::PixelSample;
 use crate::scene::world::World;
 use glam::Vec3;
 
@@ -21,7 +21,7 @@ pub fn create(_p: &Params) -> Result<Box<dyn Integrator>> {
 }
 
 impl Integrator for Normals {
-    fn li(&self, ray: &Ray, world: &World, _: &dyn Sampler, _: &mut SampleCursor) -> Vec3 {
+    fn li(&self, ray: &Ray, world: &World, _: &mut PixelSample) -> Vec3 {
         world
             .intersect(ray)
             .map_or(Vec3::ZERO, |isect| isect.ns * 0.5 + 0.5)

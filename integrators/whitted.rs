@@ -9,7 +9,7 @@ use crate::core::geometry::{Frame, Ray};
 use crate::render::integrator::Integrator;
 use crate::scene::material::SpecularSample;
 use crate::core::params::Params;
-use crate::render::sampler::{SampleCursor, Sampler};
+use crate::render::sampler::PixelSample;
 use crate::scene::world::{Intersection, World};
 use glam::Vec3;
 
@@ -29,20 +29,13 @@ pub fn create(p: &Params) -> Result<Box<dyn Integrator>> {
 }
 
 impl Integrator for Whitted {
-    fn li(&self, ray: &Ray, world: &World, sampler: &dyn Sampler, c: &mut SampleCursor) -> Vec3 {
-        self.li_depth(ray, world, sampler, c, 0)
+    fn li(&self, ray: &Ray, world: &World, samples: &mut PixelSample) -> Vec3 {
+        self.li_depth(ray, world, samples, 0)
     }
 }
 
 impl Whitted {
-    fn li_depth(
-        &self,
-        ray: &Ray,
-        world: &World,
-        sampler: &dyn Sampler,
-        c: &mut SampleCursor,
-        depth: u32,
-    ) -> Vec3 {
+    fn li_depth(&self, ray: &Ray, world: &World, samples: &mut PixelSample, depth: u32) -> Vec3 {
         let Some(isect) = world.intersect(ray) else {
             return world.escaped(ray);
         };
@@ -53,7 +46,7 @@ impl Whitted {
             .light
             .map_or(Vec3::ZERO, |light| light.emitted(isect.point.n, wo));
         for light in world.lights() {
-            let u = sampler.get_2d(c);
+            let u = samples.get_2d();
             let Some(ls) = light.sample_li(&isect.point, u) else {
                 continue;
             };
@@ -73,27 +66,25 @@ impl Whitted {
         // dimensions, which nothing after them uses) leaves every pixel as it was.
         if depth + 1 < self.max_depth && !world.skip_specular() {
             let reflected = isect.material.sample_specular_reflection(wo_local);
-            l += self.specular(reflected, &isect, &frame, world, sampler, c, depth);
+            l += self.specular(reflected, &isect, &frame, world, samples, depth);
             let transmitted = isect.material.sample_specular_transmission(wo_local);
-            l += self.specular(transmitted, &isect, &frame, world, sampler, c, depth);
+            l += self.specular(transmitted, &isect, &frame, world, samples, depth);
         }
         l
     }
 
     /// pbrt's SpecularReflect / SpecularTransmit: f · Li · |cos| / pdf along the sampled lobe.
     /// Takes one 2D sample either way, as pbrt's BSDF::Sample_f does.
-    #[allow(clippy::too_many_arguments)]
     fn specular(
         &self,
         sample: Option<SpecularSample>,
         isect: &Intersection,
         frame: &Frame,
         world: &World,
-        sampler: &dyn Sampler,
-        c: &mut SampleCursor,
+        samples: &mut PixelSample,
         depth: u32,
     ) -> Vec3 {
-        let _ = sampler.get_2d(c);
+        let _ = samples.get_2d();
         let Some(s) = sample else {
             return Vec3::ZERO;
         };
@@ -103,6 +94,6 @@ impl Whitted {
             return Vec3::ZERO;
         }
         let next = isect.point.spawn(wi);
-        s.f * self.li_depth(&next, world, sampler, c, depth + 1) * cos
+        s.f * self.li_depth(&next, world, samples, depth + 1) * cos
     }
 }

@@ -98,22 +98,20 @@ impl Sampler for Halton {
         self.spp
     }
 
+    fn for_resolution(&self, resolution: UVec2) -> Box<dyn Sampler> {
+        Box::new(Halton::new(self.spp, resolution, self.center))
+    }
+
     fn start(&self, pixel: UVec2, index: u32) -> SampleCursor {
-        SampleCursor {
-            pixel,
-            index,
-            dimension: 0,
-            state: self.global_index(pixel, index),
-        }
+        SampleCursor::new(pixel, index, self.global_index(pixel, index))
     }
 
     fn get_1d(&self, c: &mut SampleCursor) -> f32 {
-        let dim = c.dimension;
-        c.dimension += 1;
+        let dim = c.take(1);
         if dim as usize >= PRIME_TABLE_SIZE {
             return hashed_value(c, dim, 0x4a17);
         }
-        self.sample_dimension(c.state, dim)
+        self.sample_dimension(c.state(), dim)
     }
 }
 

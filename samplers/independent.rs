@@ -3,11 +3,13 @@
 use crate::core::error::Result;
 use crate::core::params::Params;
 use crate::render::sampler::{hashed_value, samples_per_pixel, SampleCursor, Sampler, SamplerContext};
+use glam::UVec2;
 
 /// Type name in scene files.
 pub const NAME: &str = "independent";
 
 /// Independent uniform samples.
+#[derive(Clone)]
 pub struct Independent {
     spp: u32,
     seed: u64,
@@ -26,9 +28,12 @@ impl Sampler for Independent {
         self.spp
     }
 
+    fn for_resolution(&self, _: UVec2) -> Box<dyn Sampler> {
+        Box::new(self.clone())
+    }
+
     fn get_1d(&self, c: &mut SampleCursor) -> f32 {
-        let v = hashed_value(c, c.dimension, self.seed);
-        c.dimension += 1;
-        v
+        let dim = c.take(1);
+        hashed_value(c, dim, self.seed)
     }
 }

@@ -2,7 +2,7 @@
 //! `create`, then add its name to the list below.
 
 crate::plugins! {
-    SAMPLERS: crate::render::sampler::SamplerConstructor;
+    SAMPLERS: crate::render::sampler::SamplerConstructor, "sampler";
     halton,
     stratified,
     independent,

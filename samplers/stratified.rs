@@ -4,12 +4,13 @@
 use crate::core::error::Result;
 use crate::core::params::Params;
 use crate::render::sampler::{hash, samples_per_pixel, unit_f32, SampleCursor, Sampler, SamplerContext};
-use glam::Vec2;
+use glam::{UVec2, Vec2};
 
 /// Type name in scene files.
 pub const NAME: &str = "stratified";
 
 /// Jittered stratified samples: N strata in 1D, an nx × ny grid (nx·ny = N) in 2D.
+#[derive(Clone)]
 pub struct Stratified {
     spp: u32,
     nx: u32,
@@ -68,11 +69,11 @@ fn permute(mut i: u32, n: u32, seed: u32) -> u32 {
 
 impl Stratified {
     fn words(&self, c: &SampleCursor, dim: u32) -> [u64; 4] {
-        [self.seed, c.pixel.x as u64, c.pixel.y as u64, dim as u64]
+        [self.seed, c.pixel().x as u64, c.pixel().y as u64, dim as u64]
     }
 
     fn stratum(&self, c: &SampleCursor, dim: u32) -> u32 {
-        permute(c.index % self.spp, self.spp, hash(&self.words(c, dim)) as u32)
+        permute(c.index() % self.spp, self.spp, hash(&self.words(c, dim)) as u32)
     }
 
     fn jitter(&self, c: &SampleCursor, dim: u32, axis: u64) -> f32 {
@@ -80,7 +81,7 @@ impl Stratified {
             return 0.5;
         }
         let [a, b, d, e] = self.words(c, dim);
-        unit_f32(hash(&[a, b, d, e, c.index as u64, axis]))
+        unit_f32(hash(&[a, b, d, e, c.index() as u64, axis]))
     }
 }
 
@@ -89,16 +90,18 @@ impl Sampler for Stratified {
         self.spp
     }
 
+    fn for_resolution(&self, _: UVec2) -> Box<dyn Sampler> {
+        Box::new(self.clone())
+    }
+
     fn get_1d(&self, c: &mut SampleCursor) -> f32 {
-        let dim = c.dimension;
-        c.dimension += 1;
+        let dim = c.take(1);
         let s = self.stratum(c, dim);
         ((s as f32 + self.jitter(c, dim, 0)) / self.spp as f32).min(crate::render::sampler::ONE_MINUS_EPSILON)
     }
 
     fn get_2d(&self, c: &mut SampleCursor) -> Vec2 {
-        let dim = c.dimension;
-        c.dimension += 2;
+        let dim = c.take(2);
         let s = self.stratum(c, dim);
         let ny = self.spp / self.nx;
         let (sx, sy) = (s % self.nx, s / self.nx);

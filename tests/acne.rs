@@ -5,6 +5,7 @@
 
 use glam::{DVec3, UVec2, Vec3};
 use parallax::core::geometry::Ray;
+use parallax::render::sampler::PixelSample;
 use parallax::scene::{from_str, LoadOptions, Scene};
 use std::path::Path;
 
@@ -40,11 +41,9 @@ fn black_floor_points(scene: &Scene, eye: DVec3, centre: DVec3, s: f64) -> (usiz
             let z = (j as f64 / 149.0 - 0.5) * 2000.0 * s;
             let target = centre + DVec3::new(x, 0.0, z);
             let ray = Ray::new(eye.as_vec3(), (target - eye).as_vec3());
-            let mut c = scene.sampler.start(UVec2::new(i, j), 0);
-            c.dimension = parallax::render::sampler::CAMERA_DIMENSIONS;
-            let l = scene
-                .integrator
-                .li(&ray, &scene.world, scene.sampler.as_ref(), &mut c);
+            let pixel = UVec2::new(i, j);
+            let (_, mut samples) = PixelSample::start(scene.sampler.as_ref(), pixel, 0);
+            let l = scene.integrator.li(&ray, &scene.world, &mut samples);
             if l.max_element() <= 0.0 {
                 black += 1;
             }

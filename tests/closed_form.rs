@@ -2,6 +2,7 @@
 
 use glam::{UVec2, Vec3};
 use parallax::core::geometry::Ray;
+use parallax::render::sampler::PixelSample;
 use parallax::scene::{from_str, LoadOptions, Scene};
 use std::path::Path;
 
@@ -10,9 +11,8 @@ fn scene(json: &str) -> Scene {
 }
 
 fn trace(s: &Scene, ray: Ray) -> Vec3 {
-    let mut c = s.sampler.start(UVec2::new(3, 4), 0);
-    c.dimension = parallax::render::sampler::CAMERA_DIMENSIONS;
-    s.integrator.li(&ray, &s.world, s.sampler.as_ref(), &mut c)
+    let (_, mut samples) = PixelSample::start(s.sampler.as_ref(), UVec2::new(3, 4), 0);
+    s.integrator.li(&ray, &s.world, &mut samples)
 }
 
 fn close(a: Vec3, b: Vec3, rel: f32) -> bool {
@@ -157,9 +157,8 @@ fn environment_lights_a_plane_and_is_seen_by_escaping_rays() {
     let n = 4096;
     let mut sum = Vec3::ZERO;
     for i in 0..n {
-        let mut c = s.sampler.start(UVec2::new(7, 9), i);
-        c.dimension = parallax::render::sampler::CAMERA_DIMENSIONS;
-        sum += s.integrator.li(&ray, &s.world, s.sampler.as_ref(), &mut c);
+        let (_, mut samples) = PixelSample::start(s.sampler.as_ref(), UVec2::new(7, 9), i);
+        sum += s.integrator.li(&ray, &s.world, &mut samples);
     }
     let mean = sum / n as f32;
     assert!(close(mean, Vec3::new(0.5, 1.0, 1.5), 0.02), "{mean}");

@@ -6,6 +6,7 @@ use parallax::display::perceive::perceive;
 use parallax::display::Display;
 use parallax::render::camera::Camera;
 use parallax::render::film::Film;
+use parallax::render::sampler::CameraSample;
 use parallax::render::RenderJob;
 use parallax::scene::{from_str, LoadOptions, Scene};
 use std::path::Path;
@@ -61,7 +62,7 @@ fn display_camera_ray_passes_through_its_screen_point() {
         Vec2::new(17.5, 3.2),
         Vec2::new(39.9, 29.9),
     ] {
-        let ray = cam.generate_ray(film, d.screen.resolution).unwrap();
+        let ray = cam.generate_ray(&CameraSample { film }).unwrap();
         let s = d.screen.point(film.x as f64, film.y as f64).as_vec3();
         let t = (s - ray.origin).dot(ray.dir);
         assert!(t > 0.0);
@@ -172,7 +173,7 @@ fn tiny_sigma_and_viewer_on_the_cone_intersections_reproduce_ground_truth() {
     let run = |sigma: &str| {
         let scene = load(&scene_json(sigma));
         let d = scene.display.as_ref().unwrap();
-        let sampler = scene.sampler_for(d.screen.resolution).unwrap();
+        let sampler = scene.sampler_for(d.screen.resolution);
         let job = |camera: &dyn Camera| {
             RenderJob {
                 world: &scene.world,
@@ -184,7 +185,7 @@ fn tiny_sigma_and_viewer_on_the_cone_intersections_reproduce_ground_truth() {
             .render(&indicatif::ProgressBar::hidden())
         };
         let projectors: Vec<Film> = (0..40).map(|i| job(&DisplayCamera::new(d, i))).collect();
-        let gt = job(&viewer_camera(d, viewer));
+        let gt = job(&viewer_camera(d, viewer, d.screen.resolution));
         let seen = perceive(d, &projectors, viewer).unwrap();
         let max_diff = gt
             .pixels
@@ -213,13 +214,13 @@ fn tiny_sigma_and_viewer_on_the_cone_intersections_reproduce_ground_truth() {
 #[test]
 fn viewer_camera_sees_the_screen_exactly() {
     let d = display(&format!("{{ {} }}", paper_display("", "0.158")));
-    let cam = viewer_camera(&d, DVec3::new(-250.0, 30.0, 400.0));
     let res = UVec2::new(40, 30);
+    let cam = viewer_camera(&d, DVec3::new(-250.0, 30.0, 400.0), res);
     for (film, x, y) in [
         (Vec2::ZERO, -200.0, 150.0),
         (Vec2::new(40.0, 30.0), 200.0, -150.0),
     ] {
-        let r = cam.generate_ray(film, res).unwrap();
+        let r = cam.generate_ray(&CameraSample { film }).unwrap();
         let t = -r.origin.z / r.dir.z;
         assert!((r.at(t) - Vec3::new(x, y, 0.0)).length() < 1e-3);
     }
@@ -252,7 +253,7 @@ fn cone_missing_the_line_leaves_black_counted_pixels() {
     );
     let scene = load(&json);
     let d = scene.display.as_ref().unwrap();
-    let sampler = scene.sampler_for(d.screen.resolution).unwrap();
+    let sampler = scene.sampler_for(d.screen.resolution);
     let film = RenderJob {
         world: &scene.world,
         camera: &DisplayCamera::new(d, 0),

@@ -1,8 +1,10 @@
 //! Every JSON example in docs/scene-format.md loads: the docs match the code.
 
 use parallax::integrators::INTEGRATORS;
+use parallax::render::camera::CAMERAS;
 use parallax::samplers::SAMPLERS;
-use parallax::scene::{from_str, LoadOptions, SHAPE_TYPES};
+use parallax::scene::shapes::SHAPES;
+use parallax::scene::{from_str, LoadOptions};
 use serde_json::Value;
 use std::path::Path;
 
@@ -31,13 +33,13 @@ fn as_scene(block: &str) -> String {
         return block.to_string();
     }
     let ty = v["type"].as_str().expect("a plugin example has a type");
-    let slot = if ty == "perspective" {
+    let slot = if CAMERAS.contains(ty) {
         return format!("{{ {} }}", format_args!(r#""camera": {block}"#));
-    } else if SAMPLERS.iter().any(|(n, _)| *n == ty) {
+    } else if SAMPLERS.contains(ty) {
         format!(r#""sampler": {block}"#)
-    } else if INTEGRATORS.iter().any(|(n, _)| *n == ty) {
+    } else if INTEGRATORS.contains(ty) {
         format!(r#""integrator": {block}"#)
-    } else if SHAPE_TYPES.contains(&ty) {
+    } else if SHAPES.contains(ty) {
         format!(
             r#""shapes": [{block}], "materials": {{"floor": {{"type": "matte"}}, "glass": {{"type": "glass"}}}}"#
         )

@@ -191,7 +191,7 @@ fn exact_matches_brute_force_on_small_problems() {
 
 #[test]
 fn every_solver_keeps_bounds_never_increases_the_objective_and_approaches_the_optimum() {
-    for (name, _) in SOLVERS.iter().chain(&[("fast", SOLVERS[0].1)]) {
+    for name in SOLVERS.names() {
         let s = solver_at(name, 1e-12);
         for (t, p) in problems().iter().enumerate() {
             for ch in 0..3 {
@@ -222,7 +222,7 @@ fn every_solver_keeps_bounds_never_increases_the_objective_and_approaches_the_op
                     gap >= -1e-12 * (1.0 + l_star),
                     "{name} below the exact optimum: {gap}"
                 );
-                if *name == "paper" {
+                if name == "paper" {
                     // A first-order method: after 3000 iterations it has closed all but a
                     // thousandth of the initial gap.
                     assert!(
@@ -481,7 +481,7 @@ fn no_solver_ends_an_iteration_above_its_start_even_from_a_bad_warm_start() {
     // it is the far corner of the box from the optimum: every iterate must still be at or
     // below this pixel's own (clamped) start, and never rise.
     let ps = problems();
-    for (name, _) in SOLVERS.iter().chain(&[("fast", SOLVERS[0].1)]) {
+    for name in SOLVERS.names() {
         let s = solver_at(name, 1e-12);
         for (t, p) in ps.iter().enumerate() {
             for ch in 0..3 {

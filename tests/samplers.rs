@@ -90,7 +90,7 @@ fn every_sampler_is_deterministic_and_in_range() {
         resolution: UVec2::new(64, 48),
         spp_override: None,
     };
-    for (name, create) in SAMPLERS {
+    for (name, create) in SAMPLERS.entries {
         let v = json!({"type": name, "spp": 9});
         let p = Params::new(&v, "sampler").unwrap();
         p.type_name().unwrap(); // read, as the scene loader reads it, so finish() accepts it

@@ -116,6 +116,14 @@ impl<'a> Params<'a> {
         self.map.get(key)
     }
 
+    /// This object's `type` looked up in `registry`: the registered name and constructor.
+    pub fn plugin<C: Copy>(
+        &self,
+        registry: &crate::core::plugins::Registry<C>,
+    ) -> Result<(&'static str, C)> {
+        registry.get(self.type_name()?, &self.key_path("type"))
+    }
+
     /// The `"type"` string of this object.
     pub fn type_name(&self) -> Result<&'a str> {
         match self.get("type") {
@@ -292,12 +300,4 @@ impl<'a> Params<'a> {
             )),
         }
     }
-}
-
-/// Error for a `"type"` that is not registered, listing what is.
-pub fn unknown_type(path: &str, found: &str, valid: &[&str]) -> Error {
-    Error::at(
-        join(path, "type"),
-        format!("unknown type \"{found}\"; valid: {}", valid.join(", ")),
-    )
 }

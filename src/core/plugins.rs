@@ -1,28 +1,71 @@
-//! The registry macro behind `integrators/mod.rs` and `samplers/mod.rs`.
+//! The one plugin registry: every pluggable kind (integrators, samplers, cameras, materials,
+//! lights, shapes, solvers) is a [`Registry`] from type names to constructors of one shape.
 
-/// Declares plugin modules and a registry of `(NAME, create)` pairs, one line per plugin.
+use crate::core::error::{Error, Result};
+
+/// The plugins of one kind: each entry maps a type name to its constructor, and each alias
+/// maps a second spelling to a registered name. Reports always show the registered name.
+pub struct Registry<C: 'static> {
+    /// What the plugins are, for error messages: `"sampler"`, `"solver"`.
+    pub kind: &'static str,
+    /// `(name, constructor)`, in the order the docs list them.
+    pub entries: &'static [(&'static str, C)],
+    /// `(alias, registered name)`.
+    pub aliases: &'static [(&'static str, &'static str)],
+}
+
+impl<C: Copy> Registry<C> {
+    /// The registered name `name` stands for (itself, or its alias's target), if any.
+    pub fn canonical(&self, name: &str) -> Option<&'static str> {
+        let name = self
+            .aliases
+            .iter()
+            .find(|(alias, _)| *alias == name)
+            .map_or(name, |(_, target)| *target);
+        self.entries.iter().map(|(n, _)| *n).find(|n| *n == name)
+    }
+
+    /// The registered name and constructor for `name`; an unknown name is an error at `at`
+    /// (a JSON path or a command-line flag) listing the valid names.
+    pub fn get(&self, name: &str, at: &str) -> Result<(&'static str, C)> {
+        let found = self.canonical(name).and_then(|canonical| {
+            self.entries
+                .iter()
+                .find(|(n, _)| *n == canonical)
+                .map(|(n, c)| (*n, *c))
+        });
+        found.ok_or_else(|| {
+            let valid = self.names().join(", ");
+            Error::at(
+                at,
+                format!("unknown {} \"{name}\"; valid: {valid}", self.kind),
+            )
+        })
+    }
+
+    /// Every name `get` accepts: the registered names, then the aliases.
+    pub fn names(&self) -> Vec<&'static str> {
+        let names = self.entries.iter().map(|(n, _)| *n);
+        names.chain(self.aliases.iter().map(|(a, _)| *a)).collect()
+    }
+
+    /// Whether `name` is a registered name or an alias.
+    pub fn contains(&self, name: &str) -> bool {
+        self.canonical(name).is_some()
+    }
+}
+
+/// Declares plugin modules and their [`Registry`], one line per plugin, then any aliases.
 /// Each plugin file defines `pub const NAME: &str` and `pub fn create(...)`.
 #[macro_export]
 macro_rules! plugins {
-    ($registry:ident : $ctor:ty; $($name:ident),* $(,)?) => {
+    ($registry:ident : $ctor:ty, $kind:literal; $($name:ident),* $(,)? $(; aliases: $($alias:literal => $target:ident),* $(,)?)?) => {
         $(pub mod $name;)*
-        /// Every registered plugin: its type name and its constructor.
-        pub const $registry: &[(&str, $ctor)] = &[$(($name::NAME, $name::create as $ctor)),*];
+        /// Every registered plugin: its type name and its constructor, and the aliases.
+        pub const $registry: $crate::core::plugins::Registry<$ctor> = $crate::core::plugins::Registry {
+            kind: $kind,
+            entries: &[$(($name::NAME, $name::create as $ctor)),*],
+            aliases: &[$($(($alias, $target::NAME)),*)?],
+        };
     };
-}
-
-/// Looks up `name` in a registry; the error lists the registered names.
-pub fn lookup<C: Copy>(
-    registry: &[(&str, C)],
-    name: &str,
-    path: &str,
-) -> crate::core::error::Result<C> {
-    registry
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, c)| *c)
-        .ok_or_else(|| {
-            let names: Vec<&str> = registry.iter().map(|(n, _)| *n).collect();
-            crate::core::params::unknown_type(path, name, &names)
-        })
 }

@@ -4,13 +4,15 @@
 use super::Display;
 use crate::core::geometry::Ray;
 use crate::render::camera::{Camera, Pinhole};
-use glam::{DVec3, UVec2, Vec2};
+use crate::render::sampler::CameraSample;
+use glam::{DVec3, UVec2};
 
 /// The ground-truth camera of the viewer at display-space `e`: a pinhole at `e` whose image is
-/// exactly the screen.
-pub fn viewer_camera(d: &Display, e: DVec3) -> Pinhole {
+/// exactly the screen, as a film of `resolution` pixels (the screen's, unless overridden).
+pub fn viewer_camera(d: &Display, e: DVec3, resolution: UVec2) -> Pinhole {
     let s = &d.screen;
-    Pinhole::through_window(s.to_world(e), s.center, s.right, s.up, s.size.as_vec2())
+    let size = s.size.as_vec2();
+    Pinhole::through_window(s.to_world(e), s.center, s.right, s.up, size, resolution)
 }
 
 /// The display camera of one projector: for a screen sample s, the ray p → s has a horizontal
@@ -39,9 +41,9 @@ impl<'a> DisplayCamera<'a> {
 }
 
 impl Camera for DisplayCamera<'_> {
-    fn generate_ray(&self, film: Vec2, _resolution: UVec2) -> Option<Ray> {
+    fn generate_ray(&self, sample: &CameraSample) -> Option<Ray> {
         let screen = &self.display.screen;
-        let s = screen.point(film.x as f64, film.y as f64);
+        let s = screen.point(sample.film.x as f64, sample.film.y as f64);
         let e = self.eye_for(s)?;
         let origin = screen.to_world(e);
         let dir = screen.to_world(s) - origin;

@@ -49,13 +49,13 @@ pub fn run(
         )));
     }
     std::fs::create_dir_all(out).map_err(|err| Error::io(out, err))?;
-    let sampler = scene.sampler_for(d.screen.resolution)?;
+    let sampler = scene.sampler_for(d.screen.resolution);
     let job = |camera: &dyn crate::render::camera::Camera| {
         scene
             .job_with(camera, sampler.as_ref(), d.screen.resolution)
             .render(bar)
     };
-    let pinhole = job(&viewer_camera(d, e));
+    let pinhole = job(&viewer_camera(d, e, d.screen.resolution));
     let (projectors, label) = match images {
         ProjectorImages::Render => (
             (0..d.projector_count())

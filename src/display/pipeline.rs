@@ -204,7 +204,7 @@ pub fn run(
     let job = FilmJob {
         scene,
         d,
-        sampler: scene.sampler_for(d.screen.resolution)?,
+        sampler: scene.sampler_for(d.screen.resolution),
         out,
         cache: opts.film_cache,
     };
@@ -219,7 +219,7 @@ pub fn run(
 
     let t = Instant::now();
     let cameras = d.viewers.iter().enumerate().map(|(k, &e)| {
-        let camera: Box<dyn Camera> = Box::new(viewer_camera(d, e));
+        let camera: Box<dyn Camera> = Box::new(viewer_camera(d, e, d.screen.resolution));
         (gt_path(k), camera)
     });
     let (gts, gt_files, hits) = job.films(cameras, bar)?;
@@ -231,7 +231,7 @@ pub fn run(
         std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
         let (mids, _) = d.holdout_viewers();
         let cameras = mids.into_iter().enumerate().map(|(k, e)| {
-            let camera: Box<dyn Camera> = Box::new(viewer_camera(d, e));
+            let camera: Box<dyn Camera> = Box::new(viewer_camera(d, e, d.screen.resolution));
             (holdout_path(k), camera)
         });
         let (films, files, hits) = job.films(cameras, bar)?;

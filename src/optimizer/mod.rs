@@ -21,8 +21,8 @@ use crate::display::Display;
 use crate::render::film::Film;
 use band::Band;
 
-/// The name `fast` always selects the recommended fast solver.
-pub const FAST: &str = "active";
+/// The solver the alias `fast` stands for (the registry's alias, as a name).
+pub const FAST: &str = active::NAME;
 
 /// One pixel's problem.
 #[derive(Clone, Debug, PartialEq)]
@@ -79,30 +79,14 @@ pub trait Solver: Send + Sync {
 /// A solver constructor as registered above.
 pub type SolverConstructor = fn(&SolverOptions) -> Box<dyn Solver>;
 
-/// The registered name behind `name` (`fast` becomes [`FAST`]).
+/// The registered name behind `name` (`fast` becomes [`FAST`]); unknown names are kept.
 pub fn resolve_name(name: &str) -> &str {
-    if name == "fast" {
-        FAST
-    } else {
-        name
-    }
+    SOLVERS.canonical(name).unwrap_or(name)
 }
 
-/// Looks up a solver by name (`fast` = [`FAST`]); the error lists the valid names.
+/// Looks up a solver by name or alias; the error lists the valid names.
 pub fn solver(name: &str, opts: &SolverOptions) -> crate::Result<Box<dyn Solver>> {
-    let name = resolve_name(name);
-    let ctor = SOLVERS
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, c)| *c)
-        .ok_or_else(|| {
-            let mut names: Vec<&str> = SOLVERS.iter().map(|(n, _)| *n).collect();
-            names.push("fast");
-            crate::Error::msg(format!(
-                "--solver: unknown solver \"{name}\"; valid: {}",
-                names.join(", ")
-            ))
-        })?;
+    let (_, ctor) = SOLVERS.get(name, "--solver")?;
     Ok(ctor(opts))
 }
 

@@ -3,21 +3,35 @@
 
 use crate::core::error::{Error, Result};
 use crate::core::geometry::Ray;
-use crate::core::params::{unknown_type, Params};
+use crate::core::params::Params;
+use crate::core::plugins::Registry;
+use crate::render::sampler::CameraSample;
 use glam::{UVec2, Vec2, Vec3};
 
 /// Turns a film position into a primary ray.
 pub trait Camera: Send + Sync {
-    /// The ray through raster position `film` (pixel (x, y) covers [x, x+1) × [y, y+1), y down),
-    /// or `None` where the camera sees nothing (the pixel stays black and is counted).
-    fn generate_ray(&self, film: Vec2, resolution: UVec2) -> Option<Ray>;
+    /// The ray through the sample's film point (raster coordinates of the camera's own
+    /// resolution), or `None` where the camera sees nothing (the pixel stays black and is
+    /// counted).
+    fn generate_ray(&self, sample: &CameraSample) -> Option<Ray>;
 }
 
-/// Type names accepted in `camera.type`.
-pub const CAMERA_TYPES: &[&str] = &["perspective"];
+/// A camera constructor: the camera's JSON object and the film resolution.
+pub type CameraConstructor = fn(&Params, UVec2) -> Result<Box<dyn Camera>>;
+
+/// The camera types accepted in `camera.type`.
+pub const CAMERAS: Registry<CameraConstructor> = Registry {
+    kind: "camera",
+    entries: &[("perspective", perspective)],
+    aliases: &[],
+};
+
+fn perspective(p: &Params, resolution: UVec2) -> Result<Box<dyn Camera>> {
+    Ok(Box::new(Pinhole::from_params(p, resolution)?))
+}
 
 /// A pinhole at `origin` looking through a planar window: raster (0, 0) is the window's
-/// top-left corner `corner`, raster (W, H) is `corner + right + down`.
+/// top-left corner `corner`, raster `raster` = (W, H) is `corner + right + down`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pinhole {
     /// Eye position.
@@ -28,6 +42,8 @@ pub struct Pinhole {
     pub right: Vec3,
     /// Full height of the window, top to bottom.
     pub down: Vec3,
+    /// The film resolution the window spans, in pixels.
+    pub raster: Vec2,
 }
 
 impl Pinhole {
@@ -58,26 +74,31 @@ impl Pinhole {
             corner: from + dir - right * hw + true_up * hh,
             right: right * 2.0 * hw,
             down: -true_up * 2.0 * hh,
+            raster: resolution.as_vec2(),
         })
     }
 
-    /// An off-axis pinhole at `origin` whose image is the rectangle centred at `center`
-    /// spanning `size` along the unit directions `right` and `up`.
-    pub fn through_window(origin: Vec3, center: Vec3, right: Vec3, up: Vec3, size: Vec2) -> Self {
+    /// An off-axis pinhole at `origin` whose image of `resolution` pixels is the rectangle
+    /// centred at `center` spanning `size` along the unit directions `right` and `up`.
+    pub fn through_window(
+        origin: Vec3,
+        center: Vec3,
+        right: Vec3,
+        up: Vec3,
+        size: Vec2,
+        resolution: UVec2,
+    ) -> Self {
         Pinhole {
             origin,
             corner: center - right * (0.5 * size.x) + up * (0.5 * size.y),
             right: right * size.x,
             down: -up * size.y,
+            raster: resolution.as_vec2(),
         }
     }
 
-    /// Creates a camera from its JSON object.
+    /// Creates a camera from its JSON object (`type` is read by the registry).
     pub fn from_params(p: &Params, resolution: UVec2) -> Result<Self> {
-        let ty = p.type_name()?;
-        if ty != "perspective" {
-            return Err(unknown_type(p.path(), ty, CAMERA_TYPES));
-        }
         let from = p.req_vec3("from")?;
         if let Some(w) = p.get("window") {
             let wp = Params::new(w, p.key_path("window"))?;
@@ -99,6 +120,7 @@ impl Pinhole {
                 right,
                 up,
                 Vec2::new(w, h),
+                resolution,
             ));
         }
         let to = p.req_vec3("to")?;
@@ -112,9 +134,9 @@ impl Pinhole {
 }
 
 impl Camera for Pinhole {
-    fn generate_ray(&self, film: Vec2, resolution: UVec2) -> Option<Ray> {
-        let fx = film.x / resolution.x as f32;
-        let fy = film.y / resolution.y as f32;
+    fn generate_ray(&self, sample: &CameraSample) -> Option<Ray> {
+        let fx = sample.film.x / self.raster.x;
+        let fy = sample.film.y / self.raster.y;
         let target = self.corner + self.right * fx + self.down * fy;
         let dir = target - self.origin;
         (dir != Vec3::ZERO).then(|| Ray::new(self.origin, dir))
@@ -129,13 +151,18 @@ mod tests {
     fn centre_pixel_looks_forward_and_fov_spans_short_axis() {
         let res = UVec2::new(200, 100);
         let cam = Pinhole::look_at(Vec3::ZERO, Vec3::NEG_Z, Vec3::Y, 90.0, res).unwrap();
-        let c = cam.generate_ray(Vec2::new(100.0, 50.0), res).unwrap();
+        let ray = |x, y| {
+            cam.generate_ray(&CameraSample {
+                film: Vec2::new(x, y),
+            })
+        };
+        let c = ray(100.0, 50.0).unwrap();
         assert!((c.dir - Vec3::NEG_Z).length() < 1e-6);
         // Top edge of the short (vertical) axis is 45° up.
-        let top = cam.generate_ray(Vec2::new(100.0, 0.0), res).unwrap();
+        let top = ray(100.0, 0.0).unwrap();
         assert!((top.dir.y - top.dir.z.abs()).abs() < 1e-6);
         // Right edge: image right is +x for a camera looking down -z with +y up.
-        let right = cam.generate_ray(Vec2::new(200.0, 50.0), res).unwrap();
+        let right = ray(200.0, 50.0).unwrap();
         assert!(right.dir.x > 0.0);
     }
 
@@ -147,9 +174,11 @@ mod tests {
             Vec3::X,
             Vec3::Y,
             Vec2::new(4.0, 2.0),
+            UVec2::new(8, 4),
         );
-        let res = UVec2::new(8, 4);
-        let r = cam.generate_ray(Vec2::ZERO, res).unwrap();
+        let r = cam
+            .generate_ray(&CameraSample { film: Vec2::ZERO })
+            .unwrap();
         let t = -r.origin.z / r.dir.z;
         assert!((r.at(t) - Vec3::new(-2.0, 1.0, 0.0)).length() < 1e-5);
     }

@@ -11,7 +11,7 @@ pub mod sampler;
 use crate::render::camera::Camera;
 use crate::render::film::Film;
 use crate::render::integrator::Integrator;
-use crate::render::sampler::{Sampler, CAMERA_DIMENSIONS};
+use crate::render::sampler::{PixelSample, Sampler};
 use crate::scene::world::World;
 use glam::{UVec2, Vec3};
 use indicatif::ProgressBar;
@@ -57,16 +57,12 @@ impl RenderJob<'_> {
         let mut sum = [0f64; 3];
         let mut counts = SampleCounts::default();
         for i in 0..spp {
-            let mut cursor = self.sampler.start(pixel, i);
-            let film = pixel.as_vec2() + self.sampler.get_2d(&mut cursor);
-            cursor.dimension = CAMERA_DIMENSIONS;
-            let Some(ray) = self.camera.generate_ray(film, self.resolution) else {
+            let (camera_sample, mut samples) = PixelSample::start(self.sampler, pixel, i);
+            let Some(ray) = self.camera.generate_ray(&camera_sample) else {
                 counts.misses += 1;
                 continue;
             };
-            let l = self
-                .integrator
-                .li(&ray, self.world, self.sampler, &mut cursor);
+            let l = self.integrator.li(&ray, self.world, &mut samples);
             if l.is_finite() {
                 sum[0] += l.x as f64;
                 sum[1] += l.y as f64;
@@ -126,7 +122,6 @@ mod tests {
     use super::*;
     use crate::core::geometry::Ray;
     use crate::render::camera::Pinhole;
-    use crate::render::sampler::SampleCursor;
     use crate::samplers::halton::Halton;
     use crate::scene::world::WorldBuilder;
     use glam::Vec2;
@@ -134,8 +129,8 @@ mod tests {
     /// Returns NaN for odd sample indices, infinity for index 2, else 1.
     struct Poisoned;
     impl Integrator for Poisoned {
-        fn li(&self, _: &Ray, _: &World, _: &dyn Sampler, c: &mut SampleCursor) -> Vec3 {
-            match c.index {
+        fn li(&self, _: &Ray, _: &World, samples: &mut PixelSample) -> Vec3 {
+            match samples.index() {
                 2 => Vec3::splat(f32::INFINITY),
                 i if i % 2 == 1 => Vec3::splat(f32::NAN),
                 _ => Vec3::ONE,
@@ -147,7 +142,7 @@ mod tests {
     fn non_finite_samples_are_dropped_and_counted() {
         let world = WorldBuilder::new().build();
         let res = UVec2::new(20, 10);
-        let camera = Pinhole::through_window(Vec3::Z, Vec3::ZERO, Vec3::X, Vec3::Y, Vec2::ONE);
+        let camera = Pinhole::through_window(Vec3::Z, Vec3::ZERO, Vec3::X, Vec3::Y, Vec2::ONE, res);
         let sampler = Halton::new(8, res, false);
         let job = RenderJob {
             world: &world,

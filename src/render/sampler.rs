@@ -5,17 +5,97 @@ use crate::core::error::Result;
 use crate::core::params::Params;
 use glam::{UVec2, Vec2};
 
-/// Where a sampler is in one pixel sample: the pixel, the sample index and the next dimension.
+/// Where a sampler is in one pixel sample: the pixel, the sample index, the next dimension,
+/// and one word the sampler may precompute in [`Sampler::start`] (Halton: the global index).
+/// Only samplers read or advance it; integrators draw through [`PixelSample`].
 #[derive(Clone, Copy, Debug)]
 pub struct SampleCursor {
+    pixel: UVec2,
+    index: u32,
+    dimension: u32,
+    state: u64,
+}
+
+impl SampleCursor {
+    /// Sample `index` of `pixel` at dimension 0, with the sampler's own word `state`.
+    pub fn new(pixel: UVec2, index: u32, state: u64) -> Self {
+        SampleCursor {
+            pixel,
+            index,
+            dimension: 0,
+            state,
+        }
+    }
+
     /// The pixel.
-    pub pixel: UVec2,
+    pub fn pixel(&self) -> UVec2 {
+        self.pixel
+    }
+
     /// The sample index within the pixel.
-    pub index: u32,
-    /// The next dimension to hand out.
-    pub dimension: u32,
-    /// Per-sample state a sampler may precompute in [`Sampler::start`] (Halton: the global index).
-    pub state: u64,
+    pub fn index(&self) -> u32 {
+        self.index
+    }
+
+    /// The word the sampler stored in [`Sampler::start`].
+    pub fn state(&self) -> u64 {
+        self.state
+    }
+
+    /// Takes the next `n` dimensions and returns the first of them.
+    pub fn take(&mut self, n: u32) -> u32 {
+        let d = self.dimension;
+        self.dimension += n;
+        d
+    }
+}
+
+/// What the camera receives of one pixel sample (pbrt's CameraSample). Only the film point is
+/// drawn; pbrt's time and lens dimensions are reserved so later dimensions stay pbrt's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CameraSample {
+    /// Raster position: pixel (x, y) covers [x, x+1) × [y, y+1), y down.
+    pub film: Vec2,
+}
+
+/// The dimensions a camera sample takes, as in pbrt: film (2), time (1), lens (2).
+const CAMERA_DIMENSIONS: u32 = 5;
+
+/// One pixel sample's stream of values, what integrators draw from (pbrt-v4's sampler after
+/// StartPixelSample and GetCameraSample).
+pub struct PixelSample<'a> {
+    sampler: &'a dyn Sampler,
+    cursor: SampleCursor,
+}
+
+impl<'a> PixelSample<'a> {
+    /// Starts sample `index` of `pixel`: its camera sample, and the stream positioned after it.
+    pub fn start(sampler: &'a dyn Sampler, pixel: UVec2, index: u32) -> (CameraSample, Self) {
+        let mut cursor = sampler.start(pixel, index);
+        let film = pixel.as_vec2() + sampler.get_2d(&mut cursor);
+        cursor.dimension = CAMERA_DIMENSIONS;
+        (CameraSample { film }, PixelSample { sampler, cursor })
+    }
+
+    /// The pixel this sample belongs to.
+    pub fn pixel(&self) -> UVec2 {
+        self.cursor.pixel
+    }
+
+    /// The sample's index within its pixel.
+    pub fn index(&self) -> u32 {
+        self.cursor.index
+    }
+
+    /// The next value, in [0, 1).
+    pub fn get_1d(&mut self) -> f32 {
+        self.sampler.get_1d(&mut self.cursor)
+    }
+
+    /// The next two values.
+    pub fn get_2d(&mut self) -> Vec2 {
+        self.sampler.get_2d(&mut self.cursor)
+    }
 }
 
 /// What a sampler needs to know about the render it serves.
@@ -27,23 +107,17 @@ pub struct SamplerContext {
     pub spp_override: Option<u32>,
 }
 
-/// Dimensions the camera sample takes, as in pbrt: film (2), time (1), lens (2). Integrators'
-/// first dimension is this one.
-pub const CAMERA_DIMENSIONS: u32 = 5;
-
 /// A sample generator plugin.
 pub trait Sampler: Send + Sync {
     /// Samples taken in each pixel.
     fn samples_per_pixel(&self) -> u32;
 
+    /// The same sampler made for a film of `resolution` (pbrt makes one per film).
+    fn for_resolution(&self, resolution: UVec2) -> Box<dyn Sampler>;
+
     /// Starts sample `index` of `pixel`, at dimension 0.
     fn start(&self, pixel: UVec2, index: u32) -> SampleCursor {
-        SampleCursor {
-            pixel,
-            index,
-            dimension: 0,
-            state: 0,
-        }
+        SampleCursor::new(pixel, index, 0)
     }
 
     /// The value of the cursor's next dimension, in [0, 1).

@@ -3,7 +3,8 @@
 
 use crate::core::error::Result;
 use crate::core::geometry::{Ray, SurfacePoint};
-use crate::core::params::{unknown_type, Params};
+use crate::core::params::Params;
+use crate::core::plugins::Registry;
 use crate::scene::shape::Geometry;
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
@@ -55,8 +56,73 @@ pub enum Light {
     },
 }
 
-/// Type names accepted in `lights[i].type`.
-pub const LIGHT_TYPES: &[&str] = &["point", "spot", "distant", "environment"];
+/// A light constructor: the light's JSON object.
+pub type LightConstructor = fn(&Params) -> Result<Light>;
+
+/// The light types accepted in `lights[i].type`.
+pub const LIGHTS: Registry<LightConstructor> = Registry {
+    kind: "light",
+    entries: &[
+        ("point", point),
+        ("spot", spot),
+        ("distant", distant),
+        ("environment", environment),
+    ],
+    aliases: &[],
+};
+
+/// Intensity or radiance: the colour times `scale`, as pbrt-v3 multiplies them.
+fn scaled(p: &Params, key: &'static str) -> Result<Vec3> {
+    Ok(p.rgb(key, Vec3::ONE)? * p.f32("scale", 1.0)?)
+}
+
+fn point(p: &Params) -> Result<Light> {
+    Ok(Light::Point {
+        position: p.vec3("position", Vec3::ZERO)?,
+        intensity: scaled(p, "intensity")?,
+    })
+}
+
+fn spot(p: &Params) -> Result<Light> {
+    let position = p.vec3("position", Vec3::ZERO)?;
+    let target = p.vec3("target", position + Vec3::NEG_Z)?;
+    let axis = (target - position).normalize_or_zero();
+    if axis == Vec3::ZERO {
+        return Err(p.error("target", "must differ from position"));
+    }
+    let cone = p.positive_f32("cone_angle", 30.0)?;
+    let delta = p.f32("cone_delta_angle", 5.0)?;
+    if !(0.0..=cone).contains(&delta) {
+        return Err(p.error(
+            "cone_delta_angle",
+            format!("must be in [0, cone_angle], found {delta}"),
+        ));
+    }
+    Ok(Light::Spot {
+        position,
+        axis,
+        intensity: scaled(p, "intensity")?,
+        cos_total_width: cone.to_radians().cos(),
+        cos_falloff_start: (cone - delta).to_radians().cos(),
+    })
+}
+
+fn distant(p: &Params) -> Result<Light> {
+    let to_light = p.vec3("direction", Vec3::Z)?.normalize_or_zero();
+    if to_light == Vec3::ZERO {
+        return Err(p.error("direction", "must not be zero"));
+    }
+    Ok(Light::Distant {
+        to_light,
+        radiance: scaled(p, "radiance")?,
+    })
+}
+
+fn environment(p: &Params) -> Result<Light> {
+    Ok(Light::Environment {
+        radiance: scaled(p, "radiance")?,
+    })
+}
 
 /// What one light sample delivers to a point.
 #[derive(Clone, Copy, Debug)]
@@ -72,52 +138,11 @@ pub struct LightSample {
 }
 
 impl Light {
-    /// Creates a light from its JSON object (area lights come from shapes' `emission`).
+    /// Creates a light from its JSON object (area lights come from shapes' `emission`),
+    /// looking its `type` up in [`LIGHTS`].
     pub fn from_params(p: &Params) -> Result<Self> {
-        let light = match p.type_name()? {
-            "point" => Light::Point {
-                position: p.vec3("position", Vec3::ZERO)?,
-                intensity: p.rgb("intensity", Vec3::ONE)? * p.f32("scale", 1.0)?,
-            },
-            "spot" => {
-                let position = p.vec3("position", Vec3::ZERO)?;
-                let target = p.vec3("target", position + Vec3::NEG_Z)?;
-                let axis = (target - position).normalize_or_zero();
-                if axis == Vec3::ZERO {
-                    return Err(p.error("target", "must differ from position"));
-                }
-                let cone = p.positive_f32("cone_angle", 30.0)?;
-                let delta = p.f32("cone_delta_angle", 5.0)?;
-                if !(0.0..=cone).contains(&delta) {
-                    return Err(p.error(
-                        "cone_delta_angle",
-                        format!("must be in [0, cone_angle], found {delta}"),
-                    ));
-                }
-                Light::Spot {
-                    position,
-                    axis,
-                    intensity: p.rgb("intensity", Vec3::ONE)? * p.f32("scale", 1.0)?,
-                    cos_total_width: cone.to_radians().cos(),
-                    cos_falloff_start: (cone - delta).to_radians().cos(),
-                }
-            }
-            "distant" => {
-                let to_light = p.vec3("direction", Vec3::Z)?.normalize_or_zero();
-                if to_light == Vec3::ZERO {
-                    return Err(p.error("direction", "must not be zero"));
-                }
-                Light::Distant {
-                    to_light,
-                    radiance: p.rgb("radiance", Vec3::ONE)? * p.f32("scale", 1.0)?,
-                }
-            }
-            "environment" => Light::Environment {
-                radiance: p.rgb("radiance", Vec3::ONE)? * p.f32("scale", 1.0)?,
-            },
-            other => return Err(unknown_type(p.path(), other, LIGHT_TYPES)),
-        };
-        Ok(light)
+        let (_, create) = p.plugin(&LIGHTS)?;
+        create(p)
     }
 
     /// Radiance carried by a ray that escapes the scene.

@@ -3,7 +3,8 @@
 //! Every function works in the local shading frame (normal = +z), as pbrt's BxDFs do.
 
 use crate::core::error::Result;
-use crate::core::params::{unknown_type, Params};
+use crate::core::params::Params;
+use crate::core::plugins::Registry;
 use glam::Vec3;
 use std::f32::consts::PI;
 
@@ -41,8 +42,57 @@ pub enum Material {
     },
 }
 
-/// Type names accepted in `"type"`.
-pub const MATERIAL_TYPES: &[&str] = &["matte", "plastic", "mirror", "glass"];
+/// A material constructor: the material's JSON object.
+pub type MaterialConstructor = fn(&Params) -> Result<Material>;
+
+/// The material types accepted in `"type"`, pbrt-v3's names and defaults.
+pub const MATERIALS: Registry<MaterialConstructor> = Registry {
+    kind: "material",
+    entries: &[
+        ("matte", matte),
+        ("plastic", plastic),
+        ("mirror", mirror),
+        ("glass", glass),
+    ],
+    aliases: &[],
+};
+
+fn matte(p: &Params) -> Result<Material> {
+    Ok(Material::Matte {
+        kd: p.rgb("kd", Vec3::splat(0.5))?,
+    })
+}
+
+fn plastic(p: &Params) -> Result<Material> {
+    let roughness = p.f32("roughness", 0.1)?;
+    if roughness < 0.0 {
+        return Err(p.error("roughness", format!("must be >= 0, found {roughness}")));
+    }
+    let remap = p.bool("remap_roughness", true)?;
+    Ok(Material::Plastic {
+        kd: p.rgb("kd", Vec3::splat(0.25))?,
+        ks: p.rgb("ks", Vec3::splat(0.25))?,
+        alpha: if remap {
+            roughness_to_alpha(roughness)
+        } else {
+            roughness.max(1e-4)
+        },
+    })
+}
+
+fn mirror(p: &Params) -> Result<Material> {
+    Ok(Material::Mirror {
+        kr: p.rgb("kr", Vec3::splat(0.9))?,
+    })
+}
+
+fn glass(p: &Params) -> Result<Material> {
+    Ok(Material::Glass {
+        kr: p.rgb("kr", Vec3::ONE)?,
+        kt: p.rgb("kt", Vec3::ONE)?,
+        eta: p.positive_f32("eta", 1.5)?,
+    })
+}
 
 /// pbrt-v3's TrowbridgeReitzDistribution::RoughnessToAlpha.
 pub fn roughness_to_alpha(roughness: f32) -> f32 {
@@ -102,39 +152,10 @@ pub struct SpecularSample {
 }
 
 impl Material {
-    /// Creates a material from its JSON object.
+    /// Creates a material from its JSON object, looking its `type` up in [`MATERIALS`].
     pub fn from_params(p: &Params) -> Result<Self> {
-        let m = match p.type_name()? {
-            "matte" => Material::Matte {
-                kd: p.rgb("kd", Vec3::splat(0.5))?,
-            },
-            "plastic" => {
-                let roughness = p.f32("roughness", 0.1)?;
-                if roughness < 0.0 {
-                    return Err(p.error("roughness", format!("must be >= 0, found {roughness}")));
-                }
-                let remap = p.bool("remap_roughness", true)?;
-                Material::Plastic {
-                    kd: p.rgb("kd", Vec3::splat(0.25))?,
-                    ks: p.rgb("ks", Vec3::splat(0.25))?,
-                    alpha: if remap {
-                        roughness_to_alpha(roughness)
-                    } else {
-                        roughness.max(1e-4)
-                    },
-                }
-            }
-            "mirror" => Material::Mirror {
-                kr: p.rgb("kr", Vec3::splat(0.9))?,
-            },
-            "glass" => Material::Glass {
-                kr: p.rgb("kr", Vec3::ONE)?,
-                kt: p.rgb("kt", Vec3::ONE)?,
-                eta: p.positive_f32("eta", 1.5)?,
-            },
-            other => return Err(unknown_type(p.path(), other, MATERIAL_TYPES)),
-        };
-        Ok(m)
+        let (_, create) = p.plugin(&MATERIALS)?;
+        create(p)
     }
 
     /// Whether the material has a delta (specular) lobe the integrator must recurse into.

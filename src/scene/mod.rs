@@ -9,32 +9,29 @@ pub mod light;
 pub mod material;
 pub mod procedural;
 pub mod shape;
+pub mod shapes;
 pub mod world;
 
 use crate::core::error::{Error, Result};
 use crate::core::fingerprint::Fingerprint;
 use crate::core::params::{type_name, Params};
-use crate::core::plugins::lookup;
 use crate::core::transform;
 use crate::display::{self, Display};
-use crate::import::gltf_loader;
 use crate::integrators::INTEGRATORS;
-use crate::render::camera::{Camera, Pinhole};
+use crate::render::camera::{Camera, CAMERAS};
 use crate::render::film::check_fits;
 use crate::render::integrator::Integrator;
-use crate::render::sampler::{Sampler, SamplerConstructor, SamplerContext};
+use crate::render::sampler::{Sampler, SamplerContext};
 use crate::samplers::SAMPLERS;
 use crate::scene::light::Light;
 use crate::scene::material::Material;
+use crate::scene::shapes::{ShapeContext, SHAPES};
 use crate::scene::world::{Emission, World, WorldBuilder};
-use glam::{Mat4, UVec2, Vec3};
+use glam::{UVec2, Vec3};
 use serde_json::{Map, Value};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-
-/// Shape type names accepted in `shapes[i].type`.
-pub const SHAPE_TYPES: &[&str] = &["mesh", "sphere", "quad", "gltf"];
 
 /// Command-line overrides applied while loading.
 #[derive(Clone, Copy, Debug, Default)]
@@ -70,7 +67,6 @@ pub struct Scene {
     /// The JSON and the overrides it was loaded with, for [`Scene::fingerprint`].
     source: (Value, LoadOptions),
     fingerprint: OnceLock<Fingerprint>,
-    sampler_spec: (Value, SamplerConstructor, Option<u32>),
 }
 
 impl Scene {
@@ -92,19 +88,10 @@ impl Scene {
         })
     }
 
-    /// A new instance of the scene's sampler for images of `resolution` (the Halton sampler's
-    /// pixel tiling depends on it).
-    pub fn sampler_for(&self, resolution: UVec2) -> Result<Box<dyn Sampler>> {
-        let (value, ctor, spp_override) = &self.sampler_spec;
-        let p = Params::new(value, "sampler")?;
-        p.type_name()?;
-        ctor(
-            &p,
-            &SamplerContext {
-                resolution,
-                spp_override: *spp_override,
-            },
-        )
+    /// The scene's sampler made for images of `resolution` (the Halton sampler's pixel
+    /// tiling depends on it).
+    pub fn sampler_for(&self, resolution: UVec2) -> Box<dyn Sampler> {
+        self.sampler.for_resolution(resolution)
     }
 
     /// The render job of this scene's own camera.
@@ -183,14 +170,16 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
     let camera: Box<dyn Camera> = match (top.get("camera"), &display) {
         (Some(cam), _) => {
             let cam = Params::new(cam, "camera")?;
-            let camera = Pinhole::from_params(&cam, resolution)?;
+            let (_, create) = cam.plugin(&CAMERAS)?;
+            let camera = create(&cam, resolution)?;
             cam.finish()?;
-            Box::new(camera)
+            camera
         }
         // A display scene without a camera is seen by its central viewer.
         (None, Some(d)) => Box::new(display::cameras::viewer_camera(
             d,
             d.viewers[d.viewers.len() / 2],
+            resolution,
         )),
         (None, None) => return Err(Error::msg("missing key \"camera\"")),
     };
@@ -201,18 +190,13 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
         resolution,
         spp_override: opts.spp,
     };
-    let sampler_ctor = lookup(SAMPLERS, sampler.type_name()?, "sampler")?;
+    let (_, sampler_ctor) = sampler.plugin(&SAMPLERS)?;
     let sampler_plugin = sampler_ctor(&sampler, &ctx)?;
     sampler.finish()?;
-    let sampler_spec = (
-        top.get("sampler").unwrap_or(&default_sampler).clone(),
-        sampler_ctor,
-        opts.spp,
-    );
 
     let default_integrator = serde_json::json!({"type": "whitted"});
     let integ = plugin_object(&top, "integrator", &default_integrator)?;
-    let ctor = lookup(INTEGRATORS, integ.type_name()?, "integrator")?;
+    let (_, ctor) = integ.plugin(&INTEGRATORS)?;
     let integrator = ctor(&integ)?;
     integ.finish()?;
 
@@ -242,7 +226,6 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
         output,
         warnings,
         display,
-        sampler_spec,
     })
 }
 
@@ -335,13 +318,7 @@ fn emission(p: &Params) -> Result<Option<Emission>> {
     Ok(Some(e))
 }
 
-/// pbrt's default material: matte, Kd = 0.5.
-fn default_material(builder: &mut WorldBuilder) -> u32 {
-    builder.add_material(Material::Matte {
-        kd: Vec3::splat(0.5),
-    })
-}
-
+/// One `shapes[i]`: the keys every shape shares, then its type's constructor.
 fn read_shape(
     p: &Params,
     base: &Path,
@@ -349,162 +326,16 @@ fn read_shape(
     builder: &mut WorldBuilder,
     warnings: &mut Vec<String>,
 ) -> Result<()> {
-    let ty = p.type_name()?;
-    if !SHAPE_TYPES.contains(&ty) {
-        return Err(crate::core::params::unknown_type(p.path(), ty, SHAPE_TYPES));
-    }
-    let m = transform::parse(p.get("transform"), &p.key_path("transform"))?;
+    let (_, create) = p.plugin(&SHAPES)?;
+    let transform = transform::parse(p.get("transform"), &p.key_path("transform"))?;
     let material = material_ref(p, materials, builder)?;
-    let emission = emission(p)?;
-    let at = |e: Error| Error::at(p.path(), e.message);
-    match ty {
-        "mesh" => {
-            let (positions, tris, normals) = inline_mesh(p)?;
-            let mat = material.unwrap_or_else(|| default_material(builder));
-            let skipped = builder
-                .add_mesh(&positions, &tris, normals.as_deref(), m, mat, emission)
-                .map_err(at)?;
-            warn_skipped(warnings, p, skipped, "");
-        }
-        "quad" => {
-            let [w, h] = p.size("size", Some([1.0, 1.0]))?;
-            let (x, y) = (0.5 * w, 0.5 * h);
-            let corners = [
-                Vec3::new(-x, -y, 0.0),
-                Vec3::new(x, -y, 0.0),
-                Vec3::new(x, y, 0.0),
-                Vec3::new(-x, y, 0.0),
-            ];
-            let mat = material.unwrap_or_else(|| default_material(builder));
-            let skipped = builder
-                .add_mesh(&corners, &[[0, 1, 2], [0, 2, 3]], None, m, mat, emission)
-                .map_err(at)?;
-            warn_skipped(warnings, p, skipped, "");
-        }
-        "sphere" => {
-            let radius = p.positive_f32("radius", 1.0)?;
-            let center = p.vec3("center", Vec3::ZERO)?;
-            let (center, radius) = similarity(m, center, radius).ok_or_else(|| {
-                p.error(
-                    "transform",
-                    "a sphere's transform must not shear or scale unevenly",
-                )
-            })?;
-            let mat = material.unwrap_or_else(|| default_material(builder));
-            builder.add_sphere(center, radius, mat, emission);
-        }
-        _ => read_gltf(p, base, m, material, emission, builder, warnings)?,
-    }
-    Ok(())
-}
-
-/// Warns, naming the shape, when `n` of its triangles were skipped (zero area in world space,
-/// as under a glTF node's zero scale); `what` says which part of the shape.
-fn warn_skipped(warnings: &mut Vec<String>, p: &Params, n: usize, what: &str) {
-    if n > 0 {
-        warnings.push(format!(
-            "{}{what}: {n} triangle(s) of zero area after the transform skipped",
-            p.path()
-        ));
-    }
-}
-
-/// Centre and radius of a sphere under `m`, if `m` maps spheres to spheres.
-fn similarity(m: Mat4, center: Vec3, radius: f32) -> Option<(Vec3, f32)> {
-    let l = glam::Mat3::from_mat4(m);
-    let s = [l.x_axis.length(), l.y_axis.length(), l.z_axis.length()];
-    let ortho =
-        l.x_axis.dot(l.y_axis).abs() + l.y_axis.dot(l.z_axis).abs() + l.x_axis.dot(l.z_axis).abs();
-    let uniform = (s[0] - s[1]).abs().max((s[1] - s[2]).abs()) <= 1e-5 * s[0];
-    (uniform && ortho <= 1e-5 * s[0] * s[0]).then(|| (m.transform_point3(center), radius * s[0]))
-}
-
-type MeshData = (Vec<Vec3>, Vec<[u32; 3]>, Option<Vec<Vec3>>);
-
-fn inline_mesh(p: &Params) -> Result<MeshData> {
-    let flat = p
-        .opt_numbers("positions")?
-        .ok_or_else(|| Error::at(p.path(), "missing key \"positions\""))?;
-    if flat.len() % 3 != 0 || flat.is_empty() {
-        return Err(p.error("positions", "expected x, y, z triples"));
-    }
-    let positions: Vec<Vec3> = flat.chunks_exact(3).map(Vec3::from_slice).collect();
-    let normals = match p.opt_numbers("normals")? {
-        Some(n) if n.len() != flat.len() => {
-            return Err(p.error("normals", "must have as many entries as positions"))
-        }
-        Some(n) => Some(n.chunks_exact(3).map(Vec3::from_slice).collect()),
-        None => None,
-    };
-    let idx = match p.get("indices") {
-        None => (0..positions.len() as u32).collect::<Vec<_>>(),
-        Some(v) => v
-            .as_array()
-            .and_then(|a| {
-                a.iter()
-                    .map(|x| x.as_u64().and_then(|x| u32::try_from(x).ok()))
-                    .collect()
-            })
-            .ok_or_else(|| p.error("indices", "expected an array of non-negative integers"))?,
-    };
-    if idx.len() % 3 != 0 {
-        return Err(p.error("indices", "expected a multiple of 3 indices"));
-    }
-    Ok((
-        positions,
-        idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
-        normals,
-    ))
-}
-
-fn read_gltf(
-    p: &Params,
-    base: &Path,
-    m: Mat4,
-    material: Option<u32>,
-    emission: Option<Emission>,
-    builder: &mut WorldBuilder,
-    warnings: &mut Vec<String>,
-) -> Result<()> {
-    let file = p.req_string("file")?;
-    let path = base.join(file);
-    let meshes = gltf_loader::load(&path).map_err(|e| {
-        let msg = match &e.file {
-            Some(f) if e.path.is_none() => format!("{}: {}", f.display(), e.message),
-            _ => e.to_string(),
-        };
-        p.error("file", msg)
-    })?;
-    warnings.extend(
-        meshes
-            .warnings
-            .iter()
-            .map(|w| format!("{}: {w}", path.display())),
-    );
-    let mut skipped_total = 0;
-    for prim in &meshes.primitives {
-        let mat = material.unwrap_or_else(|| {
-            builder.add_material(Material::Matte {
-                kd: prim.base_color,
-            })
-        });
-        let skipped = builder
-            .add_mesh(
-                &prim.positions,
-                &prim.triangles,
-                prim.normals.as_deref(),
-                m * prim.transform,
-                mat,
-                emission,
-            )
-            .map_err(|e| p.error("file", format!("{}: {}", path.display(), e.message)))?;
-        skipped_total += skipped;
-    }
-    warn_skipped(
+    let mut ctx = ShapeContext {
+        base,
+        transform,
+        material,
+        emission: emission(p)?,
+        builder,
         warnings,
-        p,
-        skipped_total,
-        &format!(" ({})", path.display()),
-    );
-    Ok(())
+    };
+    create(p, &mut ctx)
 }

@@ -1,0 +1,205 @@
+//! The shape plugins of the scene format: each turns one `shapes[i]` object into primitives
+//! in the [`WorldBuilder`]. The keys every shape shares (`transform`, `material`, `emission`)
+//! are read before the look-up and arrive in the [`ShapeContext`].
+
+use crate::core::error::{Error, Result};
+use crate::core::mesh::TriangleMesh;
+use crate::core::params::Params;
+use crate::core::plugins::Registry;
+use crate::import::gltf_loader;
+use crate::scene::material::Material;
+use crate::scene::world::{Emission, WorldBuilder};
+use glam::{Mat4, Vec3};
+use std::path::Path;
+
+/// What a shape constructor adds its primitives with.
+pub struct ShapeContext<'a> {
+    /// The folder relative file names resolve against (the scene file's).
+    pub base: &'a Path,
+    /// The shape's `transform`, object to world.
+    pub transform: Mat4,
+    /// The shape's `material`, if it names or holds one.
+    pub material: Option<u32>,
+    /// The shape's `emission`, which makes it an area light.
+    pub emission: Option<Emission>,
+    /// The world under construction.
+    pub builder: &'a mut WorldBuilder,
+    /// Warnings for the user (skipped triangles, unsupported file features).
+    pub warnings: &'a mut Vec<String>,
+}
+
+impl ShapeContext<'_> {
+    /// The shape's material, or pbrt's default (matte, Kd = 0.5) when it has none.
+    pub fn material_or_default(&mut self) -> u32 {
+        let builder = &mut self.builder;
+        self.material.unwrap_or_else(|| {
+            builder.add_material(Material::Matte {
+                kd: Vec3::splat(0.5),
+            })
+        })
+    }
+
+    /// Adds `mesh` (its own transform after the shape's) with `material`; warns, naming the
+    /// shape, about triangles of zero area after the transform.
+    pub fn add_mesh(&mut self, p: &Params, mesh: &TriangleMesh, material: u32) -> Result<usize> {
+        self.builder
+            .add_mesh(
+                &mesh.positions,
+                &mesh.triangles,
+                mesh.normals.as_deref(),
+                self.transform * mesh.transform,
+                material,
+                self.emission,
+            )
+            .map_err(|e| Error::at(p.path(), e.message))
+    }
+}
+
+/// A shape constructor: the shape's JSON object and what it adds to.
+pub type ShapeConstructor = fn(&Params, &mut ShapeContext) -> Result<()>;
+
+/// The shape types accepted in `shapes[i].type`.
+pub const SHAPES: Registry<ShapeConstructor> = Registry {
+    kind: "shape",
+    entries: &[
+        ("mesh", mesh),
+        ("sphere", sphere),
+        ("quad", quad),
+        ("gltf", gltf),
+    ],
+    aliases: &[],
+};
+
+fn mesh(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
+    let mesh = inline_mesh(p)?;
+    let material = ctx.material_or_default();
+    let skipped = ctx.add_mesh(p, &mesh, material)?;
+    warn_skipped(ctx.warnings, p, skipped, "");
+    Ok(())
+}
+
+fn quad(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
+    let [w, h] = p.size("size", Some([1.0, 1.0]))?;
+    let (x, y) = (0.5 * w, 0.5 * h);
+    let mesh = TriangleMesh {
+        positions: vec![
+            Vec3::new(-x, -y, 0.0),
+            Vec3::new(x, -y, 0.0),
+            Vec3::new(x, y, 0.0),
+            Vec3::new(-x, y, 0.0),
+        ],
+        normals: None,
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        transform: Mat4::IDENTITY,
+        base_color: Vec3::ONE,
+    };
+    let material = ctx.material_or_default();
+    let skipped = ctx.add_mesh(p, &mesh, material)?;
+    warn_skipped(ctx.warnings, p, skipped, "");
+    Ok(())
+}
+
+fn sphere(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
+    let radius = p.positive_f32("radius", 1.0)?;
+    let center = p.vec3("center", Vec3::ZERO)?;
+    let (center, radius) = similarity(ctx.transform, center, radius).ok_or_else(|| {
+        p.error(
+            "transform",
+            "a sphere's transform must not shear or scale unevenly",
+        )
+    })?;
+    let material = ctx.material_or_default();
+    ctx.builder
+        .add_sphere(center, radius, material, ctx.emission);
+    Ok(())
+}
+
+fn gltf(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
+    let file = p.req_string("file")?;
+    let path = ctx.base.join(file);
+    let meshes = gltf_loader::load(&path).map_err(|e| {
+        let msg = match &e.file {
+            Some(f) if e.path.is_none() => format!("{}: {}", f.display(), e.message),
+            _ => e.to_string(),
+        };
+        p.error("file", msg)
+    })?;
+    let shown = path.display();
+    let file_warnings = meshes.warnings.iter().map(|w| format!("{shown}: {w}"));
+    ctx.warnings.extend(file_warnings);
+    let mut skipped_total = 0;
+    for prim in &meshes.primitives {
+        // A glTF primitive without a scene material keeps its own base colour.
+        let builder = &mut ctx.builder;
+        let material = ctx.material.unwrap_or_else(|| {
+            builder.add_material(Material::Matte {
+                kd: prim.base_color,
+            })
+        });
+        skipped_total += ctx
+            .add_mesh(p, prim, material)
+            .map_err(|e| p.error("file", format!("{shown}: {}", e.message)))?;
+    }
+    warn_skipped(ctx.warnings, p, skipped_total, &format!(" ({shown})"));
+    Ok(())
+}
+
+/// Warns, naming the shape, when `n` of its triangles were skipped (zero area in world space,
+/// as under a glTF node's zero scale); `what` says which part of the shape.
+fn warn_skipped(warnings: &mut Vec<String>, p: &Params, n: usize, what: &str) {
+    if n > 0 {
+        warnings.push(format!(
+            "{}{what}: {n} triangle(s) of zero area after the transform skipped",
+            p.path()
+        ));
+    }
+}
+
+/// Centre and radius of a sphere under `m`, if `m` maps spheres to spheres.
+fn similarity(m: Mat4, center: Vec3, radius: f32) -> Option<(Vec3, f32)> {
+    let l = glam::Mat3::from_mat4(m);
+    let s = [l.x_axis.length(), l.y_axis.length(), l.z_axis.length()];
+    let ortho =
+        l.x_axis.dot(l.y_axis).abs() + l.y_axis.dot(l.z_axis).abs() + l.x_axis.dot(l.z_axis).abs();
+    let uniform = (s[0] - s[1]).abs().max((s[1] - s[2]).abs()) <= 1e-5 * s[0];
+    (uniform && ortho <= 1e-5 * s[0] * s[0]).then(|| (m.transform_point3(center), radius * s[0]))
+}
+
+/// The `positions`, `normals` and `indices` of an inline mesh.
+fn inline_mesh(p: &Params) -> Result<TriangleMesh> {
+    let flat = p
+        .opt_numbers("positions")?
+        .ok_or_else(|| Error::at(p.path(), "missing key \"positions\""))?;
+    if flat.len() % 3 != 0 || flat.is_empty() {
+        return Err(p.error("positions", "expected x, y, z triples"));
+    }
+    let positions: Vec<Vec3> = flat.chunks_exact(3).map(Vec3::from_slice).collect();
+    let normals = match p.opt_numbers("normals")? {
+        Some(n) if n.len() != flat.len() => {
+            return Err(p.error("normals", "must have as many entries as positions"))
+        }
+        Some(n) => Some(n.chunks_exact(3).map(Vec3::from_slice).collect()),
+        None => None,
+    };
+    let idx = match p.get("indices") {
+        None => (0..positions.len() as u32).collect::<Vec<_>>(),
+        Some(v) => v
+            .as_array()
+            .and_then(|a| {
+                a.iter()
+                    .map(|x| x.as_u64().and_then(|x| u32::try_from(x).ok()))
+                    .collect()
+            })
+            .ok_or_else(|| p.error("indices", "expected an array of non-negative integers"))?,
+    };
+    if idx.len() % 3 != 0 {
+        return Err(p.error("indices", "expected a multiple of 3 indices"));
+    }
+    Ok(TriangleMesh {
+        positions,
+        normals,
+        triangles: idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        transform: Mat4::IDENTITY,
+        base_color: Vec3::ONE,
+    })
+}
