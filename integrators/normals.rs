@@ -3,7 +3,7 @@
 
 use crate::core::error::Result;
 use crate::core::geometry::Ray;
-use crate::render::integrator::Integrator;
+use crate::render::integrator::{Integrator, IntegratorContext};
 use crate::core::params::Params;
 use crate::render::sampler::PixelSample;
 use crate::scene::world::World;
@@ -16,7 +16,7 @@ pub const NAME: &str = "normals";
 pub struct Normals;
 
 /// Creates the integrator; it takes no parameters.
-pub fn create(_p: &Params) -> Result<Box<dyn Integrator>> {
+pub fn create(_p: &Params, _: &IntegratorContext) -> Result<Box<dyn Integrator>> {
     Ok(Box::new(Normals))
 }
 

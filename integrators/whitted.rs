@@ -6,7 +6,7 @@
 
 use crate::core::error::Result;
 use crate::core::geometry::{Frame, Ray};
-use crate::render::integrator::Integrator;
+use crate::render::integrator::{Integrator, IntegratorContext};
 use crate::scene::material::SpecularSample;
 use crate::core::params::Params;
 use crate::render::sampler::PixelSample;
@@ -19,12 +19,14 @@ pub const NAME: &str = "whitted";
 /// The Whitted integrator.
 pub struct Whitted {
     max_depth: u32,
+    skips: IntegratorContext,
 }
 
 /// Creates the integrator: `max_depth` (default 5, as pbrt's maxdepth).
-pub fn create(p: &Params) -> Result<Box<dyn Integrator>> {
+pub fn create(p: &Params, ctx: &IntegratorContext) -> Result<Box<dyn Integrator>> {
     Ok(Box::new(Whitted {
         max_depth: p.u32("max_depth", 5)?,
+        skips: *ctx,
     }))
 }
 
@@ -50,21 +52,26 @@ impl Whitted {
             let Some(ls) = light.sample_li(&isect.point, u) else {
                 continue;
             };
-            let reflect = ls.wi.dot(isect.point.n) * wo.dot(isect.point.n) > 0.0;
-            let f = isect.material.f(wo_local, frame.to_local(ls.wi), reflect);
-            // No shadow ray where the light could not contribute anyway (with that skip off,
-            // to measure it, the ray is traced and its answer unused).
-            let contributes = f != Vec3::ZERO && ls.li != Vec3::ZERO && ls.pdf > 0.0;
-            if !contributes && world.skips().shadow_rays {
+            // A zero (or NaN) pdf sample carries nothing.
+            let positive_pdf = ls.pdf > 0.0;
+            if !positive_pdf {
                 continue;
             }
-            if !world.occluded(&ls.shadow_ray) && contributes {
+            let reflect = ls.wi.dot(isect.point.n) * wo.dot(isect.point.n) > 0.0;
+            let f = isect.material.f(wo_local, frame.to_local(ls.wi), reflect);
+            // No shadow ray where the light cannot contribute (with the skip off, the ray is
+            // traced and its zero contribution added, to measure what the skip saves).
+            if self.skips.skip_shadow_rays && (f == Vec3::ZERO || ls.li == Vec3::ZERO) {
+                continue;
+            }
+            if !world.occluded(&ls.shadow_ray) {
                 l += f * ls.li * ls.wi.dot(isect.ns).abs() / ls.pdf;
             }
         }
         // Without specular materials no lobe can be sampled: skipping them (and their sample
         // dimensions, which nothing after them uses) leaves every pixel as it was.
-        if depth + 1 < self.max_depth && !world.skip_specular() {
+        let no_lobes = self.skips.skip_specular && !world.has_specular();
+        if depth + 1 < self.max_depth && !no_lobes {
             let reflected = isect.material.sample_specular_reflection(wo_local);
             l += self.specular(reflected, &isect, &frame, world, samples, depth);
             let transmitted = isect.material.sample_specular_transmission(wo_local);

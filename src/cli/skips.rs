@@ -68,8 +68,8 @@ impl SkipArgs {
         !self.no_skip.contains(&skip)
     }
 
-    pub fn render(&self) -> parallax::scene::world::RenderSkips {
-        parallax::scene::world::RenderSkips {
+    pub fn render(&self) -> parallax::scene::RenderSkips {
+        parallax::scene::RenderSkips {
             shadow_rays: self.on(Skip::ShadowRays),
             specular: self.on(Skip::Specular),
             empty_bvh: self.on(Skip::EmptyBvh),

@@ -14,5 +14,25 @@ pub trait Integrator: Send + Sync {
     fn li(&self, ray: &Ray, world: &World, samples: &mut PixelSample) -> Vec3;
 }
 
+/// What every integrator is made with besides its own parameters: the command line's
+/// switches for its skips (exact; off only to measure what they save).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct IntegratorContext {
+    /// No shadow ray toward a light sample that carries no radiance or meets a zero BSDF.
+    pub skip_shadow_rays: bool,
+    /// No specular lobes sampled (nor their sample dimensions drawn) in a scene without
+    /// specular materials.
+    pub skip_specular: bool,
+}
+
+impl Default for IntegratorContext {
+    fn default() -> Self {
+        IntegratorContext {
+            skip_shadow_rays: true,
+            skip_specular: true,
+        }
+    }
+}
+
 /// An integrator constructor as registered in `integrators/mod.rs`.
-pub type IntegratorConstructor = fn(&Params) -> Result<Box<dyn Integrator>>;
+pub type IntegratorConstructor = fn(&Params, &IntegratorContext) -> Result<Box<dyn Integrator>>;

@@ -17,6 +17,20 @@ pub struct Hit {
     pub record: HitRecord,
 }
 
+/// The accelerator's switches.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct AccelOptions {
+    /// No BVH built or traversed for a scene without primitives: every ray misses at once.
+    /// Exact; off only to measure what it saves.
+    pub skip_empty: bool,
+}
+
+impl Default for AccelOptions {
+    fn default() -> Self {
+        AccelOptions { skip_empty: true }
+    }
+}
+
 /// Primitives reordered to the BVH's leaf order, and the BVH over them. An empty world has no
 /// BVH, and every query on it misses at once.
 pub struct Accel {
@@ -25,10 +39,10 @@ pub struct Accel {
 }
 
 impl Accel {
-    /// Builds the BVH; with `skip_empty`, none for no primitives. Deterministic: obvhs'
+    /// Builds the BVH (none for no primitives, with that skip on). Deterministic: obvhs'
     /// builder runs without its parallel feature.
-    pub fn build(prims: Vec<Primitive>, skip_empty: bool) -> Self {
-        if prims.is_empty() && skip_empty {
+    pub fn build(prims: Vec<Primitive>, opts: AccelOptions) -> Self {
+        if prims.is_empty() && opts.skip_empty {
             return Accel { bvh: None, prims };
         }
         let bvh = build_cwbvh(
@@ -121,7 +135,7 @@ mod tests {
                     Vec3::new(-1.0, 1.0, 0.0),
                 ]),
             ],
-            true,
+            AccelOptions::default(),
         );
         for dir in [-Vec3::Z, Vec3::NEG_Z, Vec3::new(-0.0, 0.0, -1.0)] {
             let ray = Ray::new(Vec3::new(0.1, 0.2, 5.0), dir);
@@ -131,7 +145,7 @@ mod tests {
         }
         // An empty world misses, with the skip (no BVH) and without (an empty BVH traversed).
         for skip in [true, false] {
-            let empty = Accel::build(vec![], skip);
+            let empty = Accel::build(vec![], AccelOptions { skip_empty: skip });
             assert_eq!(empty.bvh.is_none(), skip);
             let ray = Ray::new(Vec3::ZERO, Vec3::X);
             assert!(empty.intersect(&ray).is_none() && !empty.occluded(&ray));

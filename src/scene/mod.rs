@@ -20,9 +20,10 @@ use crate::display::{self, Display};
 use crate::integrators::INTEGRATORS;
 use crate::render::camera::{Camera, CAMERAS};
 use crate::render::film::check_fits;
-use crate::render::integrator::Integrator;
+use crate::render::integrator::{Integrator, IntegratorContext};
 use crate::render::sampler::{Sampler, SamplerContext};
 use crate::samplers::SAMPLERS;
+use crate::scene::accel::AccelOptions;
 use crate::scene::light::Light;
 use crate::scene::material::Material;
 use crate::scene::shapes::{ShapeContext, SHAPES};
@@ -43,7 +44,50 @@ pub struct LoadOptions {
     /// Display image resolution, replacing `display.screen.resolution`.
     pub display_resolution: Option<UVec2>,
     /// The renderer's skips (all on by default).
-    pub skips: crate::scene::world::RenderSkips,
+    pub skips: RenderSkips,
+}
+
+/// Work the renderer skips because it cannot change the image, as the command line switches
+/// them: each skip is exact (the same bytes with it on or off), switched off only to measure
+/// what it saves, and handed to the code that does the work (the integrator, the BVH).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RenderSkips {
+    /// No shadow ray toward a light sample that carries no radiance, has zero pdf, or meets
+    /// a zero BSDF.
+    pub shadow_rays: bool,
+    /// No specular lobes sampled (nor their sample dimensions drawn) in a scene without
+    /// specular materials.
+    pub specular: bool,
+    /// No BVH built or traversed for a scene without primitives: every ray misses at once.
+    pub empty_bvh: bool,
+}
+
+impl Default for RenderSkips {
+    /// Every skip on.
+    fn default() -> Self {
+        RenderSkips {
+            shadow_rays: true,
+            specular: true,
+            empty_bvh: true,
+        }
+    }
+}
+
+impl RenderSkips {
+    /// The integrator's share.
+    pub fn integrator(self) -> IntegratorContext {
+        IntegratorContext {
+            skip_shadow_rays: self.shadow_rays,
+            skip_specular: self.specular,
+        }
+    }
+
+    /// The accelerator's share.
+    pub fn accel(self) -> AccelOptions {
+        AccelOptions {
+            skip_empty: self.empty_bvh,
+        }
+    }
 }
 
 /// A loaded scene: the world with its BVH, and the plugins that render it.
@@ -197,7 +241,7 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
     let default_integrator = serde_json::json!({"type": "whitted"});
     let integ = plugin_object(&top, "integrator", &default_integrator)?;
     let (_, ctor) = integ.plugin(&INTEGRATORS)?;
-    let integrator = ctor(&integ)?;
+    let integrator = ctor(&integ, &opts.skips.integrator())?;
     integ.finish()?;
 
     let mut builder = WorldBuilder::new();
@@ -216,7 +260,7 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
     }
     top.finish()?;
     Ok(Scene {
-        world: builder.build_with(opts.skips),
+        world: builder.build_with(opts.skips.accel()),
         source: (root.clone(), opts),
         fingerprint: OnceLock::new(),
         camera,

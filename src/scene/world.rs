@@ -4,7 +4,7 @@
 use crate::core::error::{Error, Result};
 use crate::core::fingerprint::Fingerprint;
 use crate::core::geometry::{Ray, SurfacePoint};
-use crate::scene::accel::Accel;
+use crate::scene::accel::{Accel, AccelOptions};
 use crate::scene::light::Light;
 use crate::scene::material::Material;
 use crate::scene::shape::{Geometry, Primitive, Sphere, Triangle, NO_LIGHT, NO_NORMALS};
@@ -34,31 +34,6 @@ pub struct Intersection<'a> {
     pub light: Option<&'a Light>,
 }
 
-/// Work the renderer skips because it cannot change the image. Each skip is exact (the same
-/// bytes with it on or off) and can be switched off to measure what it saves.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct RenderSkips {
-    /// No shadow ray toward a light sample that carries no radiance, has zero pdf, or meets
-    /// a zero BSDF.
-    pub shadow_rays: bool,
-    /// No specular lobes sampled (nor their sample dimensions drawn) in a scene without
-    /// specular materials.
-    pub specular: bool,
-    /// No BVH built or traversed for a scene without primitives: every ray misses at once.
-    pub empty_bvh: bool,
-}
-
-impl Default for RenderSkips {
-    /// Every skip on.
-    fn default() -> Self {
-        RenderSkips {
-            shadow_rays: true,
-            specular: true,
-            empty_bvh: true,
-        }
-    }
-}
-
 /// Everything a ray can meet.
 pub struct World {
     accel: Accel,
@@ -66,7 +41,6 @@ pub struct World {
     lights: Vec<Light>,
     vertex_normals: Vec<[Vec3; 3]>,
     has_specular: bool,
-    skips: RenderSkips,
 }
 
 /// Collects primitives, materials and lights, then builds the [`World`].
@@ -197,21 +171,20 @@ impl WorldBuilder {
         );
     }
 
-    /// Builds the BVH and freezes the world, with every skip on.
+    /// Builds the BVH and freezes the world, with the accelerator's skip on.
     pub fn build(self) -> World {
-        self.build_with(RenderSkips::default())
+        self.build_with(AccelOptions::default())
     }
 
-    /// Builds the BVH (none for no primitives if `skips.empty_bvh`) and freezes the world.
-    pub fn build_with(self, skips: RenderSkips) -> World {
+    /// Builds the BVH with `accel`'s options and freezes the world.
+    pub fn build_with(self, accel: AccelOptions) -> World {
         let has_specular = self.materials.iter().any(Material::is_specular);
         World {
-            accel: Accel::build(self.prims, skips.empty_bvh),
+            accel: Accel::build(self.prims, accel),
             materials: self.materials,
             lights: self.lights,
             vertex_normals: self.vertex_normals,
             has_specular,
-            skips,
         }
     }
 }
@@ -222,9 +195,9 @@ impl World {
         &self.lights
     }
 
-    /// Whether integrators may skip specular lobes: no material has one and the skip is on.
-    pub fn skip_specular(&self) -> bool {
-        self.skips.specular && !self.has_specular
+    /// Whether some material has a specular (delta) lobe.
+    pub fn has_specular(&self) -> bool {
+        self.has_specular
     }
 
     /// Adds everything a ray can meet to `f`: primitives (in BVH order), materials, lights
@@ -234,11 +207,6 @@ impl World {
             .debug(&self.materials)
             .debug(&self.lights)
             .debug(&self.vertex_normals);
-    }
-
-    /// The skips this world was built with.
-    pub fn skips(&self) -> RenderSkips {
-        self.skips
     }
 
     /// Number of primitives in the BVH.

@@ -106,8 +106,8 @@ pub fn run(resolution: UVec2, spp: u32, repeats: u32, progress: &ProgressBar) ->
     .expect("valid camera");
     let sampler = Halton::new(spp, resolution, false);
     let params = serde_json::json!({ "type": "whitted" });
-    let integrator = whitted::create(&Params::new(&params, "integrator").expect("object"))
-        .expect("default whitted");
+    let params = Params::new(&params, "integrator").expect("object");
+    let integrator = whitted::create(&params, &Default::default()).expect("default whitted");
     let job = RenderJob {
         world: &world,
         camera: &camera,

@@ -3,7 +3,7 @@
 
 use crate::core::error::{Error, Result};
 use crate::render::film::Film;
-use crate::scene::world::RenderSkips;
+use crate::scene::RenderSkips;
 use crate::scene::{self, LoadOptions};
 use glam::UVec2;
 use indicatif::ProgressBar;
