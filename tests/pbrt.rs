@@ -435,7 +435,7 @@ fn plymesh_ascii_and_binary_give_the_same_mesh() {
         (b.positions.clone(), b.triangles.clone())
     );
     assert_eq!(a.normals, b.normals);
-    assert_eq!(a.positions[2], DVec3::new(1.0, 1.0, 0.0));
+    assert_eq!(a.positions[2], glam::Vec3::new(1.0, 1.0, 0.0));
     // Through a scene.
     let text = format!("{HEAD}Shape \"plymesh\" \"string filename\" \"b.ply\"\nWorldEnd\n");
     let (v, _) = parallax::import::pbrt::to_json(&write(dir.path(), "s.pbrt", &text)).unwrap();
@@ -444,9 +444,7 @@ fn plymesh_ascii_and_binary_give_the_same_mesh() {
     let full = std::fs::read(dir.path().join("b.ply")).unwrap();
     let body = full.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
     std::fs::write(dir.path().join("c.ply"), &full[..body + 20]).unwrap();
-    let e = parallax::import::ply::read(&dir.path().join("c.ply"))
-        .err()
-        .expect("error");
+    let e = parallax::import::ply::read(&dir.path().join("c.ply")).expect_err("error");
     assert!(
         e.to_string().contains("c.ply") && e.to_string().contains("truncated"),
         "{e}"

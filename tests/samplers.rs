@@ -38,15 +38,16 @@ fn radical_inverse_first_values() {
 #[test]
 fn scrambled_radical_inverse_by_hand() {
     // Dimension 2 is base 5. 7 = 1·5 + 2: digits (least significant first) 2, 1, then zeros
-    // forever, each mapped through the permutation.
-    let p = permutation(2);
-    let mut sorted = p.to_vec();
+    // forever, each mapped through the permutation: here one of our own choosing, so the
+    // expectation does not come from the code under test.
+    let p: [u16; 5] = [3, 0, 4, 1, 2];
+    // 4/5 + 0/25 + (3/125)·(1 + 1/5 + 1/25 + …) = 0.8 + 0.024 / 0.8 = 0.83.
+    let got = scrambled_radical_inverse(2, 7, &p) as f64;
+    assert!((got - 0.83).abs() < 1e-6, "{got}");
+    // pbrt's own permutation for the base is a permutation.
+    let mut sorted = permutation(2).to_vec();
     sorted.sort_unstable();
     assert_eq!(sorted, vec![0, 1, 2, 3, 4]);
-    let tail = p[0] as f64 / 125.0 / (1.0 - 0.2);
-    let expect = p[2] as f64 / 5.0 + p[1] as f64 / 25.0 + tail;
-    let got = scrambled_radical_inverse(2, 7, p) as f64;
-    assert!((got - expect).abs() < 1e-6, "{got} vs {expect}");
 }
 
 #[test]

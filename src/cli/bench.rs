@@ -1,7 +1,7 @@
 //! `parallax bench`: the benchmark suite, and its single benchmarks as subcommands.
 
-use super::common::*;
-use super::run_dir::*;
+use super::common::{parse_resolution, with_threads, Common};
+use super::run_dir::{load_run, Run};
 use clap::{Args, Subcommand};
 use glam::UVec2;
 use parallax::tools::progress;

@@ -1,8 +1,8 @@
 //! `parallax compare`: a pinhole camera and the display, seen from one position.
 
-use super::common::*;
-use super::run_dir::*;
-use super::skips::*;
+use super::common::{parse_point, parse_resolution, with_threads, Common};
+use super::run_dir::{display_load_options, load_display_scene, saved_iteration};
+use super::skips::{RenderSkipOption, SkipArgs};
 use clap::Args;
 use glam::UVec2;
 use parallax::display::compare;

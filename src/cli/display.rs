@@ -1,9 +1,9 @@
 //! `parallax display`: the whole display pipeline on a scene with a `display` block.
 
-use super::common::*;
+use super::common::{parse_resolution, release_freed_memory_to_the_system, with_threads, Common};
 use super::optimizer_args::OptimizerArgs;
-use super::run_dir::*;
-use super::skips::*;
+use super::run_dir::{display_load_options, load_display_scene, print_summary};
+use super::skips::{DisplaySkipOption, SkipArgs};
 use clap::Args;
 use glam::UVec2;
 use parallax::display::pipeline;

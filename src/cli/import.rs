@@ -1,6 +1,6 @@
 //! `parallax import`: a pbrt-v3 scene to the equivalent JSON scene.
 
-use super::common::*;
+use super::common::Common;
 use clap::Args;
 use parallax::scene::{self, LoadOptions};
 use parallax::{Error, Result};

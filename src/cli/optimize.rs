@@ -1,9 +1,9 @@
 //! `parallax optimize`: the optimizer stage again on a display run's films.
 
-use super::common::*;
+use super::common::{release_freed_memory_to_the_system, with_threads, Common};
 use super::optimizer_args::OptimizerArgs;
-use super::run_dir::*;
-use super::skips::*;
+use super::run_dir::{load_run, print_summary, relocate, Run};
+use super::skips::{OptimizeSkipOption, SkipArgs};
 use clap::Args;
 use parallax::display::pipeline;
 use parallax::tools::progress;

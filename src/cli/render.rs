@@ -1,7 +1,7 @@
 //! `parallax render`: one image of a scene.
 
-use super::common::*;
-use super::skips::*;
+use super::common::{parse_resolution, with_threads, Common};
+use super::skips::{RenderSkipOption, SkipArgs};
 use clap::Args;
 use glam::UVec2;
 use parallax::scene::{self, LoadOptions};

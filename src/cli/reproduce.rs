@@ -1,7 +1,7 @@
 //! `parallax reproduce`: the paper's experiment on its scene, Table I beside the paper's.
 
-use super::common::*;
-use super::run_dir::*;
+use super::common::{parse_resolution, release_freed_memory_to_the_system, with_threads, Common};
+use super::run_dir::{load_run, relocate, Run};
 use clap::Args;
 use glam::UVec2;
 use parallax::display::pipeline;

@@ -1,7 +1,7 @@
 //! `parallax simulate`: what a viewer anywhere in front of the screen perceives.
 
-use super::common::*;
-use super::run_dir::*;
+use super::common::{parse_point, with_threads, Common};
+use super::run_dir::saved_iteration;
 use clap::Args;
 use parallax::display::perceive::perceive;
 use parallax::display::pipeline;

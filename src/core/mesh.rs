@@ -1,7 +1,9 @@
-//! A triangle mesh as glTF holds one: the type the glTF reader returns, the .glb writer takes
-//! and the procedural meshes are made as.
+//! The one triangle mesh type: what the glTF, PLY and Loop-subdivision readers return, the
+//! .glb writer and the pbrt importer take, the procedural meshes are made as, and the scene's
+//! shapes add to the world.
 
-use glam::{Mat4, Vec3};
+use glam::{DVec3, Mat4, Vec3};
+use serde_json::{json, Value};
 
 /// Triangles over shared vertices, under a transform, with one base colour.
 #[derive(Clone, Debug, PartialEq)]
@@ -16,4 +18,38 @@ pub struct TriangleMesh {
     pub transform: Mat4,
     /// Base-colour factor, linear RGB (white when the file gives none).
     pub base_color: Vec3,
+}
+
+impl TriangleMesh {
+    /// A mesh from f64 data (as the importers compute it), rounded to f32 as the scene loader
+    /// would round it; identity transform, white. Indices must fit u32 (callers check).
+    pub fn from_f64(
+        positions: &[DVec3],
+        normals: Option<&[DVec3]>,
+        triangles: &[[usize; 3]],
+    ) -> Self {
+        let to_f32 = |v: &[DVec3]| v.iter().map(|p| p.as_vec3()).collect::<Vec<Vec3>>();
+        TriangleMesh {
+            positions: to_f32(positions),
+            normals: normals.map(to_f32),
+            triangles: triangles.iter().map(|t| t.map(|i| i as u32)).collect(),
+            transform: Mat4::IDENTITY,
+            base_color: Vec3::ONE,
+        }
+    }
+
+    /// The scene format's inline `"mesh"` shape of these vertices (the transform and colour
+    /// are the caller's to add).
+    pub fn to_shape_json(&self) -> Value {
+        let flat = |v: &[Vec3]| v.iter().flat_map(|p| p.to_array()).collect::<Vec<f32>>();
+        let mut shape = json!({
+            "type": "mesh",
+            "positions": flat(&self.positions),
+            "indices": self.triangles.iter().flatten().copied().collect::<Vec<u32>>(),
+        });
+        if let Some(n) = &self.normals {
+            shape["normals"] = json!(flat(n));
+        }
+        shape
+    }
 }

@@ -4,6 +4,7 @@
 //! Topology is index-based: each face knows its three vertices and the faces across its edges.
 
 use crate::core::error::{Error, Result};
+use crate::core::mesh::TriangleMesh;
 use glam::DVec3;
 use std::collections::HashMap;
 use std::f64::consts::PI;
@@ -392,7 +393,9 @@ impl Mesh {
     }
 }
 
-/// A subdivided mesh: positions, vertex normals and triangles.
+/// A subdivided mesh: positions, vertex normals and triangles, in f64 as computed (tests
+/// hold the limit points to closed forms at 1e-12). [`Subdivided::to_mesh`] gives the
+/// [`TriangleMesh`] the rest of the code uses.
 pub struct Subdivided {
     /// Limit positions.
     pub positions: Vec<DVec3>,
@@ -400,6 +403,21 @@ pub struct Subdivided {
     pub normals: Vec<DVec3>,
     /// Vertex indices of the refined mesh, three per triangle.
     pub triangles: Vec<[usize; 3]>,
+}
+
+impl Subdivided {
+    /// The mesh rounded to f32 as the scene stores it.
+    pub fn to_mesh(&self) -> Result<TriangleMesh> {
+        if u32::try_from(self.positions.len()).is_err() {
+            return Err(Error::msg("more than 2^32 vertices after subdivision"));
+        }
+        let normals = Some(&self.normals[..]);
+        Ok(TriangleMesh::from_f64(
+            &self.positions,
+            normals,
+            &self.triangles,
+        ))
+    }
 }
 
 /// Subdivides the control mesh `levels` times and pushes it to the limit surface.

@@ -3,18 +3,9 @@
 //! triangles. Other elements and properties are skipped.
 
 use crate::core::error::{Error, Result};
+use crate::core::mesh::TriangleMesh;
 use glam::DVec3;
 use std::path::Path;
-
-/// A triangle mesh read from a PLY file.
-pub struct PlyMesh {
-    /// Vertex positions.
-    pub positions: Vec<DVec3>,
-    /// Vertex normals, if the file has them.
-    pub normals: Option<Vec<DVec3>>,
-    /// Vertex indices, three per triangle (polygons fanned from their first vertex).
-    pub triangles: Vec<[usize; 3]>,
-}
 
 #[derive(Clone, Copy, PartialEq)]
 enum Format {
@@ -80,7 +71,7 @@ impl Body<'_> {
 }
 
 /// Reads a PLY file.
-pub fn read(path: &Path) -> Result<PlyMesh> {
+pub fn read(path: &Path) -> Result<TriangleMesh> {
     let data = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let bad = |m: &str| Error::io(path, format!("PLY: {m}"));
     let end = data
@@ -186,9 +177,12 @@ pub fn read(path: &Path) -> Result<PlyMesh> {
             positions.len()
         )));
     }
-    Ok(PlyMesh {
-        positions,
-        normals: has_normals.then_some(normals),
-        triangles,
-    })
+    if u32::try_from(positions.len()).is_err() {
+        return Err(bad("more than 2^32 vertices"));
+    }
+    Ok(TriangleMesh::from_f64(
+        &positions,
+        has_normals.then_some(&normals[..]),
+        &triangles,
+    ))
 }

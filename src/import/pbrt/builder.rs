@@ -404,15 +404,9 @@ impl Builder {
                     .string("filename")
                     .ok_or_else(|| p.err("missing \"string filename\"".into()))?;
                 let base = r.dir_of(t);
-                let ply = crate::import::ply::read(&base.join(&file))
-                    .map_err(|e| p.err(e.to_string()))?;
-                let mut s = json!({"type": "mesh",
-                    "positions": ply.positions.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>(),
-                    "indices": ply.triangles.iter().flatten().copied().collect::<Vec<usize>>()});
-                if let Some(n) = ply.normals {
-                    s["normals"] = json!(n.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>());
-                }
-                s
+                crate::import::ply::read(&base.join(&file))
+                    .map_err(|e| p.err(e.to_string()))?
+                    .to_shape_json()
             }
             other => return Err(p.err(format!("unsupported shape \"{other}\""))),
         };
@@ -450,10 +444,7 @@ pub(super) fn loop_subdiv_shape(p: &Params) -> Result<Value> {
     let tris: Vec<[usize; 3]> = idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
     let sub = crate::import::loop_subdiv::subdivide(&control, &tris, levels as u32)
         .map_err(|e| p.err(e.message))?;
-    Ok(json!({"type": "mesh",
-        "positions": sub.positions.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>(),
-        "normals": sub.normals.iter().flat_map(|v| v.to_array()).collect::<Vec<f64>>(),
-        "indices": sub.triangles.iter().flatten().copied().collect::<Vec<usize>>()}))
+    Ok(sub.to_mesh().map_err(|e| p.err(e.message))?.to_shape_json())
 }
 
 /// pbrt's perspective camera as an off-axis window: the screen window spans [-1, 1] on the
