@@ -265,3 +265,76 @@ fn cone_missing_the_line_leaves_black_counted_pixels() {
     assert_eq!(film.camera_misses, 8 * 6 * 2);
     assert!(film.pixels.iter().all(|p| *p == Vec3::ZERO));
 }
+
+/// Films of `res` with values from a fixed generator, `seed` apart.
+fn noise_films(count: usize, res: UVec2, seed: u32) -> Vec<Film> {
+    let mut state = seed.wrapping_mul(0x9E37_79B9).wrapping_add(1);
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        (state >> 8) as f32 / (1u32 << 24) as f32
+    };
+    (0..count)
+        .map(|_| {
+            let mut f = Film::new(res);
+            for p in &mut f.pixels {
+                *p = Vec3::new(next(), next(), next());
+            }
+            f
+        })
+        .collect()
+}
+
+#[test]
+fn the_stage_scores_what_whole_perceived_images_score() {
+    use parallax::display::evaluate::ScoreSet;
+    use parallax::optimizer::stage::{run_scored, StageOptions};
+    use parallax::render::metrics::{mse_and_ssim, psnr, SsimVariant};
+    // 40×30 pixels: two and a half row batches, and SSIM windows across their seams.
+    let d = display(&format!("{{ {} }}", paper_display("", "0.158")));
+    let res = d.screen.resolution;
+    let gts = noise_films(d.viewers.len(), res, 1);
+    let initial = noise_films(d.projector_count(), res, 2);
+    let off_line = [DVec3::new(-30.0, 5.0, 350.0), DVec3::new(42.0, -3.0, 470.0)];
+    let off_gts = noise_films(off_line.len(), res, 3);
+    let sets = [
+        ScoreSet {
+            viewers: &d.viewers,
+            weights: &d.viewer_weights,
+            gts: &gts,
+            training: true,
+        },
+        ScoreSet {
+            viewers: &off_line,
+            weights: &[0.25, 0.75],
+            gts: &off_gts,
+            training: false,
+        },
+    ];
+    let opts = StageOptions {
+        solver: "paper".into(),
+        iterations: 3,
+        snapshots: vec![0, 1, 3],
+        ..Default::default()
+    };
+    for variant in [SsimVariant::Wang, SsimVariant::OpenCv] {
+        let hidden = indicatif::ProgressBar::hidden();
+        let out = run_scored(&d, &gts, &initial, &opts, &sets, variant, &hidden).unwrap();
+        assert_eq!(out.kept, vec![0, 1, 3], "keep: None keeps every snapshot");
+        for (set, scores) in sets.iter().zip(&out.scores) {
+            for (films, got) in out.films.iter().zip(scores) {
+                let (mut m, mut p, mut s) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+                for ((&e, &mu), gt) in set.viewers.iter().zip(set.weights).zip(set.gts) {
+                    let seen = perceive(&d, films, e).unwrap();
+                    let (mse, ssim) = mse_and_ssim(&seen, gt, variant);
+                    m += mse * mu;
+                    p += psnr(mse) * mu;
+                    s += ssim * mu;
+                }
+                assert_eq!((got.mse, got.psnr), (m, p), "{variant:?}");
+                assert_eq!(got.ssim, s, "{variant:?}");
+            }
+        }
+    }
+}

@@ -505,13 +505,7 @@ fn display_optimizes_with_snapshots_and_reports_table_one() {
         .collect();
     assert_eq!(keys, vec!["0", "1", "3"]);
     assert!(r["optimum"]["objective"].as_f64().unwrap() > 0.0);
-    for stage in [
-        "render_gt",
-        "render_projectors",
-        "optimize",
-        "metrics",
-        "total",
-    ] {
+    for stage in ["render_gt", "render_projectors", "optimize", "total"] {
         assert!(r["timings_s"][stage].as_f64().is_some(), "{stage}");
     }
     let md = std::fs::read_to_string(dir.path().join("run/report.md")).unwrap();

@@ -406,6 +406,49 @@ fn ssim_direct(a: &Film, b: &Film, ch: usize, opencv: bool) -> f64 {
 }
 
 #[test]
+fn row_fed_metrics_of_several_images_match_the_formulas() {
+    use parallax::render::metrics::RowMetrics;
+    // A Wang-sized image, and one shorter than the window for OpenCV's reflected borders.
+    for (w, h, variant, opencv) in [
+        (23, 17, SsimVariant::Wang, false),
+        (13, 7, SsimVariant::OpenCv, true),
+    ] {
+        let reference = film(w, h, |x, y| {
+            Vec3::new((x * y % 5) as f32 / 5.0, 0.3, (x as f32 * 0.2).sin().abs())
+        });
+        let images: Vec<Film> = (0..3)
+            .map(|i| {
+                film(w, h, |x, y| {
+                    Vec3::new(
+                        ((x + i * y) % 7) as f32 / 7.0,
+                        (y as f32 * 0.1 * i as f32).fract(),
+                        0.5,
+                    )
+                })
+            })
+            .collect();
+        let mut m = RowMetrics::new(reference.resolution, images.len(), variant);
+        let wu = w as usize;
+        for y in 0..h as usize {
+            m.push_row(&reference.pixels[y * wu..(y + 1) * wu], |i| {
+                &images[i].pixels[y * wu..(y + 1) * wu]
+            });
+        }
+        for (img, (mse_got, ssim_got)) in images.iter().zip(m.finish()) {
+            for ch in 0..3 {
+                let d = ssim_direct(img, &reference, ch, opencv);
+                assert!(
+                    (ssim_got[ch] - d).abs() < 1e-12,
+                    "{variant:?} ch {ch}: {} vs {d}",
+                    ssim_got[ch]
+                );
+            }
+            assert_eq!(mse_got, mse(img, &reference));
+        }
+    }
+}
+
+#[test]
 fn ssim_and_mse_match_their_formulas() {
     let a = film(23, 17, |x, y| {
         Vec3::new(

@@ -88,11 +88,7 @@ fn run_optimize(
         timings,
         holdout: holdout.map(|films| (films, relocated(&old.files.holdout))),
     };
-    let bar = progress::bar(
-        pipeline::stage_progress_len(&d, run.holdout),
-        "optimize",
-        common.quiet,
-    );
+    let bar = progress::bar(pipeline::stage_progress_len(&d), "optimize", common.quiet);
     let mut report = with_threads(common.threads, || {
         pipeline::optimize_and_report(&d, &gts, &initial, inputs, &out, &run, &bar)
     })??;

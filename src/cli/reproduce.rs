@@ -106,11 +106,7 @@ fn run_reproduce(
         timings: Default::default(),
         holdout: None,
     };
-    let bar = progress::bar(
-        pipeline::stage_progress_len(&d2, false),
-        "optimize",
-        common.quiet,
-    );
+    let bar = progress::bar(pipeline::stage_progress_len(&d2), "optimize", common.quiet);
     let second = with_threads(common.threads, || {
         pipeline::optimize_and_report(
             &d2,

@@ -1,13 +1,14 @@
-//! Metrics of projector images: what every viewer perceives against its ground truth, per
-//! channel, averaged over the viewers with their weights μ_k.
+//! Metrics of projector images: what every viewer perceives against its ground truth, MSE,
+//! PSNR (per view) and SSIM per channel, averaged over the viewers with their weights μ_k.
+//!
+//! The optimizer stage feeds the [`Scorer`] the perceived rows of every snapshot as it solves
+//! them, a band of rows at a time: no perceived image is ever held whole, and the sums run in
+//! image order, so the scores are those of whole images.
 
-use super::perceive::perceive_many;
-use super::Display;
-use crate::core::error::Result;
 use crate::render::film::Film;
-use crate::render::metrics::{mse, psnr, SsimReference, SsimVariant};
-use glam::DVec3;
-use indicatif::ProgressBar;
+use crate::render::metrics::{psnr, RowMetrics, SsimVariant};
+use glam::{DVec3, UVec2, Vec3};
+use rayon::prelude::*;
 
 /// MSE, PSNR (per view, then averaged) and SSIM of one set of projector images.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -20,36 +21,108 @@ pub struct Scores {
     pub ssim: DVec3,
 }
 
-/// Scores of each set in `sets` (projector images per set) for viewers `viewers` with
-/// weights `weights` (summing to 1) and ground truths `gts` (one per viewer); `bar` advances
-/// by one per viewer.
-pub fn evaluate(
-    d: &Display,
-    sets: &[&[Film]],
-    viewers: &[DVec3],
-    weights: &[f64],
-    gts: &[Film],
-    variant: SsimVariant,
-    bar: &ProgressBar,
-) -> Result<Vec<Scores>> {
-    let mut scores = vec![
-        Scores {
+/// The viewers one set of scores averages over.
+#[derive(Clone, Copy)]
+pub struct ScoreSet<'a> {
+    /// Viewer positions, display space.
+    pub viewers: &'a [DVec3],
+    /// Their weights μ_k, summing to 1.
+    pub weights: &'a [f64],
+    /// Their ground truths, one per viewer.
+    pub gts: &'a [Film],
+    /// Whether these are the display's own viewers, whose weights the stage's assembly has
+    /// already computed at every pixel.
+    pub training: bool,
+}
+
+/// What every viewer of a set perceives along one row at every snapshot.
+#[derive(Clone, Debug)]
+pub struct PerceivedRow {
+    values: Vec<Vec3>,
+    viewers: usize,
+    w: usize,
+}
+
+impl PerceivedRow {
+    /// A black row of `w` pixels for `snapshots` × `viewers` images.
+    pub fn new(snapshots: usize, viewers: usize, w: usize) -> Self {
+        PerceivedRow {
+            values: vec![Vec3::ZERO; snapshots * viewers * w],
+            viewers,
+            w,
+        }
+    }
+
+    /// Snapshot `s`'s row as viewer `k` perceives it.
+    pub fn get(&self, s: usize, k: usize) -> &[Vec3] {
+        let start = (s * self.viewers + k) * self.w;
+        &self.values[start..start + self.w]
+    }
+
+    /// Sets pixel `x` of snapshot `s` for viewer `k`.
+    pub fn set(&mut self, s: usize, k: usize, x: usize, v: Vec3) {
+        self.values[(s * self.viewers + k) * self.w + x] = v;
+    }
+}
+
+/// Streaming scores of every snapshot for one [`ScoreSet`]: one [`RowMetrics`] per viewer.
+pub struct Scorer<'a> {
+    set: ScoreSet<'a>,
+    snapshots: usize,
+    metrics: Vec<RowMetrics>,
+    next_row: usize,
+}
+
+impl<'a> Scorer<'a> {
+    /// Scores `snapshots` image sets of `resolution` for `set`.
+    pub fn new(
+        set: ScoreSet<'a>,
+        resolution: UVec2,
+        snapshots: usize,
+        variant: SsimVariant,
+    ) -> Self {
+        let metrics = set
+            .viewers
+            .iter()
+            .map(|_| RowMetrics::new(resolution, snapshots, variant))
+            .collect();
+        Scorer {
+            set,
+            snapshots,
+            metrics,
+            next_row: 0,
+        }
+    }
+
+    /// The next rows, top to bottom (viewers in parallel).
+    pub fn push(&mut self, rows: &[&PerceivedRow]) {
+        let y0 = self.next_row;
+        let gts = self.set.gts;
+        self.metrics.par_iter_mut().enumerate().for_each(|(k, m)| {
+            let w = gts[k].resolution.x as usize;
+            for (dy, row) in rows.iter().enumerate() {
+                let y = y0 + dy;
+                m.push_row(&gts[k].pixels[y * w..(y + 1) * w], |s| row.get(s, k));
+            }
+        });
+        self.next_row += rows.len();
+    }
+
+    /// The scores per snapshot, once every row has been pushed.
+    pub fn finish(self) -> Vec<Scores> {
+        let zero = Scores {
             mse: DVec3::ZERO,
             psnr: DVec3::ZERO,
             ssim: DVec3::ZERO,
         };
-        sets.len()
-    ];
-    for ((e, mu), gt) in viewers.iter().zip(weights).zip(gts) {
-        let seen = perceive_many(d, sets, *e)?;
-        let reference = SsimReference::new(gt, variant);
-        for (s, film) in scores.iter_mut().zip(&seen) {
-            let m = mse(film, gt);
-            s.mse += m * *mu;
-            s.psnr += psnr(m) * *mu;
-            s.ssim += reference.ssim(film) * *mu;
+        let mut scores = vec![zero; self.snapshots];
+        for (m, mu) in self.metrics.into_iter().zip(self.set.weights) {
+            for (s, (mse, ssim)) in scores.iter_mut().zip(m.finish()) {
+                s.mse += mse * *mu;
+                s.psnr += psnr(mse) * *mu;
+                s.ssim += ssim * *mu;
+            }
         }
-        bar.inc(1);
+        scores
     }
-    Ok(scores)
 }

@@ -17,6 +17,23 @@ pub fn perceive(d: &Display, projectors: &[Film], e: DVec3) -> Result<Film> {
 /// Weights below this fraction of a pixel's largest weight are left out of the sum.
 pub const SKIP: f64 = 1e-12;
 
+/// The weights that count in a viewer's sum at one pixel, `(projector, weight)`: those at
+/// least [`SKIP`] of the largest. The largest is >= 1/M, so the rest change the sum by less
+/// than M·SKIP relative, far below f32 resolution.
+pub fn live_weights(weights: &[f64], live: &mut Vec<(usize, f64)>) {
+    let max = weights.iter().fold(0.0f64, |a, &b| a.max(b));
+    live.clear();
+    let kept = weights.iter().copied().enumerate();
+    live.extend(kept.filter(|&(_, wi)| wi >= SKIP * max));
+}
+
+/// v = Σ_i w_i·c_i over the live weights (eq. 4), with c_i = `value(i)`, summed in f64.
+#[inline]
+pub fn weighted_sum(live: &[(usize, f64)], value: impl Fn(usize) -> Vec3) -> Vec3 {
+    let v: DVec3 = live.iter().map(|&(i, wi)| value(i).as_dvec3() * wi).sum();
+    Vec3::new(v.x as f32, v.y as f32, v.z as f32)
+}
+
 /// What the viewer at `e` perceives from each of several sets of projector images (the
 /// weights are computed once per pixel and shared).
 pub fn perceive_many(d: &Display, sets: &[&[Film]], e: DVec3) -> Result<Vec<Film>> {
@@ -39,23 +56,10 @@ pub fn perceive_many(d: &Display, sets: &[&[Film]], e: DVec3) -> Result<Vec<Film
             let mut out = vec![vec![Vec3::ZERO; w]; sets.len()];
             for x in 0..w {
                 d.weights(d.screen.pixel_center(x as u32, y as u32), e, &mut wts);
-                // The largest weight is >= 1/M; terms below SKIP of it change the sum by less
-                // than M·SKIP relative, far below f32 resolution.
-                let max = wts.iter().fold(0.0f64, |a, &b| a.max(b));
-                live.clear();
-                live.extend(
-                    wts.iter()
-                        .copied()
-                        .enumerate()
-                        .filter(|&(_, wi)| wi >= SKIP * max),
-                );
+                live_weights(&wts, &mut live);
                 let idx = y * w + x;
                 for (o, projectors) in out.iter_mut().zip(sets) {
-                    let v: DVec3 = live
-                        .iter()
-                        .map(|&(i, wi)| projectors[i].pixels[idx].as_dvec3() * wi)
-                        .sum();
-                    o[x] = Vec3::new(v.x as f32, v.y as f32, v.z as f32);
+                    o[x] = weighted_sum(&live, |i| projectors[i].pixels[idx]);
                 }
             }
             out

@@ -3,7 +3,7 @@
 //! viewer perceives, and write the images, previews and report.json.
 
 use super::cameras::{viewer_camera, DisplayCamera};
-use super::evaluate::evaluate;
+use super::evaluate::ScoreSet;
 use super::perceive::perceive;
 use super::report::{DisplayJson, Files, HoldoutMetrics, IterationMetrics, OptimumJson, Report};
 use super::Display;
@@ -35,18 +35,17 @@ pub fn projector_path(iteration: u32, i: usize) -> String {
     format!("{}/proj_{i:03}.exr", projector_dir(iteration))
 }
 
-/// Progress steps of a whole display run: render tiles, then optimizer rows and scored
-/// viewers ([`stage_progress_len`]).
+/// Progress steps of a whole display run: render tiles, then optimizer rows
+/// ([`stage_progress_len`]).
 pub fn progress_len(d: &Display, holdout: bool) -> u64 {
     let held = if holdout { d.viewers.len() - 1 } else { 0 };
     let views = d.viewers.len() + d.projectors.len() + held;
-    views as u64 * tile_count(d.screen.resolution) + stage_progress_len(d, holdout)
+    views as u64 * tile_count(d.screen.resolution) + stage_progress_len(d)
 }
 
-/// Progress steps of the optimizer stage and its metrics: one per row, one per scored viewer.
-pub fn stage_progress_len(d: &Display, holdout: bool) -> u64 {
-    let held = if holdout { d.viewers.len() - 1 } else { 0 };
-    d.screen.resolution.y as u64 + (d.viewers.len() + held) as u64
+/// Progress steps of the optimizer stage, which scores as it solves: one per row.
+pub fn stage_progress_len(d: &Display) -> u64 {
+    d.screen.resolution.y as u64
 }
 
 /// Errors, before any work, when the films a whole display run holds at once would not fit in
@@ -274,20 +273,34 @@ pub fn optimize_and_report(
     let t_start = Instant::now();
     let mut timings = inputs.timings;
     let t = Instant::now();
-    let stage = stage::run(d, gts, initial, &opts.stage, bar)?;
+    let (holdout_films, holdout_files) = inputs.holdout.unwrap_or_default();
+    let (mids, mid_weights) = d.holdout_viewers();
+    let mut sets = vec![ScoreSet {
+        viewers: &d.viewers,
+        weights: &d.viewer_weights,
+        gts,
+        training: true,
+    }];
+    if !holdout_films.is_empty() {
+        sets.push(ScoreSet {
+            viewers: &mids,
+            weights: &mid_weights,
+            gts: &holdout_films,
+            training: false,
+        });
+    }
+    let mut stage_opts = opts.stage.clone();
+    let last = opts.stage.iterations;
+    stage_opts.keep = Some(opts.save.iter().copied().chain([last]).collect());
+    let stage = stage::run_scored(d, gts, initial, &stage_opts, &sets, opts.ssim, bar)?;
+    // One pass: "optimize" includes the scoring.
     timings.insert("optimize".into(), t.elapsed().as_secs_f64());
     timings.insert("optimize_solver_thread_s".into(), stage.solver_seconds);
     timings.insert("optimize_assembly_thread_s".into(), stage.assembly_seconds);
-
-    let t = Instant::now();
-    let sets: Vec<&[Film]> = stage.films.iter().map(Vec::as_slice).collect();
-    let scores = evaluate(d, &sets, &d.viewers, &d.viewer_weights, gts, opts.ssim, bar)?;
-    let (holdout_films, holdout_files) = inputs.holdout.unwrap_or_default();
-    let holdout = if holdout_films.is_empty() {
-        Vec::new()
-    } else {
-        let (mids, weights) = d.holdout_viewers();
-        evaluate(d, &sets, &mids, &weights, &holdout_films, opts.ssim, bar)?
+    let scores = &stage.scores[0];
+    let holdout = match stage.scores.get(1) {
+        None => Vec::new(),
+        Some(scores) => scores
             .iter()
             .zip(&stage.snapshots)
             .map(|(s, &iteration)| HoldoutMetrics {
@@ -296,9 +309,8 @@ pub fn optimize_and_report(
                 psnr: s.psnr.to_array(),
                 ssim: s.ssim.to_array(),
             })
-            .collect()
+            .collect(),
     };
-    timings.insert("metrics".into(), t.elapsed().as_secs_f64());
 
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut files = Files {
@@ -307,9 +319,8 @@ pub fn optimize_and_report(
         holdout: holdout_files,
     };
     files.projectors.insert("0".into(), inputs.initial_files);
-    let last = *stage.snapshots.last().expect("snapshot 0 at least");
-    for (k, &it) in stage.snapshots.iter().enumerate() {
-        if it == 0 || !(it == last || opts.save.contains(&it)) {
+    for (k, &it) in stage.kept.iter().enumerate() {
+        if it == 0 {
             continue;
         }
         let dir = out.join(projector_dir(it));
@@ -329,7 +340,7 @@ pub fn optimize_and_report(
     let iterations = stage
         .stats
         .iter()
-        .zip(&scores)
+        .zip(scores)
         .map(|(s, sc)| IterationMetrics {
             iteration: s.iteration,
             objective: s.objective.iter().sum(),

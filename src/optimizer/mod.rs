@@ -230,9 +230,11 @@ pub fn plan_channel(
 /// Reusable buffers of [`assemble`].
 #[derive(Default)]
 pub struct Scratch {
-    w: Vec<f64>,
+    /// The normalized weights of every projector for every viewer (viewer-major), as
+    /// [`Display::weights`] gives them: left for the perceived images after assembly.
+    pub weights: Vec<f64>,
     /// (ρ, η) of every projector from the pixel: the same for every viewer.
-    to_projectors: Vec<(f64, f64)>,
+    pub to_projectors: Vec<(f64, f64)>,
     /// Per viewer with a kept weight: (viewer, first projector, viewer weight, range of
     /// `vals` holding its normalized weights from that projector on).
     rows: Vec<(usize, usize, f64, std::ops::Range<usize>)>,
@@ -270,7 +272,7 @@ pub fn assemble(
 ) -> Problem {
     let m = d.projector_count();
     let point = d.screen.pixel_center(x, y);
-    s.w.resize(m, 0.0);
+    s.weights.resize(d.viewers.len() * m, 0.0);
     s.rows.clear();
     s.vals.clear();
     let mut band = if opts.weight_band {
@@ -279,20 +281,20 @@ pub fn assemble(
         m.saturating_sub(1)
     };
     d.projector_directions(point, &mut s.to_projectors);
-    for (k, &e) in d.viewers.iter().enumerate() {
-        d.weights_toward(&s.to_projectors, point, e, &mut s.w);
+    for (k, (&e, w)) in d.viewers.iter().zip(s.weights.chunks_mut(m)).enumerate() {
+        d.weights_toward(&s.to_projectors, point, e, w);
         let keep = |w: f64| w >= opts.threshold;
-        let Some(first) = s.w.iter().position(|&w| keep(w)) else {
+        let Some(first) = w.iter().position(|&w| keep(w)) else {
             continue;
         };
-        let last = s.w.iter().rposition(|&w| keep(w)).expect("first exists");
+        let last = w.iter().rposition(|&w| keep(w)).expect("first exists");
         let (lo, hi) = if opts.weight_band {
             (first, last)
         } else {
             (0, m - 1)
         };
         let start = s.vals.len();
-        let kept = s.w[lo..=hi].iter().map(|&w| if keep(w) { w } else { 0.0 });
+        let kept = w[lo..=hi].iter().map(|&w| if keep(w) { w } else { 0.0 });
         s.vals.extend(kept);
         let vals = &mut s.vals[start..];
         let sum: f64 = vals.iter().sum();

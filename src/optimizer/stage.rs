@@ -1,14 +1,22 @@
 //! The optimizer stage over the film buffers: every pixel's problem assembled and solved in
 //! parallel (rows), with snapshots of the projector values at the iterations asked for, the
 //! objective and KKT residual at each, and the exact optimum on a sample of pixels.
+//!
+//! One streaming pass also scores every snapshot: each pixel's viewer weights, computed once
+//! for the assembly, give what each viewer perceives there at every snapshot, and a band of
+//! rows at a time goes to the [`Scorer`]s. Only the snapshots asked to be kept are held as
+//! films.
 
 use super::{
     assemble, exact, plan_channel, solver, AssembleOptions, ChannelPlan, Problem, Scratch, Solver,
     SolverOptions,
 };
 use crate::core::error::{Error, Result};
+use crate::display::evaluate::{PerceivedRow, ScoreSet, Scorer, Scores};
+use crate::display::perceive::{live_weights, weighted_sum};
 use crate::display::Display;
 use crate::render::film::Film;
+use crate::render::metrics::SsimVariant;
 use glam::Vec3;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
@@ -38,6 +46,8 @@ pub struct StageOptions {
     /// A channel whose solve would repeat an earlier channel's bit for bit reuses its iterates
     /// ([`super::repeated_channel`]): exact for every solver.
     pub skip_repeated: bool,
+    /// The snapshots whose projector films the output holds; `None`: every one.
+    pub keep: Option<Vec<u32>>,
 }
 
 impl Default for StageOptions {
@@ -52,6 +62,7 @@ impl Default for StageOptions {
             optimum_pixels: 20_000,
             skip_uniform: None,
             skip_repeated: true,
+            keep: None,
         }
     }
 }
@@ -84,8 +95,12 @@ pub struct Optimum {
 pub struct StageOutput {
     /// Snapshot iterations, ascending, starting at 0.
     pub snapshots: Vec<u32>,
-    /// Projector films per snapshot.
+    /// The kept snapshots ([`StageOptions::keep`]), ascending.
+    pub kept: Vec<u32>,
+    /// Projector films per kept snapshot.
     pub films: Vec<Vec<Film>>,
+    /// Scores per score set, per snapshot.
+    pub scores: Vec<Vec<Scores>>,
     /// Objective and residual per snapshot.
     pub stats: Vec<SnapshotStats>,
     /// The optimum on the sample.
@@ -114,8 +129,8 @@ fn check_films(films: &[Film], what: &str, count: usize, d: &Display) -> Result<
     Ok(())
 }
 
-/// Rows solved in parallel before their results are scattered into the films.
-const ROW_BATCH: usize = 32;
+/// Rows solved in parallel before their results are scattered into the films and scorers.
+const ROW_BATCH: usize = 16;
 
 /// Sums over pixels that the stage reports.
 #[derive(Default)]
@@ -142,10 +157,12 @@ impl Counts {
     }
 }
 
-/// One row's results, before they are scattered into films.
+/// One row's results, before they are scattered into films and scorers.
 struct Row {
     /// [snapshot][projector][x] values.
     values: Vec<Vec<Vec<Vec3>>>,
+    /// What each score set's viewers perceive, per snapshot.
+    perceived: Vec<PerceivedRow>,
     objective: Vec<[f64; 3]>,
     kkt: Vec<f64>,
     sample_objective: Vec<[f64; 3]>,
@@ -153,10 +170,12 @@ struct Row {
 }
 
 impl Row {
-    /// An empty row of `w` pixels, `ns` snapshots and `m` projectors.
-    fn new(ns: usize, m: usize, w: usize) -> Self {
+    /// An empty row of `w` pixels, `ns` snapshots and `m` projectors, perceived by `viewers`
+    /// per score set.
+    fn new(ns: usize, m: usize, w: usize, viewers: impl Iterator<Item = usize>) -> Self {
         Row {
             values: vec![vec![vec![Vec3::ZERO; w]; m]; ns],
+            perceived: viewers.map(|n| PerceivedRow::new(ns, n, w)).collect(),
             objective: vec![[0.0; 3]; ns],
             kkt: vec![0.0; ns],
             sample_objective: vec![[0.0; 3]; ns],
@@ -194,20 +213,32 @@ struct RowJob<'a> {
     opts: &'a StageOptions,
     solver: &'a dyn Solver,
     snapshots: &'a [u32],
+    /// The viewers whose perceived images are scored.
+    sets: &'a [ScoreSet<'a>],
     /// Every `stride`-th pixel gets the exact solve.
     stride: usize,
     skip_uniform: bool,
 }
 
-/// One channel's final point, (L, KKT) per snapshot, and L* (0 if not sampled).
-type Solved = (Vec<f64>, Vec<(f64, f64)>, f64);
+/// One channel's solve.
+#[derive(Clone, Default)]
+struct Solved {
+    /// The final point.
+    point: Vec<f64>,
+    /// (L, KKT residual) per snapshot.
+    stats: Vec<(f64, f64)>,
+    /// L* on the optimum's sample (0 if not sampled).
+    optimum: f64,
+}
 
 impl RowJob<'_> {
     /// Every pixel of row `y`, left to right, each warm-started from the one before.
     fn solve_row(&self, y: u32) -> Row {
         let w = self.d.screen.resolution.x as usize;
-        let mut row = Row::new(self.snapshots.len(), self.d.projector_count(), w);
+        let viewers = self.sets.iter().map(|s| s.viewers.len());
+        let mut row = Row::new(self.snapshots.len(), self.d.projector_count(), w, viewers);
         let mut scratch = Scratch::default();
+        let mut perceive = PerceiveScratch::default();
         let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
         for x in 0..w {
             let t = Instant::now();
@@ -247,7 +278,7 @@ impl RowJob<'_> {
                 solved[ch] = match plan {
                     ChannelPlan::Repeat(from) => {
                         let t = Instant::now();
-                        row.repeat(x, ch, from, &solved[from].1, sampled);
+                        row.repeat(x, ch, from, &solved[from].stats, sampled);
                         row.counts.solver_s += t.elapsed().as_secs_f64();
                         solved[from].clone()
                     }
@@ -260,11 +291,43 @@ impl RowJob<'_> {
                         self.solve_channel(&mut row, &p, x, ch, &starts[ch], warm, closed, sampled)
                     }
                 };
-                row.counts.optimum[ch] += solved[ch].2;
+                row.counts.optimum[ch] += solved[ch].optimum;
             }
-            warms = solved.map(|(c, _, _)| Some(c));
+            self.perceive(&mut row, &scratch, &mut perceive, x, y);
+            warms = solved.map(|s| Some(s.point));
         }
         row
+    }
+
+    /// What every scored viewer perceives at pixel (x, y) at every snapshot (eq. 4): the
+    /// training viewers with the weights the assembly left in `scratch`, others with their own.
+    fn perceive(
+        &self,
+        row: &mut Row,
+        scratch: &Scratch,
+        ps: &mut PerceiveScratch,
+        x: usize,
+        y: u32,
+    ) {
+        let m = self.d.projector_count();
+        let values = &row.values;
+        for (set, out) in self.sets.iter().zip(&mut row.perceived) {
+            for (k, &e) in set.viewers.iter().enumerate() {
+                let w = if set.training {
+                    &scratch.weights[k * m..(k + 1) * m]
+                } else {
+                    let point = self.d.screen.pixel_center(x as u32, y);
+                    ps.weights.resize(m, 0.0);
+                    self.d
+                        .weights_toward(&scratch.to_projectors, point, e, &mut ps.weights);
+                    &ps.weights[..]
+                };
+                live_weights(w, &mut ps.live);
+                for (s, per_projector) in values.iter().enumerate() {
+                    out.set(s, k, x, weighted_sum(&ps.live, |i| per_projector[i][x]));
+                }
+            }
+        }
     }
 
     /// Channel `ch` of pixel `x`: its closed form if given, else the solver from `start`,
@@ -328,8 +391,19 @@ impl RowJob<'_> {
             exact::solve(p, ch, &mut star);
             p.objective(ch, &star)
         };
-        (c, stats, star)
+        Solved {
+            point: c,
+            stats,
+            optimum: star,
+        }
     }
+}
+
+/// Reusable buffers of [`RowJob::perceive`].
+#[derive(Default)]
+struct PerceiveScratch {
+    weights: Vec<f64>,
+    live: Vec<(usize, f64)>,
 }
 
 /// The stage's sums over rows, as rows arrive.
@@ -339,12 +413,17 @@ struct Totals {
 }
 
 impl Totals {
-    /// Row `y`'s values into `films` ([snapshot][projector]) and its sums into these.
-    fn absorb(&mut self, films: &mut [Vec<Film>], y: usize, row: Row) {
-        let w = films[0][0].resolution.x as usize;
+    /// Row `y`'s values into `films` ([kept snapshot][projector]; `kept[k]`: whether
+    /// snapshot k is kept) and its sums into these.
+    fn absorb(&mut self, films: &mut [Vec<Film>], kept: &[bool], y: usize, row: Row) {
+        let mut kept_films = films.iter_mut();
         for (k, per_proj) in row.values.into_iter().enumerate() {
-            for (i, vals) in per_proj.into_iter().enumerate() {
-                films[k][i].pixels[y * w..(y + 1) * w].copy_from_slice(&vals);
+            if kept[k] {
+                let set = kept_films.next().expect("a film set per kept snapshot");
+                for (f, vals) in set.iter_mut().zip(per_proj) {
+                    let w = vals.len();
+                    f.pixels[y * w..(y + 1) * w].copy_from_slice(&vals);
+                }
             }
             let s = &mut self.stats[k];
             for ch in 0..3 {
@@ -357,7 +436,8 @@ impl Totals {
     }
 }
 
-/// Runs the stage. `gts` in viewer order, `initial` (iteration 0) in projector order.
+/// Runs the stage without scoring. `gts` in viewer order, `initial` (iteration 0) in
+/// projector order.
 pub fn run(
     d: &Display,
     gts: &[Film],
@@ -365,8 +445,25 @@ pub fn run(
     opts: &StageOptions,
     bar: &ProgressBar,
 ) -> Result<StageOutput> {
+    run_scored(d, gts, initial, opts, &[], SsimVariant::Wang, bar)
+}
+
+/// Runs the stage and scores every snapshot for each of `sets` with SSIM `variant`; `bar`
+/// advances by one per row.
+pub fn run_scored(
+    d: &Display,
+    gts: &[Film],
+    initial: &[Film],
+    opts: &StageOptions,
+    sets: &[ScoreSet],
+    variant: SsimVariant,
+    bar: &ProgressBar,
+) -> Result<StageOutput> {
     check_films(gts, "files.gt", d.viewers.len(), d)?;
     check_films(initial, "files.projectors.0", d.projector_count(), d)?;
+    for (i, set) in sets.iter().enumerate() {
+        check_films(set.gts, &format!("score set {i}"), set.viewers.len(), d)?;
+    }
     let solver = solver(
         &opts.solver,
         &SolverOptions {
@@ -386,13 +483,22 @@ pub fn run(
         opts,
         solver: solver.as_ref(),
         snapshots: &snapshots,
+        sets,
         stride,
         skip_uniform: opts
             .skip_uniform
             .unwrap_or(super::resolve_name(&opts.solver) != super::paper::NAME),
     };
-    let mut films: Vec<Vec<Film>> = (0..ns)
+    let kept: Vec<bool> = snapshots
+        .iter()
+        .map(|it| opts.keep.as_ref().is_none_or(|k| k.contains(it)))
+        .collect();
+    let mut films: Vec<Vec<Film>> = (0..kept.iter().filter(|&&k| k).count())
         .map(|_| (0..m).map(|_| Film::new(res)).collect())
+        .collect();
+    let mut scorers: Vec<Scorer> = sets
+        .iter()
+        .map(|&set| Scorer::new(set, res, ns, variant))
         .collect();
     let mut totals = Totals {
         stats: snapshots
@@ -421,8 +527,12 @@ pub fn run(
                 row
             })
             .collect();
+        for (i, scorer) in scorers.iter_mut().enumerate() {
+            let perceived: Vec<&PerceivedRow> = rows.iter().map(|r| &r.perceived[i]).collect();
+            scorer.push(&perceived);
+        }
         for (dy, row) in rows.into_iter().enumerate() {
-            totals.absorb(&mut films, batch as usize + dy, row);
+            totals.absorb(&mut films, &kept, batch as usize + dy, row);
         }
     }
     let c = &totals.counts;
@@ -433,9 +543,17 @@ pub fn run(
             s.sample_objective[ch] /= sampled as f64;
         }
     }
+    let kept_snapshots = snapshots
+        .iter()
+        .zip(&kept)
+        .filter(|(_, &k)| k)
+        .map(|(&s, _)| s)
+        .collect();
     Ok(StageOutput {
         snapshots,
+        kept: kept_snapshots,
         films,
+        scores: scorers.into_iter().map(Scorer::finish).collect(),
         stats: totals.stats,
         optimum: Optimum {
             objective: c.optimum.map(|o| o / sampled as f64),

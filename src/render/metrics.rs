@@ -1,7 +1,7 @@
 //! Image metrics per channel: MSE and PSNR (peak 1), computed in f64.
 
 use crate::render::film::Film;
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 
 /// Mean squared error per channel between two films of the same size.
 pub fn mse(a: &Film, b: &Film) -> DVec3 {
@@ -71,173 +71,208 @@ fn reflect101(i: isize, n: usize) -> usize {
     i as usize
 }
 
-/// The 11×11 Gaussian blur of a `w`×`h` plane, separable, reflect-101 at the borders (rows
-/// in parallel).
-fn blur(src: &[f64], w: usize, h: usize, taps: &[f64; 11]) -> Vec<f64> {
-    use rayon::prelude::*;
-    let mut across = vec![0.0; w * h];
-    across
-        .par_chunks_mut(w)
-        .zip(src.par_chunks(w))
-        .for_each(|(out, row)| {
-            for (c, o) in out.iter_mut().enumerate() {
-                *o = if c >= 5 && c + 5 < w {
-                    row[c - 5..c + 6].iter().zip(taps).map(|(a, t)| t * a).sum()
-                } else {
-                    (0..11)
-                        .map(|k| taps[k] * row[reflect101(c as isize + k as isize - 5, w)])
-                        .sum()
-                };
-            }
-        });
-    let mut out = vec![0.0; w * h];
-    out.par_chunks_mut(w).enumerate().for_each(|(r, o)| {
-        for (k, t) in taps.iter().enumerate() {
-            let rr = reflect101(r as isize + k as isize - 5, h);
-            for (o, v) in o.iter_mut().zip(&across[rr * w..(rr + 1) * w]) {
-                *o += t * v;
-            }
-        }
-    });
-    out
-}
+/// Rows of the SSIM window, and slots in [`RowMetrics`]'s ring of filtered rows.
+const WINDOW: usize = 11;
 
-/// One channel of a reference image, with the blurred statistics SSIM needs of it alone.
-struct ReferenceChannel {
-    y: Vec<f64>,
-    /// Local mean and local second moment.
-    mean: Vec<f64>,
-    square: Vec<f64>,
-}
-
-/// A reference image prepared for SSIM against any number of images: its own local
-/// statistics (two of the five blurs) are computed once, not once per comparison.
-pub struct SsimReference {
+/// MSE and SSIM per channel of several images against one reference, fed a row at a time from
+/// the top. The separable 11×11 window is applied down the columns first, so only the last 11
+/// rows of input (f32, as given) are held, then along the row; no whole image is held, and
+/// every sum runs in image order, so the numbers do not depend on how rows arrive in batches.
+pub struct RowMetrics {
     w: usize,
     h: usize,
     variant: SsimVariant,
-    channels: [ReferenceChannel; 3],
+    taps: [f64; 11],
+    /// The reference's last rows, per ring slot.
+    reference: Vec<Vec3>,
+    /// Each image's last rows, per ring slot and image.
+    images: Vec<Vec3>,
+    count: usize,
+    rows_in: usize,
+    rows_out: usize,
+    ssim_sum: Vec<[f64; 3]>,
+    squared_error: Vec<DVec3>,
+    /// The vertical pass of one output row, per column: the reference's [y, y²] and one
+    /// image's [x, x², xy], per channel.
+    down_reference: Vec<[[f64; 2]; 3]>,
+    down: Vec<[[f64; 3]; 3]>,
 }
 
-impl SsimReference {
-    /// Prepares `b` as the reference of [`SsimReference::ssim`].
-    pub fn new(b: &Film, variant: SsimVariant) -> Self {
-        let (w, h) = (b.resolution.x as usize, b.resolution.y as usize);
-        let taps = gaussian_taps();
-        let channels = std::array::from_fn(|ch| {
-            let y: Vec<f64> = b.pixels.iter().map(|p| p[ch] as f64).collect();
-            let y2: Vec<f64> = y.iter().map(|v| v * v).collect();
-            ReferenceChannel {
-                mean: blur(&y, w, h, &taps),
-                square: blur(&y2, w, h, &taps),
-                y,
-            }
-        });
-        SsimReference {
+impl RowMetrics {
+    /// Metrics of `count` images of `resolution` (at least 11×11 for [`SsimVariant::Wang`]).
+    pub fn new(resolution: glam::UVec2, count: usize, variant: SsimVariant) -> Self {
+        let (w, h) = (resolution.x as usize, resolution.y as usize);
+        RowMetrics {
             w,
             h,
             variant,
-            channels,
+            taps: gaussian_taps(),
+            reference: vec![Vec3::ZERO; WINDOW * w],
+            images: vec![Vec3::ZERO; WINDOW * count * w],
+            count,
+            rows_in: 0,
+            rows_out: 0,
+            ssim_sum: vec![[0.0; 3]; count],
+            squared_error: vec![DVec3::ZERO; count],
+            down_reference: vec![[[0.0; 2]; 3]; w],
+            down: vec![[[0.0; 3]; 3]; w],
         }
     }
 
-    /// SSIM per channel of `a` (the reference's size; at least 11×11 for
-    /// [`SsimVariant::Wang`]) against the reference.
-    pub fn ssim(&self, a: &Film) -> DVec3 {
-        assert_eq!(
-            (a.resolution.x as usize, a.resolution.y as usize),
-            (self.w, self.h),
-            "films of different sizes"
-        );
-        DVec3::from(std::array::from_fn::<f64, 3, _>(|ch| self.channel(a, ch)))
-    }
-
-    /// The SSIM map of one channel, averaged over the pixels the variant counts: the three
-    /// statistics that involve `a` (mean, second moment, cross moment) blurred in one fused
-    /// separable pass, the reference's two taken as prepared.
-    fn channel(&self, a: &Film, ch: usize) -> f64 {
-        // Horizontal pass: [x, x², xy] along rows, into a plane kept on this thread from
-        // call to call (a fresh one per call cost its page faults every time).
-        thread_local! {
-            static ACROSS: std::cell::RefCell<Vec<[f64; 3]>> = const { std::cell::RefCell::new(Vec::new()) };
-        }
-        ACROSS.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut across) => self.map_sum(a, ch, &mut across),
-            Err(_) => self.map_sum(a, ch, &mut Vec::new()),
-        })
-    }
-
-    /// [`SsimReference::channel`] with `across` as the horizontal pass's plane.
-    fn map_sum(&self, a: &Film, ch: usize, across: &mut Vec<[f64; 3]>) -> f64 {
-        use rayon::prelude::*;
-        let (w, h) = (self.w, self.h);
-        let r = &self.channels[ch];
-        let taps = gaussian_taps();
-        let (c1, c2) = match self.variant {
-            SsimVariant::Wang => (0.01f64.powi(2), 0.03f64.powi(2)),
-            SsimVariant::OpenCv => (6.5025, 58.5225),
-        };
-        across.resize(w * h, [0.0; 3]);
-        let across = &mut across[..];
-        across.par_chunks_mut(w).enumerate().for_each(|(row, out)| {
-            let px = &a.pixels[row * w..(row + 1) * w];
-            let ys = &r.y[row * w..(row + 1) * w];
-            for (c, o) in out.iter_mut().enumerate() {
-                let mut acc = [0.0; 3];
-                for (k, t) in taps.iter().enumerate() {
-                    let j = if c >= 5 && c + 5 < w {
-                        c + k - 5
-                    } else {
-                        reflect101(c as isize + k as isize - 5, w)
-                    };
-                    let (x, y) = (px[j][ch] as f64, ys[j]);
-                    let tx = t * x;
-                    acc[0] += tx;
-                    acc[1] += tx * x;
-                    acc[2] += tx * y;
-                }
-                *o = acc;
+    /// Adds the next row: the reference's pixels and each image's (`image(i)`, `w` pixels).
+    pub fn push_row<'a>(&mut self, reference: &[Vec3], image: impl Fn(usize) -> &'a [Vec3]) {
+        assert!(self.rows_in < self.h, "more rows than the image has");
+        let (w, slot) = (self.w, self.rows_in % WINDOW);
+        self.reference[slot * w..(slot + 1) * w].copy_from_slice(reference);
+        for i in 0..self.count {
+            let px = image(i);
+            for (a, b) in px.iter().zip(reference) {
+                let d = a.as_dvec3() - b.as_dvec3();
+                self.squared_error[i] += d * d;
             }
-        });
-        let (rows, cols) = match self.variant {
-            SsimVariant::Wang => (5..h.saturating_sub(5), 5..w.saturating_sub(5)),
-            SsimVariant::OpenCv => (0..h, 0..w),
+            let start = (slot * self.count + i) * w;
+            self.images[start..start + w].copy_from_slice(px);
+        }
+        self.rows_in += 1;
+        // Output row o needs input rows o-5..=o+5 (reflected at the borders).
+        let ready = if self.rows_in == self.h {
+            self.h
+        } else {
+            self.rows_in.saturating_sub(5)
         };
-        let count = rows.len() * cols.len();
-        // Vertical pass and the SSIM map, summed per row.
-        let sum: f64 = rows
-            .into_par_iter()
-            .map(|row| {
-                let mut acc = vec![[0.0f64; 3]; w];
-                for (k, t) in taps.iter().enumerate() {
-                    let rr = reflect101(row as isize + k as isize - 5, h);
-                    for (a, v) in acc.iter_mut().zip(&across[rr * w..(rr + 1) * w]) {
-                        a[0] += t * v[0];
-                        a[1] += t * v[1];
-                        a[2] += t * v[2];
+        while self.rows_out < ready {
+            self.emit(self.rows_out);
+            self.rows_out += 1;
+        }
+    }
+
+    /// SSIM map of output row `row`, added to the sums if the variant counts that row.
+    fn emit(&mut self, row: usize) {
+        let (w, h) = (self.w, self.h);
+        let counted = match self.variant {
+            SsimVariant::Wang => row >= 5 && row + 5 < h,
+            SsimVariant::OpenCv => true,
+        };
+        if !counted {
+            return;
+        }
+        let slots: [usize; 11] =
+            std::array::from_fn(|k| reflect101(row as isize + k as isize - 5, h) % WINDOW);
+        let taps = self.taps;
+        // Down the columns: the reference's statistics once, then each image's.
+        for (c, o) in self.down_reference.iter_mut().enumerate() {
+            *o = [[0.0; 2]; 3];
+            for (&t, &slot) in taps.iter().zip(&slots) {
+                let p = self.reference[slot * w + c];
+                for (ch, q) in o.iter_mut().enumerate() {
+                    let y = p[ch] as f64;
+                    q[0] += t * y;
+                    q[1] += t * (y * y);
+                }
+            }
+        }
+        for i in 0..self.count {
+            for (c, o) in self.down.iter_mut().enumerate() {
+                *o = [[0.0; 3]; 3];
+                for (&t, &slot) in taps.iter().zip(&slots) {
+                    let (p, r) = (
+                        self.images[(slot * self.count + i) * w + c],
+                        self.reference[slot * w + c],
+                    );
+                    for (ch, q) in o.iter_mut().enumerate() {
+                        let (x, y) = (p[ch] as f64, r[ch] as f64);
+                        let tx = t * x;
+                        q[0] += tx;
+                        q[1] += tx * x;
+                        q[2] += tx * y;
                     }
                 }
-                cols.clone()
-                    .map(|c| {
-                        let [ux, xx, xy] = acc[c];
-                        let i = row * w + c;
-                        let (uy, yy) = (r.mean[i], r.square[i]);
-                        let (vx, vy, vxy) = (xx - ux * ux, yy - uy * uy, xy - ux * uy);
-                        ((2.0 * ux * uy + c1) * (2.0 * vxy + c2))
-                            / ((ux * ux + uy * uy + c1) * (vx + vy + c2))
-                    })
-                    .sum::<f64>()
-            })
-            .collect::<Vec<f64>>()
-            .into_iter()
-            .sum();
-        sum / count as f64
+            }
+            let sums = self.row_ssim();
+            for (s, v) in self.ssim_sum[i].iter_mut().zip(sums) {
+                *s += v;
+            }
+        }
+    }
+
+    /// Along the row: the window's statistics from the vertical pass, and the SSIM map summed
+    /// over the columns the variant counts, per channel.
+    fn row_ssim(&self) -> [f64; 3] {
+        let (c1, c2) = self.constants();
+        let w = self.w;
+        let mut sums = [0.0; 3];
+        for c in self.columns() {
+            let mut stats = [[0.0f64; 5]; 3];
+            for (k, &t) in self.taps.iter().enumerate() {
+                let j = if c >= 5 && c + 5 < w {
+                    c + k - 5
+                } else {
+                    reflect101(c as isize + k as isize - 5, w)
+                };
+                let (r, a) = (&self.down_reference[j], &self.down[j]);
+                for ch in 0..3 {
+                    let s = &mut stats[ch];
+                    s[0] += t * a[ch][0];
+                    s[1] += t * a[ch][1];
+                    s[2] += t * a[ch][2];
+                    s[3] += t * r[ch][0];
+                    s[4] += t * r[ch][1];
+                }
+            }
+            for (sum, [ux, xx, xy, uy, yy]) in sums.iter_mut().zip(stats) {
+                let (vx, vy, vxy) = (xx - ux * ux, yy - uy * uy, xy - ux * uy);
+                *sum += ((2.0 * ux * uy + c1) * (2.0 * vxy + c2))
+                    / ((ux * ux + uy * uy + c1) * (vx + vy + c2));
+            }
+        }
+        sums
+    }
+
+    fn constants(&self) -> (f64, f64) {
+        match self.variant {
+            SsimVariant::Wang => (0.01f64.powi(2), 0.03f64.powi(2)),
+            SsimVariant::OpenCv => (6.5025, 58.5225),
+        }
+    }
+
+    /// The columns the variant averages over.
+    fn columns(&self) -> std::ops::Range<usize> {
+        match self.variant {
+            SsimVariant::Wang => 5..self.w.saturating_sub(5),
+            SsimVariant::OpenCv => 0..self.w,
+        }
+    }
+
+    /// MSE and SSIM per channel of each image, once every row has been pushed.
+    pub fn finish(self) -> Vec<(DVec3, DVec3)> {
+        assert_eq!(self.rows_in, self.h, "rows missing");
+        let rows = match self.variant {
+            SsimVariant::Wang => self.h.saturating_sub(10),
+            SsimVariant::OpenCv => self.h,
+        };
+        let counted = (rows * self.columns().len()) as f64;
+        let pixels = (self.w * self.h) as f64;
+        self.squared_error
+            .iter()
+            .zip(&self.ssim_sum)
+            .map(|(se, s)| (*se / pixels, DVec3::from(*s) / counted))
+            .collect()
     }
 }
 
-/// SSIM per channel of `a` against `b` (same size; at least 11×11 for [`SsimVariant::Wang`]).
-/// Against one reference many times, [`SsimReference`] blurs the reference once.
-pub fn ssim(a: &Film, b: &Film, variant: SsimVariant) -> DVec3 {
+/// MSE and SSIM per channel of `a` against `b` (same size; at least 11×11 for
+/// [`SsimVariant::Wang`]).
+pub fn mse_and_ssim(a: &Film, b: &Film, variant: SsimVariant) -> (DVec3, DVec3) {
     assert_eq!(a.resolution, b.resolution, "films of different sizes");
-    SsimReference::new(b, variant).ssim(a)
+    let w = a.resolution.x as usize;
+    let mut m = RowMetrics::new(a.resolution, 1, variant);
+    for (ra, rb) in a.pixels.chunks(w).zip(b.pixels.chunks(w)) {
+        m.push_row(rb, |_| ra);
+    }
+    m.finish()[0]
+}
+
+/// SSIM per channel of `a` against `b` (same size; at least 11×11 for [`SsimVariant::Wang`]).
+pub fn ssim(a: &Film, b: &Film, variant: SsimVariant) -> DVec3 {
+    mse_and_ssim(a, b, variant).1
 }
