@@ -1,7 +1,7 @@
 //! `parallax reproduce`: the paper's experiment on its scene, Table I beside the paper's.
 
 use super::common::{parse_resolution, release_freed_memory_to_the_system, with_threads, Common};
-use super::run_dir::{load_run, relocate, Run};
+use super::run_dir::relocate;
 use clap::Args;
 use glam::UVec2;
 use parallax::display::pipeline;
@@ -78,45 +78,52 @@ fn run_reproduce(
         holdout: false,
         film_cache: true,
     };
-    let bar = progress::bar(pipeline::progress_len(d, false), "reproduce", common.quiet);
-    let paper = with_threads(common.threads, || {
-        pipeline::run(&scene, d, &pbrt, out, &options("paper"), &bar)
-    })??;
-    bar.finish_and_clear();
-    let Run {
-        display: d2,
-        gts,
-        initial,
-        ..
-    } = load_run(out, Some(&options(solver)))?;
+    let steps = pipeline::progress_len(d, false) + pipeline::stage_progress_len(d);
+    let bar = progress::bar(steps, "reproduce", common.quiet);
+    let t = std::time::Instant::now();
     let second_dir = out.join("second");
-    let inputs = pipeline::Inputs {
-        scene: paper.scene.clone(),
-        spp: paper.spp,
-        gt_files: paper
-            .files
-            .gt
-            .iter()
-            .map(|f| relocate(out, &second_dir, f))
-            .collect(),
-        initial_files: paper.files.projectors["0"]
-            .iter()
-            .map(|f| relocate(out, &second_dir, f))
-            .collect(),
-        timings: Default::default(),
-        holdout: None,
-    };
-    let bar = progress::bar(pipeline::stage_progress_len(&d2), "optimize", common.quiet);
-    let second = with_threads(common.threads, || {
-        pipeline::optimize_and_report(
-            &d2,
-            &gts,
-            &initial,
-            inputs,
+    // The films are rendered once and both solvers run on them in memory.
+    let (paper, second) = with_threads(common.threads, || -> Result<_> {
+        let films = pipeline::render(&scene, d, &pbrt, out, &options("paper"), &bar)?;
+        let relocated = |files: &[String]| -> Vec<String> {
+            files
+                .iter()
+                .map(|f| relocate(out, &second_dir, f))
+                .collect()
+        };
+        let second_inputs = pipeline::Inputs {
+            scene: films.inputs.scene.clone(),
+            spp: films.inputs.spp,
+            gt_files: relocated(&films.inputs.gt_files),
+            initial_files: relocated(&films.inputs.initial_files),
+            timings: Default::default(),
+            holdout: None,
+        };
+        let (gts, initial) = (&films.gts, &films.projectors);
+        let mut paper = pipeline::optimize_and_report(
+            d,
+            gts,
+            initial,
+            films.inputs,
+            out,
+            &options("paper"),
+            &bar,
+        )?;
+        paper.skips.insert("cached_films".into(), films.cached);
+        paper
+            .timings_s
+            .insert("total".into(), t.elapsed().as_secs_f64());
+        paper.write(out)?;
+        let second = pipeline::optimize_and_report(
+            d,
+            gts,
+            initial,
+            second_inputs,
             &second_dir,
             &options(solver),
             &bar,
-        )
+        )?;
+        Ok((paper, second))
     })??;
     bar.finish_and_clear();
     let mut second = second;

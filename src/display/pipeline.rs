@@ -187,6 +187,18 @@ pub fn holdout_path(k: usize) -> String {
     format!("holdout/view_{k:03}.exr")
 }
 
+/// The rendered films of a display run, in memory, with what the report says of them.
+pub struct Rendered {
+    /// Ground truth, one per viewer.
+    pub gts: Vec<Film>,
+    /// The initial projector images, one per projector.
+    pub projectors: Vec<Film>,
+    /// Their files and timings, for the report.
+    pub inputs: Inputs,
+    /// Films read back from the film cache instead of rendered.
+    pub cached: u64,
+}
+
 /// Runs the whole display stage into `out` and returns the report it wrote.
 pub fn run(
     scene: &Scene,
@@ -197,6 +209,26 @@ pub fn run(
     bar: &ProgressBar,
 ) -> Result<Report> {
     let t_start = Instant::now();
+    let r = render(scene, d, scene_path, out, opts, bar)?;
+    let mut report = optimize_and_report(d, &r.gts, &r.projectors, r.inputs, out, opts, bar)?;
+    report.skips.insert("cached_films".into(), r.cached);
+    report
+        .timings_s
+        .insert("total".into(), t_start.elapsed().as_secs_f64());
+    report.write(out)?;
+    Ok(report)
+}
+
+/// Renders (or reads back from the film cache) the initial projector images and the ground
+/// truths into `out`.
+pub fn render(
+    scene: &Scene,
+    d: &Display,
+    scene_path: &Path,
+    out: &Path,
+    opts: &RunOptions,
+    bar: &ProgressBar,
+) -> Result<Rendered> {
     check_memory(d, opts)?;
     create_dirs(out)?;
     let mut timings = BTreeMap::new();
@@ -249,13 +281,12 @@ pub fn run(
         timings,
         holdout,
     };
-    let mut report = optimize_and_report(d, &gts, &projectors, inputs, out, opts, bar)?;
-    report.skips.insert("cached_films".into(), cached);
-    report
-        .timings_s
-        .insert("total".into(), t_start.elapsed().as_secs_f64());
-    report.write(out)?;
-    Ok(report)
+    Ok(Rendered {
+        gts,
+        projectors,
+        inputs,
+        cached,
+    })
 }
 
 /// The optimizer stage and the metrics over already rendered films: writes the snapshot
