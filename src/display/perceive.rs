@@ -29,8 +29,8 @@ pub fn live_weights(weights: &[f64], live: &mut Vec<(usize, f64)>) {
 
 /// v = Σ_i w_i·c_i over the live weights (eq. 4), with c_i = `value(i)`, summed in f64.
 #[inline]
-pub fn weighted_sum(live: &[(usize, f64)], value: impl Fn(usize) -> Vec3) -> Vec3 {
-    let v: DVec3 = live.iter().map(|&(i, wi)| value(i).as_dvec3() * wi).sum();
+pub fn weighted_sum(live: &[(usize, f64)], value: impl Fn(usize) -> DVec3) -> Vec3 {
+    let v: DVec3 = live.iter().map(|&(i, wi)| value(i) * wi).sum();
     Vec3::new(v.x as f32, v.y as f32, v.z as f32)
 }
 
@@ -59,7 +59,7 @@ pub fn perceive_many(d: &Display, sets: &[&[Film]], e: DVec3) -> Result<Vec<Film
                 live_weights(&wts, &mut live);
                 let idx = y * w + x;
                 for (o, projectors) in out.iter_mut().zip(sets) {
-                    o[x] = weighted_sum(&live, |i| projectors[i].pixels[idx]);
+                    o[x] = weighted_sum(&live, |i| projectors[i].pixels[idx].as_dvec3());
                 }
             }
             out

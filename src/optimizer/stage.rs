@@ -310,7 +310,11 @@ impl RowJob<'_> {
         y: u32,
     ) {
         let m = self.d.projector_count();
-        let values = &row.values;
+        // This pixel's projector values, [snapshot][projector], converted once for all viewers.
+        ps.values.clear();
+        for per_projector in &row.values {
+            ps.values.extend(per_projector.iter().map(|v| v[x].as_dvec3()));
+        }
         for (set, out) in self.sets.iter().zip(&mut row.perceived) {
             for (k, &e) in set.viewers.iter().enumerate() {
                 let w = if set.training {
@@ -323,8 +327,8 @@ impl RowJob<'_> {
                     &ps.weights[..]
                 };
                 live_weights(w, &mut ps.live);
-                for (s, per_projector) in values.iter().enumerate() {
-                    out.set(s, k, x, weighted_sum(&ps.live, |i| per_projector[i][x]));
+                for (s, c) in ps.values.chunks_exact(m).enumerate() {
+                    out.set(s, k, x, weighted_sum(&ps.live, |i| c[i]));
                 }
             }
         }
@@ -404,6 +408,7 @@ impl RowJob<'_> {
 struct PerceiveScratch {
     weights: Vec<f64>,
     live: Vec<(usize, f64)>,
+    values: Vec<glam::DVec3>,
 }
 
 /// The stage's sums over rows, as rows arrive.

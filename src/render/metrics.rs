@@ -71,51 +71,90 @@ fn reflect101(i: isize, n: usize) -> usize {
     i as usize
 }
 
-/// Rows of the SSIM window, and slots in [`RowMetrics`]'s ring of filtered rows.
+/// Rows of the SSIM window, and slots in [`RowMetrics`]'s ring of input rows.
 const WINDOW: usize = 11;
+
+/// The window along a row: `out[c] = Σ_k taps[k]·src[c + k − 5]` for the columns `cols`
+/// (reflect-101 at the borders), each summed tap by tap in order. The interior runs tap by tap
+/// across all its columns, which vectorizes.
+#[inline(always)]
+fn along(taps: &[f64; 11], src: &[f64], out: &mut [f64], cols: std::ops::Range<usize>) {
+    let w = src.len();
+    let interior = cols.start.max(5)..cols.end.min(w.saturating_sub(5));
+    for c in cols.clone() {
+        if !interior.contains(&c) {
+            out[c] = (0..11)
+                .map(|k| (k, reflect101(c as isize + k as isize - 5, w)))
+                .fold(0.0, |a, (k, j)| a + taps[k] * src[j]);
+        }
+    }
+    if interior.is_empty() {
+        return;
+    }
+    let out = &mut out[interior.clone()];
+    out.fill(0.0);
+    for (k, &t) in taps.iter().enumerate() {
+        let src = &src[interior.start + k - 5..interior.end + k - 5];
+        for (o, &v) in out.iter_mut().zip(src) {
+            *o += t * v;
+        }
+    }
+}
 
 /// MSE and SSIM per channel of several images against one reference, fed a row at a time from
 /// the top. The separable 11×11 window is applied down the columns first, so only the last 11
 /// rows of input (f32, as given) are held, then along the row; no whole image is held, and
 /// every sum runs in image order, so the numbers do not depend on how rows arrive in batches.
+///
+/// Rows are kept as planes (one per channel) so that the passes run along contiguous columns,
+/// which the compiler vectorizes; each value is still summed tap by tap in order.
 pub struct RowMetrics {
     w: usize,
     h: usize,
     variant: SsimVariant,
     taps: [f64; 11],
-    /// The reference's last rows, per ring slot.
-    reference: Vec<Vec3>,
-    /// Each image's last rows, per ring slot and image.
-    images: Vec<Vec3>,
     count: usize,
+    /// The last rows of input, per ring slot: 3 reference planes, then 3 per image.
+    ring: Vec<f32>,
     rows_in: usize,
     rows_out: usize,
     ssim_sum: Vec<[f64; 3]>,
     squared_error: Vec<DVec3>,
-    /// The vertical pass of one output row, per column: the reference's [y, y²] and one
-    /// image's [x, x², xy], per channel.
-    down_reference: Vec<[[f64; 2]; 3]>,
-    down: Vec<[[f64; 3]; 3]>,
+    /// One output row's window statistics of the reference, [y, y²] per channel, along the
+    /// row (`reference`) and down the columns (`down_reference`); of one image, [x, x², xy].
+    reference: Vec<[Vec<f64>; 2]>,
+    down_reference: Vec<[Vec<f64>; 2]>,
+    image: [Vec<f64>; 3],
+    down: [Vec<f64>; 3],
+    map: Vec<f64>,
+}
+
+/// f32 planes per ring slot: the reference's 3 channels, then each image's.
+fn planes(count: usize) -> usize {
+    3 * (1 + count)
 }
 
 impl RowMetrics {
     /// Metrics of `count` images of `resolution` (at least 11×11 for [`SsimVariant::Wang`]).
     pub fn new(resolution: glam::UVec2, count: usize, variant: SsimVariant) -> Self {
         let (w, h) = (resolution.x as usize, resolution.y as usize);
+        let zeros = || vec![0.0f64; w];
         RowMetrics {
             w,
             h,
             variant,
             taps: gaussian_taps(),
-            reference: vec![Vec3::ZERO; WINDOW * w],
-            images: vec![Vec3::ZERO; WINDOW * count * w],
             count,
+            ring: vec![0.0; WINDOW * planes(count) * w],
             rows_in: 0,
             rows_out: 0,
             ssim_sum: vec![[0.0; 3]; count],
             squared_error: vec![DVec3::ZERO; count],
-            down_reference: vec![[[0.0; 2]; 3]; w],
-            down: vec![[[0.0; 3]; 3]; w],
+            reference: (0..3).map(|_| [zeros(), zeros()]).collect(),
+            down_reference: (0..3).map(|_| [zeros(), zeros()]).collect(),
+            image: [zeros(), zeros(), zeros()],
+            down: [zeros(), zeros(), zeros()],
+            map: zeros(),
         }
     }
 
@@ -123,15 +162,25 @@ impl RowMetrics {
     pub fn push_row<'a>(&mut self, reference: &[Vec3], image: impl Fn(usize) -> &'a [Vec3]) {
         assert!(self.rows_in < self.h, "more rows than the image has");
         let (w, slot) = (self.w, self.rows_in % WINDOW);
-        self.reference[slot * w..(slot + 1) * w].copy_from_slice(reference);
+        let base = slot * planes(self.count) * w;
+        let mut store = |plane: usize, px: &[Vec3]| {
+            for ch in 0..3 {
+                let start = base + (plane + ch) * w;
+                let dst = &mut self.ring[start..start + w];
+                for (d, p) in dst.iter_mut().zip(px) {
+                    *d = p[ch];
+                }
+            }
+        };
+        store(0, reference);
         for i in 0..self.count {
-            let px = image(i);
-            for (a, b) in px.iter().zip(reference) {
+            store(3 + 3 * i, image(i));
+        }
+        for i in 0..self.count {
+            for (a, b) in image(i).iter().zip(reference) {
                 let d = a.as_dvec3() - b.as_dvec3();
                 self.squared_error[i] += d * d;
             }
-            let start = (slot * self.count + i) * w;
-            self.images[start..start + w].copy_from_slice(px);
         }
         self.rows_in += 1;
         // Output row o needs input rows o-5..=o+5 (reflected at the borders).
@@ -146,9 +195,28 @@ impl RowMetrics {
         }
     }
 
-    /// SSIM map of output row `row`, added to the sums if the variant counts that row.
+    /// SSIM map of output row `row`, added to the sums if the variant counts that row: with
+    /// AVX2 where the processor has it. Both paths do the same IEEE operations in the same
+    /// order (no fused multiply-add), so they give the same bits.
     fn emit(&mut self, row: usize) {
-        let (w, h) = (self.w, self.h);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2, checked just above.
+            unsafe { self.emit_avx2(row) };
+            return;
+        }
+        self.emit_scalar(row);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn emit_avx2(&mut self, row: usize) {
+        self.emit_scalar(row);
+    }
+
+    #[inline(always)]
+    fn emit_scalar(&mut self, row: usize) {
+        let h = self.h;
         let counted = match self.variant {
             SsimVariant::Wang => row >= 5 && row + 5 < h,
             SsimVariant::OpenCv => true,
@@ -158,74 +226,74 @@ impl RowMetrics {
         }
         let slots: [usize; 11] =
             std::array::from_fn(|k| reflect101(row as isize + k as isize - 5, h) % WINDOW);
-        let taps = self.taps;
-        // Down the columns: the reference's statistics once, then each image's.
-        for (c, o) in self.down_reference.iter_mut().enumerate() {
-            *o = [[0.0; 2]; 3];
+        let (taps, cols) = (self.taps, self.columns());
+        for ch in 0..3 {
+            let [dy, dyy] = &mut self.down_reference[ch];
+            dy.fill(0.0);
+            dyy.fill(0.0);
             for (&t, &slot) in taps.iter().zip(&slots) {
-                let p = self.reference[slot * w + c];
-                for (ch, q) in o.iter_mut().enumerate() {
-                    let y = p[ch] as f64;
-                    q[0] += t * y;
-                    q[1] += t * (y * y);
+                let start = (slot * planes(self.count) + ch) * self.w;
+                let y = &self.ring[start..start + self.w];
+                for ((a, b), &y) in dy.iter_mut().zip(dyy.iter_mut()).zip(y) {
+                    let y = y as f64;
+                    *a += t * y;
+                    *b += t * (y * y);
                 }
+            }
+            for q in 0..2 {
+                along(&taps, &self.down_reference[ch][q], &mut self.reference[ch][q], cols.clone());
             }
         }
         for i in 0..self.count {
-            for (c, o) in self.down.iter_mut().enumerate() {
-                *o = [[0.0; 3]; 3];
-                for (&t, &slot) in taps.iter().zip(&slots) {
-                    let (p, r) = (
-                        self.images[(slot * self.count + i) * w + c],
-                        self.reference[slot * w + c],
-                    );
-                    for (ch, q) in o.iter_mut().enumerate() {
-                        let (x, y) = (p[ch] as f64, r[ch] as f64);
-                        let tx = t * x;
-                        q[0] += tx;
-                        q[1] += tx * x;
-                        q[2] += tx * y;
-                    }
-                }
-            }
-            let sums = self.row_ssim();
-            for (s, v) in self.ssim_sum[i].iter_mut().zip(sums) {
-                *s += v;
+            for ch in 0..3 {
+                self.image_statistics(&slots, i, ch);
+                self.ssim_sum[i][ch] += self.row_ssim(ch);
             }
         }
     }
 
-    /// Along the row: the window's statistics from the vertical pass, and the SSIM map summed
-    /// over the columns the variant counts, per channel.
-    fn row_ssim(&self) -> [f64; 3] {
-        let (c1, c2) = self.constants();
-        let w = self.w;
-        let mut sums = [0.0; 3];
-        for c in self.columns() {
-            let mut stats = [[0.0f64; 5]; 3];
-            for (k, &t) in self.taps.iter().enumerate() {
-                let j = if c >= 5 && c + 5 < w {
-                    c + k - 5
-                } else {
-                    reflect101(c as isize + k as isize - 5, w)
-                };
-                let (r, a) = (&self.down_reference[j], &self.down[j]);
-                for ch in 0..3 {
-                    let s = &mut stats[ch];
-                    s[0] += t * a[ch][0];
-                    s[1] += t * a[ch][1];
-                    s[2] += t * a[ch][2];
-                    s[3] += t * r[ch][0];
-                    s[4] += t * r[ch][1];
-                }
-            }
-            for (sum, [ux, xx, xy, uy, yy]) in sums.iter_mut().zip(stats) {
-                let (vx, vy, vxy) = (xx - ux * ux, yy - uy * uy, xy - ux * uy);
-                *sum += ((2.0 * ux * uy + c1) * (2.0 * vxy + c2))
-                    / ((ux * ux + uy * uy + c1) * (vx + vy + c2));
+    /// Image `i`'s window statistics [x, x², xy] of channel `ch` for the output row whose
+    /// window rows sit in ring `slots`: down the columns, then along the row.
+    #[inline(always)]
+    fn image_statistics(&mut self, slots: &[usize; 11], i: usize, ch: usize) {
+        let (taps, w, stride) = (self.taps, self.w, planes(self.count) * self.w);
+        let [dx, dxx, dxy] = &mut self.down;
+        for d in [&mut *dx, &mut *dxx, &mut *dxy] {
+            d.fill(0.0);
+        }
+        for (&t, &slot) in taps.iter().zip(slots) {
+            let xs = &self.ring[slot * stride + (3 + 3 * i + ch) * w..][..w];
+            let ys = &self.ring[slot * stride + ch * w..][..w];
+            let sums = dx.iter_mut().zip(dxx.iter_mut()).zip(dxy.iter_mut());
+            for (((a, b), c), (&x, &y)) in sums.zip(xs.iter().zip(ys)) {
+                let (x, y) = (x as f64, y as f64);
+                let tx = t * x;
+                *a += tx;
+                *b += tx * x;
+                *c += tx * y;
             }
         }
-        sums
+        let cols = self.columns();
+        for q in 0..3 {
+            along(&taps, &self.down[q], &mut self.image[q], cols.clone());
+        }
+    }
+
+    /// The SSIM map of channel `ch` along the counted columns, from the statistics of the
+    /// reference and the current image, summed in column order.
+    #[inline(always)]
+    fn row_ssim(&mut self, ch: usize) -> f64 {
+        let (c1, c2) = self.constants();
+        let cols = self.columns();
+        let [ux, xx, xy] = &self.image;
+        let [uy, yy] = &self.reference[ch];
+        for c in cols.clone() {
+            let (ux, uy) = (ux[c], uy[c]);
+            let (vx, vy, vxy) = (xx[c] - ux * ux, yy[c] - uy * uy, xy[c] - ux * uy);
+            self.map[c] = ((2.0 * ux * uy + c1) * (2.0 * vxy + c2))
+                / ((ux * ux + uy * uy + c1) * (vx + vy + c2));
+        }
+        self.map[cols].iter().sum()
     }
 
     fn constants(&self) -> (f64, f64) {
