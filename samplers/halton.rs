@@ -199,37 +199,51 @@ pub fn prime(i: usize) -> u64 {
 }
 
 /// pbrt's RadicalInverse in the `base_index`-th prime, with pbrt's f32 arithmetic.
-pub fn radical_inverse(base_index: usize, mut a: u64) -> f32 {
+pub fn radical_inverse(base_index: usize, a: u64) -> f32 {
     if base_index == 0 {
         return ((a.reverse_bits() as f64 * 2f64.powi(-64)) as f32).min(ONE_MINUS_EPSILON);
     }
-    let base = prime(base_index);
+    let (reversed, inv_base_n) = digits_reversed(base_index, a, |d| d);
+    (reversed as f32 * inv_base_n).min(ONE_MINUS_EPSILON)
+}
+
+/// The digits of `a` in `base`, each mapped by `digit`, in reverse order as an integer, and
+/// base^-(number of digits), with pbrt's f32 steps.
+#[inline(always)]
+fn reverse_in(base: u64, mut a: u64, digit: impl Fn(u64) -> u64) -> (u64, f32) {
     let inv_base = 1.0f32 / base as f32;
     let mut reversed: u64 = 0;
     let mut inv_base_n = 1.0f32;
     while a != 0 {
         let next = a / base;
-        reversed = reversed * base + (a - next * base);
+        reversed = reversed * base + digit(a - next * base);
         inv_base_n *= inv_base;
         a = next;
     }
-    (reversed as f32 * inv_base_n).min(ONE_MINUS_EPSILON)
+    (reversed, inv_base_n)
+}
+
+/// [`reverse_in`] the `base_index`-th prime: for the first primes the base is a constant, so
+/// the division per digit compiles to a multiplication (the same quotient).
+#[inline(always)]
+fn digits_reversed(base_index: usize, a: u64, digit: impl Fn(u64) -> u64) -> (u64, f32) {
+    macro_rules! constant_bases {
+        ($($i:literal => $p:literal),*) => {
+            match base_index {
+                $($i => reverse_in($p, a, digit),)*
+                _ => reverse_in(prime(base_index), a, digit),
+            }
+        };
+    }
+    constant_bases!(1 => 3, 2 => 5, 3 => 7, 4 => 11, 5 => 13, 6 => 17, 7 => 19, 8 => 23,
+        9 => 29, 10 => 31, 11 => 37, 12 => 41, 13 => 43, 14 => 47, 15 => 53)
 }
 
 /// pbrt's ScrambledRadicalInverse: digits mapped through `perm`, including the infinite tail
 /// of zero digits (each becoming perm[0]), summed in closed form.
-pub fn scrambled_radical_inverse(base_index: usize, mut a: u64, perm: &[u16]) -> f32 {
-    let base = prime(base_index);
-    let inv_base = 1.0f32 / base as f32;
-    let mut reversed: u64 = 0;
-    let mut inv_base_n = 1.0f32;
-    while a != 0 {
-        let next = a / base;
-        let digit = a - next * base;
-        reversed = reversed * base + perm[digit as usize] as u64;
-        inv_base_n *= inv_base;
-        a = next;
-    }
+pub fn scrambled_radical_inverse(base_index: usize, a: u64, perm: &[u16]) -> f32 {
+    let (reversed, inv_base_n) = digits_reversed(base_index, a, |d| perm[d as usize] as u64);
+    let inv_base = 1.0f32 / prime(base_index) as f32;
     let tail = inv_base * perm[0] as f32 / (1.0 - inv_base);
     (inv_base_n * (reversed as f32 + tail)).min(ONE_MINUS_EPSILON)
 }
@@ -267,6 +281,22 @@ impl Pcg32 {
             let r = self.next_u32();
             if r >= threshold {
                 return r % b;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn constant_bases_are_the_table_primes() {
+        // The literal bases must be the primes they stand for: compare with the table's.
+        for i in 1..20 {
+            for a in [0u64, 1, 7, 12345, 987_654_321, u64::MAX] {
+                let general = reverse_in(prime(i), a, |d| d * 3 + 1);
+                assert_eq!(digits_reversed(i, a, |d| d * 3 + 1), general, "base index {i}");
             }
         }
     }

@@ -240,13 +240,13 @@ impl Display {
         let b = self.viewers[self.viewers.len() - 1] - a;
         let q0 = a - s;
         // q(t) = q0 + t·b must satisfy q.x = ρ·√(q.y² + q.z²) (conical) or q.x = ρ·q.z (linear).
-        let ts: Vec<f64> = match self.diffuser.model {
+        let ts: Roots = match self.diffuser.model {
             DiffuserModel::Linear => {
                 let (c1, c0) = (b.x - rho * b.z, q0.x - rho * q0.z);
                 if c1 == 0.0 {
-                    vec![]
+                    Roots::NONE
                 } else {
-                    vec![-c0 / c1]
+                    Roots::one(-c0 / c1)
                 }
             }
             DiffuserModel::Conical => {
@@ -258,31 +258,58 @@ impl Display {
             }
         };
         // Squaring admitted -ρ too: keep roots whose q.x has the sign of ρ.
-        ts.into_iter()
-            .map(|t| (t, q0 + b * t))
+        ts.as_slice()
+            .iter()
+            .map(|&t| (t, q0 + b * t))
             .filter(|(_, q)| q.z > 0.0 && q.x * rho >= 0.0)
             .min_by(|x, y| (x.0 - 0.5).abs().total_cmp(&(y.0 - 0.5).abs()))
             .map(|(_, q)| s + q)
     }
 }
 
+/// At most two real roots, without an allocation (one cone hit per camera ray).
+#[derive(Clone, Copy)]
+struct Roots {
+    t: [f64; 2],
+    n: usize,
+}
+
+impl Roots {
+    const NONE: Roots = Roots { t: [0.0; 2], n: 0 };
+
+    fn one(t: f64) -> Self {
+        Roots { t: [t, 0.0], n: 1 }
+    }
+
+    fn as_slice(&self) -> &[f64] {
+        &self.t[..self.n]
+    }
+}
+
 /// Real roots of a·t² + b·t + c = 0 (the linear case when a vanishes), computed without
 /// cancellation.
-fn solve_quadratic(a: f64, b: f64, c: f64) -> Vec<f64> {
+fn solve_quadratic(a: f64, b: f64, c: f64) -> Roots {
     let scale = a.abs().max(b.abs()).max(c.abs());
     if scale == 0.0 {
-        return vec![];
+        return Roots::NONE;
     }
     if a.abs() <= 1e-14 * scale {
-        return if b == 0.0 { vec![] } else { vec![-c / b] };
+        return if b == 0.0 {
+            Roots::NONE
+        } else {
+            Roots::one(-c / b)
+        };
     }
     let disc = b * b - 4.0 * a * c;
     if disc < 0.0 {
-        return vec![];
+        return Roots::NONE;
     }
     let q = -0.5 * (b + b.signum() * disc.sqrt());
     if q == 0.0 {
-        return vec![0.0];
+        return Roots::one(0.0);
     }
-    vec![q / a, c / q]
+    Roots {
+        t: [q / a, c / q],
+        n: 2,
+    }
 }

@@ -313,7 +313,8 @@ impl RowJob<'_> {
         // This pixel's projector values, [snapshot][projector], converted once for all viewers.
         ps.values.clear();
         for per_projector in &row.values {
-            ps.values.extend(per_projector.iter().map(|v| v[x].as_dvec3()));
+            ps.values
+                .extend(per_projector.iter().map(|v| v[x].as_dvec3()));
         }
         for (set, out) in self.sets.iter().zip(&mut row.perceived) {
             for (k, &e) in set.viewers.iter().enumerate() {

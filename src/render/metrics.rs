@@ -241,7 +241,12 @@ impl RowMetrics {
                 }
             }
             for q in 0..2 {
-                along(&taps, &self.down_reference[ch][q], &mut self.reference[ch][q], cols.clone());
+                along(
+                    &taps,
+                    &self.down_reference[ch][q],
+                    &mut self.reference[ch][q],
+                    cols.clone(),
+                );
             }
         }
         for i in 0..self.count {
