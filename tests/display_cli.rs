@@ -1038,9 +1038,12 @@ fn output_paths_are_checked_before_any_work() {
 
 #[test]
 fn the_memory_check_covers_the_whole_run_and_names_its_limit() {
-    // One 4000×3000 film fits; 3 views and 3 projectors × 101 snapshots of it do not.
+    // One 4000×3000 film fits; 3 views and 3 projectors × (100 saved snapshots and the start)
+    // of it do not. Snapshots only scored are streamed, not held.
     let snapshots: Vec<String> = (0..=100).map(|i| i.to_string()).collect();
     let snapshots = snapshots.join(",");
+    let saved: Vec<String> = (1..=100).map(|i| i.to_string()).collect();
+    let saved = saved.join(",");
     assert_bad_display(
         GOOD,
         &[
@@ -1050,6 +1053,8 @@ fn the_memory_check_covers_the_whole_run_and_names_its_limit() {
             "100",
             "--snapshots",
             &snapshots,
+            "--save",
+            &saved,
         ],
         &[
             "306 images of 4000×3000",

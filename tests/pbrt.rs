@@ -2,7 +2,7 @@
 //! `render` of its imported JSON.
 
 mod common;
-use common::parallax;
+use common::{parallax, refused};
 use glam::{DMat4, DVec3};
 use serde_json::Value;
 use std::path::Path;
@@ -449,4 +449,35 @@ fn plymesh_ascii_and_binary_give_the_same_mesh() {
         e.to_string().contains("c.ply") && e.to_string().contains("truncated"),
         "{e}"
     );
+}
+
+#[test]
+fn bench_pipeline_reports_every_stage_and_wants_a_fresh_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bench");
+    let args = [
+        "bench",
+        "pipeline",
+        "-o",
+        out.to_str().unwrap(),
+        "--resolution",
+        "40x30",
+    ];
+    let o = parallax(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = String::from_utf8_lossy(&o.stdout);
+    for row in [
+        "| projector images |",
+        "| ground truth |",
+        "| `paper`: optimize and score |",
+        "| `active`: optimize and score |",
+        "| **whole process** |",
+        "Peak resident memory",
+    ] {
+        assert!(md.contains(row), "{row} in {md}");
+    }
+    assert!(out.join("second/report.json").exists());
+    // Its films would come from the cache: refused.
+    let err = refused(&args);
+    assert!(err.contains("fresh folder"), "{err}");
 }

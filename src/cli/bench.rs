@@ -52,6 +52,18 @@ pub enum BenchCommand {
         #[command(flatten)]
         common: Common,
     },
+    /// The main job end to end: `parallax reproduce` in a child process into a fresh
+    /// folder, its stage times, wall time and peak memory against the authors' 2,230 s.
+    Pipeline {
+        /// The folder to run in (must not exist).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Resolution WxH (the paper: 800x600).
+        #[arg(long, value_parser = parse_resolution, default_value = "800x600")]
+        resolution: UVec2,
+        #[command(flatten)]
+        common: Common,
+    },
     /// ε = (L − L*)/L* against wall time for every solver, on a display run's films.
     Optimize {
         /// A folder written by `parallax display`.
@@ -83,6 +95,17 @@ impl BenchArgs {
                 output,
                 common,
             }) => run_bench_render(resolution, spp, repeats, output, common),
+            Some(BenchCommand::Pipeline {
+                output,
+                resolution,
+                common,
+            }) => {
+                let exe = std::env::current_exe().map_err(|e| Error::msg(format!("bench: {e}")))?;
+                use parallax::tools::pipeline_bench;
+                let m = pipeline_bench::measure(&exe, &output, resolution, common.threads)?;
+                println!("{}", pipeline_bench::markdown(&m, resolution));
+                Ok(())
+            }
             Some(BenchCommand::Optimize {
                 dir,
                 pixels,

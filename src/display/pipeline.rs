@@ -48,17 +48,21 @@ pub fn stage_progress_len(d: &Display) -> u64 {
     d.screen.resolution.y as u64
 }
 
-/// Errors, before any work, when the films a whole display run holds at once would not fit in
-/// half of this machine's memory: every view (ground truth, held-out) and the projector
-/// images of the start and of every snapshot the stage keeps.
+/// Errors, before any work, when what a whole display run holds at once would not fit in
+/// half of this machine's memory: every view (ground truth, held-out), the projector images
+/// of the start and of every snapshot the stage keeps, and the stage's streaming buffers.
 pub fn check_memory(d: &Display, opts: &RunOptions) -> Result<()> {
-    let snapshots = stage::snapshot_list(&opts.stage).len();
+    let snapshots = stage::snapshot_list(&opts.stage);
+    let kept = kept_snapshots(opts, &snapshots).len();
     let held = if opts.holdout { d.viewers.len() - 1 } else { 0 };
-    let films = (d.viewers.len() + held + d.projectors.len() * snapshots) as u64;
+    let views = d.viewers.len() + held;
+    let films = (views + d.projectors.len() * (1 + kept)) as u64;
     let pixels = d.screen.resolution.x as u64 * d.screen.resolution.y as u64;
-    let need = films
+    let film_bytes = films
         .saturating_mul(pixels)
         .saturating_mul(std::mem::size_of::<glam::Vec3>() as u64);
+    let stream = stage::stream_bytes(d, snapshots.len(), views);
+    let need = film_bytes.saturating_add(stream);
     let limit = crate::render::film::machine_memory() / 2;
     if need <= limit {
         return Ok(());
@@ -67,17 +71,26 @@ pub fn check_memory(d: &Display, opts: &RunOptions) -> Result<()> {
     Err(Error::at(
         "display",
         format!(
-            "this run holds {films} images of {}×{} ({} views, {} projectors × {snapshots} \
-             snapshots): {:.1} GiB, over the limit of {:.1} GiB (half of this machine's memory); \
-             lower --resolution, or keep fewer --snapshots",
+            "this run holds {films} images of {}×{} ({views} views, {} projectors × {} kept \
+             snapshots and the start) and {:.1} GiB of streaming buffers: {:.1} GiB, over the \
+             limit of {:.1} GiB (half of this machine's memory); lower --resolution, or --save \
+             fewer iterations",
             d.screen.resolution.x,
             d.screen.resolution.y,
-            d.viewers.len() + held,
             d.projectors.len(),
+            kept,
+            gib(stream),
             gib(need),
             gib(limit)
         ),
     ))
+}
+
+/// The snapshots whose projector films a run keeps: those `--save` names, and the last.
+fn kept_snapshots(opts: &RunOptions, snapshots: &[u32]) -> Vec<u32> {
+    let last = opts.stage.iterations;
+    let wanted = |s: &u32| *s == last || opts.save.contains(s);
+    snapshots.iter().copied().filter(wanted).collect()
 }
 
 /// What every film of one display run is rendered with, and where it is written.
@@ -321,8 +334,7 @@ pub fn optimize_and_report(
         });
     }
     let mut stage_opts = opts.stage.clone();
-    let last = opts.stage.iterations;
-    stage_opts.keep = Some(opts.save.iter().copied().chain([last]).collect());
+    stage_opts.keep = Some(kept_snapshots(opts, &stage::snapshot_list(&opts.stage)));
     let stage = stage::run_scored(d, gts, initial, &stage_opts, &sets, opts.ssim, bar)?;
     // One pass: "optimize" includes the scoring.
     timings.insert("optimize".into(), t.elapsed().as_secs_f64());
@@ -364,6 +376,7 @@ pub fn optimize_and_report(
         }
         files.projectors.insert(it.to_string(), paths);
     }
+    let last = opts.stage.iterations;
     write_previews(d, gts, stage.films.last().expect("a snapshot"), last, out)?;
 
     let opt = stage.optimum;

@@ -132,6 +132,18 @@ fn check_films(films: &[Film], what: &str, count: usize, d: &Display) -> Result<
 /// Rows solved in parallel before their results are scattered into the films and scorers.
 const ROW_BATCH: usize = 16;
 
+/// Bytes the stage holds besides its input and kept films, for `snapshots` snapshots scored
+/// for `viewers` viewers: a batch of rows' projector values and perceived values, and each
+/// scored viewer's ring of input rows ([`crate::render::metrics::RowMetrics`]).
+pub fn stream_bytes(d: &Display, snapshots: usize, viewers: usize) -> u64 {
+    let w = d.screen.resolution.x as u64;
+    let (s, v, m) = (snapshots as u64, viewers as u64, d.projector_count() as u64);
+    let pixel = std::mem::size_of::<Vec3>() as u64;
+    let batch = ROW_BATCH as u64 * s * (m + v) * w * pixel;
+    let rings = v * 11 * 3 * (1 + s) * w * std::mem::size_of::<f32>() as u64;
+    batch.saturating_add(rings)
+}
+
 /// Sums over pixels that the stage reports.
 #[derive(Default)]
 struct Counts {

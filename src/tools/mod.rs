@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod optimizer_bench;
+pub mod pipeline_bench;
 pub mod plot;
 pub mod progress;
 pub mod reproduce;
