@@ -114,6 +114,8 @@ pub struct RowMetrics {
     variant: SsimVariant,
     taps: [f64; 11],
     count: usize,
+    /// Whether the passes run in their AVX2 build (the processor has it).
+    avx2: bool,
     /// The last rows of input, per ring slot: 3 reference planes, then 3 per image.
     ring: Vec<f32>,
     rows_in: usize,
@@ -127,6 +129,18 @@ pub struct RowMetrics {
     image: [Vec<f64>; 3],
     down: [Vec<f64>; 3],
     map: Vec<f64>,
+}
+
+/// Whether this processor runs AVX2 code.
+fn has_avx2() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
 
 /// f32 planes per ring slot: the reference's 3 channels, then each image's.
@@ -145,6 +159,7 @@ impl RowMetrics {
             variant,
             taps: gaussian_taps(),
             count,
+            avx2: has_avx2(),
             ring: vec![0.0; WINDOW * planes(count) * w],
             rows_in: 0,
             rows_out: 0,
@@ -200,8 +215,8 @@ impl RowMetrics {
     /// order (no fused multiply-add), so they give the same bits.
     fn emit(&mut self, row: usize) {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor supports AVX2, checked just above.
+        if self.avx2 {
+            // SAFETY: `avx2` is set only where the processor supports AVX2 (`has_avx2`).
             unsafe { self.emit_avx2(row) };
             return;
         }
@@ -348,4 +363,46 @@ pub fn mse_and_ssim(a: &Film, b: &Film, variant: SsimVariant) -> (DVec3, DVec3) 
 /// SSIM per channel of `a` against `b` (same size; at least 11×11 for [`SsimVariant::Wang`]).
 pub fn ssim(a: &Film, b: &Film, variant: SsimVariant) -> DVec3 {
     mse_and_ssim(a, b, variant).1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn avx2_and_scalar_scoring_agree_bit_for_bit() {
+        if !has_avx2() {
+            return; // nothing to compare on this processor
+        }
+        let (w, h) = (37usize, 23usize);
+        let mut state = 0x2545_F491u32;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            (state >> 8) as f32 / (1u32 << 24) as f32
+        };
+        let mut px = || Vec3::new(next(), next(), next());
+        let reference: Vec<Vec3> = (0..w * h).map(|_| px()).collect();
+        let images: Vec<Vec<Vec3>> = (0..3).map(|_| (0..w * h).map(|_| px()).collect()).collect();
+        for variant in [SsimVariant::Wang, SsimVariant::OpenCv] {
+            let run = |avx2: bool| {
+                let mut m = RowMetrics::new(glam::UVec2::new(w as u32, h as u32), 3, variant);
+                m.avx2 = avx2;
+                for y in 0..h {
+                    m.push_row(&reference[y * w..(y + 1) * w], |i| {
+                        &images[i][y * w..(y + 1) * w]
+                    });
+                }
+                m.finish()
+            };
+            let bits = |r: Vec<(DVec3, DVec3)>| {
+                r.iter()
+                    .flat_map(|(a, b)| a.to_array().into_iter().chain(b.to_array()))
+                    .map(f64::to_bits)
+                    .collect::<Vec<u64>>()
+            };
+            assert_eq!(bits(run(true)), bits(run(false)), "{variant:?}");
+        }
+    }
 }
