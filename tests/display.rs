@@ -312,28 +312,36 @@ fn the_stage_scores_what_whole_perceived_images_score() {
             training: false,
         },
     ];
-    let opts = StageOptions {
-        solver: "paper".into(),
+    let opts = |solver: &str| StageOptions {
+        solver: solver.into(),
         iterations: 3,
         snapshots: vec![0, 1, 3],
         ..Default::default()
     };
+    let runs = [opts("paper"), opts("fast")];
+    let hidden = indicatif::ProgressBar::hidden();
     for variant in [SsimVariant::Wang, SsimVariant::OpenCv] {
-        let hidden = indicatif::ProgressBar::hidden();
-        let out = run_scored(&d, &gts, &initial, &opts, &sets, variant, &hidden).unwrap();
-        assert_eq!(out.kept, vec![0, 1, 3], "keep: None keeps every snapshot");
-        for (set, scores) in sets.iter().zip(&out.scores) {
-            for (films, got) in out.films.iter().zip(scores) {
-                let (mut m, mut p, mut s) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
-                for ((&e, &mu), gt) in set.viewers.iter().zip(set.weights).zip(set.gts) {
-                    let seen = perceive(&d, films, e).unwrap();
-                    let (mse, ssim) = mse_and_ssim(&seen, gt, variant);
-                    m += mse * mu;
-                    p += psnr(mse) * mu;
-                    s += ssim * mu;
+        let shared = run_scored(&d, &gts, &initial, &runs, &sets, variant, &hidden).unwrap();
+        for (run, out) in runs.iter().zip(&shared) {
+            assert_eq!(out.kept, vec![0, 1, 3], "keep: None keeps every snapshot");
+            // Sharing the pass with another solver changes nothing.
+            let one = std::slice::from_ref(run);
+            let alone = &run_scored(&d, &gts, &initial, one, &sets, variant, &hidden).unwrap()[0];
+            assert_eq!((&out.films, &out.stats), (&alone.films, &alone.stats));
+            assert_eq!(out.scores, alone.scores);
+            for (set, scores) in sets.iter().zip(&out.scores) {
+                for (films, got) in out.films.iter().zip(scores) {
+                    let (mut m, mut p, mut s) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+                    for ((&e, &mu), gt) in set.viewers.iter().zip(set.weights).zip(set.gts) {
+                        let seen = perceive(&d, films, e).unwrap();
+                        let (mse, ssim) = mse_and_ssim(&seen, gt, variant);
+                        m += mse * mu;
+                        p += psnr(mse) * mu;
+                        s += ssim * mu;
+                    }
+                    assert_eq!((got.mse, got.psnr), (m, p), "{variant:?}");
+                    assert_eq!(got.ssim, s, "{variant:?}");
                 }
-                assert_eq!((got.mse, got.psnr), (m, p), "{variant:?}");
-                assert_eq!(got.ssim, s, "{variant:?}");
             }
         }
     }

@@ -469,8 +469,7 @@ fn bench_pipeline_reports_every_stage_and_wants_a_fresh_folder() {
     for row in [
         "| projector images |",
         "| ground truth |",
-        "| `paper`: optimize and score |",
-        "| `active`: optimize and score |",
+        "| optimize and score (`paper` and `active`, one pass) |",
         "| **whole process** |",
         "Peak resident memory",
     ] {

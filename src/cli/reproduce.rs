@@ -78,7 +78,7 @@ fn run_reproduce(
         holdout: false,
         film_cache: true,
     };
-    let steps = pipeline::progress_len(d, false) + pipeline::stage_progress_len(d);
+    let steps = pipeline::progress_len(d, false);
     let bar = progress::bar(steps, "reproduce", common.quiet);
     let t = std::time::Instant::now();
     let second_dir = out.join("second");
@@ -99,30 +99,28 @@ fn run_reproduce(
             timings: Default::default(),
             holdout: None,
         };
+        let (paper_opts, second_opts) = (options("paper"), options(solver));
+        // Both solvers in one pass: each pixel's problem is assembled once for both.
+        let runs = vec![
+            pipeline::StageRun {
+                inputs: films.inputs,
+                out,
+                opts: &paper_opts,
+            },
+            pipeline::StageRun {
+                inputs: second_inputs,
+                out: &second_dir,
+                opts: &second_opts,
+            },
+        ];
         let (gts, initial) = (&films.gts, &films.projectors);
-        let mut paper = pipeline::optimize_and_report(
-            d,
-            gts,
-            initial,
-            films.inputs,
-            out,
-            &options("paper"),
-            &bar,
-        )?;
+        let mut reports = pipeline::optimize_and_report_all(d, gts, initial, runs, &bar)?;
+        let second = reports.pop().expect("two runs");
+        let mut paper = reports.pop().expect("two runs");
         paper.skips.insert("cached_films".into(), films.cached);
         paper
             .timings_s
             .insert("total".into(), t.elapsed().as_secs_f64());
-        paper.write(out)?;
-        let second = pipeline::optimize_and_report(
-            d,
-            gts,
-            initial,
-            second_inputs,
-            &second_dir,
-            &options(solver),
-            &bar,
-        )?;
         Ok((paper, second))
     })??;
     bar.finish_and_clear();

@@ -302,6 +302,17 @@ pub fn render(
     })
 }
 
+/// One solver's run of the optimizer stage: what its report says of the inputs, where it
+/// writes, and its options.
+pub struct StageRun<'a> {
+    /// The inputs, for its report.
+    pub inputs: Inputs,
+    /// Its output folder.
+    pub out: &'a Path,
+    /// Its options.
+    pub opts: &'a RunOptions,
+}
+
 /// The optimizer stage and the metrics over already rendered films: writes the snapshot
 /// images asked for, the previews and report.md into `out`, and returns the report for the
 /// caller to complete (its total time) and write.
@@ -314,10 +325,27 @@ pub fn optimize_and_report(
     opts: &RunOptions,
     bar: &ProgressBar,
 ) -> Result<Report> {
+    let run = StageRun { inputs, out, opts };
+    Ok(optimize_and_report_all(d, gts, initial, vec![run], bar)?.remove(0))
+}
+
+/// [`optimize_and_report`] for several solvers in one pass over the films: each pixel's
+/// problem is assembled once for all of them (their `assembly` and `ssim` must agree; the
+/// held-out views are the first run's). Each report's `optimize` time is the whole pass's.
+pub fn optimize_and_report_all(
+    d: &Display,
+    gts: &[Film],
+    initial: &[Film],
+    mut runs: Vec<StageRun>,
+    bar: &ProgressBar,
+) -> Result<Vec<Report>> {
     let t_start = Instant::now();
-    let mut timings = inputs.timings;
-    let t = Instant::now();
-    let (holdout_films, holdout_files) = inputs.holdout.unwrap_or_default();
+    let first = runs.first_mut().ok_or_else(|| Error::msg("no stage run"))?;
+    let ssim = first.opts.ssim;
+    if runs.iter().any(|r| r.opts.ssim != ssim) {
+        return Err(Error::msg("runs sharing a pass must score with one SSIM"));
+    }
+    let (holdout_films, holdout_files) = runs[0].inputs.holdout.take().unwrap_or_default();
     let (mids, mid_weights) = d.holdout_viewers();
     let mut sets = vec![ScoreSet {
         viewers: &d.viewers,
@@ -333,11 +361,36 @@ pub fn optimize_and_report(
             training: false,
         });
     }
-    let mut stage_opts = opts.stage.clone();
-    stage_opts.keep = Some(kept_snapshots(opts, &stage::snapshot_list(&opts.stage)));
-    let stage = stage::run_scored(d, gts, initial, &stage_opts, &sets, opts.ssim, bar)?;
-    // One pass: "optimize" includes the scoring.
-    timings.insert("optimize".into(), t.elapsed().as_secs_f64());
+    let stage_opts: Vec<StageOptions> = (runs.iter())
+        .map(|r| StageOptions {
+            keep: Some(kept_snapshots(r.opts, &stage::snapshot_list(&r.opts.stage))),
+            ..r.opts.stage.clone()
+        })
+        .collect();
+    let stages = stage::run_scored(d, gts, initial, &stage_opts, &sets, ssim, bar)?;
+    let pass_s = t_start.elapsed().as_secs_f64();
+    let reports = runs.into_iter().zip(stages).map(|(run, stage)| {
+        let holdout_files = holdout_files.clone();
+        report_run(d, gts, initial, run, stage, pass_s, holdout_files)
+    });
+    reports.collect()
+}
+
+/// Writes one run's kept snapshots, previews and report.md, and returns its report.
+fn report_run(
+    d: &Display,
+    gts: &[Film],
+    initial: &[Film],
+    run: StageRun,
+    stage: stage::StageOutput,
+    pass_s: f64,
+    holdout_files: Vec<String>,
+) -> Result<Report> {
+    let t_start = Instant::now();
+    let StageRun { inputs, out, opts } = run;
+    let mut timings = inputs.timings;
+    // One pass: "optimize" includes the scoring (and the other solvers sharing the pass).
+    timings.insert("optimize".into(), pass_s);
     timings.insert("optimize_solver_thread_s".into(), stage.solver_seconds);
     timings.insert("optimize_assembly_thread_s".into(), stage.assembly_seconds);
     let scores = &stage.scores[0];
@@ -398,7 +451,7 @@ pub fn optimize_and_report(
         .collect();
     timings.insert(
         "optimize_and_metrics_total".into(),
-        t_start.elapsed().as_secs_f64(),
+        pass_s + t_start.elapsed().as_secs_f64(),
     );
     let report = Report {
         scene: inputs.scene,

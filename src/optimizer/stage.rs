@@ -217,19 +217,48 @@ impl Row {
     }
 }
 
+/// One solver's share of the pass: its options, its solver, and what follows from them.
+struct RunPlan<'a> {
+    opts: &'a StageOptions,
+    solver: Box<dyn Solver>,
+    snapshots: Vec<u32>,
+    /// Every `stride`-th pixel gets the exact solve.
+    stride: usize,
+    skip_uniform: bool,
+}
+
+impl<'a> RunPlan<'a> {
+    fn new(opts: &'a StageOptions, pixels: usize) -> Result<Self> {
+        let solver = solver(
+            &opts.solver,
+            &SolverOptions {
+                tolerance: opts.tolerance,
+                gap: opts.gap,
+            },
+        )?;
+        Ok(RunPlan {
+            opts,
+            solver,
+            snapshots: snapshot_list(opts),
+            stride: pixels.div_ceil(opts.optimum_pixels.max(1)).max(1),
+            skip_uniform: opts
+                .skip_uniform
+                .unwrap_or(super::resolve_name(&opts.solver) != super::paper::NAME),
+        })
+    }
+}
+
 /// What every row's solve reads.
 struct RowJob<'a> {
     d: &'a Display,
     gts: &'a [Film],
     initial: &'a [Film],
-    opts: &'a StageOptions,
-    solver: &'a dyn Solver,
-    snapshots: &'a [u32],
+    /// How B is built, the same for every run.
+    assembly: super::AssembleOptions,
+    /// The solvers sharing the pass.
+    runs: Vec<RunPlan<'a>>,
     /// The viewers whose perceived images are scored.
     sets: &'a [ScoreSet<'a>],
-    /// Every `stride`-th pixel gets the exact solve.
-    stride: usize,
-    skip_uniform: bool,
 }
 
 /// One channel's solve.
@@ -243,72 +272,93 @@ struct Solved {
     optimum: f64,
 }
 
+/// Where in the image a pixel's solve is.
+#[derive(Clone, Copy)]
+struct PixelAt {
+    /// Column in the row.
+    x: usize,
+    /// Row-major index in the image.
+    idx: usize,
+    /// Whether the pixel is in the optimum's sample.
+    sampled: bool,
+}
+
 impl RowJob<'_> {
-    /// Every pixel of row `y`, left to right, each warm-started from the one before.
-    fn solve_row(&self, y: u32) -> Row {
-        let w = self.d.screen.resolution.x as usize;
-        let viewers = self.sets.iter().map(|s| s.viewers.len());
-        let mut row = Row::new(self.snapshots.len(), self.d.projector_count(), w, viewers);
+    /// Every pixel of row `y`, left to right, for every run, each warm-started from the one
+    /// before: the problem is assembled once per pixel for all runs.
+    fn solve_row(&self, y: u32) -> Vec<Row> {
+        let (w, m) = (
+            self.d.screen.resolution.x as usize,
+            self.d.projector_count(),
+        );
+        let viewers = || self.sets.iter().map(|s| s.viewers.len());
+        let mut rows: Vec<Row> = (self.runs.iter())
+            .map(|r| Row::new(r.snapshots.len(), m, w, viewers()))
+            .collect();
         let mut scratch = Scratch::default();
         let mut perceive = PerceiveScratch::default();
-        let mut warms: [Option<Vec<f64>>; 3] = [None, None, None];
+        let mut warms: Vec<[Option<Vec<f64>>; 3]> = vec![[None, None, None]; self.runs.len()];
         for x in 0..w {
             let t = Instant::now();
-            let p = assemble(
-                self.d,
-                self.gts,
-                x as u32,
-                y,
-                self.opts.assembly,
-                &mut scratch,
-            );
-            row.counts.assembly_s += t.elapsed().as_secs_f64();
+            let p = assemble(self.d, self.gts, x as u32, y, self.assembly, &mut scratch);
+            // The assembly is shared; its time is counted once, with the first run.
+            rows[0].counts.assembly_s += t.elapsed().as_secs_f64();
             let idx = y as usize * w + x;
-            let sampled = idx.is_multiple_of(self.stride);
-            row.counts.sampled += sampled as usize;
             let starts: [Vec<f64>; 3] = std::array::from_fn(|ch| {
                 self.initial
                     .iter()
                     .map(|f| f.pixels[idx][ch] as f64)
                     .collect()
             });
-            let mut solved: [Solved; 3] = Default::default();
-            let warm_refs = warms.each_ref().map(|w| w.as_deref());
-            for ch in 0..3 {
-                let uniform = self
-                    .skip_uniform
-                    .then(|| super::uniform_optimum(self.gts, idx, ch, p.lo, p.hi))
-                    .flatten();
-                let plan = plan_channel(
-                    uniform,
-                    self.opts.skip_repeated,
-                    &p,
-                    ch,
-                    &starts,
-                    &warm_refs,
-                );
-                solved[ch] = match plan {
-                    ChannelPlan::Repeat(from) => {
-                        let t = Instant::now();
-                        row.repeat(x, ch, from, &solved[from].stats, sampled);
-                        row.counts.solver_s += t.elapsed().as_secs_f64();
-                        solved[from].clone()
-                    }
-                    _ => {
-                        let closed = match plan {
-                            ChannelPlan::Uniform(v) => Some(v),
-                            _ => None,
-                        };
-                        let warm = warm_refs[ch];
-                        self.solve_channel(&mut row, &p, x, ch, &starts[ch], warm, closed, sampled)
-                    }
-                };
-                row.counts.optimum[ch] += solved[ch].optimum;
+            for ((plan, row), warm) in self.runs.iter().zip(&mut rows).zip(&mut warms) {
+                let sampled = idx.is_multiple_of(plan.stride);
+                row.counts.sampled += sampled as usize;
+                let at = PixelAt { x, idx, sampled };
+                let solved = self.solve_pixel(plan, row, &p, at, &starts, warm);
+                self.perceive(row, &scratch, &mut perceive, x, y);
+                *warm = solved.map(|s| Some(s.point));
             }
-            self.perceive(&mut row, &scratch, &mut perceive, x, y);
-            warms = solved.map(|s| Some(s.point));
         }
-        row
+        rows
+    }
+
+    /// The three channels of one pixel for one run: closed form, repeat or solve each.
+    fn solve_pixel(
+        &self,
+        plan: &RunPlan,
+        row: &mut Row,
+        p: &Problem,
+        at: PixelAt,
+        starts: &[Vec<f64>; 3],
+        warms: &[Option<Vec<f64>>; 3],
+    ) -> [Solved; 3] {
+        let mut solved: [Solved; 3] = Default::default();
+        let warm_refs = warms.each_ref().map(|w| w.as_deref());
+        for ch in 0..3 {
+            let uniform = plan
+                .skip_uniform
+                .then(|| super::uniform_optimum(self.gts, at.idx, ch, p.lo, p.hi))
+                .flatten();
+            let plan_ch = plan_channel(uniform, plan.opts.skip_repeated, p, ch, starts, &warm_refs);
+            solved[ch] = match plan_ch {
+                ChannelPlan::Repeat(from) => {
+                    let t = Instant::now();
+                    row.repeat(at.x, ch, from, &solved[from].stats, at.sampled);
+                    row.counts.solver_s += t.elapsed().as_secs_f64();
+                    solved[from].clone()
+                }
+                _ => {
+                    let closed = match plan_ch {
+                        ChannelPlan::Uniform(v) => Some(v),
+                        _ => None,
+                    };
+                    let start = (&starts[ch][..], warm_refs[ch]);
+                    plan.solve_channel(row, p, at, ch, start, closed)
+                }
+            };
+            row.counts.optimum[ch] += solved[ch].optimum;
+        }
+        solved
     }
 
     /// What every scored viewer perceives at pixel (x, y) at every snapshot (eq. 4): the
@@ -346,21 +396,22 @@ impl RowJob<'_> {
             }
         }
     }
+}
 
-    /// Channel `ch` of pixel `x`: its closed form if given, else the solver from `start`,
-    /// recorded at every snapshot; with the exact optimum if `sampled`.
-    #[allow(clippy::too_many_arguments)]
+impl RunPlan<'_> {
+    /// Channel `ch` of pixel `at`: its closed form if given, else the solver from `start`
+    /// (the pixel's own start, and a neighbour's solution as warm start), recorded at every
+    /// snapshot; with the exact optimum if sampled.
     fn solve_channel(
         &self,
         row: &mut Row,
         p: &Problem,
-        x: usize,
+        at: PixelAt,
         ch: usize,
-        start: &[f64],
-        warm: Option<&[f64]>,
+        (start, warm): (&[f64], Option<&[f64]>),
         closed: Option<f64>,
-        sampled: bool,
     ) -> Solved {
+        let (x, sampled) = (at.x, at.sampled);
         let mut c = start.to_vec();
         let mut stats = Vec::with_capacity(self.snapshots.len());
         // Converged solvers repeat their last point: its statistics are reused.
@@ -383,7 +434,7 @@ impl RowJob<'_> {
         record(0, &c);
         let t = Instant::now();
         let mut next = 1;
-        let mut at = |it, c: &[f64]| {
+        let mut snapshot_at = |it, c: &[f64]| {
             if next < self.snapshots.len() && self.snapshots[next] == it {
                 record(next, c);
                 next += 1;
@@ -392,9 +443,10 @@ impl RowJob<'_> {
         let iterations = self.opts.iterations;
         if let Some(v) = closed {
             c.fill(v);
-            (1..=iterations).for_each(|it| at(it, &c));
+            (1..=iterations).for_each(|it| snapshot_at(it, &c));
         } else {
-            self.solver.solve(p, ch, &mut c, warm, iterations, &mut at);
+            let solver = self.solver.as_ref();
+            solver.solve(p, ch, &mut c, warm, iterations, &mut snapshot_at);
         }
         row.counts.solver_s += t.elapsed().as_secs_f64();
         row.counts.uniform += closed.is_some() as u64;
@@ -463,80 +515,58 @@ pub fn run(
     opts: &StageOptions,
     bar: &ProgressBar,
 ) -> Result<StageOutput> {
-    run_scored(d, gts, initial, opts, &[], SsimVariant::Wang, bar)
+    let runs = std::slice::from_ref(opts);
+    let mut out = run_scored(d, gts, initial, runs, &[], SsimVariant::Wang, bar)?;
+    Ok(out.remove(0))
 }
 
-/// Runs the stage and scores every snapshot for each of `sets` with SSIM `variant`; `bar`
-/// advances by one per row.
+/// Runs the stage for each of `runs` (solvers sharing one pass: each pixel's problem is
+/// assembled once for all of them, so they must assemble alike) and scores every snapshot of
+/// each for each of `sets` with SSIM `variant`; `bar` advances by one per row.
 pub fn run_scored(
     d: &Display,
     gts: &[Film],
     initial: &[Film],
-    opts: &StageOptions,
+    runs: &[StageOptions],
     sets: &[ScoreSet],
     variant: SsimVariant,
     bar: &ProgressBar,
-) -> Result<StageOutput> {
+) -> Result<Vec<StageOutput>> {
     check_films(gts, "files.gt", d.viewers.len(), d)?;
     check_films(initial, "files.projectors.0", d.projector_count(), d)?;
     for (i, set) in sets.iter().enumerate() {
         check_films(set.gts, &format!("score set {i}"), set.viewers.len(), d)?;
     }
-    let solver = solver(
-        &opts.solver,
-        &SolverOptions {
-            tolerance: opts.tolerance,
-            gap: opts.gap,
-        },
-    )?;
-    let snapshots = snapshot_list(opts);
+    let first = runs
+        .first()
+        .ok_or_else(|| Error::msg("the stage needs a run"))?;
+    if runs.iter().any(|r| r.assembly != first.assembly) {
+        return Err(Error::msg("runs sharing a pass must assemble B alike"));
+    }
     let res = d.screen.resolution;
-    let (m, ns) = (d.projector_count(), snapshots.len());
     let pixels = res.x as usize * res.y as usize;
-    let stride = pixels.div_ceil(opts.optimum_pixels.max(1)).max(1);
+    let plans = runs
+        .iter()
+        .map(|opts| RunPlan::new(opts, pixels))
+        .collect::<Result<Vec<_>>>()?;
+    let mut states: Vec<RunState> = (plans.iter())
+        .map(|plan| RunState::new(plan, d, sets, variant))
+        .collect();
     let job = RowJob {
         d,
         gts,
         initial,
-        opts,
-        solver: solver.as_ref(),
-        snapshots: &snapshots,
+        assembly: first.assembly,
+        runs: plans,
         sets,
-        stride,
-        skip_uniform: opts
-            .skip_uniform
-            .unwrap_or(super::resolve_name(&opts.solver) != super::paper::NAME),
     };
-    let kept: Vec<bool> = snapshots
-        .iter()
-        .map(|it| opts.keep.as_ref().is_none_or(|k| k.contains(it)))
-        .collect();
-    let mut films: Vec<Vec<Film>> = (0..kept.iter().filter(|&&k| k).count())
-        .map(|_| (0..m).map(|_| Film::new(res)).collect())
-        .collect();
-    let mut scorers: Vec<Scorer> = sets
-        .iter()
-        .map(|&set| Scorer::new(set, res, ns, variant))
-        .collect();
-    let mut totals = Totals {
-        stats: snapshots
-            .iter()
-            .map(|&iteration| SnapshotStats {
-                iteration,
-                objective: [0.0; 3],
-                kkt_residual: 0.0,
-                sample_objective: [0.0; 3],
-            })
-            .collect(),
-        counts: Counts::default(),
-    };
-    // Rows are solved in parallel a batch at a time and scattered into the films at once, so
-    // that only one batch of row results exists besides the films.
+    // Rows are solved in parallel a batch at a time and scattered into the films and scorers
+    // at once, so that only one batch of row results exists besides the films.
     for batch in (0..res.y).step_by(ROW_BATCH) {
         let end = (batch + ROW_BATCH as u32).min(res.y);
         // One task per row: rows differ in cost (uniform against busy ones), and rayon's
         // adaptive splitting would otherwise leave a thread idle at the end of each batch.
-        let rows: Vec<Row> = (batch..end)
+        let rows: Vec<Vec<Row>> = (batch..end)
             .into_par_iter()
             .with_max_len(1)
             .map(|y| {
@@ -545,44 +575,102 @@ pub fn run_scored(
                 row
             })
             .collect();
-        for (i, scorer) in scorers.iter_mut().enumerate() {
-            let perceived: Vec<&PerceivedRow> = rows.iter().map(|r| &r.perceived[i]).collect();
-            scorer.push(&perceived);
+        for (r, state) in states.iter_mut().enumerate() {
+            for (i, scorer) in state.scorers.iter_mut().enumerate() {
+                let perceived: Vec<&PerceivedRow> =
+                    rows.iter().map(|runs| &runs[r].perceived[i]).collect();
+                scorer.push(&perceived);
+            }
         }
-        for (dy, row) in rows.into_iter().enumerate() {
-            totals.absorb(&mut films, &kept, batch as usize + dy, row);
-        }
-    }
-    let c = &totals.counts;
-    let sampled = c.sampled;
-    for s in &mut totals.stats {
-        for ch in 0..3 {
-            s.objective[ch] /= pixels as f64;
-            s.sample_objective[ch] /= sampled as f64;
+        for (dy, runs) in rows.into_iter().enumerate() {
+            for (state, row) in states.iter_mut().zip(runs) {
+                state.absorb(batch as usize + dy, row);
+            }
         }
     }
-    let kept_snapshots = snapshots
-        .iter()
-        .zip(&kept)
-        .filter(|(_, &k)| k)
-        .map(|(&s, _)| s)
-        .collect();
-    Ok(StageOutput {
-        snapshots,
-        kept: kept_snapshots,
-        films,
-        scores: scorers.into_iter().map(Scorer::finish).collect(),
-        stats: totals.stats,
-        optimum: Optimum {
-            objective: c.optimum.map(|o| o / sampled as f64),
-            pixels: sampled,
-            stride,
-        },
-        solver_seconds: c.solver_s,
-        assembly_seconds: c.assembly_s,
-        uniform_skipped: c.uniform,
-        repeated_skipped: c.repeated,
-    })
+    let outputs = states.into_iter().zip(&job.runs);
+    Ok(outputs.map(|(s, plan)| s.finish(plan, pixels)).collect())
+}
+
+/// One run's results as rows arrive: its kept films, its scorers and its sums.
+struct RunState<'a> {
+    snapshots: Vec<u32>,
+    /// Per snapshot: whether its films are kept.
+    kept: Vec<bool>,
+    films: Vec<Vec<Film>>,
+    scorers: Vec<Scorer<'a>>,
+    totals: Totals,
+}
+
+impl<'a> RunState<'a> {
+    fn new(plan: &RunPlan, d: &Display, sets: &[ScoreSet<'a>], variant: SsimVariant) -> Self {
+        let (res, m) = (d.screen.resolution, d.projector_count());
+        let snapshots = plan.snapshots.clone();
+        let keep = plan.opts.keep.as_ref();
+        let kept: Vec<bool> = (snapshots.iter())
+            .map(|it| keep.is_none_or(|k| k.contains(it)))
+            .collect();
+        let films = (0..kept.iter().filter(|&&k| k).count())
+            .map(|_| (0..m).map(|_| Film::new(res)).collect())
+            .collect();
+        let scorers = (sets.iter())
+            .map(|&set| Scorer::new(set, res, snapshots.len(), variant))
+            .collect();
+        let stats = (snapshots.iter())
+            .map(|&iteration| SnapshotStats {
+                iteration,
+                objective: [0.0; 3],
+                kkt_residual: 0.0,
+                sample_objective: [0.0; 3],
+            })
+            .collect();
+        RunState {
+            snapshots,
+            kept,
+            films,
+            scorers,
+            totals: Totals {
+                stats,
+                counts: Counts::default(),
+            },
+        }
+    }
+
+    fn absorb(&mut self, y: usize, row: Row) {
+        self.totals.absorb(&mut self.films, &self.kept, y, row);
+    }
+
+    fn finish(self, plan: &RunPlan, pixels: usize) -> StageOutput {
+        let mut totals = self.totals;
+        let c = &totals.counts;
+        let sampled = c.sampled;
+        for s in &mut totals.stats {
+            for ch in 0..3 {
+                s.objective[ch] /= pixels as f64;
+                s.sample_objective[ch] /= sampled as f64;
+            }
+        }
+        let kept = (self.snapshots.iter().zip(&self.kept))
+            .filter(|(_, &k)| k)
+            .map(|(&s, _)| s)
+            .collect();
+        StageOutput {
+            snapshots: self.snapshots,
+            kept,
+            films: self.films,
+            scores: self.scorers.into_iter().map(Scorer::finish).collect(),
+            optimum: Optimum {
+                objective: c.optimum.map(|o| o / sampled as f64),
+                pixels: sampled,
+                stride: plan.stride,
+            },
+            solver_seconds: c.solver_s,
+            assembly_seconds: c.assembly_s,
+            uniform_skipped: c.uniform,
+            repeated_skipped: c.repeated,
+            stats: totals.stats,
+        }
+    }
 }
 
 /// The snapshots asked for up to `iterations`, with 0 and `iterations`, ascending: those the

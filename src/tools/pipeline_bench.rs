@@ -63,17 +63,15 @@ pub fn measure(
     let paper = Report::read(dir)?;
     let second = Report::read(&dir.join("second"))?;
     let at = |r: &Report, k: &str| r.timings_s.get(k).copied().unwrap_or(f64::NAN);
+    // Both solvers share one optimize-and-score pass, whose time both reports give.
+    let both = format!(
+        "optimize and score (`{}` and `{}`, one pass)",
+        paper.solver, second.solver
+    );
     let stages = vec![
         ("projector images".into(), at(&paper, "render_projectors")),
         ("ground truth".into(), at(&paper, "render_gt")),
-        (
-            format!("`{}`: optimize and score", paper.solver),
-            at(&paper, "optimize"),
-        ),
-        (
-            format!("`{}`: optimize and score", second.solver),
-            at(&second, "optimize"),
-        ),
+        (both, at(&paper, "optimize")),
     ];
     Ok(Measured {
         wall_s,
