@@ -5,6 +5,7 @@ use super::run_dir::relocate;
 use clap::Args;
 use glam::UVec2;
 use parallax::display::pipeline;
+use parallax::display::report::Report;
 use parallax::scene::{self, LoadOptions};
 use parallax::tools::progress;
 use parallax::Result;
@@ -68,66 +69,14 @@ fn run_reproduce(
         .display
         .as_ref()
         .expect("the reproduction has a display");
-    let options = |name: &str| pipeline::RunOptions {
-        stage: parallax::optimizer::stage::StageOptions {
-            solver: name.to_string(),
-            ..Default::default()
-        },
-        save: Vec::new(),
-        ssim: parallax::render::metrics::SsimVariant::Wang,
-        holdout: false,
-        film_cache: true,
-    };
-    let steps = pipeline::progress_len(d, false);
-    let bar = progress::bar(steps, "reproduce", common.quiet);
-    let t = std::time::Instant::now();
+    let bar = progress::bar(pipeline::progress_len(d, false), "reproduce", common.quiet);
     let second_dir = out.join("second");
-    // The films are rendered once and both solvers run on them in memory.
-    let (paper, second) = with_threads(common.threads, || -> Result<_> {
-        let films = pipeline::render(&scene, d, &pbrt, out, &options("paper"), &bar)?;
-        let relocated = |files: &[String]| -> Vec<String> {
-            files
-                .iter()
-                .map(|f| relocate(out, &second_dir, f))
-                .collect()
-        };
-        let second_inputs = pipeline::Inputs {
-            scene: films.inputs.scene.clone(),
-            spp: films.inputs.spp,
-            gt_files: relocated(&films.inputs.gt_files),
-            initial_files: relocated(&films.inputs.initial_files),
-            timings: Default::default(),
-            holdout: None,
-        };
-        let (paper_opts, second_opts) = (options("paper"), options(solver));
-        // Both solvers in one pass: each pixel's problem is assembled once for both.
-        let runs = vec![
-            pipeline::StageRun {
-                inputs: films.inputs,
-                out,
-                opts: &paper_opts,
-            },
-            pipeline::StageRun {
-                inputs: second_inputs,
-                out: &second_dir,
-                opts: &second_opts,
-            },
-        ];
-        let (gts, initial) = (&films.gts, &films.projectors);
-        let mut reports = pipeline::optimize_and_report_all(d, gts, initial, runs, &bar)?;
-        let second = reports.pop().expect("two runs");
-        let mut paper = reports.pop().expect("two runs");
-        paper.skips.insert("cached_films".into(), films.cached);
-        paper
-            .timings_s
-            .insert("total".into(), t.elapsed().as_secs_f64());
-        Ok((paper, second))
+    let (mut paper, mut second) = with_threads(common.threads, || {
+        run_both(&scene, d, &pbrt, out, &second_dir, solver, &bar)
     })??;
     bar.finish_and_clear();
-    let mut second = second;
     second.reproduction = Some(reproduce::reproduction_json(&second, &table));
     second.write(&second_dir)?;
-    let mut paper = paper;
     paper.reproduction = Some(reproduce::reproduction_json(&paper, &table));
     paper.write(out)?;
     let mut md =
@@ -139,4 +88,65 @@ fn run_reproduce(
     parallax::core::files::write_text(&path, &md)?;
     println!("{md}");
     Ok(())
+}
+
+/// The reproduction's options for `solver`.
+fn options(solver: &str) -> pipeline::RunOptions {
+    pipeline::RunOptions {
+        stage: parallax::optimizer::stage::StageOptions {
+            solver: solver.to_string(),
+            ..Default::default()
+        },
+        save: Vec::new(),
+        ssim: parallax::render::metrics::SsimVariant::Wang,
+        holdout: false,
+        film_cache: true,
+    }
+}
+
+/// Renders the films once, then runs `paper` (into `out`) and `solver` (into `second_dir`)
+/// on them in one optimize-and-score pass: each pixel's problem is assembled once for both.
+fn run_both(
+    scene: &parallax::scene::Scene,
+    d: &parallax::display::Display,
+    pbrt: &Path,
+    out: &Path,
+    second_dir: &Path,
+    solver: &str,
+    bar: &indicatif::ProgressBar,
+) -> Result<(Report, Report)> {
+    let t = std::time::Instant::now();
+    let (paper_opts, second_opts) = (options("paper"), options(solver));
+    let films = pipeline::render(scene, d, pbrt, out, &paper_opts, bar)?;
+    let relocated = |files: &[String]| -> Vec<String> {
+        files.iter().map(|f| relocate(out, second_dir, f)).collect()
+    };
+    let second_inputs = pipeline::Inputs {
+        scene: films.inputs.scene.clone(),
+        spp: films.inputs.spp,
+        gt_files: relocated(&films.inputs.gt_files),
+        initial_files: relocated(&films.inputs.initial_files),
+        timings: Default::default(),
+        holdout: None,
+    };
+    let runs = vec![
+        pipeline::StageRun {
+            inputs: films.inputs,
+            out,
+            opts: &paper_opts,
+        },
+        pipeline::StageRun {
+            inputs: second_inputs,
+            out: second_dir,
+            opts: &second_opts,
+        },
+    ];
+    let (gts, initial) = (&films.gts, &films.projectors);
+    let mut reports = pipeline::optimize_and_report_all(d, gts, initial, runs, bar)?;
+    let second = reports.pop().expect("two runs");
+    let mut paper = reports.pop().expect("two runs");
+    paper.skips.insert("cached_films".into(), films.cached);
+    let total = t.elapsed().as_secs_f64();
+    paper.timings_s.insert("total".into(), total);
+    Ok((paper, second))
 }
