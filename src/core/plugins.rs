@@ -15,31 +15,25 @@ pub struct Registry<C: 'static> {
 }
 
 impl<C: Copy> Registry<C> {
+    /// The entry `name` stands for: its own, or its alias's target's.
+    fn entry(&self, name: &str) -> Option<(&'static str, C)> {
+        let alias = self.aliases.iter().find(|(alias, _)| *alias == name);
+        let name = alias.map_or(name, |(_, target)| *target);
+        self.entries.iter().find(|(n, _)| *n == name).copied()
+    }
+
     /// The registered name `name` stands for (itself, or its alias's target), if any.
     pub fn canonical(&self, name: &str) -> Option<&'static str> {
-        let name = self
-            .aliases
-            .iter()
-            .find(|(alias, _)| *alias == name)
-            .map_or(name, |(_, target)| *target);
-        self.entries.iter().map(|(n, _)| *n).find(|n| *n == name)
+        self.entry(name).map(|(n, _)| n)
     }
 
     /// The registered name and constructor for `name`; an unknown name is an error at `at`
     /// (a JSON path or a command-line flag) listing the valid names.
     pub fn get(&self, name: &str, at: &str) -> Result<(&'static str, C)> {
-        let found = self.canonical(name).and_then(|canonical| {
-            self.entries
-                .iter()
-                .find(|(n, _)| *n == canonical)
-                .map(|(n, c)| (*n, *c))
-        });
-        found.ok_or_else(|| {
+        self.entry(name).ok_or_else(|| {
             let valid = self.names().join(", ");
-            Error::at(
-                at,
-                format!("unknown {} \"{name}\"; valid: {valid}", self.kind),
-            )
+            let kind = self.kind;
+            Error::at(at, format!("unknown {kind} \"{name}\"; valid: {valid}"))
         })
     }
 

@@ -340,7 +340,7 @@ pub fn optimize_and_report_all(
     bar: &ProgressBar,
 ) -> Result<Vec<Report>> {
     let t_start = Instant::now();
-    let first = runs.first_mut().ok_or_else(|| Error::msg("no stage run"))?;
+    let first = runs.first().ok_or_else(|| Error::msg("no stage run"))?;
     let ssim = first.opts.ssim;
     if runs.iter().any(|r| r.opts.ssim != ssim) {
         return Err(Error::msg("runs sharing a pass must score with one SSIM"));
