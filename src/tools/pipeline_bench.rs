@@ -95,7 +95,7 @@ fn children_peak_kb() -> u64 {
 /// The measurement as a Markdown section.
 pub fn markdown(m: &Measured, resolution: UVec2) -> String {
     let mut md = format!(
-        "## The main job: `parallax reproduce` at {}×{}\n\n| stage | s |\n|---|---|\n",
+        "\n## The main job: `parallax reproduce` at {}×{}\n\n| stage | s |\n|---|---|\n",
         resolution.x, resolution.y
     );
     for (stage, s) in &m.stages {

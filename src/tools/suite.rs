@@ -1,7 +1,9 @@
 //! `parallax bench [--quick] -o DIR`: the whole benchmark suite, written as PNG plots and
 //! DIR/bench.md. Renderer error against time per sampler, time per image for both camera
-//! kinds, solver excess ε against time, the uniform-pixel skip, and scaling in projectors and
-//! pixels (each scaling point in a child process, so that its peak memory is its own).
+//! kinds, solver excess ε against time, the uniform-pixel skip, scaling in projectors and
+//! pixels (each scaling point in a child process, so that its peak memory is its own), and
+//! the main job end to end (`reproduce` in a child, in DIR/pipeline_run, which is emptied
+//! first so that no film comes from the cache).
 
 use crate::core::error::{Error, Result};
 use crate::display::pipeline::{self, RunOptions};
@@ -30,6 +32,8 @@ struct Sizes {
     optimizer_pixels: usize,
     projector_res: UVec2,
     resolutions: Vec<UVec2>,
+    /// Resolution of the main job's end-to-end run.
+    pipeline_res: UVec2,
 }
 
 impl Sizes {
@@ -43,6 +47,7 @@ impl Sizes {
                 optimizer_pixels: 6000,
                 projector_res: UVec2::new(80, 60),
                 resolutions: vec![UVec2::new(160, 120), UVec2::new(320, 240)],
+                pipeline_res: UVec2::new(100, 75),
             }
         } else {
             Sizes {
@@ -58,6 +63,7 @@ impl Sizes {
                     UVec2::new(960, 540),
                     UVec2::new(1920, 1080),
                 ],
+                pipeline_res: UVec2::new(800, 600),
             }
         }
     }
@@ -80,7 +86,7 @@ pub fn run(quick: bool, out: &Path, exe: &Path, bar: &ProgressBar) -> Result<()>
         out.display()
     )
     .ok();
-    bar.set_length(5);
+    bar.set_length(6);
     samplers(&root.join("scenes/showcase.json"), &sizes, out, &mut md)?;
     bar.inc(1);
     let run_dir = out.join("display_run");
@@ -96,6 +102,14 @@ pub fn run(quick: bool, out: &Path, exe: &Path, bar: &ProgressBar) -> Result<()>
     skips::write(&skip_rows, &mut md);
     scaling(&sizes, exe, out, &mut md)?;
     bar.inc(2);
+    let pipeline_dir = out.join("pipeline_run");
+    if pipeline_dir.exists() {
+        std::fs::remove_dir_all(&pipeline_dir).map_err(|e| Error::io(&pipeline_dir, e))?;
+    }
+    let threads = Some(threads);
+    let measured = super::pipeline_bench::measure(exe, &pipeline_dir, sizes.pipeline_res, threads)?;
+    md += &super::pipeline_bench::markdown(&measured, sizes.pipeline_res);
+    bar.inc(1);
     let path = out.join("bench.md");
     crate::core::files::write_text(&path, &md)
 }
