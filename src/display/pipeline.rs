@@ -104,45 +104,79 @@ struct FilmJob<'a> {
 }
 
 impl FilmJob<'_> {
-    /// Renders the film at `path` (relative to `out`) through `camera` and saves it with its
-    /// cache key, or, with the cache on, reads it back if it is already there with that key.
-    /// Returns the film and whether it came from the cache.
-    fn film(&self, camera: &dyn Camera, path: &str, bar: &ProgressBar) -> Result<(Film, bool)> {
+    /// The film at `path` (relative to `out`) through `camera`: read back from the cache if
+    /// it is there with its key (with the cache on), else rendered. Returns the film, whether
+    /// it came from the cache, and its cache key.
+    fn film(
+        &self,
+        camera: &dyn Camera,
+        path: &str,
+        bar: &ProgressBar,
+    ) -> (Film, bool, Option<String>) {
         let res = self.d.screen.resolution;
         let key = super::cache::film_key(self.scene, path);
-        let full = self.out.join(path);
         if let (true, Some(key)) = (self.cache, &key) {
+            let full = self.out.join(path);
             if let Some(f) = Film::read_keyed(&full, key).filter(|f| f.resolution == res) {
                 bar.inc(tile_count(res));
-                return Ok((f, true));
+                return (f, true, None);
             }
         }
         let f = self
             .scene
             .job_with(camera, self.sampler.as_ref(), res)
             .render(bar);
-        match &key {
-            Some(key) => f.save_keyed(&full, key)?,
-            None => f.save(&full)?,
-        }
-        Ok((f, false))
+        (f, false, key)
     }
 
-    /// Films of one kind, each saved (or read back) as soon as it is done, their paths, and
-    /// how many came from the cache.
+    /// Films of one kind, their paths, and how many came from the cache. Each rendered film
+    /// is saved (with its cache key) on a writer thread while the next one renders.
     fn films<'c>(
         &self,
         cameras: impl Iterator<Item = (String, Box<dyn Camera + 'c>)>,
         bar: &ProgressBar,
     ) -> Result<(Vec<Film>, Vec<String>, u64)> {
         let (mut films, mut paths, mut cached) = (Vec::new(), Vec::new(), 0);
-        for (path, camera) in cameras {
-            let (f, hit) = self.film(camera.as_ref(), &path, bar)?;
-            films.push(f);
-            paths.push(path);
-            cached += hit as u64;
-        }
+        std::thread::scope(|scope| {
+            let (to_writer, queue) = std::sync::mpsc::sync_channel::<SaveJob>(1);
+            let writer = scope.spawn(move || queue.into_iter().try_for_each(SaveJob::save));
+            for (path, camera) in cameras {
+                let (f, hit, key) = self.film(camera.as_ref(), &path, bar);
+                if !hit {
+                    let job = SaveJob {
+                        film: f.clone(),
+                        path: self.out.join(&path),
+                        key,
+                    };
+                    // A closed queue means the writer stopped on an error: it is returned below.
+                    if to_writer.send(job).is_err() {
+                        break;
+                    }
+                }
+                films.push(f);
+                paths.push(path);
+                cached += hit as u64;
+            }
+            drop(to_writer);
+            writer.join().expect("the film writer does not panic")
+        })?;
         Ok((films, paths, cached))
+    }
+}
+
+/// A rendered film to save, with its cache key if it has one.
+struct SaveJob {
+    film: Film,
+    path: std::path::PathBuf,
+    key: Option<String>,
+}
+
+impl SaveJob {
+    fn save(self) -> Result<()> {
+        match &self.key {
+            Some(key) => self.film.save_keyed(&self.path, key),
+            None => self.film.save(&self.path),
+        }
     }
 }
 
