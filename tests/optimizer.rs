@@ -416,7 +416,7 @@ fn row_fed_metrics_of_several_images_match_the_formulas() {
         let reference = film(w, h, |x, y| {
             Vec3::new((x * y % 5) as f32 / 5.0, 0.3, (x as f32 * 0.2).sin().abs())
         });
-        let images: Vec<Film> = (0..3)
+        let mut images: Vec<Film> = (0..3)
             .map(|i| {
                 film(w, h, |x, y| {
                     Vec3::new(
@@ -427,6 +427,12 @@ fn row_fed_metrics_of_several_images_match_the_formulas() {
                 })
             })
             .collect();
+        // A repeat of the one before (a converged solver's snapshot), and one that repeats
+        // it in its top rows only.
+        images.push(images[2].clone());
+        let mut partly = images[2].clone();
+        partly.pixels[w as usize * (h as usize - 2)] = Vec3::splat(0.9);
+        images.push(partly);
         let mut m = RowMetrics::new(reference.resolution, images.len(), variant);
         let wu = w as usize;
         for y in 0..h as usize {

@@ -378,6 +378,15 @@ impl RowJob<'_> {
             ps.values
                 .extend(per_projector.iter().map(|v| v[x].as_dvec3()));
         }
+        let bits = |v: &glam::DVec3| v.to_array().map(f64::to_bits);
+        let snapshots = ps.values.len() / m;
+        ps.repeats.clear();
+        ps.repeats.push(false);
+        for s in 1..snapshots {
+            let (before, this) = ps.values[(s - 1) * m..(s + 1) * m].split_at(m);
+            let same = this.iter().map(bits).eq(before.iter().map(bits));
+            ps.repeats.push(same);
+        }
         for (set, out) in self.sets.iter().zip(&mut row.perceived) {
             for (k, &e) in set.viewers.iter().enumerate() {
                 let w = if set.training {
@@ -390,8 +399,13 @@ impl RowJob<'_> {
                     &ps.weights[..]
                 };
                 live_weights(w, &mut ps.live);
+                let mut v = Vec3::ZERO;
                 for (s, c) in ps.values.chunks_exact(m).enumerate() {
-                    out.set(s, k, x, weighted_sum(&ps.live, |i| c[i]));
+                    // A snapshot that repeats the one before perceives the same.
+                    if !ps.repeats[s] {
+                        v = weighted_sum(&ps.live, |i| c[i]);
+                    }
+                    out.set(s, k, x, v);
                 }
             }
         }
@@ -474,6 +488,8 @@ struct PerceiveScratch {
     weights: Vec<f64>,
     live: Vec<(usize, f64)>,
     values: Vec<glam::DVec3>,
+    /// Per snapshot: whether its values at this pixel are the previous snapshot's.
+    repeats: Vec<bool>,
 }
 
 /// The stage's sums over rows, as rows arrive.

@@ -118,6 +118,9 @@ pub struct RowMetrics {
     avx2: bool,
     /// The last rows of input, per ring slot: 3 reference planes, then 3 per image.
     ring: Vec<f32>,
+    /// Per ring slot and image: whether that row of the image is the previous image's, bit
+    /// for bit (a solver that has converged repeats its snapshots).
+    repeats: Vec<bool>,
     rows_in: usize,
     rows_out: usize,
     ssim_sum: Vec<[f64; 3]>,
@@ -161,6 +164,7 @@ impl RowMetrics {
             count,
             avx2: has_avx2(),
             ring: vec![0.0; WINDOW * planes(count) * w],
+            repeats: vec![false; WINDOW * count],
             rows_in: 0,
             rows_out: 0,
             ssim_sum: vec![[0.0; 3]; count],
@@ -190,6 +194,11 @@ impl RowMetrics {
         store(0, reference);
         for i in 0..self.count {
             store(3 + 3 * i, image(i));
+        }
+        let bits = |v: &Vec3| v.to_array().map(f32::to_bits);
+        for i in 0..self.count {
+            let same = i > 0 && image(i).iter().map(bits).eq(image(i - 1).iter().map(bits));
+            self.repeats[slot * self.count + i] = same;
         }
         for i in 0..self.count {
             for (a, b) in image(i).iter().zip(reference) {
@@ -264,10 +273,20 @@ impl RowMetrics {
                 );
             }
         }
+        // An image whose 11 window rows are the previous image's has its row sums too.
+        let mut sums = [0.0; 3];
         for i in 0..self.count {
-            for ch in 0..3 {
-                self.image_statistics(&slots, i, ch);
-                self.ssim_sum[i][ch] += self.row_ssim(ch);
+            let repeated = slots
+                .iter()
+                .all(|&slot| self.repeats[slot * self.count + i]);
+            if !repeated {
+                for (ch, sum) in sums.iter_mut().enumerate() {
+                    self.image_statistics(&slots, i, ch);
+                    *sum = self.row_ssim(ch);
+                }
+            }
+            for (total, sum) in self.ssim_sum[i].iter_mut().zip(sums) {
+                *total += sum;
             }
         }
     }
