@@ -7,13 +7,6 @@ use crate::render::film::Film;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
-/// The image the viewer at display-space `e` (anywhere in front of the screen, on the viewer
-/// line or off it) perceives from `projectors` (one film per projector, screen-aligned).
-pub fn perceive(d: &Display, projectors: &[Film], e: DVec3) -> Result<Film> {
-    let mut films = perceive_many(d, &[projectors], e)?;
-    Ok(films.remove(0))
-}
-
 /// Weights below this fraction of a pixel's largest weight are left out of the sum.
 pub const SKIP: f64 = 1e-12;
 
@@ -34,44 +27,33 @@ pub fn weighted_sum(live: &[(usize, f64)], value: impl Fn(usize) -> DVec3) -> Ve
     Vec3::new(v.x as f32, v.y as f32, v.z as f32)
 }
 
-/// What the viewer at `e` perceives from each of several sets of projector images (the
-/// weights are computed once per pixel and shared).
-pub fn perceive_many(d: &Display, sets: &[&[Film]], e: DVec3) -> Result<Vec<Film>> {
-    let res = d.screen.resolution;
-    for projectors in sets {
-        check(d, projectors)?;
-    }
+/// The image the viewer at display-space `e` (anywhere in front of the screen, on the viewer
+/// line or off it) perceives from `projectors` (one film per projector, screen-aligned).
+pub fn perceive(d: &Display, projectors: &[Film], e: DVec3) -> Result<Film> {
+    check(d, projectors)?;
     if e.z <= 0.0 {
         return Err(Error::msg(format!(
             "viewer at z = {} is not in front of the screen",
             e.z
         )));
     }
+    let res = d.screen.resolution;
     let w = res.x as usize;
-    let rows: Vec<Vec<Vec<Vec3>>> = (0..res.y as usize)
-        .into_par_iter()
-        .map(|y| {
+    let mut film = Film::new(res);
+    film.pixels
+        .par_chunks_mut(w)
+        .enumerate()
+        .for_each(|(y, row)| {
             let mut wts = vec![0.0; d.projector_count()];
             let mut live: Vec<(usize, f64)> = Vec::with_capacity(wts.len());
-            let mut out = vec![vec![Vec3::ZERO; w]; sets.len()];
-            for x in 0..w {
+            for (x, out) in row.iter_mut().enumerate() {
                 d.weights(d.screen.pixel_center(x as u32, y as u32), e, &mut wts);
                 live_weights(&wts, &mut live);
                 let idx = y * w + x;
-                for (o, projectors) in out.iter_mut().zip(sets) {
-                    o[x] = weighted_sum(&live, |i| projectors[i].pixels[idx].as_dvec3());
-                }
+                *out = weighted_sum(&live, |i| projectors[i].pixels[idx].as_dvec3());
             }
-            out
-        })
-        .collect();
-    let mut films: Vec<Film> = sets.iter().map(|_| Film::new(res)).collect();
-    for (y, row) in rows.into_iter().enumerate() {
-        for (f, vals) in films.iter_mut().zip(row) {
-            f.pixels[y * w..(y + 1) * w].copy_from_slice(&vals);
-        }
-    }
-    Ok(films)
+        });
+    Ok(film)
 }
 
 fn check(d: &Display, projectors: &[Film]) -> Result<()> {
