@@ -365,3 +365,24 @@ fn messages_say_each_thing_once_and_blame_the_right_input() {
         "{err}"
     );
 }
+
+#[test]
+fn bench_render_reports_camera_and_shadow_ray_rates() {
+    let args = [
+        "bench",
+        "render",
+        "--resolution",
+        "40x30",
+        "--spp",
+        "2",
+        "--repeats",
+        "1",
+    ];
+    let o = parallax(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("| 99004 | 40x30 | 2 |"), "{text}");
+    // 40 × 30 × 2 camera rays, every one hits the floor or the wall, one shadow ray each.
+    assert!(text.contains("2400 camera rays (nearest hit)"), "{text}");
+    assert!(text.contains("2400 shadow rays from their hits"), "{text}");
+}

@@ -165,6 +165,15 @@ fn run_bench_render(
         r.render_s,
         r.camera_rays_per_s / 1e6
     );
+    let q = r.rates;
+    println!(
+        "\nBVH queries alone: {} camera rays (nearest hit) at {:.2} M/s, {} shadow rays from \
+         their hits (any hit) at {:.2} M/s.",
+        q.camera_rays,
+        q.camera_per_s / 1e6,
+        q.shadow_rays,
+        q.shadow_per_s / 1e6
+    );
     if let Some(out) = output {
         r.film.save(&out)?;
     }

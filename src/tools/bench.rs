@@ -1,18 +1,22 @@
 //! `parallax bench render`: run time of an 800×600, 8 spp Whitted render of a scene of about
 //! 100k triangles laid out like the paper's killeroo scene (three figures, a floor, a wall, one
-//! distant light), with meshes the project makes itself.
+//! distant light), with meshes the project makes itself; and the rays per second of its BVH
+//! queries alone, camera and shadow rays apart.
 
+use crate::core::geometry::{Ray, SurfacePoint};
 use crate::core::params::Params;
 use crate::integrators::whitted;
 use crate::render::camera::Pinhole;
+use crate::render::sampler::PixelSample;
 use crate::render::RenderJob;
 use crate::samplers::halton::Halton;
 use crate::scene::light::Light;
 use crate::scene::material::{roughness_to_alpha, Material};
 use crate::scene::procedural::torus_knot;
 use crate::scene::world::{World, WorldBuilder};
-use glam::{Mat4, UVec2, Vec3};
+use glam::{Mat4, UVec2, Vec2, Vec3};
 use indicatif::ProgressBar;
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// Timings of one benchmark run.
@@ -26,8 +30,63 @@ pub struct RenderBench {
     pub render_s: f64,
     /// Camera rays per second of the best render.
     pub camera_rays_per_s: f64,
+    /// The BVH queries alone, by kind.
+    pub rates: RayRates,
     /// The rendered image.
     pub film: crate::render::film::Film,
+}
+
+/// Rays per second of the BVH queries alone, by kind: every camera ray of the render (nearest
+/// hit, with its hit record), then one shadow ray from each hit toward each light (any hit).
+#[derive(Clone, Copy, Debug)]
+pub struct RayRates {
+    /// Camera rays traced.
+    pub camera_rays: usize,
+    /// Camera rays per second.
+    pub camera_per_s: f64,
+    /// Shadow rays traced.
+    pub shadow_rays: usize,
+    /// Shadow rays per second.
+    pub shadow_per_s: f64,
+}
+
+/// [`RayRates`] of `job`'s camera rays and the shadow rays from their hits.
+pub fn ray_rates(job: &RenderJob) -> RayRates {
+    let (res, spp) = (job.resolution, job.sampler.samples_per_pixel() as usize);
+    let samples = res.x as usize * res.y as usize * spp;
+    let rays: Vec<Ray> = (0..samples)
+        .into_par_iter()
+        .filter_map(|i| {
+            let p = (i / spp) as u32;
+            let pixel = UVec2::new(p % res.x, p / res.x);
+            let (sample, _) = PixelSample::start(job.sampler, pixel, (i % spp) as u32);
+            job.camera.generate_ray(&sample)
+        })
+        .collect();
+    let t = Instant::now();
+    let hits: Vec<SurfacePoint> = (rays.par_iter())
+        .filter_map(|r| job.world.intersect(r).map(|h| h.point))
+        .collect();
+    let camera_s = t.elapsed().as_secs_f64();
+    let lights = job.world.lights();
+    let shadow: Vec<Ray> = (hits.par_iter())
+        .flat_map_iter(|p| {
+            lights
+                .iter()
+                .filter_map(|l| l.sample_li(p, Vec2::splat(0.5)))
+        })
+        .map(|s| s.shadow_ray)
+        .collect();
+    let t = Instant::now();
+    let blocked = shadow.par_iter().filter(|r| job.world.occluded(r)).count();
+    let shadow_s = t.elapsed().as_secs_f64();
+    std::hint::black_box(blocked);
+    RayRates {
+        camera_rays: rays.len(),
+        camera_per_s: rays.len() as f64 / camera_s,
+        shadow_rays: shadow.len(),
+        shadow_per_s: shadow.len() as f64 / shadow_s,
+    }
 }
 
 /// The benchmark world: three 33k-triangle knots (red, green, blue plastic), a matte floor and
@@ -123,7 +182,9 @@ pub fn run(resolution: UVec2, spp: u32, repeats: u32, progress: &ProgressBar) ->
         best = best.min(t.elapsed().as_secs_f64());
     }
     let rays = resolution.x as f64 * resolution.y as f64 * spp as f64;
+    let rates = ray_rates(&job);
     RenderBench {
+        rates,
         triangles: world.primitive_count(),
         build_s,
         render_s: best,
