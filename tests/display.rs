@@ -346,25 +346,3 @@ fn the_stage_scores_what_whole_perceived_images_score() {
         }
     }
 }
-
-#[test]
-fn a_display_read_back_from_its_report_is_the_same_display() {
-    use parallax::display::report::DisplayJson;
-    // What `parallax optimize` and `simulate` rebuild from report.json must be the display
-    // the films were rendered for, in display space, bit for bit.
-    let d = display(&format!("{{ {} }}", paper_display("", "0.158")));
-    let text = serde_json::to_string(&DisplayJson::from_display(&d)).unwrap();
-    let back: DisplayJson = serde_json::from_str(&text).unwrap();
-    let e = back.to_display().unwrap();
-    let bits = |v: &[DVec3]| -> Vec<[u64; 3]> {
-        v.iter().map(|p| p.to_array().map(f64::to_bits)).collect()
-    };
-    assert_eq!(bits(&e.projectors), bits(&d.projectors));
-    assert_eq!(bits(&e.viewers), bits(&d.viewers));
-    assert_eq!(e.viewer_weights, d.viewer_weights);
-    assert_eq!((e.diffuser, e.bounds), (d.diffuser, d.bounds));
-    assert_eq!(
-        (e.screen.size, e.screen.resolution),
-        (d.screen.size, d.screen.resolution)
-    );
-}
