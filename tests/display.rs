@@ -346,3 +346,30 @@ fn the_stage_scores_what_whole_perceived_images_score() {
         }
     }
 }
+
+#[test]
+fn a_display_read_back_from_its_report_is_the_same_display() {
+    use parallax::display::report::DisplayJson;
+    // What `parallax optimize` and `simulate` rebuild from report.json must be the display
+    // the films were rendered for, in display space, bit for bit (1/101, the viewer weight,
+    // is one of the numbers a parser that is not correctly rounded gets wrong).
+    let d = display(&format!("{{ {} }}", paper_display("", "0.158")));
+    let text = serde_json::to_string(&DisplayJson::from_display(&d)).unwrap();
+    let back: DisplayJson = serde_json::from_str(&text).unwrap();
+    let e = back.to_display().unwrap();
+    let bits = |v: &[DVec3]| -> Vec<[u64; 3]> {
+        v.iter().map(|p| p.to_array().map(f64::to_bits)).collect()
+    };
+    assert_eq!(bits(&e.projectors), bits(&d.projectors));
+    assert_eq!(bits(&e.viewers), bits(&d.viewers));
+    let weight_bits = |v: &[f64]| v.iter().map(|w| w.to_bits()).collect::<Vec<u64>>();
+    assert_eq!(
+        weight_bits(&e.viewer_weights),
+        weight_bits(&d.viewer_weights)
+    );
+    assert_eq!((e.diffuser, e.bounds), (d.diffuser, d.bounds));
+    assert_eq!(
+        (e.screen.size, e.screen.resolution),
+        (d.screen.size, d.screen.resolution)
+    );
+}

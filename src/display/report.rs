@@ -12,8 +12,10 @@ use std::path::Path;
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct DiffuserJson {
     /// σρ.
+    #[serde(deserialize_with = "exact")]
     pub sigma_rho: f64,
     /// ση, null for infinite.
+    #[serde(deserialize_with = "exact")]
     pub sigma_eta: Option<f64>,
     /// "atan" or "tan".
     pub angle: String,
@@ -27,17 +29,62 @@ pub struct DisplayJson {
     /// Image resolution [w, h].
     pub resolution: [u32; 2],
     /// Screen size [W, H].
+    #[serde(deserialize_with = "exact")]
     pub screen_size: [f64; 2],
     /// Projector positions.
+    #[serde(deserialize_with = "exact")]
     pub projectors: Vec<[f64; 3]>,
     /// Viewer positions.
+    #[serde(deserialize_with = "exact")]
     pub viewers: Vec<[f64; 3]>,
     /// Viewer weights μ_k (sum 1).
+    #[serde(deserialize_with = "exact")]
     pub viewer_weights: Vec<f64>,
     /// The diffuser.
     pub diffuser: DiffuserJson,
     /// [c_min, c_max].
+    #[serde(deserialize_with = "exact")]
     pub bounds: [f64; 2],
+}
+
+/// A field of numbers read with correct rounding. serde_json's default parser can be 1 ulp
+/// off for 16-17 significant digits (1/101 comes back as 0.0099009900990099), and the display
+/// read back from a report must be the one its films were made for, bit for bit (`optimize`
+/// reproduces its run). The field is read as serde_json reads it, for its shape and errors,
+/// then every number is replaced by std's correctly rounded parse of its text, in order.
+fn exact<'de, D, T>(d: D) -> std::result::Result<T, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Serialize + serde::de::DeserializeOwned,
+{
+    use serde::de::Error as _;
+    let raw: Box<serde_json::value::RawValue> = Deserialize::deserialize(d)?;
+    let shaped: T = serde_json::from_str(raw.get()).map_err(D::Error::custom)?;
+    let mut value = serde_json::to_value(&shaped).map_err(D::Error::custom)?;
+    let texts = raw
+        .get()
+        .split(|c: char| "[],".contains(c) || c.is_whitespace());
+    let mut numbers = texts.filter(|t| !t.is_empty() && *t != "null");
+    replace_numbers(&mut value, &mut numbers).map_err(D::Error::custom)?;
+    serde_json::from_value(value).map_err(D::Error::custom)
+}
+
+/// Replaces the numbers of `v`, in order, by the correctly rounded parses of `texts`.
+fn replace_numbers<'a>(
+    v: &mut serde_json::Value,
+    texts: &mut impl Iterator<Item = &'a str>,
+) -> std::result::Result<(), String> {
+    use serde_json::Value;
+    match v {
+        Value::Number(n) => {
+            let text = texts.next().ok_or("fewer numbers than values")?;
+            let x: f64 = text.parse().map_err(|e| format!("{text}: {e}"))?;
+            *n = serde_json::Number::from_f64(x).ok_or("a number that is not finite")?;
+            Ok(())
+        }
+        Value::Array(items) => items.iter_mut().try_for_each(|i| replace_numbers(i, texts)),
+        _ => Ok(()),
+    }
 }
 
 /// Files written, relative to the report's folder (or absolute).
