@@ -105,28 +105,22 @@ struct FilmJob<'a> {
 
 impl FilmJob<'_> {
     /// The film at `path` (relative to `out`) through `camera`: read back from the cache if
-    /// it is there with its key (with the cache on), else rendered. Returns the film, whether
-    /// it came from the cache, and its cache key.
-    fn film(
-        &self,
-        camera: &dyn Camera,
-        path: &str,
-        bar: &ProgressBar,
-    ) -> (Film, bool, Option<String>) {
+    /// it is there with its key (with the cache on), else rendered.
+    fn film(&self, camera: &dyn Camera, path: &str, bar: &ProgressBar) -> Fetched {
         let res = self.d.screen.resolution;
         let key = super::cache::film_key(self.scene, path);
         if let (true, Some(key)) = (self.cache, &key) {
             let full = self.out.join(path);
             if let Some(f) = Film::read_keyed(&full, key).filter(|f| f.resolution == res) {
                 bar.inc(tile_count(res));
-                return (f, true, None);
+                return Fetched::Cached(f);
             }
         }
         let f = self
             .scene
             .job_with(camera, self.sampler.as_ref(), res)
             .render(bar);
-        (f, false, key)
+        Fetched::Rendered(f, key)
     }
 
     /// Films of one kind, their paths, and how many came from the cache. Each rendered film
@@ -141,27 +135,40 @@ impl FilmJob<'_> {
             let (to_writer, queue) = std::sync::mpsc::sync_channel::<SaveJob>(1);
             let writer = scope.spawn(move || queue.into_iter().try_for_each(SaveJob::save));
             for (path, camera) in cameras {
-                let (f, hit, key) = self.film(camera.as_ref(), &path, bar);
-                if !hit {
-                    let job = SaveJob {
-                        film: f.clone(),
-                        path: self.out.join(&path),
-                        key,
-                    };
-                    // A closed queue means the writer stopped on an error: it is returned below.
-                    if to_writer.send(job).is_err() {
-                        break;
+                let f = match self.film(camera.as_ref(), &path, bar) {
+                    Fetched::Cached(f) => {
+                        cached += 1;
+                        f
                     }
-                }
+                    Fetched::Rendered(f, key) => {
+                        let job = SaveJob {
+                            film: f.clone(),
+                            path: self.out.join(&path),
+                            key,
+                        };
+                        // A closed queue: the writer stopped on an error, returned below.
+                        if to_writer.send(job).is_err() {
+                            break;
+                        }
+                        f
+                    }
+                };
                 films.push(f);
                 paths.push(path);
-                cached += hit as u64;
             }
             drop(to_writer);
             writer.join().expect("the film writer does not panic")
         })?;
         Ok((films, paths, cached))
     }
+}
+
+/// A film of a display run, and where it came from.
+enum Fetched {
+    /// Read back from the film cache.
+    Cached(Film),
+    /// Rendered, with its cache key if it has one (to save it under).
+    Rendered(Film, Option<String>),
 }
 
 /// A rendered film to save, with its cache key if it has one.

@@ -310,12 +310,13 @@ impl RowJob<'_> {
                     .map(|f| f.pixels[idx][ch] as f64)
                     .collect()
             });
+            self.live_weights_at(&scratch, &mut perceive, x, y);
             for ((plan, row), warm) in self.runs.iter().zip(&mut rows).zip(&mut warms) {
                 let sampled = idx.is_multiple_of(plan.stride);
                 row.counts.sampled += sampled as usize;
                 let at = PixelAt { x, idx, sampled };
                 let solved = self.solve_pixel(plan, row, &p, at, &starts, warm);
-                self.perceive(row, &scratch, &mut perceive, x, y);
+                self.perceive(row, &mut perceive, x);
                 *warm = solved.map(|s| Some(s.point));
             }
         }
@@ -363,14 +364,33 @@ impl RowJob<'_> {
 
     /// What every scored viewer perceives at pixel (x, y) at every snapshot (eq. 4): the
     /// training viewers with the weights the assembly left in `scratch`, others with their own.
-    fn perceive(
-        &self,
-        row: &mut Row,
-        scratch: &Scratch,
-        ps: &mut PerceiveScratch,
-        x: usize,
-        y: u32,
-    ) {
+    /// The live weights ([`live_weights`]) of every scored viewer at pixel (x, y), viewer
+    /// after viewer through the sets, into `ps.lives`, once for all runs: the training
+    /// viewers' from the weights the assembly left in `scratch`, others' computed here.
+    fn live_weights_at(&self, scratch: &Scratch, ps: &mut PerceiveScratch, x: usize, y: u32) {
+        let m = self.d.projector_count();
+        let viewers = self.sets.iter().map(|set| set.viewers.len()).sum();
+        ps.lives.resize_with(viewers, Vec::new);
+        let mut lives = ps.lives.iter_mut();
+        for set in self.sets {
+            for (k, &e) in set.viewers.iter().enumerate() {
+                let w = if set.training {
+                    &scratch.weights[k * m..(k + 1) * m]
+                } else {
+                    let point = self.d.screen.pixel_center(x as u32, y);
+                    ps.weights.resize(m, 0.0);
+                    self.d
+                        .weights_toward(&scratch.to_projectors, point, e, &mut ps.weights);
+                    &ps.weights[..]
+                };
+                live_weights(w, lives.next().expect("one list per viewer"));
+            }
+        }
+    }
+
+    /// What every scored viewer perceives at pixel `x` at every snapshot of one run (eq. 4),
+    /// with the live weights [`RowJob::live_weights_at`] left in `ps`.
+    fn perceive(&self, row: &mut Row, ps: &mut PerceiveScratch, x: usize) {
         let m = self.d.projector_count();
         // This pixel's projector values, [snapshot][projector], converted once for all viewers.
         ps.values.clear();
@@ -387,23 +407,15 @@ impl RowJob<'_> {
             let same = this.iter().map(bits).eq(before.iter().map(bits));
             ps.repeats.push(same);
         }
+        let mut lives = ps.lives.iter();
         for (set, out) in self.sets.iter().zip(&mut row.perceived) {
-            for (k, &e) in set.viewers.iter().enumerate() {
-                let w = if set.training {
-                    &scratch.weights[k * m..(k + 1) * m]
-                } else {
-                    let point = self.d.screen.pixel_center(x as u32, y);
-                    ps.weights.resize(m, 0.0);
-                    self.d
-                        .weights_toward(&scratch.to_projectors, point, e, &mut ps.weights);
-                    &ps.weights[..]
-                };
-                live_weights(w, &mut ps.live);
+            for k in 0..set.viewers.len() {
+                let live = lives.next().expect("one list per viewer");
                 let mut v = Vec3::ZERO;
                 for (s, c) in ps.values.chunks_exact(m).enumerate() {
                     // A snapshot that repeats the one before perceives the same.
                     if !ps.repeats[s] {
-                        v = weighted_sum(&ps.live, |i| c[i]);
+                        v = weighted_sum(live, |i| c[i]);
                     }
                     out.set(s, k, x, v);
                 }
@@ -486,7 +498,8 @@ impl RunPlan<'_> {
 #[derive(Default)]
 struct PerceiveScratch {
     weights: Vec<f64>,
-    live: Vec<(usize, f64)>,
+    /// Per scored viewer (through the sets): its live weights at the current pixel.
+    lives: Vec<Vec<(usize, f64)>>,
     values: Vec<glam::DVec3>,
     /// Per snapshot: whether its values at this pixel are the previous snapshot's.
     repeats: Vec<bool>,
