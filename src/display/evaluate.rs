@@ -6,7 +6,7 @@
 //! image order, so the scores are those of whole images.
 
 use crate::render::film::Film;
-use crate::render::metrics::{psnr, RowMetrics, SsimVariant};
+use crate::render::metrics::{psnr, MetricSums, RowMetrics, SsimVariant};
 use glam::{DVec3, UVec2, Vec3};
 use rayon::prelude::*;
 
@@ -65,36 +65,44 @@ impl PerceivedRow {
     }
 }
 
-/// Streaming scores of every snapshot for one [`ScoreSet`]: one [`RowMetrics`] per viewer.
+/// Streaming scores of every snapshot for one [`ScoreSet`]: one [`RowMetrics`] per viewer,
+/// over a band of rows (the whole image, or a shard's).
 pub struct Scorer<'a> {
     set: ScoreSet<'a>,
-    snapshots: usize,
     metrics: Vec<RowMetrics>,
     next_row: usize,
 }
 
 impl<'a> Scorer<'a> {
-    /// Scores `snapshots` image sets of `resolution` for `set`.
+    /// Scores `snapshots` image sets of `resolution` for `set` over output rows `rows`; it
+    /// is fed [`Scorer::input_rows`].
     pub fn new(
         set: ScoreSet<'a>,
         resolution: UVec2,
         snapshots: usize,
         variant: SsimVariant,
+        rows: std::ops::Range<usize>,
     ) -> Self {
-        let metrics = set
-            .viewers
-            .iter()
-            .map(|_| RowMetrics::new(resolution, snapshots, variant))
+        let metrics: Vec<RowMetrics> = (set.viewers.iter())
+            .map(|_| RowMetrics::for_rows(resolution, snapshots, variant, rows.clone()))
             .collect();
+        let first = rows.start.saturating_sub(5);
         Scorer {
             set,
-            snapshots,
             metrics,
-            next_row: 0,
+            next_row: first,
         }
     }
 
-    /// The next rows, top to bottom (viewers in parallel).
+    /// The rows of perceived images the scored rows need (their SSIM windows).
+    pub fn input_rows(&self) -> std::ops::Range<usize> {
+        match self.metrics.first() {
+            Some(m) => m.input_rows(),
+            None => self.next_row..self.next_row,
+        }
+    }
+
+    /// The next input rows, top to bottom (viewers in parallel).
     pub fn push(&mut self, rows: &[&PerceivedRow]) {
         let y0 = self.next_row;
         let gts = self.set.gts;
@@ -108,16 +116,45 @@ impl<'a> Scorer<'a> {
         self.next_row += rows.len();
     }
 
-    /// The scores per snapshot, once every row has been pushed.
-    pub fn finish(self) -> Vec<Scores> {
+    /// The sums per viewer over the band, once every input row has been pushed.
+    pub fn finish(self) -> ScoreSums {
+        ScoreSums {
+            viewers: self.metrics.into_iter().map(RowMetrics::sums).collect(),
+        }
+    }
+}
+
+/// Each viewer's metric sums at every snapshot over a band of rows: [viewer][snapshot].
+/// Bands that cover the image add up to its scores ([`ScoreSums::scores`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScoreSums {
+    /// [viewer][snapshot] sums.
+    pub viewers: Vec<Vec<MetricSums>>,
+}
+
+impl ScoreSums {
+    /// Adds another band's sums (same viewers and snapshots).
+    pub fn add(&mut self, o: &ScoreSums) {
+        for (a, b) in self.viewers.iter_mut().zip(&o.viewers) {
+            for (x, y) in a.iter_mut().zip(b) {
+                x.add(y);
+            }
+        }
+    }
+
+    /// The scores per snapshot of whole images of `resolution`, averaged over the viewers
+    /// with their weights μ_k.
+    pub fn scores(&self, weights: &[f64], resolution: UVec2, variant: SsimVariant) -> Vec<Scores> {
         let zero = Scores {
             mse: DVec3::ZERO,
             psnr: DVec3::ZERO,
             ssim: DVec3::ZERO,
         };
-        let mut scores = vec![zero; self.snapshots];
-        for (m, mu) in self.metrics.into_iter().zip(self.set.weights) {
-            for (s, (mse, ssim)) in scores.iter_mut().zip(m.finish()) {
+        let snapshots = self.viewers.first().map_or(0, Vec::len);
+        let mut scores = vec![zero; snapshots];
+        for (sums, mu) in self.viewers.iter().zip(weights) {
+            for (s, sum) in scores.iter_mut().zip(sums) {
+                let (mse, ssim) = sum.mse_and_ssim(resolution, variant);
                 s.mse += mse * *mu;
                 s.psnr += psnr(mse) * *mu;
                 s.ssim += ssim * *mu;

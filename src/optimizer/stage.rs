@@ -12,7 +12,7 @@ use super::{
     SolverOptions,
 };
 use crate::core::error::{Error, Result};
-use crate::display::evaluate::{PerceivedRow, ScoreSet, Scorer, Scores};
+use crate::display::evaluate::{PerceivedRow, ScoreSet, ScoreSums, Scorer, Scores};
 use crate::display::perceive::{live_weights, weighted_sum};
 use crate::display::Display;
 use crate::render::film::Film;
@@ -20,6 +20,7 @@ use crate::render::metrics::SsimVariant;
 use glam::Vec3;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
+use std::ops::Range;
 use std::time::Instant;
 
 /// What the stage is asked to do.
@@ -145,19 +146,25 @@ pub fn stream_bytes(d: &Display, snapshots: usize, viewers: usize) -> u64 {
 }
 
 /// Sums over pixels that the stage reports.
-#[derive(Default)]
-struct Counts {
-    optimum: [f64; 3],
-    sampled: usize,
-    solver_s: f64,
-    assembly_s: f64,
-    uniform: u64,
-    repeated: u64,
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Counts {
+    /// Σ L* per channel over the optimum's sample.
+    pub optimum: [f64; 3],
+    /// Pixels in the optimum's sample.
+    pub sampled: usize,
+    /// Seconds in the solver (summed over threads).
+    pub solver_s: f64,
+    /// Seconds assembling (summed over threads).
+    pub assembly_s: f64,
+    /// Pixel channels given their closed form.
+    pub uniform: u64,
+    /// Pixel channels that reused an earlier channel's solve.
+    pub repeated: u64,
 }
 
 impl Counts {
     /// Adds `o` to these.
-    fn add(&mut self, o: &Counts) {
+    pub fn add(&mut self, o: &Counts) {
         for (a, b) in self.optimum.iter_mut().zip(o.optimum) {
             *a += b;
         }
@@ -512,16 +519,16 @@ struct Totals {
 }
 
 impl Totals {
-    /// Row `y`'s values into `films` ([kept snapshot][projector]; `kept[k]`: whether
-    /// snapshot k is kept) and its sums into these.
-    fn absorb(&mut self, films: &mut [Vec<Film>], kept: &[bool], y: usize, row: Row) {
-        let mut kept_films = films.iter_mut();
+    /// The band's `dy`-th row's values into `values` ([kept snapshot][projector]; `kept[k]`:
+    /// whether snapshot k is kept) and its sums into these.
+    fn absorb(&mut self, values: &mut [Vec<Vec<Vec3>>], kept: &[bool], dy: usize, row: Row) {
+        let mut kept_values = values.iter_mut();
         for (k, per_proj) in row.values.into_iter().enumerate() {
             if kept[k] {
-                let set = kept_films.next().expect("a film set per kept snapshot");
+                let set = kept_values.next().expect("values per kept snapshot");
                 for (f, vals) in set.iter_mut().zip(per_proj) {
                     let w = vals.len();
-                    f.pixels[y * w..(y + 1) * w].copy_from_slice(&vals);
+                    f[dy * w..(dy + 1) * w].copy_from_slice(&vals);
                 }
             }
             let s = &mut self.stats[k];
@@ -561,6 +568,38 @@ pub fn run_scored(
     variant: SsimVariant,
     bar: &ProgressBar,
 ) -> Result<Vec<StageOutput>> {
+    let rows = 0..d.screen.resolution.y;
+    let bands = run_band(d, gts, initial, runs, sets, variant, rows, bar)?;
+    let weights: Vec<&[f64]> = sets.iter().map(|s| s.weights).collect();
+    (bands.into_iter())
+        .map(|band| merge_bands(d, vec![band], &weights, variant))
+        .collect()
+}
+
+/// The rows a band's scores need solved: the band's, and for the SSIM window 5 more on each
+/// side within the image if anything is scored.
+pub fn solved_rows(d: &Display, rows: &Range<u32>, scored: bool) -> Range<u32> {
+    let h = d.screen.resolution.y;
+    match scored {
+        true => rows.start.saturating_sub(5)..(rows.end + 5).min(h),
+        false => rows.clone(),
+    }
+}
+
+/// [`run_scored`] over the image rows `rows` alone: each run's projector values on those
+/// rows and its sums over them, for [`merge_bands`]. The rows next to the band that its
+/// SSIM windows reach are solved too ([`solved_rows`]); `bar` advances by one per solved row.
+#[allow(clippy::too_many_arguments)]
+pub fn run_band(
+    d: &Display,
+    gts: &[Film],
+    initial: &[Film],
+    runs: &[StageOptions],
+    sets: &[ScoreSet],
+    variant: SsimVariant,
+    rows: Range<u32>,
+    bar: &ProgressBar,
+) -> Result<Vec<BandOutput>> {
     check_films(gts, "files.gt", d.viewers.len(), d)?;
     check_films(initial, "files.projectors.0", d.projector_count(), d)?;
     for (i, set) in sets.iter().enumerate() {
@@ -573,13 +612,19 @@ pub fn run_scored(
         return Err(Error::msg("runs sharing a pass must assemble B alike"));
     }
     let res = d.screen.resolution;
+    if rows.start > rows.end || rows.end > res.y {
+        return Err(Error::msg(format!(
+            "rows {}..{} outside the image's {}",
+            rows.start, rows.end, res.y
+        )));
+    }
     let pixels = res.x as usize * res.y as usize;
     let plans = runs
         .iter()
         .map(|opts| RunPlan::new(opts, pixels))
         .collect::<Result<Vec<_>>>()?;
     let mut states: Vec<RunState> = (plans.iter())
-        .map(|plan| RunState::new(plan, d, sets, variant))
+        .map(|plan| RunState::new(plan, d, sets, variant, &rows))
         .collect();
     let job = RowJob {
         d,
@@ -589,13 +634,14 @@ pub fn run_scored(
         runs: plans,
         sets,
     };
+    let solved = solved_rows(d, &rows, !sets.is_empty());
     // Rows are solved in parallel a batch at a time and scattered into the films and scorers
     // at once, so that only one batch of row results exists besides the films.
-    for batch in (0..res.y).step_by(ROW_BATCH) {
-        let end = (batch + ROW_BATCH as u32).min(res.y);
+    for batch in solved.clone().step_by(ROW_BATCH) {
+        let end = (batch + ROW_BATCH as u32).min(solved.end);
         // One task per row: rows differ in cost (uniform against busy ones), and rayon's
         // adaptive splitting would otherwise leave a thread idle at the end of each batch.
-        let rows: Vec<Vec<Row>> = (batch..end)
+        let solved_batch: Vec<Vec<Row>> = (batch..end)
             .into_par_iter()
             .with_max_len(1)
             .map(|y| {
@@ -606,44 +652,173 @@ pub fn run_scored(
             .collect();
         for (r, state) in states.iter_mut().enumerate() {
             for (i, scorer) in state.scorers.iter_mut().enumerate() {
-                let perceived: Vec<&PerceivedRow> =
-                    rows.iter().map(|runs| &runs[r].perceived[i]).collect();
+                let perceived: Vec<&PerceivedRow> = solved_batch
+                    .iter()
+                    .map(|runs| &runs[r].perceived[i])
+                    .collect();
                 scorer.push(&perceived);
             }
         }
-        for (dy, runs) in rows.into_iter().enumerate() {
-            for (state, row) in states.iter_mut().zip(runs) {
-                state.absorb(batch as usize + dy, row);
+        for (y, runs) in (batch..end).zip(solved_batch) {
+            if rows.contains(&y) {
+                for (state, row) in states.iter_mut().zip(runs) {
+                    state.absorb((y - rows.start) as usize, row);
+                }
             }
         }
     }
     let outputs = states.into_iter().zip(&job.runs);
-    Ok(outputs.map(|(s, plan)| s.finish(plan, pixels)).collect())
+    Ok(outputs
+        .map(|(s, plan)| s.finish(plan, rows.clone()))
+        .collect())
 }
 
-/// One run's results as rows arrive: its kept films, its scorers and its sums.
+/// One run's results over a band of image rows, to be merged with the other bands'
+/// ([`merge_bands`]) into its [`StageOutput`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct BandOutput {
+    /// The image rows.
+    pub rows: Range<u32>,
+    /// Snapshot iterations, ascending, starting at 0.
+    pub snapshots: Vec<u32>,
+    /// The kept snapshots, ascending.
+    pub kept: Vec<u32>,
+    /// [kept snapshot][projector] values on the band's rows, row-major.
+    pub values: Vec<Vec<Vec<Vec3>>>,
+    /// Per score set: its viewers' metric sums over the band.
+    pub scores: Vec<ScoreSums>,
+    /// Per snapshot: the band's sums of L (not yet means) and its largest KKT residual.
+    pub stats: Vec<SnapshotStats>,
+    /// The band's counts and optimum sums.
+    pub counts: Counts,
+    /// Every `stride`-th pixel of the image is in the optimum's sample.
+    pub stride: usize,
+}
+
+/// One run's bands, covering the image's rows top to bottom in order, as its
+/// [`StageOutput`]: sums added band after band, then divided into means; the scores of
+/// set `i` averaged over its viewers with `weights[i]`.
+pub fn merge_bands(
+    d: &Display,
+    bands: Vec<BandOutput>,
+    weights: &[&[f64]],
+    variant: SsimVariant,
+) -> Result<StageOutput> {
+    let res = d.screen.resolution;
+    let mut next = 0;
+    for b in &bands {
+        if b.rows.start != next {
+            return Err(Error::msg(format!(
+                "bands do not cover the image: rows {next}..{} missing",
+                b.rows.start.max(next)
+            )));
+        }
+        next = b.rows.end;
+    }
+    if next != res.y {
+        return Err(Error::msg(format!(
+            "bands do not cover the image: rows {next}..{} missing",
+            res.y
+        )));
+    }
+    let mut bands = bands.into_iter();
+    let mut whole = bands.next().ok_or_else(|| Error::msg("no band to merge"))?;
+    for b in bands {
+        let alike = b.snapshots == whole.snapshots
+            && b.kept == whole.kept
+            && b.stride == whole.stride
+            && b.scores.len() == whole.scores.len();
+        if !alike {
+            return Err(Error::msg("bands from different stage options"));
+        }
+        for (a, v) in whole.values.iter_mut().zip(b.values) {
+            for (a, v) in a.iter_mut().zip(v) {
+                a.extend(v);
+            }
+        }
+        for (a, s) in whole.scores.iter_mut().zip(&b.scores) {
+            a.add(s);
+        }
+        for (a, s) in whole.stats.iter_mut().zip(&b.stats) {
+            for ch in 0..3 {
+                a.objective[ch] += s.objective[ch];
+                a.sample_objective[ch] += s.sample_objective[ch];
+            }
+            a.kkt_residual = a.kkt_residual.max(s.kkt_residual);
+        }
+        whole.counts.add(&b.counts);
+    }
+    let pixels = res.x as usize * res.y as usize;
+    let c = &whole.counts;
+    let sampled = c.sampled;
+    for s in &mut whole.stats {
+        for ch in 0..3 {
+            s.objective[ch] /= pixels as f64;
+            s.sample_objective[ch] /= sampled as f64;
+        }
+    }
+    let film = |pixels: Vec<Vec3>| Film {
+        resolution: res,
+        pixels,
+        dropped_samples: 0,
+        camera_misses: 0,
+    };
+    let films = (whole.values.into_iter())
+        .map(|set| set.into_iter().map(film).collect())
+        .collect();
+    let scores = (whole.scores.iter().zip(weights))
+        .map(|(s, w)| s.scores(w, res, variant))
+        .collect();
+    Ok(StageOutput {
+        snapshots: whole.snapshots,
+        kept: whole.kept,
+        films,
+        scores,
+        optimum: Optimum {
+            objective: c.optimum.map(|o| o / sampled as f64),
+            pixels: sampled,
+            stride: whole.stride,
+        },
+        solver_seconds: c.solver_s,
+        assembly_seconds: c.assembly_s,
+        uniform_skipped: c.uniform,
+        repeated_skipped: c.repeated,
+        stats: whole.stats,
+    })
+}
+
+/// One run's results as rows arrive: its kept values, its scorers and its sums.
 struct RunState<'a> {
     snapshots: Vec<u32>,
     /// Per snapshot: whether its films are kept.
     kept: Vec<bool>,
-    films: Vec<Vec<Film>>,
+    /// [kept snapshot][projector] values on the band's rows.
+    values: Vec<Vec<Vec<Vec3>>>,
     scorers: Vec<Scorer<'a>>,
     totals: Totals,
 }
 
 impl<'a> RunState<'a> {
-    fn new(plan: &RunPlan, d: &Display, sets: &[ScoreSet<'a>], variant: SsimVariant) -> Self {
+    fn new(
+        plan: &RunPlan,
+        d: &Display,
+        sets: &[ScoreSet<'a>],
+        variant: SsimVariant,
+        rows: &Range<u32>,
+    ) -> Self {
         let (res, m) = (d.screen.resolution, d.projector_count());
         let snapshots = plan.snapshots.clone();
         let keep = plan.opts.keep.as_ref();
         let kept: Vec<bool> = (snapshots.iter())
             .map(|it| keep.is_none_or(|k| k.contains(it)))
             .collect();
-        let films = (0..kept.iter().filter(|&&k| k).count())
-            .map(|_| (0..m).map(|_| Film::new(res)).collect())
+        let band_pixels = res.x as usize * rows.len();
+        let values = (0..kept.iter().filter(|&&k| k).count())
+            .map(|_| (0..m).map(|_| vec![Vec3::ZERO; band_pixels]).collect())
             .collect();
+        let scored = rows.start as usize..rows.end as usize;
         let scorers = (sets.iter())
-            .map(|&set| Scorer::new(set, res, snapshots.len(), variant))
+            .map(|&set| Scorer::new(set, res, snapshots.len(), variant, scored.clone()))
             .collect();
         let stats = (snapshots.iter())
             .map(|&iteration| SnapshotStats {
@@ -656,7 +831,7 @@ impl<'a> RunState<'a> {
         RunState {
             snapshots,
             kept,
-            films,
+            values,
             scorers,
             totals: Totals {
                 stats,
@@ -665,39 +840,24 @@ impl<'a> RunState<'a> {
         }
     }
 
-    fn absorb(&mut self, y: usize, row: Row) {
-        self.totals.absorb(&mut self.films, &self.kept, y, row);
+    fn absorb(&mut self, dy: usize, row: Row) {
+        self.totals.absorb(&mut self.values, &self.kept, dy, row);
     }
 
-    fn finish(self, plan: &RunPlan, pixels: usize) -> StageOutput {
-        let mut totals = self.totals;
-        let c = &totals.counts;
-        let sampled = c.sampled;
-        for s in &mut totals.stats {
-            for ch in 0..3 {
-                s.objective[ch] /= pixels as f64;
-                s.sample_objective[ch] /= sampled as f64;
-            }
-        }
+    fn finish(self, plan: &RunPlan, rows: Range<u32>) -> BandOutput {
         let kept = (self.snapshots.iter().zip(&self.kept))
             .filter(|(_, &k)| k)
             .map(|(&s, _)| s)
             .collect();
-        StageOutput {
+        BandOutput {
+            rows,
             snapshots: self.snapshots,
             kept,
-            films: self.films,
+            values: self.values,
             scores: self.scorers.into_iter().map(Scorer::finish).collect(),
-            optimum: Optimum {
-                objective: c.optimum.map(|o| o / sampled as f64),
-                pixels: sampled,
-                stride: plan.stride,
-            },
-            solver_seconds: c.solver_s,
-            assembly_seconds: c.assembly_s,
-            uniform_skipped: c.uniform,
-            repeated_skipped: c.repeated,
-            stats: totals.stats,
+            stats: self.totals.stats,
+            counts: self.totals.counts,
+            stride: plan.stride,
         }
     }
 }

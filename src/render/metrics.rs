@@ -1,7 +1,7 @@
 //! Image metrics per channel: MSE and PSNR (peak 1), computed in f64.
 
 use crate::render::film::Film;
-use glam::{DVec3, Vec3};
+use glam::{DVec3, UVec2, Vec3};
 
 /// Mean squared error per channel between two films of the same size.
 pub fn mse(a: &Film, b: &Film) -> DVec3 {
@@ -111,6 +111,9 @@ fn along(taps: &[f64; 11], src: &[f64], out: &mut [f64], cols: std::ops::Range<u
 pub struct RowMetrics {
     w: usize,
     h: usize,
+    /// The output rows scored (their SSIM rows and squared errors); the input runs from 5
+    /// rows above them to 5 below, within the image ([`RowMetrics::input_rows`]).
+    rows: std::ops::Range<usize>,
     variant: SsimVariant,
     taps: [f64; 11],
     count: usize,
@@ -154,19 +157,36 @@ fn planes(count: usize) -> usize {
 impl RowMetrics {
     /// Metrics of `count` images of `resolution` (at least 11×11 for [`SsimVariant::Wang`]).
     pub fn new(resolution: glam::UVec2, count: usize, variant: SsimVariant) -> Self {
+        Self::for_rows(resolution, count, variant, 0..resolution.y as usize)
+    }
+
+    /// The sums ([`RowMetrics::sums`]) over output rows `rows` only: a band of the image,
+    /// fed its [`RowMetrics::input_rows`]. Bands that cover the image add up to its sums.
+    pub fn for_rows(
+        resolution: glam::UVec2,
+        count: usize,
+        variant: SsimVariant,
+        rows: std::ops::Range<usize>,
+    ) -> Self {
         let (w, h) = (resolution.x as usize, resolution.y as usize);
+        assert!(
+            rows.start <= rows.end && rows.end <= h,
+            "rows outside the image"
+        );
         let zeros = || vec![0.0f64; w];
+        let first = rows.start.saturating_sub(5);
         RowMetrics {
             w,
             h,
+            rows: rows.clone(),
             variant,
             taps: gaussian_taps(),
             count,
             avx2: has_avx2(),
             ring: vec![0.0; WINDOW * planes(count) * w],
             repeats: vec![false; WINDOW * count],
-            rows_in: 0,
-            rows_out: 0,
+            rows_in: first,
+            rows_out: rows.start,
             ssim_sum: vec![[0.0; 3]; count],
             squared_error: vec![DVec3::ZERO; count],
             reference: (0..3).map(|_| [zeros(), zeros()]).collect(),
@@ -177,9 +197,16 @@ impl RowMetrics {
         }
     }
 
-    /// Adds the next row: the reference's pixels and each image's (`image(i)`, `w` pixels).
+    /// The input rows the scored rows need: their SSIM window's, within the image.
+    pub fn input_rows(&self) -> std::ops::Range<usize> {
+        self.rows.start.saturating_sub(5)..(self.rows.end + 5).min(self.h)
+    }
+
+    /// Adds the next input row: the reference's pixels and each image's (`image(i)`, `w`
+    /// pixels).
     pub fn push_row<'a>(&mut self, reference: &[Vec3], image: impl Fn(usize) -> &'a [Vec3]) {
-        assert!(self.rows_in < self.h, "more rows than the image has");
+        let input = self.input_rows();
+        assert!(self.rows_in < input.end, "more rows than the band needs");
         let (w, slot) = (self.w, self.rows_in % WINDOW);
         let base = slot * planes(self.count) * w;
         let mut store = |plane: usize, px: &[Vec3]| {
@@ -200,18 +227,20 @@ impl RowMetrics {
             let same = i > 0 && image(i).iter().map(bits).eq(image(i - 1).iter().map(bits));
             self.repeats[slot * self.count + i] = same;
         }
-        for i in 0..self.count {
-            for (a, b) in image(i).iter().zip(reference) {
-                let d = a.as_dvec3() - b.as_dvec3();
-                self.squared_error[i] += d * d;
+        if self.rows.contains(&self.rows_in) {
+            for i in 0..self.count {
+                for (a, b) in image(i).iter().zip(reference) {
+                    let d = a.as_dvec3() - b.as_dvec3();
+                    self.squared_error[i] += d * d;
+                }
             }
         }
         self.rows_in += 1;
         // Output row o needs input rows o-5..=o+5 (reflected at the borders).
-        let ready = if self.rows_in == self.h {
-            self.h
+        let ready = if self.rows_in == input.end {
+            self.rows.end
         } else {
-            self.rows_in.saturating_sub(5)
+            self.rows_in.saturating_sub(5).min(self.rows.end)
         };
         while self.rows_out < ready {
             self.emit(self.rows_out);
@@ -350,20 +379,56 @@ impl RowMetrics {
         }
     }
 
+    /// The sums of each image over the scored rows, once every input row has been pushed.
+    pub fn sums(self) -> Vec<MetricSums> {
+        assert_eq!(self.rows_in, self.input_rows().end, "rows missing");
+        (self.squared_error.iter().zip(&self.ssim_sum))
+            .map(|(&squared_error, &ssim)| MetricSums {
+                squared_error,
+                ssim: DVec3::from(ssim),
+            })
+            .collect()
+    }
+
     /// MSE and SSIM per channel of each image, once every row has been pushed.
     pub fn finish(self) -> Vec<(DVec3, DVec3)> {
-        assert_eq!(self.rows_in, self.h, "rows missing");
-        let rows = match self.variant {
-            SsimVariant::Wang => self.h.saturating_sub(10),
-            SsimVariant::OpenCv => self.h,
-        };
-        let counted = (rows * self.columns().len()) as f64;
-        let pixels = (self.w * self.h) as f64;
-        self.squared_error
-            .iter()
-            .zip(&self.ssim_sum)
-            .map(|(se, s)| (*se / pixels, DVec3::from(*s) / counted))
+        let (resolution, variant) = (UVec2::new(self.w as u32, self.h as u32), self.variant);
+        let sums = self.sums();
+        sums.iter()
+            .map(|s| s.mse_and_ssim(resolution, variant))
             .collect()
+    }
+}
+
+/// One image's sums over a band of rows: its squared errors and its SSIM map. Bands that
+/// cover the image add up ([`MetricSums::add`]) to the sums whose means are its MSE and SSIM.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MetricSums {
+    /// Σ (image − reference)² per channel.
+    pub squared_error: DVec3,
+    /// Σ SSIM per channel over the pixels the variant counts.
+    pub ssim: DVec3,
+}
+
+impl MetricSums {
+    /// Adds another band's sums.
+    pub fn add(&mut self, o: &MetricSums) {
+        self.squared_error += o.squared_error;
+        self.ssim += o.ssim;
+    }
+
+    /// MSE and SSIM per channel of a whole image of `resolution` with these sums.
+    pub fn mse_and_ssim(&self, resolution: UVec2, variant: SsimVariant) -> (DVec3, DVec3) {
+        let (w, h) = (resolution.x as usize, resolution.y as usize);
+        let (rows, cols) = match variant {
+            SsimVariant::Wang => (h.saturating_sub(10), w.saturating_sub(10)),
+            SsimVariant::OpenCv => (h, w),
+        };
+        let pixels = (w * h) as f64;
+        (
+            self.squared_error / pixels,
+            self.ssim / (rows * cols) as f64,
+        )
     }
 }
 
@@ -387,6 +452,62 @@ pub fn ssim(a: &Film, b: &Film, variant: SsimVariant) -> DVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bands_of_rows_add_up_to_the_whole_image() {
+        let (w, h) = (29usize, 31usize);
+        let mut state = 0x9E37_79B9u32;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            (state >> 8) as f32 / (1u32 << 24) as f32
+        };
+        let mut px = || Vec3::new(next(), next(), next());
+        let reference: Vec<Vec3> = (0..w * h).map(|_| px()).collect();
+        let image: Vec<Vec3> = (0..w * h).map(|_| px()).collect();
+        let res = UVec2::new(w as u32, h as u32);
+        for variant in [SsimVariant::Wang, SsimVariant::OpenCv] {
+            let band = |rows: std::ops::Range<usize>| {
+                let mut m = RowMetrics::for_rows(res, 1, variant, rows);
+                for y in m.input_rows() {
+                    m.push_row(&reference[y * w..(y + 1) * w], |_| {
+                        &image[y * w..(y + 1) * w]
+                    });
+                }
+                m.sums()[0]
+            };
+            let whole = band(0..h);
+            for cuts in [vec![0, 3, 17, h], vec![0, 1, 2, 30, h], vec![0, h / 2, h]] {
+                let mut sum = MetricSums::default();
+                for pair in cuts.windows(2) {
+                    sum.add(&band(pair[0]..pair[1]));
+                }
+                let (a, b) = (
+                    sum.mse_and_ssim(res, variant),
+                    whole.mse_and_ssim(res, variant),
+                );
+                for (x, y) in [(a.0, b.0), (a.1, b.1)] {
+                    assert!(
+                        (x - y).abs().max_element() <= 1e-13 * y.abs().max_element(),
+                        "{x} {y} {cuts:?}"
+                    );
+                }
+            }
+            let reference_film = Film {
+                resolution: res,
+                pixels: reference.clone(),
+                dropped_samples: 0,
+                camera_misses: 0,
+            };
+            let image_film = Film {
+                pixels: image.clone(),
+                ..reference_film.clone()
+            };
+            let direct = mse_and_ssim(&image_film, &reference_film, variant);
+            assert_eq!(whole.mse_and_ssim(res, variant), direct);
+        }
+    }
 
     #[test]
     fn avx2_and_scalar_scoring_agree_bit_for_bit() {
