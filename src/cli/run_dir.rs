@@ -56,7 +56,7 @@ pub fn print_summary(report: &Report, out: &Path, common: Common) {
     eprintln!(
         "report: {} ({:.1}s); Table I: {}",
         out.join("report.json").display(),
-        report.timings_s["total"],
+        report.timings_s.get("total").copied().unwrap_or_default(),
         path.display()
     );
     let previews = ["gt", "perceived", "projectors"].map(|p| format!("preview_{p}.png"));

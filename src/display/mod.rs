@@ -15,6 +15,7 @@ pub mod parse;
 pub mod perceive;
 pub mod pipeline;
 pub mod report;
+pub mod shard;
 
 use glam::{DVec2, DVec3, UVec2, Vec3};
 

@@ -16,6 +16,7 @@ use crate::render::sampler::Sampler;
 use crate::render::tile_count;
 use crate::scene::Scene;
 use indicatif::ProgressBar;
+use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
@@ -187,14 +188,6 @@ impl SaveJob {
     }
 }
 
-fn create_dirs(out: &Path) -> Result<()> {
-    for sub in ["gt", "projectors/iter_000"] {
-        let dir = out.join(sub);
-        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-    }
-    Ok(())
-}
-
 /// Up to five evenly spaced entries of `items`.
 /// Up to five evenly spaced indices of `n` things, first and last included.
 fn pick(n: usize) -> Vec<usize> {
@@ -273,8 +266,100 @@ pub fn run(
     Ok(report)
 }
 
+/// Which film of a display run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FilmId {
+    /// Projector `i`'s initial image (iteration 0).
+    Projector(usize),
+    /// Viewer `k`'s ground truth.
+    GroundTruth(usize),
+    /// Held-out viewer `k`'s ground truth.
+    Holdout(usize),
+}
+
+impl FilmId {
+    /// Its path, relative to the run folder.
+    pub fn path(self) -> String {
+        match self {
+            FilmId::Projector(i) => projector_path(0, i),
+            FilmId::GroundTruth(k) => gt_path(k),
+            FilmId::Holdout(k) => holdout_path(k),
+        }
+    }
+
+    fn camera<'a>(self, d: &'a Display, held_out: &[glam::DVec3]) -> Box<dyn Camera + 'a> {
+        let res = d.screen.resolution;
+        match self {
+            FilmId::Projector(i) => Box::new(DisplayCamera::new(d, i)),
+            FilmId::GroundTruth(k) => Box::new(viewer_camera(d, d.viewers[k], res)),
+            FilmId::Holdout(k) => Box::new(viewer_camera(d, held_out[k], res)),
+        }
+    }
+
+    /// The timing this film's render counts toward.
+    fn stage(self) -> &'static str {
+        match self {
+            FilmId::Projector(_) => "render_projectors",
+            FilmId::GroundTruth(_) => "render_gt",
+            FilmId::Holdout(_) => "render_holdout",
+        }
+    }
+}
+
+/// Every film of a display run, in the order it renders them: the initial projector images,
+/// the ground truths, and the held-out views if asked for. Render shards take every N-th.
+pub fn film_ids(d: &Display, holdout: bool) -> Vec<FilmId> {
+    let held = if holdout { d.viewers.len() - 1 } else { 0 };
+    let projectors = (0..d.projector_count()).map(FilmId::Projector);
+    let gts = (0..d.viewers.len()).map(FilmId::GroundTruth);
+    projectors
+        .chain(gts)
+        .chain((0..held).map(FilmId::Holdout))
+        .collect()
+}
+
+/// Renders (or reads back from the film cache) the films `ids` into `out`, saving each
+/// rendered one with its cache key. Returns the films, in `ids`' order, and how many came
+/// from the cache; render times go into `timings`.
+pub fn render_films(
+    scene: &Scene,
+    d: &Display,
+    ids: &[FilmId],
+    out: &Path,
+    cache: bool,
+    timings: &mut BTreeMap<String, f64>,
+    bar: &ProgressBar,
+) -> Result<(Vec<Film>, u64)> {
+    for sub in ["gt", "projectors/iter_000", "holdout"] {
+        if ids.iter().any(|id| id.path().starts_with(sub)) {
+            let dir = out.join(sub);
+            std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        }
+    }
+    let job = FilmJob {
+        scene,
+        d,
+        sampler: scene.sampler_for(d.screen.resolution),
+        out,
+        cache,
+    };
+    let (held_out, _) = d.holdout_viewers();
+    let (mut films, mut cached) = (Vec::with_capacity(ids.len()), 0);
+    // One writer per kind of film, so that each kind's time includes its last save.
+    for chunk in ids.chunk_by(|a, b| a.stage() == b.stage()) {
+        let t = Instant::now();
+        let cameras = (chunk.iter()).map(|id| (id.path(), id.camera(d, &held_out)));
+        let (f, _, hits) = job.films(cameras, bar)?;
+        films.extend(f);
+        cached += hits;
+        let stage = chunk[0].stage().to_string();
+        *timings.entry(stage).or_default() += t.elapsed().as_secs_f64();
+    }
+    Ok((films, cached))
+}
+
 /// Renders (or reads back from the film cache) the initial projector images and the ground
-/// truths into `out`.
+/// truths (and the held-out views if asked for) into `out`.
 pub fn render(
     scene: &Scene,
     d: &Display,
@@ -284,63 +369,104 @@ pub fn render(
     bar: &ProgressBar,
 ) -> Result<Rendered> {
     check_memory(d, opts)?;
-    create_dirs(out)?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut timings = BTreeMap::new();
-    let job = FilmJob {
-        scene,
+    let ids = film_ids(d, opts.holdout);
+    let (films, cached) = render_films(scene, d, &ids, out, opts.film_cache, &mut timings, bar)?;
+    let spp = scene.sampler_for(d.screen.resolution).samples_per_pixel();
+    Ok(Rendered::from_films(
+        d, scene_path, spp, &ids, films, timings, cached,
+    ))
+}
+
+/// Reads back every film of the display run in `out` from the film cache, as the optimize
+/// stage of a sharded run does: each must be there, whole, with its key (rendered by this
+/// program from this scene).
+pub fn read_films(
+    scene: &Scene,
+    d: &Display,
+    scene_path: &Path,
+    out: &Path,
+    holdout: bool,
+) -> Result<Rendered> {
+    let ids = film_ids(d, holdout);
+    let res = d.screen.resolution;
+    let films = ids
+        .par_iter()
+        .map(|id| {
+            let path = id.path();
+            let key = super::cache::film_key(scene, &path).ok_or_else(no_program)?;
+            let full = out.join(&path);
+            Film::read_keyed(&full, &key)
+                .filter(|f| f.resolution == res)
+                .ok_or_else(|| {
+                    Error::io(
+                        &full,
+                        "missing, or not rendered by this program from this scene: run the \
+                         render stage (every shard) first",
+                    )
+                })
+        })
+        .collect::<Vec<Result<Film>>>();
+    // The first missing film in the run's order is named, whichever thread found it.
+    let films = films.into_iter().collect::<Result<Vec<Film>>>()?;
+    let spp = scene.sampler_for(res).samples_per_pixel();
+    let cached = films.len() as u64;
+    Ok(Rendered::from_films(
         d,
-        sampler: scene.sampler_for(d.screen.resolution),
-        out,
-        cache: opts.film_cache,
-    };
-
-    let t = Instant::now();
-    let cameras = (0..d.projector_count()).map(|i| {
-        let camera: Box<dyn Camera> = Box::new(DisplayCamera::new(d, i));
-        (projector_path(0, i), camera)
-    });
-    let (projectors, initial_files, mut cached) = job.films(cameras, bar)?;
-    timings.insert("render_projectors".to_string(), t.elapsed().as_secs_f64());
-
-    let t = Instant::now();
-    let cameras = d.viewers.iter().enumerate().map(|(k, &e)| {
-        let camera: Box<dyn Camera> = Box::new(viewer_camera(d, e, d.screen.resolution));
-        (gt_path(k), camera)
-    });
-    let (gts, gt_files, hits) = job.films(cameras, bar)?;
-    cached += hits;
-    timings.insert("render_gt".into(), t.elapsed().as_secs_f64());
-    let holdout = if opts.holdout {
-        let t = Instant::now();
-        let dir = out.join("holdout");
-        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-        let (mids, _) = d.holdout_viewers();
-        let cameras = mids.into_iter().enumerate().map(|(k, e)| {
-            let camera: Box<dyn Camera> = Box::new(viewer_camera(d, e, d.screen.resolution));
-            (holdout_path(k), camera)
-        });
-        let (films, files, hits) = job.films(cameras, bar)?;
-        cached += hits;
-        timings.insert("render_holdout".into(), t.elapsed().as_secs_f64());
-        Some((films, files))
-    } else {
-        None
-    };
-    let spp = job.sampler.samples_per_pixel();
-    let inputs = Inputs {
-        scene: scene_path.display().to_string(),
+        scene_path,
         spp,
-        gt_files,
-        initial_files,
-        timings,
-        holdout,
-    };
-    Ok(Rendered {
-        gts,
-        projectors,
-        inputs,
+        &ids,
+        films,
+        BTreeMap::new(),
         cached,
-    })
+    ))
+}
+
+/// The error when the running program cannot be read to key its films.
+pub(crate) fn no_program() -> Error {
+    Error::msg("cannot read the running program's file to key the films it checks")
+}
+
+impl Rendered {
+    /// The films of `ids` (as [`film_ids`] lists them), sorted into their kinds.
+    fn from_films(
+        d: &Display,
+        scene_path: &Path,
+        spp: u32,
+        ids: &[FilmId],
+        films: Vec<Film>,
+        timings: BTreeMap<String, f64>,
+        cached: u64,
+    ) -> Self {
+        let (mut gts, mut projectors, mut held) = (Vec::new(), Vec::new(), Vec::new());
+        let (mut gt_files, mut initial_files, mut held_files) =
+            (Vec::new(), Vec::new(), Vec::new());
+        for (id, film) in ids.iter().zip(films) {
+            let (films, files) = match id {
+                FilmId::Projector(_) => (&mut projectors, &mut initial_files),
+                FilmId::GroundTruth(_) => (&mut gts, &mut gt_files),
+                FilmId::Holdout(_) => (&mut held, &mut held_files),
+            };
+            films.push(film);
+            files.push(id.path());
+        }
+        debug_assert_eq!(projectors.len(), d.projector_count());
+        let holdout = (!held.is_empty()).then_some((held, held_files));
+        Rendered {
+            gts,
+            projectors,
+            inputs: Inputs {
+                scene: scene_path.display().to_string(),
+                spp,
+                gt_files,
+                initial_files,
+                timings,
+                holdout,
+            },
+            cached,
+        }
+    }
 }
 
 /// One solver's run of the optimizer stage: what its report says of the inputs, where it
@@ -387,27 +513,9 @@ pub fn optimize_and_report_all(
         return Err(Error::msg("runs sharing a pass must score with one SSIM"));
     }
     let (holdout_films, holdout_files) = runs[0].inputs.holdout.take().unwrap_or_default();
-    let (mids, mid_weights) = d.holdout_viewers();
-    let mut sets = vec![ScoreSet {
-        viewers: &d.viewers,
-        weights: &d.viewer_weights,
-        gts,
-        training: true,
-    }];
-    if !holdout_films.is_empty() {
-        sets.push(ScoreSet {
-            viewers: &mids,
-            weights: &mid_weights,
-            gts: &holdout_films,
-            training: false,
-        });
-    }
-    let stage_opts: Vec<StageOptions> = (runs.iter())
-        .map(|r| StageOptions {
-            keep: Some(kept_snapshots(r.opts, &stage::snapshot_list(&r.opts.stage))),
-            ..r.opts.stage.clone()
-        })
-        .collect();
+    let mids = d.holdout_viewers();
+    let sets = score_sets(d, gts, &holdout_films, &mids);
+    let stage_opts: Vec<StageOptions> = runs.iter().map(|r| stage_options(r.opts)).collect();
     let stages = stage::run_scored(d, gts, initial, &stage_opts, &sets, ssim, bar)?;
     let pass_s = t_start.elapsed().as_secs_f64();
     let reports = runs.into_iter().zip(stages).map(|(run, stage)| {
@@ -417,8 +525,41 @@ pub fn optimize_and_report_all(
     reports.collect()
 }
 
+/// The viewers a run scores: the display's own, with their ground truths `gts`, and the
+/// held-out viewers `mids` ([`Display::holdout_viewers`]) if their views `held` are given.
+pub(crate) fn score_sets<'a>(
+    d: &'a Display,
+    gts: &'a [Film],
+    held: &'a [Film],
+    mids: &'a (Vec<glam::DVec3>, Vec<f64>),
+) -> Vec<ScoreSet<'a>> {
+    let mut sets = vec![ScoreSet {
+        viewers: &d.viewers,
+        weights: &d.viewer_weights,
+        gts,
+        training: true,
+    }];
+    if !held.is_empty() {
+        sets.push(ScoreSet {
+            viewers: &mids.0,
+            weights: &mids.1,
+            gts: held,
+            training: false,
+        });
+    }
+    sets
+}
+
+/// The stage's options for a run: its own, keeping the snapshots it writes.
+pub(crate) fn stage_options(opts: &RunOptions) -> StageOptions {
+    StageOptions {
+        keep: Some(kept_snapshots(opts, &stage::snapshot_list(&opts.stage))),
+        ..opts.stage.clone()
+    }
+}
+
 /// Writes one run's kept snapshots, previews and report.md, and returns its report.
-fn report_run(
+pub(crate) fn report_run(
     d: &Display,
     gts: &[Film],
     initial: &[Film],
