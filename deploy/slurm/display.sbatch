@@ -11,7 +11,7 @@
 # must be the same file for every stage, on the shared filesystem.
 #SBATCH --job-name=parallax-display
 #SBATCH --ntasks=1
-#SBATCH --output=parallax-%x-%A_%a.out
+#SBATCH --output=%x-%A_%a.out
 set -euo pipefail
 
 stage=${1:?usage: display.sbatch render|optimize|merge SCENE OUT [display options]}

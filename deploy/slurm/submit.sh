@@ -28,7 +28,7 @@ render=$(sbatch --parsable "${sbatch_opts[@]}" --array="0-$last" \
     "$script" render "$scene" "$out" "${display[@]}")
 optimize=$(sbatch --parsable "${sbatch_opts[@]}" --array="0-$last" \
     --dependency="afterok:${render%%;*}" "$script" optimize "$scene" "$out" "${display[@]}")
-merge=$(sbatch --parsable "${sbatch_opts[@]}" \
+merge=$(sbatch --parsable "${sbatch_opts[@]}" --output=%x-%j.out \
     --dependency="afterok:${optimize%%;*}" "$script" merge "$scene" "$out" "${display[@]}")
 echo "${render%%;*}"
 echo "${optimize%%;*}"

@@ -71,6 +71,8 @@ pub struct Scorer<'a> {
     set: ScoreSet<'a>,
     metrics: Vec<RowMetrics>,
     next_row: usize,
+    /// The first image row the set's ground-truth films hold.
+    films_from: usize,
 }
 
 impl<'a> Scorer<'a> {
@@ -91,6 +93,16 @@ impl<'a> Scorer<'a> {
             set,
             metrics,
             next_row: first,
+            films_from: 0,
+        }
+    }
+
+    /// The same scorer for ground-truth films that hold the image's rows from `row` on (a
+    /// shard's band and the rows around it that [`Scorer::input_rows`] needs).
+    pub fn with_films_from(self, row: usize) -> Self {
+        Scorer {
+            films_from: row,
+            ..self
         }
     }
 
@@ -104,7 +116,7 @@ impl<'a> Scorer<'a> {
 
     /// The next input rows, top to bottom (viewers in parallel).
     pub fn push(&mut self, rows: &[&PerceivedRow]) {
-        let y0 = self.next_row;
+        let y0 = self.next_row - self.films_from;
         let gts = self.set.gts;
         self.metrics.par_iter_mut().enumerate().for_each(|(k, m)| {
             let w = gts[k].resolution.x as usize;

@@ -18,6 +18,7 @@ use crate::scene::Scene;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
+use std::ops::Range;
 use std::path::Path;
 use std::time::Instant;
 
@@ -53,12 +54,17 @@ pub fn stage_progress_len(d: &Display) -> u64 {
 /// half of this machine's memory: every view (ground truth, held-out), the projector images
 /// of the start and of every snapshot the stage keeps, and the stage's streaming buffers.
 pub fn check_memory(d: &Display, opts: &RunOptions) -> Result<()> {
+    check_memory_for_rows(d, opts, d.screen.resolution.y)
+}
+
+/// [`check_memory`] for a stage that holds `rows` rows of each image (an optimize shard).
+pub fn check_memory_for_rows(d: &Display, opts: &RunOptions, rows: u32) -> Result<()> {
     let snapshots = stage::snapshot_list(&opts.stage);
     let kept = kept_snapshots(opts, &snapshots).len();
     let held = if opts.holdout { d.viewers.len() - 1 } else { 0 };
     let views = d.viewers.len() + held;
     let films = (views + d.projectors.len() * (1 + kept)) as u64;
-    let pixels = d.screen.resolution.x as u64 * d.screen.resolution.y as u64;
+    let pixels = d.screen.resolution.x as u64 * rows as u64;
     let film_bytes = films
         .saturating_mul(pixels)
         .saturating_mul(std::mem::size_of::<glam::Vec3>() as u64);
@@ -77,7 +83,7 @@ pub fn check_memory(d: &Display, opts: &RunOptions) -> Result<()> {
              limit of {:.1} GiB (half of this machine's memory); lower --resolution, or --save \
              fewer iterations",
             d.screen.resolution.x,
-            d.screen.resolution.y,
+            rows,
             d.projectors.len(),
             kept,
             gib(stream),
@@ -379,15 +385,15 @@ pub fn render(
     ))
 }
 
-/// Reads back every film of the display run in `out` from the film cache, as the optimize
-/// stage of a sharded run does: each must be there, whole, with its key (rendered by this
-/// program from this scene).
+/// Reads back every film of the display run in `out` from the film cache, as the stages of
+/// a sharded run do: each must be there, whole, with its key (rendered by this program from
+/// this scene). Only image rows `rows` of each are kept.
 pub fn read_films(
     scene: &Scene,
     d: &Display,
-    scene_path: &Path,
-    out: &Path,
+    (scene_path, out): (&Path, &Path),
     holdout: bool,
+    rows: Range<u32>,
 ) -> Result<Rendered> {
     let ids = film_ids(d, holdout);
     let res = d.screen.resolution;
@@ -399,6 +405,7 @@ pub fn read_films(
             let full = out.join(&path);
             Film::read_keyed(&full, &key)
                 .filter(|f| f.resolution == res)
+                .map(|f| f.into_rows(rows.clone()))
                 .ok_or_else(|| {
                     Error::io(
                         &full,

@@ -137,15 +137,17 @@ pub fn optimize(
     shard: Shard,
     bar: &ProgressBar,
 ) -> Result<()> {
-    pipeline::check_memory(d, opts)?;
     let t = Instant::now();
     let key = band_key(scene, opts, shard.count)?;
-    let mut films = pipeline::read_films(scene, d, scene_path, out, opts.holdout)?;
+    let rows = shard.rows(d.screen.resolution.y);
+    // Each film's rows that this band's solves and SSIM windows read, and no more.
+    let needed = stage::solved_rows(d, &rows, true);
+    pipeline::check_memory_for_rows(d, opts, needed.len() as u32)?;
+    let mut films = pipeline::read_films(scene, d, (scene_path, out), opts.holdout, needed)?;
     let (held, _) = films.inputs.holdout.take().unwrap_or_default();
     let mids = d.holdout_viewers();
     let sets = pipeline::score_sets(d, &films.gts, &held, &mids);
     let runs = [pipeline::stage_options(opts)];
-    let rows = shard.rows(d.screen.resolution.y);
     let mut bands = stage::run_band(
         d,
         &films.gts,
@@ -194,7 +196,8 @@ pub fn merge(
         shard_seconds += seconds;
         bands.push(band);
     }
-    let mut films = pipeline::read_films(scene, d, scene_path, out, opts.holdout)?;
+    let all = 0..d.screen.resolution.y;
+    let mut films = pipeline::read_films(scene, d, (scene_path, out), opts.holdout, all)?;
     let (held, held_files) = films.inputs.holdout.take().unwrap_or_default();
     let mids = d.holdout_viewers();
     let weights: Vec<&[f64]> = (pipeline::score_sets(d, &films.gts, &held, &mids).iter())

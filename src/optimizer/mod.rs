@@ -270,6 +270,19 @@ pub fn assemble(
     opts: AssembleOptions,
     s: &mut Scratch,
 ) -> Problem {
+    assemble_from_rows(d, (gts, 0), x, y, opts, s)
+}
+
+/// [`assemble`] with ground-truth films that hold the image's rows from `first_row` on (a
+/// band of the image, as a shard reads them).
+pub fn assemble_from_rows(
+    d: &Display,
+    (gts, first_row): (&[Film], u32),
+    x: u32,
+    y: u32,
+    opts: AssembleOptions,
+    s: &mut Scratch,
+) -> Problem {
     let m = d.projector_count();
     let point = d.screen.pixel_center(x, y);
     s.weights.resize(d.viewers.len() * m, 0.0);
@@ -306,7 +319,7 @@ pub fn assemble(
     let mut b = Band::zeros(m, band);
     let mut beta = [vec![0.0; m], vec![0.0; m], vec![0.0; m]];
     let mut gamma = [0.0; 3];
-    let idx = (y * d.screen.resolution.x + x) as usize;
+    let idx = ((y - first_row) * d.screen.resolution.x + x) as usize;
     for (k, lo, mu, range) in &s.rows {
         let w = &s.vals[range.clone()];
         let v = gts[*k].pixels[idx].as_dvec3().to_array();

@@ -8,8 +8,8 @@
 //! films.
 
 use super::{
-    assemble, exact, plan_channel, solver, AssembleOptions, ChannelPlan, Problem, Scratch, Solver,
-    SolverOptions,
+    assemble_from_rows, exact, plan_channel, solver, AssembleOptions, ChannelPlan, Problem,
+    Scratch, Solver, SolverOptions,
 };
 use crate::core::error::{Error, Result};
 use crate::display::evaluate::{PerceivedRow, ScoreSet, ScoreSums, Scorer, Scores};
@@ -116,18 +116,30 @@ pub struct StageOutput {
     pub repeated_skipped: u64,
 }
 
-fn check_films(films: &[Film], what: &str, count: usize, d: &Display) -> Result<()> {
+/// Checks `count` films of `height` rows, the display's width.
+fn check_films(films: &[Film], what: &str, count: usize, d: &Display, height: u32) -> Result<()> {
     if films.len() != count {
         return Err(Error::msg(format!(
             "{what}: {} images for {count}",
             films.len()
         )));
     }
+    let size = glam::UVec2::new(d.screen.resolution.x, height);
     for (i, f) in films.iter().enumerate() {
-        f.check_display_image(d.screen.resolution)
+        f.check_display_image(size)
             .map_err(|m| Error::at(format!("{what}[{i}]"), m))?;
     }
     Ok(())
+}
+
+/// The image rows the input films hold: all for whole images, else exactly the rows
+/// `solved` (a shard's band and the rows its SSIM windows reach).
+fn film_rows(d: &Display, gts: &[Film], solved: &Range<u32>) -> Range<u32> {
+    let h = d.screen.resolution.y;
+    match gts.first().is_none_or(|f| f.resolution.y == h) {
+        true => 0..h,
+        false => solved.clone(),
+    }
 }
 
 /// Rows solved in parallel before their results are scattered into the films and scorers.
@@ -260,6 +272,8 @@ struct RowJob<'a> {
     d: &'a Display,
     gts: &'a [Film],
     initial: &'a [Film],
+    /// The first image row the films hold.
+    first_row: u32,
     /// How B is built, the same for every run.
     assembly: super::AssembleOptions,
     /// The solvers sharing the pass.
@@ -284,8 +298,8 @@ struct Solved {
 struct PixelAt {
     /// Column in the row.
     x: usize,
-    /// Row-major index in the image.
-    idx: usize,
+    /// Row-major index in the films (which may start below the image's first row).
+    local: usize,
     /// Whether the pixel is in the optimum's sample.
     sampled: bool,
 }
@@ -307,21 +321,23 @@ impl RowJob<'_> {
         let mut warms: Vec<[Option<Vec<f64>>; 3]> = vec![[None, None, None]; self.runs.len()];
         for x in 0..w {
             let t = Instant::now();
-            let p = assemble(self.d, self.gts, x as u32, y, self.assembly, &mut scratch);
+            let films = (self.gts, self.first_row);
+            let p = assemble_from_rows(self.d, films, x as u32, y, self.assembly, &mut scratch);
             // The assembly is shared; its time is counted once, with the first run.
             rows[0].counts.assembly_s += t.elapsed().as_secs_f64();
             let idx = y as usize * w + x;
+            let local = (y - self.first_row) as usize * w + x;
             let starts: [Vec<f64>; 3] = std::array::from_fn(|ch| {
                 self.initial
                     .iter()
-                    .map(|f| f.pixels[idx][ch] as f64)
+                    .map(|f| f.pixels[local][ch] as f64)
                     .collect()
             });
             self.live_weights_at(&scratch, &mut perceive, x, y);
             for ((plan, row), warm) in self.runs.iter().zip(&mut rows).zip(&mut warms) {
                 let sampled = idx.is_multiple_of(plan.stride);
                 row.counts.sampled += sampled as usize;
-                let at = PixelAt { x, idx, sampled };
+                let at = PixelAt { x, local, sampled };
                 let solved = self.solve_pixel(plan, row, &p, at, &starts, warm);
                 self.perceive(row, &mut perceive, x);
                 *warm = solved.map(|s| Some(s.point));
@@ -345,7 +361,7 @@ impl RowJob<'_> {
         for ch in 0..3 {
             let uniform = plan
                 .skip_uniform
-                .then(|| super::uniform_optimum(self.gts, at.idx, ch, p.lo, p.hi))
+                .then(|| super::uniform_optimum(self.gts, at.local, ch, p.lo, p.hi))
                 .flatten();
             let plan_ch = plan_channel(uniform, plan.opts.skip_repeated, p, ch, starts, &warm_refs);
             solved[ch] = match plan_ch {
@@ -600,10 +616,25 @@ pub fn run_band(
     rows: Range<u32>,
     bar: &ProgressBar,
 ) -> Result<Vec<BandOutput>> {
-    check_films(gts, "files.gt", d.viewers.len(), d)?;
-    check_films(initial, "files.projectors.0", d.projector_count(), d)?;
+    let solved = solved_rows(d, &rows, !sets.is_empty());
+    let held = film_rows(d, gts, &solved);
+    let (first_row, height) = (held.start, held.len() as u32);
+    check_films(gts, "files.gt", d.viewers.len(), d, height)?;
+    check_films(
+        initial,
+        "files.projectors.0",
+        d.projector_count(),
+        d,
+        height,
+    )?;
     for (i, set) in sets.iter().enumerate() {
-        check_films(set.gts, &format!("score set {i}"), set.viewers.len(), d)?;
+        check_films(
+            set.gts,
+            &format!("score set {i}"),
+            set.viewers.len(),
+            d,
+            height,
+        )?;
     }
     let first = runs
         .first()
@@ -624,17 +655,17 @@ pub fn run_band(
         .map(|opts| RunPlan::new(opts, pixels))
         .collect::<Result<Vec<_>>>()?;
     let mut states: Vec<RunState> = (plans.iter())
-        .map(|plan| RunState::new(plan, d, sets, variant, &rows))
+        .map(|plan| RunState::new(plan, d, sets, variant, (&rows, first_row)))
         .collect();
     let job = RowJob {
         d,
         gts,
         initial,
+        first_row,
         assembly: first.assembly,
         runs: plans,
         sets,
     };
-    let solved = solved_rows(d, &rows, !sets.is_empty());
     // Rows are solved in parallel a batch at a time and scattered into the films and scorers
     // at once, so that only one batch of row results exists besides the films.
     for batch in solved.clone().step_by(ROW_BATCH) {
@@ -804,7 +835,7 @@ impl<'a> RunState<'a> {
         d: &Display,
         sets: &[ScoreSet<'a>],
         variant: SsimVariant,
-        rows: &Range<u32>,
+        (rows, first_row): (&Range<u32>, u32),
     ) -> Self {
         let (res, m) = (d.screen.resolution, d.projector_count());
         let snapshots = plan.snapshots.clone();
@@ -818,7 +849,10 @@ impl<'a> RunState<'a> {
             .collect();
         let scored = rows.start as usize..rows.end as usize;
         let scorers = (sets.iter())
-            .map(|&set| Scorer::new(set, res, snapshots.len(), variant, scored.clone()))
+            .map(|&set| {
+                let scorer = Scorer::new(set, res, snapshots.len(), variant, scored.clone());
+                scorer.with_films_from(first_row as usize)
+            })
             .collect();
         let stats = (snapshots.iter())
             .map(|&iteration| SnapshotStats {

@@ -115,6 +115,17 @@ impl Film {
         }
     }
 
+    /// Rows `rows` of this film alone, as a film of their height (its counters kept).
+    pub fn into_rows(mut self, rows: std::ops::Range<u32>) -> Film {
+        let w = self.resolution.x as usize;
+        let (start, end) = (rows.start as usize * w, rows.end as usize * w);
+        self.pixels.truncate(end);
+        self.pixels.drain(..start);
+        self.pixels.shrink_to_fit();
+        self.resolution.y = rows.end - rows.start;
+        self
+    }
+
     /// Films placed left to right on one black canvas as tall as the tallest.
     pub fn side_by_side(films: &[&Film]) -> Film {
         let w: u32 = films.iter().map(|f| f.resolution.x).sum();

@@ -2,6 +2,7 @@
 //! uses a subset, hence `allow(dead_code)`.
 #![allow(dead_code)]
 
+use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -25,4 +26,64 @@ pub fn refused(args: &[&str]) -> String {
     assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
     assert!(!err.contains("panicked"), "{args:?}: {err}");
     err
+}
+
+/// Every image a run wrote (relative path → its bytes), the shards' folder aside.
+pub fn images(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() && !p.ends_with("shards") {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "exr" || x == "png") {
+                let rel = p.strip_prefix(dir).unwrap().to_string_lossy().into_owned();
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    out
+}
+
+/// A run's report.json.
+pub fn report(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("report.json")).unwrap()).unwrap()
+}
+
+/// Asserts that two reports agree, every number within `rel` (relative), timings and the
+/// film-cache count aside. Returns how many numbers were compared.
+pub fn agree(a: &Value, b: &Value, rel: f64, path: &str) -> usize {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            let keys = |m: &serde_json::Map<String, Value>| {
+                let skip = |k: &String| k == "timings_s" || k == "cached_films";
+                m.keys().filter(|k| !skip(k)).cloned().collect::<Vec<_>>()
+            };
+            assert_eq!(keys(x), keys(y), "{path}");
+            keys(x)
+                .iter()
+                .map(|k| agree(&x[k], &y[k], rel, &format!("{path}/{k}")))
+                .sum()
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{path}");
+            let pairs = x.iter().zip(y).enumerate();
+            pairs
+                .map(|(i, (p, q))| agree(p, q, rel, &format!("{path}[{i}]")))
+                .sum()
+        }
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!(
+                (x - y).abs() <= rel * x.abs().max(y.abs()),
+                "{path}: {x} against {y}"
+            );
+            1
+        }
+        _ => {
+            assert_eq!(a, b, "{path}");
+            0
+        }
+    }
 }
