@@ -70,7 +70,7 @@ impl DisplayArgs {
             )),
             (Some(stage), shard) => {
                 let run = optimizer.to_options(&skips)?;
-                let job = StageRun {
+                let job = ShardJob {
                     scene: &scene,
                     out: &output,
                     run: &run,
@@ -94,25 +94,26 @@ pub enum Stage {
 }
 
 /// One stage of a sharded run into `out`.
-struct StageRun<'a> {
+struct ShardJob<'a> {
     scene: &'a Path,
     out: &'a Path,
     run: &'a pipeline::RunOptions,
     shard: Shard,
 }
 
-impl StageRun<'_> {
+impl ShardJob<'_> {
     fn run(&self, stage: Stage, opts: LoadOptions, common: Common) -> Result<()> {
+        let (out, run, shard) = (self.out, self.run, self.shard);
+        parallax::render::output::check_dir(out)?;
         let scene = load_display_scene(self.scene, opts)?;
         let d = scene.display.as_ref().expect("checked");
-        let (out, run, shard) = (self.out, self.run, self.shard);
         std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
         let len = match stage {
             Stage::Render => {
                 let ids = shard::render_ids(d, run.holdout, shard);
                 ids.len() as u64 * tile_count(d.screen.resolution)
             }
-            Stage::Optimize => shard::optimize_progress_len(d, run.holdout, shard),
+            Stage::Optimize => shard::optimize_progress_len(d, shard),
             Stage::Merge => 0,
         };
         let bar = progress::bar(len, "display", common.quiet);

@@ -121,8 +121,7 @@ fn band_key(scene: &Scene, opts: &RunOptions, count: u32) -> Result<String> {
 }
 
 /// Solved rows of the optimize stage of shard `shard` (for its progress bar).
-pub fn optimize_progress_len(d: &Display, holdout: bool, shard: Shard) -> u64 {
-    let _ = holdout;
+pub fn optimize_progress_len(d: &Display, shard: Shard) -> u64 {
     stage::solved_rows(d, &shard.rows(d.screen.resolution.y), true).len() as u64
 }
 
