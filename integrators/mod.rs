@@ -4,5 +4,6 @@
 crate::plugins! {
     INTEGRATORS: crate::render::integrator::IntegratorConstructor, "integrator";
     whitted,
+    path,
     normals,
 }

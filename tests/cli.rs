@@ -121,8 +121,8 @@ fn unknown_type_lists_registered_names() {
             "halton, stratified, independent",
         ],
     );
-    let s = format!(r#"{{ {CAMERA}, "integrator": {{"type": "path"}} }}"#);
-    assert_bad_scene(&s, &["integrator.type", "whitted, normals"]);
+    let s = format!(r#"{{ {CAMERA}, "integrator": {{"type": "bdpt"}} }}"#);
+    assert_bad_scene(&s, &["integrator.type", "whitted, path, normals"]);
     let s = format!(r#"{{ {CAMERA}, "shapes": [{{"type": "cube"}}] }}"#);
     assert_bad_scene(&s, &["shapes[0].type", "mesh, sphere, quad, gltf"]);
     let s = format!(r#"{{ {CAMERA}, "materials": {{"m": {{"type": "metal"}}}} }}"#);

@@ -9,4 +9,5 @@ pub mod mesh;
 pub mod names;
 pub mod params;
 pub mod plugins;
+pub mod sampling;
 pub mod transform;

@@ -224,6 +224,43 @@ impl Light {
         })
     }
 
+    /// Whether only light sampling can reach it (point, spot and distant lights: pbrt's
+    /// IsDeltaLight); BSDF sampling of its direction is skipped.
+    pub fn is_delta(&self) -> bool {
+        matches!(
+            self,
+            Light::Point { .. } | Light::Spot { .. } | Light::Distant { .. }
+        )
+    }
+
+    /// pbrt's Light::Pdf_Li: the density [`Light::sample_li`] gives direction `wi` from point
+    /// `from`. For an area light, `on_light` is where that ray meets it (position and
+    /// geometric normal); `None` where it does not. Delta lights: 0.
+    pub fn pdf_li(&self, from: Vec3, wi: Vec3, on_light: Option<(Vec3, Vec3)>) -> f32 {
+        match self {
+            Light::Environment { .. } => {
+                let sin_theta = (1.0 - wi.z * wi.z).max(0.0).sqrt();
+                match sin_theta > 0.0 {
+                    true => 1.0 / (2.0 * PI * PI * sin_theta),
+                    false => 0.0,
+                }
+            }
+            Light::Area { geometry, .. } => {
+                let Some((p, n)) = on_light else {
+                    return 0.0;
+                };
+                let cos = n.dot(-wi).abs();
+                let pdf = from.distance_squared(p) / (cos * geometry.area());
+                if pdf.is_finite() {
+                    pdf
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        }
+    }
+
     /// Radiance an area light emits from a surface with normal `n` in direction `w`.
     pub fn emitted(&self, n: Vec3, w: Vec3) -> Vec3 {
         match self {

@@ -5,7 +5,7 @@
 use crate::core::error::Result;
 use crate::core::params::Params;
 use crate::core::plugins::Registry;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
 /// A material, created from its JSON object.
@@ -208,6 +208,90 @@ impl Material {
         (cos > 0.0 && f != Vec3::ZERO).then(|| SpecularSample { wi, f: f / cos })
     }
 
+    /// pbrt-v3's BSDF::Sample_f over every lobe, in the local frame: one lobe chosen with
+    /// `u.x` among the material's (non-black) lobes, a direction drawn from it, and the BSDF
+    /// value and density there. `f` evaluates the non-delta BSDF at the sampled direction as
+    /// pbrt's BSDF::f does (its reflection test uses the geometric normal, which only the
+    /// caller knows). Glass is one Fresnel-weighted delta lobe (pbrt's FresnelSpecular, which
+    /// its path integrator uses). `None` where the sample carries nothing.
+    pub fn sample_f(&self, wo: Vec3, u: Vec2, f: impl Fn(Vec3) -> Vec3) -> Option<BsdfSample> {
+        match *self {
+            Material::Matte { kd } => {
+                let wi = lambertian_direction(wo, u);
+                let pdf = lambertian_pdf(wo, wi);
+                // One lobe: pbrt returns the lobe's own value, without the geometric test.
+                (kd != Vec3::ZERO && pdf > 0.0).then(|| BsdfSample::glossy(wi, kd / PI, pdf))
+            }
+            Material::Plastic { kd, ks, alpha } => {
+                let lobes = (kd != Vec3::ZERO) as u32 + (ks != Vec3::ZERO) as u32;
+                if lobes == 0 {
+                    return None;
+                }
+                let pick = ((u.x * lobes as f32) as u32).min(lobes - 1);
+                let remapped = Vec2::new(
+                    (u.x * lobes as f32 - pick as f32).min(ONE_MINUS_EPSILON),
+                    u.y,
+                );
+                let diffuse = kd != Vec3::ZERO && pick == 0;
+                let wi = match diffuse {
+                    true => lambertian_direction(wo, remapped),
+                    false => microfacet_direction(wo, remapped, alpha)?,
+                };
+                let pdf = self.pdf(wo, wi);
+                let value = f(wi);
+                (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(wi, value, pdf))
+            }
+            Material::Mirror { .. } => {
+                let s = self.sample_specular_reflection(wo)?;
+                Some(BsdfSample::delta(s.wi, s.f, 1.0))
+            }
+            Material::Glass { kr, kt, eta } => fresnel_specular(wo, u.x, (kr, kt, eta)),
+        }
+    }
+
+    /// pbrt-v3's BSDF::Pdf over the non-delta lobes: the mean of their densities at wi.
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        match *self {
+            Material::Matte { kd } if kd != Vec3::ZERO => lambertian_pdf(wo, wi),
+            Material::Plastic { kd, ks, alpha } => {
+                let mut sum = 0.0;
+                let mut lobes = 0;
+                if kd != Vec3::ZERO {
+                    sum += lambertian_pdf(wo, wi);
+                    lobes += 1;
+                }
+                if ks != Vec3::ZERO {
+                    sum += microfacet_pdf(wo, wi, alpha);
+                    lobes += 1;
+                }
+                if lobes == 0 {
+                    0.0
+                } else {
+                    sum / lobes as f32
+                }
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// Whether the material has a non-delta lobe (pbrt's NumComponents(~BSDF_SPECULAR) > 0):
+    /// only then can light sampling reach it.
+    pub fn has_glossy_lobe(&self) -> bool {
+        match *self {
+            Material::Matte { kd } => kd != Vec3::ZERO,
+            Material::Plastic { kd, ks, .. } => kd != Vec3::ZERO || ks != Vec3::ZERO,
+            Material::Mirror { .. } | Material::Glass { .. } => false,
+        }
+    }
+
+    /// The index of refraction of a refracting material (glass).
+    pub fn refraction_index(&self) -> Option<f32> {
+        match *self {
+            Material::Glass { eta, .. } => Some(eta),
+            _ => None,
+        }
+    }
+
     /// Albedo-like colour for simple visualizations.
     pub fn base_color(&self) -> Vec3 {
         match *self {
@@ -217,6 +301,109 @@ impl Material {
             Material::Glass { kt, .. } => kt,
         }
     }
+}
+
+/// The largest f32 below 1 (pbrt's OneMinusEpsilon).
+const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
+
+/// A direction drawn from a BSDF, with the BSDF's value and density there.
+#[derive(Clone, Copy, Debug)]
+pub struct BsdfSample {
+    /// Incident direction, local frame.
+    pub wi: Vec3,
+    /// BSDF value (for a delta lobe: its weight over |cos θi|, as pbrt returns it).
+    pub f: Vec3,
+    /// Density (for a delta lobe: the probability of choosing it).
+    pub pdf: f32,
+    /// Whether it came from a delta lobe.
+    pub specular: bool,
+}
+
+impl BsdfSample {
+    fn glossy(wi: Vec3, f: Vec3, pdf: f32) -> Self {
+        BsdfSample {
+            wi,
+            f,
+            pdf,
+            specular: false,
+        }
+    }
+
+    fn delta(wi: Vec3, f: Vec3, pdf: f32) -> Self {
+        BsdfSample {
+            wi,
+            f,
+            pdf,
+            specular: true,
+        }
+    }
+}
+
+/// pbrt's LambertianReflection::Sample_f direction: cosine-weighted, on wo's side.
+fn lambertian_direction(wo: Vec3, u: Vec2) -> Vec3 {
+    let mut wi = crate::core::sampling::cosine_hemisphere(u);
+    if wo.z < 0.0 {
+        wi.z = -wi.z;
+    }
+    wi
+}
+
+fn lambertian_pdf(wo: Vec3, wi: Vec3) -> f32 {
+    match wo.z * wi.z > 0.0 {
+        true => wi.z.abs() / PI,
+        false => 0.0,
+    }
+}
+
+/// pbrt's MicrofacetReflection::Sample_f direction with a Trowbridge-Reitz half vector drawn
+/// from D(ωh) cos θh (pbrt-v3's sampleVisibleArea = false: the same expectation as its
+/// default visible-normal sampling, with more variance at grazing angles).
+fn microfacet_direction(wo: Vec3, u: Vec2, alpha: f32) -> Option<Vec3> {
+    if wo.z == 0.0 {
+        return None;
+    }
+    let tan2 = alpha * alpha * u.x / (1.0 - u.x);
+    let cos = 1.0 / (1.0 + tan2).sqrt();
+    let sin = (1.0 - cos * cos).max(0.0).sqrt();
+    let phi = 2.0 * PI * u.y;
+    let mut wh = Vec3::new(sin * phi.cos(), sin * phi.sin(), cos);
+    if wo.z * wh.z <= 0.0 {
+        wh = -wh;
+    }
+    if wo.dot(wh) < 0.0 {
+        return None;
+    }
+    let wi = -wo + 2.0 * wo.dot(wh) * wh;
+    (wo.z * wi.z > 0.0).then_some(wi)
+}
+
+fn microfacet_pdf(wo: Vec3, wi: Vec3, alpha: f32) -> f32 {
+    if wo.z * wi.z <= 0.0 {
+        return 0.0;
+    }
+    let wh = (wo + wi).normalize_or_zero();
+    let d = wo.dot(wh);
+    if wh == Vec3::ZERO || d <= 0.0 {
+        return 0.0;
+    }
+    tr_d(wh, alpha) * wh.z.abs() / (4.0 * d)
+}
+
+/// pbrt's FresnelSpecular::Sample_f (radiance transport): reflection with the Fresnel
+/// probability, else refraction.
+fn fresnel_specular(wo: Vec3, u: f32, (kr, kt, eta): (Vec3, Vec3, f32)) -> Option<BsdfSample> {
+    let fresnel = fresnel_dielectric(wo.z, 1.0, eta);
+    if u < fresnel {
+        let wi = Vec3::new(-wo.x, -wo.y, wo.z);
+        let f = kr * fresnel / wi.z.abs();
+        return (f != Vec3::ZERO).then(|| BsdfSample::delta(wi, f, fresnel));
+    }
+    let entering = wo.z > 0.0;
+    let (eta_i, eta_t) = if entering { (1.0, eta) } else { (eta, 1.0) };
+    let n = if entering { Vec3::Z } else { -Vec3::Z };
+    let wi = refract(wo, n, eta_i / eta_t)?;
+    let f = kt * (1.0 - fresnel) * (eta_i * eta_i) / (eta_t * eta_t) / wi.z.abs();
+    (f != Vec3::ZERO && wi.z != 0.0).then(|| BsdfSample::delta(wi, f, 1.0 - fresnel))
 }
 
 /// Torrance-Sparrow reflection of pbrt's MicrofacetReflection, without the Ks scale, with

@@ -314,15 +314,24 @@ impl Builder {
     pub(super) fn integrator(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
         let ty = r.string()?;
         let p = r.params(&format!("Integrator \"{ty}\""), t)?;
-        if ty != "whitted" {
-            return Err(p.err("only the \"whitted\" integrator is supported".into()));
-        }
         let depth = p.float("maxdepth", 5.0)?;
+        if !(0.0..=u32::MAX as f64).contains(&depth) {
+            return Err(p.err(format!("\"maxdepth\" must be >= 0, found {depth}")));
+        }
+        let integrator = match ty.as_str() {
+            "whitted" => json!({"type": "whitted", "max_depth": depth as u64}),
+            "path" => {
+                let rr = p.float("rrthreshold", 1.0)?;
+                json!({"type": "path", "max_depth": depth as u64, "rr_threshold": rr})
+            }
+            _ => {
+                return Err(
+                    p.err("only the \"whitted\" and \"path\" integrators are supported".into())
+                )
+            }
+        };
         p.unused(&mut r.warnings, "not used by parallax");
-        self.top.insert(
-            "integrator".into(),
-            json!({"type": "whitted", "max_depth": depth as u64}),
-        );
+        self.top.insert("integrator".into(), integrator);
         Ok(())
     }
 
