@@ -117,6 +117,9 @@ fn run_both(
 ) -> Result<(Report, Report)> {
     let t = std::time::Instant::now();
     let (paper_opts, second_opts) = (options("paper"), options(solver));
+    // Both runs' kept snapshots and streaming buffers live through the shared pass.
+    let both = [&paper_opts, &second_opts];
+    pipeline::check_memory_for_rows(d, &both, d.screen.resolution.y)?;
     let films = pipeline::render(scene, d, pbrt, out, &paper_opts, bar)?;
     let relocated = |files: &[String]| -> Vec<String> {
         files.iter().map(|f| relocate(out, second_dir, f)).collect()

@@ -54,21 +54,31 @@ pub fn stage_progress_len(d: &Display) -> u64 {
 /// half of this machine's memory: every view (ground truth, held-out), the projector images
 /// of the start and of every snapshot the stage keeps, and the stage's streaming buffers.
 pub fn check_memory(d: &Display, opts: &RunOptions) -> Result<()> {
-    check_memory_for_rows(d, opts, d.screen.resolution.y)
+    check_memory_for_rows(d, &[opts], d.screen.resolution.y)
 }
 
-/// [`check_memory`] for a stage that holds `rows` rows of each image (an optimize shard).
-pub fn check_memory_for_rows(d: &Display, opts: &RunOptions, rows: u32) -> Result<()> {
-    let snapshots = stage::snapshot_list(&opts.stage);
-    let kept = kept_snapshots(opts, &snapshots).len();
-    let held = if opts.holdout { d.viewers.len() - 1 } else { 0 };
+/// [`check_memory`] for the runs `runs` sharing one pass (their kept snapshots and streaming
+/// buffers add up; the views are the first's), holding `rows` rows of each image (all, or an
+/// optimize shard's).
+pub fn check_memory_for_rows(d: &Display, runs: &[&RunOptions], rows: u32) -> Result<()> {
+    let first = runs.first().ok_or_else(|| Error::msg("no stage run"))?;
+    let held = if first.holdout {
+        d.viewers.len() - 1
+    } else {
+        0
+    };
     let views = d.viewers.len() + held;
+    let (mut kept, mut stream) = (0, 0u64);
+    for opts in runs {
+        let snapshots = stage::snapshot_list(&opts.stage);
+        kept += kept_snapshots(opts, &snapshots).len();
+        stream = stream.saturating_add(stage::stream_bytes(d, snapshots.len(), views));
+    }
     let films = (views + d.projectors.len() * (1 + kept)) as u64;
     let pixels = d.screen.resolution.x as u64 * rows as u64;
     let film_bytes = films
         .saturating_mul(pixels)
         .saturating_mul(std::mem::size_of::<glam::Vec3>() as u64);
-    let stream = stage::stream_bytes(d, snapshots.len(), views);
     let need = film_bytes.saturating_add(stream);
     let limit = crate::render::film::machine_memory() / 2;
     if need <= limit {

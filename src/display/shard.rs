@@ -141,7 +141,7 @@ pub fn optimize(
     let rows = shard.rows(d.screen.resolution.y);
     // Each film's rows that this band's solves and SSIM windows read, and no more.
     let needed = stage::solved_rows(d, &rows, true);
-    pipeline::check_memory_for_rows(d, opts, needed.len() as u32)?;
+    pipeline::check_memory_for_rows(d, &[opts], needed.len() as u32)?;
     let mut films = pipeline::read_films(scene, d, (scene_path, out), opts.holdout, needed)?;
     let (held, _) = films.inputs.holdout.take().unwrap_or_default();
     let mids = d.holdout_viewers();

@@ -86,8 +86,10 @@ pub fn run(quick: bool, out: &Path, exe: &Path, bar: &ProgressBar) -> Result<()>
         out.display()
     )
     .ok();
-    bar.set_length(6);
+    bar.set_length(7);
     samplers(&root.join("scenes/showcase.json"), &sizes, out, &mut md)?;
+    bar.inc(1);
+    integrators(&root.join("scenes/showcase.json"), &sizes, out, &mut md)?;
     bar.inc(1);
     let run_dir = out.join("display_run");
     let mut skip_rows = skips::renderer(&root, sizes.sampler_res)?;
@@ -116,9 +118,23 @@ pub fn run(quick: bool, out: &Path, exe: &Path, bar: &ProgressBar) -> Result<()>
 
 /// Loads `path` with its sampler replaced by `sampler` at `spp`, at `res`.
 fn load_with_sampler(path: &Path, sampler: &str, spp: u32, res: UVec2) -> Result<scene::Scene> {
+    load_with(path, (sampler, spp), res, None)
+}
+
+/// Loads `path` with its sampler replaced by `sampler` at `spp`, at `res`, and its
+/// integrator by `integrator` if given.
+fn load_with(
+    path: &Path,
+    (sampler, spp): (&str, u32),
+    res: UVec2,
+    integrator: Option<&serde_json::Value>,
+) -> Result<scene::Scene> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let mut value = scene::parse_json(&text).map_err(|e| e.in_file(path))?;
     value["sampler"] = serde_json::json!({ "type": sampler, "spp": spp });
+    if let Some(i) = integrator {
+        value["integrator"] = i.clone();
+    }
     let base = path.parent().unwrap_or(Path::new("."));
     let opts = LoadOptions {
         resolution: Some(res),
@@ -185,6 +201,61 @@ fn samplers(scene: &Path, z: &Sizes, out: &Path, md: &mut String) -> Result<()> 
     };
     log_log(&axes, &series, &out.join("samplers.png"))?;
     md.push_str("\n![MSE against seconds per sampler](samplers.png)\n\n");
+    Ok(())
+}
+
+/// MSE against time for spp 1…64 of each integrator, Whitted and path, each against its own
+/// high-spp render (they converge to different images: Whitted has no indirect light), one
+/// plot each.
+fn integrators(scene: &Path, z: &Sizes, out: &Path, md: &mut String) -> Result<()> {
+    let res = z.sampler_res;
+    writeln!(
+        md,
+        "## Integrators: error against time\n\n`scenes/showcase.json` at {}×{}, Halton; each \
+         integrator's MSE (mean of R, G, B) against its own render at {} spp. Plots \
+         `integrator_whitted.png` and `integrator_path.png`: x = seconds, y = MSE.\n\n\
+         | integrator | spp | seconds | MSE |\n|---|---|---|---|",
+        res.x, res.y, z.reference_spp
+    )
+    .ok();
+    let kinds = [
+        (
+            "whitted",
+            serde_json::json!({"type": "whitted", "max_depth": 5}),
+        ),
+        ("path", serde_json::json!({"type": "path", "max_depth": 5})),
+    ];
+    for (k, (name, integrator)) in kinds.iter().enumerate() {
+        let load = |spp| load_with(scene, ("halton", spp), res, Some(integrator));
+        let (reference, ref_s) = timed_render(&load(z.reference_spp)?);
+        let mut points = Vec::new();
+        for spp in [1u32, 2, 4, 8, 16, 32, 64] {
+            let (film, secs) = timed_render(&load(spp)?);
+            let err = mean_mse(&film, &reference);
+            writeln!(md, "| {name} | {spp} | {secs:.3} | {err:.3e} |").ok();
+            points.push((secs, err));
+        }
+        writeln!(
+            md,
+            "| {name} (reference) | {} | {ref_s:.1} | |",
+            z.reference_spp
+        )
+        .ok();
+        let series = [Series {
+            name: name.to_string(),
+            points,
+            color: PALETTE[k].0,
+        }];
+        let title = format!("{name}: MSE against time, 1-64 spp");
+        let axes = Axes {
+            title: &title,
+            x: "seconds",
+            y: "MSE against its own reference",
+        };
+        let file = format!("integrator_{name}.png");
+        log_log(&axes, &series, &out.join(&file))?;
+        writeln!(md, "\n![{name}: MSE against seconds]({file})\n").ok();
+    }
     Ok(())
 }
 
