@@ -1248,3 +1248,70 @@ fn optimize_in_place_keeps_the_held_out_views_it_does_not_score() {
     let o = parallax(&["optimize", run.to_str().unwrap(), "--holdout", "--quiet"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// The shipped display scene at a small size, `extra` appended; its report.
+fn paper_like(out: &Path, extra: &[&str]) -> Value {
+    let scene = repo("scenes/display_paper.json");
+    let mut args = vec![
+        "display",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--resolution",
+        "100x75",
+        "--spp",
+        "2",
+        "--solver",
+        "paper",
+        "--iterations",
+        "1",
+        "--holdout",
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    let o = parallax(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn the_prefiltered_start_beats_the_ray_start_and_is_recorded() {
+    let dir = tempfile::tempdir().unwrap();
+    let ray = paper_like(&dir.path().join("ray"), &[]);
+    let pre = paper_like(&dir.path().join("pre"), &["--initial", "prefiltered"]);
+    assert_eq!(ray["initial"], "ray");
+    assert_eq!(pre["initial"], "prefiltered");
+    // No projector image was rendered for it; its start is on disk like the ray start.
+    assert!(pre["timings_s"].get("render_projectors").is_none());
+    let first = pre["files"]["projectors"]["0"][0].as_str().unwrap();
+    assert!(dir.path().join("pre").join(first).exists());
+    // At every channel, training and held-out viewers: below the ray start, and below the
+    // ray start after one iteration of the paper's solver.
+    for key in ["iterations", "holdout"] {
+        let mse = |r: &Value, k: usize| v3(&r[key][k]["mse"]);
+        let (p0, r0, r1) = (mse(&pre, 0), mse(&ray, 0), mse(&ray, 1));
+        for ch in 0..3 {
+            assert!(
+                p0[ch] < r0[ch] && p0[ch] < r1[ch],
+                "{key}: {p0:?} against {r0:?}, {r1:?}"
+            );
+        }
+    }
+    // Re-optimizing the run keeps saying how its start was made.
+    let again = optimize_into(&dir.path().join("pre"), &dir.path().join("again"), &[]);
+    assert_eq!(again["initial"], "prefiltered");
+    // Sharded runs render the ray start only.
+    let scene = repo("scenes/display_paper.json");
+    let out = dir.path().join("sharded");
+    let err = refused(&[
+        "display",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--initial",
+        "prefiltered",
+        "--stage",
+        "render",
+    ]);
+    assert!(err.contains("--initial prefiltered"), "{err}");
+}

@@ -29,6 +29,11 @@ pub struct DisplayArgs {
     /// Samples per pixel (>= 1), replacing the scene's sampler.spp.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
     pub spp: Option<u32>,
+    /// How the initial projector images (iteration 0) are made: ray (rendered, the paper's
+    /// start) or prefiltered (computed from the ground truth, undoing the diffuser's
+    /// cross-talk; docs/display.md).
+    #[arg(long, default_value = "ray", value_parser = parse_initial)]
+    pub initial: pipeline::Initial,
     /// Run one stage of a sharded run (deploy/slurm): render, optimize or merge. Without it,
     /// every stage runs here. All stages of a run take the same options.
     #[arg(long, value_enum)]
@@ -54,6 +59,7 @@ impl DisplayArgs {
             output,
             resolution,
             spp,
+            initial,
             stage,
             shard,
             optimizer,
@@ -62,8 +68,17 @@ impl DisplayArgs {
         } = self;
         let skips = SkipArgs::from(skips);
         let opts = display_load_options(spp, resolution, &skips);
+        if stage.is_some() && initial != pipeline::Initial::Ray {
+            return Err(Error::msg(
+                "--initial prefiltered: sharded runs (--stage) render the ray start only",
+            ));
+        }
         match (stage, shard) {
-            (None, None) => run_display(&scene, &output, opts, &optimizer, &skips, common),
+            (None, None) => {
+                let mut run = optimizer.to_options(&skips)?;
+                run.initial = initial;
+                run_display(&scene, &output, opts, &run, common)
+            }
             (None, Some(_)) => Err(Error::msg("--shard: needs --stage render or optimize")),
             (Some(Stage::Merge), Some(_)) => Err(Error::msg(
                 "--shard: the merge stage takes every shard; run it once, without --shard",
@@ -145,25 +160,28 @@ impl ShardJob<'_> {
     }
 }
 
+/// Parses `--initial`.
+pub fn parse_initial(s: &str) -> std::result::Result<pipeline::Initial, String> {
+    pipeline::Initial::parse(s)
+}
+
 fn run_display(
     scene_path: &Path,
     out: &Path,
     opts: LoadOptions,
-    optimizer: &OptimizerArgs,
-    skips: &SkipArgs,
+    run: &pipeline::RunOptions,
     common: Common,
 ) -> Result<()> {
-    let run = optimizer.to_options(skips)?;
     parallax::render::output::check_dir(out)?;
     let scene = load_display_scene(scene_path, opts)?;
     let d = scene.display.as_ref().expect("checked");
     let bar = progress::bar(
-        pipeline::progress_len(d, run.holdout),
+        pipeline::progress_len(d, run.holdout, run.initial),
         "display",
         common.quiet,
     );
     let report = with_threads(common.threads, || {
-        pipeline::run(&scene, d, scene_path, out, &run, &bar)
+        pipeline::run(&scene, d, scene_path, out, run, &bar)
     })??;
     bar.finish_and_clear();
     print_summary(&report, out, common);

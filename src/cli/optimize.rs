@@ -80,7 +80,10 @@ fn run_optimize(
     };
     let mut timings = std::collections::BTreeMap::new();
     timings.insert("load".to_string(), t.elapsed().as_secs_f64());
+    let start = pipeline::Initial::parse(&old.initial)
+        .map_err(|m| Error::at(format!("{}: initial", dir.join("report.json").display()), m))?;
     let inputs = pipeline::Inputs {
+        initial: start,
         scene: old.scene.clone(),
         spp: old.spp,
         gt_files: relocated(&old.files.gt),

@@ -82,6 +82,7 @@ impl OptimizerArgs {
             )));
         }
         Ok(pipeline::RunOptions {
+            initial: pipeline::Initial::Ray,
             stage: parallax::optimizer::stage::StageOptions {
                 solver: self.solver.clone(),
                 iterations: self.iterations,

@@ -27,6 +27,10 @@ pub struct ReproduceArgs {
     /// The second solver, run on the same films after `paper`.
     #[arg(long, default_value = "fast")]
     pub solver: String,
+    /// How the initial projector images are made: ray (rendered, the paper's) or
+    /// prefiltered (computed from the ground truth; docs/display.md).
+    #[arg(long, default_value = "ray", value_parser = super::display::parse_initial)]
+    pub initial: pipeline::Initial,
     #[command(flatten)]
     pub common: Common,
 }
@@ -40,10 +44,12 @@ impl ReproduceArgs {
             output,
             resolution,
             solver,
+            initial,
             common,
         } = self;
         let reference = reference.unwrap_or_else(parallax::tools::reproduce::shipped_scene);
-        run_reproduce(&reference, &output, resolution, &solver, common)
+        let run = (solver.as_str(), initial);
+        run_reproduce(&reference, &output, resolution, run, common)
     }
 }
 
@@ -51,7 +57,7 @@ fn run_reproduce(
     reference: &Path,
     out: &Path,
     resolution: UVec2,
-    solver: &str,
+    (solver, initial): (&str, pipeline::Initial),
     common: Common,
 ) -> Result<()> {
     use parallax::tools::reproduce;
@@ -69,10 +75,18 @@ fn run_reproduce(
         .display
         .as_ref()
         .expect("the reproduction has a display");
-    let bar = progress::bar(pipeline::progress_len(d, false), "reproduce", common.quiet);
+    let len = pipeline::progress_len(d, false, initial);
+    let bar = progress::bar(len, "reproduce", common.quiet);
     let second_dir = out.join("second");
     let (mut paper, mut second) = with_threads(common.threads, || {
-        run_both(&scene, d, &pbrt, out, &second_dir, solver, &bar)
+        run_both(
+            &scene,
+            d,
+            &pbrt,
+            (out, &second_dir),
+            (solver, initial),
+            &bar,
+        )
     })??;
     bar.finish_and_clear();
     second.reproduction = Some(reproduce::reproduction_json(&second, &table));
@@ -90,9 +104,10 @@ fn run_reproduce(
     Ok(())
 }
 
-/// The reproduction's options for `solver`.
-fn options(solver: &str) -> pipeline::RunOptions {
+/// The reproduction's options for `solver` from `initial`.
+fn options(solver: &str, initial: pipeline::Initial) -> pipeline::RunOptions {
     pipeline::RunOptions {
+        initial,
         stage: parallax::optimizer::stage::StageOptions {
             solver: solver.to_string(),
             ..Default::default()
@@ -110,13 +125,12 @@ fn run_both(
     scene: &parallax::scene::Scene,
     d: &parallax::display::Display,
     pbrt: &Path,
-    out: &Path,
-    second_dir: &Path,
-    solver: &str,
+    (out, second_dir): (&Path, &Path),
+    (solver, initial): (&str, pipeline::Initial),
     bar: &indicatif::ProgressBar,
 ) -> Result<(Report, Report)> {
     let t = std::time::Instant::now();
-    let (paper_opts, second_opts) = (options("paper"), options(solver));
+    let (paper_opts, second_opts) = (options("paper", initial), options(solver, initial));
     // Both runs' kept snapshots and streaming buffers live through the shared pass.
     let both = [&paper_opts, &second_opts];
     pipeline::check_memory_for_rows(d, &both, d.screen.resolution.y)?;
@@ -125,6 +139,7 @@ fn run_both(
         files.iter().map(|f| relocate(out, second_dir, f)).collect()
     };
     let second_inputs = pipeline::Inputs {
+        initial: films.inputs.initial,
         scene: films.inputs.scene.clone(),
         spp: films.inputs.spp,
         gt_files: relocated(&films.inputs.gt_files),

@@ -39,10 +39,14 @@ pub fn projector_path(iteration: u32, i: usize) -> String {
 
 /// Progress steps of a whole display run: render tiles, then optimizer rows
 /// ([`stage_progress_len`]).
-pub fn progress_len(d: &Display, holdout: bool) -> u64 {
+pub fn progress_len(d: &Display, holdout: bool, initial: Initial) -> u64 {
     let held = if holdout { d.viewers.len() - 1 } else { 0 };
-    let views = d.viewers.len() + d.projectors.len() + held;
-    views as u64 * tile_count(d.screen.resolution) + stage_progress_len(d)
+    let (projectors, start_rows) = match initial {
+        Initial::Ray => (d.projectors.len(), 0),
+        Initial::Prefiltered => (0, d.screen.resolution.y as u64),
+    };
+    let views = d.viewers.len() + projectors + held;
+    views as u64 * tile_count(d.screen.resolution) + start_rows + stage_progress_len(d)
 }
 
 /// Progress steps of the optimizer stage, which scores as it solves: one per row.
@@ -213,9 +217,28 @@ fn pick(n: usize) -> Vec<usize> {
         .collect()
 }
 
+/// How a run makes its initial projector images (iteration 0).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Initial {
+    /// Rendered: one ray per projector sample, toward where its cone meets the viewer line
+    /// (the paper's start).
+    #[default]
+    Ray,
+    /// Computed from the ground truth, undoing the diffuser's cross-talk
+    /// ([`crate::optimizer::start`]); no projector image is rendered.
+    Prefiltered,
+}
+
+crate::names!(Initial {
+    Ray => "ray",
+    Prefiltered => "prefiltered",
+});
+
 /// How the optimizer stage runs and what it writes.
 #[derive(Clone, Debug)]
 pub struct RunOptions {
+    /// How the initial projector images are made.
+    pub initial: Initial,
     /// The stage's solver, iterations, snapshots and tolerances.
     pub stage: StageOptions,
     /// Iterations whose projector images are written, besides 0 and the last.
@@ -231,6 +254,8 @@ pub struct RunOptions {
 
 /// What the report says about the inputs of the optimizer stage.
 pub struct Inputs {
+    /// How the initial projector images were made.
+    pub initial: Initial,
     /// The scene file.
     pub scene: String,
     /// Samples per pixel of the renders.
@@ -387,12 +412,31 @@ pub fn render(
     check_memory(d, opts)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let mut timings = BTreeMap::new();
-    let ids = film_ids(d, opts.holdout);
+    let mut ids = film_ids(d, opts.holdout);
+    if opts.initial == Initial::Prefiltered {
+        ids.retain(|id| !matches!(id, FilmId::Projector(_)));
+    }
     let (films, cached) = render_films(scene, d, &ids, out, opts.film_cache, &mut timings, bar)?;
     let spp = scene.sampler_for(d.screen.resolution).samples_per_pixel();
-    Ok(Rendered::from_films(
-        d, scene_path, spp, &ids, films, timings, cached,
-    ))
+    let mut r = Rendered::from_films(scene_path, spp, &ids, films, timings, cached);
+    if opts.initial == Initial::Prefiltered {
+        let t = Instant::now();
+        r.projectors = crate::optimizer::start::prefiltered(d, &r.gts, opts.stage.assembly, bar);
+        let dir = out.join(projector_dir(0));
+        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+        for (i, film) in r.projectors.iter().enumerate() {
+            film.save(&out.join(projector_path(0, i)))?;
+        }
+        r.inputs.initial_files = (0..d.projector_count())
+            .map(|i| projector_path(0, i))
+            .collect();
+        r.inputs.initial = Initial::Prefiltered;
+        let seconds = t.elapsed().as_secs_f64();
+        r.inputs
+            .timings
+            .insert("prefilter_projectors".into(), seconds);
+    }
+    Ok(r)
 }
 
 /// Reads back every film of the display run in `out` from the film cache, as the stages of
@@ -430,7 +474,6 @@ pub fn read_films(
     let spp = scene.sampler_for(res).samples_per_pixel();
     let cached = films.len() as u64;
     Ok(Rendered::from_films(
-        d,
         scene_path,
         spp,
         &ids,
@@ -448,7 +491,6 @@ pub(crate) fn no_program() -> Error {
 impl Rendered {
     /// The films of `ids` (as [`film_ids`] lists them), sorted into their kinds.
     fn from_films(
-        d: &Display,
         scene_path: &Path,
         spp: u32,
         ids: &[FilmId],
@@ -468,12 +510,12 @@ impl Rendered {
             films.push(film);
             files.push(id.path());
         }
-        debug_assert_eq!(projectors.len(), d.projector_count());
         let holdout = (!held.is_empty()).then_some((held, held_files));
         Rendered {
             gts,
             projectors,
             inputs: Inputs {
+                initial: Initial::Ray,
                 scene: scene_path.display().to_string(),
                 spp,
                 gt_files,
@@ -653,6 +695,7 @@ pub(crate) fn report_run(
         pass_s + t_start.elapsed().as_secs_f64(),
     );
     let report = Report {
+        initial: inputs.initial.name().into(),
         scene: inputs.scene,
         spp: inputs.spp,
         display: DisplayJson::from_display(d),

@@ -171,6 +171,11 @@ pub struct OptimumJson {
 /// The whole report.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Report {
+    /// How the initial projector images were made: "ray" (rendered, the paper's start) or
+    /// "prefiltered" (computed from the ground truth); "ray" in reports written before it
+    /// was recorded.
+    #[serde(default = "ray_start")]
+    pub initial: String,
     /// The scene file rendered.
     pub scene: String,
     /// Samples per pixel of every rendered image.
@@ -209,6 +214,10 @@ pub struct Report {
     /// solve; `cached_films`: films read back from the output folder instead of rendered).
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub skips: BTreeMap<String, u64>,
+}
+
+fn ray_start() -> String {
+    "ray".into()
 }
 
 fn arr(v: DVec3) -> [f64; 3] {

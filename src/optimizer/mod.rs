@@ -14,6 +14,7 @@
 pub mod band;
 pub mod solvers;
 pub mod stage;
+pub mod start;
 
 pub use solvers::{active, exact, paper, pgs, SOLVERS};
 

@@ -279,6 +279,7 @@ fn display_and_optimizer(
         .as_ref()
         .ok_or_else(|| Error::msg(format!("{}: no display block", scene_path.display())))?;
     let run = RunOptions {
+        initial: Default::default(),
         stage: StageOptions {
             iterations: 1,
             snapshots: vec![0, 1],
