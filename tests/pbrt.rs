@@ -404,6 +404,58 @@ fn reproduce_runs_the_paper_experiment_at_low_resolution() {
         serde_json::from_str(&std::fs::read_to_string(out.join("second/report.json")).unwrap())
             .unwrap();
     assert_eq!(second["solver"], "active");
+    assert_eq!(r["initial"], "ray");
+    assert!(!out.join("prefiltered").exists());
+}
+
+#[test]
+fn reproduce_compares_the_two_starts_on_request() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rep");
+    let o = parallax(&[
+        "reproduce",
+        "-o",
+        out.to_str().unwrap(),
+        "--resolution",
+        "100x75",
+        "--compare-starts",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(out.join("reproduce.md")).unwrap();
+    assert_eq!(md.matches("MSE(100)/MSE(0): ours").count(), 3, "{md}");
+    assert!(md.contains("from the prefiltered start") && md.contains("Start: `prefiltered`"));
+    let read = |p: &str| -> Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join(p)).unwrap()).unwrap()
+    };
+    let (ray, pre) = (read("report.json"), read("prefiltered/report.json"));
+    assert_eq!(pre["initial"], "prefiltered");
+    assert_eq!(pre["solver"], "paper");
+    // Its start lies in its own folder, its ground truth is the run's.
+    let first = pre["files"]["projectors"]["0"][0].as_str().unwrap();
+    assert!(out.join("prefiltered").join(first).exists());
+    let gt = pre["files"]["gt"][0].as_str().unwrap();
+    assert!(out.join("prefiltered").join(gt).exists(), "{gt}");
+    // The prefiltered start is below the ray start after one paper iteration.
+    let mse = |r: &Value, k: usize| -> Vec<f64> {
+        (0..3)
+            .map(|c| r["iterations"][k]["mse"][c].as_f64().unwrap())
+            .collect()
+    };
+    let (p0, r1) = (mse(&pre, 0), mse(&ray, 1));
+    assert!((0..3).all(|c| p0[c] < r1[c]), "{p0:?} against {r1:?}");
+    let o = parallax(&[
+        "reproduce",
+        "-o",
+        out.to_str().unwrap(),
+        "--compare-starts",
+        "--initial",
+        "prefiltered",
+        "--resolution",
+        "40x30",
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
 }
 
 #[test]

@@ -31,6 +31,10 @@ pub struct ReproduceArgs {
     /// prefiltered (computed from the ground truth; docs/display.md).
     #[arg(long, default_value = "ray", value_parser = super::display::parse_initial)]
     pub initial: pipeline::Initial,
+    /// Also run the paper's solver from the prefiltered start on the same ground truth (into
+    /// OUT/prefiltered) and add its table: one more pass, about 50 s at 800x600.
+    #[arg(long)]
+    pub compare_starts: bool,
     #[command(flatten)]
     pub common: Common,
 }
@@ -45,10 +49,20 @@ impl ReproduceArgs {
             resolution,
             solver,
             initial,
+            compare_starts,
             common,
         } = self;
+        if compare_starts && initial != pipeline::Initial::Ray {
+            return Err(parallax::Error::msg(
+                "--compare-starts: compares the prefiltered start with --initial ray, the default",
+            ));
+        }
         let reference = reference.unwrap_or_else(parallax::tools::reproduce::shipped_scene);
-        let run = (solver.as_str(), initial);
+        let run = Run {
+            solver: &solver,
+            initial,
+            compare_starts,
+        };
         run_reproduce(&reference, &output, resolution, run, common)
     }
 }
@@ -57,9 +71,10 @@ fn run_reproduce(
     reference: &Path,
     out: &Path,
     resolution: UVec2,
-    (solver, initial): (&str, pipeline::Initial),
+    run: Run,
     common: Common,
 ) -> Result<()> {
+    let Run { solver, .. } = run;
     use parallax::tools::reproduce;
     parallax::optimizer::solver(solver, &parallax::optimizer::SolverOptions::default())?;
     parallax::render::output::check_dir(out)?;
@@ -75,18 +90,15 @@ fn run_reproduce(
         .display
         .as_ref()
         .expect("the reproduction has a display");
-    let len = pipeline::progress_len(d, false, initial);
+    let mut len = pipeline::progress_len(d, false, run.initial);
+    if run.compare_starts {
+        // The prefiltered start's rows, then its pass's.
+        len += 2 * pipeline::stage_progress_len(d);
+    }
     let bar = progress::bar(len, "reproduce", common.quiet);
     let second_dir = out.join("second");
-    let (mut paper, mut second) = with_threads(common.threads, || {
-        run_both(
-            &scene,
-            d,
-            &pbrt,
-            (out, &second_dir),
-            (solver, initial),
-            &bar,
-        )
+    let (mut paper, mut second, third) = with_threads(common.threads, || {
+        run_both(&scene, d, &pbrt, (out, &second_dir), run, &bar)
     })??;
     bar.finish_and_clear();
     second.reproduction = Some(reproduce::reproduction_json(&second, &table));
@@ -98,6 +110,12 @@ fn run_reproduce(
     md += &reproduce::comparison(&paper, &table, "The authors' optimizer");
     let label = format!("The `{solver}` solver on the same films");
     md += &reproduce::comparison(&second, &table, &label);
+    if let Some(mut third) = third {
+        third.reproduction = Some(reproduce::reproduction_json(&third, &table));
+        third.write(&out.join(PREFILTERED_DIR))?;
+        let label = "The authors' optimizer from the prefiltered start";
+        md += &reproduce::comparison(&third, &table, label);
+    }
     let path = out.join("reproduce.md");
     parallax::core::files::write_text(&path, &md)?;
     println!("{md}");
@@ -119,17 +137,33 @@ fn options(solver: &str, initial: pipeline::Initial) -> pipeline::RunOptions {
     }
 }
 
+/// What `reproduce` runs: the second solver, the start, and whether to compare starts.
+#[derive(Clone, Copy)]
+struct Run<'a> {
+    solver: &'a str,
+    initial: pipeline::Initial,
+    compare_starts: bool,
+}
+
+/// Where `--compare-starts` writes the run from the prefiltered start.
+const PREFILTERED_DIR: &str = "prefiltered";
+
 /// Renders the films once, then runs `paper` (into `out`) and `solver` (into `second_dir`)
 /// on them in one optimize-and-score pass: each pixel's problem is assembled once for both.
+/// With `compare_starts`, then `paper` from the prefiltered start (its report not yet
+/// written).
 fn run_both(
     scene: &parallax::scene::Scene,
     d: &parallax::display::Display,
     pbrt: &Path,
     (out, second_dir): (&Path, &Path),
-    (solver, initial): (&str, pipeline::Initial),
+    run: Run,
     bar: &indicatif::ProgressBar,
-) -> Result<(Report, Report)> {
+) -> Result<(Report, Report, Option<Report>)> {
     let t = std::time::Instant::now();
+    let Run {
+        solver, initial, ..
+    } = run;
     let (paper_opts, second_opts) = (options("paper", initial), options(solver, initial));
     // Both runs' kept snapshots and streaming buffers live through the shared pass.
     let both = [&paper_opts, &second_opts];
@@ -147,6 +181,9 @@ fn run_both(
         timings: Default::default(),
         holdout: None,
     };
+    // What the run from the prefiltered start says of its ground truth.
+    let gt_inputs = (films.inputs.scene.clone(), films.inputs.spp);
+    let gt_files = films.inputs.gt_files.clone();
     let runs = vec![
         pipeline::StageRun {
             inputs: films.inputs,
@@ -166,5 +203,55 @@ fn run_both(
     paper.skips.insert("cached_films".into(), films.cached);
     let total = t.elapsed().as_secs_f64();
     paper.timings_s.insert("total".into(), total);
-    Ok((paper, second))
+    let third = match run.compare_starts {
+        true => {
+            let gt = (&films.gts[..], gt_inputs, &gt_files[..]);
+            Some(from_prefiltered(d, gt, out, &paper_opts, bar)?)
+        }
+        false => None,
+    };
+    Ok((paper, second, third))
+}
+
+/// `paper` from the prefiltered start on the ground truth of `films`, into
+/// OUT/[`PREFILTERED_DIR`]: its start saved there, the ground truth listed where it is.
+fn from_prefiltered(
+    d: &parallax::display::Display,
+    (gts, (scene, spp), gt_files): (&[parallax::render::film::Film], (String, u32), &[String]),
+    out: &Path,
+    paper: &pipeline::RunOptions,
+    bar: &indicatif::ProgressBar,
+) -> Result<Report> {
+    let t = std::time::Instant::now();
+    let dir = out.join(PREFILTERED_DIR);
+    let assembly = paper.stage.assembly;
+    let start = parallax::optimizer::start::prefiltered(d, gts, assembly, bar);
+    let iter0 = dir.join(pipeline::projector_dir(0));
+    std::fs::create_dir_all(&iter0).map_err(|e| parallax::Error::io(&iter0, e))?;
+    let paths: Vec<String> = (0..d.projector_count())
+        .map(|i| pipeline::projector_path(0, i))
+        .collect();
+    for (film, p) in start.iter().zip(&paths) {
+        film.save(&dir.join(p))?;
+    }
+    let mut timings = std::collections::BTreeMap::new();
+    timings.insert("prefilter_projectors".into(), t.elapsed().as_secs_f64());
+    let inputs = pipeline::Inputs {
+        initial: pipeline::Initial::Prefiltered,
+        scene,
+        spp,
+        gt_files: gt_files.iter().map(|f| relocate(out, &dir, f)).collect(),
+        initial_files: paths,
+        timings,
+        holdout: None,
+    };
+    let opts = pipeline::RunOptions {
+        initial: pipeline::Initial::Prefiltered,
+        ..paper.clone()
+    };
+    let mut report = pipeline::optimize_and_report(d, gts, &start, inputs, &dir, &opts, bar)?;
+    report
+        .timings_s
+        .insert("total".into(), t.elapsed().as_secs_f64());
+    Ok(report)
 }

@@ -132,10 +132,29 @@ pub fn comparison(r: &crate::display::report::Report, paper: &Table, label: &str
     };
     let _ = writeln!(
         md,
-        "\nMSE({})/MSE(0): ours {:.3} {:.3} {:.3}, paper {theirs}.",
-        last.iteration, ours[0], ours[1], ours[2]
+        "\nMSE({})/MSE(0): ours {:.3} {:.3} {:.3}, paper {theirs}. Start: `{}`; {}.",
+        last.iteration,
+        ours[0],
+        ours[1],
+        ours[2],
+        r.initial,
+        epsilon_reached(r, 1e-3)
     );
     md
+}
+
+/// When the report's ε (excess over the optimum on its sample) first falls to `eps`, among
+/// its snapshots.
+fn epsilon_reached(r: &crate::display::report::Report, eps: f64) -> String {
+    let first = (r.iterations.iter()).find(|i| i.epsilon.is_some_and(|e| e <= eps));
+    match first {
+        Some(i) => format!("ε ≤ {eps:e} from snapshot iteration {}", i.iteration),
+        None => {
+            let last = r.iterations.last().and_then(|i| i.epsilon);
+            let at = last.map_or("–".into(), |e| format!("{e:.2e}"));
+            format!("ε > {eps:e} at every snapshot ({at} at the last)")
+        }
+    }
 }
 
 /// MSE(last)/MSE(0) per channel of a report.
