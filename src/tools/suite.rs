@@ -312,7 +312,66 @@ fn display_and_optimizer(
     .ok();
     let gts = report.load_films(run_dir, &report.files.gt)?;
     let initial = report.load_films(run_dir, &report.files.projectors["0"])?;
+    starts(d, &gts, &initial, out, md)?;
     optimizer(d, &gts, &initial, z.optimizer_pixels, out, md, rows)
+}
+
+/// The `paper` solver's MSE against iterations from the ray-traced start `ray` and from the
+/// prefiltered start computed from `gts`, in one plot.
+fn starts(d: &Display, gts: &[Film], ray: &[Film], out: &Path, md: &mut String) -> Result<()> {
+    use crate::display::evaluate::ScoreSet;
+    let hidden = ProgressBar::hidden();
+    let opts = StageOptions {
+        solver: "paper".into(),
+        ..Default::default()
+    };
+    let t = Instant::now();
+    let prefiltered = crate::optimizer::start::prefiltered(d, gts, opts.assembly, &hidden);
+    let prefilter_s = t.elapsed().as_secs_f64();
+    let set = ScoreSet {
+        viewers: &d.viewers,
+        weights: &d.viewer_weights,
+        gts,
+        training: true,
+    };
+    writeln!(
+        md,
+        "## Starts: MSE against iterations\n\n`scenes/display_paper.json` as above, the \
+         `paper` solver from the ray-traced start and from the prefiltered one (computed in \
+         {prefilter_s:.2} s). Plot `starts.png`: x = iteration + 1, y = MSE (mean of R, G, \
+         B).\n\n| iteration | ray MSE | prefiltered MSE |\n|---|---|---|"
+    )
+    .ok();
+    let mut series = Vec::new();
+    let mut columns = Vec::new();
+    for (k, (name, start)) in [("ray", ray), ("prefiltered", &prefiltered[..])]
+        .iter()
+        .enumerate()
+    {
+        let runs = std::slice::from_ref(&opts);
+        let sets = std::slice::from_ref(&set);
+        let stage = stage::run_scored(d, gts, start, runs, sets, SsimVariant::Wang, &hidden)?;
+        let points: Vec<(f64, f64)> = (stage[0].snapshots.iter().zip(&stage[0].scores[0]))
+            .map(|(&it, s)| (it as f64 + 1.0, s.mse.element_sum() / 3.0))
+            .collect();
+        columns.push(points.clone());
+        series.push(Series {
+            name: name.to_string(),
+            points,
+            color: PALETTE[k].0,
+        });
+    }
+    for (r, p) in columns[0].iter().zip(&columns[1]) {
+        writeln!(md, "| {} | {:.4e} | {:.4e} |", r.0 - 1.0, r.1, p.1).ok();
+    }
+    let axes = Axes {
+        title: "The paper's solver from each start: MSE against iterations",
+        x: "iteration + 1",
+        y: "MSE (mean of R, G, B)",
+    };
+    log_log(&axes, &series, &out.join("starts.png"))?;
+    md.push_str("\n![MSE against iterations from each start](starts.png)\n\n");
+    Ok(())
 }
 
 /// The film cache measured: the same run again into the same folder with the cache on. Its
