@@ -440,6 +440,13 @@ fn bad_display_blocks() {
     );
 }
 
+/// Runs the binary with `args`, expecting success; the report.json it wrote into `out`.
+fn run_for_report(args: &[&str], out: &Path) -> Value {
+    let o = parallax(args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::report(out)
+}
+
 fn display_run(dir: &Path, extra: &[&str]) -> Value {
     let mut args: Vec<&str> = Vec::new();
     let scene = dir.join("scene.json");
@@ -453,9 +460,7 @@ fn display_run(dir: &Path, extra: &[&str]) -> Value {
         "--quiet",
     ]);
     args.extend_from_slice(extra);
-    let o = parallax(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+    run_for_report(&args, &out)
 }
 
 #[test]
@@ -575,9 +580,7 @@ fn optimize_into(run: &Path, out: &Path, args: &[&str]) -> Value {
         "--quiet",
     ];
     all.extend_from_slice(args);
-    let o = parallax(&all);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+    run_for_report(&all, out)
 }
 
 #[test]
@@ -1269,9 +1272,7 @@ fn paper_like(out: &Path, extra: &[&str]) -> Value {
         "--quiet",
     ];
     args.extend_from_slice(extra);
-    let o = parallax(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    serde_json::from_str(&std::fs::read_to_string(out.join("report.json")).unwrap()).unwrap()
+    run_for_report(&args, out)
 }
 
 #[test]

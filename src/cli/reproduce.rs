@@ -226,14 +226,7 @@ fn from_prefiltered(
     let dir = out.join(PREFILTERED_DIR);
     let assembly = paper.stage.assembly;
     let start = parallax::optimizer::start::prefiltered(d, gts, assembly, bar);
-    let iter0 = dir.join(pipeline::projector_dir(0));
-    std::fs::create_dir_all(&iter0).map_err(|e| parallax::Error::io(&iter0, e))?;
-    let paths: Vec<String> = (0..d.projector_count())
-        .map(|i| pipeline::projector_path(0, i))
-        .collect();
-    for (film, p) in start.iter().zip(&paths) {
-        film.save(&dir.join(p))?;
-    }
+    let paths = pipeline::save_start(&start, &dir)?;
     let mut timings = std::collections::BTreeMap::new();
     timings.insert("prefilter_projectors".into(), t.elapsed().as_secs_f64());
     let inputs = pipeline::Inputs {

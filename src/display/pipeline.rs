@@ -422,14 +422,7 @@ pub fn render(
     if opts.initial == Initial::Prefiltered {
         let t = Instant::now();
         r.projectors = crate::optimizer::start::prefiltered(d, &r.gts, opts.stage.assembly, bar);
-        let dir = out.join(projector_dir(0));
-        std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
-        for (i, film) in r.projectors.iter().enumerate() {
-            film.save(&out.join(projector_path(0, i)))?;
-        }
-        r.inputs.initial_files = (0..d.projector_count())
-            .map(|i| projector_path(0, i))
-            .collect();
+        r.inputs.initial_files = save_start(&r.projectors, out)?;
         r.inputs.initial = Initial::Prefiltered;
         let seconds = t.elapsed().as_secs_f64();
         r.inputs
@@ -437,6 +430,18 @@ pub fn render(
             .insert("prefilter_projectors".into(), seconds);
     }
     Ok(r)
+}
+
+/// Saves a computed start (iteration-0 projector images, projector order) into `out`, where
+/// a rendered one goes; returns their paths relative to `out`.
+pub fn save_start(films: &[Film], out: &Path) -> Result<Vec<String>> {
+    let dir = out.join(projector_dir(0));
+    std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    let paths: Vec<String> = (0..films.len()).map(|i| projector_path(0, i)).collect();
+    for (film, p) in films.iter().zip(&paths) {
+        film.save(&out.join(p))?;
+    }
+    Ok(paths)
 }
 
 /// Reads back every film of the display run in `out` from the film cache, as the stages of

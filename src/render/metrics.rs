@@ -453,10 +453,9 @@ pub fn ssim(a: &Film, b: &Film, variant: SsimVariant) -> DVec3 {
 mod tests {
     use super::*;
 
-    #[test]
-    fn bands_of_rows_add_up_to_the_whole_image() {
-        let (w, h) = (29usize, 31usize);
-        let mut state = 0x9E37_79B9u32;
+    /// `images` images of `n` pixels with values in [0, 1) from a xorshift generator.
+    fn random_images(seed: u32, images: usize, n: usize) -> Vec<Vec<Vec3>> {
+        let mut state = seed;
         let mut next = move || {
             state ^= state << 13;
             state ^= state >> 17;
@@ -464,8 +463,16 @@ mod tests {
             (state >> 8) as f32 / (1u32 << 24) as f32
         };
         let mut px = || Vec3::new(next(), next(), next());
-        let reference: Vec<Vec3> = (0..w * h).map(|_| px()).collect();
-        let image: Vec<Vec3> = (0..w * h).map(|_| px()).collect();
+        (0..images)
+            .map(|_| (0..n).map(|_| px()).collect())
+            .collect()
+    }
+
+    #[test]
+    fn bands_of_rows_add_up_to_the_whole_image() {
+        let (w, h) = (29usize, 31usize);
+        let mut both = random_images(0x9E37_79B9, 2, w * h);
+        let (image, reference) = (both.pop().unwrap(), both.pop().unwrap());
         let res = UVec2::new(w as u32, h as u32);
         for variant in [SsimVariant::Wang, SsimVariant::OpenCv] {
             let band = |rows: std::ops::Range<usize>| {
@@ -515,16 +522,8 @@ mod tests {
             return; // nothing to compare on this processor
         }
         let (w, h) = (37usize, 23usize);
-        let mut state = 0x2545_F491u32;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 17;
-            state ^= state << 5;
-            (state >> 8) as f32 / (1u32 << 24) as f32
-        };
-        let mut px = || Vec3::new(next(), next(), next());
-        let reference: Vec<Vec3> = (0..w * h).map(|_| px()).collect();
-        let images: Vec<Vec<Vec3>> = (0..3).map(|_| (0..w * h).map(|_| px()).collect()).collect();
+        let mut images = random_images(0x2545_F491, 4, w * h);
+        let reference = images.remove(0);
         for variant in [SsimVariant::Wang, SsimVariant::OpenCv] {
             let run = |avx2: bool| {
                 let mut m = RowMetrics::new(glam::UVec2::new(w as u32, h as u32), 3, variant);
