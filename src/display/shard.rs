@@ -203,11 +203,11 @@ pub fn merge(
         .map(|s: &ScoreSet| s.weights)
         .collect();
     let output = stage::merge_bands(d, bands, &weights, opts.ssim)?;
-    let mut inputs = films.inputs;
-    inputs
-        .timings
-        .insert("optimize_shards".into(), count as f64);
-    let run = StageRun { inputs, out, opts };
+    let run = StageRun {
+        inputs: films.inputs,
+        out,
+        opts,
+    };
     let gts = &films.gts;
     let mut report = pipeline::report_run(
         d,
