@@ -462,16 +462,20 @@ pub fn read_films(
             let path = id.path();
             let key = super::cache::film_key(scene, &path).ok_or_else(no_program)?;
             let full = out.join(&path);
-            Film::read_keyed(&full, &key)
-                .filter(|f| f.resolution == res)
-                .map(|f| f.into_rows(rows.clone()))
-                .ok_or_else(|| {
-                    Error::io(
-                        &full,
-                        "missing, or not rendered by this program from this scene: run the \
+            let whole = rows == (0..res.y);
+            let film = match whole {
+                true => Film::read_keyed(&full, &key).filter(|f| f.resolution == res),
+                // Only the file's blocks that hold the rows are read.
+                false => Film::read_keyed_rows(&full, &key, rows.clone())
+                    .filter(|f| f.resolution.x == res.x),
+            };
+            film.ok_or_else(|| {
+                Error::io(
+                    &full,
+                    "missing, or not rendered by this program from this scene: run the \
                          render stage (every shard) first",
-                    )
-                })
+                )
+            })
         })
         .collect::<Vec<Result<Film>>>();
     // The first missing film in the run's order is named, whichever thread found it.

@@ -104,6 +104,24 @@ impl Format {
 
 use crate::core::files::write_atomically;
 
+/// The sample counters in `meta`'s header if it carries `key` ([`Film::save_keyed`]).
+fn keyed_counters(meta: &exr::meta::MetaData, key: &str) -> Option<(u64, u64)> {
+    use exr::meta::attribute::{AttributeValue, Text};
+    let tags = &meta.headers.first()?.own_attributes.other;
+    let tag = match tags.get(&Text::new_or_none(KEY_ATTRIBUTE)?)? {
+        AttributeValue::Text(t) => t.to_string(),
+        _ => return None,
+    };
+    let mut fields = tag.split(';');
+    let mut field = |name: &str| fields.next()?.strip_prefix(name)?.strip_prefix('=');
+    if field("key")? != key {
+        return None;
+    }
+    let dropped = field("dropped")?.parse().ok()?;
+    let misses = field("misses")?.parse().ok()?;
+    Some((dropped, misses))
+}
+
 impl Film {
     /// A black film.
     pub fn new(resolution: UVec2) -> Self {
@@ -199,24 +217,73 @@ impl Film {
     /// The EXR film at `path` if its header carries `key` (as written by
     /// [`Film::save_keyed`]) and it reads whole; `None` for any other file or none.
     pub fn read_keyed(path: &Path, key: &str) -> Option<Self> {
-        use exr::meta::attribute::{AttributeValue, Text};
         let meta = exr::meta::MetaData::read_from_file(path, false).ok()?;
-        let tags = &meta.headers.first()?.own_attributes.other;
-        let tag = match tags.get(&Text::new_or_none(KEY_ATTRIBUTE)?)? {
-            AttributeValue::Text(t) => t.to_string(),
-            _ => return None,
-        };
-        let mut fields = tag.split(';');
-        let mut field = |name: &str| fields.next()?.strip_prefix(name)?.strip_prefix('=');
-        if field("key")? != key {
-            return None;
-        }
-        let dropped = field("dropped")?.parse().ok()?;
-        let misses = field("misses")?.parse().ok()?;
+        let (dropped, misses) = keyed_counters(&meta, key)?;
         let mut film = Film::read_exr(path).ok()?;
         film.dropped_samples = dropped;
         film.camera_misses = misses;
         Some(film)
+    }
+
+    /// Rows `rows` of the film [`Film::read_keyed`] reads, as a film of their height: only
+    /// the file's blocks that hold them are read and decompressed. `None` as `read_keyed`,
+    /// and for rows outside the image or channels other than f32 R, G, B.
+    pub fn read_keyed_rows(path: &Path, key: &str, rows: std::ops::Range<u32>) -> Option<Self> {
+        use exr::block::reader::ChunksReader;
+        let file = std::io::BufReader::new(std::fs::File::open(path).ok()?);
+        let reader = exr::block::read(file, false).ok()?;
+        let (dropped, misses) = keyed_counters(reader.meta_data(), key)?;
+        let header = reader.headers().first()?;
+        let (w, h) = (header.layer_size.width(), header.layer_size.height());
+        let (y0, y1) = (rows.start as usize, rows.end as usize);
+        if y0 > y1 || y1 > h {
+            return None;
+        }
+        let f32_rgb = |c: &exr::meta::attribute::ChannelDescription| {
+            let slot = ["R", "G", "B"].iter().position(|n| c.name.eq(n));
+            slot.filter(|_| c.sample_type == exr::meta::attribute::SampleType::F32)
+        };
+        let slots: Vec<usize> = header
+            .channels
+            .list
+            .iter()
+            .map(f32_rgb)
+            .collect::<Option<_>>()?;
+        if slots.len() != 3 {
+            return None;
+        }
+        let mut pixels = vec![Vec3::ZERO; w * (y1 - y0)];
+        let blocks = reader
+            .filter_chunks(false, |_, _, b| {
+                let top = b.pixel_position.y();
+                top < y1 && top + b.pixel_size.height() > y0
+            })
+            .ok()?;
+        let mut samples = vec![0.0f32; w];
+        blocks
+            .decompress_sequential(false, |meta, block| {
+                for line in block.lines(&meta.headers[0].channels) {
+                    let (x, y) = (line.location.position.x(), line.location.position.y());
+                    if !(y0..y1).contains(&y) {
+                        continue;
+                    }
+                    let n = line.location.sample_count;
+                    let slot = slots[line.location.channel];
+                    line.read_samples_into_slice(&mut samples[..n])?;
+                    let row = &mut pixels[(y - y0) * w + x..][..n];
+                    for (p, v) in row.iter_mut().zip(&samples[..n]) {
+                        p[slot] = *v;
+                    }
+                }
+                Ok(())
+            })
+            .ok()?;
+        Some(Film {
+            resolution: UVec2::new(w as u32, (y1 - y0) as u32),
+            pixels,
+            dropped_samples: dropped,
+            camera_misses: misses,
+        })
     }
 
     fn write_exr(&self, path: &Path, tags: &[(&str, String)]) -> Result<()> {
@@ -285,5 +352,43 @@ impl Film {
             dropped_samples: 0,
             camera_misses: 0,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_band_of_rows_reads_as_the_whole_film_cut() {
+        let res = UVec2::new(37, 70);
+        let mut film = Film::new(res);
+        for (i, p) in film.pixels.iter_mut().enumerate() {
+            let v = i as f32;
+            *p = Vec3::new(v.sin(), v * 1e-3, -v.cos() * 7.5);
+        }
+        film.camera_misses = 5;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f.exr");
+        film.save_keyed(&path, "k1").unwrap();
+        let whole = Film::read_keyed(&path, "k1").unwrap();
+        assert_eq!(whole.pixels, film.pixels);
+        for rows in [0..70, 0..1, 5..21, 15..17, 31..70, 69..70, 40..40] {
+            let band = Film::read_keyed_rows(&path, "k1", rows.clone()).unwrap();
+            let cut = whole.clone().into_rows(rows.clone());
+            let bits = |f: &Film| {
+                let v: Vec<[u32; 3]> = f
+                    .pixels
+                    .iter()
+                    .map(|p| p.to_array().map(f32::to_bits))
+                    .collect();
+                v
+            };
+            assert_eq!(band.resolution, cut.resolution, "{rows:?}");
+            assert_eq!(bits(&band), bits(&cut), "{rows:?}");
+            assert_eq!(band.camera_misses, 5);
+        }
+        assert!(Film::read_keyed_rows(&path, "k2", 0..3).is_none());
+        assert!(Film::read_keyed_rows(&path, "k1", 60..71).is_none());
     }
 }
