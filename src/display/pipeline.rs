@@ -446,7 +446,8 @@ pub fn save_start(films: &[Film], out: &Path) -> Result<Vec<String>> {
 
 /// Reads back every film of the display run in `out` from the film cache, as the stages of
 /// a sharded run do: each must be there, whole, with its key (rendered by this program from
-/// this scene). Only image rows `rows` of each are kept.
+/// this scene). Only image rows `rows` of each are read (none: the headers alone, with the
+/// sample counters).
 pub fn read_films(
     scene: &Scene,
     d: &Display,
@@ -458,25 +459,7 @@ pub fn read_films(
     let res = d.screen.resolution;
     let films = ids
         .par_iter()
-        .map(|id| {
-            let path = id.path();
-            let key = super::cache::film_key(scene, &path).ok_or_else(no_program)?;
-            let full = out.join(&path);
-            let whole = rows == (0..res.y);
-            let film = match whole {
-                true => Film::read_keyed(&full, &key).filter(|f| f.resolution == res),
-                // Only the file's blocks that hold the rows are read.
-                false => Film::read_keyed_rows(&full, &key, rows.clone())
-                    .filter(|f| f.resolution.x == res.x),
-            };
-            film.ok_or_else(|| {
-                Error::io(
-                    &full,
-                    "missing, or not rendered by this program from this scene: run the \
-                         render stage (every shard) first",
-                )
-            })
-        })
+        .map(|&id| read_film(scene, d, out, id, rows.clone()))
         .collect::<Vec<Result<Film>>>();
     // The first missing film in the run's order is named, whichever thread found it.
     let films = films.into_iter().collect::<Result<Vec<Film>>>()?;
@@ -490,6 +473,32 @@ pub fn read_films(
         BTreeMap::new(),
         cached,
     ))
+}
+
+/// Rows `rows` of film `id` of the run in `out`, which must be there, whole, with its key.
+pub(crate) fn read_film(
+    scene: &Scene,
+    d: &Display,
+    out: &Path,
+    id: FilmId,
+    rows: Range<u32>,
+) -> Result<Film> {
+    let res = d.screen.resolution;
+    let path = id.path();
+    let key = super::cache::film_key(scene, &path).ok_or_else(no_program)?;
+    let full = out.join(&path);
+    let film = match rows == (0..res.y) {
+        true => Film::read_keyed(&full, &key).filter(|f| f.resolution == res),
+        // Only the file's blocks that hold the rows are read.
+        false => Film::read_keyed_rows(&full, &key, rows).filter(|f| f.resolution.x == res.x),
+    };
+    film.ok_or_else(|| {
+        Error::io(
+            &full,
+            "missing, or not rendered by this program from this scene: run the render stage \
+             (every shard) first",
+        )
+    })
 }
 
 /// The error when the running program cannot be read to key its films.
@@ -586,9 +595,13 @@ pub fn optimize_and_report_all(
     let stage_opts: Vec<StageOptions> = runs.iter().map(|r| stage_options(r.opts)).collect();
     let stages = stage::run_scored(d, gts, initial, &stage_opts, &sets, ssim, bar)?;
     let pass_s = t_start.elapsed().as_secs_f64();
+    let films = ReportFilms {
+        preview_gts: preview_viewers(d).into_iter().map(|k| &gts[k]).collect(),
+        camera_misses: initial.iter().map(|f| f.camera_misses).sum(),
+    };
     let reports = runs.into_iter().zip(stages).map(|(run, stage)| {
         let holdout_files = holdout_files.clone();
-        report_run(d, gts, initial, run, stage, pass_s, holdout_files)
+        report_run(d, &films, run, stage, pass_s, holdout_files)
     });
     reports.collect()
 }
@@ -629,8 +642,7 @@ pub(crate) fn stage_options(opts: &RunOptions) -> StageOptions {
 /// Writes one run's kept snapshots, previews and report.md, and returns its report.
 pub(crate) fn report_run(
     d: &Display,
-    gts: &[Film],
-    initial: &[Film],
+    films: &ReportFilms,
     run: StageRun,
     stage: stage::StageOutput,
     pass_s: f64,
@@ -680,7 +692,13 @@ pub(crate) fn report_run(
         files.projectors.insert(it.to_string(), paths);
     }
     let last = opts.stage.iterations;
-    write_previews(d, gts, stage.films.last().expect("a snapshot"), last, out)?;
+    write_previews(
+        d,
+        &films.preview_gts,
+        stage.films.last().expect("a snapshot"),
+        last,
+        out,
+    )?;
 
     let opt = stage.optimum;
     let l_star: f64 = opt.objective.iter().sum();
@@ -724,7 +742,7 @@ pub(crate) fn report_run(
             pixels: opt.pixels,
             stride: opt.stride,
         },
-        projector_camera_misses: initial.iter().map(|f| f.camera_misses).sum(),
+        projector_camera_misses: films.camera_misses,
         timings_s: timings,
         skips: BTreeMap::from([
             ("uniform_pixel_channels".into(), stage.uniform_skipped),
@@ -735,21 +753,37 @@ pub(crate) fn report_run(
     Ok(report)
 }
 
+/// What a report needs of a run's input films: the ground truths its preview shows (of
+/// [`preview_viewers`], in that order) and the start's camera misses.
+pub(crate) struct ReportFilms<'a> {
+    /// The previewed viewers' ground truths.
+    pub preview_gts: Vec<&'a Film>,
+    /// Samples of the initial projector images whose cone missed the viewer line.
+    pub camera_misses: u64,
+}
+
+/// The viewers the previews show: up to five, evenly spaced.
+pub(crate) fn preview_viewers(d: &Display) -> Vec<usize> {
+    pick(d.viewers.len())
+}
+
 fn write_previews(
     d: &Display,
-    gts: &[Film],
+    gts: &[&Film],
     last: &[Film],
     iteration: u32,
     out: &Path,
 ) -> Result<()> {
     use crate::tools::plot::captioned_strip;
-    let (viewers, projectors) = (pick(d.viewers.len()), pick(d.projectors.len()));
+    let (viewers, projectors) = (preview_viewers(d), pick(d.projectors.len()));
     let seen = viewers
         .iter()
         .map(|&k| perceive(d, last, d.viewers[k]))
         .collect::<Result<Vec<_>>>()?;
     let viewer = |k: usize| format!("viewer {k} (x = {})", d.viewers[k].x);
-    let gt: Vec<(&Film, String)> = viewers.iter().map(|&k| (&gts[k], viewer(k))).collect();
+    let gt: Vec<(&Film, String)> = (viewers.iter().zip(gts))
+        .map(|(&k, &f)| (f, viewer(k)))
+        .collect();
     captioned_strip(&gt, &out.join("preview_gt.png"))?;
     let perceived: Vec<(&Film, String)> = viewers
         .iter()

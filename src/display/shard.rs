@@ -14,7 +14,7 @@
 //! snapshots are byte-identical to a single-machine run; the sums are added band by band,
 //! so the metrics equal it to rounding (exactly for N = 1).
 
-use super::evaluate::{ScoreSet, ScoreSums};
+use super::evaluate::ScoreSums;
 use super::pipeline::{self, film_ids, no_program, FilmId, RunOptions, StageRun};
 use super::report::Report;
 use super::Display;
@@ -195,29 +195,31 @@ pub fn merge(
         shard_seconds += seconds;
         bands.push(band);
     }
-    let all = 0..d.screen.resolution.y;
-    let mut films = pipeline::read_films(scene, d, (scene_path, out), opts.holdout, all)?;
-    let (held, held_files) = films.inputs.holdout.take().unwrap_or_default();
+    // The films' headers (their keys and counters) and lists; of the pixels, only the
+    // previews' ground truths.
+    let mut films = pipeline::read_films(scene, d, (scene_path, out), opts.holdout, 0..0)?;
+    let (_, held_files) = films.inputs.holdout.take().unwrap_or_default();
     let mids = d.holdout_viewers();
-    let weights: Vec<&[f64]> = (pipeline::score_sets(d, &films.gts, &held, &mids).iter())
-        .map(|s: &ScoreSet| s.weights)
-        .collect();
+    let mut weights: Vec<&[f64]> = vec![&d.viewer_weights];
+    if opts.holdout {
+        weights.push(&mids.1);
+    }
     let output = stage::merge_bands(d, bands, &weights, opts.ssim)?;
+    let all = 0..d.screen.resolution.y;
+    let preview_gts = (pipeline::preview_viewers(d).into_iter())
+        .map(|k| pipeline::read_film(scene, d, out, FilmId::GroundTruth(k), all.clone()))
+        .collect::<Result<Vec<_>>>()?;
+    let report_films = pipeline::ReportFilms {
+        preview_gts: preview_gts.iter().collect(),
+        camera_misses: films.projectors.iter().map(|f| f.camera_misses).sum(),
+    };
     let run = StageRun {
         inputs: films.inputs,
         out,
         opts,
     };
-    let gts = &films.gts;
-    let mut report = pipeline::report_run(
-        d,
-        gts,
-        &films.projectors,
-        run,
-        output,
-        shard_seconds,
-        held_files,
-    )?;
+    let mut report =
+        pipeline::report_run(d, &report_films, run, output, shard_seconds, held_files)?;
     let merge_s = t.elapsed().as_secs_f64();
     report.timings_s.insert("merge".into(), merge_s);
     // The renders ran elsewhere: the total is the optimize shards' and the merge's.
