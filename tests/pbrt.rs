@@ -49,13 +49,28 @@ fn transforms_compose_post_multiplied_and_attributes_restore() {
 fn parameters_materials_lights_and_camera() {
     let dir = tempfile::tempdir().unwrap();
     let text = format!(
-        "{HEAD}LightSource \"point\" \"point from\" [1 2 3] \"color I\" [4 5 6] \"float scale\" 2\n\
-         LightSource \"distant\" \"point from\" [0 0 1] \"point to\" [0 0 0] \"rgb L\" 3\n\
+        "{HEAD}LightSource \"point\" \"point from\" [1 2 3] \"color I\" [4 5 6] \"rgb scale\" [2 2 2]\n\
+         LightSource \"distant\" \"point from\" [0 0 1] \"point to\" [0 0 0] \"rgb L\" 3 \"float scale\" 5\n\
          AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 2 3] \"bool twosided\" \"true\"\n\
          Material \"plastic\" \"rgb Kd\" [.1 .2 .3] \"float roughness\" .25 \"bool remaproughness\" \"false\"\n\
          Shape \"sphere\" \"float radius\" 2\nAttributeEnd\nShape \"sphere\"\nWorldEnd\n"
     );
-    let (v, _) = parallax::import::pbrt::to_json(&write(dir.path(), "p.pbrt", &text)).unwrap();
+    let (v, warnings) =
+        parallax::import::pbrt::to_json(&write(dir.path(), "p.pbrt", &text)).unwrap();
+    // pbrt-v3 reads a light's scale as a spectrum: "rgb scale" scales, "float scale" is ignored
+    // (with a warning naming the line here).
+    assert_eq!(
+        v["lights"][1]["radiance"],
+        serde_json::json!([3.0, 3.0, 3.0])
+    );
+    let float_scale = warnings
+        .iter()
+        .find(|w| w.contains("float scale"))
+        .expect("a warning");
+    assert!(
+        float_scale.contains("p.pbrt:") && float_scale.contains("ignored"),
+        "{float_scale}"
+    );
     assert_eq!(
         v["lights"][0]["position"],
         serde_json::json!([1.0, 2.0, 3.0])

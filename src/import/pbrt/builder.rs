@@ -238,11 +238,11 @@ impl Builder {
                     return Err(p.err("only \"diffuse\" area lights are supported".into()));
                 }
                 let l = p.triple("L", [1.0; 3])?;
-                let scale = p.float("scale", 1.0)?;
+                let scale = light_scale(&p, &mut r.warnings)?;
                 let two = p.bool("twosided", false);
                 p.unused(&mut r.warnings, "not used by parallax");
-                self.state.area =
-                    Some(json!({"radiance": rgb(l.map(|x| x * scale)), "two_sided": two}));
+                let radiance: [f64; 3] = std::array::from_fn(|c| l[c] * scale[c]);
+                self.state.area = Some(json!({"radiance": rgb(radiance), "two_sided": two}));
             }
             "Shape" => self.shape(r, t)?,
             other => return Err(r.err_at(t, &format!("unsupported directive \"{other}\""))),
@@ -335,30 +335,33 @@ impl Builder {
         Ok(())
     }
 
+    /// A light's `scale` as pbrt-v3 reads it: a spectrum (`rgb`, `color`); pbrt-v3 does not
+    /// find a `float scale` and ignores it, and so does this, with a warning.
     pub(super) fn light(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
         let ty = r.string()?;
         let p = r.params(&format!("LightSource \"{ty}\""), t)?;
         let m = self.state.ctm;
-        let scale = p.float("scale", 1.0)?;
+        let scale = light_scale(&p, &mut r.warnings)?;
+        let scaled = |v: [f64; 3]| -> [f64; 3] { std::array::from_fn(|c| v[c] * scale[c]) };
         let point = |v: [f64; 3]| m.transform_point3(DVec3::from(v)).to_array();
         let light = match ty.as_str() {
             "point" => json!({"type": "point", "position": point(p.triple("from", [0.0; 3])?),
-                              "intensity": rgb(p.triple("I", [1.0; 3])?.map(|x| x * scale))}),
+                              "intensity": rgb(scaled(p.triple("I", [1.0; 3])?))}),
             "spot" => json!({"type": "spot", "position": point(p.triple("from", [0.0; 3])?),
                              "target": point(p.triple("to", [0.0, 0.0, 1.0])?),
-                             "intensity": rgb(p.triple("I", [1.0; 3])?.map(|x| x * scale)),
+                             "intensity": rgb(scaled(p.triple("I", [1.0; 3])?)),
                              "cone_angle": p.float("coneangle", 30.0)?, "cone_delta_angle": p.float("conedeltaangle", 5.0)?}),
             "distant" => {
                 let from = DVec3::from(p.triple("from", [0.0; 3])?);
                 let to = DVec3::from(p.triple("to", [0.0, 0.0, 1.0])?);
                 let dir = m.transform_vector3(from - to);
-                json!({"type": "distant", "direction": dir.to_array(), "radiance": rgb(p.triple("L", [1.0; 3])?.map(|x| x * scale))})
+                json!({"type": "distant", "direction": dir.to_array(), "radiance": rgb(scaled(p.triple("L", [1.0; 3])?))})
             }
             "infinite" => {
                 if p.string("mapname").is_some() {
                     return Err(p.err("environment maps (\"mapname\") are not supported".into()));
                 }
-                json!({"type": "environment", "radiance": rgb(p.triple("L", [1.0; 3])?.map(|x| x * scale))})
+                json!({"type": "environment", "radiance": rgb(scaled(p.triple("L", [1.0; 3])?))})
             }
             other => return Err(p.err(format!("unsupported light \"{other}\""))),
         };
@@ -507,4 +510,26 @@ pub(super) fn material(ty: &str, p: &Params, warnings: &mut Vec<String>) -> Resu
     p.find("type");
     p.unused(warnings, "not used by parallax");
     Ok(m)
+}
+
+/// The `scale` of a light as pbrt-v3 reads it (FindOneSpectrum): `rgb` or `color` values; a
+/// `float scale`, which pbrt-v3 does not find, is ignored with a warning naming file:line.
+fn light_scale(p: &Params, warnings: &mut Vec<String>) -> Result<[f64; 3]> {
+    let Some(param) = p.find("scale") else {
+        return Ok([1.0; 3]);
+    };
+    match param.ty.as_str() {
+        "rgb" | "color" => p.triple("scale", [1.0; 3]),
+        "float" => {
+            warnings.push(format!(
+                "{}: {}: \"float scale\" ignored: pbrt-v3 reads a light's scale as a spectrum \
+                 (\"rgb scale\"), and ignores a float one",
+                p.at, p.what
+            ));
+            Ok([1.0; 3])
+        }
+        other => Err(p.err(format!(
+            "\"{other} scale\": only rgb and color scales are supported"
+        ))),
+    }
 }
