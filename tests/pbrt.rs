@@ -424,6 +424,25 @@ fn reproduce_runs_the_paper_experiment_at_low_resolution() {
 }
 
 #[test]
+fn an_unsupported_sampler_is_refused_not_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!("Sampler \"sobol\" \"integer pixelsamples\" 16\n{HEAD}WorldEnd\n");
+    let path = write(dir.path(), "s.pbrt", &text);
+    let out = dir.path().join("s.exr");
+    let err = refused(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains("s.pbrt:1") && err.contains("\"sobol\""),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
 fn reproduce_compares_the_two_starts_on_request() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("rep");

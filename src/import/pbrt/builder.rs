@@ -299,11 +299,10 @@ impl Builder {
                 json!({"type": "stratified", "spp": n as u64, "jitter": p.bool("jitter", true)})
             }
             other => {
-                r.warnings.push(format!(
-                    "{}: Sampler \"{other}\": not supported; using halton with the same count",
-                    r.loc(t)
-                ));
-                json!({"type": "halton", "spp": p.float("pixelsamples", 16.0)? as u64})
+                // A different sampler gives different noise: refused, not replaced.
+                return Err(p.err(format!(
+                    "sampler \"{other}\" is not supported (halton, random and stratified are)"
+                )));
             }
         };
         p.unused(&mut r.warnings, "not used by parallax");
