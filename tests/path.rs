@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{parallax, repo};
+use common::{parallax, repo, succeeds};
 use glam::{UVec2, Vec3};
 use parallax::core::geometry::Ray;
 use parallax::render::sampler::PixelSample;
@@ -151,7 +151,7 @@ fn path_renders_are_independent_of_thread_count() {
     std::fs::write(&scene, v.to_string()).unwrap();
     let render = |threads: &str| {
         let out = dir.path().join(format!("t{threads}.exr"));
-        let o = parallax(&[
+        succeeds(&[
             "render",
             scene.to_str().unwrap(),
             "--resolution",
@@ -164,7 +164,6 @@ fn path_renders_are_independent_of_thread_count() {
             "-o",
             out.to_str().unwrap(),
         ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         std::fs::read(out).unwrap()
     };
     let (one, two) = (render("1"), render("2"));
@@ -195,26 +194,24 @@ WorldEnd
     )
     .unwrap();
     let json = dir.path().join("path.json");
-    let o = parallax(&[
+    succeeds(&[
         "import",
         pbrt.to_str().unwrap(),
         "-o",
         json.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let want = serde_json::json!({"type": "path", "max_depth": 3, "rr_threshold": 0.5});
     assert_eq!(v["integrator"], want);
     let out = dir.path().join("path.exr");
-    let o = parallax(&[
+    succeeds(&[
         "render",
         pbrt.to_str().unwrap(),
         "-o",
         out.to_str().unwrap(),
         "-q",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     // Another integrator name is refused, naming it.
     std::fs::write(&pbrt, "Integrator \"bdpt\"\nWorldBegin\nWorldEnd\n").unwrap();
     let o = parallax(&[

@@ -386,21 +386,20 @@ fn killeroo_control_mesh_and_one_level() {
     assert_eq!(p_count / 3, 4290);
 }
 
+/// Runs `parallax reproduce -o out` quietly with `extra`; its reproduce.md.
+fn reproduce(out: &Path, extra: &[&str]) -> String {
+    let mut args = vec!["reproduce", "-o", out.to_str().unwrap(), "--quiet"];
+    args.extend_from_slice(extra);
+    common::succeeds(&args);
+    std::fs::read_to_string(out.join("reproduce.md")).unwrap()
+}
+
 #[test]
 fn reproduce_runs_the_paper_experiment_at_low_resolution() {
     // No folder: the scene shipped in scenes/killeroo/.
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("rep");
-    let o = parallax(&[
-        "reproduce",
-        "-o",
-        out.to_str().unwrap(),
-        "--resolution",
-        "40x30",
-        "--quiet",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let md = std::fs::read_to_string(out.join("reproduce.md")).unwrap();
+    let md = reproduce(&out, &["--resolution", "40x30"]);
     assert_eq!(md.matches("MSE(100)/MSE(0): ours").count(), 2, "{md}");
     assert!(md.contains("paper 0.634 0.645 0.674"), "{md}");
     let r: Value =
@@ -446,17 +445,7 @@ fn an_unsupported_sampler_is_refused_not_replaced() {
 fn reproduce_compares_the_two_starts_on_request() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("rep");
-    let o = parallax(&[
-        "reproduce",
-        "-o",
-        out.to_str().unwrap(),
-        "--resolution",
-        "100x75",
-        "--compare-starts",
-        "--quiet",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let md = std::fs::read_to_string(out.join("reproduce.md")).unwrap();
+    let md = reproduce(&out, &["--resolution", "100x75", "--compare-starts"]);
     assert_eq!(md.matches("MSE(100)/MSE(0): ours").count(), 3, "{md}");
     assert!(md.contains("from the prefiltered start") && md.contains("Start: `prefiltered`"));
     let read = |p: &str| -> Value {

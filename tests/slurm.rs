@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{agree, images, parallax, repo, report};
+use common::{agree, images, repo, report, succeeds};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -167,8 +167,7 @@ fn a_sharded_run_on_slurm_equals_the_single_machine_run() {
     let single = dir.path().join("single");
     let mut args = vec!["display", scene, "-o", single.to_str().unwrap(), "--quiet"];
     args.extend(OPTIONS);
-    let o = parallax(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    succeeds(&args);
 
     let cluster = Cluster::start(&dir.path().join("slurm"));
     let out = dir.path().join("sharded");

@@ -106,14 +106,6 @@ impl<'a> Scorer<'a> {
         }
     }
 
-    /// The rows of perceived images the scored rows need (their SSIM windows).
-    pub fn input_rows(&self) -> std::ops::Range<usize> {
-        match self.metrics.first() {
-            Some(m) => m.input_rows(),
-            None => self.next_row..self.next_row,
-        }
-    }
-
     /// The next input rows, top to bottom (viewers in parallel).
     pub fn push(&mut self, rows: &[&PerceivedRow]) {
         let y0 = self.next_row - self.films_from;

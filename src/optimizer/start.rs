@@ -61,7 +61,7 @@ fn solve_row(d: &Display, gts: &[Film], assembly: AssembleOptions, y: u32) -> Ve
     let mut out = vec![Vec3::ZERO; m * w];
     let (mut scratch, mut ldlt) = (Scratch::default(), BandLdlt::default());
     let all: Vec<usize> = (0..m).collect();
-    let (ones, mut c) = (vec![1.0; m], vec![0.0; m]);
+    let (ones, mut c, mut row_sums) = (vec![1.0; m], vec![0.0; m], vec![0.0; m]);
     for x in 0..w {
         let p = assemble(d, gts, x as u32, y, assembly, &mut scratch);
         let lambda = RIDGE * (0..m).map(|i| p.b.diag(i)).sum::<f64>() / m as f64;
@@ -69,7 +69,9 @@ fn solve_row(d: &Display, gts: &[Film], assembly: AssembleOptions, y: u32) -> Ve
         if lambda <= 0.0 || !ldlt.refactor(&p.b, &all, lambda) {
             continue;
         }
-        let row_sums: Vec<f64> = (0..m).map(|i| p.b.row_dot(i, &ones)).collect();
+        for (i, sum) in row_sums.iter_mut().enumerate() {
+            *sum = p.b.row_dot(i, &ones);
+        }
         for (ch, beta) in p.beta.iter().enumerate() {
             right_hand_side(beta, lambda, &row_sums, &mut c);
             ldlt.solve(&mut c);

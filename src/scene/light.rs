@@ -191,7 +191,7 @@ impl Light {
                     return None;
                 }
                 let wi = Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), theta.cos());
-                let pdf = 1.0 / (2.0 * PI * PI * sin_theta);
+                let pdf = environment_pdf(sin_theta);
                 (*radiance, wi, pdf, at.spawn(wi))
             }
             Light::Area {
@@ -241,7 +241,7 @@ impl Light {
             Light::Environment { .. } => {
                 let sin_theta = (1.0 - wi.z * wi.z).max(0.0).sqrt();
                 match sin_theta > 0.0 {
-                    true => 1.0 / (2.0 * PI * PI * sin_theta),
+                    true => environment_pdf(sin_theta),
                     false => 0.0,
                 }
             }
@@ -272,6 +272,12 @@ impl Light {
             _ => Vec3::ZERO,
         }
     }
+}
+
+/// The environment light's sampling density per solid angle at polar angle θ: uniform in
+/// (θ, φ) over [0, π] × [0, 2π), so 1 / (2π² sin θ).
+fn environment_pdf(sin_theta: f32) -> f32 {
+    1.0 / (2.0 * PI * PI * sin_theta)
 }
 
 /// pbrt-v3's SpotLight::Falloff.

@@ -199,10 +199,7 @@ impl Material {
         let Material::Glass { kt, eta, .. } = *self else {
             return None;
         };
-        let entering = wo.z > 0.0;
-        let (eta_i, eta_t) = if entering { (1.0, eta) } else { (eta, 1.0) };
-        let n = if entering { Vec3::Z } else { -Vec3::Z };
-        let wi = refract(wo, n, eta_i / eta_t)?;
+        let (wi, eta_i, eta_t) = refract_through(wo, eta)?;
         let cos = wi.z.abs();
         let f = kt * (1.0 - fresnel_dielectric(wi.z, 1.0, eta)) * (eta_i * eta_i) / (eta_t * eta_t);
         (cos > 0.0 && f != Vec3::ZERO).then(|| SpecularSample { wi, f: f / cos })
@@ -398,10 +395,7 @@ fn fresnel_specular(wo: Vec3, u: f32, (kr, kt, eta): (Vec3, Vec3, f32)) -> Optio
         let f = kr * fresnel / wi.z.abs();
         return (f != Vec3::ZERO).then(|| BsdfSample::delta(wi, f, fresnel));
     }
-    let entering = wo.z > 0.0;
-    let (eta_i, eta_t) = if entering { (1.0, eta) } else { (eta, 1.0) };
-    let n = if entering { Vec3::Z } else { -Vec3::Z };
-    let wi = refract(wo, n, eta_i / eta_t)?;
+    let (wi, eta_i, eta_t) = refract_through(wo, eta)?;
     let f = kt * (1.0 - fresnel) * (eta_i * eta_i) / (eta_t * eta_t) / wi.z.abs();
     (f != Vec3::ZERO && wi.z != 0.0).then(|| BsdfSample::delta(wi, f, 1.0 - fresnel))
 }
@@ -423,6 +417,16 @@ fn microfacet_reflection(wo: Vec3, wi: Vec3, alpha: f32) -> f32 {
     let fresnel = fresnel_dielectric(wi.dot(wh_forward), 1.5, 1.0);
     let g = 1.0 / (1.0 + tr_lambda(wo, alpha) + tr_lambda(wi, alpha));
     tr_d(wh, alpha) * g * fresnel / (4.0 * cos_i * cos_o)
+}
+
+/// `wo` (local frame) refracted through a surface of index `eta` inside, from whichever side
+/// it arrives: the direction and the indices (η_i, η_t) on its side and the other; `None` on
+/// total internal reflection.
+fn refract_through(wo: Vec3, eta: f32) -> Option<(Vec3, f32, f32)> {
+    let entering = wo.z > 0.0;
+    let (eta_i, eta_t) = if entering { (1.0, eta) } else { (eta, 1.0) };
+    let n = if entering { Vec3::Z } else { -Vec3::Z };
+    Some((refract(wo, n, eta_i / eta_t)?, eta_i, eta_t))
 }
 
 /// Refracts `wi` about `n` (same side as wi) with relative index `eta` = eta_i / eta_t;

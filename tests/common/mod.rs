@@ -19,6 +19,17 @@ pub fn repo(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
 }
 
+/// Runs the binary with `args`, expecting success (the assertion shows its stderr).
+pub fn succeeds(args: &[&str]) -> Output {
+    let o = parallax(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
 /// Runs the binary with `args`, expecting a refusal: exit code 2, no panic. Its stderr.
 pub fn refused(args: &[&str]) -> String {
     let o = parallax(args);
