@@ -6,7 +6,7 @@ use crate::core::geometry::Ray;
 use crate::render::integrator::{Integrator, IntegratorContext};
 use crate::core::params::Params;
 use crate::render::sampler::PixelSample;
-use crate::scene::world::World;
+use crate::scene::world::{Intersection, World};
 use glam::Vec3;
 
 /// Type name in scene files.
@@ -21,9 +21,13 @@ pub fn create(_p: &Params, _: &IntegratorContext) -> Result<Box<dyn Integrator>>
 }
 
 impl Integrator for Normals {
-    fn li(&self, ray: &Ray, world: &World, _: &mut PixelSample) -> Vec3 {
-        world
-            .intersect(ray)
-            .map_or(Vec3::ZERO, |isect| isect.ns * 0.5 + 0.5)
+    fn li_hit(
+        &self,
+        _: &Ray,
+        hit: Option<Intersection<'_>>,
+        _: &World,
+        _: &mut PixelSample,
+    ) -> Vec3 {
+        hit.map_or(Vec3::ZERO, |isect| isect.ns * 0.5 + 0.5)
     }
 }

@@ -81,11 +81,18 @@ impl Vertex<'_> {
 }
 
 impl Integrator for Path {
-    fn li(&self, ray: &Ray, world: &World, samples: &mut PixelSample) -> Vec3 {
+    fn li_hit(
+        &self,
+        ray: &Ray,
+        first: Option<Intersection<'_>>,
+        world: &World,
+        samples: &mut PixelSample,
+    ) -> Vec3 {
         let (mut l, mut beta) = (Vec3::ZERO, Vec3::ONE);
         let (mut ray, mut specular_bounce, mut eta_scale) = (*ray, false, 1.0f32);
+        let mut first = Some(first);
         for bounces in 0.. {
-            let hit = world.intersect(&ray);
+            let hit = first.take().unwrap_or_else(|| world.intersect(&ray));
             if bounces == 0 || specular_bounce {
                 l += beta
                     * match &hit {

@@ -296,7 +296,7 @@ fn render_skips_change_no_byte() {
     let showcase = repo("scenes/showcase.json");
     for scene in [showcase.as_path(), &diffuse, &empty] {
         let on = render_bytes(scene, &out, &[]);
-        for skip in ["shadow-rays", "specular", "empty-bvh"] {
+        for skip in ["shadow-rays", "specular", "empty-bvh", "packets"] {
             let off = render_bytes(scene, &out, &["--no-skip", skip]);
             assert!(
                 on == off,
@@ -315,7 +315,7 @@ fn render_skips_change_no_byte() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
         err.contains("invalid value 'weight-band'")
-            && err.contains("[possible values: shadow-rays, specular, empty-bvh]"),
+            && err.contains("[possible values: shadow-rays, specular, empty-bvh, packets]"),
         "{err}"
     );
 }

@@ -1157,7 +1157,7 @@ fn no_skip_lists_only_the_commands_own_skips() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("[possible values: shadow-rays, specular, empty-bvh]"),
+        err.contains("[possible values: shadow-rays, specular, empty-bvh, packets]"),
         "{err}"
     );
     let help = parallax(&["optimize", "--help"]);

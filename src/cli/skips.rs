@@ -14,6 +14,9 @@ pub enum Skip {
     Specular,
     /// No BVH for a scene without primitives (renderer).
     EmptyBvh,
+    /// A pixel's camera rays traverse the BVH together, each node fetched once for the
+    /// packet (renderer, on CPUs with AVX2).
+    Packets,
     /// B holds only the band of projectors with a kept weight (optimizer).
     WeightBand,
     /// A channel whose problem and starts repeat an earlier channel's at the same pixel reuses
@@ -73,21 +76,28 @@ impl SkipArgs {
             shadow_rays: self.on(Skip::ShadowRays),
             specular: self.on(Skip::Specular),
             empty_bvh: self.on(Skip::EmptyBvh),
+            packets: self.on(Skip::Packets),
         }
     }
 }
 
 /// The renderer's skips (`render`, `compare`).
-pub const RENDER_SKIPS: [Skip; 3] = [Skip::ShadowRays, Skip::Specular, Skip::EmptyBvh];
+pub const RENDER_SKIPS: [Skip; 4] = [
+    Skip::ShadowRays,
+    Skip::Specular,
+    Skip::EmptyBvh,
+    Skip::Packets,
+];
 
 /// The optimizer's skips (`optimize`).
 pub const OPTIMIZE_SKIPS: [Skip; 2] = [Skip::WeightBand, Skip::RepeatedChannels];
 
 /// Every skip (`display` renders, optimizes and caches films).
-pub const DISPLAY_SKIPS: [Skip; 6] = [
+pub const DISPLAY_SKIPS: [Skip; 7] = [
     Skip::ShadowRays,
     Skip::Specular,
     Skip::EmptyBvh,
+    Skip::Packets,
     Skip::WeightBand,
     Skip::RepeatedChannels,
     Skip::FilmCache,

@@ -4,14 +4,43 @@ use crate::core::error::Result;
 use crate::core::geometry::Ray;
 use crate::core::params::Params;
 use crate::render::sampler::PixelSample;
-use crate::scene::world::World;
+use crate::scene::world::{Intersection, World};
 use glam::Vec3;
 
 /// A light transport algorithm plugin.
 pub trait Integrator: Send + Sync {
-    /// Radiance arriving at the ray's origin from direction `-ray.dir`. Sample values are
-    /// drawn from `samples` in a fixed order, so each is fixed by (pixel, index, dimension).
-    fn li(&self, ray: &Ray, world: &World, samples: &mut PixelSample) -> Vec3;
+    /// Radiance arriving at the ray's origin from direction `-ray.dir`, given the ray's
+    /// nearest surface `hit` (`world.intersect(ray)`; the render loop traces a pixel's camera
+    /// rays together and hands each its hit). Sample values are drawn from `samples` in a
+    /// fixed order, so each is fixed by (pixel, index, dimension).
+    fn li_hit(
+        &self,
+        ray: &Ray,
+        hit: Option<Intersection<'_>>,
+        world: &World,
+        samples: &mut PixelSample,
+    ) -> Vec3;
+
+    /// Radiance along each of a pixel's camera rays (at most [`crate::scene::world::PACKET_LANES`]) into `out`,
+    /// given their hits. The same as [`Integrator::li_hit`] on each, bit for bit; an
+    /// integrator may override it to trace the samples' next rays together.
+    fn li_packet(
+        &self,
+        rays: &[Ray],
+        hits: &[Option<Intersection<'_>>],
+        world: &World,
+        samples: &mut [PixelSample],
+        out: &mut [Vec3],
+    ) {
+        for k in 0..rays.len() {
+            out[k] = self.li_hit(&rays[k], hits[k], world, &mut samples[k]);
+        }
+    }
+
+    /// Radiance along `ray`, its first hit found here.
+    fn li(&self, ray: &Ray, world: &World, samples: &mut PixelSample) -> Vec3 {
+        self.li_hit(ray, world.intersect(ray), world, samples)
+    }
 }
 
 /// What every integrator is made with besides its own parameters: the command line's

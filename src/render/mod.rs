@@ -12,7 +12,7 @@ use crate::render::camera::Camera;
 use crate::render::film::Film;
 use crate::render::integrator::Integrator;
 use crate::render::sampler::{PixelSample, Sampler};
-use crate::scene::world::World;
+use crate::scene::world::{World, PACKET_LANES};
 use glam::{UVec2, Vec3};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
@@ -56,19 +56,35 @@ impl RenderJob<'_> {
         let spp = self.sampler.samples_per_pixel();
         let mut sum = [0f64; 3];
         let mut counts = SampleCounts::default();
-        for i in 0..spp {
-            let (camera_sample, mut samples) = PixelSample::start(self.sampler, pixel, i);
-            let Some(ray) = self.camera.generate_ray(&camera_sample) else {
-                counts.misses += 1;
-                continue;
-            };
-            let l = self.integrator.li(&ray, self.world, &mut samples);
-            if l.is_finite() {
-                sum[0] += l.x as f64;
-                sum[1] += l.y as f64;
-                sum[2] += l.z as f64;
-            } else {
-                counts.dropped += 1;
+        // The pixel's samples in packets: camera rays made, traced together, then shaded
+        // one by one in sample order.
+        for start in (0..spp).step_by(PACKET_LANES) {
+            let mut rays = Vec::with_capacity(PACKET_LANES);
+            let mut streams = Vec::with_capacity(PACKET_LANES);
+            for i in start..(start + PACKET_LANES as u32).min(spp) {
+                let (camera_sample, samples) = PixelSample::start(self.sampler, pixel, i);
+                match self.camera.generate_ray(&camera_sample) {
+                    Some(ray) => {
+                        rays.push(ray);
+                        streams.push(samples);
+                    }
+                    None => counts.misses += 1,
+                }
+            }
+            let n = rays.len();
+            let mut hits = [None; PACKET_LANES];
+            self.world.intersect_packet(&rays, &mut hits[..n]);
+            let mut l = [Vec3::ZERO; PACKET_LANES];
+            self.integrator
+                .li_packet(&rays, &hits[..n], self.world, &mut streams, &mut l[..n]);
+            for l in &l[..n] {
+                if l.is_finite() {
+                    sum[0] += l.x as f64;
+                    sum[1] += l.y as f64;
+                    sum[2] += l.z as f64;
+                } else {
+                    counts.dropped += 1;
+                }
             }
         }
         let n = spp as f64;
@@ -123,13 +139,19 @@ mod tests {
     use crate::core::geometry::Ray;
     use crate::render::camera::Pinhole;
     use crate::samplers::halton::Halton;
-    use crate::scene::world::WorldBuilder;
+    use crate::scene::world::{Intersection, WorldBuilder};
     use glam::Vec2;
 
     /// Returns NaN for odd sample indices, infinity for index 2, else 1.
     struct Poisoned;
     impl Integrator for Poisoned {
-        fn li(&self, _: &Ray, _: &World, samples: &mut PixelSample) -> Vec3 {
+        fn li_hit(
+            &self,
+            _: &Ray,
+            _: Option<Intersection<'_>>,
+            _: &World,
+            samples: &mut PixelSample,
+        ) -> Vec3 {
             match samples.index() {
                 2 => Vec3::splat(f32::INFINITY),
                 i if i % 2 == 1 => Vec3::splat(f32::NAN),

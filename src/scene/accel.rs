@@ -2,6 +2,7 @@
 //! by every render of that world.
 
 use crate::core::geometry::Ray;
+use crate::scene::packet::{self, PrimitiveTest, Query, LANES};
 use crate::scene::shape::{HitRecord, Primitive, ShearedRay};
 use glam::Vec3;
 use obvhs::cwbvh::{builder::build_cwbvh, CwBvh};
@@ -23,11 +24,17 @@ pub struct AccelOptions {
     /// No BVH built or traversed for a scene without primitives: every ray misses at once.
     /// Exact; off only to measure what it saves.
     pub skip_empty: bool,
+    /// Rays traced together in packets where the CPU has AVX2 (the same hits, bit for bit, as
+    /// one at a time); off to measure what packets save.
+    pub packets: bool,
 }
 
 impl Default for AccelOptions {
     fn default() -> Self {
-        AccelOptions { skip_empty: true }
+        AccelOptions {
+            skip_empty: true,
+            packets: true,
+        }
     }
 }
 
@@ -36,14 +43,44 @@ impl Default for AccelOptions {
 pub struct Accel {
     bvh: Option<CwBvh>,
     prims: Vec<Primitive>,
+    packets: bool,
+}
+
+/// One packet's primitive tests: each lane's prepared ray, and its nearest hit so far.
+struct LaneTests<'a> {
+    prims: &'a [Primitive],
+    sheared: [ShearedRay; LANES],
+    best: [Option<Hit>; LANES],
+}
+
+impl PrimitiveTest for LaneTests<'_> {
+    #[inline(always)]
+    fn test(&mut self, lane: usize, id: usize, tmax: f32) -> f32 {
+        let r = self.sheared[lane].with_t_max(tmax);
+        match self.prims[id].geometry.intersect(&r) {
+            Some(record) => {
+                self.best[lane] = Some(Hit {
+                    prim: id as u32,
+                    record,
+                });
+                record.t
+            }
+            None => f32::INFINITY,
+        }
+    }
 }
 
 impl Accel {
     /// Builds the BVH (none for no primitives, with that skip on). Deterministic: obvhs'
     /// builder runs without its parallel feature.
     pub fn build(prims: Vec<Primitive>, opts: AccelOptions) -> Self {
+        let packets = opts.packets && packet::available();
         if prims.is_empty() && opts.skip_empty {
-            return Accel { bvh: None, prims };
+            return Accel {
+                bvh: None,
+                prims,
+                packets,
+            };
         }
         let bvh = build_cwbvh(
             &prims,
@@ -58,6 +95,7 @@ impl Accel {
         Accel {
             bvh: Some(bvh),
             prims: ordered,
+            packets,
         }
     }
 
@@ -95,6 +133,53 @@ impl Accel {
         best
     }
 
+    /// The nearest hit of each ray (at most [`LANES`]), as [`Accel::intersect`] finds it.
+    pub fn intersect_packet(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        assert!(rays.len() <= LANES && hits.len() == rays.len());
+        let Some(bvh) = self.bvh.as_ref().filter(|_| self.packets) else {
+            for (h, r) in hits.iter_mut().zip(rays) {
+                *h = self.intersect(r);
+            }
+            return;
+        };
+        for_octants(rays, |lanes, group| {
+            let mut tests = self.lane_tests(group);
+            // SAFETY: `packets` is on only where the CPU has AVX2.
+            unsafe { packet::traverse(bvh, &group.bvh[..group.n], Query::Nearest, &mut tests) };
+            for (i, &lane) in lanes.iter().enumerate() {
+                hits[lane] = tests.best[i];
+            }
+        });
+    }
+
+    /// Whether each ray (at most [`LANES`]) is occluded, as [`Accel::occluded`] decides.
+    pub fn occluded_packet(&self, rays: &[Ray], occluded: &mut [bool]) {
+        assert!(rays.len() <= LANES && occluded.len() == rays.len());
+        let Some(bvh) = self.bvh.as_ref().filter(|_| self.packets) else {
+            for (o, r) in occluded.iter_mut().zip(rays) {
+                *o = self.occluded(r);
+            }
+            return;
+        };
+        for_octants(rays, |lanes, group| {
+            let mut tests = self.lane_tests(group);
+            // SAFETY: `packets` is on only where the CPU has AVX2.
+            let (_, hit) =
+                unsafe { packet::traverse(bvh, &group.bvh[..group.n], Query::Any, &mut tests) };
+            for (i, &lane) in lanes.iter().enumerate() {
+                occluded[lane] = hit & (1 << i) != 0;
+            }
+        });
+    }
+
+    fn lane_tests(&self, group: &Group) -> LaneTests<'_> {
+        LaneTests {
+            prims: &self.prims,
+            sheared: group.sheared,
+            best: [None; LANES],
+        }
+    }
+
     /// Whether anything lies along `ray` within (0, t_max): stops at the first hit.
     pub fn occluded(&self, ray: &Ray) -> bool {
         let Some(bvh) = self.bvh.as_ref() else {
@@ -107,6 +192,48 @@ impl Accel {
                 .intersect(&sheared)
                 .map_or(f32::INFINITY, |h| h.t)
         })
+    }
+}
+
+/// Rays of one octant, prepared for obvhs and for the triangle test.
+struct Group {
+    n: usize,
+    bvh: [obvhs::ray::Ray; LANES],
+    sheared: [ShearedRay; LANES],
+}
+
+/// Calls `f` once per octant present in `rays`, with the lanes of that octant (in order) and
+/// their prepared rays.
+fn for_octants(rays: &[Ray], mut f: impl FnMut(&[usize], &Group)) {
+    let Some(first_ray) = rays.first() else {
+        return;
+    };
+    let mut octants = [0u32; LANES];
+    for (o, r) in octants.iter_mut().zip(rays) {
+        *o = packet::octant_inv((r.dir + Vec3::ZERO).into());
+    }
+    let mut done = 0u32;
+    let mut group = Group {
+        n: 0,
+        bvh: [Accel::obvhs_ray(first_ray); LANES],
+        sheared: [ShearedRay::new(first_ray); LANES],
+    };
+    for first in 0..rays.len() {
+        if done & (1 << first) != 0 {
+            continue;
+        }
+        let mut lanes = [0usize; LANES];
+        group.n = 0;
+        for i in first..rays.len() {
+            if done & (1 << i) == 0 && octants[i] == octants[first] {
+                done |= 1 << i;
+                lanes[group.n] = i;
+                group.bvh[group.n] = Accel::obvhs_ray(&rays[i]);
+                group.sheared[group.n] = ShearedRay::new(&rays[i]);
+                group.n += 1;
+            }
+        }
+        f(&lanes[..group.n], &group);
     }
 }
 
@@ -145,7 +272,13 @@ mod tests {
         }
         // An empty world misses, with the skip (no BVH) and without (an empty BVH traversed).
         for skip in [true, false] {
-            let empty = Accel::build(vec![], AccelOptions { skip_empty: skip });
+            let empty = Accel::build(
+                vec![],
+                AccelOptions {
+                    skip_empty: skip,
+                    ..AccelOptions::default()
+                },
+            );
             assert_eq!(empty.bvh.is_none(), skip);
             let ray = Ray::new(Vec3::ZERO, Vec3::X);
             assert!(empty.intersect(&ray).is_none() && !empty.occluded(&ray));

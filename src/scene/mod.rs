@@ -7,6 +7,7 @@
 pub mod accel;
 pub mod light;
 pub mod material;
+pub mod packet;
 pub mod procedural;
 pub mod shape;
 pub mod shapes;
@@ -60,6 +61,8 @@ pub struct RenderSkips {
     pub specular: bool,
     /// No BVH built or traversed for a scene without primitives: every ray misses at once.
     pub empty_bvh: bool,
+    /// A pixel's camera rays traced together in packets (where the CPU has AVX2).
+    pub packets: bool,
 }
 
 impl Default for RenderSkips {
@@ -69,6 +72,7 @@ impl Default for RenderSkips {
             shadow_rays: true,
             specular: true,
             empty_bvh: true,
+            packets: true,
         }
     }
 }
@@ -86,6 +90,7 @@ impl RenderSkips {
     pub fn accel(self) -> AccelOptions {
         AccelOptions {
             skip_empty: self.empty_bvh,
+            packets: self.packets,
         }
     }
 }

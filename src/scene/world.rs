@@ -4,9 +4,10 @@
 use crate::core::error::{Error, Result};
 use crate::core::fingerprint::Fingerprint;
 use crate::core::geometry::{Ray, SurfacePoint};
-use crate::scene::accel::{Accel, AccelOptions};
+use crate::scene::accel::{Accel, AccelOptions, Hit};
 use crate::scene::light::Light;
 use crate::scene::material::Material;
+pub use crate::scene::packet::LANES as PACKET_LANES;
 use crate::scene::shape::{Geometry, Primitive, Sphere, Triangle, NO_LIGHT, NO_NORMALS};
 use glam::{Mat3, Mat4, Vec3};
 
@@ -227,6 +228,26 @@ impl World {
     /// The nearest surface along `ray`.
     pub fn intersect(&self, ray: &Ray) -> Option<Intersection<'_>> {
         let hit = self.accel.intersect(ray)?;
+        Some(self.intersection(ray, hit))
+    }
+
+    /// The nearest surface along each ray (at most [`PACKET_LANES`]), traced together: the
+    /// same as [`World::intersect`] on each, bit for bit.
+    pub fn intersect_packet<'a>(&'a self, rays: &[Ray], out: &mut [Option<Intersection<'a>>]) {
+        let mut hits = [None; PACKET_LANES];
+        self.accel.intersect_packet(rays, &mut hits[..rays.len()]);
+        for ((o, h), r) in out.iter_mut().zip(hits).zip(rays) {
+            *o = h.map(|h| self.intersection(r, h));
+        }
+    }
+
+    /// Whether each ray (at most [`PACKET_LANES`]) is blocked, traced together: the same as
+    /// [`World::occluded`] on each.
+    pub fn occluded_packet(&self, rays: &[Ray], out: &mut [bool]) {
+        self.accel.occluded_packet(rays, out)
+    }
+
+    fn intersection(&self, ray: &Ray, hit: Hit) -> Intersection<'_> {
         let prim = &self.accel.primitives()[hit.prim as usize];
         let (point, ns) = match &prim.geometry {
             Geometry::Triangle(tri) => {
@@ -255,12 +276,12 @@ impl World {
                 (sp, sp.n)
             }
         };
-        Some(Intersection {
+        Intersection {
             point,
             ns,
             t: hit.record.t,
             material: &self.materials[prim.material as usize],
             light: (prim.light != NO_LIGHT).then(|| &self.lights[prim.light as usize]),
-        })
+        }
     }
 }

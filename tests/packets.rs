@@ -1,0 +1,189 @@
+//! Packet traversal against one ray at a time: the same nearest hit (distance, point and
+//! shading normal, bit for bit) and the same occlusion for every ray, on the paper's killeroo
+//! scene (~100k triangles), for coherent camera-like packets, incoherent rays of mixed
+//! octants, rays with a finite t_max, axis-aligned rays and shadow rays leaving surfaces.
+
+mod common;
+
+use common::repo;
+use glam::Vec3;
+use parallax::core::geometry::Ray;
+use parallax::scene::world::{Intersection, World, PACKET_LANES};
+use parallax::scene::{load, LoadOptions};
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+
+fn world() -> World {
+    load(
+        &repo("scenes/killeroo/killeroo-rgb.pbrt"),
+        LoadOptions::default(),
+    )
+    .expect("load killeroo")
+    .world
+}
+
+fn same_hit(a: &Option<Intersection>, b: &Option<Intersection>) -> bool {
+    match (a, b) {
+        (None, None) => true,
+        (Some(a), Some(b)) => {
+            a.t.to_bits() == b.t.to_bits()
+                && a.point.p.to_array().map(f32::to_bits) == b.point.p.to_array().map(f32::to_bits)
+                && a.ns.to_array().map(f32::to_bits) == b.ns.to_array().map(f32::to_bits)
+                && std::ptr::eq(a.material, b.material)
+        }
+        _ => false,
+    }
+}
+
+/// Checks every ray of `rays` (at most one packet) both ways; returns how many hit.
+fn check(world: &World, rays: &[Ray], what: &str) -> usize {
+    let mut hits = [None; PACKET_LANES];
+    world.intersect_packet(rays, &mut hits[..rays.len()]);
+    let mut blocked = [false; PACKET_LANES];
+    world.occluded_packet(rays, &mut blocked[..rays.len()]);
+    for (k, r) in rays.iter().enumerate() {
+        let single = world.intersect(r);
+        assert!(
+            same_hit(&single, &hits[k]),
+            "{what}: lane {k} of {}: {r:?}: packet {:?}, single {:?}",
+            rays.len(),
+            hits[k].map(|h| h.t),
+            single.map(|h| h.t)
+        );
+        assert_eq!(world.occluded(r), blocked[k], "{what}: lane {k}: {r:?}");
+    }
+    hits[..rays.len()].iter().filter(|h| h.is_some()).count()
+}
+
+fn unit(rng: &mut Pcg64) -> Vec3 {
+    loop {
+        let v = Vec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
+        if v.length_squared() > 1e-4 && v.length_squared() <= 1.0 {
+            return v.normalize();
+        }
+    }
+}
+
+#[test]
+fn packets_find_the_same_hits_as_single_rays() {
+    if !parallax::scene::packet::available() {
+        eprintln!("no AVX2 here: packets fall back to single rays; the comparison is trivial");
+    }
+    let world = world();
+    let mut rng = Pcg64::seed_from_u64(17);
+    let (mut rays_checked, mut hits) = (0, 0);
+    // Camera-like packets: one origin near the camera, directions jittered by a pixel or so.
+    for _ in 0..3000 {
+        let origin = Vec3::new(400.0, 0.0, 0.0) + unit(&mut rng) * rng.random_range(0.0..50.0);
+        let target = Vec3::new(
+            rng.random_range(-300.0..200.0),
+            rng.random_range(-300.0..300.0),
+            rng.random_range(-100.0..150.0),
+        );
+        let n = rng.random_range(1..=PACKET_LANES);
+        let spread = [1e-4, 1e-3, 1e-2][rng.random_range(0..3)];
+        let rays: Vec<Ray> = (0..n)
+            .map(|_| {
+                Ray::new(
+                    origin,
+                    (target - origin).normalize() + unit(&mut rng) * spread,
+                )
+            })
+            .collect();
+        hits += check(&world, &rays, "camera-like");
+        rays_checked += n;
+    }
+    // Incoherent rays: random origins and directions, mixed octants, some of finite length.
+    for _ in 0..1500 {
+        let rays: Vec<Ray> = (0..PACKET_LANES)
+            .map(|_| {
+                let origin = Vec3::new(
+                    rng.random_range(-400.0..400.0),
+                    rng.random_range(-400.0..400.0),
+                    rng.random_range(-97.0..300.0),
+                );
+                let mut r = Ray::new(origin, unit(&mut rng));
+                if rng.random_bool(0.3) {
+                    r.t_max = rng.random_range(1.0..300.0);
+                }
+                r
+            })
+            .collect();
+        hits += check(&world, &rays, "incoherent");
+        rays_checked += rays.len();
+    }
+    // Axis-aligned rays, with +0 and -0 components (the octant and the 1/0 slabs).
+    for _ in 0..300 {
+        let axis = [Vec3::X, Vec3::Y, Vec3::Z][rng.random_range(0..3)];
+        let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+        let zero = if rng.random_bool(0.5) { 0.0 } else { -0.0 };
+        let dir = axis * sign + (Vec3::ONE - axis) * zero;
+        let rays: Vec<Ray> = (0..PACKET_LANES)
+            .map(|_| {
+                let o = Vec3::new(
+                    rng.random_range(-300.0..300.0),
+                    rng.random_range(-300.0..300.0),
+                    rng.random_range(-90.0..200.0),
+                );
+                Ray {
+                    origin: o,
+                    dir,
+                    t_max: f32::INFINITY,
+                }
+            })
+            .collect();
+        hits += check(&world, &rays, "axis-aligned");
+        rays_checked += rays.len();
+    }
+    // Ties: straight down onto the floor quad's diagonal (x = y + 200 at z = -98), where both
+    // of its triangles are hit at the same distance and the order of the tests decides.
+    for _ in 0..200 {
+        let rays: Vec<Ray> = (0..PACKET_LANES)
+            .map(|_| {
+                let y = rng.random_range(-100i32..100) as f32;
+                let o = Vec3::new(y + 200.0, y, rng.random_range(-50i32..50) as f32);
+                Ray::new(o, -Vec3::Z)
+            })
+            .collect();
+        hits += check(&world, &rays, "floor diagonal");
+        rays_checked += rays.len();
+    }
+    // Shadow rays: from the hits of camera rays toward the distant light and toward a point,
+    // leaving the surface as the integrators spawn them.
+    let light_dir = Vec3::new(400.0, 0.0, 200.0).normalize();
+    for _ in 0..1500 {
+        let origin = Vec3::new(400.0, 0.0, 0.0);
+        let target = Vec3::new(
+            rng.random_range(-300.0..200.0),
+            rng.random_range(-300.0..300.0),
+            rng.random_range(-100.0..150.0),
+        );
+        let base = (target - origin).normalize();
+        let toward_point = rng.random_bool(0.5);
+        let shadow: Vec<Ray> = (0..PACKET_LANES)
+            .filter_map(|_| world.intersect(&Ray::new(origin, base + unit(&mut rng) * 2e-3)))
+            .map(|h| match toward_point {
+                false => h.point.spawn(light_dir),
+                true => h
+                    .point
+                    .spawn_to(Vec3::new(100.0, 50.0, 250.0))
+                    .expect("a point off the surface"),
+            })
+            .collect();
+        if !shadow.is_empty() {
+            check(&world, &shadow, "shadow");
+            rays_checked += shadow.len();
+        }
+    }
+    check(&world, &[], "an empty packet");
+    assert!(rays_checked > 35_000, "{rays_checked}");
+    // Most camera-like rays meet the floor, wall or killeroos; many others miss.
+    assert!(
+        hits > rays_checked / 3 && hits < rays_checked,
+        "{hits} of {rays_checked}"
+    );
+}
