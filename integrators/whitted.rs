@@ -7,6 +7,7 @@
 use crate::core::error::Result;
 use crate::core::geometry::{Frame, Ray};
 use crate::render::integrator::{Integrator, IntegratorContext};
+use crate::scene::light::Light;
 use crate::scene::material::SpecularSample;
 use crate::core::params::Params;
 use crate::render::sampler::PixelSample;
@@ -41,9 +42,10 @@ impl Integrator for Whitted {
         self.li_depth(ray, hit, world, samples, 0)
     }
 
-    /// Camera rays' shadow rays are traced together: every sample's light samples are drawn
-    /// first, their shadow rays traced in packets, then each sample's specular lobes. Each
-    /// sample draws its dimensions and sums its terms in the order [`Whitted::li_depth`] does.
+    /// Camera rays' shadow rays are traced together: light by light, every sample's light
+    /// sample is drawn and the shadow rays traced as one packet; then each sample's specular
+    /// lobes. Each sample draws its dimensions and sums its terms in the order
+    /// [`Whitted::li_depth`] does.
     fn li_packet(
         &self,
         rays: &[Ray],
@@ -52,32 +54,34 @@ impl Integrator for Whitted {
         samples: &mut [PixelSample],
         out: &mut [Vec3],
     ) {
-        // Each unshadowed contribution: its sample, its value, its shadow ray.
-        let mut pending: Vec<(usize, Vec3)> = Vec::with_capacity(rays.len());
-        let mut shadow_rays: Vec<Ray> = Vec::with_capacity(rays.len());
-        let mut at: Vec<Option<Shading>> = Vec::with_capacity(rays.len());
+        let mut at: [Option<Shading>; PACKET_LANES] = [None; PACKET_LANES];
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
-            at.push(hit.as_ref().map(|isect| Shading::new(isect, ray)));
+            at[k] = hit.as_ref().map(|isect| Shading::new(isect, ray));
             out[k] = match (hit, &at[k]) {
-                (Some(isect), Some(sh)) => {
-                    self.direct(isect, sh, world, &mut samples[k], |c, shadow| {
-                        pending.push((k, c));
-                        shadow_rays.push(*shadow);
-                    });
-                    emitted(isect, sh)
-                }
+                (Some(isect), Some(sh)) => emitted(isect, sh),
                 _ => world.escaped(ray),
             };
         }
-        for (rays, pending) in shadow_rays
-            .chunks(PACKET_LANES)
-            .zip(pending.chunks(PACKET_LANES))
-        {
+        // Light by light, the samples' shadow rays toward it as one packet.
+        for light in world.lights() {
+            let mut lanes = [0usize; PACKET_LANES];
+            let mut terms = [Vec3::ZERO; PACKET_LANES];
+            let mut shadow_rays = [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES];
+            let mut n = 0;
+            for (k, hit) in hits.iter().enumerate() {
+                let (Some(isect), Some(sh)) = (hit, &at[k]) else {
+                    continue;
+                };
+                if let Some((c, shadow)) = self.light_term(light, isect, sh, &mut samples[k]) {
+                    (lanes[n], terms[n], shadow_rays[n]) = (k, c, shadow);
+                    n += 1;
+                }
+            }
             let mut blocked = [false; PACKET_LANES];
-            world.occluded_packet(rays, &mut blocked[..rays.len()]);
-            for (&(k, c), b) in pending.iter().zip(blocked) {
-                if !b {
-                    out[k] += c;
+            world.occluded_packet(&shadow_rays[..n], &mut blocked[..n]);
+            for i in 0..n {
+                if !blocked[i] {
+                    out[lanes[i]] += terms[i];
                 }
             }
         }
@@ -90,6 +94,7 @@ impl Integrator for Whitted {
 }
 
 /// What shading a hit needs of the ray: the outgoing direction, in world and local frame.
+#[derive(Clone, Copy)]
 struct Shading {
     wo: Vec3,
     frame: Frame,
@@ -150,26 +155,39 @@ impl Whitted {
         mut unshadowed: impl FnMut(Vec3, &Ray),
     ) {
         for light in world.lights() {
-            let u = samples.get_2d();
-            let Some(ls) = light.sample_li(&isect.point, u) else {
-                continue;
-            };
-            // A zero (or NaN) pdf sample carries nothing.
-            let positive_pdf = ls.pdf > 0.0;
-            if !positive_pdf {
-                continue;
+            if let Some((c, shadow)) = self.light_term(light, isect, sh, samples) {
+                unshadowed(c, &shadow);
             }
-            let reflect = ls.wi.dot(isect.point.n) * sh.wo.dot(isect.point.n) > 0.0;
-            let f = isect
-                .material
-                .f(sh.wo_local, sh.frame.to_local(ls.wi), reflect);
-            // No shadow ray where the light cannot contribute (with the skip off, the ray is
-            // traced and its zero contribution added, to measure what the skip saves).
-            if self.skips.skip_shadow_rays && (f == Vec3::ZERO || ls.li == Vec3::ZERO) {
-                continue;
-            }
-            unshadowed(f * ls.li * ls.wi.dot(isect.ns).abs() / ls.pdf, &ls.shadow_ray);
         }
+    }
+
+    /// One sample of `light` (one 2D sample drawn): its contribution if unshadowed, and the
+    /// shadow ray that decides; none where the sample carries nothing.
+    fn light_term(
+        &self,
+        light: &Light,
+        isect: &Intersection,
+        sh: &Shading,
+        samples: &mut PixelSample,
+    ) -> Option<(Vec3, Ray)> {
+        let u = samples.get_2d();
+        let ls = light.sample_li(&isect.point, u)?;
+        // A zero (or NaN) pdf sample carries nothing.
+        let positive_pdf = ls.pdf > 0.0;
+        if !positive_pdf {
+            return None;
+        }
+        let reflect = ls.wi.dot(isect.point.n) * sh.wo.dot(isect.point.n) > 0.0;
+        let f = isect
+            .material
+            .f(sh.wo_local, sh.frame.to_local(ls.wi), reflect);
+        // No shadow ray where the light cannot contribute (with the skip off, the ray is
+        // traced and its zero contribution added, to measure what the skip saves).
+        if self.skips.skip_shadow_rays && (f == Vec3::ZERO || ls.li == Vec3::ZERO) {
+            return None;
+        }
+        let c = f * ls.li * ls.wi.dot(isect.ns).abs() / ls.pdf;
+        Some((c, ls.shadow_ray))
     }
 
     /// Adds the specular reflection and transmission, recursing while depth + 1 < max_depth.

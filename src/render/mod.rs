@@ -8,6 +8,7 @@ pub mod metrics;
 pub mod output;
 pub mod sampler;
 
+use crate::core::geometry::Ray;
 use crate::render::camera::Camera;
 use crate::render::film::Film;
 use crate::render::integrator::Integrator;
@@ -59,24 +60,32 @@ impl RenderJob<'_> {
         // The pixel's samples in packets: camera rays made, traced together, then shaded
         // one by one in sample order.
         for start in (0..spp).step_by(PACKET_LANES) {
-            let mut rays = Vec::with_capacity(PACKET_LANES);
-            let mut streams = Vec::with_capacity(PACKET_LANES);
-            for i in start..(start + PACKET_LANES as u32).min(spp) {
-                let (camera_sample, samples) = PixelSample::start(self.sampler, pixel, i);
+            let end = (start + PACKET_LANES as u32).min(spp);
+            let mut started = (start..end).map(|i| PixelSample::start(self.sampler, pixel, i));
+            let (camera0, samples0) = started.next().expect("start < end");
+            let mut streams: [PixelSample; PACKET_LANES] =
+                std::array::from_fn(|_| samples0.clone());
+            let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES];
+            let mut n = 0;
+            for (camera_sample, samples) in std::iter::once((camera0, samples0)).chain(started) {
                 match self.camera.generate_ray(&camera_sample) {
                     Some(ray) => {
-                        rays.push(ray);
-                        streams.push(samples);
+                        (rays[n], streams[n]) = (ray, samples);
+                        n += 1;
                     }
                     None => counts.misses += 1,
                 }
             }
-            let n = rays.len();
             let mut hits = [None; PACKET_LANES];
-            self.world.intersect_packet(&rays, &mut hits[..n]);
+            self.world.intersect_packet(&rays[..n], &mut hits[..n]);
             let mut l = [Vec3::ZERO; PACKET_LANES];
-            self.integrator
-                .li_packet(&rays, &hits[..n], self.world, &mut streams, &mut l[..n]);
+            self.integrator.li_packet(
+                &rays[..n],
+                &hits[..n],
+                self.world,
+                &mut streams[..n],
+                &mut l[..n],
+            );
             for l in &l[..n] {
                 if l.is_finite() {
                     sum[0] += l.x as f64;

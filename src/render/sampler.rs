@@ -63,6 +63,7 @@ const CAMERA_DIMENSIONS: u32 = 5;
 
 /// One pixel sample's stream of values, what integrators draw from (pbrt-v4's sampler after
 /// StartPixelSample and GetCameraSample).
+#[derive(Clone)]
 pub struct PixelSample<'a> {
     sampler: &'a dyn Sampler,
     cursor: SampleCursor,
