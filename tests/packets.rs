@@ -55,6 +55,11 @@ fn check(world: &World, rays: &[Ray], what: &str) -> usize {
     hits[..rays.len()].iter().filter(|h| h.is_some()).count()
 }
 
+/// A coin toss decided by a float's last bit (for use where the generator is borrowed).
+fn rng_half(x: f32) -> bool {
+    x.to_bits() & 1 == 1
+}
+
 fn unit(rng: &mut Pcg64) -> Vec3 {
     loop {
         let v = Vec3::new(
@@ -167,6 +172,9 @@ fn packets_find_the_same_hits_as_single_rays() {
         let shadow: Vec<Ray> = (0..PACKET_LANES)
             .filter_map(|_| world.intersect(&Ray::new(origin, base + unit(&mut rng) * 2e-3)))
             .map(|h| match toward_point {
+                // Half the time from the hit point itself, not offset: the triangle's own
+                // error bound must reject the hit near t = 0.
+                _ if rng_half(h.t) => Ray::new(h.point.p, light_dir),
                 false => h.point.spawn(light_dir),
                 true => h
                     .point

@@ -3,7 +3,7 @@
 
 use crate::core::geometry::Ray;
 use crate::scene::packet::{self, PrimitiveTest, Query, LANES};
-use crate::scene::shape::{HitRecord, Primitive, ShearedRay};
+use crate::scene::shape::{Geometry, HitRecord, Primitive, ShearedRay};
 use glam::Vec3;
 use obvhs::cwbvh::{builder::build_cwbvh, CwBvh};
 use obvhs::BvhBuildParams;
@@ -49,24 +49,50 @@ pub struct Accel {
 /// One packet's primitive tests: each lane's prepared ray, and its nearest hit so far.
 struct LaneTests<'a> {
     prims: &'a [Primitive],
-    sheared: [ShearedRay; LANES],
+    sheared: &'a [ShearedRay; LANES],
+    /// The lanes as one structure of arrays, where they share an axis permutation.
+    lanes: Option<packet::ShearedLanes>,
     best: [Option<Hit>; LANES],
+}
+
+impl LaneTests<'_> {
+    fn scalar(&mut self, lane: usize, id: usize, tmax: f32) -> Option<f32> {
+        let r = self.sheared[lane].with_t_max(tmax);
+        let record = self.prims[id].geometry.intersect(&r)?;
+        self.best[lane] = Some(Hit {
+            prim: id as u32,
+            record,
+        });
+        Some(record.t)
+    }
 }
 
 impl PrimitiveTest for LaneTests<'_> {
     #[inline(always)]
-    fn test(&mut self, lane: usize, id: usize, tmax: f32) -> f32 {
-        let r = self.sheared[lane].with_t_max(tmax);
-        match self.prims[id].geometry.intersect(&r) {
-            Some(record) => {
+    fn test(&mut self, lanes: u8, id: usize, tmax: &[f32; LANES]) -> (u8, [f32; LANES]) {
+        let mut t = [f32::INFINITY; LANES];
+        let mut hit = 0u8;
+        let mut scalar = lanes;
+        if let (Some(soa), Geometry::Triangle(tri)) = (&self.lanes, &self.prims[id].geometry) {
+            // SAFETY: lanes are built only where the CPU has AVX2.
+            let r = unsafe { packet::triangle(&tri.p, soa, tmax) };
+            (scalar, hit, t) = (lanes & r.scalar, lanes & r.hit, r.t);
+            for lane in packet::lanes(hit) {
                 self.best[lane] = Some(Hit {
                     prim: id as u32,
-                    record,
+                    record: HitRecord {
+                        t: r.t[lane],
+                        uv: glam::Vec2::new(r.u[lane], r.v[lane]),
+                    },
                 });
-                record.t
             }
-            None => f32::INFINITY,
         }
+        for lane in packet::lanes(scalar) {
+            if let Some(d) = self.scalar(lane, id, tmax[lane]) {
+                (t[lane], hit) = (d, hit | 1 << lane);
+            }
+        }
+        (hit, t)
     }
 }
 
@@ -172,10 +198,23 @@ impl Accel {
         });
     }
 
-    fn lane_tests(&self, group: &Group) -> LaneTests<'_> {
+    fn lane_tests<'a>(&'a self, group: &'a Group) -> LaneTests<'a> {
+        let sheared = &group.sheared[..group.n];
+        let (_, axes, _) = sheared[0].parts();
+        let uniform = sheared.iter().all(|r| r.parts().1 == axes);
+        let lanes = uniform.then(|| {
+            let (mut origins, mut shears) = ([Vec3::ZERO; LANES], [Vec3::ZERO; LANES]);
+            for (i, r) in sheared.iter().enumerate() {
+                (origins[i], _, shears[i]) = r.parts();
+            }
+            let n = sheared.len();
+            // SAFETY: packets run only where the CPU has AVX2.
+            unsafe { packet::ShearedLanes::new(axes, &origins[..n], &shears[..n]) }
+        });
         LaneTests {
             prims: &self.prims,
-            sheared: group.sheared,
+            sheared: &group.sheared,
+            lanes,
             best: [None; LANES],
         }
     }

@@ -42,11 +42,11 @@ pub fn octant_inv(dir: glam::Vec3A) -> u32 {
         | (if dir.z < 0.0 { 0 } else { 1 })
 }
 
-/// What a query does at a primitive: test ray `lane` against primitive `id` within the
-/// lane's current `tmax` and return the hit distance (infinity for none).
+/// What a query does at a primitive: test the rays `lanes` (a bit mask) against primitive
+/// `id`, each within its current `tmax`.
 pub trait PrimitiveTest {
-    /// The hit distance of ray `lane` and primitive `id` below `tmax`, else infinity.
-    fn test(&mut self, lane: usize, id: usize, tmax: f32) -> f32;
+    /// The mask of the `lanes` that hit `id` below their `tmax`, and their distances.
+    fn test(&mut self, lanes: u8, id: usize, tmax: &[f32; LANES]) -> (u8, [f32; LANES]);
 }
 
 /// The query: nearest hit (every ray runs to the end, narrowing its `tmax`) or any hit (a
@@ -88,7 +88,7 @@ pub unsafe fn traverse(
     let neg = [inv & 4 == 0, inv & 2 == 0, inv & 1 == 0];
     let mut active = all;
     // (node, lanes whose parent test hit it): depth first, highest priority on top.
-    let mut stack: Vec<(u32, u8)> = Vec::with_capacity(64);
+    let mut stack = Stack::default();
     stack.push((0, all));
     while let Some((index, lanes)) = stack.pop() {
         let lanes = lanes & active;
@@ -111,18 +111,24 @@ pub unsafe fn traverse(
             let bit = 31 - prim_union.leading_zeros();
             prim_union &= !(1 << bit);
             let id = (node.primitive_base_idx + bit) as usize;
-            for lane in Bits(lanes as u32) {
-                if masks[lane] & (1 << bit) == 0 || active & (1 << lane) == 0 {
-                    continue;
+            let mut testing = 0u8;
+            for lane in Bits((lanes & active) as u32) {
+                if masks[lane] & (1 << bit) != 0 {
+                    testing |= 1 << lane;
                 }
-                let t = prims.test(lane, id, tmax[lane]);
-                if t < tmax[lane] {
-                    hit |= 1 << lane;
-                    match query {
-                        Query::Nearest => tmax[lane] = t,
-                        Query::Any => active &= !(1 << lane),
+            }
+            if testing == 0 {
+                continue;
+            }
+            let (hits, t) = prims.test(testing, id, &tmax);
+            hit |= hits;
+            match query {
+                Query::Nearest => {
+                    for lane in Bits(hits as u32) {
+                        tmax[lane] = t[lane];
                     }
                 }
+                Query::Any => active &= !hits,
             }
         }
         if active == 0 {
@@ -145,6 +151,51 @@ pub unsafe fn traverse(
         }
     }
     (tmax, hit)
+}
+
+/// The traversal stack: on the stack frame up to a depth no sane tree reaches, then spilling
+/// to the heap.
+struct Stack {
+    inline: [(u32, u8); 96],
+    len: usize,
+    spill: Vec<(u32, u8)>,
+}
+
+impl Default for Stack {
+    fn default() -> Self {
+        Stack {
+            inline: [(0, 0); 96],
+            len: 0,
+            spill: Vec::new(),
+        }
+    }
+}
+
+impl Stack {
+    #[inline(always)]
+    fn push(&mut self, entry: (u32, u8)) {
+        if self.len < self.inline.len() {
+            self.inline[self.len] = entry;
+            self.len += 1;
+        } else {
+            self.spill.push(entry);
+        }
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(u32, u8)> {
+        if let Some(e) = self.spill.pop() {
+            return Some(e);
+        }
+        self.len = self.len.checked_sub(1)?;
+        Some(self.inline[self.len])
+    }
+}
+
+/// The lanes set in `mask`, lowest first.
+#[inline(always)]
+pub fn lanes(mask: u8) -> impl Iterator<Item = usize> {
+    Bits(mask as u32)
 }
 
 /// Set bits of a word, lowest first, as indices.
@@ -269,4 +320,240 @@ unsafe fn planes(q: &[u8; 8]) -> std::arch::x86_64::__m256 {
     use std::arch::x86_64::*;
     let bytes = _mm_loadl_epi64(q.as_ptr() as *const __m128i);
     _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes))
+}
+
+/// Up to eight rays prepared for the watertight triangle test ([`crate::scene::shape::ShearedRay`])
+/// that share one axis permutation, as a structure of arrays: the origin's and the shear's
+/// components in the permuted order.
+#[cfg(target_arch = "x86_64")]
+pub struct ShearedLanes {
+    axes: [usize; 3],
+    origin: [std::arch::x86_64::__m256; 3],
+    shear: [std::arch::x86_64::__m256; 3],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl ShearedLanes {
+    /// The lanes of `rays` (their `axes` must all be `axes`; missing lanes repeat the first).
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn new(axes: [usize; 3], origins: &[glam::Vec3], shears: &[glam::Vec3]) -> Self {
+        use std::arch::x86_64::*;
+        let lane = |v: &[glam::Vec3], a: usize| {
+            let mut x = [v[0][a]; LANES];
+            for (x, v) in x.iter_mut().zip(v) {
+                *x = v[a];
+            }
+            _mm256_loadu_ps(x.as_ptr())
+        };
+        let shear = |a: usize| {
+            let mut x = [shears[0][a]; LANES];
+            for (x, v) in x.iter_mut().zip(shears) {
+                *x = v[a];
+            }
+            _mm256_loadu_ps(x.as_ptr())
+        };
+        ShearedLanes {
+            axes,
+            origin: [
+                lane(origins, axes[0]),
+                lane(origins, axes[1]),
+                lane(origins, axes[2]),
+            ],
+            shear: [shear(0), shear(1), shear(2)],
+        }
+    }
+}
+
+/// Eight lanes' results of one triangle: which hit, which must be decided by the scalar test
+/// (an edge function is exactly zero, where it goes to f64), and the distances and
+/// barycentrics.
+#[cfg(target_arch = "x86_64")]
+pub struct TriangleLanes {
+    /// Lanes that hit, below their `tmax`.
+    pub hit: u8,
+    /// Lanes the scalar test must decide.
+    pub scalar: u8,
+    /// Hit distances.
+    pub t: [f32; LANES],
+    /// Barycentrics of p1.
+    pub u: [f32; LANES],
+    /// Barycentrics of p2.
+    pub v: [f32; LANES],
+}
+
+/// The watertight test of [`crate::scene::shape::Triangle::intersect`] on eight rays at
+/// once: the same IEEE operations in the same order per lane, so the same results bit for
+/// bit, except the lanes it hands back as `scalar`.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+pub unsafe fn triangle(
+    p: &[glam::Vec3; 3],
+    r: &ShearedLanes,
+    tmax: &[f32; LANES],
+) -> TriangleLanes {
+    use crate::core::geometry::gamma;
+    use std::arch::x86_64::*;
+    let [kx, ky, kz] = r.axes;
+    let zero = _mm256_setzero_ps();
+    let mut sheared = [[zero; 3]; 3];
+    for (out, v) in sheared.iter_mut().zip(p) {
+        let qx = _mm256_sub_ps(_mm256_set1_ps(v[kx]), r.origin[0]);
+        let qy = _mm256_sub_ps(_mm256_set1_ps(v[ky]), r.origin[1]);
+        let qz = _mm256_sub_ps(_mm256_set1_ps(v[kz]), r.origin[2]);
+        *out = [
+            _mm256_add_ps(qx, _mm256_mul_ps(r.shear[0], qz)),
+            _mm256_add_ps(qy, _mm256_mul_ps(r.shear[1], qz)),
+            qz,
+        ];
+    }
+    let [p0, p1, p2] = sheared;
+    let (e0, e1, e2) = (edge(p1, p2), edge(p2, p0), edge(p0, p1));
+    let on_edge = any_cmp::<_CMP_EQ_OQ>(e0, e1, e2);
+    let any_neg = any_cmp::<_CMP_LT_OQ>(e0, e1, e2);
+    let any_pos = any_cmp::<_CMP_GT_OQ>(e0, e1, e2);
+    let outside = _mm256_and_ps(any_neg, any_pos);
+    let det = _mm256_add_ps(_mm256_add_ps(e0, e1), e2);
+    let det_ok = _mm256_and_ps(
+        _mm256_cmp_ps::<_CMP_NEQ_OQ>(det, zero),
+        _mm256_cmp_ps::<_CMP_LT_OQ>(abs(det), _mm256_set1_ps(f32::INFINITY)),
+    );
+    let sz = r.shear[2];
+    let t_scaled = _mm256_mul_ps(
+        _mm256_add_ps(
+            _mm256_add_ps(_mm256_mul_ps(e0, p0[2]), _mm256_mul_ps(e1, p1[2])),
+            _mm256_mul_ps(e2, p2[2]),
+        ),
+        sz,
+    );
+    let tmax_v = _mm256_loadu_ps(tmax.as_ptr());
+    let t_det = _mm256_mul_ps(tmax_v, det);
+    let inside_neg = _mm256_and_ps(
+        _mm256_cmp_ps::<_CMP_LT_OQ>(t_scaled, zero),
+        _mm256_cmp_ps::<_CMP_GT_OQ>(t_scaled, t_det),
+    );
+    let inside_pos = _mm256_and_ps(
+        _mm256_cmp_ps::<_CMP_GT_OQ>(t_scaled, zero),
+        _mm256_cmp_ps::<_CMP_LT_OQ>(t_scaled, t_det),
+    );
+    let inside = _mm256_blendv_ps(
+        inside_pos,
+        inside_neg,
+        _mm256_cmp_ps::<_CMP_LT_OQ>(det, zero),
+    );
+    let inv = _mm256_div_ps(_mm256_set1_ps(1.0), det);
+    let t = _mm256_mul_ps(t_scaled, inv);
+    // pbrt-v3's bound on t's rounding error, as Triangle::t_error_bound computes it.
+    let max_z = _mm256_mul_ps(max3(p0[2], p1[2], p2[2]), abs(sz));
+    let max_x = max3(p0[0], p1[0], p2[0]);
+    let max_y = max3(p0[1], p1[1], p2[1]);
+    let (g2, g3, g5) = (
+        _mm256_set1_ps(gamma(2.0)),
+        _mm256_set1_ps(gamma(3.0)),
+        _mm256_set1_ps(gamma(5.0)),
+    );
+    let delta_z = _mm256_mul_ps(g3, max_z);
+    let delta_x = _mm256_mul_ps(g5, _mm256_add_ps(max_x, max_z));
+    let delta_y = _mm256_mul_ps(g5, _mm256_add_ps(max_y, max_z));
+    let delta_e = _mm256_mul_ps(
+        _mm256_set1_ps(2.0),
+        _mm256_add_ps(
+            _mm256_add_ps(
+                _mm256_mul_ps(_mm256_mul_ps(g2, max_x), max_y),
+                _mm256_mul_ps(delta_y, max_x),
+            ),
+            _mm256_mul_ps(delta_x, max_y),
+        ),
+    );
+    let max_e = max3(e0, e1, e2);
+    let bound = _mm256_mul_ps(
+        _mm256_mul_ps(
+            _mm256_set1_ps(3.0),
+            _mm256_add_ps(
+                _mm256_add_ps(
+                    _mm256_mul_ps(_mm256_mul_ps(g3, max_e), max_z),
+                    _mm256_mul_ps(delta_e, max_z),
+                ),
+                _mm256_mul_ps(delta_z, max_e),
+            ),
+        ),
+        abs(inv),
+    );
+    let beyond_error = _mm256_cmp_ps::<_CMP_GT_OQ>(t, bound);
+    let below_tmax = _mm256_cmp_ps::<_CMP_LT_OQ>(t, tmax_v);
+    let hit = _mm256_andnot_ps(
+        outside,
+        _mm256_and_ps(
+            _mm256_and_ps(det_ok, inside),
+            _mm256_and_ps(beyond_error, below_tmax),
+        ),
+    );
+    let scalar = _mm256_movemask_ps(on_edge) as u8;
+    let mut out = TriangleLanes {
+        hit: _mm256_movemask_ps(hit) as u8 & !scalar,
+        scalar,
+        t: [0.0; LANES],
+        u: [0.0; LANES],
+        v: [0.0; LANES],
+    };
+    _mm256_storeu_ps(out.t.as_mut_ptr(), t);
+    _mm256_storeu_ps(out.u.as_mut_ptr(), _mm256_mul_ps(e1, inv));
+    _mm256_storeu_ps(out.v.as_mut_ptr(), _mm256_mul_ps(e2, inv));
+    out
+}
+
+/// |v| lane by lane (the sign bit cleared, as `f32::abs`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn abs(v: std::arch::x86_64::__m256) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
+    _mm256_and_ps(v, _mm256_castsi256_ps(_mm256_set1_epi32(0x7fff_ffff)))
+}
+
+/// max(max(|a|, |b|), |c|), as `a.abs().max(b.abs()).max(c.abs())` for finite values.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn max3(
+    a: std::arch::x86_64::__m256,
+    b: std::arch::x86_64::__m256,
+    c: std::arch::x86_64::__m256,
+) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
+    _mm256_max_ps(_mm256_max_ps(abs(a), abs(b)), abs(c))
+}
+
+/// The edge function a.x·b.y − a.y·b.x.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn edge(
+    a: [std::arch::x86_64::__m256; 3],
+    b: [std::arch::x86_64::__m256; 3],
+) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
+    _mm256_sub_ps(_mm256_mul_ps(a[0], b[1]), _mm256_mul_ps(a[1], b[0]))
+}
+
+/// Lanes where the comparison `OP` against zero holds for any of three values.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn any_cmp<const OP: i32>(
+    a: std::arch::x86_64::__m256,
+    b: std::arch::x86_64::__m256,
+    c: std::arch::x86_64::__m256,
+) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
+    let z = _mm256_setzero_ps();
+    _mm256_or_ps(
+        _mm256_or_ps(_mm256_cmp_ps::<OP>(a, z), _mm256_cmp_ps::<OP>(b, z)),
+        _mm256_cmp_ps::<OP>(c, z),
+    )
 }

@@ -53,6 +53,11 @@ impl ShearedRay {
         }
     }
 
+    /// The origin, the axis permutation (x, y, z of the sheared frame) and the shear.
+    pub fn parts(&self) -> (Vec3, [usize; 3], Vec3) {
+        (self.origin, self.axes, self.shear)
+    }
+
     /// With a new maximum distance.
     pub fn with_t_max(mut self, t_max: f32) -> Self {
         self.t_max = t_max;
