@@ -14,3 +14,4 @@ pub mod reproduce;
 pub mod run_dir;
 pub mod simulate;
 pub mod skips;
+pub mod viewer;

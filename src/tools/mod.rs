@@ -1,5 +1,5 @@
 //! The tools around the renderer, used by the `parallax` command: benchmarks and the
-//! benchmark suite, the paper's reproduction, plots, progress bars. Not part of the renderer:
+//! benchmark suite, the paper's reproduction, plots, progress bars, the browser viewer. Not part of the renderer:
 //! nothing in core, scene, render, import, display or optimizer depends on them.
 
 pub mod bench;
@@ -9,3 +9,4 @@ pub mod plot;
 pub mod progress;
 pub mod reproduce;
 pub mod suite;
+pub mod viewer;
