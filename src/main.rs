@@ -27,6 +27,8 @@ enum Command {
     Optimize(cli::optimize::OptimizeArgs),
     /// What a viewer anywhere in front of the screen perceives from a display run's images.
     Simulate(cli::simulate::SimulateArgs),
+    /// Display design sweep: one display run per combination of the varied parameters.
+    Sweep(cli::sweep::SweepArgs),
     /// Write a self-contained HTML page that simulates a display run in the browser.
     Viewer(cli::viewer::ViewerArgs),
     /// The pinhole view and the perceived display view from one position, side by side, with
@@ -49,6 +51,7 @@ fn main() -> ExitCode {
         Command::Display(a) => a.run(),
         Command::Optimize(a) => a.run(),
         Command::Simulate(a) => a.run(),
+        Command::Sweep(a) => a.run(),
         Command::Viewer(a) => a.run(),
         Command::Compare(a) => a.run(),
         Command::Reproduce(a) => a.run(),

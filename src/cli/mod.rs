@@ -14,4 +14,5 @@ pub mod reproduce;
 pub mod run_dir;
 pub mod simulate;
 pub mod skips;
+pub mod sweep;
 pub mod viewer;

@@ -9,4 +9,5 @@ pub mod plot;
 pub mod progress;
 pub mod reproduce;
 pub mod suite;
+pub mod sweep;
 pub mod viewer;
