@@ -62,7 +62,7 @@ fn display_camera_ray_passes_through_its_screen_point() {
         Vec2::new(17.5, 3.2),
         Vec2::new(39.9, 29.9),
     ] {
-        let ray = cam.generate_ray(&CameraSample { film }).unwrap();
+        let ray = cam.generate_ray(&CameraSample::at(film)).unwrap();
         let s = d.screen.point(film.x as f64, film.y as f64).as_vec3();
         let t = (s - ray.origin).dot(ray.dir);
         assert!(t > 0.0);
@@ -220,7 +220,7 @@ fn viewer_camera_sees_the_screen_exactly() {
         (Vec2::ZERO, -200.0, 150.0),
         (Vec2::new(40.0, 30.0), 200.0, -150.0),
     ] {
-        let r = cam.generate_ray(&CameraSample { film }).unwrap();
+        let r = cam.generate_ray(&CameraSample::at(film)).unwrap();
         let t = -r.origin.z / r.dir.z;
         assert!((r.at(t) - Vec3::new(x, y, 0.0)).length() < 1e-3);
     }

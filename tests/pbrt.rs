@@ -555,3 +555,70 @@ fn bench_pipeline_reports_every_stage_and_wants_a_fresh_folder() {
     let err = refused(&args);
     assert!(err.contains("fresh folder"), "{err}");
 }
+
+#[test]
+fn depth_of_field_becomes_a_thin_lens_in_world_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = |camera: &str| {
+        format!(
+            "Scale 2 2 2\nLookAt 0 0 10  0 0 0  0 1 0\n{camera}\n\
+             Film \"image\" \"integer xresolution\" 48 \"integer yresolution\" 32\n\
+             Sampler \"halton\" \"integer pixelsamples\" 16\nWorldBegin\n\
+             LightSource \"distant\" \"point from\" [0 0 10] \"point to\" [0 0 0]\n\
+             Shape \"trianglemesh\" \"point P\" [-1 -1 0  1 -1 0  1 1 0  -1 1 0] \"integer indices\" [0 1 2 0 2 3]\n\
+             Translate 0 0 6\nShape \"sphere\" \"float radius\" 0.5\nWorldEnd\n"
+        )
+    };
+    let lens = "Camera \"perspective\" \"float fov\" 40 \"float lensradius\" 0.25 \"float focaldistance\" 3";
+    let path = write(dir.path(), "dof.pbrt", &scene(lens));
+    let (v, _) = parallax::import::pbrt::to_json(&path).unwrap();
+    // `Scale 2 2 2` before LookAt scales world to camera by 2: camera units are half a world
+    // unit, so the lens is 0.125 and the plane of focus 1.5 world units away.
+    let cam = &v["camera"];
+    assert!(
+        (cam["lens_radius"].as_f64().unwrap() - 0.125).abs() < 1e-9,
+        "{cam}"
+    );
+    assert!(
+        (cam["focal_distance"].as_f64().unwrap() - 1.5).abs() < 1e-9,
+        "{cam}"
+    );
+    // The render blurs what the pinhole shows sharply: the images differ, the mean stays.
+    let out = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    common::succeeds(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        &out("dof.exr"),
+        "-q",
+    ]);
+    let pin = write(
+        dir.path(),
+        "pin.pbrt",
+        &scene("Camera \"perspective\" \"float fov\" 40"),
+    );
+    common::succeeds(&["render", pin.to_str().unwrap(), "-o", &out("pin.exr"), "-q"]);
+    let read = |n: &str| parallax::render::film::Film::read_exr(Path::new(&out(n))).unwrap();
+    let (a, b) = (read("dof.exr"), read("pin.exr"));
+    let diff: f32 = a
+        .pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(x, y)| (*x - *y).abs().element_sum())
+        .sum();
+    assert!(diff > 1.0, "{diff}");
+    let err = refused(&[
+        "render",
+        write(
+            dir.path(),
+            "aniso.pbrt",
+            &scene(lens).replace("Scale 2 2 2", "Scale 1 2 1"),
+        )
+        .to_str()
+        .unwrap(),
+    ]);
+    assert!(
+        err.contains("aniso.pbrt:3") && err.contains("depth of field"),
+        "{err}"
+    );
+}

@@ -107,7 +107,10 @@ fn a_sweep_renders_each_film_once_and_scores_as_display_does() {
     let got = ["start", "solver", "optimum", "holdout"].map(|k| mse[k].as_f64().unwrap());
     // Equal but for serde_json's default float parsing here (1 ulp at 17 digits).
     for (g, e) in got.iter().zip(expected) {
-        assert!((g - e).abs() <= 1e-12 * e, "{got:?} against display's {expected:?}");
+        assert!(
+            (g - e).abs() <= 1e-12 * e,
+            "{got:?} against display's {expected:?}"
+        );
     }
 
     // Again into the same folder: every film read back, none rendered.

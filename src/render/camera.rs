@@ -5,6 +5,7 @@ use crate::core::error::{Error, Result};
 use crate::core::geometry::Ray;
 use crate::core::params::Params;
 use crate::core::plugins::Registry;
+use crate::core::sampling::concentric_disk;
 use crate::render::sampler::CameraSample;
 use glam::{UVec2, Vec2, Vec3};
 
@@ -44,6 +45,19 @@ pub struct Pinhole {
     pub down: Vec3,
     /// The film resolution the window spans, in pixels.
     pub raster: Vec2,
+    /// A thin lens in place of the pinhole, for depth of field.
+    pub lens: Option<ThinLens>,
+}
+
+/// pbrt-v3's thin lens: rays leave a disk of `radius` around the eye, in the plane parallel
+/// to the window, and each passes through the point where its pinhole ray meets the plane of
+/// focus, `focal_distance` in front of the eye along the window's normal.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ThinLens {
+    /// Lens radius, world units (> 0).
+    pub radius: f32,
+    /// Distance of the plane of focus from the eye along the view axis, world units (> 0).
+    pub focal_distance: f32,
 }
 
 impl Pinhole {
@@ -75,6 +89,7 @@ impl Pinhole {
             right: right * 2.0 * hw,
             down: -true_up * 2.0 * hh,
             raster: resolution.as_vec2(),
+            lens: None,
         })
     }
 
@@ -94,7 +109,41 @@ impl Pinhole {
             right: right * size.x,
             down: -up * size.y,
             raster: resolution.as_vec2(),
+            lens: None,
         }
+    }
+
+    /// The unit normal of the window's plane, toward the window from the eye.
+    fn axis(&self) -> Vec3 {
+        let n = self.right.cross(self.down).normalize_or_zero();
+        if (self.corner - self.origin).dot(n) < 0.0 {
+            -n
+        } else {
+            n
+        }
+    }
+
+    /// Reads `lens_radius` (default 0: a pinhole) and `focal_distance` (default 1e6, as
+    /// pbrt's).
+    fn with_lens_from(mut self, p: &Params) -> Result<Self> {
+        let radius = p.f32("lens_radius", 0.0)?;
+        let focal_distance = p.f32("focal_distance", 1e6)?;
+        if !(radius >= 0.0 && radius.is_finite()) {
+            return Err(p.error("lens_radius", format!("must be >= 0, found {radius}")));
+        }
+        if !(focal_distance > 0.0 && focal_distance.is_finite()) {
+            return Err(p.error(
+                "focal_distance",
+                format!("must be > 0, found {focal_distance}"),
+            ));
+        }
+        if radius > 0.0 {
+            self.lens = Some(ThinLens {
+                radius,
+                focal_distance,
+            });
+        }
+        Ok(self)
     }
 
     /// Creates a camera from its JSON object (`type` is read by the registry).
@@ -114,14 +163,8 @@ impl Pinhole {
             if (center - from).dot(normal).abs() < 1e-9 * (1.0 + from.length()) {
                 return Err(p.error("from", "the eye lies in the window's plane"));
             }
-            return Ok(Self::through_window(
-                from,
-                center,
-                right,
-                up,
-                Vec2::new(w, h),
-                resolution,
-            ));
+            return Self::through_window(from, center, right, up, Vec2::new(w, h), resolution)
+                .with_lens_from(p);
         }
         let to = p.req_vec3("to")?;
         let up = p.vec3("up", Vec3::Y)?;
@@ -129,7 +172,9 @@ impl Pinhole {
         if !(fov > 0.0 && fov < 180.0) {
             return Err(p.error("fov", format!("must be in (0, 180) degrees, found {fov}")));
         }
-        Self::look_at(from, to, up, fov, resolution).map_err(|e| Error::at(p.path(), e.message))
+        Self::look_at(from, to, up, fov, resolution)
+            .map_err(|e| Error::at(p.path(), e.message))?
+            .with_lens_from(p)
     }
 }
 
@@ -139,7 +184,20 @@ impl Camera for Pinhole {
         let fy = sample.film.y / self.raster.y;
         let target = self.corner + self.right * fx + self.down * fy;
         let dir = target - self.origin;
-        (dir != Vec3::ZERO).then(|| Ray::new(self.origin, dir))
+        if dir == Vec3::ZERO {
+            return None;
+        }
+        let Some(lens) = self.lens else {
+            return Some(Ray::new(self.origin, dir));
+        };
+        // pbrt-v3's PerspectiveCamera: the pinhole ray's point on the plane of focus, seen
+        // from a point of the lens disk (the window's right and up as the lens's x and y).
+        let focus = self.origin + dir * (lens.focal_distance / dir.dot(self.axis()));
+        let on_lens = concentric_disk(sample.lens()) * lens.radius;
+        let up = -self.down.normalize_or_zero();
+        let origin = self.origin + self.right.normalize_or_zero() * on_lens.x + up * on_lens.y;
+        let to_focus = focus - origin;
+        (to_focus != Vec3::ZERO).then(|| Ray::new(origin, to_focus))
     }
 }
 
@@ -151,11 +209,7 @@ mod tests {
     fn centre_pixel_looks_forward_and_fov_spans_short_axis() {
         let res = UVec2::new(200, 100);
         let cam = Pinhole::look_at(Vec3::ZERO, Vec3::NEG_Z, Vec3::Y, 90.0, res).unwrap();
-        let ray = |x, y| {
-            cam.generate_ray(&CameraSample {
-                film: Vec2::new(x, y),
-            })
-        };
+        let ray = |x, y| cam.generate_ray(&CameraSample::at(Vec2::new(x, y)));
         let c = ray(100.0, 50.0).unwrap();
         assert!((c.dir - Vec3::NEG_Z).length() < 1e-6);
         // Top edge of the short (vertical) axis is 45° up.
@@ -164,6 +218,61 @@ mod tests {
         // Right edge: image right is +x for a camera looking down -z with +y up.
         let right = ray(200.0, 50.0).unwrap();
         assert!(right.dir.x > 0.0);
+    }
+
+    #[test]
+    fn a_thin_lens_focuses_on_its_plane_and_blurs_by_the_circle_of_confusion() {
+        let res = UVec2::new(64, 48);
+        let mut cam = Pinhole::look_at(Vec3::ZERO, Vec3::NEG_Z, Vec3::Y, 40.0, res).unwrap();
+        let pinhole = cam;
+        let (r, f) = (0.3, 5.0);
+        cam.lens = Some(ThinLens {
+            radius: r,
+            focal_distance: f,
+        });
+        let film = Vec2::new(40.3, 11.7);
+        let through = pinhole.generate_ray(&CameraSample::at(film)).unwrap();
+        let hit = |ray: &Ray, z: f32| ray.at((z - ray.origin.z) / ray.dir.z);
+        // The lens centre is the pinhole.
+        let centre = cam.generate_ray(&CameraSample::at(film)).unwrap();
+        assert!((centre.origin - Vec3::ZERO).length() < 1e-6);
+        assert!((centre.dir - through.dir).length() < 1e-6);
+        for k in 0..16 {
+            // Lens samples on the rim: concentric_disk maps the square's border to the circle.
+            let a = k as f32 / 16.0;
+            let u = match k % 4 {
+                0 => Vec2::new(a, 0.0),
+                1 => Vec2::new(1.0, a),
+                2 => Vec2::new(a, 1.0),
+                _ => Vec2::new(0.0, a),
+            };
+            let on_lens = concentric_disk(u) * r;
+            let lens = cam.lens.unwrap();
+            let focus = through.at(lens.focal_distance / -through.dir.z);
+            let origin = Vec3::new(on_lens.x, on_lens.y, 0.0);
+            let ray = Ray::new(origin, focus - origin);
+            // Every lens point sees the same point of the plane of focus ...
+            assert!((hit(&ray, -f) - hit(&through, -f)).length() < 1e-4);
+            // ... and a point at depth z is blurred over a circle of radius r·|1 − z/f|.
+            for z in [2.0f32, 9.0] {
+                let spread = (hit(&ray, -z) - hit(&through, -z)).length();
+                let coc = r * (1.0 - z / f).abs() * (on_lens.length() / r);
+                assert!((spread - coc).abs() < 1e-4, "z {z}: {spread} vs {coc}");
+            }
+        }
+        // Through generate_ray, with the sampler's lens dimensions.
+        let sampler = crate::samplers::halton::Halton::new(16, res, false);
+        for i in 0..16 {
+            let (mut sample, _) =
+                crate::render::sampler::PixelSample::start(&sampler, UVec2::new(40, 11), i);
+            sample.film = film;
+            let ray = cam.generate_ray(&sample).unwrap();
+            assert!(ray.origin.z.abs() < 1e-6 && ray.origin.length() <= r * 1.0001);
+            assert!((hit(&ray, -f) - hit(&through, -f)).length() < 1e-4);
+            let u = sample.lens();
+            let expect = concentric_disk(u) * r;
+            assert!((ray.origin.truncate() - expect).length() < 1e-6);
+        }
     }
 
     #[test]
@@ -176,9 +285,7 @@ mod tests {
             Vec2::new(4.0, 2.0),
             UVec2::new(8, 4),
         );
-        let r = cam
-            .generate_ray(&CameraSample { film: Vec2::ZERO })
-            .unwrap();
+        let r = cam.generate_ray(&CameraSample::at(Vec2::ZERO)).unwrap();
         let t = -r.origin.z / r.dir.z;
         assert!((r.at(t) - Vec3::new(-2.0, 1.0, 0.0)).length() < 1e-5);
     }

@@ -50,13 +50,38 @@ impl SampleCursor {
     }
 }
 
-/// What the camera receives of one pixel sample (pbrt's CameraSample). Only the film point is
-/// drawn; pbrt's time and lens dimensions are reserved so later dimensions stay pbrt's.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CameraSample {
+/// What the camera receives of one pixel sample (pbrt's CameraSample): the film point, drawn;
+/// the lens point, drawn only if the camera asks for it ([`CameraSample::lens`]); pbrt's time
+/// dimension is reserved, so that later dimensions stay pbrt's.
+#[derive(Clone, Copy)]
+pub struct CameraSample<'a> {
     /// Raster position: pixel (x, y) covers [x, x+1) × [y, y+1), y down.
     pub film: Vec2,
+    lens: Option<(&'a dyn Sampler, SampleCursor)>,
 }
+
+impl CameraSample<'_> {
+    /// A sample at raster position `film` whose lens point is the lens centre.
+    pub fn at(film: Vec2) -> Self {
+        CameraSample { film, lens: None }
+    }
+
+    /// The lens point in [0, 1)², pbrt's dimensions 3 and 4 of the pixel sample ((0.5, 0.5)
+    /// for a sample made with [`CameraSample::at`]).
+    pub fn lens(&self) -> Vec2 {
+        match self.lens {
+            Some((sampler, cursor)) => {
+                let mut c = cursor;
+                c.dimension = LENS_DIMENSION;
+                sampler.get_2d(&mut c)
+            }
+            None => Vec2::splat(0.5),
+        }
+    }
+}
+
+/// The first of the lens's two dimensions, after film (2) and time (1).
+const LENS_DIMENSION: u32 = 3;
 
 /// The dimensions a camera sample takes, as in pbrt: film (2), time (1), lens (2).
 const CAMERA_DIMENSIONS: u32 = 5;
@@ -71,11 +96,12 @@ pub struct PixelSample<'a> {
 
 impl<'a> PixelSample<'a> {
     /// Starts sample `index` of `pixel`: its camera sample, and the stream positioned after it.
-    pub fn start(sampler: &'a dyn Sampler, pixel: UVec2, index: u32) -> (CameraSample, Self) {
+    pub fn start(sampler: &'a dyn Sampler, pixel: UVec2, index: u32) -> (CameraSample<'a>, Self) {
         let mut cursor = sampler.start(pixel, index);
         let film = pixel.as_vec2() + sampler.get_2d(&mut cursor);
+        let lens = Some((sampler, cursor));
         cursor.dimension = CAMERA_DIMENSIONS;
-        (CameraSample { film }, PixelSample { sampler, cursor })
+        (CameraSample { film, lens }, PixelSample { sampler, cursor })
     }
 
     /// The pixel this sample belongs to.

@@ -32,8 +32,19 @@ pub(super) struct Builder {
     pub(super) shapes: Vec<Value>,
     pub(super) lights: Vec<Value>,
     pub(super) in_world: bool,
-    /// fov and camera-to-world of the `Camera` directive.
-    pub(super) camera: Option<(f64, DMat4)>,
+    /// The `Camera` directive.
+    pub(super) camera: Option<PbrtCamera>,
+}
+
+/// What the `Camera` directive gave.
+#[derive(Clone, Copy)]
+pub(super) struct PbrtCamera {
+    /// Field of view, degrees.
+    fov: f64,
+    /// Camera to world.
+    to_world: DMat4,
+    /// `lensradius` and `focaldistance`, camera space.
+    lens: (f64, f64),
 }
 
 impl Default for Builder {
@@ -84,7 +95,7 @@ impl Builder {
         if self.in_world {
             return Err(r.err_at(&r.last(), "file ends before WorldEnd"));
         }
-        let (fov, m) = self
+        let cam = self
             .camera
             .ok_or_else(|| Error::msg(format!("{}: no Camera directive", r.files[0].display())))?;
         let mut top = self.top;
@@ -95,8 +106,7 @@ impl Builder {
         top.insert(
             "camera".into(),
             camera_json(
-                fov,
-                &m,
+                &cam,
                 res[0].as_f64().unwrap_or(640.0),
                 res[1].as_f64().unwrap_or(480.0),
             ),
@@ -256,15 +266,28 @@ impl Builder {
         if ty != "perspective" {
             return Err(p.err("only \"perspective\" cameras are supported".into()));
         }
-        if p.float("lensradius", 0.0)? != 0.0 {
-            return Err(p.err("depth of field (\"lensradius\") is not supported".into()));
+        let lens = (p.float("lensradius", 0.0)?, p.float("focaldistance", 1e6)?);
+        if !(lens.0 >= 0.0 && lens.1 > 0.0) {
+            return Err(p.err("\"lensradius\" must be >= 0 and \"focaldistance\" > 0".into()));
+        }
+        let to_world = self.state.ctm.inverse();
+        let (sx, sy) = (to_world.x_axis.length(), to_world.y_axis.length());
+        if lens.0 > 0.0 && (sx - sy).abs() > 1e-6 * sx.max(sy) {
+            return Err(p.err(
+                "depth of field under a camera transform that scales x and y differently is not supported"
+                    .into(),
+            ));
         }
         if p.find("screenwindow").is_some() || p.find("frameaspectratio").is_some() {
             return Err(p.err("\"screenwindow\" and \"frameaspectratio\" are not supported".into()));
         }
         let fov = p.float("fov", 90.0)?;
         p.unused(&mut r.warnings, "not used by parallax");
-        self.camera = Some((fov, self.state.ctm.inverse()));
+        self.camera = Some(PbrtCamera {
+            fov,
+            to_world,
+            lens,
+        });
         Ok(())
     }
 
@@ -459,9 +482,11 @@ pub(super) fn loop_subdiv_shape(p: &Params) -> Result<Value> {
 }
 
 /// pbrt's perspective camera as an off-axis window: the screen window spans [-1, 1] on the
-/// shorter image axis at distance 1, scaled by tan(fov / 2); raster right is camera +x.
-pub(super) fn camera_json(fov: f64, m: &DMat4, w: f64, h: f64) -> Value {
-    let t = (fov.to_radians() * 0.5).tan();
+/// shorter image axis at distance 1, scaled by tan(fov / 2); raster right is camera +x. A
+/// thin lens's radius and focal distance go from camera to world units.
+pub(super) fn camera_json(cam: &PbrtCamera, w: f64, h: f64) -> Value {
+    let m = &cam.to_world;
+    let t = (cam.fov.to_radians() * 0.5).tan();
     let frame = w / h;
     let (hw, hh) = if frame > 1.0 {
         (frame * t, t)
@@ -472,10 +497,16 @@ pub(super) fn camera_json(fov: f64, m: &DMat4, w: f64, h: f64) -> Value {
     let center = m.transform_point3(DVec3::Z);
     let right = m.transform_vector3(DVec3::X);
     let up = m.transform_vector3(DVec3::Y);
-    json!({"type": "perspective", "from": origin.to_array(),
+    let mut camera = json!({"type": "perspective", "from": origin.to_array(),
            "window": {"center": center.to_array(), "right": right.normalize().to_array(),
                       "up": up.normalize().to_array(),
-                      "size": [2.0 * hw * right.length(), 2.0 * hh * up.length()]}})
+                      "size": [2.0 * hw * right.length(), 2.0 * hh * up.length()]}});
+    let (radius, focal) = cam.lens;
+    if radius > 0.0 {
+        camera["lens_radius"] = json!(radius * right.length());
+        camera["focal_distance"] = json!(focal * m.transform_vector3(DVec3::Z).length());
+    }
+    camera
 }
 
 pub(super) fn material(ty: &str, p: &Params, warnings: &mut Vec<String>) -> Result<Value> {
