@@ -18,11 +18,31 @@ pub struct Stratified {
     seed: u64,
 }
 
-/// Creates the sampler: `spp` (default 16), `jitter` (default true), `seed` (default 0).
+/// Creates the sampler: `spp` (default 16) or `grid` [nx, ny] (pbrt's xsamples, ysamples:
+/// spp = nx·ny, the 2D strata an nx × ny grid), `jitter` (default true), `seed` (default 0).
+/// Without a grid, or where `--spp` replaces the count, the 2D grid is the most square one.
 pub fn create(p: &Params, ctx: &SamplerContext) -> Result<Box<dyn Sampler>> {
-    let spp = samples_per_pixel(p, ctx, 16)?;
-    // The most square grid with exactly spp cells.
-    let nx = (1..=spp).filter(|d| spp % d == 0 && d * d <= spp).max().unwrap_or(1);
+    let grid = match p.opt_numbers("grid")? {
+        None => None,
+        Some(v) => match v[..] {
+            [x, y] if x >= 1.0 && y >= 1.0 && x.fract() == 0.0 && y.fract() == 0.0 => {
+                if p.get("spp").is_some() {
+                    return Err(p.error("grid", "give `spp` or `grid`, not both"));
+                }
+                Some((x as u32, y as u32))
+            }
+            _ => return Err(p.error("grid", "expected [nx, ny], whole numbers >= 1")),
+        },
+    };
+    let spp = match (grid, ctx.spp_override) {
+        (Some((x, y)), None) => x * y,
+        _ => samples_per_pixel(p, ctx, 16)?,
+    };
+    let nx = match (grid, ctx.spp_override) {
+        (Some((x, _)), None) => x,
+        // The most square grid with exactly spp cells.
+        _ => (1..=spp).filter(|d| spp % d == 0 && d * d <= spp).max().unwrap_or(1),
+    };
     Ok(Box::new(Stratified {
         spp,
         nx,

@@ -622,3 +622,37 @@ fn depth_of_field_becomes_a_thin_lens_in_world_units() {
         "{err}"
     );
 }
+
+#[test]
+fn pbrt_samplers_keep_their_counts_and_say_what_they_become() {
+    let dir = tempfile::tempdir().unwrap();
+    let with = |sampler: &str| {
+        HEAD.replace("WorldBegin", &format!("{sampler}\nWorldBegin")) + "WorldEnd\n"
+    };
+    let strat = write(
+        dir.path(),
+        "s.pbrt",
+        &with("Sampler \"stratified\" \"integer xsamples\" 2 \"integer ysamples\" 3"),
+    );
+    let (v, warnings) = parallax::import::pbrt::to_json(&strat).unwrap();
+    assert_eq!(
+        v["sampler"]["grid"],
+        serde_json::json!([2.0, 3.0]),
+        "{}",
+        v["sampler"]
+    );
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let random = write(
+        dir.path(),
+        "r.pbrt",
+        &with("Sampler \"random\" \"integer pixelsamples\" 4"),
+    );
+    let (v, warnings) = parallax::import::pbrt::to_json(&random).unwrap();
+    assert_eq!(v["sampler"]["type"], "independent");
+    assert!(
+        warnings
+            .iter()
+            .any(|w| w.contains("r.pbrt:4") && w.contains("other random numbers")),
+        "{warnings:?}"
+    );
+}

@@ -127,6 +127,39 @@ fn stratified_covers_every_stratum_once() {
 }
 
 #[test]
+fn a_stratified_grid_is_nx_by_ny_as_pbrts_xsamples_and_ysamples() {
+    let ctx = SamplerContext {
+        resolution: UVec2::new(8, 8),
+        spp_override: None,
+    };
+    let v = json!({"type": "stratified", "grid": [2, 3]});
+    let p = Params::new(&v, "sampler").unwrap();
+    let s = parallax::samplers::stratified::create(&p, &ctx).unwrap();
+    assert_eq!(s.samples_per_pixel(), 6);
+    // 2D samples: each cell of the 2 × 3 grid once; 1D: each of the 6 strata once.
+    let (mut cells, mut strata) = (vec![0; 6], vec![0; 6]);
+    for i in 0..6 {
+        let mut c = s.start(UVec2::new(5, 1), i);
+        let u = s.get_2d(&mut c);
+        cells[(u.y * 3.0) as usize * 2 + (u.x * 2.0) as usize] += 1;
+        strata[(s.get_1d(&mut c) * 6.0) as usize] += 1;
+    }
+    assert_eq!(cells, vec![1; 6]);
+    assert_eq!(strata, vec![1; 6]);
+    for bad in [
+        json!({"grid": [2, 3], "spp": 6}),
+        json!({"grid": [2]}),
+        json!({"grid": [0, 2]}),
+    ] {
+        let p = Params::new(&bad, "sampler").unwrap();
+        let e = parallax::samplers::stratified::create(&p, &ctx)
+            .err()
+            .expect("refused");
+        assert!(e.to_string().contains("sampler.grid"), "{e}");
+    }
+}
+
+#[test]
 fn pcg32_gives_pbrt_v3s_numbers() {
     // pbrt-v3's RNG, default-constructed (src/core/rng.h at commit 13d871f, compiled and run
     // on its own): its first six UniformUInt32() and then four UniformUInt32(1000).

@@ -316,10 +316,21 @@ impl Builder {
         let p = r.params(&format!("Sampler \"{ty}\""), t)?;
         let s = match ty.as_str() {
             "halton" => json!({"type": "halton", "spp": p.float("pixelsamples", 16.0)? as u64}),
-            "random" => json!({"type": "independent", "spp": p.float("pixelsamples", 4.0)? as u64}),
+            "random" => {
+                r.warnings.push(format!(
+                    "{}: Sampler \"random\": parallax's independent sampler, uniform like pbrt-v3's but with other random numbers",
+                    p.at
+                ));
+                json!({"type": "independent", "spp": p.float("pixelsamples", 4.0)? as u64})
+            }
             "stratified" => {
-                let n = p.float("xsamples", 4.0)? * p.float("ysamples", 4.0)?;
-                json!({"type": "stratified", "spp": n as u64, "jitter": p.bool("jitter", true)})
+                let grid = [p.float("xsamples", 4.0)?, p.float("ysamples", 4.0)?];
+                if !grid.iter().all(|&n| n >= 1.0 && n.fract() == 0.0) {
+                    return Err(
+                        p.err("\"xsamples\" and \"ysamples\" must be whole numbers >= 1".into())
+                    );
+                }
+                json!({"type": "stratified", "grid": grid, "jitter": p.bool("jitter", true)})
             }
             other => {
                 // A different sampler gives different noise: refused, not replaced.
