@@ -58,6 +58,9 @@ pub struct ThinLens {
     pub radius: f32,
     /// Distance of the plane of focus from the eye along the view axis, world units (> 0).
     pub focal_distance: f32,
+    /// The lens's x and y (the window's unit right and up) and the view axis (the window's
+    /// unit normal, toward it).
+    frame: [Vec3; 3],
 }
 
 impl Pinhole {
@@ -113,14 +116,25 @@ impl Pinhole {
         }
     }
 
-    /// The unit normal of the window's plane, toward the window from the eye.
-    fn axis(&self) -> Vec3 {
+    /// This camera with a thin lens of `radius` focused at `focal_distance` (world units).
+    pub fn with_lens(mut self, radius: f32, focal_distance: f32) -> Self {
         let n = self.right.cross(self.down).normalize_or_zero();
-        if (self.corner - self.origin).dot(n) < 0.0 {
+        let axis = if (self.corner - self.origin).dot(n) < 0.0 {
             -n
         } else {
             n
-        }
+        };
+        let frame = [
+            self.right.normalize_or_zero(),
+            -self.down.normalize_or_zero(),
+            axis,
+        ];
+        self.lens = Some(ThinLens {
+            radius,
+            focal_distance,
+            frame,
+        });
+        self
     }
 
     /// Reads `lens_radius` (default 0: a pinhole) and `focal_distance` (default 1e6, as
@@ -138,10 +152,7 @@ impl Pinhole {
             ));
         }
         if radius > 0.0 {
-            self.lens = Some(ThinLens {
-                radius,
-                focal_distance,
-            });
+            self = self.with_lens(radius, focal_distance);
         }
         Ok(self)
     }
@@ -192,10 +203,10 @@ impl Camera for Pinhole {
         };
         // pbrt-v3's PerspectiveCamera: the pinhole ray's point on the plane of focus, seen
         // from a point of the lens disk (the window's right and up as the lens's x and y).
-        let focus = self.origin + dir * (lens.focal_distance / dir.dot(self.axis()));
+        let [x, y, axis] = lens.frame;
+        let focus = self.origin + dir * (lens.focal_distance / dir.dot(axis));
         let on_lens = concentric_disk(sample.lens()) * lens.radius;
-        let up = -self.down.normalize_or_zero();
-        let origin = self.origin + self.right.normalize_or_zero() * on_lens.x + up * on_lens.y;
+        let origin = self.origin + x * on_lens.x + y * on_lens.y;
         let to_focus = focus - origin;
         (to_focus != Vec3::ZERO).then(|| Ray::new(origin, to_focus))
     }
@@ -223,13 +234,9 @@ mod tests {
     #[test]
     fn a_thin_lens_focuses_on_its_plane_and_blurs_by_the_circle_of_confusion() {
         let res = UVec2::new(64, 48);
-        let mut cam = Pinhole::look_at(Vec3::ZERO, Vec3::NEG_Z, Vec3::Y, 40.0, res).unwrap();
-        let pinhole = cam;
+        let pinhole = Pinhole::look_at(Vec3::ZERO, Vec3::NEG_Z, Vec3::Y, 40.0, res).unwrap();
         let (r, f) = (0.3, 5.0);
-        cam.lens = Some(ThinLens {
-            radius: r,
-            focal_distance: f,
-        });
+        let cam = pinhole.with_lens(r, f);
         let film = Vec2::new(40.3, 11.7);
         let through = pinhole.generate_ray(&CameraSample::at(film)).unwrap();
         let hit = |ray: &Ray, z: f32| ray.at((z - ray.origin.z) / ray.dir.z);
