@@ -656,3 +656,48 @@ fn pbrt_samplers_keep_their_counts_and_say_what_they_become() {
         "{warnings:?}"
     );
 }
+
+#[test]
+fn matte_sigma_is_oren_nayar() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{HEAD}LightSource \"distant\" \"point from\" [0 0 10] \"point to\" [0 0 0]\n\
+         Material \"matte\" \"float sigma\" 20\nShape \"sphere\" \"float radius\" 2\nWorldEnd\n"
+    );
+    let path = write(dir.path(), "on.pbrt", &text);
+    let (v, _) = parallax::import::pbrt::to_json(&path).unwrap();
+    let material = v["shapes"][0]["material"].clone();
+    assert_eq!(material["sigma"], serde_json::json!(20.0), "{material}");
+    // Lit and seen head-on at the centre, Oren-Nayar reflects A < 1 times the Lambertian.
+    let out = dir.path().join("on.exr");
+    common::succeeds(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    let lambert = write(
+        dir.path(),
+        "l.pbrt",
+        &text.replace("\"float sigma\" 20", ""),
+    );
+    let out_l = dir.path().join("l.exr");
+    common::succeeds(&[
+        "render",
+        lambert.to_str().unwrap(),
+        "-o",
+        out_l.to_str().unwrap(),
+        "-q",
+    ]);
+    let (a, b) = (
+        parallax::render::film::Film::read_exr(&out).unwrap(),
+        parallax::render::film::Film::read_exr(&out_l).unwrap(),
+    );
+    assert!(
+        a.get(16, 12).x < b.get(16, 12).x,
+        "{} {}",
+        a.get(16, 12),
+        b.get(16, 12)
+    );
+}

@@ -1,4 +1,5 @@
-//! Materials with pbrt-v3's semantics: matte, plastic, mirror and glass.
+//! Materials with pbrt-v3's semantics: matte (Lambertian or Oren-Nayar), plastic, mirror and
+//! glass.
 //!
 //! Every function works in the local shading frame (normal = +z), as pbrt's BxDFs do.
 
@@ -15,6 +16,15 @@ pub enum Material {
     Matte {
         /// Diffuse reflectance.
         kd: Vec3,
+    },
+    /// pbrt `matte` with sigma > 0: Oren-Nayar reflection (pbrt-v3's OrenNayar).
+    OrenNayar {
+        /// Diffuse reflectance.
+        kd: Vec3,
+        /// A = 1 − σ²/(2(σ² + 0.33)).
+        a: f32,
+        /// B = 0.45 σ²/(σ² + 0.09).
+        b: f32,
     },
     /// pbrt `plastic`: Lambertian plus Trowbridge-Reitz microfacet reflection with the
     /// dielectric Fresnel term pbrt-v3 uses (eta 1.5 to 1).
@@ -57,10 +67,52 @@ pub const MATERIALS: Registry<MaterialConstructor> = Registry {
     aliases: &[],
 };
 
+/// `kd` and `sigma` (degrees, default 0: Lambertian; else Oren-Nayar, as pbrt-v3 chooses).
 fn matte(p: &Params) -> Result<Material> {
-    Ok(Material::Matte {
-        kd: p.rgb("kd", Vec3::splat(0.5))?,
+    let kd = p.rgb("kd", Vec3::splat(0.5))?;
+    let sigma = p.f32("sigma", 0.0)?;
+    if !(sigma >= 0.0 && sigma.is_finite()) {
+        return Err(p.error("sigma", format!("must be >= 0 degrees, found {sigma}")));
+    }
+    if sigma == 0.0 {
+        return Ok(Material::Matte { kd });
+    }
+    let s2 = sigma.to_radians() * sigma.to_radians();
+    Ok(Material::OrenNayar {
+        kd,
+        a: 1.0 - s2 / (2.0 * (s2 + 0.33)),
+        b: 0.45 * s2 / (s2 + 0.09),
     })
+}
+
+/// pbrt-v3's OrenNayar::f without R/π: A + B·max(0, cos(φi − φo))·sin α·tan β.
+fn oren_nayar(wo: Vec3, wi: Vec3, a: f32, b: f32) -> f32 {
+    let sin_theta = |w: Vec3| (1.0 - w.z * w.z).max(0.0).sqrt();
+    let (sin_i, sin_o) = (sin_theta(wi), sin_theta(wo));
+    let mut max_cos = 0.0;
+    if sin_i > 1e-4 && sin_o > 1e-4 {
+        let phi = |w: Vec3, s: f32| {
+            let c = if s == 0.0 {
+                1.0
+            } else {
+                (w.x / s).clamp(-1.0, 1.0)
+            };
+            let n = if s == 0.0 {
+                0.0
+            } else {
+                (w.y / s).clamp(-1.0, 1.0)
+            };
+            (c, n)
+        };
+        let ((cos_i, sin_pi), (cos_o, sin_po)) = (phi(wi, sin_i), phi(wo, sin_o));
+        max_cos = (cos_i * cos_o + sin_pi * sin_po).max(0.0);
+    }
+    let (sin_alpha, tan_beta) = if wi.z.abs() > wo.z.abs() {
+        (sin_o, sin_i / wi.z.abs())
+    } else {
+        (sin_i, sin_o / wo.z.abs())
+    };
+    a + b * max_cos * sin_alpha * tan_beta
 }
 
 fn plastic(p: &Params) -> Result<Material> {
@@ -171,6 +223,7 @@ impl Material {
         }
         match *self {
             Material::Matte { kd } => kd / PI,
+            Material::OrenNayar { kd, a, b } => kd / PI * oren_nayar(wo, wi, a, b),
             Material::Plastic { kd, ks, alpha } => {
                 let mut f = kd / PI;
                 if ks != Vec3::ZERO {
@@ -219,6 +272,12 @@ impl Material {
                 // One lobe: pbrt returns the lobe's own value, without the geometric test.
                 (kd != Vec3::ZERO && pdf > 0.0).then(|| BsdfSample::glossy(wi, kd / PI, pdf))
             }
+            Material::OrenNayar { kd, a, b } => {
+                let wi = lambertian_direction(wo, u);
+                let pdf = lambertian_pdf(wo, wi);
+                let value = kd / PI * oren_nayar(wo, wi, a, b);
+                (kd != Vec3::ZERO && pdf > 0.0).then(|| BsdfSample::glossy(wi, value, pdf))
+            }
             Material::Plastic { kd, ks, alpha } => {
                 let lobes = (kd != Vec3::ZERO) as u32 + (ks != Vec3::ZERO) as u32;
                 if lobes == 0 {
@@ -249,7 +308,9 @@ impl Material {
     /// pbrt-v3's BSDF::Pdf over the non-delta lobes: the mean of their densities at wi.
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         match *self {
-            Material::Matte { kd } if kd != Vec3::ZERO => lambertian_pdf(wo, wi),
+            Material::Matte { kd } | Material::OrenNayar { kd, .. } if kd != Vec3::ZERO => {
+                lambertian_pdf(wo, wi)
+            }
             Material::Plastic { kd, ks, alpha } => {
                 let mut sum = 0.0;
                 let mut lobes = 0;
@@ -275,7 +336,7 @@ impl Material {
     /// only then can light sampling reach it.
     pub fn has_glossy_lobe(&self) -> bool {
         match *self {
-            Material::Matte { kd } => kd != Vec3::ZERO,
+            Material::Matte { kd } | Material::OrenNayar { kd, .. } => kd != Vec3::ZERO,
             Material::Plastic { kd, ks, .. } => kd != Vec3::ZERO || ks != Vec3::ZERO,
             Material::Mirror { .. } | Material::Glass { .. } => false,
         }
@@ -292,7 +353,7 @@ impl Material {
     /// Albedo-like colour for simple visualizations.
     pub fn base_color(&self) -> Vec3 {
         match *self {
-            Material::Matte { kd } => kd,
+            Material::Matte { kd } | Material::OrenNayar { kd, .. } => kd,
             Material::Plastic { kd, ks, .. } => kd + ks,
             Material::Mirror { kr } => kr,
             Material::Glass { kt, .. } => kt,
@@ -444,6 +505,61 @@ fn refract(wi: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
 
 #[cfg(test)]
 mod tests {
+    use crate::core::params::Params;
+
+    fn material(v: serde_json::Value) -> Material {
+        let p = Params::new(&v, "m").unwrap();
+        let m = matte(&p).unwrap();
+        p.finish().unwrap();
+        m
+    }
+
+    #[test]
+    fn oren_nayar_follows_pbrt_v3s_formula() {
+        assert_eq!(
+            material(serde_json::json!({"kd": 0.5, "sigma": 0})),
+            Material::Matte {
+                kd: Vec3::splat(0.5)
+            }
+        );
+        let m = material(serde_json::json!({"kd": 0.5, "sigma": 20}));
+        let s2 = 20f32.to_radians().powi(2);
+        let (a, b) = (1.0 - s2 / (2.0 * (s2 + 0.33)), 0.45 * s2 / (s2 + 0.09));
+        let kd = 0.5 / PI;
+        let dir = |theta: f32, phi: f32| {
+            let (t, p) = (theta.to_radians(), phi.to_radians());
+            Vec3::new(t.sin() * p.cos(), t.sin() * p.sin(), t.cos())
+        };
+        let f = |wo, wi| m.f(wo, wi, true).x;
+        // At the normal: no retro-reflection term.
+        assert!((f(Vec3::Z, Vec3::Z) - kd * a).abs() < 1e-6);
+        // θo = 60°, θi = 30°, same azimuth: α = 60°, β = 30°, cos Δφ = 1.
+        let expect = kd * (a + b * 60f32.to_radians().sin() * 30f32.to_radians().tan());
+        assert!((f(dir(60.0, 0.0), dir(30.0, 0.0)) - expect).abs() < 1e-6);
+        // Reciprocal; opposite azimuths add nothing; transmission is zero.
+        for (wo, wi) in [
+            (dir(70.0, 10.0), dir(20.0, 40.0)),
+            (dir(5.0, 0.0), dir(85.0, 200.0)),
+        ] {
+            assert!((f(wo, wi) - f(wi, wo)).abs() < 1e-6);
+        }
+        assert!((f(dir(60.0, 0.0), dir(30.0, 180.0)) - kd * a).abs() < 1e-6);
+        assert_eq!(m.f(Vec3::Z, -Vec3::Z, false), Vec3::ZERO);
+        // Sampling: cosine-weighted, the value is f.
+        let s = m
+            .sample_f(dir(40.0, 0.0), Vec2::new(0.3, 0.7), |wi| {
+                m.f(dir(40.0, 0.0), wi, true)
+            })
+            .unwrap();
+        assert!((s.f - m.f(dir(40.0, 0.0), s.wi, true)).length() < 1e-6);
+        assert!((s.pdf - s.wi.z / PI).abs() < 1e-6);
+        let bad = serde_json::json!({"sigma": -1});
+        assert!(matte(&Params::new(&bad, "m").unwrap())
+            .unwrap_err()
+            .to_string()
+            .contains("m.sigma"));
+    }
+
     use super::*;
 
     #[test]

@@ -523,10 +523,7 @@ pub(super) fn camera_json(cam: &PbrtCamera, w: f64, h: f64) -> Value {
 pub(super) fn material(ty: &str, p: &Params, warnings: &mut Vec<String>) -> Result<Value> {
     let m = match ty {
         "matte" => {
-            if p.float("sigma", 0.0)? != 0.0 {
-                return Err(p.err("Oren-Nayar matte (\"sigma\" > 0) is not supported".into()));
-            }
-            json!({"type": "matte", "kd": rgb(p.triple("Kd", [0.5; 3])?)})
+            json!({"type": "matte", "kd": rgb(p.triple("Kd", [0.5; 3])?), "sigma": p.float("sigma", 0.0)?})
         }
         "plastic" => {
             json!({"type": "plastic", "kd": rgb(p.triple("Kd", [0.25; 3])?), "ks": rgb(p.triple("Ks", [0.25; 3])?),
