@@ -701,3 +701,36 @@ fn matte_sigma_is_oren_nayar() {
         b.get(16, 12)
     );
 }
+
+#[test]
+fn orthographic_camera_as_pbrt_v3s() {
+    let dir = tempfile::tempdir().unwrap();
+    // pbrt's LookAt puts camera +x at up × dir = -x here: a sphere at x = -0.6 is on the right.
+    let text = "LookAt 0 0 10  0 0 0  0 1 0\nCamera \"orthographic\"\n\
+        Film \"image\" \"integer xresolution\" 40 \"integer yresolution\" 40\n\
+        Sampler \"halton\" \"integer pixelsamples\" 1\nWorldBegin\n\
+        LightSource \"distant\" \"point from\" [0 0 10] \"point to\" [0 0 0]\n\
+        Translate -0.6 0 0\nShape \"sphere\" \"float radius\" 0.3\nWorldEnd\n";
+    let path = write(dir.path(), "o.pbrt", text);
+    let (v, _) = parallax::import::pbrt::to_json(&path).unwrap();
+    assert_eq!(v["camera"]["type"], "orthographic");
+    assert!((v["camera"]["screen"].as_f64().unwrap() - 2.0).abs() < 1e-12);
+    let out = dir.path().join("o.exr");
+    common::succeeds(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    let film = parallax::render::film::Film::read_exr(&out).unwrap();
+    let lit: Vec<(u32, u32)> = (0..40)
+        .flat_map(|y| (0..40).map(move |x| (x, y)))
+        .filter(|&(x, y)| film.get(x, y).x > 0.0)
+        .collect();
+    // The screen [-1, 1] over 40 pixels: the disk of radius 0.3 covers π·6² ≈ 113 pixels,
+    // centred 12 pixels right of the middle.
+    assert!((lit.len() as f64 - 113.1).abs() < 8.0, "{}", lit.len());
+    let cx = lit.iter().map(|p| p.0 as f64 + 0.5).sum::<f64>() / lit.len() as f64;
+    assert!((cx - 32.0).abs() < 0.5, "{cx}");
+}

@@ -23,12 +23,85 @@ pub type CameraConstructor = fn(&Params, UVec2) -> Result<Box<dyn Camera>>;
 /// The camera types accepted in `camera.type`.
 pub const CAMERAS: Registry<CameraConstructor> = Registry {
     kind: "camera",
-    entries: &[("perspective", perspective)],
+    entries: &[("perspective", perspective), ("orthographic", orthographic)],
     aliases: &[],
 };
 
 fn perspective(p: &Params, resolution: UVec2) -> Result<Box<dyn Camera>> {
     Ok(Box::new(Pinhole::from_params(p, resolution)?))
+}
+
+fn orthographic(p: &Params, resolution: UVec2) -> Result<Box<dyn Camera>> {
+    Ok(Box::new(Orthographic::from_params(p, resolution)?))
+}
+
+/// pbrt-v3's orthographic camera: parallel rays along the view direction, leaving a
+/// rectangle through `from` whose shorter side is `screen` world units (pbrt's screen window
+/// [-1, 1]: 2 by default).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Orthographic {
+    /// Top-left corner of the rectangle the rays leave.
+    corner: Vec3,
+    /// Its full width, left to right, and height, top to bottom.
+    right: Vec3,
+    down: Vec3,
+    /// The unit view direction.
+    dir: Vec3,
+    raster: Vec2,
+}
+
+impl Orthographic {
+    /// Creates a camera from its JSON object: `from`, `to`, `up`, `screen`, and `right`
+    /// (image right; default (to − from) × up, as the perspective camera's; pbrt's left-handed
+    /// camera space gives its own).
+    pub fn from_params(p: &Params, resolution: UVec2) -> Result<Self> {
+        let from = p.req_vec3("from")?;
+        let to = p.req_vec3("to")?;
+        let up = p.vec3("up", Vec3::Y)?;
+        let screen = p.f32("screen", 2.0)?;
+        if !(screen > 0.0 && screen.is_finite()) {
+            return Err(p.error("screen", format!("must be > 0, found {screen}")));
+        }
+        let dir = (to - from).normalize_or_zero();
+        let true_up = (up - dir * up.dot(dir)).normalize_or_zero();
+        let right = match p.opt_vec3("right")? {
+            Some(r) => r.normalize_or_zero(),
+            None => dir.cross(true_up),
+        };
+        if dir == Vec3::ZERO
+            || true_up == Vec3::ZERO
+            || right.dot(dir).abs() > 1e-4
+            || right == Vec3::ZERO
+        {
+            return Err(p.error(
+                "up",
+                "`from`, `to`, `up` (and `right`) must make a frame: up and right across the view",
+            ));
+        }
+        let aspect = resolution.x as f32 / resolution.y as f32;
+        let (w, h) = match aspect >= 1.0 {
+            true => (screen * aspect, screen),
+            false => (screen, screen / aspect),
+        };
+        let (right, down) = (right * w, -true_up * h);
+        Ok(Orthographic {
+            corner: from - 0.5 * (right + down),
+            right,
+            down,
+            dir,
+            raster: resolution.as_vec2(),
+        })
+    }
+}
+
+impl Camera for Orthographic {
+    fn generate_ray(&self, sample: &CameraSample) -> Option<Ray> {
+        let (fx, fy) = (sample.film.x / self.raster.x, sample.film.y / self.raster.y);
+        Some(Ray::new(
+            self.corner + self.right * fx + self.down * fy,
+            self.dir,
+        ))
+    }
 }
 
 /// A pinhole at `origin` looking through a planar window: raster (0, 0) is the window's
@@ -280,6 +353,25 @@ mod tests {
             let expect = concentric_disk(u) * r;
             assert!((ray.origin.truncate() - expect).length() < 1e-6);
         }
+    }
+
+    #[test]
+    fn orthographic_rays_are_parallel_and_span_the_screen() {
+        let v =
+            serde_json::json!({"from": [0, 0, 10], "to": [0, 0, 0], "up": [0, 1, 0], "screen": 4});
+        let p = Params::new(&v, "camera").unwrap();
+        let cam = Orthographic::from_params(&p, UVec2::new(200, 100)).unwrap();
+        let ray = |x, y| {
+            cam.generate_ray(&CameraSample::at(Vec2::new(x, y)))
+                .unwrap()
+        };
+        for (x, y) in [(0.0, 0.0), (100.0, 50.0), (200.0, 100.0)] {
+            assert!((ray(x, y).dir - Vec3::NEG_Z).length() < 1e-6);
+        }
+        // The shorter (vertical) side spans 4, the longer 8; image right is +x, up is +y.
+        assert!((ray(100.0, 50.0).origin - Vec3::new(0.0, 0.0, 10.0)).length() < 1e-5);
+        assert!((ray(0.0, 0.0).origin - Vec3::new(-4.0, 2.0, 10.0)).length() < 1e-5);
+        assert!((ray(200.0, 100.0).origin - Vec3::new(4.0, -2.0, 10.0)).length() < 1e-5);
     }
 
     #[test]

@@ -39,6 +39,8 @@ pub(super) struct Builder {
 /// What the `Camera` directive gave.
 #[derive(Clone, Copy)]
 pub(super) struct PbrtCamera {
+    /// Whether it is `orthographic` (else `perspective`).
+    orthographic: bool,
     /// Field of view, degrees.
     fov: f64,
     /// Camera to world.
@@ -263,8 +265,13 @@ impl Builder {
     pub(super) fn camera(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
         let ty = r.string()?;
         let p = r.params(&format!("Camera \"{ty}\""), t)?;
-        if ty != "perspective" {
-            return Err(p.err("only \"perspective\" cameras are supported".into()));
+        if ty != "perspective" && ty != "orthographic" {
+            return Err(
+                p.err("only \"perspective\" and \"orthographic\" cameras are supported".into())
+            );
+        }
+        if ty == "orthographic" && p.float("lensradius", 0.0)? != 0.0 {
+            return Err(p.err("depth of field on the orthographic camera is not supported".into()));
         }
         let lens = (p.float("lensradius", 0.0)?, p.float("focaldistance", 1e6)?);
         if !(lens.0 >= 0.0 && lens.1 > 0.0) {
@@ -272,6 +279,12 @@ impl Builder {
         }
         let to_world = self.state.ctm.inverse();
         let (sx, sy) = (to_world.x_axis.length(), to_world.y_axis.length());
+        if ty == "orthographic" && (sx - sy).abs() > 1e-6 * sx.max(sy) {
+            return Err(p.err(
+                "an orthographic camera under a transform that scales x and y differently is not supported"
+                    .into(),
+            ));
+        }
         if lens.0 > 0.0 && (sx - sy).abs() > 1e-6 * sx.max(sy) {
             return Err(p.err(
                 "depth of field under a camera transform that scales x and y differently is not supported"
@@ -284,6 +297,7 @@ impl Builder {
         let fov = p.float("fov", 90.0)?;
         p.unused(&mut r.warnings, "not used by parallax");
         self.camera = Some(PbrtCamera {
+            orthographic: ty == "orthographic",
             fov,
             to_world,
             lens,
@@ -497,6 +511,9 @@ pub(super) fn loop_subdiv_shape(p: &Params) -> Result<Value> {
 /// thin lens's radius and focal distance go from camera to world units.
 pub(super) fn camera_json(cam: &PbrtCamera, w: f64, h: f64) -> Value {
     let m = &cam.to_world;
+    if cam.orthographic {
+        return orthographic_json(m);
+    }
     let t = (cam.fov.to_radians() * 0.5).tan();
     let frame = w / h;
     let (hw, hh) = if frame > 1.0 {
@@ -518,6 +535,17 @@ pub(super) fn camera_json(cam: &PbrtCamera, w: f64, h: f64) -> Value {
         camera["focal_distance"] = json!(focal * m.transform_vector3(DVec3::Z).length());
     }
     camera
+}
+
+/// pbrt's orthographic camera: the screen window [-1, 1] on the shorter axis, in camera units
+/// (scaled by the camera transform; x and y must scale alike).
+fn orthographic_json(m: &DMat4) -> Value {
+    let from = m.transform_point3(DVec3::ZERO);
+    let dir = m.transform_vector3(DVec3::Z);
+    let (right, up) = (m.transform_vector3(DVec3::X), m.transform_vector3(DVec3::Y));
+    json!({"type": "orthographic", "from": from.to_array(), "to": (from + dir).to_array(),
+           "up": up.normalize().to_array(), "right": right.normalize().to_array(),
+           "screen": 2.0 * right.length()})
 }
 
 pub(super) fn material(ty: &str, p: &Params, warnings: &mut Vec<String>) -> Result<Value> {
