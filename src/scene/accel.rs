@@ -162,40 +162,48 @@ impl Accel {
     /// The nearest hit of each ray (at most [`LANES`]), as [`Accel::intersect`] finds it.
     pub fn intersect_packet(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
         assert!(rays.len() <= LANES && hits.len() == rays.len());
-        let Some(bvh) = self.bvh.as_ref().filter(|_| self.packets) else {
+        let traced = self.trace_packet(rays, Query::Nearest, |lane, tests, i, _| {
+            hits[lane] = tests.best[i];
+        });
+        if !traced {
             for (h, r) in hits.iter_mut().zip(rays) {
                 *h = self.intersect(r);
             }
-            return;
-        };
-        for_octants(rays, |lanes, group| {
-            let mut tests = self.lane_tests(group);
-            // SAFETY: `packets` is on only where the CPU has AVX2.
-            unsafe { packet::traverse(bvh, &group.bvh[..group.n], Query::Nearest, &mut tests) };
-            for (i, &lane) in lanes.iter().enumerate() {
-                hits[lane] = tests.best[i];
-            }
-        });
+        }
     }
 
     /// Whether each ray (at most [`LANES`]) is occluded, as [`Accel::occluded`] decides.
     pub fn occluded_packet(&self, rays: &[Ray], occluded: &mut [bool]) {
         assert!(rays.len() <= LANES && occluded.len() == rays.len());
-        let Some(bvh) = self.bvh.as_ref().filter(|_| self.packets) else {
+        let traced = self.trace_packet(rays, Query::Any, |lane, _, _, hit| occluded[lane] = hit);
+        if !traced {
             for (o, r) in occluded.iter_mut().zip(rays) {
                 *o = self.occluded(r);
             }
-            return;
+        }
+    }
+
+    /// Traces `rays` for `query` in packets, one per octant, and hands `take` each ray's
+    /// lane in `rays`, its packet's tests, its index there and whether it hit. `false` (and
+    /// nothing traced) without a BVH or with packets off: the caller traces one at a time.
+    fn trace_packet(
+        &self,
+        rays: &[Ray],
+        query: Query,
+        mut take: impl FnMut(usize, &LaneTests, usize, bool),
+    ) -> bool {
+        let Some(bvh) = self.bvh.as_ref().filter(|_| self.packets) else {
+            return false;
         };
         for_octants(rays, |lanes, group| {
             let mut tests = self.lane_tests(group);
             // SAFETY: `packets` is on only where the CPU has AVX2.
-            let (_, hit) =
-                unsafe { packet::traverse(bvh, &group.bvh[..group.n], Query::Any, &mut tests) };
+            let hit = unsafe { packet::traverse(bvh, &group.bvh[..group.n], query, &mut tests) };
             for (i, &lane) in lanes.iter().enumerate() {
-                occluded[lane] = hit & (1 << i) != 0;
+                take(lane, &tests, i, hit & (1 << i) != 0);
             }
         });
+        true
     }
 
     fn lane_tests<'a>(&'a self, group: &'a Group) -> LaneTests<'a> {

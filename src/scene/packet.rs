@@ -60,8 +60,8 @@ pub enum Query {
 }
 
 /// Traverses `bvh` with `rays` (at most [`LANES`], one octant) for `query`, calling `prims`
-/// as obvhs calls its closure. Returns each lane's final `tmax` (its hit distance, or the
-/// ray's own `tmax` where nothing was hit) and the mask of lanes that hit.
+/// as obvhs calls its closure. Returns the mask of lanes that hit (their hits are what
+/// `prims` recorded).
 ///
 /// # Safety
 /// The CPU must have AVX2 ([`available`]).
@@ -72,7 +72,7 @@ pub unsafe fn traverse(
     rays: &[BvhRay],
     query: Query,
     prims: &mut impl PrimitiveTest,
-) -> ([f32; LANES], u8) {
+) -> u8 {
     debug_assert!(rays.len() <= LANES);
     let mut tmax = [f32::INFINITY; LANES];
     for (t, r) in tmax.iter_mut().zip(rays) {
@@ -81,7 +81,7 @@ pub unsafe fn traverse(
     let all = ((1u32 << rays.len()) - 1) as u8;
     let mut hit = 0u8;
     if bvh.nodes.is_empty() || rays.is_empty() {
-        return (tmax, hit);
+        return hit;
     }
     let inv = octant_inv(rays[0].direction);
     debug_assert!(rays.iter().all(|r| octant_inv(r.direction) == inv));
@@ -150,7 +150,7 @@ pub unsafe fn traverse(
             stack.push((node.child_base_idx + relative, child_lanes));
         }
     }
-    (tmax, hit)
+    hit
 }
 
 /// The traversal stack: on the stack frame up to a depth no sane tree reaches, then spilling
