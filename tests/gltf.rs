@@ -132,8 +132,10 @@ fn glb_writer_round_trips() {
     let mesh = TriangleMesh {
         positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ONE],
         normals: Some(vec![Vec3::Z; 4]),
+        uvs: None,
         triangles: vec![[0, 1, 2], [1, 3, 2]],
         base_color: Vec3::new(0.9, 0.1, 0.3),
+        base_color_texture: None,
         transform: Mat4::from_translation(Vec3::new(1.0, 2.0, 3.0)),
     };
     write_glb(&path, std::slice::from_ref(&mesh)).unwrap();
@@ -212,8 +214,10 @@ fn truncated_glb_says_so() {
     let mesh = TriangleMesh {
         positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
         normals: None,
+        uvs: None,
         triangles: vec![[0, 1, 2]],
         base_color: Vec3::ONE,
+        base_color_texture: None,
         transform: Mat4::IDENTITY,
     };
     write_glb(&path, &[mesh]).unwrap();

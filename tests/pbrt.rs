@@ -111,7 +111,7 @@ fn errors_name_file_and_line() {
         ("Camera \"perspective\"\nWorldBegin\nShape \"trianglemesh\" \"point P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 1 7]\n", "3: Shape \"trianglemesh\": index 7 out of range"),
         ("Camera \"perspective\"\nWorldBegin\nShape \"plymesh\" \"string filename\" \"a.ply\"\n", "3: Shape \"plymesh\": "),
         ("Camera \"perspective\" \"string name\n", "unterminated string"),
-        ("Camera \"perspective\"\nWorldBegin\nMaterial \"matte\" \"texture Kd\" \"wood\"\nWorldEnd\n", "textures are not"),
+        ("Camera \"perspective\"\nWorldBegin\nMaterial \"matte\" \"texture Kd\" \"wood\"\nWorldEnd\n", "3: Material \"matte\": \"texture Kd\": no spectrum texture named \"wood\""),
         ("Camera \"perspective\"\nWorldBegin\nShape \"trianglemesh\" \"point P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 -1 2]\n", "3: Shape \"trianglemesh\": \"integer indices\" entry 1 is -1, not a vertex index"),
         ("Camera \"perspective\"\nWorldBegin\nShape \"loopsubdiv\" \"point P\" [0 0 0 1 0 0 0 1 0] \"integer indices\" [0 1.5 2]\n", "3: Shape \"loopsubdiv\": \"integer indices\" entry 1 is 1.5"),
     ];
@@ -178,8 +178,9 @@ fn render_of_pbrt_and_of_its_import_are_identical() {
         "--quiet",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stderr)
-        .contains("scene.pbrt:10: Shape \"trianglemesh\": parameter \"float uv\" ignored"));
+    // The mesh's "float uv" is read: its (u, v) are in the import.
+    let imported = std::fs::read_to_string(&json).unwrap();
+    assert!(imported.contains("\"uvs\""), "{imported}");
     let mut images = Vec::new();
     for src in [&pbrt, &json] {
         let out = dir.path().join(format!(

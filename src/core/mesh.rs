@@ -2,8 +2,9 @@
 //! .glb writer and the pbrt importer take, the procedural meshes are made as, and the scene's
 //! shapes add to the world.
 
-use glam::{DVec3, Mat4, Vec3};
+use glam::{DVec3, Mat4, Vec2, Vec3};
 use serde_json::{json, Value};
+use std::sync::Arc;
 
 /// Triangles over shared vertices, under a transform, with one base colour.
 #[derive(Clone, Debug, PartialEq)]
@@ -12,12 +13,27 @@ pub struct TriangleMesh {
     pub positions: Vec<Vec3>,
     /// Vertex normals (one per position), if the mesh has them.
     pub normals: Option<Vec<Vec3>>,
+    /// Texture coordinates (one per position), if the mesh has them.
+    pub uvs: Option<Vec<Vec2>>,
     /// Vertex indices, three per triangle, counter-clockwise from the front.
     pub triangles: Vec<[u32; 3]>,
     /// The mesh's own space to its file's world (a glTF node's composed transform).
     pub transform: Mat4,
     /// Base-colour factor, linear RGB (white when the file gives none).
     pub base_color: Vec3,
+    /// Base-colour texture (sRGB-encoded, read at the mesh's `uvs`), if the file gives one.
+    pub base_color_texture: Option<Arc<Rgb8Image>>,
+}
+
+/// An 8-bit RGB image as a file holds it: top row first, three bytes per pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rgb8Image {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Row-major RGB bytes.
+    pub pixels: Vec<u8>,
 }
 
 impl TriangleMesh {
@@ -32,9 +48,11 @@ impl TriangleMesh {
         TriangleMesh {
             positions: to_f32(positions),
             normals: normals.map(to_f32),
+            uvs: None,
             triangles: triangles.iter().map(|t| t.map(|i| i as u32)).collect(),
             transform: Mat4::IDENTITY,
             base_color: Vec3::ONE,
+            base_color_texture: None,
         }
     }
 
@@ -49,6 +67,10 @@ impl TriangleMesh {
         });
         if let Some(n) = &self.normals {
             shape["normals"] = json!(flat(n));
+        }
+        if let Some(uv) = &self.uvs {
+            let flat: Vec<f32> = uv.iter().flat_map(|t| t.to_array()).collect();
+            shape["uvs"] = json!(flat);
         }
         shape
     }

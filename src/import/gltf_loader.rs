@@ -2,9 +2,10 @@
 //! default scene with its node transforms composed, and its base-colour factor.
 
 use crate::core::error::{Error, Result};
-use crate::core::mesh::TriangleMesh;
-use glam::{Mat4, Vec3};
+use crate::core::mesh::{Rgb8Image, TriangleMesh};
+use glam::{Mat4, Vec2, Vec3};
 use std::path::Path;
+use std::sync::Arc;
 
 /// What loading found: primitives and warnings (skipped primitives).
 #[derive(Clone, Debug, Default)]
@@ -29,14 +30,73 @@ pub fn load(path: &Path) -> Result<GltfMeshes> {
         .or_else(|| gltf.document.scenes().next())
         .ok_or_else(|| Error::io(path, "glTF has no scene"))?;
     let mut out = GltfMeshes::default();
+    let mut files = Files {
+        document: &gltf.document,
+        base,
+        buffers: &buffers,
+        images: vec![None; gltf.document.images().len()],
+    };
     for node in scene.nodes() {
-        visit(&node, Mat4::IDENTITY, &buffers, &mut out, 0).map_err(|e| e.in_file(path))?;
+        visit(&node, Mat4::IDENTITY, &mut files, &mut out, 0).map_err(|e| e.in_file(path))?;
     }
     Ok(out)
 }
 
 /// A binary glTF's header states the file's length: a shorter file was cut off (the reader
 /// itself would only say that it failed to fill a buffer).
+/// A glTF file's buffers, and its images decoded on first use (only base-colour textures
+/// are read).
+struct Files<'a> {
+    document: &'a gltf::Document,
+    base: &'a Path,
+    buffers: &'a [gltf::buffer::Data],
+    images: Vec<Option<Arc<Rgb8Image>>>,
+}
+
+impl Files<'_> {
+    /// Image `index` as 8-bit RGB (alpha dropped, grey spread to three channels).
+    fn image(&mut self, index: usize) -> Result<Arc<Rgb8Image>> {
+        if let Some(img) = &self.images[index] {
+            return Ok(img.clone());
+        }
+        let source = self
+            .document
+            .images()
+            .nth(index)
+            .expect("index from the document");
+        let data = gltf::image::Data::from_source(source.source(), Some(self.base), self.buffers)
+            .map_err(|e| Error::msg(format!("images[{index}]: {e}")))?;
+        let img =
+            Arc::new(to_rgb8(&data).map_err(|m| Error::msg(format!("images[{index}]: {m}")))?);
+        self.images[index] = Some(img.clone());
+        Ok(img)
+    }
+}
+
+fn to_rgb8(data: &gltf::image::Data) -> std::result::Result<Rgb8Image, String> {
+    use gltf::image::Format;
+    let channels = match data.format {
+        Format::R8 => 1,
+        Format::R8G8 => 2,
+        Format::R8G8B8 => 3,
+        Format::R8G8B8A8 => 4,
+        other => return Err(format!("{other:?} pixels; 8-bit images only")),
+    };
+    let pixels = data
+        .pixels
+        .chunks_exact(channels)
+        .flat_map(|p| match channels {
+            1 | 2 => [p[0]; 3],
+            _ => [p[0], p[1], p[2]],
+        })
+        .collect();
+    Ok(Rgb8Image {
+        width: data.width,
+        height: data.height,
+        pixels,
+    })
+}
+
 fn check_glb_length(bytes: &[u8]) -> std::result::Result<(), String> {
     if !bytes.starts_with(b"glTF") {
         return Ok(());
@@ -133,7 +193,7 @@ fn float3_attribute<'a>(
 fn visit(
     node: &gltf::Node,
     parent: Mat4,
-    buffers: &[gltf::buffer::Data],
+    files: &mut Files,
     out: &mut GltfMeshes,
     depth: u32,
 ) -> Result<()> {
@@ -162,12 +222,12 @@ fn visit(
                 ));
                 continue;
             }
-            out.primitives
-                .push(read_primitive(&prim, transform, buffers, &label)?);
+            let mesh = read_primitive(&prim, transform, files, &label, &mut out.warnings)?;
+            out.primitives.push(mesh);
         }
     }
     for child in node.children() {
-        visit(&child, transform, buffers, out, depth + 1)?;
+        visit(&child, transform, files, out, depth + 1)?;
     }
     Ok(())
 }
@@ -175,9 +235,11 @@ fn visit(
 fn read_primitive(
     prim: &gltf::Primitive,
     transform: Mat4,
-    buffers: &[gltf::buffer::Data],
+    files: &mut Files,
     label: &str,
+    warnings: &mut Vec<String>,
 ) -> Result<TriangleMesh> {
+    let buffers = files.buffers;
     if float3_attribute(prim, gltf::Semantic::Positions, buffers, label)?.is_none() {
         return Err(Error::msg(format!("{label}: no POSITION attribute")));
     }
@@ -208,12 +270,35 @@ fn read_primitive(
         )));
     }
     let triangles = flat.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
-    let [r, g, b, _] = prim.material().pbr_metallic_roughness().base_color_factor();
+    let pbr = prim.material().pbr_metallic_roughness();
+    let [r, g, b, _] = pbr.base_color_factor();
+    let uvs = reader
+        .read_tex_coords(0)
+        .map(|t| t.into_f32().map(Vec2::from).collect::<Vec<_>>());
+    let base_color_texture = match pbr.base_color_texture() {
+        None => None,
+        Some(_) if uvs.is_none() => {
+            warnings.push(format!(
+                "{label}: baseColorTexture without TEXCOORD_0; the colour factor alone is used"
+            ));
+            None
+        }
+        Some(info) if info.tex_coord() != 0 => {
+            warnings.push(format!(
+                "{label}: baseColorTexture reads TEXCOORD_{}; only TEXCOORD_0 is read, the colour factor alone is used",
+                info.tex_coord()
+            ));
+            None
+        }
+        Some(info) => Some(files.image(info.texture().source().index())?),
+    };
     Ok(TriangleMesh {
         positions,
         normals,
+        uvs,
         triangles,
         transform,
         base_color: Vec3::new(r, g, b),
+        base_color_texture,
     })
 }

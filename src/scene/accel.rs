@@ -287,12 +287,12 @@ fn for_octants(rays: &[Ray], mut f: impl FnMut(&[usize], &Group)) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::shape::{Geometry, Triangle, NO_LIGHT, NO_NORMALS};
+    use crate::scene::shape::{Geometry, Triangle, NO_ATTRS, NO_LIGHT};
 
     #[test]
     fn axis_aligned_rays_with_negative_zero_components_hit() {
         let tri = |p: [Vec3; 3]| Primitive {
-            geometry: Geometry::Triangle(Triangle::new(p, NO_NORMALS)),
+            geometry: Geometry::Triangle(Triangle::new(p, NO_ATTRS)),
             material: 0,
             light: NO_LIGHT,
         };

@@ -6,11 +6,13 @@
 use crate::core::error::Result;
 use crate::core::params::Params;
 use crate::core::plugins::Registry;
+use crate::scene::texture::read::TextureReader;
+use crate::scene::texture::{TexRef, TexturePoint, Textures};
 use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
-/// A material, created from its JSON object.
-#[derive(Clone, Debug, PartialEq)]
+/// A material's BSDF parameters at one surface point.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Material {
     /// pbrt `matte` (sigma = 0): Lambertian reflection.
     Matte {
@@ -52,8 +54,120 @@ pub enum Material {
     },
 }
 
-/// A material constructor: the material's JSON object.
-pub type MaterialConstructor = fn(&Params) -> Result<Material>;
+/// A material parameter that a texture can vary over a surface.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Slot {
+    /// Diffuse reflectance.
+    Kd,
+    /// Glossy reflectance.
+    Ks,
+    /// Specular reflectance.
+    Kr,
+    /// Specular transmittance.
+    Kt,
+    /// Plastic's roughness, remapped to alpha as pbrt does when `remap` is set.
+    Roughness {
+        /// pbrt's `remaproughness`.
+        remap: bool,
+    },
+    /// Matte's Oren-Nayar sigma, degrees (0: Lambertian).
+    Sigma,
+}
+
+/// A material as the scene gives it: constant parameters, and the textures that replace some
+/// of them at each surface point.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurfaceMaterial {
+    /// The material with its constant parameters (placeholders where a texture drives one).
+    pub base: Material,
+    /// The textured parameters, applied in order.
+    pub textures: Vec<(Slot, TexRef)>,
+}
+
+impl From<Material> for SurfaceMaterial {
+    fn from(base: Material) -> Self {
+        SurfaceMaterial {
+            base,
+            textures: Vec::new(),
+        }
+    }
+}
+
+impl SurfaceMaterial {
+    /// Creates a material from its JSON object, looking its `type` up in [`MATERIALS`];
+    /// textured parameters are read through `tex`.
+    pub fn from_params(p: &Params, tex: &mut TextureReader) -> Result<Self> {
+        let (_, create) = p.plugin(&MATERIALS)?;
+        let mut bound = Bound {
+            tex,
+            textures: Vec::new(),
+        };
+        let base = create(p, &mut bound)?;
+        Ok(SurfaceMaterial {
+            base,
+            textures: bound.textures,
+        })
+    }
+
+    /// The material at a surface point: its textures evaluated there.
+    pub fn at(&self, textures: &Textures, at: &TexturePoint) -> Material {
+        let mut m = self.base;
+        for &(slot, r) in &self.textures {
+            let v = match slot {
+                Slot::Roughness { .. } | Slot::Sigma => Vec3::splat(textures.eval_float(r, at)),
+                _ => textures.eval(r, at),
+            };
+            m.set(slot, v);
+        }
+        m
+    }
+}
+
+/// What a constructor reads its parameters through: a constant comes back as itself, a
+/// texture as the default (a placeholder) with the texture recorded for its slot.
+pub struct Bound<'a> {
+    tex: &'a mut TextureReader,
+    textures: Vec<(Slot, TexRef)>,
+}
+
+impl Bound<'_> {
+    /// A spectrum parameter (`[r, g, b]`, a number, or a texture).
+    pub fn rgb(
+        &mut self,
+        p: &Params,
+        key: &'static str,
+        slot: Slot,
+        default: Vec3,
+    ) -> Result<Vec3> {
+        let r = self.tex.spectrum(p, key, default)?;
+        Ok(self.keep(slot, r, default))
+    }
+
+    /// A float parameter (a number, or a texture).
+    pub fn float(
+        &mut self,
+        p: &Params,
+        key: &'static str,
+        slot: Slot,
+        default: f32,
+    ) -> Result<f32> {
+        let r = self.tex.float(p, key, default)?;
+        Ok(self.keep(slot, r, Vec3::splat(default)).x)
+    }
+
+    fn keep(&mut self, slot: Slot, r: TexRef, default: Vec3) -> Vec3 {
+        match r {
+            TexRef::Value(v) => v,
+            TexRef::Texture(_) => {
+                self.textures.push((slot, r));
+                default
+            }
+        }
+    }
+}
+
+/// A material constructor: the material's JSON object, read through [`Bound`].
+pub type MaterialConstructor = fn(&Params, &mut Bound) -> Result<Material>;
 
 /// The material types accepted in `"type"`, pbrt-v3's names and defaults.
 pub const MATERIALS: Registry<MaterialConstructor> = Registry {
@@ -68,21 +182,21 @@ pub const MATERIALS: Registry<MaterialConstructor> = Registry {
 };
 
 /// `kd` and `sigma` (degrees, default 0: Lambertian; else Oren-Nayar, as pbrt-v3 chooses).
-fn matte(p: &Params) -> Result<Material> {
-    let kd = p.rgb("kd", Vec3::splat(0.5))?;
-    let sigma = p.f32("sigma", 0.0)?;
+fn matte(p: &Params, b: &mut Bound) -> Result<Material> {
+    let kd = b.rgb(p, "kd", Slot::Kd, Vec3::splat(0.5))?;
+    let sigma = b.float(p, "sigma", Slot::Sigma, 0.0)?;
     if !(sigma >= 0.0 && sigma.is_finite()) {
         return Err(p.error("sigma", format!("must be >= 0 degrees, found {sigma}")));
     }
-    if sigma == 0.0 {
-        return Ok(Material::Matte { kd });
-    }
+    let mut m = Material::Matte { kd };
+    m.set(Slot::Sigma, Vec3::splat(sigma));
+    Ok(m)
+}
+
+/// Oren-Nayar's A and B of sigma in degrees.
+fn oren_nayar_ab(sigma: f32) -> (f32, f32) {
     let s2 = sigma.to_radians() * sigma.to_radians();
-    Ok(Material::OrenNayar {
-        kd,
-        a: 1.0 - s2 / (2.0 * (s2 + 0.33)),
-        b: 0.45 * s2 / (s2 + 0.09),
-    })
+    (1.0 - s2 / (2.0 * (s2 + 0.33)), 0.45 * s2 / (s2 + 0.09))
 }
 
 /// pbrt-v3's OrenNayar::f without R/π: A + B·max(0, cos(φi − φo))·sin α·tan β.
@@ -115,33 +229,31 @@ fn oren_nayar(wo: Vec3, wi: Vec3, a: f32, b: f32) -> f32 {
     a + b * max_cos * sin_alpha * tan_beta
 }
 
-fn plastic(p: &Params) -> Result<Material> {
-    let roughness = p.f32("roughness", 0.1)?;
+fn plastic(p: &Params, b: &mut Bound) -> Result<Material> {
+    let remap = p.bool("remap_roughness", true)?;
+    let roughness = b.float(p, "roughness", Slot::Roughness { remap }, 0.1)?;
     if roughness < 0.0 {
         return Err(p.error("roughness", format!("must be >= 0, found {roughness}")));
     }
-    let remap = p.bool("remap_roughness", true)?;
-    Ok(Material::Plastic {
-        kd: p.rgb("kd", Vec3::splat(0.25))?,
-        ks: p.rgb("ks", Vec3::splat(0.25))?,
-        alpha: if remap {
-            roughness_to_alpha(roughness)
-        } else {
-            roughness.max(1e-4)
-        },
-    })
+    let mut m = Material::Plastic {
+        kd: b.rgb(p, "kd", Slot::Kd, Vec3::splat(0.25))?,
+        ks: b.rgb(p, "ks", Slot::Ks, Vec3::splat(0.25))?,
+        alpha: 0.0,
+    };
+    m.set(Slot::Roughness { remap }, Vec3::splat(roughness));
+    Ok(m)
 }
 
-fn mirror(p: &Params) -> Result<Material> {
+fn mirror(p: &Params, b: &mut Bound) -> Result<Material> {
     Ok(Material::Mirror {
-        kr: p.rgb("kr", Vec3::splat(0.9))?,
+        kr: b.rgb(p, "kr", Slot::Kr, Vec3::splat(0.9))?,
     })
 }
 
-fn glass(p: &Params) -> Result<Material> {
+fn glass(p: &Params, b: &mut Bound) -> Result<Material> {
     Ok(Material::Glass {
-        kr: p.rgb("kr", Vec3::ONE)?,
-        kt: p.rgb("kt", Vec3::ONE)?,
+        kr: b.rgb(p, "kr", Slot::Kr, Vec3::ONE)?,
+        kt: b.rgb(p, "kt", Slot::Kt, Vec3::ONE)?,
         eta: p.positive_f32("eta", 1.5)?,
     })
 }
@@ -204,10 +316,41 @@ pub struct SpecularSample {
 }
 
 impl Material {
-    /// Creates a material from its JSON object, looking its `type` up in [`MATERIALS`].
-    pub fn from_params(p: &Params) -> Result<Self> {
-        let (_, create) = p.plugin(&MATERIALS)?;
-        create(p)
+    /// With `slot` set to `v` (a float slot reads `v.x`); a slot the material lacks is left.
+    /// A textured sigma of 0 makes the matte Lambertian, as pbrt-v3 decides per point.
+    pub fn set(&mut self, slot: Slot, v: Vec3) {
+        match (slot, self) {
+            (Slot::Kd, Material::Matte { kd })
+            | (Slot::Kd, Material::OrenNayar { kd, .. })
+            | (Slot::Kd, Material::Plastic { kd, .. }) => *kd = v.max(Vec3::ZERO),
+            (Slot::Ks, Material::Plastic { ks, .. }) => *ks = v.max(Vec3::ZERO),
+            (Slot::Kr, Material::Mirror { kr }) | (Slot::Kr, Material::Glass { kr, .. }) => {
+                *kr = v.max(Vec3::ZERO)
+            }
+            (Slot::Kt, Material::Glass { kt, .. }) => *kt = v.max(Vec3::ZERO),
+            (Slot::Roughness { remap }, Material::Plastic { alpha, .. }) => {
+                let r = v.x.max(0.0);
+                *alpha = if remap {
+                    roughness_to_alpha(r)
+                } else {
+                    r.max(1e-4)
+                };
+            }
+            (Slot::Sigma, m @ (Material::Matte { .. } | Material::OrenNayar { .. })) => {
+                let kd = match *m {
+                    Material::Matte { kd } | Material::OrenNayar { kd, .. } => kd,
+                    _ => unreachable!("matched above"),
+                };
+                let sigma = v.x.max(0.0);
+                *m = if sigma == 0.0 {
+                    Material::Matte { kd }
+                } else {
+                    let (a, b) = oren_nayar_ab(sigma);
+                    Material::OrenNayar { kd, a, b }
+                };
+            }
+            _ => {}
+        }
     }
 
     /// Whether the material has a delta (specular) lobe the integrator must recurse into.
@@ -507,11 +650,18 @@ fn refract(wi: Vec3, n: Vec3, eta: f32) -> Option<Vec3> {
 mod tests {
     use crate::core::params::Params;
 
-    fn material(v: serde_json::Value) -> Material {
+    fn read_matte(v: &serde_json::Value) -> Result<SurfaceMaterial> {
+        let mut tex = TextureReader::new(std::path::Path::new("."));
+        let mut v = v.clone();
+        v["type"] = "matte".into();
         let p = Params::new(&v, "m").unwrap();
-        let m = matte(&p).unwrap();
+        let m = SurfaceMaterial::from_params(&p, &mut tex)?;
         p.finish().unwrap();
-        m
+        Ok(m)
+    }
+
+    fn material(v: serde_json::Value) -> Material {
+        read_matte(&v).unwrap().base
     }
 
     #[test]
@@ -554,7 +704,7 @@ mod tests {
         assert!((s.f - m.f(dir(40.0, 0.0), s.wi, true)).length() < 1e-6);
         assert!((s.pdf - s.wi.z / PI).abs() < 1e-6);
         let bad = serde_json::json!({"sigma": -1});
-        assert!(matte(&Params::new(&bad, "m").unwrap())
+        assert!(read_matte(&bad)
             .unwrap_err()
             .to_string()
             .contains("m.sigma"));

@@ -11,6 +11,7 @@ pub mod packet;
 pub mod procedural;
 pub mod shape;
 pub mod shapes;
+pub mod texture;
 pub mod world;
 
 use crate::core::error::{Error, Result};
@@ -26,8 +27,9 @@ use crate::render::sampler::{Sampler, SamplerContext};
 use crate::samplers::SAMPLERS;
 use crate::scene::accel::AccelOptions;
 use crate::scene::light::Light;
-use crate::scene::material::Material;
+use crate::scene::material::SurfaceMaterial;
 use crate::scene::shapes::{ShapeContext, SHAPES};
+use crate::scene::texture::read::TextureReader;
 use crate::scene::world::{Emission, World, WorldBuilder};
 use glam::{UVec2, Vec3};
 use serde_json::{Map, Value};
@@ -250,14 +252,24 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
     integ.finish()?;
 
     let mut builder = WorldBuilder::new();
-    let materials = read_materials(top.get("materials"), &mut builder)?;
+    let mut textures = TextureReader::new(base);
+    textures.read_named(top.get("textures"))?;
+    let materials = read_materials(top.get("materials"), &mut textures, &mut builder)?;
     let mut warnings = Vec::new();
     let shapes = array(top.get("shapes"), "shapes")?;
     for (i, shape) in shapes.iter().enumerate() {
         let p = Params::new(shape, format!("shapes[{i}]"))?;
-        read_shape(&p, base, &materials, &mut builder, &mut warnings)?;
+        let mut ctx = Context {
+            base,
+            materials: &materials,
+            textures: &mut textures,
+            builder: &mut builder,
+            warnings: &mut warnings,
+        };
+        read_shape(&p, &mut ctx)?;
         p.finish()?;
     }
+    builder.set_textures(textures.finish());
     for (i, light) in array(top.get("lights"), "lights")?.iter().enumerate() {
         let p = Params::new(light, format!("lights[{i}]"))?;
         builder.add_light(Light::from_params(&p)?);
@@ -299,7 +311,11 @@ fn array<'a>(v: Option<&'a Value>, path: &str) -> Result<&'a [Value]> {
 }
 
 /// Named materials: name → index in the world.
-fn read_materials(v: Option<&Value>, builder: &mut WorldBuilder) -> Result<HashMap<String, u32>> {
+fn read_materials(
+    v: Option<&Value>,
+    textures: &mut TextureReader,
+    builder: &mut WorldBuilder,
+) -> Result<HashMap<String, u32>> {
     let mut names = HashMap::new();
     let Some(v) = v else {
         return Ok(names);
@@ -315,23 +331,28 @@ fn read_materials(v: Option<&Value>, builder: &mut WorldBuilder) -> Result<HashM
     })?;
     for (name, m) in map {
         let p = Params::new(m, format!("materials.{name}"))?;
-        let idx = builder.add_material(Material::from_params(&p)?);
+        let idx = builder.add_material(SurfaceMaterial::from_params(&p, textures)?);
         p.finish()?;
         names.insert(name.clone(), idx);
     }
     Ok(names)
 }
 
+/// What reading a shape needs from the scene read so far.
+struct Context<'a> {
+    base: &'a Path,
+    materials: &'a HashMap<String, u32>,
+    textures: &'a mut TextureReader,
+    builder: &'a mut WorldBuilder,
+    warnings: &'a mut Vec<String>,
+}
+
 /// A shape's `material`: a name, an inline object, or absent (`None`).
-fn material_ref(
-    p: &Params,
-    materials: &HashMap<String, u32>,
-    builder: &mut WorldBuilder,
-) -> Result<Option<u32>> {
+fn material_ref(p: &Params, ctx: &mut Context) -> Result<Option<u32>> {
     match p.get("material") {
         None => Ok(None),
-        Some(Value::String(name)) => materials.get(name).copied().map(Some).ok_or_else(|| {
-            let mut known: Vec<&str> = materials.keys().map(String::as_str).collect();
+        Some(Value::String(name)) => ctx.materials.get(name).copied().map(Some).ok_or_else(|| {
+            let mut known: Vec<&str> = ctx.materials.keys().map(String::as_str).collect();
             known.sort_unstable();
             p.error(
                 "material",
@@ -343,9 +364,9 @@ fn material_ref(
         }),
         Some(v @ Value::Object(_)) => {
             let mp = Params::new(v, p.key_path("material"))?;
-            let m = Material::from_params(&mp)?;
+            let m = SurfaceMaterial::from_params(&mp, ctx.textures)?;
             mp.finish()?;
-            Ok(Some(builder.add_material(m)))
+            Ok(Some(ctx.builder.add_material(m)))
         }
         Some(v) => Err(p.error(
             "material",
@@ -368,23 +389,18 @@ fn emission(p: &Params) -> Result<Option<Emission>> {
 }
 
 /// One `shapes[i]`: the keys every shape shares, then its type's constructor.
-fn read_shape(
-    p: &Params,
-    base: &Path,
-    materials: &HashMap<String, u32>,
-    builder: &mut WorldBuilder,
-    warnings: &mut Vec<String>,
-) -> Result<()> {
+fn read_shape(p: &Params, ctx: &mut Context) -> Result<()> {
     let (_, create) = p.plugin(&SHAPES)?;
     let transform = transform::parse(p.get("transform"), &p.key_path("transform"))?;
-    let material = material_ref(p, materials, builder)?;
-    let mut ctx = ShapeContext {
-        base,
+    let material = material_ref(p, ctx)?;
+    let mut shape = ShapeContext {
+        base: ctx.base,
         transform,
         material,
         emission: emission(p)?,
-        builder,
-        warnings,
+        textures: ctx.textures,
+        builder: ctx.builder,
+        warnings: ctx.warnings,
     };
-    create(p, &mut ctx)
+    create(p, &mut shape)
 }

@@ -47,8 +47,10 @@ pub fn torus_knot(p: f32, q: f32, r: f32, n: u32, m: u32) -> TriangleMesh {
     TriangleMesh {
         positions,
         normals: Some(normals),
+        uvs: None,
         triangles,
         base_color: Vec3::new(0.8, 0.55, 0.15),
+        base_color_texture: None,
         transform: Mat4::IDENTITY,
     }
 }

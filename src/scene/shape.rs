@@ -5,8 +5,8 @@ use crate::core::geometry::{gamma, Ray, SurfacePoint};
 use glam::{Vec2, Vec3};
 use obvhs::aabb::Aabb;
 
-/// Marks a triangle without per-vertex normals.
-pub const NO_NORMALS: u32 = u32::MAX;
+/// Marks a triangle without per-vertex normals or (u, v).
+pub const NO_ATTRS: u32 = u32::MAX;
 
 /// A triangle in world space. Vertices are stored as given so that triangles sharing an edge
 /// share it bit for bit, which the watertight intersection test needs.
@@ -14,8 +14,8 @@ pub const NO_NORMALS: u32 = u32::MAX;
 pub struct Triangle {
     /// The vertices, counter-clockwise seen from the front.
     pub p: [Vec3; 3],
-    /// Index into the world's per-vertex normal table, or [`NO_NORMALS`].
-    pub normals: u32,
+    /// Index into the world's per-vertex normals and (u, v), or [`NO_ATTRS`].
+    pub attrs: u32,
 }
 
 /// A ray prepared for the watertight triangle test (pbrt-v3, after Woop, Benthin and Wald
@@ -71,6 +71,8 @@ pub struct Sphere {
     pub center: Vec3,
     /// Radius (> 0).
     pub radius: f32,
+    /// Index into the world's sphere frames (world to the sphere's own axes).
+    pub frame: u32,
 }
 
 /// The geometry of one primitive.
@@ -107,8 +109,8 @@ pub struct HitRecord {
 
 impl Triangle {
     /// A triangle through three points.
-    pub fn new(p: [Vec3; 3], normals: u32) -> Self {
-        Triangle { p, normals }
+    pub fn new(p: [Vec3; 3], attrs: u32) -> Self {
+        Triangle { p, attrs }
     }
 
     /// The three vertices.

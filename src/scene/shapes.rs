@@ -7,9 +7,10 @@ use crate::core::mesh::TriangleMesh;
 use crate::core::params::Params;
 use crate::core::plugins::Registry;
 use crate::import::gltf_loader;
-use crate::scene::material::Material;
-use crate::scene::world::{Emission, WorldBuilder};
-use glam::{Mat4, Vec3};
+use crate::scene::material::{Material, Slot, SurfaceMaterial};
+use crate::scene::texture::read::TextureReader;
+use crate::scene::world::{Emission, VertexShading, WorldBuilder};
+use glam::{Mat3, Mat4, Vec2, Vec3};
 use std::path::Path;
 
 /// What a shape constructor adds its primitives with.
@@ -22,6 +23,8 @@ pub struct ShapeContext<'a> {
     pub material: Option<u32>,
     /// The shape's `emission`, which makes it an area light.
     pub emission: Option<Emission>,
+    /// The scene's textures (a glTF file's base-colour textures join them).
+    pub textures: &'a mut TextureReader,
     /// The world under construction.
     pub builder: &'a mut WorldBuilder,
     /// Warnings for the user (skipped triangles, unsupported file features).
@@ -46,7 +49,10 @@ impl ShapeContext<'_> {
             .add_mesh(
                 &mesh.positions,
                 &mesh.triangles,
-                mesh.normals.as_deref(),
+                VertexShading {
+                    normals: mesh.normals.as_deref(),
+                    uvs: mesh.uvs.as_deref(),
+                },
                 self.transform * mesh.transform,
                 material,
                 self.emission,
@@ -89,9 +95,11 @@ fn quad(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
             Vec3::new(-x, y, 0.0),
         ],
         normals: None,
+        uvs: None,
         triangles: vec![[0, 1, 2], [0, 2, 3]],
         transform: Mat4::IDENTITY,
         base_color: Vec3::ONE,
+        base_color_texture: None,
     };
     let material = ctx.material_or_default();
     let skipped = ctx.add_mesh(p, &mesh, material)?;
@@ -102,7 +110,7 @@ fn quad(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
 fn sphere(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
     let radius = p.positive_f32("radius", 1.0)?;
     let center = p.vec3("center", Vec3::ZERO)?;
-    let (center, radius) = similarity(ctx.transform, center, radius).ok_or_else(|| {
+    let (center, radius, frame) = similarity(ctx.transform, center, radius).ok_or_else(|| {
         p.error(
             "transform",
             "a sphere's transform must not shear or scale unevenly",
@@ -110,7 +118,7 @@ fn sphere(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
     })?;
     let material = ctx.material_or_default();
     ctx.builder
-        .add_sphere(center, radius, material, ctx.emission);
+        .add_sphere(center, radius, frame, material, ctx.emission);
     Ok(())
 }
 
@@ -129,13 +137,23 @@ fn gltf(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
     ctx.warnings.extend(file_warnings);
     let mut skipped_total = 0;
     for prim in &meshes.primitives {
-        // A glTF primitive without a scene material keeps its own base colour.
-        let builder = &mut ctx.builder;
-        let material = ctx.material.unwrap_or_else(|| {
-            builder.add_material(Material::Matte {
-                kd: prim.base_color,
-            })
-        });
+        // A glTF primitive without a scene material keeps its own base colour (and texture).
+        let material = match ctx.material {
+            Some(m) => m,
+            None => {
+                let kd = match &prim.base_color_texture {
+                    Some(img) => ctx.textures.base_color(prim.base_color, img.clone()),
+                    None => crate::scene::texture::TexRef::Value(prim.base_color),
+                };
+                let mut m = SurfaceMaterial::from(Material::Matte {
+                    kd: prim.base_color,
+                });
+                if kd != crate::scene::texture::TexRef::Value(prim.base_color) {
+                    m.textures.push((Slot::Kd, kd));
+                }
+                ctx.builder.add_material(m)
+            }
+        };
         skipped_total += ctx
             .add_mesh(p, prim, material)
             .map_err(|e| p.error("file", format!("{shown}: {}", e.message)))?;
@@ -155,14 +173,17 @@ fn warn_skipped(warnings: &mut Vec<String>, p: &Params, n: usize, what: &str) {
     }
 }
 
-/// Centre and radius of a sphere under `m`, if `m` maps spheres to spheres.
-fn similarity(m: Mat4, center: Vec3, radius: f32) -> Option<(Vec3, f32)> {
+/// Centre, radius and frame (world to the sphere's own axes) of a sphere under `m`, if `m`
+/// maps spheres to spheres.
+fn similarity(m: Mat4, center: Vec3, radius: f32) -> Option<(Vec3, f32, Mat3)> {
     let l = glam::Mat3::from_mat4(m);
     let s = [l.x_axis.length(), l.y_axis.length(), l.z_axis.length()];
     let ortho =
         l.x_axis.dot(l.y_axis).abs() + l.y_axis.dot(l.z_axis).abs() + l.x_axis.dot(l.z_axis).abs();
     let uniform = (s[0] - s[1]).abs().max((s[1] - s[2]).abs()) <= 1e-5 * s[0];
-    (uniform && ortho <= 1e-5 * s[0] * s[0]).then(|| (m.transform_point3(center), radius * s[0]))
+    let frame = (l * (1.0 / s[0])).inverse();
+    (uniform && ortho <= 1e-5 * s[0] * s[0] && frame.is_finite())
+        .then(|| (m.transform_point3(center), radius * s[0], frame))
 }
 
 /// The `positions`, `normals` and `indices` of an inline mesh.
@@ -179,6 +200,13 @@ fn inline_mesh(p: &Params) -> Result<TriangleMesh> {
             return Err(p.error("normals", "must have as many entries as positions"))
         }
         Some(n) => Some(n.chunks_exact(3).map(Vec3::from_slice).collect()),
+        None => None,
+    };
+    let uvs = match p.opt_numbers("uvs")? {
+        Some(t) if t.len() != flat.len() / 3 * 2 => {
+            return Err(p.error("uvs", "must have two entries (u, v) per position"))
+        }
+        Some(t) => Some(t.chunks_exact(2).map(Vec2::from_slice).collect()),
         None => None,
     };
     let idx = match p.get("indices") {
@@ -198,8 +226,10 @@ fn inline_mesh(p: &Params) -> Result<TriangleMesh> {
     Ok(TriangleMesh {
         positions,
         normals,
+        uvs,
         triangles: idx.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
         transform: Mat4::IDENTITY,
         base_color: Vec3::ONE,
+        base_color_texture: None,
     })
 }

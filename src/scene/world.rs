@@ -6,10 +6,11 @@ use crate::core::fingerprint::Fingerprint;
 use crate::core::geometry::{Ray, SurfacePoint};
 use crate::scene::accel::{Accel, AccelOptions, Hit};
 use crate::scene::light::Light;
-use crate::scene::material::Material;
+use crate::scene::material::{Material, SurfaceMaterial};
 pub use crate::scene::packet::LANES as PACKET_LANES;
-use crate::scene::shape::{Geometry, Primitive, Sphere, Triangle, NO_LIGHT, NO_NORMALS};
-use glam::{Mat3, Mat4, Vec3};
+use crate::scene::shape::{Geometry, Primitive, Sphere, Triangle, NO_ATTRS, NO_LIGHT};
+use crate::scene::texture::{TexturePoint, Textures};
+use glam::{Mat3, Mat4, Vec2, Vec3};
 
 /// Emission of a diffuse area light attached to a shape.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -29,8 +30,10 @@ pub struct Intersection<'a> {
     pub ns: Vec3,
     /// Distance along the ray.
     pub t: f32,
-    /// The surface's material.
-    pub material: &'a Material,
+    /// The surface's material, its textures evaluated at the point.
+    pub material: Material,
+    /// The surface's (u, v) parameterization at the point.
+    pub uv: Vec2,
     /// The area light of the surface, if it emits.
     pub light: Option<&'a Light>,
 }
@@ -38,19 +41,44 @@ pub struct Intersection<'a> {
 /// Everything a ray can meet.
 pub struct World {
     accel: Accel,
-    materials: Vec<Material>,
+    materials: Vec<SurfaceMaterial>,
+    textures: Textures,
     lights: Vec<Light>,
-    vertex_normals: Vec<[Vec3; 3]>,
+    vertex_attrs: Vec<VertexAttrs>,
+    sphere_frames: Vec<Mat3>,
     has_specular: bool,
 }
+
+/// Per-vertex shading data of one triangle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct VertexAttrs {
+    /// Vertex normals (world space, not normalized), or all zero for none.
+    pub normals: [Vec3; 3],
+    /// Vertex (u, v): the mesh's, or pbrt's (0,0), (1,0), (1,1).
+    pub uvs: [Vec2; 3],
+}
+
+/// A mesh's optional per-vertex data, one entry per position.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct VertexShading<'a> {
+    /// Shading normals.
+    pub normals: Option<&'a [Vec3]>,
+    /// Texture coordinates.
+    pub uvs: Option<&'a [Vec2]>,
+}
+
+/// pbrt-v3's (u, v) of a triangle's vertices when its mesh has none.
+pub const DEFAULT_UVS: [Vec2; 3] = [Vec2::ZERO, Vec2::X, Vec2::ONE];
 
 /// Collects primitives, materials and lights, then builds the [`World`].
 #[derive(Default)]
 pub struct WorldBuilder {
     prims: Vec<Primitive>,
-    materials: Vec<Material>,
+    materials: Vec<SurfaceMaterial>,
+    textures: Textures,
     lights: Vec<Light>,
-    vertex_normals: Vec<[Vec3; 3]>,
+    vertex_attrs: Vec<VertexAttrs>,
+    sphere_frames: Vec<Mat3>,
 }
 
 impl WorldBuilder {
@@ -60,9 +88,14 @@ impl WorldBuilder {
     }
 
     /// Adds a material, returning its index.
-    pub fn add_material(&mut self, m: Material) -> u32 {
-        self.materials.push(m);
+    pub fn add_material(&mut self, m: impl Into<SurfaceMaterial>) -> u32 {
+        self.materials.push(m.into());
         (self.materials.len() - 1) as u32
+    }
+
+    /// Sets the textures that materials' [`crate::scene::texture::TexRef`]s index.
+    pub fn set_textures(&mut self, textures: Textures) {
+        self.textures = textures;
     }
 
     /// Adds a light that is not attached to a shape.
@@ -101,7 +134,7 @@ impl WorldBuilder {
         &mut self,
         positions: &[Vec3],
         indices: &[[u32; 3]],
-        normals: Option<&[Vec3]>,
+        shading: VertexShading,
         transform: Mat4,
         material: u32,
         emission: Option<Emission>,
@@ -116,8 +149,12 @@ impl WorldBuilder {
                 positions.len()
             )));
         }
+        let VertexShading { normals, uvs } = shading;
         if normals.is_some_and(|n| n.len() != positions.len()) {
             return Err(Error::msg("normals and positions differ in count"));
+        }
+        if uvs.is_some_and(|n| n.len() != positions.len()) {
+            return Err(Error::msg("uvs and positions differ in count"));
         }
         let world_p: Vec<Vec3> = positions
             .iter()
@@ -136,20 +173,29 @@ impl WorldBuilder {
         for &[a, b, c] in indices {
             let [a, b, c] = if mirror { [a, c, b] } else { [a, b, c] };
             let (a, b, c) = (a as usize, b as usize, c as usize);
-            let tri = Triangle::new([world_p[a], world_p[b], world_p[c]], NO_NORMALS);
+            let tri = Triangle::new([world_p[a], world_p[b], world_p[c]], NO_ATTRS);
             if tri.area() <= 0.0 || !tri.area().is_finite() {
                 skipped += 1;
                 continue;
             }
             let normals = match &world_n {
                 Some(n) if [n[a], n[b], n[c]].iter().all(|v| *v != Vec3::ZERO) => {
-                    self.vertex_normals.push([n[a], n[b], n[c]]);
-                    (self.vertex_normals.len() - 1) as u32
+                    Some([n[a], n[b], n[c]])
                 }
-                _ => NO_NORMALS,
+                _ => None,
+            };
+            let uvs = uvs.map(|t| [t[a], t[b], t[c]]);
+            let attrs = if normals.is_none() && uvs.is_none() {
+                NO_ATTRS
+            } else {
+                self.vertex_attrs.push(VertexAttrs {
+                    normals: normals.unwrap_or([Vec3::ZERO; 3]),
+                    uvs: uvs.unwrap_or(DEFAULT_UVS),
+                });
+                (self.vertex_attrs.len() - 1) as u32
             };
             self.push(
-                Geometry::Triangle(Triangle { normals, ..tri }),
+                Geometry::Triangle(Triangle { attrs, ..tri }),
                 material,
                 emission,
             );
@@ -157,16 +203,24 @@ impl WorldBuilder {
         Ok(skipped)
     }
 
-    /// Adds a sphere.
+    /// Adds a sphere; `frame` turns world directions into the sphere's own (its (u, v) are
+    /// pbrt's φ and θ about its own z axis).
     pub fn add_sphere(
         &mut self,
         center: Vec3,
         radius: f32,
+        frame: Mat3,
         material: u32,
         emission: Option<Emission>,
     ) {
+        self.sphere_frames.push(frame);
+        let frame = (self.sphere_frames.len() - 1) as u32;
         self.push(
-            Geometry::Sphere(Sphere { center, radius }),
+            Geometry::Sphere(Sphere {
+                center,
+                radius,
+                frame,
+            }),
             material,
             emission,
         );
@@ -179,12 +233,14 @@ impl WorldBuilder {
 
     /// Builds the BVH with `accel`'s options and freezes the world.
     pub fn build_with(self, accel: AccelOptions) -> World {
-        let has_specular = self.materials.iter().any(Material::is_specular);
+        let has_specular = self.materials.iter().any(|m| m.base.is_specular());
         World {
             accel: Accel::build(self.prims, accel),
             materials: self.materials,
+            textures: self.textures,
             lights: self.lights,
-            vertex_normals: self.vertex_normals,
+            vertex_attrs: self.vertex_attrs,
+            sphere_frames: self.sphere_frames,
             has_specular,
         }
     }
@@ -202,12 +258,14 @@ impl World {
     }
 
     /// Adds everything a ray can meet to `f`: primitives (in BVH order), materials, lights
-    /// and vertex normals.
+    /// textures, and vertex normals and (u, v).
     pub fn fingerprint(&self, f: &mut Fingerprint) {
         f.debug(&self.accel.primitives())
             .debug(&self.materials)
             .debug(&self.lights)
-            .debug(&self.vertex_normals);
+            .debug(&self.textures)
+            .debug(&self.vertex_attrs)
+            .debug(&self.sphere_frames);
     }
 
     /// Number of primitives in the BVH.
@@ -249,39 +307,68 @@ impl World {
 
     fn intersection(&self, ray: &Ray, hit: Hit) -> Intersection<'_> {
         let prim = &self.accel.primitives()[hit.prim as usize];
-        let (point, ns) = match &prim.geometry {
-            Geometry::Triangle(tri) => {
-                let (p, p_error) = tri.point_at(hit.record.uv);
-                let mut n = tri.normal();
-                let ns = if tri.normals == NO_NORMALS {
-                    n
-                } else {
-                    let [n0, n1, n2] = self.vertex_normals[tri.normals as usize];
-                    let (u, v) = (hit.record.uv.x, hit.record.uv.y);
-                    let ns = (n0 * (1.0 - u - v) + n1 * u + n2 * v).normalize_or_zero();
-                    if ns == Vec3::ZERO {
-                        n
-                    } else {
-                        // pbrt: the geometric normal follows the shading normal's side.
-                        if n.dot(ns) < 0.0 {
-                            n = -n;
-                        }
-                        ns
-                    }
-                };
-                (SurfacePoint { p, p_error, n }, ns)
-            }
+        let (point, ns, uv) = match &prim.geometry {
+            Geometry::Triangle(tri) => self.triangle_point(tri, hit.record.uv),
             Geometry::Sphere(s) => {
                 let sp = s.surface_point(ray.at(hit.record.t));
-                (sp, sp.n)
+                let uv = sphere_uv(self.sphere_frames[s.frame as usize] * sp.n);
+                (sp, sp.n, uv)
             }
+        };
+        let surface = &self.materials[prim.material as usize];
+        let material = if surface.textures.is_empty() {
+            surface.base
+        } else {
+            surface.at(&self.textures, &TexturePoint { p: point.p, uv })
         };
         Intersection {
             point,
             ns,
             t: hit.record.t,
-            material: &self.materials[prim.material as usize],
+            material,
+            uv,
             light: (prim.light != NO_LIGHT).then(|| &self.lights[prim.light as usize]),
         }
     }
+
+    /// The surface point, shading normal and (u, v) at barycentrics `b` (of p1 and p2).
+    fn triangle_point(&self, tri: &Triangle, b: Vec2) -> (SurfacePoint, Vec3, Vec2) {
+        let (p, p_error) = tri.point_at(b);
+        let mut n = tri.normal();
+        let weights = |[a0, a1, a2]: [Vec3; 3]| a0 * (1.0 - b.x - b.y) + a1 * b.x + a2 * b.y;
+        let Some(attrs) = (tri.attrs != NO_ATTRS).then(|| &self.vertex_attrs[tri.attrs as usize])
+        else {
+            let uv = weights(DEFAULT_UVS.map(|t| t.extend(0.0))).truncate();
+            return (SurfacePoint { p, p_error, n }, n, uv);
+        };
+        let uv = weights(attrs.uvs.map(|t| t.extend(0.0))).truncate();
+        let ns = if attrs.normals[0] == Vec3::ZERO {
+            n
+        } else {
+            let ns = weights(attrs.normals).normalize_or_zero();
+            if ns == Vec3::ZERO {
+                n
+            } else {
+                // pbrt: the geometric normal follows the shading normal's side.
+                if n.dot(ns) < 0.0 {
+                    n = -n;
+                }
+                ns
+            }
+        };
+        (SurfacePoint { p, p_error, n }, ns, uv)
+    }
+}
+
+/// pbrt-v3's (u, v) of a whole sphere at unit direction `d` in its own frame: (φ/2π, 1 − θ/π).
+fn sphere_uv(d: Vec3) -> Vec2 {
+    let mut phi = d.y.atan2(d.x);
+    if phi < 0.0 {
+        phi += 2.0 * std::f32::consts::PI;
+    }
+    let theta = d.z.clamp(-1.0, 1.0).acos();
+    Vec2::new(
+        phi / (2.0 * std::f32::consts::PI),
+        1.0 - theta / std::f32::consts::PI,
+    )
 }

@@ -13,7 +13,7 @@ use crate::samplers::halton::Halton;
 use crate::scene::light::Light;
 use crate::scene::material::{roughness_to_alpha, Material};
 use crate::scene::procedural::torus_knot;
-use crate::scene::world::{World, WorldBuilder};
+use crate::scene::world::{VertexShading, World, WorldBuilder};
 use glam::{Mat4, UVec2, Vec2, Vec3};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
@@ -107,7 +107,7 @@ pub fn killeroo_like_world() -> World {
     let wall = Mat4::from_translation(Vec3::new(-200.0, 0.0, 0.0))
         * Mat4::from_rotation_y(90f32.to_radians());
     for m in [floor, wall] {
-        b.add_mesh(&quad, &tris, None, m, matte, None)
+        b.add_mesh(&quad, &tris, VertexShading::default(), m, matte, None)
             .expect("valid quad");
     }
     let knot = torus_knot(2.0, 3.0, 0.45, 660, 25);
@@ -136,7 +136,10 @@ pub fn killeroo_like_world() -> World {
         b.add_mesh(
             &knot.positions,
             &knot.triangles,
-            knot.normals.as_deref(),
+            VertexShading {
+                normals: knot.normals.as_deref(),
+                uvs: None,
+            },
             t,
             m,
             None,

@@ -1,6 +1,7 @@
 //! The directives of a pbrt-v3 scene, applied in order, into the equivalent JSON scene.
 
 use super::reader::{Params, Reader, Tok, Token};
+use super::textures::{Kind, NamedTextures};
 use crate::core::error::{Error, Result};
 use glam::{DMat4, DVec3};
 use serde_json::{json, Map, Value};
@@ -34,6 +35,8 @@ pub(super) struct Builder {
     pub(super) in_world: bool,
     /// The `Camera` directive.
     pub(super) camera: Option<PbrtCamera>,
+    /// The `Texture` directives so far.
+    pub(super) textures: NamedTextures,
 }
 
 /// What the `Camera` directive gave.
@@ -65,6 +68,7 @@ impl Default for Builder {
             lights: Vec::new(),
             in_world: false,
             camera: None,
+            textures: NamedTextures::default(),
         }
     }
 }
@@ -113,6 +117,9 @@ impl Builder {
                 res[1].as_f64().unwrap_or(480.0),
             ),
         );
+        if !self.textures.json.is_empty() {
+            top.insert("textures".into(), Value::Object(self.textures.json));
+        }
         top.insert("shapes".into(), Value::Array(self.shapes));
         top.insert("lights".into(), Value::Array(self.lights));
         Ok(Value::Object(top))
@@ -225,7 +232,7 @@ impl Builder {
             "Material" => {
                 let ty = r.string()?;
                 let p = r.params(&format!("Material \"{ty}\""), t)?;
-                self.state.material = material(&ty, &p, &mut r.warnings)?;
+                self.state.material = material(&ty, &p, &self.textures, &mut r.warnings)?;
             }
             "MakeNamedMaterial" => {
                 let name = r.string()?;
@@ -233,7 +240,7 @@ impl Builder {
                 let ty = p
                     .string("type")
                     .ok_or_else(|| p.err("missing \"string type\"".into()))?;
-                let m = material(&ty, &p, &mut r.warnings)?;
+                let m = material(&ty, &p, &self.textures, &mut r.warnings)?;
                 self.named.insert(name, m);
             }
             "NamedMaterial" => {
@@ -242,6 +249,7 @@ impl Builder {
                     r.err_at(t, &format!("NamedMaterial \"{name}\" was never made"))
                 })?;
             }
+            "Texture" => self.textures.define(r, t, &self.state.ctm)?,
             "LightSource" => self.light(r, t)?,
             "AreaLightSource" => {
                 let ty = r.string()?;
@@ -444,6 +452,9 @@ impl Builder {
                 if let Some(nrm) = p.nums("N")? {
                     s["normals"] = json!(nrm);
                 }
+                if let Some(uv) = mesh_uvs(&p, n, &mut r.warnings)? {
+                    s["uvs"] = json!(uv);
+                }
                 s
             }
             "sphere" => {
@@ -469,7 +480,7 @@ impl Builder {
             }
             other => return Err(p.err(format!("unsupported shape \"{other}\""))),
         };
-        p.unused(&mut r.warnings, "no textures or alpha in parallax");
+        p.unused(&mut r.warnings, "not used by parallax");
         shape["transform"] = matrix_json(&self.state.ctm);
         shape["material"] = self.state.material.clone();
         if let Some(e) = &self.state.area {
@@ -548,16 +559,43 @@ fn orthographic_json(m: &DMat4) -> Value {
            "screen": 2.0 * right.length()})
 }
 
-pub(super) fn material(ty: &str, p: &Params, warnings: &mut Vec<String>) -> Result<Value> {
+/// A triangle mesh's `uv` or `st` (pbrt-v3 takes either, as point2 or float), two per vertex;
+/// as pbrt-v3, a count that does not match the vertices drops them, with a warning.
+fn mesh_uvs(p: &Params, vertices: usize, warnings: &mut Vec<String>) -> Result<Option<Vec<f64>>> {
+    let uv = match p.nums("uv")? {
+        Some(uv) => uv,
+        None => match p.nums("st")? {
+            Some(st) => st,
+            None => return Ok(None),
+        },
+    };
+    if uv.len() != 2 * vertices {
+        warnings.push(format!(
+            "{}: {}: {} texture coordinates for {vertices} vertices; ignored, as pbrt-v3 does",
+            p.at,
+            p.what,
+            uv.len() / 2
+        ));
+        return Ok(None);
+    }
+    Ok(Some(uv))
+}
+
+pub(super) fn material(
+    ty: &str,
+    p: &Params,
+    tex: &NamedTextures,
+    warnings: &mut Vec<String>,
+) -> Result<Value> {
+    let rgb = |name: &str, default: f64| tex.param(p, name, Kind::Spectrum, default);
+    let float = |name: &str, default: f64| tex.param(p, name, Kind::Float, default);
     let m = match ty {
-        "matte" => {
-            json!({"type": "matte", "kd": rgb(p.triple("Kd", [0.5; 3])?), "sigma": p.float("sigma", 0.0)?})
-        }
+        "matte" => json!({"type": "matte", "kd": rgb("Kd", 0.5)?, "sigma": float("sigma", 0.0)?}),
         "plastic" => {
-            json!({"type": "plastic", "kd": rgb(p.triple("Kd", [0.25; 3])?), "ks": rgb(p.triple("Ks", [0.25; 3])?),
-                            "roughness": p.float("roughness", 0.1)?, "remap_roughness": p.bool("remaproughness", true)})
+            json!({"type": "plastic", "kd": rgb("Kd", 0.25)?, "ks": rgb("Ks", 0.25)?,
+                   "roughness": float("roughness", 0.1)?, "remap_roughness": p.bool("remaproughness", true)})
         }
-        "mirror" => json!({"type": "mirror", "kr": rgb(p.triple("Kr", [0.9; 3])?)}),
+        "mirror" => json!({"type": "mirror", "kr": rgb("Kr", 0.9)?}),
         "glass" => {
             if p.float("uroughness", 0.0)? != 0.0 || p.float("vroughness", 0.0)? != 0.0 {
                 return Err(p.err("rough glass is not supported".into()));
@@ -566,7 +604,7 @@ pub(super) fn material(ty: &str, p: &Params, warnings: &mut Vec<String>) -> Resu
                 Some(v) => v[0],
                 None => p.float("index", 1.5)?,
             };
-            json!({"type": "glass", "kr": rgb(p.triple("Kr", [1.0; 3])?), "kt": rgb(p.triple("Kt", [1.0; 3])?), "eta": eta})
+            json!({"type": "glass", "kr": rgb("Kr", 1.0)?, "kt": rgb("Kt", 1.0)?, "eta": eta})
         }
         other => return Err(p.err(format!("unsupported material \"{other}\""))),
     };

@@ -13,6 +13,7 @@
 
 mod builder;
 mod reader;
+mod textures;
 
 use crate::core::error::Result;
 use reader::Reader;

@@ -255,8 +255,8 @@ impl Reader {
             }
             let values =
                 match ty {
-                    "float" | "integer" | "rgb" | "color" | "point" | "point3" | "normal"
-                    | "normal3" | "vector" | "vector3" => Values::Nums(
+                    "float" | "integer" | "rgb" | "color" | "point" | "point2" | "point3"
+                    | "normal" | "normal3" | "vector" | "vector2" | "vector3" => Values::Nums(
                         raw.iter()
                             .map(|t| match t {
                                 Tok::Num(x) => Ok(*x),

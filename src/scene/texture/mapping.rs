@@ -1,0 +1,147 @@
+//! Texture coordinates of a surface point (pbrt-v3's TextureMapping2D and IdentityMapping3D).
+
+use super::TexturePoint;
+use crate::core::error::Result;
+use crate::core::params::Params;
+use glam::{Mat4, Vec2, Vec3};
+use std::f32::consts::PI;
+
+/// How a 2D texture finds (s, t) at a surface point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mapping2D {
+    /// (s, t) = (su·u + du, sv·v + dv) from the surface's (u, v).
+    Uv {
+        /// `[uscale, vscale]`.
+        scale: Vec2,
+        /// `[udelta, vdelta]`.
+        delta: Vec2,
+    },
+    /// θ/π and φ/2π of the direction from the texture space's origin.
+    Spherical {
+        /// World to texture space.
+        to_texture: Mat4,
+    },
+    /// ((π + atan2(y, x))/2π, z) in texture space.
+    Cylindrical {
+        /// World to texture space.
+        to_texture: Mat4,
+    },
+    /// (ds + p·v1, dt + p·v2) of the world point (pbrt-v3 ignores the texture's transform here).
+    Planar {
+        /// The s axis.
+        v1: Vec3,
+        /// The t axis.
+        v2: Vec3,
+        /// `[udelta, vdelta]`.
+        delta: Vec2,
+    },
+}
+
+impl Mapping2D {
+    /// `mapping` (default `uv`) and its keys; `to_texture` is the inverse of the texture's
+    /// `transform`.
+    pub fn from_params(p: &Params, to_texture: Mat4) -> Result<Self> {
+        let delta = Vec2::new(p.f32("udelta", 0.0)?, p.f32("vdelta", 0.0)?);
+        Ok(match p.opt_string("mapping")?.unwrap_or("uv") {
+            "uv" => Mapping2D::Uv {
+                scale: Vec2::new(p.f32("uscale", 1.0)?, p.f32("vscale", 1.0)?),
+                delta,
+            },
+            "spherical" => Mapping2D::Spherical { to_texture },
+            "cylindrical" => Mapping2D::Cylindrical { to_texture },
+            "planar" => Mapping2D::Planar {
+                v1: p.vec3("v1", Vec3::X)?,
+                v2: p.vec3("v2", Vec3::Y)?,
+                delta,
+            },
+            other => {
+                return Err(p.error(
+                    "mapping",
+                    format!(
+                        "unknown mapping \"{other}\"; valid: uv, spherical, cylindrical, planar"
+                    ),
+                ))
+            }
+        })
+    }
+
+    /// (s, t) at `at`.
+    pub fn map(&self, at: &TexturePoint) -> Vec2 {
+        match *self {
+            Mapping2D::Uv { scale, delta } => scale * at.uv + delta,
+            Mapping2D::Spherical { to_texture } => {
+                let d = to_texture.transform_point3(at.p).normalize_or_zero();
+                let theta = d.z.clamp(-1.0, 1.0).acos();
+                Vec2::new(theta / PI, phi(d.y, d.x) / (2.0 * PI))
+            }
+            Mapping2D::Cylindrical { to_texture } => {
+                let q = to_texture.transform_point3(at.p);
+                Vec2::new((PI + q.y.atan2(q.x)) / (2.0 * PI), q.z)
+            }
+            Mapping2D::Planar { v1, v2, delta } => delta + Vec2::new(at.p.dot(v1), at.p.dot(v2)),
+        }
+    }
+}
+
+/// pbrt's SphericalPhi: atan2(y, x) in [0, 2π).
+fn phi(y: f32, x: f32) -> f32 {
+    let p = y.atan2(x);
+    if p < 0.0 {
+        p + 2.0 * PI
+    } else {
+        p
+    }
+}
+
+/// A 3D texture's point: the world point in texture space (pbrt's IdentityMapping3D).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mapping3D {
+    /// World to texture space.
+    pub to_texture: Mat4,
+}
+
+impl Mapping3D {
+    /// The texture-space point of `at`.
+    pub fn map(&self, at: &TexturePoint) -> Vec3 {
+        self.to_texture.transform_point3(at.p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(p: Vec3, uv: Vec2) -> TexturePoint {
+        TexturePoint { p, uv }
+    }
+
+    #[test]
+    fn each_mapping_follows_its_formula() {
+        let uv = Mapping2D::Uv {
+            scale: Vec2::new(2.0, 3.0),
+            delta: Vec2::new(0.5, -1.0),
+        };
+        assert_eq!(
+            uv.map(&at(Vec3::ZERO, Vec2::new(0.25, 0.5))),
+            Vec2::new(1.0, 0.5)
+        );
+        let sph = Mapping2D::Spherical {
+            to_texture: Mat4::from_translation(Vec3::new(0.0, 0.0, -5.0)),
+        };
+        // The world point (0, 1, 5) is +y of the texture origin: θ = π/2, φ = π/2.
+        let st = sph.map(&at(Vec3::new(0.0, 1.0, 5.0), Vec2::ZERO));
+        assert!((st - Vec2::new(0.5, 0.25)).length() < 1e-6, "{st}");
+        let cyl = Mapping2D::Cylindrical {
+            to_texture: Mat4::IDENTITY,
+        };
+        let st = cyl.map(&at(Vec3::new(-1.0, -1e-9, 2.0), Vec2::ZERO));
+        assert!((st - Vec2::new(0.0, 2.0)).length() < 1e-6, "{st}");
+        let planar = Mapping2D::Planar {
+            v1: Vec3::X,
+            v2: Vec3::Z,
+            delta: Vec2::new(1.0, 0.0),
+        };
+        let st = planar.map(&at(Vec3::new(2.0, 9.0, 3.0), Vec2::ZERO));
+        assert_eq!(st, Vec2::new(3.0, 3.0));
+    }
+}
