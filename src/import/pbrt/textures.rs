@@ -27,10 +27,14 @@ pub(super) struct NamedTextures {
     pub(super) json: Map<String, Value>,
 }
 
-/// The mapping keys every 2D texture reads, with their JSON types.
-const MAPPING: [&str; 7] = [
-    "mapping", "uscale", "vscale", "udelta", "vdelta", "v1", "v2",
-];
+/// The keys a 2D texture's mapping reads (as pbrt-v3, only those of its `mapping`).
+fn mapping_keys(p: &Params) -> &'static [&'static str] {
+    match p.string("mapping").as_deref() {
+        None | Some("uv") => &["mapping", "uscale", "vscale", "udelta", "vdelta"],
+        Some("planar") => &["mapping", "v1", "v2", "udelta", "vdelta"],
+        _ => &["mapping"],
+    }
+}
 
 impl NamedTextures {
     /// `Texture "name" "float"|"spectrum"|"color" "class" params…` under `ctm`.
@@ -77,7 +81,7 @@ impl NamedTextures {
             }
         };
         let mapped = |put: &mut dyn FnMut(&str, Option<Value>)| -> Result<()> {
-            for key in MAPPING {
+            for &key in mapping_keys(p) {
                 put(key, plain(p, key)?);
             }
             Ok(())
@@ -128,8 +132,11 @@ impl NamedTextures {
                 mapped(&mut put)?;
             }
             "dots" => {
-                put("inside", Some(self.param(p, "inside", kind, 1.0)?));
-                put("outside", Some(self.param(p, "outside", kind, 0.0)?));
+                // pbrt-v3 hands "inside" to DotsTexture's outside-the-dots argument and
+                // "outside" to its inside one (the constructor takes outside first): swapped
+                // here, so the picture is pbrt-v3's.
+                put("outside", Some(self.param(p, "inside", kind, 1.0)?));
+                put("inside", Some(self.param(p, "outside", kind, 0.0)?));
                 mapped(&mut put)?;
             }
             "fbm" | "wrinkled" | "marble" => {
@@ -181,6 +188,15 @@ fn plain(p: &Params, name: &str) -> Result<Option<Value>> {
         return Ok(None);
     };
     Ok(Some(match &param.values {
+        Values::Nums(v) if v.len() == 1 && param.ty == "integer" => {
+            if v[0] < 0.0 || v[0].fract() != 0.0 {
+                return Err(p.err(format!(
+                    "\"integer {name}\": {} is not a whole number >= 0",
+                    v[0]
+                )));
+            }
+            json!(v[0] as u64)
+        }
         Values::Nums(v) if v.len() == 1 && !matches!(param.ty.as_str(), "vector" | "point") => {
             json!(v[0])
         }

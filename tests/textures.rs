@@ -1,0 +1,216 @@
+//! Textures: agreement with pbrt-v3's own render of a scene that uses every texture parallax
+//! reads, glTF base-colour textures, and the scene format's texture references and errors.
+
+mod common;
+
+use common::{refused, repo};
+use glam::{Vec2, Vec3};
+use indicatif::ProgressBar;
+use parallax::core::geometry::Ray;
+use parallax::render::film::Film;
+use parallax::scene::{self, LoadOptions};
+use std::path::Path;
+
+/// tests/data/pbrt-textures/scene.pbrt against pbrt-v3's render of it (pbrt-v3.exr, made by
+/// upstream pbrt-v3 13d871f; the command is in the scene file). Same sampler and spp, so the
+/// two share their sample positions; the 16-spp renders differ from a converged one by about
+/// 30% RMSE (the environment light's one sample per hit), from each other by 2.6%.
+#[test]
+fn every_texture_matches_pbrt_v3s_render() {
+    let path = repo("tests/data/pbrt-textures/scene.pbrt");
+    let scene = scene::load(&path, LoadOptions::default()).expect("load");
+    let ours = scene.job().render(&ProgressBar::hidden());
+    let theirs = Film::read_exr(&repo("tests/data/pbrt-textures/pbrt-v3.exr")).unwrap();
+    assert_eq!(ours.resolution, theirs.resolution);
+    let mean = |f: &Film, x0: u32, y0: u32, w: u32, h: u32| {
+        let mut s = Vec3::ZERO;
+        for y in y0..y0 + h {
+            for x in x0..x0 + w {
+                s += f.get(x, y);
+            }
+        }
+        s / (w * h) as f32
+    };
+    let res = ours.resolution;
+    let (a, b) = (
+        mean(&ours, 0, 0, res.x, res.y),
+        mean(&theirs, 0, 0, res.x, res.y),
+    );
+    for c in 0..3 {
+        assert!(
+            (a[c] / b[c] - 1.0).abs() < 0.005,
+            "channel {c}: {a} against {b}"
+        );
+    }
+    // Each of 4 × 4 blocks (each object's neighbourhood) within 1%.
+    let (bw, bh) = (res.x / 4, res.y / 4);
+    for by in 0..4 {
+        for bx in 0..4 {
+            let (a, b) = (
+                mean(&ours, bx * bw, by * bh, bw, bh),
+                mean(&theirs, bx * bw, by * bh, bw, bh),
+            );
+            let r = a.element_sum() / b.element_sum();
+            assert!((r - 1.0).abs() < 0.01, "block ({bx}, {by}): {r}");
+        }
+    }
+    let sq: f32 = (ours.pixels.iter().zip(&theirs.pixels))
+        .map(|(p, q)| (*p - *q).length_squared())
+        .sum();
+    let rel_rmse = (sq / (3 * ours.pixels.len()) as f32).sqrt() / (b.element_sum() / 3.0);
+    assert!(rel_rmse < 0.06, "relative RMSE {rel_rmse}");
+}
+
+/// A quad with vertex UVs, made as a .gltf beside a .bin and a 2×2 PNG.
+fn write_textured_gltf(dir: &Path, with_texture: bool) {
+    // Positions (−1,−1,0) (1,−1,0) (1,1,0) (−1,1,0); glTF UVs with v down the image.
+    let pos: [f32; 12] = [-1., -1., 0., 1., -1., 0., 1., 1., 0., -1., 1., 0.];
+    let uv: [f32; 8] = [0., 1., 1., 1., 1., 0., 0., 0.];
+    let idx: [u16; 6] = [0, 1, 2, 0, 2, 3];
+    let mut bin = Vec::new();
+    bin.extend(pos.iter().flat_map(|x| x.to_le_bytes()));
+    bin.extend(uv.iter().flat_map(|x| x.to_le_bytes()));
+    bin.extend(idx.iter().flat_map(|x| x.to_le_bytes()));
+    std::fs::write(dir.join("quad.bin"), &bin).unwrap();
+    // Top row: red, green; bottom row: blue, 128 grey.
+    let px = [255u8, 0, 0, 0, 255, 0, 0, 0, 255, 128, 128, 128];
+    image::save_buffer(dir.join("tex.png"), &px, 2, 2, image::ColorType::Rgb8).unwrap();
+    let texture = if with_texture {
+        r#", "baseColorTexture": {"index": 0}"#
+    } else {
+        ""
+    };
+    let gltf = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
+  "nodes": [{{"mesh": 0}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "TEXCOORD_0": 1}}, "indices": 2, "material": 0}}]}}],
+  "materials": [{{"pbrMetallicRoughness": {{"baseColorFactor": [1, 0.5, 1, 1]{texture}}}}}],
+  "textures": [{{"source": 0}}], "images": [{{"uri": "tex.png"}}],
+  "buffers": [{{"uri": "quad.bin", "byteLength": {}}}],
+  "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 48}},
+                  {{"buffer": 0, "byteOffset": 48, "byteLength": 32}},
+                  {{"buffer": 0, "byteOffset": 80, "byteLength": 12}}],
+  "accessors": [
+    {{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0]}},
+    {{"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC2"}},
+    {{"bufferView": 2, "componentType": 5123, "count": 6, "type": "SCALAR"}}]}}"#,
+        bin.len()
+    );
+    std::fs::write(dir.join("quad.gltf"), gltf).unwrap();
+    let scene = r#"{"camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]},
+      "shapes": [{"type": "gltf", "file": "quad.gltf"}]}"#;
+    std::fs::write(dir.join("scene.json"), scene).unwrap();
+}
+
+/// The diffuse reflectance a ray from +z meets at (x, y) on the quad.
+fn kd_at(world: &parallax::scene::world::World, x: f32, y: f32) -> Vec3 {
+    let hit = world
+        .intersect(&Ray::new(Vec3::new(x, y, 5.0), -Vec3::Z))
+        .expect("the quad");
+    match hit.material {
+        parallax::scene::material::Material::Matte { kd } => kd,
+        m => panic!("{m:?}"),
+    }
+}
+
+#[test]
+fn a_gltf_base_colour_texture_is_read_at_its_uvs_times_its_factor() {
+    let dir = tempfile::tempdir().unwrap();
+    write_textured_gltf(dir.path(), true);
+    let scene = scene::load(&dir.path().join("scene.json"), LoadOptions::default()).unwrap();
+    let decode = |c: f32| parallax::scene::texture::image::srgb_to_linear(c);
+    let factor = Vec3::new(1.0, 0.5, 1.0);
+    // Texel centres: the image's top row is v = 0, at the quad's top (y > 0).
+    let cases = [
+        (Vec2::new(-0.5, 0.5), Vec3::X),
+        (Vec2::new(0.5, 0.5), Vec3::Y),
+        (Vec2::new(-0.5, -0.5), Vec3::Z),
+        (Vec2::new(0.5, -0.5), Vec3::splat(decode(128.0 / 255.0))),
+    ];
+    for (at, texel) in cases {
+        let kd = kd_at(&scene.world, at.x, at.y);
+        assert!((kd - texel * factor).length() < 1e-5, "{at}: {kd}");
+    }
+    // Halfway between the two top texels: their mean.
+    let kd = kd_at(&scene.world, 0.0, 0.5);
+    assert!(
+        (kd - (Vec3::X + Vec3::Y) * 0.5 * factor).length() < 1e-5,
+        "{kd}"
+    );
+    // Without the texture, the factor alone, everywhere.
+    write_textured_gltf(dir.path(), false);
+    let scene = scene::load(&dir.path().join("scene.json"), LoadOptions::default()).unwrap();
+    assert_eq!(kd_at(&scene.world, -0.5, 0.5), factor);
+}
+
+#[test]
+fn named_and_inline_textures_drive_material_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = r#"{"camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]},
+      "textures": {
+        "half": {"type": "scale", "tex1": {"texture": "checks"}, "tex2": 0.5},
+        "checks": {"type": "checkerboard", "uscale": 2, "vscale": 2, "tex1": [1, 0, 0], "tex2": [0, 0, 1]}
+      },
+      "materials": {"m": {"type": "matte", "kd": {"texture": "half"}}},
+      "shapes": [
+        {"type": "mesh", "positions": [-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0],
+         "uvs": [0, 0, 1, 0, 1, 1, 0, 1], "indices": [0, 1, 2, 0, 2, 3], "material": "m"},
+        {"type": "mesh", "positions": [-1, -1, -1, 1, -1, -1, 1, 1, -1],
+         "material": {"type": "matte", "kd": {"type": "constant", "value": 0.25}}}
+      ]}"#;
+    std::fs::write(dir.path().join("s.json"), scene).unwrap();
+    let s = scene::load(&dir.path().join("s.json"), LoadOptions::default()).unwrap();
+    assert_eq!(kd_at(&s.world, -0.5, -0.5), Vec3::new(0.5, 0.0, 0.0));
+    assert_eq!(kd_at(&s.world, 0.5, -0.5), Vec3::new(0.0, 0.0, 0.5));
+    assert_eq!(kd_at(&s.world, 0.5, 0.5), Vec3::new(0.5, 0.0, 0.0));
+}
+
+#[test]
+fn bad_textures_are_refused_naming_file_and_json_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let head = r#""camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]},
+      "shapes": [{"type": "sphere", "material": "m"}]"#;
+    let cases = [
+        (
+            r#""materials": {"m": {"type": "matte", "kd": {"texture": "wood"}}}"#,
+            "materials.m.kd.texture: no texture named \"wood\"; defined: none",
+        ),
+        (
+            r#""textures": {"a": {"type": "scale", "tex1": {"texture": "b"}}, "b": {"type": "mix", "amount": {"texture": "a"}}},
+               "materials": {"m": {"type": "matte"}}"#,
+            "refers back to itself",
+        ),
+        (
+            r#""materials": {"m": {"type": "matte", "kd": {"type": "imagemap", "filename": "none.png"}}}"#,
+            "materials.m.kd.filename: ",
+        ),
+        (
+            r#""materials": {"m": {"type": "matte", "kd": {"type": "checkerboard", "mapping": "cubic"}}}"#,
+            "materials.m.kd.mapping: unknown mapping \"cubic\"",
+        ),
+        (
+            r#""materials": {"m": {"type": "matte", "kd": {"type": "wood"}}}"#,
+            "materials.m.kd.type: unknown texture \"wood\"",
+        ),
+        (
+            r#""materials": {"m": {"type": "matte", "kd": {"type": "constant", "valu": 1}}}"#,
+            "materials.m.kd.valu: unknown key",
+        ),
+    ];
+    for (i, (body, expect)) in cases.iter().enumerate() {
+        let path = dir.path().join(format!("bad{i}.json"));
+        std::fs::write(&path, format!("{{{head}, {body}}}")).unwrap();
+        let out = dir.path().join("o.png");
+        let err = refused(&[
+            "render",
+            path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            err.contains(&format!("bad{i}.json")) && err.contains(expect),
+            "case {i}: expected {expect:?} in {err}"
+        );
+        assert!(!out.exists());
+    }
+}
