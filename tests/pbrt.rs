@@ -512,6 +512,15 @@ fn plymesh_ascii_and_binary_give_the_same_mesh() {
     );
     assert_eq!(a.normals, b.normals);
     assert_eq!(a.positions[2], glam::Vec3::new(1.0, 1.0, 0.0));
+    assert_eq!(a.uvs, None);
+    // (u, v) under pbrt-v3's names: here texture_s, texture_t.
+    let uv = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+              property float texture_s\nproperty float texture_t\nelement face 1\nproperty list uchar int vertex_indices\n\
+              end_header\n0 0 0 0.25 0.5\n1 0 0 1 0.5\n1 1 0 1 1\n3 0 1 2\n";
+    std::fs::write(dir.path().join("uv.ply"), uv).unwrap();
+    let m = parallax::import::ply::read(&dir.path().join("uv.ply")).unwrap();
+    let want = [[0.25, 0.5], [1.0, 0.5], [1.0, 1.0]].map(glam::Vec2::from);
+    assert_eq!(m.uvs.as_deref(), Some(&want[..]));
     // Through a scene.
     let text = format!("{HEAD}Shape \"plymesh\" \"string filename\" \"b.ply\"\nWorldEnd\n");
     let (v, _) = parallax::import::pbrt::to_json(&write(dir.path(), "s.pbrt", &text)).unwrap();

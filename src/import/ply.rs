@@ -132,22 +132,21 @@ pub fn read(path: &Path) -> Result<TriangleMesh> {
         words: text.split_ascii_whitespace(),
     };
     let (mut positions, mut normals, mut triangles) = (Vec::new(), Vec::new(), Vec::new());
-    let mut has_normals = false;
+    let (mut has_normals, mut has_uvs, mut uvs) = (false, false, Vec::new());
     for el in &elements {
         for _ in 0..el.count {
-            let mut v = [0.0f64; 6];
+            let mut v = [0.0f64; 8];
             for prop in &el.props {
                 match prop {
                     Prop::Scalar(ty, name) => {
                         let x = body
                             .value(ty)
                             .ok_or_else(|| bad(&format!("truncated {} data", el.name)))?;
-                        if let Some(k) = ["x", "y", "z", "nx", "ny", "nz"]
-                            .iter()
-                            .position(|n| n == name)
-                        {
+                        if let Some(k) = VERTEX_PROPS.iter().position(|n| n == name) {
+                            let k = if k < 6 { k } else { 6 + (k - 6) % 2 };
                             v[k] = x;
-                            has_normals |= k >= 3;
+                            has_normals |= (3..6).contains(&k);
+                            has_uvs |= k >= 6;
                         }
                     }
                     Prop::List(ct, it, name) => {
@@ -168,6 +167,7 @@ pub fn read(path: &Path) -> Result<TriangleMesh> {
             if el.name == "vertex" {
                 positions.push(DVec3::new(v[0], v[1], v[2]));
                 normals.push(DVec3::new(v[3], v[4], v[5]));
+                uvs.push(glam::Vec2::new(v[6] as f32, v[7] as f32));
             }
         }
     }
@@ -180,9 +180,27 @@ pub fn read(path: &Path) -> Result<TriangleMesh> {
     if u32::try_from(positions.len()).is_err() {
         return Err(bad("more than 2^32 vertices"));
     }
-    Ok(TriangleMesh::from_f64(
-        &positions,
-        has_normals.then_some(&normals[..]),
-        &triangles,
-    ))
+    let mut mesh =
+        TriangleMesh::from_f64(&positions, has_normals.then_some(&normals[..]), &triangles);
+    mesh.uvs = has_uvs.then_some(uvs);
+    Ok(mesh)
 }
+
+/// The vertex properties read: position, normal, then (u, v) under any of the names pbrt-v3's
+/// PLY reader takes, in pairs from index 6 (u, v; s, t; texture_u, texture_v; …).
+const VERTEX_PROPS: [&str; 14] = [
+    "x",
+    "y",
+    "z",
+    "nx",
+    "ny",
+    "nz",
+    "u",
+    "v",
+    "s",
+    "t",
+    "texture_u",
+    "texture_v",
+    "texture_s",
+    "texture_t",
+];
