@@ -194,7 +194,7 @@ impl Path {
         let hit = world.intersect(&ray);
         let reached = hit.as_ref().filter(|h| h.light.is_some_and(|l| std::ptr::eq(l, light)));
         let li = match (&hit, reached) {
-            (None, _) => light.le(),
+            (None, _) => light.le(wi),
             (Some(_), Some(h)) => emitted(h, -wi),
             (Some(_), None) => return ld,
         };

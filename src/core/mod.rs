@@ -1,6 +1,7 @@
 //! What every other room uses and that uses nothing of them: errors, rays and surface
 //! points, transforms, typed JSON parameters, the plugin registry, content fingerprints.
 
+pub mod distribution;
 pub mod error;
 pub mod files;
 pub mod fingerprint;

@@ -1,13 +1,18 @@
-//! Lights with pbrt-v3's semantics: point, spot, distant, diffuse area and a constant
-//! environment (pbrt's `infinite` with a constant L).
+//! Lights with pbrt-v3's semantics: point, spot, distant, diffuse area and an environment
+//! (pbrt's `infinite`: a constant L, or an image map, src/scene/envmap.rs).
 
 use crate::core::error::Result;
 use crate::core::geometry::{Ray, SurfacePoint};
 use crate::core::params::Params;
 use crate::core::plugins::Registry;
+use crate::core::transform;
+use crate::scene::envmap::EnvMap;
 use crate::scene::shape::Geometry;
-use glam::{Vec2, Vec3};
+use crate::scene::texture::image::{read_rows, Texels};
+use glam::{Mat3, Vec2, Vec3};
 use std::f32::consts::PI;
+use std::path::Path;
+use std::sync::Arc;
 
 /// A light source.
 #[derive(Clone, Debug)]
@@ -45,6 +50,8 @@ pub enum Light {
         /// Radiance.
         radiance: Vec3,
     },
+    /// Radiance from an image around the scene, by direction.
+    EnvironmentMap(Arc<EnvMap>),
     /// A diffuse emitter on one primitive (pbrt makes one area light per triangle, as here).
     Area {
         /// The emitting geometry (a copy, for sampling).
@@ -56,8 +63,8 @@ pub enum Light {
     },
 }
 
-/// A light constructor: the light's JSON object.
-pub type LightConstructor = fn(&Params) -> Result<Light>;
+/// A light constructor: the light's JSON object and the folder its files are relative to.
+pub type LightConstructor = fn(&Params, &Path) -> Result<Light>;
 
 /// The light types accepted in `lights[i].type`.
 pub const LIGHTS: Registry<LightConstructor> = Registry {
@@ -76,14 +83,14 @@ fn scaled(p: &Params, key: &'static str) -> Result<Vec3> {
     Ok(p.rgb(key, Vec3::ONE)? * p.f32("scale", 1.0)?)
 }
 
-fn point(p: &Params) -> Result<Light> {
+fn point(p: &Params, _: &Path) -> Result<Light> {
     Ok(Light::Point {
         position: p.vec3("position", Vec3::ZERO)?,
         intensity: scaled(p, "intensity")?,
     })
 }
 
-fn spot(p: &Params) -> Result<Light> {
+fn spot(p: &Params, _: &Path) -> Result<Light> {
     let position = p.vec3("position", Vec3::ZERO)?;
     let target = p.vec3("target", position + Vec3::NEG_Z)?;
     let axis = (target - position).normalize_or_zero();
@@ -107,7 +114,7 @@ fn spot(p: &Params) -> Result<Light> {
     })
 }
 
-fn distant(p: &Params) -> Result<Light> {
+fn distant(p: &Params, _: &Path) -> Result<Light> {
     let to_light = p.vec3("direction", Vec3::Z)?.normalize_or_zero();
     if to_light == Vec3::ZERO {
         return Err(p.error("direction", "must not be zero"));
@@ -118,10 +125,29 @@ fn distant(p: &Params) -> Result<Light> {
     })
 }
 
-fn environment(p: &Params) -> Result<Light> {
-    Ok(Light::Environment {
-        radiance: scaled(p, "radiance")?,
-    })
+/// Constant `radiance`, or with `file` an equal-angle map times it (pbrt-v3's `infinite`
+/// with `mapname`), oriented by `transform` (the light's +z is the map's up).
+fn environment(p: &Params, base: &Path) -> Result<Light> {
+    let radiance = scaled(p, "radiance")?;
+    let Some(file) = p.opt_string("file")? else {
+        if p.get("transform").is_some() {
+            return Err(p.error("transform", "only an environment map (`file`) has one"));
+        }
+        return Ok(Light::Environment { radiance });
+    };
+    let m = transform::parse(p.get("transform"), &p.key_path("transform"))?;
+    let to_world = Mat3::from_mat4(m);
+    let ortho = (to_world.transpose() * to_world - Mat3::IDENTITY).abs_diff_eq(Mat3::ZERO, 1e-4);
+    if !ortho {
+        return Err(p.error("transform", "must be a rotation (no scale or shear)"));
+    }
+    let (w, rgb) = read_rows(&base.join(file)).map_err(|e| p.error("file", e.to_string()))?;
+    let rgb: Vec<Vec3> = rgb.into_iter().map(|t| t * radiance).collect();
+    let h = rgb.len() / w;
+    let texels = Texels { size: [w, h], rgb };
+    Ok(Light::EnvironmentMap(Arc::new(EnvMap::new(
+        texels, to_world,
+    ))))
 }
 
 /// What one light sample delivers to a point.
@@ -140,15 +166,16 @@ pub struct LightSample {
 impl Light {
     /// Creates a light from its JSON object (area lights come from shapes' `emission`),
     /// looking its `type` up in [`LIGHTS`].
-    pub fn from_params(p: &Params) -> Result<Self> {
+    pub fn from_params(p: &Params, base: &Path) -> Result<Self> {
         let (_, create) = p.plugin(&LIGHTS)?;
-        create(p)
+        create(p, base)
     }
 
-    /// Radiance carried by a ray that escapes the scene.
-    pub fn le(&self) -> Vec3 {
+    /// Radiance carried by a ray in direction `dir` that escapes the scene.
+    pub fn le(&self, dir: Vec3) -> Vec3 {
         match self {
             Light::Environment { radiance } => *radiance,
+            Light::EnvironmentMap(map) => map.radiance(dir),
             _ => Vec3::ZERO,
         }
     }
@@ -193,6 +220,10 @@ impl Light {
                 let wi = Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), theta.cos());
                 let pdf = environment_pdf(sin_theta);
                 (*radiance, wi, pdf, at.spawn(wi))
+            }
+            Light::EnvironmentMap(map) => {
+                let (wi, li, pdf) = map.sample(u)?;
+                (li, wi, pdf, at.spawn(wi))
             }
             Light::Area {
                 geometry,
@@ -245,6 +276,7 @@ impl Light {
                     false => 0.0,
                 }
             }
+            Light::EnvironmentMap(map) => map.pdf(wi),
             Light::Area { geometry, .. } => {
                 let Some((p, n)) = on_light else {
                     return 0.0;

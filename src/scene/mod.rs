@@ -5,6 +5,7 @@
 //! and the JSON path.
 
 pub mod accel;
+pub mod envmap;
 pub mod light;
 pub mod material;
 pub mod packet;
@@ -272,7 +273,7 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
     builder.set_textures(textures.finish());
     for (i, light) in array(top.get("lights"), "lights")?.iter().enumerate() {
         let p = Params::new(light, format!("lights[{i}]"))?;
-        builder.add_light(Light::from_params(&p)?);
+        builder.add_light(Light::from_params(&p, base)?);
         p.finish()?;
     }
     top.finish()?;

@@ -279,8 +279,8 @@ impl World {
     }
 
     /// Radiance of every environment light along a ray that escaped.
-    pub fn escaped(&self, _ray: &Ray) -> Vec3 {
-        self.lights.iter().map(Light::le).sum()
+    pub fn escaped(&self, ray: &Ray) -> Vec3 {
+        self.lights.iter().map(|l| l.le(ray.dir)).sum()
     }
 
     /// The nearest surface along `ray`.

@@ -413,10 +413,20 @@ impl Builder {
                 json!({"type": "distant", "direction": dir.to_array(), "radiance": rgb(scaled(p.triple("L", [1.0; 3])?))})
             }
             "infinite" => {
-                if p.string("mapname").is_some() {
-                    return Err(p.err("environment maps (\"mapname\") are not supported".into()));
+                let mut env = json!({"type": "environment", "radiance": rgb(scaled(p.triple("L", [1.0; 3])?))});
+                if let Some(map) = p.string("mapname") {
+                    let r = glam::DMat3::from_mat4(m);
+                    if !(r.transpose() * r).abs_diff_eq(glam::DMat3::IDENTITY, 1e-6) {
+                        return Err(p.err(
+                            "an environment map under a transform that scales or shears is not supported".into(),
+                        ));
+                    }
+                    env["file"] = json!(map);
+                    if m != DMat4::IDENTITY {
+                        env["transform"] = matrix_json(&m);
+                    }
                 }
-                json!({"type": "environment", "radiance": rgb(scaled(p.triple("L", [1.0; 3])?))})
+                env
             }
             other => return Err(p.err(format!("unsupported light \"{other}\""))),
         };

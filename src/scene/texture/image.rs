@@ -32,7 +32,7 @@ crate::names!(Wrap {
 });
 
 /// Texels, bottom row first, already decoded and scaled.
-#[derive(Debug, PartialEq)]
+#[derive(PartialEq)]
 pub struct Texels {
     /// Width and height.
     pub size: [usize; 2],
@@ -92,13 +92,43 @@ pub fn srgb_to_linear(v: f32) -> f32 {
     }
 }
 
+/// Shown (and fingerprinted) as its size and a hash of its texels' bits, not every texel.
+impl std::fmt::Debug for Texels {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        let mut h = 0xcbf2_9ce4_8422_2325u64;
+        for t in &self.rgb {
+            for c in t.to_array() {
+                h = (h ^ c.to_bits() as u64).wrapping_mul(0x0100_0000_01b3);
+            }
+        }
+        write!(f, "Texels {{ size: {:?}, fnv1a: {h:016x} }}", self.size)
+    }
+}
+
 fn read(key: &ImageKey) -> Result<Texels> {
-    let path = &key.path;
+    let (w, mut rgb) = read_rows(&key.path)?;
+    flip_rows(&mut rgb, w);
+    let scale = f32::from_bits(key.scale_bits);
+    let decode = |c: f32| if key.gamma { srgb_to_linear(c) } else { c };
+    for t in &mut rgb {
+        *t = if key.luminance {
+            Vec3::splat(scale * decode(t.dot(LUMINANCE)))
+        } else {
+            scale * Vec3::from_array(t.to_array().map(decode))
+        };
+    }
+    let h = rgb.len() / w;
+    Ok(Texels { size: [w, h], rgb })
+}
+
+/// A PNG (8-bit values / 255, as pbrt-v3 reads them) or EXR file's pixels, top row first,
+/// with its width.
+pub fn read_rows(path: &Path) -> Result<(usize, Vec<Vec3>)> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    let (w, h, mut rgb) = match ext.as_deref() {
+    let (w, h, rgb) = match ext.as_deref() {
         Some("png") => {
             let img = image::open(path).map_err(|e| Error::io(path, e))?.to_rgb8();
             let (w, h) = img.dimensions();
@@ -116,24 +146,14 @@ fn read(key: &ImageKey) -> Result<Texels> {
         _ => {
             return Err(Error::io(
                 path,
-                "image textures read .png and .exr files only",
+                "images are read from .png and .exr files only",
             ))
         }
     };
     if w == 0 || h == 0 {
         return Err(Error::io(path, "the image is empty"));
     }
-    flip_rows(&mut rgb, w);
-    let scale = f32::from_bits(key.scale_bits);
-    let decode = |c: f32| if key.gamma { srgb_to_linear(c) } else { c };
-    for t in &mut rgb {
-        *t = if key.luminance {
-            Vec3::splat(scale * decode(t.dot(LUMINANCE)))
-        } else {
-            scale * Vec3::from_array(t.to_array().map(decode))
-        };
-    }
-    Ok(Texels { size: [w, h], rgb })
+    Ok((w, rgb))
 }
 
 impl Texels {
