@@ -3,56 +3,17 @@
 
 mod common;
 
-use common::{refused, repo};
-use glam::Vec3;
-use indicatif::ProgressBar;
-use parallax::render::film::Film;
-use parallax::scene::{self, LoadOptions};
-
-fn mean(f: &Film, x0: u32, y0: u32, w: u32, h: u32) -> Vec3 {
-    let mut s = Vec3::ZERO;
-    for y in y0..y0 + h {
-        for x in x0..x0 + w {
-            s += f.get(x, y);
-        }
-    }
-    s / (w * h) as f32
-}
+use common::{agreement, refused, repo};
 
 /// The two renderers sample the map with different densities, so their noise is independent:
 /// 64 spp each, relative RMSE 0.04 between them, the means within 0.03%.
 #[test]
 fn an_environment_map_lights_and_reflects_as_in_pbrt_v3() {
-    let path = repo("tests/data/pbrt-envmap/scene.pbrt");
-    let scene = scene::load(&path, LoadOptions::default()).expect("load");
-    let ours = scene.job().render(&ProgressBar::hidden());
-    let theirs = Film::read_exr(&repo("tests/data/pbrt-envmap/pbrt-v3.exr")).unwrap();
-    let res = ours.resolution;
-    assert_eq!(res, theirs.resolution);
-    let (a, b) = (
-        mean(&ours, 0, 0, res.x, res.y),
-        mean(&theirs, 0, 0, res.x, res.y),
+    let a = agreement(
+        "tests/data/pbrt-envmap/scene.pbrt",
+        "tests/data/pbrt-envmap/pbrt-v3.exr",
     );
-    for c in 0..3 {
-        assert!(
-            (a[c] / b[c] - 1.0).abs() < 0.005,
-            "channel {c}: {a} against {b}"
-        );
-    }
-    // Blocks: the sky, the horizon, the spheres (one reflecting the map), the floor.
-    let (bw, bh) = (res.x / 4, res.y / 4);
-    for by in 0..4 {
-        for bx in 0..4 {
-            let r = mean(&ours, bx * bw, by * bh, bw, bh).element_sum()
-                / mean(&theirs, bx * bw, by * bh, bw, bh).element_sum();
-            assert!((r - 1.0).abs() < 0.015, "block ({bx}, {by}): {r}");
-        }
-    }
-    let sq: f32 = (ours.pixels.iter().zip(&theirs.pixels))
-        .map(|(p, q)| (*p - *q).length_squared())
-        .sum();
-    let rel_rmse = (sq / (3 * ours.pixels.len()) as f32).sqrt() / (b.element_sum() / 3.0);
-    assert!(rel_rmse < 0.1, "relative RMSE {rel_rmse}");
+    a.check(0.005, 0.015, 0.1);
 }
 
 #[test]

@@ -3,11 +3,9 @@
 
 mod common;
 
-use common::{refused, repo};
+use common::{agreement, refused};
 use glam::{Vec2, Vec3};
-use indicatif::ProgressBar;
 use parallax::core::geometry::Ray;
-use parallax::render::film::Film;
 use parallax::scene::{self, LoadOptions};
 use std::path::Path;
 
@@ -17,48 +15,12 @@ use std::path::Path;
 /// 30% RMSE (the environment light's one sample per hit), from each other by 2.6%.
 #[test]
 fn every_texture_matches_pbrt_v3s_render() {
-    let path = repo("tests/data/pbrt-textures/scene.pbrt");
-    let scene = scene::load(&path, LoadOptions::default()).expect("load");
-    let ours = scene.job().render(&ProgressBar::hidden());
-    let theirs = Film::read_exr(&repo("tests/data/pbrt-textures/pbrt-v3.exr")).unwrap();
-    assert_eq!(ours.resolution, theirs.resolution);
-    let mean = |f: &Film, x0: u32, y0: u32, w: u32, h: u32| {
-        let mut s = Vec3::ZERO;
-        for y in y0..y0 + h {
-            for x in x0..x0 + w {
-                s += f.get(x, y);
-            }
-        }
-        s / (w * h) as f32
-    };
-    let res = ours.resolution;
-    let (a, b) = (
-        mean(&ours, 0, 0, res.x, res.y),
-        mean(&theirs, 0, 0, res.x, res.y),
+    let a = agreement(
+        "tests/data/pbrt-textures/scene.pbrt",
+        "tests/data/pbrt-textures/pbrt-v3.exr",
     );
-    for c in 0..3 {
-        assert!(
-            (a[c] / b[c] - 1.0).abs() < 0.005,
-            "channel {c}: {a} against {b}"
-        );
-    }
-    // Each of 4 × 4 blocks (each object's neighbourhood) within 1%.
-    let (bw, bh) = (res.x / 4, res.y / 4);
-    for by in 0..4 {
-        for bx in 0..4 {
-            let (a, b) = (
-                mean(&ours, bx * bw, by * bh, bw, bh),
-                mean(&theirs, bx * bw, by * bh, bw, bh),
-            );
-            let r = a.element_sum() / b.element_sum();
-            assert!((r - 1.0).abs() < 0.01, "block ({bx}, {by}): {r}");
-        }
-    }
-    let sq: f32 = (ours.pixels.iter().zip(&theirs.pixels))
-        .map(|(p, q)| (*p - *q).length_squared())
-        .sum();
-    let rel_rmse = (sq / (3 * ours.pixels.len()) as f32).sqrt() / (b.element_sum() / 3.0);
-    assert!(rel_rmse < 0.06, "relative RMSE {rel_rmse}");
+    // Measured: means within 0.01%, blocks within 0.3%, relative RMSE 0.026.
+    a.check(0.005, 0.01, 0.06);
 }
 
 /// A quad with vertex UVs, made as a .gltf beside a .bin and a 2×2 PNG.

@@ -116,7 +116,7 @@ impl Accel {
         let ordered = bvh
             .primitive_indices
             .iter()
-            .map(|&i| prims[i as usize])
+            .map(|&i| prims[i as usize].clone())
             .collect();
         Accel {
             bvh: Some(bvh),

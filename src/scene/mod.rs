@@ -10,6 +10,7 @@ pub mod light;
 pub mod material;
 pub mod packet;
 pub mod procedural;
+pub mod quadric;
 pub mod shape;
 pub mod shapes;
 pub mod texture;

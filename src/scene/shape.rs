@@ -2,8 +2,10 @@
 //! area sampling for area lights.
 
 use crate::core::geometry::{gamma, Ray, SurfacePoint};
+use crate::scene::quadric::Quadric;
 use glam::{Vec2, Vec3};
 use obvhs::aabb::Aabb;
+use std::sync::Arc;
 
 /// Marks a triangle without per-vertex normals or (u, v).
 pub const NO_ATTRS: u32 = u32::MAX;
@@ -76,16 +78,19 @@ pub struct Sphere {
 }
 
 /// The geometry of one primitive.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub enum Geometry {
     /// A triangle, watertight against its neighbours.
     Triangle(Triangle),
     /// A whole sphere, hit from either side.
     Sphere(Sphere),
+    /// One of pbrt's quadrics (partial spheres, disks, cylinders, cones, paraboloids,
+    /// hyperboloids), in its own object space.
+    Quadric(Arc<Quadric>),
 }
 
 /// A primitive: its geometry, its material and its area light.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Primitive {
     /// What rays hit: a triangle or a sphere, in world space.
     pub geometry: Geometry,
@@ -257,6 +262,9 @@ impl Geometry {
         match self {
             Geometry::Triangle(t) => t.intersect(ray),
             Geometry::Sphere(s) => s.intersect(ray),
+            Geometry::Quadric(q) => q
+                .intersect(ray.origin, ray.dir, ray.t_max)
+                .map(|t| HitRecord { t, uv: Vec2::ZERO }),
         }
     }
 
@@ -271,6 +279,7 @@ impl Geometry {
                 (s.center - Vec3::splat(s.radius)).into(),
                 (s.center + Vec3::splat(s.radius)).into(),
             ),
+            Geometry::Quadric(q) => q.aabb(),
         }
     }
 
@@ -279,6 +288,7 @@ impl Geometry {
         match self {
             Geometry::Triangle(t) => t.area(),
             Geometry::Sphere(s) => s.area(),
+            Geometry::Quadric(q) => q.area().unwrap_or(0.0) as f32,
         }
     }
 
@@ -303,6 +313,8 @@ impl Geometry {
                 let dir = Vec3::new(r * phi.cos(), r * phi.sin(), z);
                 s.surface_point(s.center + dir * s.radius)
             }
+            // Emitting quadrics are only made where they can be sampled (the shape checks).
+            Geometry::Quadric(q) => q.sample_area(u).expect("a quadric that can be sampled"),
         }
     }
 }

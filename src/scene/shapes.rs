@@ -8,9 +8,10 @@ use crate::core::params::Params;
 use crate::core::plugins::Registry;
 use crate::import::gltf_loader;
 use crate::scene::material::{Material, Slot, SurfaceMaterial};
+use crate::scene::quadric::{Quadric, QuadricKind};
 use crate::scene::texture::read::TextureReader;
 use crate::scene::world::{Emission, VertexShading, WorldBuilder};
-use glam::{Mat3, Mat4, Vec2, Vec3};
+use glam::{DAffine3, Mat3, Mat4, Vec2, Vec3};
 use std::path::Path;
 
 /// What a shape constructor adds its primitives with.
@@ -70,6 +71,11 @@ pub const SHAPES: Registry<ShapeConstructor> = Registry {
     entries: &[
         ("mesh", mesh),
         ("sphere", sphere),
+        ("disk", disk),
+        ("cylinder", cylinder),
+        ("cone", cone),
+        ("paraboloid", paraboloid),
+        ("hyperboloid", hyperboloid),
         ("quad", quad),
         ("gltf", gltf),
     ],
@@ -110,6 +116,23 @@ fn quad(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
 fn sphere(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
     let radius = p.positive_f32("radius", 1.0)?;
     let center = p.vec3("center", Vec3::ZERO)?;
+    let (z_min, z_max) = (p.f32("zmin", -radius)?, p.f32("zmax", radius)?);
+    let phi_max = p.f32("phimax", 360.0)?;
+    if z_min > -radius || z_max < radius || phi_max < 360.0 {
+        // A partial sphere: pbrt's quadric, about `center`.
+        let (r, z0, z1) = (
+            radius as f64,
+            z_min.min(z_max) as f64,
+            z_min.max(z_max) as f64,
+        );
+        let kind = QuadricKind::Sphere {
+            radius: r,
+            z_min: z0.clamp(-r, r),
+            z_max: z1.clamp(-r, r),
+        };
+        let at = Mat4::from_translation(center);
+        return add_quadric(p, ctx, kind, phi_max, at);
+    }
     let (center, radius, frame) = similarity(ctx.transform, center, radius).ok_or_else(|| {
         p.error(
             "transform",
@@ -119,6 +142,124 @@ fn sphere(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
     let material = ctx.material_or_default();
     ctx.builder
         .add_sphere(center, radius, frame, material, ctx.emission);
+    Ok(())
+}
+
+fn disk(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
+    let radius = p.positive_f32("radius", 1.0)? as f64;
+    let inner_radius = p.f32("innerradius", 0.0)? as f64;
+    if !(0.0..radius).contains(&inner_radius) {
+        return Err(p.error(
+            "innerradius",
+            format!("must be in [0, radius), found {inner_radius}"),
+        ));
+    }
+    let kind = QuadricKind::Disk {
+        height: p.f32("height", 0.0)? as f64,
+        radius,
+        inner_radius,
+    };
+    add_quadric(p, ctx, kind, p.f32("phimax", 360.0)?, Mat4::IDENTITY)
+}
+
+/// `zmin` and `zmax` with their defaults, which must differ (pbrt takes them in either order).
+fn z_range(p: &Params, default: (f32, f32)) -> Result<(f64, f64)> {
+    let (a, b) = (
+        p.f32("zmin", default.0)? as f64,
+        p.f32("zmax", default.1)? as f64,
+    );
+    if a == b {
+        return Err(p.error("zmax", format!("must differ from zmin, both are {a}")));
+    }
+    Ok((a.min(b), a.max(b)))
+}
+
+fn cylinder(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
+    let radius = p.positive_f32("radius", 1.0)? as f64;
+    let (z_min, z_max) = z_range(p, (-1.0, 1.0))?;
+    let kind = QuadricKind::Cylinder {
+        radius,
+        z_min,
+        z_max,
+    };
+    add_quadric(p, ctx, kind, p.f32("phimax", 360.0)?, Mat4::IDENTITY)
+}
+
+fn cone(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
+    let kind = QuadricKind::Cone {
+        height: p.positive_f32("height", 1.0)? as f64,
+        radius: p.positive_f32("radius", 1.0)? as f64,
+    };
+    add_quadric(p, ctx, kind, p.f32("phimax", 360.0)?, Mat4::IDENTITY)
+}
+
+fn paraboloid(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
+    let radius = p.positive_f32("radius", 1.0)? as f64;
+    let (z_min, z_max) = z_range(p, (0.0, 1.0))?;
+    if z_min < 0.0 {
+        return Err(p.error(
+            "zmin",
+            format!("must be >= 0 (the paraboloid is z >= 0), found {z_min}"),
+        ));
+    }
+    let kind = QuadricKind::Paraboloid {
+        radius,
+        z_min,
+        z_max,
+    };
+    add_quadric(p, ctx, kind, p.f32("phimax", 360.0)?, Mat4::IDENTITY)
+}
+
+fn hyperboloid(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
+    let p1 = p.vec3("p1", Vec3::ZERO)?.as_dvec3();
+    let p2 = p.vec3("p2", Vec3::ONE)?.as_dvec3();
+    let kind = Quadric::hyperboloid(p1, p2).ok_or_else(|| {
+        p.error(
+            "p2",
+            "p1 and p2 must not lie on the z axis or both at z = 0",
+        )
+    })?;
+    add_quadric(p, ctx, kind, p.f32("phimax", 360.0)?, Mat4::IDENTITY)
+}
+
+/// Adds a quadric under the shape's transform (after `local`), swept to `phi_max` degrees.
+/// As an area light it must be one pbrt-v3 samples exactly, under a similarity transform.
+fn add_quadric(
+    p: &Params,
+    ctx: &mut ShapeContext,
+    kind: QuadricKind,
+    phi_max: f32,
+    local: Mat4,
+) -> Result<()> {
+    if !(phi_max > 0.0 && phi_max <= 360.0) {
+        return Err(p.error(
+            "phimax",
+            format!("must be in (0, 360] degrees, found {phi_max}"),
+        ));
+    }
+    let m = (ctx.transform * local).as_dmat4();
+    let to_world = DAffine3::from_mat4(m);
+    let det = to_world.matrix3.determinant();
+    if det == 0.0 || !det.is_finite() || !m.is_finite() {
+        return Err(p.error("transform", "must be invertible"));
+    }
+    let q = Quadric::new(kind, phi_max as f64, to_world);
+    if ctx.emission.is_some() {
+        if q.sample_area(Vec2::splat(0.5)).is_none() {
+            return Err(p.error(
+                "emission",
+                "only whole spheres and disks and cylinders can be area lights (pbrt-v3 samples no other quadric exactly)",
+            ));
+        }
+        if !q.is_similarity() {
+            return Err(p.error(
+                "transform",
+                "an emitting quadric's transform must not shear or scale unevenly",
+            ));
+        }
+    }
+    let material = ctx.material_or_default();
+    ctx.builder.add_quadric(q, material, ctx.emission);
     Ok(())
 }
 

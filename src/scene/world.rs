@@ -8,6 +8,7 @@ use crate::scene::accel::{Accel, AccelOptions, Hit};
 use crate::scene::light::Light;
 use crate::scene::material::{Material, SurfaceMaterial};
 pub use crate::scene::packet::LANES as PACKET_LANES;
+use crate::scene::quadric::Quadric;
 use crate::scene::shape::{Geometry, Primitive, Sphere, Triangle, NO_ATTRS, NO_LIGHT};
 use crate::scene::texture::{TexturePoint, Textures};
 use glam::{Mat3, Mat4, Vec2, Vec3};
@@ -112,7 +113,7 @@ impl WorldBuilder {
         let light = match emission {
             Some(e) => {
                 self.lights.push(Light::Area {
-                    geometry,
+                    geometry: geometry.clone(),
                     radiance: e.radiance,
                     two_sided: e.two_sided,
                 });
@@ -226,6 +227,15 @@ impl WorldBuilder {
         );
     }
 
+    /// Adds a quadric.
+    pub fn add_quadric(&mut self, q: Quadric, material: u32, emission: Option<Emission>) {
+        self.push(
+            Geometry::Quadric(std::sync::Arc::new(q)),
+            material,
+            emission,
+        );
+    }
+
     /// Builds the BVH and freezes the world, with the accelerator's skip on.
     pub fn build(self) -> World {
         self.build_with(AccelOptions::default())
@@ -312,6 +322,10 @@ impl World {
             Geometry::Sphere(s) => {
                 let sp = s.surface_point(ray.at(hit.record.t));
                 let uv = sphere_uv(self.sphere_frames[s.frame as usize] * sp.n);
+                (sp, sp.n, uv)
+            }
+            Geometry::Quadric(q) => {
+                let (sp, uv) = q.surface_at(ray);
                 (sp, sp.n, uv)
             }
         };

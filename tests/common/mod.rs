@@ -98,3 +98,72 @@ pub fn agree(a: &Value, b: &Value, rel: f64, path: &str) -> usize {
         }
     }
 }
+
+/// How a parallax render of a scene agrees with a reference image (pbrt-v3's render of it).
+pub struct Agreement {
+    /// Mean of ours over mean of theirs, per channel.
+    pub channels: glam::Vec3,
+    /// The same (all channels) over each of 4 × 4 blocks, row by row.
+    pub blocks: Vec<f32>,
+    /// √(mean squared difference) over the reference's mean.
+    pub rel_rmse: f32,
+}
+
+/// Renders `scene` (a path in the repository) as it says and compares it with the EXR
+/// `reference`.
+pub fn agreement(scene: &str, reference: &str) -> Agreement {
+    use parallax::render::film::Film;
+    let loaded = parallax::scene::load(&repo(scene), Default::default()).expect("load the scene");
+    let ours = loaded.job().render(&indicatif::ProgressBar::hidden());
+    let theirs = Film::read_exr(&repo(reference)).expect("read the reference");
+    assert_eq!(ours.resolution, theirs.resolution);
+    let res = ours.resolution;
+    let mean = |f: &Film, x0: u32, y0: u32, w: u32, h: u32| {
+        let mut s = glam::Vec3::ZERO;
+        for y in y0..y0 + h {
+            for x in x0..x0 + w {
+                s += f.get(x, y);
+            }
+        }
+        s / (w * h) as f32
+    };
+    let (a, b) = (
+        mean(&ours, 0, 0, res.x, res.y),
+        mean(&theirs, 0, 0, res.x, res.y),
+    );
+    let (bw, bh) = (res.x / 4, res.y / 4);
+    let blocks = (0..16)
+        .map(|i| {
+            let (x, y) = ((i % 4) * bw, (i / 4) * bh);
+            mean(&ours, x, y, bw, bh).element_sum() / mean(&theirs, x, y, bw, bh).element_sum()
+        })
+        .collect();
+    let sq: f32 = (ours.pixels.iter().zip(&theirs.pixels))
+        .map(|(p, q)| (*p - *q).length_squared())
+        .sum();
+    Agreement {
+        channels: a / b,
+        blocks,
+        rel_rmse: (sq / (3 * ours.pixels.len()) as f32).sqrt() / (b.element_sum() / 3.0),
+    }
+}
+
+impl Agreement {
+    /// Asserts the means per channel within `mean_tol`, every block within `block_tol`, and
+    /// the relative RMSE below `rmse_max`.
+    pub fn check(&self, mean_tol: f32, block_tol: f32, rmse_max: f32) {
+        for c in 0..3 {
+            let r = self.channels[c];
+            assert!((r - 1.0).abs() < mean_tol, "channel {c}: mean ratio {r}");
+        }
+        for (i, r) in self.blocks.iter().enumerate() {
+            assert!(
+                (r - 1.0).abs() < block_tol,
+                "block ({}, {}): {r}",
+                i % 4,
+                i / 4
+            );
+        }
+        assert!(self.rel_rmse < rmse_max, "relative RMSE {}", self.rel_rmse);
+    }
+}

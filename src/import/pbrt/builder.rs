@@ -467,16 +467,8 @@ impl Builder {
                 }
                 s
             }
-            "sphere" => {
-                if p.float("zmin", -1e30)? > -1e30
-                    || p.float("zmax", 1e30)? < 1e30
-                    || p.float("phimax", 360.0)? != 360.0
-                {
-                    return Err(
-                        p.err("partial spheres (zmin, zmax, phimax) are not supported".into())
-                    );
-                }
-                json!({"type": "sphere", "radius": p.float("radius", 1.0)?})
+            "sphere" | "disk" | "cylinder" | "cone" | "paraboloid" | "hyperboloid" => {
+                quadric_shape(&ty, &p)?
             }
             "loopsubdiv" => loop_subdiv_shape(&p)?,
             "plymesh" => {
@@ -499,6 +491,29 @@ impl Builder {
         self.shapes.push(shape);
         Ok(())
     }
+}
+
+/// pbrt's quadrics: the JSON shape of the same name with the parameters given (the JSON
+/// shapes take pbrt's names and defaults).
+fn quadric_shape(ty: &str, p: &Params) -> Result<Value> {
+    let keys: &[&str] = match ty {
+        "sphere" => &["radius", "zmin", "zmax", "phimax"],
+        "disk" => &["height", "radius", "innerradius", "phimax"],
+        "cylinder" | "paraboloid" => &["radius", "zmin", "zmax", "phimax"],
+        "cone" => &["height", "radius", "phimax"],
+        _ => &["phimax"],
+    };
+    let mut shape = json!({ "type": ty });
+    for &key in keys {
+        if p.find(key).is_some() {
+            shape[key] = json!(p.float(key, 0.0)?);
+        }
+    }
+    if ty == "hyperboloid" {
+        shape["p1"] = json!(p.triple("p1", [0.0, 0.0, 0.0])?);
+        shape["p2"] = json!(p.triple("p2", [1.0, 1.0, 1.0])?);
+    }
+    Ok(shape)
 }
 
 /// pbrt's `loopsubdiv`: the control mesh subdivided `nlevels` times (default 3) and pushed to
