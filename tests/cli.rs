@@ -124,7 +124,13 @@ fn unknown_type_lists_registered_names() {
     let s = format!(r#"{{ {CAMERA}, "integrator": {{"type": "bdpt"}} }}"#);
     assert_bad_scene(&s, &["integrator.type", "whitted, path, normals"]);
     let s = format!(r#"{{ {CAMERA}, "shapes": [{{"type": "cube"}}] }}"#);
-    assert_bad_scene(&s, &["shapes[0].type", "mesh, sphere, quad, gltf"]);
+    assert_bad_scene(
+        &s,
+        &[
+            "shapes[0].type",
+            "mesh, sphere, disk, cylinder, cone, paraboloid, hyperboloid, quad, gltf",
+        ],
+    );
     let s = format!(r#"{{ {CAMERA}, "materials": {{"m": {{"type": "metal"}}}} }}"#);
     assert_bad_scene(&s, &["materials.m.type", "matte, plastic, mirror, glass"]);
 }

@@ -744,3 +744,15 @@ fn orthographic_camera_as_pbrt_v3s() {
     let cx = lit.iter().map(|p| p.0 as f64 + 0.5).sum::<f64>() / lit.len() as f64;
     assert!((cx - 32.0).abs() < 0.5, "{cx}");
 }
+
+/// `blackbody` and `spectrum` parameters (inline pairs and an .spd file) as pbrt-v3 turns
+/// them into RGB: against pbrt-v3's own render (measured: means within 0.01%, relative RMSE
+/// 0.0025, the half floats of pbrt's EXR).
+#[test]
+fn blackbody_and_sampled_spectra_match_pbrt_v3() {
+    let a = common::agreement(
+        "tests/data/pbrt-spectra/scene.pbrt",
+        "tests/data/pbrt-spectra/pbrt-v3.exr",
+    );
+    a.check(0.002, 0.005, 0.01);
+}

@@ -135,7 +135,13 @@ pub fn agreement(scene: &str, reference: &str) -> Agreement {
     let blocks = (0..16)
         .map(|i| {
             let (x, y) = ((i % 4) * bw, (i / 4) * bh);
-            mean(&ours, x, y, bw, bh).element_sum() / mean(&theirs, x, y, bw, bh).element_sum()
+            let (a, b) = (mean(&ours, x, y, bw, bh), mean(&theirs, x, y, bw, bh));
+            // A block black in both agrees.
+            if a == glam::Vec3::ZERO && b == glam::Vec3::ZERO {
+                1.0
+            } else {
+                a.element_sum() / b.element_sum()
+            }
         })
         .collect();
     let sq: f32 = (ours.pixels.iter().zip(&theirs.pixels))

@@ -12,7 +12,9 @@
 //! in place); `builder` walks the directives and builds the JSON scene.
 
 mod builder;
+mod cie;
 mod reader;
+mod spectra;
 mod textures;
 
 use crate::core::error::Result;

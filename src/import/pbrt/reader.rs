@@ -286,6 +286,9 @@ impl Reader {
                             })
                             .collect::<Result<_>>()?,
                     ),
+                    "blackbody" | "spectrum" => {
+                        Values::Nums(self.spectrum_rgb(ty, &raw, &decl_tok, decl)?)
+                    }
                     other => {
                         return Err(self.err_at(
                             &decl_tok,
@@ -293,6 +296,12 @@ impl Reader {
                         ))
                     }
                 };
+            // Spectra are read as the RGB pbrt-v3 converts them to.
+            let ty = if matches!(ty, "blackbody" | "spectrum") {
+                "rgb"
+            } else {
+                ty
+            };
             items.push(Param {
                 ty: ty.to_string(),
                 name: name.to_string(),
@@ -305,6 +314,45 @@ impl Reader {
             at: self.loc(at),
             items,
         })
+    }
+}
+
+impl Reader {
+    /// The RGB values of a `blackbody` ([T scale] pairs) or `spectrum` (λ/value pairs, or
+    /// .spd file names relative to the main scene file, as pbrt-v3 resolves them) parameter.
+    fn spectrum_rgb(&self, ty: &str, raw: &[Tok], at: &Token, decl: &str) -> Result<Vec<f64>> {
+        let err = |m: String| self.err_at(at, &format!("\"{decl}\": {m}"));
+        let nums: Option<Vec<f64>> = raw
+            .iter()
+            .map(|t| match t {
+                Tok::Num(x) => Some(*x),
+                _ => None,
+            })
+            .collect();
+        let rgb: Vec<[f64; 3]> = match (ty, nums) {
+            ("blackbody", Some(v)) if !v.is_empty() && v.len() % 2 == 0 => v
+                .chunks_exact(2)
+                .map(|p| super::spectra::blackbody(p[0]).map(|c| c * p[1]))
+                .collect(),
+            ("blackbody", _) => return Err(err("expected [temperature scale] pairs".into())),
+            (_, Some(v)) if v.len() >= 2 && v.len() % 2 == 0 => {
+                let (l, x): (Vec<f64>, Vec<f64>) = v.chunks_exact(2).map(|p| (p[0], p[1])).unzip();
+                vec![super::spectra::from_sampled(&l, &x)]
+            }
+            (_, Some(_)) => return Err(err("expected wavelength/value pairs".into())),
+            (_, None) => {
+                let base = self.files[0].parent().unwrap_or(Path::new("."));
+                raw.iter()
+                    .map(|t| match t {
+                        Tok::Str(name) => super::spectra::read_spd(&base.join(name))
+                            .map(|(l, x)| super::spectra::from_sampled(&l, &x))
+                            .map_err(err),
+                        _ => Err(err("expected numbers or file names".into())),
+                    })
+                    .collect::<Result<_>>()?
+            }
+        };
+        Ok(rgb.into_iter().flatten().collect())
     }
 }
 
