@@ -756,3 +756,69 @@ fn blackbody_and_sampled_spectra_match_pbrt_v3() {
     );
     a.check(0.002, 0.005, 0.01);
 }
+
+/// ObjectBegin/ObjectEnd/ObjectInstance: each instance renders as the copied shapes under
+/// the instance's transform times the shape's own, bit for bit.
+#[test]
+fn an_instanced_object_renders_as_its_copies() {
+    let dir = tempfile::tempdir().unwrap();
+    let head = "LookAt 0 2 8 0 0 0 0 1 0\nCamera \"perspective\" \"float fov\" [40]\n\
+                Film \"image\" \"integer xresolution\" [48] \"integer yresolution\" [32]\n\
+                Sampler \"halton\" \"integer pixelsamples\" [2]\nWorldBegin\n\
+                LightSource \"distant\" \"point from\" [1 4 2] \"point to\" [0 0 0]\n";
+    let tri =
+        "Shape \"trianglemesh\" \"point P\" [-1 0 0 1 0 0 0 1.5 0] \"integer indices\" [0 1 2]\n\
+               Shape \"sphere\" \"float radius\" [0.3]\n";
+    let instanced = format!(
+        "{head}ObjectBegin \"thing\"\nRotate 30 0 1 0\nMaterial \"plastic\"\n{tri}ObjectEnd\n\
+         AttributeBegin\nTranslate -1.5 0 0\nObjectInstance \"thing\"\nAttributeEnd\n\
+         AttributeBegin\nTranslate 1.5 0 0\nScale 0.5 0.5 0.5\nObjectInstance \"thing\"\nAttributeEnd\nWorldEnd\n"
+    );
+    let copied = format!(
+        "{head}AttributeBegin\nTranslate -1.5 0 0\nRotate 30 0 1 0\nMaterial \"plastic\"\n{tri}AttributeEnd\n\
+         AttributeBegin\nTranslate 1.5 0 0\nScale 0.5 0.5 0.5\nRotate 30 0 1 0\nMaterial \"plastic\"\n{tri}AttributeEnd\nWorldEnd\n"
+    );
+    let mut images = Vec::new();
+    for (name, text) in [("inst.pbrt", &instanced), ("copy.pbrt", &copied)] {
+        let path = write(dir.path(), name, text);
+        let out = dir.path().join(format!("{name}.exr"));
+        let o = parallax(&[
+            "render",
+            path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        images.push(std::fs::read(out).unwrap());
+    }
+    assert!(
+        images[0] == images[1],
+        "the instanced scene differs from its copies"
+    );
+    let (v, _) = parallax::import::pbrt::to_json(&dir.path().join("inst.pbrt")).unwrap();
+    assert_eq!(v["shapes"].as_array().unwrap().len(), 4);
+    for (text, expect) in [
+        (
+            format!("{head}ObjectInstance \"nothing\"\nWorldEnd\n"),
+            "no ObjectBegin \"nothing\"",
+        ),
+        (
+            format!("{head}ObjectBegin \"a\"\n{tri}WorldEnd\n"),
+            "ObjectBegin \"a\" is never closed",
+        ),
+        (
+            format!("{head}ObjectEnd\nWorldEnd\n"),
+            "ObjectEnd without ObjectBegin",
+        ),
+    ] {
+        let path = write(dir.path(), "bad.pbrt", &text);
+        let err = refused(&[
+            "render",
+            path.to_str().unwrap(),
+            "-o",
+            dir.path().join("b.exr").to_str().unwrap(),
+        ]);
+        assert!(err.contains("bad.pbrt") && err.contains(expect), "{err}");
+    }
+}

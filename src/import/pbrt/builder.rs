@@ -37,6 +37,10 @@ pub(super) struct Builder {
     pub(super) camera: Option<PbrtCamera>,
     /// The `Texture` directives so far.
     pub(super) textures: NamedTextures,
+    /// The object being defined (`ObjectBegin`), with its shapes and their transforms.
+    pub(super) object: Option<(String, Vec<(DMat4, Value)>)>,
+    /// Defined objects.
+    pub(super) objects: std::collections::HashMap<String, Vec<(DMat4, Value)>>,
 }
 
 /// What the `Camera` directive gave.
@@ -69,6 +73,8 @@ impl Default for Builder {
             in_world: false,
             camera: None,
             textures: NamedTextures::default(),
+            object: None,
+            objects: Default::default(),
         }
     }
 }
@@ -174,6 +180,12 @@ impl Builder {
             }
             "WorldEnd" => {
                 self.in_world = false;
+                if let Some((name, _)) = &self.object {
+                    return Err(r.err_at(
+                        t,
+                        &format!("ObjectBegin \"{name}\" is never closed by ObjectEnd"),
+                    ));
+                }
                 // As pbrt-v3: unclosed blocks are dropped at WorldEnd, with a warning each.
                 let open = self
                     .attributes
@@ -265,6 +277,41 @@ impl Builder {
                 self.state.area = Some(json!({"radiance": rgb(radiance), "two_sided": two}));
             }
             "Shape" => self.shape(r, t)?,
+            "ObjectBegin" => {
+                let name = r.string()?;
+                if self.object.is_some() {
+                    return Err(r.err_at(t, "ObjectBegin inside another ObjectBegin"));
+                }
+                // As pbrt-v3: an object definition is an attribute block.
+                self.attributes.push((self.state.clone(), r.loc(t)));
+                self.object = Some((name, Vec::new()));
+            }
+            "ObjectEnd" => {
+                let (name, shapes) = (self.object.take())
+                    .ok_or_else(|| r.err_at(t, "ObjectEnd without ObjectBegin"))?;
+                self.objects.insert(name, shapes);
+                self.state = (self.attributes.pop())
+                    .ok_or_else(|| r.err_at(t, "ObjectEnd without its AttributeBegin"))?
+                    .0;
+            }
+            "ObjectInstance" => {
+                let name = r.string()?;
+                if self.object.is_some() {
+                    return Err(r.err_at(t, "ObjectInstance inside an ObjectBegin"));
+                }
+                let shapes = self.objects.get(&name).ok_or_else(|| {
+                    r.err_at(
+                        t,
+                        &format!("ObjectInstance \"{name}\": no ObjectBegin \"{name}\" before it"),
+                    )
+                })?;
+                // A copy of each shape, under the instance's transform then its own.
+                for (ctm, shape) in shapes {
+                    let mut copy = shape.clone();
+                    copy["transform"] = matrix_json(&(self.state.ctm * *ctm));
+                    self.shapes.push(copy);
+                }
+            }
             other => return Err(r.err_at(t, &format!("unsupported directive \"{other}\""))),
         }
         Ok(())
@@ -483,8 +530,18 @@ impl Builder {
             other => return Err(p.err(format!("unsupported shape \"{other}\""))),
         };
         p.unused(&mut r.warnings, "not used by parallax");
-        shape["transform"] = matrix_json(&self.state.ctm);
         shape["material"] = self.state.material.clone();
+        if let Some((name, shapes)) = &mut self.object {
+            if self.state.area.is_some() {
+                r.warnings.push(format!(
+                    "{}: Shape \"{ty}\" in ObjectBegin \"{name}\": its area light is ignored (pbrt-v3 does not support area lights in instances either)",
+                    r.loc(t)
+                ));
+            }
+            shapes.push((self.state.ctm, shape));
+            return Ok(());
+        }
+        shape["transform"] = matrix_json(&self.state.ctm);
         if let Some(e) = &self.state.area {
             shape["emission"] = e.clone();
         }
