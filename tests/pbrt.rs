@@ -822,3 +822,14 @@ fn an_instanced_object_renders_as_its_copies() {
         assert!(err.contains("bad.pbrt") && err.contains(expect), "{err}");
     }
 }
+
+/// pbrt-v3's `metal` (default copper, a given eta/k, remapped and raw roughness) against
+/// pbrt-v3's own render (measured: means within 0.01%, relative RMSE 0.0025).
+#[test]
+fn metal_matches_pbrt_v3() {
+    let a = common::agreement(
+        "tests/data/pbrt-metal/scene.pbrt",
+        "tests/data/pbrt-metal/pbrt-v3.exr",
+    );
+    a.check(0.002, 0.005, 0.01);
+}

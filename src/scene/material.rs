@@ -38,6 +38,16 @@ pub enum Material {
         /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
         alpha: f32,
     },
+    /// pbrt `metal`: Trowbridge-Reitz microfacet reflection with a conductor's Fresnel term
+    /// (isotropic roughness).
+    Metal {
+        /// Index of refraction, per channel.
+        eta: Vec3,
+        /// Absorption coefficient, per channel.
+        k: Vec3,
+        /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
+        alpha: f32,
+    },
     /// pbrt `mirror`: perfect specular reflection, no Fresnel.
     Mirror {
         /// Reflectance.
@@ -175,6 +185,7 @@ pub const MATERIALS: Registry<MaterialConstructor> = Registry {
     entries: &[
         ("matte", matte),
         ("plastic", plastic),
+        ("metal", metal),
         ("mirror", mirror),
         ("glass", glass),
     ],
@@ -241,6 +252,39 @@ fn plastic(p: &Params, b: &mut Bound) -> Result<Material> {
         alpha: 0.0,
     };
     m.set(Slot::Roughness { remap }, Vec3::splat(roughness));
+    Ok(m)
+}
+
+/// pbrt-v3's copper (its CopperN and CopperK spectra, as its RGBSpectrum::FromSampled turns
+/// them into RGB): the metal's default `eta` and `k`.
+const COPPER_ETA: Vec3 = Vec3::new(0.199990, 0.922086, 1.099876);
+const COPPER_K: Vec3 = Vec3::new(3.904638, 2.447633, 2.137651);
+
+/// `eta`, `k` (pbrt-v3's copper), `roughness` (0.01) or equal `uroughness` and `vroughness`,
+/// `remap_roughness` (true).
+fn metal(p: &Params, b: &mut Bound) -> Result<Material> {
+    let remap = p.bool("remap_roughness", true)?;
+    let (u, v) = (p.opt_f32("uroughness")?, p.opt_f32("vroughness")?);
+    let slot = Slot::Roughness { remap };
+    let roughness = match (u, v) {
+        (None, None) => b.float(p, "roughness", slot, 0.01)?,
+        (Some(u), Some(v)) if u == v => u,
+        _ => {
+            return Err(p.error(
+                "uroughness",
+                "anisotropic roughness (uroughness differing from vroughness) is not supported",
+            ))
+        }
+    };
+    if roughness < 0.0 {
+        return Err(p.error("roughness", format!("must be >= 0, found {roughness}")));
+    }
+    let mut m = Material::Metal {
+        eta: p.vec3("eta", COPPER_ETA)?,
+        k: p.vec3("k", COPPER_K)?,
+        alpha: 0.0,
+    };
+    m.set(slot, Vec3::splat(roughness));
     Ok(m)
 }
 
@@ -328,7 +372,8 @@ impl Material {
                 *kr = v.max(Vec3::ZERO)
             }
             (Slot::Kt, Material::Glass { kt, .. }) => *kt = v.max(Vec3::ZERO),
-            (Slot::Roughness { remap }, Material::Plastic { alpha, .. }) => {
+            (Slot::Roughness { remap }, Material::Plastic { alpha, .. })
+            | (Slot::Roughness { remap }, Material::Metal { alpha, .. }) => {
                 let r = v.x.max(0.0);
                 *alpha = if remap {
                     roughness_to_alpha(r)
@@ -374,6 +419,7 @@ impl Material {
                 }
                 f
             }
+            Material::Metal { eta, k, alpha } => conductor_reflection(wo, wi, alpha, eta, k),
             Material::Mirror { .. } | Material::Glass { .. } => Vec3::ZERO,
         }
     }
@@ -440,6 +486,12 @@ impl Material {
                 let value = f(wi);
                 (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(wi, value, pdf))
             }
+            Material::Metal { alpha, .. } => {
+                let wi = microfacet_direction(wo, u, alpha)?;
+                let pdf = microfacet_pdf(wo, wi, alpha);
+                let value = f(wi);
+                (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(wi, value, pdf))
+            }
             Material::Mirror { .. } => {
                 let s = self.sample_specular_reflection(wo)?;
                 Some(BsdfSample::delta(s.wi, s.f, 1.0))
@@ -471,6 +523,7 @@ impl Material {
                     sum / lobes as f32
                 }
             }
+            Material::Metal { alpha, .. } => microfacet_pdf(wo, wi, alpha),
             _ => 0.0,
         }
     }
@@ -481,6 +534,7 @@ impl Material {
         match *self {
             Material::Matte { kd } | Material::OrenNayar { kd, .. } => kd != Vec3::ZERO,
             Material::Plastic { kd, ks, .. } => kd != Vec3::ZERO || ks != Vec3::ZERO,
+            Material::Metal { .. } => true,
             Material::Mirror { .. } | Material::Glass { .. } => false,
         }
     }
@@ -498,6 +552,7 @@ impl Material {
         match *self {
             Material::Matte { kd } | Material::OrenNayar { kd, .. } => kd,
             Material::Plastic { kd, ks, .. } => kd + ks,
+            Material::Metal { eta, k, .. } => fresnel_conductor(1.0, eta, k),
             Material::Mirror { kr } => kr,
             Material::Glass { kt, .. } => kt,
         }
@@ -621,6 +676,38 @@ fn microfacet_reflection(wo: Vec3, wi: Vec3, alpha: f32) -> f32 {
     let fresnel = fresnel_dielectric(wi.dot(wh_forward), 1.5, 1.0);
     let g = 1.0 / (1.0 + tr_lambda(wo, alpha) + tr_lambda(wi, alpha));
     tr_d(wh, alpha) * g * fresnel / (4.0 * cos_i * cos_o)
+}
+
+/// pbrt-v3's FrConductor from outside (η_i = 1): the unpolarized reflectance of a conductor
+/// of index `eta` and absorption `k`, per channel.
+pub fn fresnel_conductor(cos_theta_i: f32, eta: Vec3, k: Vec3) -> Vec3 {
+    let c = cos_theta_i.clamp(-1.0, 1.0);
+    let (c2, s2) = (c * c, 1.0 - c * c);
+    let (eta2, k2) = (eta * eta, k * k);
+    let t0 = eta2 - k2 - Vec3::splat(s2);
+    let a2b2 = (t0 * t0 + 4.0 * eta2 * k2).max(Vec3::ZERO).powf(0.5);
+    let t1 = a2b2 + Vec3::splat(c2);
+    let a = (0.5 * (a2b2 + t0)).max(Vec3::ZERO).powf(0.5);
+    let t2 = 2.0 * c * a;
+    let rs = (t1 - t2) / (t1 + t2);
+    let t3 = c2 * a2b2 + Vec3::splat(s2 * s2);
+    let t4 = t2 * s2;
+    let rp = rs * (t3 - t4) / (t3 + t4);
+    0.5 * (rp + rs)
+}
+
+/// pbrt-v3's MicrofacetReflection with a conductor's Fresnel term.
+fn conductor_reflection(wo: Vec3, wi: Vec3, alpha: f32, eta: Vec3, k: Vec3) -> Vec3 {
+    let (cos_o, cos_i) = (wo.z.abs(), wi.z.abs());
+    let wh = wi + wo;
+    if cos_o == 0.0 || cos_i == 0.0 || wh == Vec3::ZERO {
+        return Vec3::ZERO;
+    }
+    let wh = wh.normalize();
+    let wh_forward = if wh.z < 0.0 { -wh } else { wh };
+    let fresnel = fresnel_conductor(wi.dot(wh_forward).abs(), eta, k);
+    let g = 1.0 / (1.0 + tr_lambda(wo, alpha) + tr_lambda(wi, alpha));
+    fresnel * (tr_d(wh, alpha) * g / (4.0 * cos_i * cos_o))
 }
 
 /// `wo` (local frame) refracted through a surface of index `eta` inside, from whichever side

@@ -678,6 +678,25 @@ pub(super) fn material(
                    "roughness": float("roughness", 0.1)?, "remap_roughness": p.bool("remaproughness", true)})
         }
         "mirror" => json!({"type": "mirror", "kr": rgb("Kr", 0.9)?}),
+        "metal" => {
+            let mut m = json!({"type": "metal", "remap_roughness": p.bool("remaproughness", true)});
+            for (key, json_key) in [("eta", "eta"), ("k", "k")] {
+                if p.find(key).is_some() {
+                    m[json_key] = json!(p.triple(key, [1.0; 3])?);
+                }
+            }
+            match (
+                p.find("uroughness").is_some(),
+                p.find("vroughness").is_some(),
+            ) {
+                (false, false) => m["roughness"] = float("roughness", 0.01)?,
+                _ => {
+                    m["uroughness"] = json!(p.float("uroughness", 0.0)?);
+                    m["vroughness"] = json!(p.float("vroughness", 0.0)?);
+                }
+            }
+            m
+        }
         "glass" => {
             if p.float("uroughness", 0.0)? != 0.0 || p.float("vroughness", 0.0)? != 0.0 {
                 return Err(p.err("rough glass is not supported".into()));
