@@ -131,8 +131,8 @@ fn unknown_type_lists_registered_names() {
             "mesh, sphere, disk, cylinder, cone, paraboloid, hyperboloid, quad, gltf",
         ],
     );
-    let s = format!(r#"{{ {CAMERA}, "materials": {{"m": {{"type": "metal"}}}} }}"#);
-    assert_bad_scene(&s, &["materials.m.type", "matte, plastic, mirror, glass"]);
+    let s = format!(r#"{{ {CAMERA}, "materials": {{"m": {{"type": "uber"}}}} }}"#);
+    assert_bad_scene(&s, &["materials.m.type", "matte, plastic, metal, mirror, glass"]);
 }
 
 #[test]

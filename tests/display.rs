@@ -3,7 +3,7 @@
 use glam::{DVec3, UVec2, Vec2, Vec3};
 use parallax::display::cameras::{viewer_camera, DisplayCamera};
 use parallax::display::perceive::perceive;
-use parallax::display::Display;
+use parallax::display::{Display, ProjectorDirections};
 use parallax::render::camera::Camera;
 use parallax::render::film::Film;
 use parallax::render::sampler::CameraSample;
@@ -101,11 +101,12 @@ fn weights_from_shared_projector_directions_follow_the_model() {
     let sigma = d.diffuser.sigma_rho; // 0.158 as the scene's f32
     assert_eq!(sigma, 0.158f32 as f64);
     let rho = |v: DVec3| v.z.signum() * v.x / (v.y * v.y + v.z * v.z).sqrt();
-    let mut dirs = Vec::new();
+    let mut dirs = ProjectorDirections::default();
     let mut got = vec![0.0; 41];
     for (u, v) in [(0, 0), (17, 9), (39, 29)] {
         let s = d.screen.pixel_center(u, v);
         d.projector_directions(s, &mut dirs);
+        assert!(dirs.row.is_some(), "a row of projectors is seen as one");
         for e in [d.viewers[0], d.viewers[50], d.viewers[100]] {
             d.weights_toward(&dirs, s, e, &mut got);
             let raw: Vec<f64> = d
@@ -123,6 +124,72 @@ fn weights_from_shared_projector_directions_follow_the_model() {
             }
         }
     }
+}
+
+/// The row path of `weights_toward` (products of ratios from the peak) against the
+/// per-projector exps of `weights`, over every pixel and viewer of the paper's display at
+/// 40×30, and for widths from very narrow to very wide: equal to rounding.
+#[test]
+fn row_weights_equal_the_per_projector_weights_to_rounding() {
+    for sigma in ["1e-3", "0.05", "0.158", "2", "1e3"] {
+        let d = display(&format!("{{ {} }}", paper_display("", sigma)));
+        let (mut dirs, mut fast, mut slow) =
+            (ProjectorDirections::default(), vec![0.0; 41], vec![0.0; 41]);
+        // The relative error of a weight grows with its exponent's size, in both paths (the
+        // exponent itself carries |e|·ε, and each projector's ρ its own rounding, which the
+        // row path replaces by the ideal row): bounded separately where weights count (>= 1e-12
+        // of the largest, what perceiving keeps) and below.
+        let (mut worst, mut worst_tiny): (f64, f64) = (0.0, 0.0);
+        for v in 0..30 {
+            for u in 0..40 {
+                let s = d.screen.pixel_center(u, v);
+                d.projector_directions(s, &mut dirs);
+                assert!(dirs.row.is_some());
+                for &e in &d.viewers {
+                    d.weights_toward(&dirs, s, e, &mut fast);
+                    d.weights(s, e, &mut slow);
+                    for (f, w) in fast.iter().zip(&slow) {
+                        // Weights below 1e-280 may be 0 on the row path (they count nowhere).
+                        if *w >= 1e-12 {
+                            worst = worst.max((f - w).abs() / w);
+                        } else if *w > 1e-280 {
+                            worst_tiny = worst_tiny.max((f - w).abs() / w);
+                        } else {
+                            assert!(*f <= 1e-280, "{f} where {w}");
+                        }
+                    }
+                }
+            }
+        }
+        // Measured: at most 3.3e-13 and 1.8e-12 (σρ 0.05), 0 at σρ 1e-3.
+        assert!(worst < 1e-12, "σρ {sigma}: relative difference {worst:e}");
+        assert!(
+            worst_tiny < 1e-10,
+            "σρ {sigma}: relative difference {worst_tiny:e} of tiny weights"
+        );
+    }
+    // A viewer far off the line: the per-projector exponents are differences of numbers of
+    // 1e6, with 1e-10 of rounding; the row path's stay small. Close, finite, summing to 1.
+    let d = display(&format!("{{ {} }}", paper_display("", "2")));
+    let (mut dirs, mut fast, mut slow) =
+        (ProjectorDirections::default(), vec![0.0; 41], vec![0.0; 41]);
+    let (s, e) = (d.screen.pixel_center(3, 4), DVec3::new(2e4, 0.0, 10.0));
+    d.projector_directions(s, &mut dirs);
+    d.weights_toward(&dirs, s, e, &mut fast);
+    d.weights(s, e, &mut slow);
+    assert!((fast.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+    for (f, w) in fast.iter().zip(&slow) {
+        assert!(
+            f.is_finite() && (f - w).abs() <= 1e-8 * w + 1e-300,
+            "{f} {w}"
+        );
+    }
+    // Projectors off one row (a tilted line): the per-projector path.
+    let tilted = paper_display("", "0.158").replace("[1000, 0, -400]", "[1000, 0, -300]");
+    let d = display(&format!("{{ {tilted} }}"));
+    let mut dirs = ProjectorDirections::default();
+    d.projector_directions(DVec3::new(10.0, 5.0, 0.0), &mut dirs);
+    assert!(dirs.row.is_none());
 }
 
 #[test]

@@ -166,27 +166,72 @@ impl Display {
 
     /// The (ρ, η) of every projector seen from screen point `s`, into `out`: they are the
     /// same for every viewer, so [`Display::weights_toward`] can take them once per point.
-    pub fn projector_directions(&self, s: DVec3, out: &mut Vec<(f64, f64)>) {
-        out.clear();
-        out.extend(
+    pub fn projector_directions(&self, s: DVec3, out: &mut ProjectorDirections) {
+        out.dirs.clear();
+        out.dirs.extend(
             self.projectors
                 .iter()
                 .map(|p| self.diffuser.rho_eta(*p - s)),
         );
+        out.row = evenly_spaced_row(&out.dirs);
     }
 
     /// [`Display::weights`] from the projector directions at `s` that
-    /// [`Display::projector_directions`] gave: the same numbers.
+    /// [`Display::projector_directions`] gave. Where they form an evenly spaced row with one
+    /// η (a row of projectors, as every `display` scene has) and a(t) = t, the Gaussian's
+    /// exponents are a quadratic in the projector's index: the weights are then products of
+    /// ratios from the peak outward (two exps per side instead of one per projector), equal
+    /// to [`Display::weights`] to a few units of rounding (tests/display.rs bounds it).
     pub fn weights_toward(
         &self,
-        to_projectors: &[(f64, f64)],
+        to_projectors: &ProjectorDirections,
         s: DVec3,
         e: DVec3,
         out: &mut [f64],
     ) {
-        self.weights_from(to_projectors.iter().copied(), s, e, out);
+        match (to_projectors.row, self.diffuser.angle) {
+            (Some(row), AngleMap::Tan) => self.row_weights(row, s, e, out),
+            _ => self.weights_from(to_projectors.dirs.iter().copied(), s, e, out),
+        }
     }
 
+    /// The weights along an evenly spaced row ρ_p = ρ₀ + p·δ (the η term, one value for every
+    /// projector, cancels in the normalization): e_p = −(x₀ + p·b)², x₀ = (ρ₀ − ρ_v)/σρ,
+    /// b = δ/σρ. From the peak p*, e_{p±1} − e_p changes by −2b² per step, so each weight is
+    /// the previous times a ratio that is itself multiplied by exp(−2b²).
+    fn row_weights(&self, (rho0, step): (f64, f64), s: DVec3, e: DVec3, out: &mut [f64]) {
+        let m = out.len();
+        let sigma = self.diffuser.sigma_rho;
+        let (rho_v, _) = self.diffuser.rho_eta(e - s);
+        let (a, b) = ((rho0 - rho_v) / sigma, step / sigma);
+        let peak = if b == 0.0 {
+            0
+        } else {
+            (-a / b).round().clamp(0.0, (m - 1) as f64) as usize
+        };
+        let x = a + peak as f64 * b;
+        let q = (-2.0 * b * b).exp();
+        out[peak] = 1.0;
+        // Below this a weight is 0 for every use (and the products would turn subnormal).
+        const TINY: f64 = 1e-300;
+        let mut walk = |range: &mut dyn Iterator<Item = usize>, mut ratio: f64| {
+            let mut w = 1.0;
+            for p in range {
+                w *= ratio;
+                ratio *= q;
+                out[p] = if w < TINY { 0.0 } else { w };
+                if w < TINY {
+                    w = 0.0;
+                }
+            }
+        };
+        walk(&mut (peak + 1..m), (-(2.0 * x * b + b * b)).exp());
+        walk(&mut (0..peak).rev(), (2.0 * x * b - b * b).exp());
+        let sum: f64 = out.iter().sum();
+        for w in out.iter_mut() {
+            *w /= sum;
+        }
+    }
     /// The shared body of [`Display::weights`] and [`Display::weights_toward`].
     fn weights_from(
         &self,
@@ -266,6 +311,33 @@ impl Display {
             .min_by(|x, y| (x.0 - 0.5).abs().total_cmp(&(y.0 - 0.5).abs()))
             .map(|(_, q)| s + q)
     }
+}
+
+/// The (ρ, η) of every projector seen from one screen point, and whether they form an evenly
+/// spaced row (ρ₀, δ) with one η.
+#[derive(Clone, Debug, Default)]
+pub struct ProjectorDirections {
+    /// (ρ, η) per projector.
+    pub dirs: Vec<(f64, f64)>,
+    /// (ρ₀, δ) where ρ_p = ρ₀ + p·δ to 1e-12 of the row's span and every η is the same.
+    pub row: Option<(f64, f64)>,
+}
+
+/// (ρ₀, δ) if `dirs` is an evenly spaced row with one η (see [`ProjectorDirections`]).
+fn evenly_spaced_row(dirs: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let (&(first, eta), &(last, _)) = (dirs.first()?, dirs.last()?);
+    let n = dirs.len();
+    let step = if n > 1 {
+        (last - first) / (n - 1) as f64
+    } else {
+        0.0
+    };
+    let tol = 1e-12 * (last - first).abs().max(f64::MIN_POSITIVE);
+    let even = dirs
+        .iter()
+        .enumerate()
+        .all(|(p, &(rho, e))| e == eta && (rho - (first + p as f64 * step)).abs() <= tol);
+    even.then_some((first, step))
 }
 
 /// At most two real roots, without an allocation (one cone hit per camera ray).

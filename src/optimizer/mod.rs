@@ -235,7 +235,7 @@ pub struct Scratch {
     /// [`Display::weights`] gives them: left for the perceived images after assembly.
     pub weights: Vec<f64>,
     /// (ρ, η) of every projector from the pixel: the same for every viewer.
-    pub to_projectors: Vec<(f64, f64)>,
+    pub to_projectors: crate::display::ProjectorDirections,
     /// Per viewer with a kept weight: (viewer, first projector, viewer weight, range of
     /// `vals` holding its normalized weights from that projector on).
     rows: Vec<(usize, usize, f64, std::ops::Range<usize>)>,
