@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{agreement, refused, repo};
+use common::{agreement, assert_scene_refused, repo};
 
 /// The two renderers sample the map with different densities, so their noise is independent:
 /// 64 spp each, relative RMSE 0.04 between them, the means within 0.03%.
@@ -39,22 +39,9 @@ fn a_bad_environment_map_is_refused_naming_the_file_and_key() {
     )
     .unwrap();
     for (i, (light, expect)) in cases.iter().enumerate() {
-        let path = dir.path().join(format!("e{i}.json"));
         let text = format!(
             r#"{{"camera": {{"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]}}, "lights": [{light}]}}"#
         );
-        std::fs::write(&path, text).unwrap();
-        let out = dir.path().join("o.exr");
-        let err = refused(&[
-            "render",
-            path.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ]);
-        assert!(
-            err.contains(&format!("e{i}.json")) && err.contains(expect),
-            "case {i}: {err}"
-        );
-        assert!(!out.exists());
+        assert_scene_refused(dir.path(), &format!("e{i}.json"), &text, expect);
     }
 }

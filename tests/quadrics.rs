@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{agreement, refused};
+use common::{agreement, assert_scene_refused};
 
 /// Measured: means within 0.03%, blocks within 0.6%, relative RMSE 0.07 (the area lights'
 /// samples).
@@ -46,21 +46,9 @@ fn quadrics_pbrt_v3_cannot_light_are_refused() {
         ),
     ];
     for (i, (shape, expect)) in cases.iter().enumerate() {
-        let path = dir.path().join(format!("q{i}.json"));
         let text = format!(
             r#"{{"camera": {{"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]}}, "shapes": [{shape}]}}"#
         );
-        std::fs::write(&path, text).unwrap();
-        let out = dir.path().join("o.exr");
-        let err = refused(&[
-            "render",
-            path.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ]);
-        assert!(
-            err.contains(&format!("q{i}.json")) && err.contains(expect),
-            "case {i}: {err}"
-        );
+        assert_scene_refused(dir.path(), &format!("q{i}.json"), &text, expect);
     }
 }

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{agreement, refused};
+use common::{agreement, assert_scene_refused};
 use glam::{Vec2, Vec3};
 use parallax::core::geometry::Ray;
 use parallax::scene::{self, LoadOptions};
@@ -160,19 +160,7 @@ fn bad_textures_are_refused_naming_file_and_json_path() {
         ),
     ];
     for (i, (body, expect)) in cases.iter().enumerate() {
-        let path = dir.path().join(format!("bad{i}.json"));
-        std::fs::write(&path, format!("{{{head}, {body}}}")).unwrap();
-        let out = dir.path().join("o.png");
-        let err = refused(&[
-            "render",
-            path.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ]);
-        assert!(
-            err.contains(&format!("bad{i}.json")) && err.contains(expect),
-            "case {i}: expected {expect:?} in {err}"
-        );
-        assert!(!out.exists());
+        let text = format!("{{{head}, {body}}}");
+        assert_scene_refused(dir.path(), &format!("bad{i}.json"), &text, expect);
     }
 }

@@ -173,3 +173,22 @@ impl Agreement {
         assert!(self.rel_rmse < rmse_max, "relative RMSE {}", self.rel_rmse);
     }
 }
+
+/// Writes `text` as `dir/name`, renders it and expects a refusal that names the file and says
+/// `expect`, with no image written.
+pub fn assert_scene_refused(dir: &Path, name: &str, text: &str, expect: &str) {
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    let out = dir.join("refused.exr");
+    let err = refused(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        err.contains(name) && err.contains(expect),
+        "{name}: expected {expect:?} in {err}"
+    );
+    assert!(!out.exists(), "{name}: an image was written");
+}
