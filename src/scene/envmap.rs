@@ -20,7 +20,7 @@ use std::f32::consts::PI;
 use std::sync::Arc;
 
 /// The map, its orientation and its sampling distribution.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct EnvMap {
     image: ImageMap,
     /// World directions to the light's space (a rotation).
@@ -28,6 +28,17 @@ pub struct EnvMap {
     /// The light's space to world.
     to_world: Mat3,
     distribution: Distribution2D,
+}
+
+/// Shown (and fingerprinted) as its texels' hash and its orientation: the distribution
+/// follows from them.
+impl std::fmt::Debug for EnvMap {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.debug_struct("EnvMap")
+            .field("texels", &self.image.texels)
+            .field("to_world", &self.to_world)
+            .finish()
+    }
 }
 
 /// pbrt-v3's RGB → Y weights.
