@@ -6,4 +6,5 @@ crate::plugins! {
     halton,
     stratified,
     independent,
+    zero_two,
 }

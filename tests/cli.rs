@@ -118,7 +118,7 @@ fn unknown_type_lists_registered_names() {
         &[
             "sampler.type",
             "\"sobol\"",
-            "halton, stratified, independent",
+            "halton, stratified, independent, 02sequence",
         ],
     );
     let s = format!(r#"{{ {CAMERA}, "integrator": {{"type": "bdpt"}} }}"#);

@@ -442,6 +442,32 @@ fn an_unsupported_sampler_is_refused_not_replaced() {
     assert!(!out.exists());
 }
 
+/// pbrt's `02sequence` (and its alias `lowdiscrepancy`): the (0, 2)-sequence sampler, its
+/// pixel samples rounded up to a power of two as pbrt-v3 rounds them, with warnings saying so.
+#[test]
+fn a_02sequence_sampler_is_read_and_its_count_rounded_up() {
+    let dir = tempfile::tempdir().unwrap();
+    for ty in ["02sequence", "lowdiscrepancy"] {
+        let text = format!("Sampler \"{ty}\" \"integer pixelsamples\" 6\n{HEAD}WorldEnd\n");
+        let (v, warnings) =
+            parallax::import::pbrt::to_json(&write(dir.path(), "z.pbrt", &text)).unwrap();
+        assert_eq!(
+            v["sampler"],
+            serde_json::json!({"type": "02sequence", "spp": 8})
+        );
+        assert!(
+            warnings
+                .iter()
+                .any(|w| w.contains("z.pbrt:1") && w.contains("rounded up to 8")),
+            "{warnings:?}"
+        );
+        assert!(
+            warnings.iter().any(|w| w.contains("other random numbers")),
+            "{warnings:?}"
+        );
+    }
+}
+
 #[test]
 fn reproduce_compares_the_two_starts_on_request() {
     let dir = tempfile::tempdir().unwrap();

@@ -92,12 +92,13 @@ fn every_sampler_is_deterministic_and_in_range() {
         spp_override: None,
     };
     for (name, create) in SAMPLERS.entries {
-        let v = json!({"type": name, "spp": 9});
+        // 16: a square and a power of two, which every sampler takes.
+        let v = json!({"type": name, "spp": 16});
         let p = Params::new(&v, "sampler").unwrap();
         p.type_name().unwrap(); // read, as the scene loader reads it, so finish() accepts it
         let s = create(&p, &ctx).unwrap();
         p.finish().unwrap();
-        assert_eq!(s.samples_per_pixel(), 9);
+        assert_eq!(s.samples_per_pixel(), 16);
         let draw = |s: &dyn Sampler| {
             let mut c = s.start(UVec2::new(13, 21), 4);
             (0..40).map(|_| s.get_1d(&mut c)).collect::<Vec<f32>>()

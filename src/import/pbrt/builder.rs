@@ -392,6 +392,26 @@ impl Builder {
                 ));
                 json!({"type": "independent", "spp": p.float("pixelsamples", 4.0)? as u64})
             }
+            "02sequence" | "lowdiscrepancy" => {
+                let asked = p.float("pixelsamples", 16.0)?;
+                if !(asked >= 1.0 && asked.fract() == 0.0 && asked <= (1u64 << 31) as f64) {
+                    return Err(p.err(format!(
+                        "\"pixelsamples\" must be a whole number >= 1, found {asked}"
+                    )));
+                }
+                let spp = (asked as u64).next_power_of_two();
+                if spp != asked as u64 {
+                    r.warnings.push(format!(
+                        "{}: Sampler \"{ty}\": {asked} pixel samples rounded up to {spp}, a power of two, as pbrt-v3 does",
+                        p.at
+                    ));
+                }
+                r.warnings.push(format!(
+                    "{}: Sampler \"{ty}\": parallax's (0, 2)-sequence sampler, scrambled and shuffled like pbrt-v3's but with other random numbers",
+                    p.at
+                ));
+                json!({"type": "02sequence", "spp": spp})
+            }
             "stratified" => {
                 let grid = [p.float("xsamples", 4.0)?, p.float("ysamples", 4.0)?];
                 if !grid.iter().all(|&n| n >= 1.0 && n.fract() == 0.0) {
@@ -404,7 +424,7 @@ impl Builder {
             other => {
                 // A different sampler gives different noise: refused, not replaced.
                 return Err(p.err(format!(
-                    "sampler \"{other}\" is not supported (halton, random and stratified are)"
+                    "sampler \"{other}\" is not supported (halton, random, stratified and 02sequence are)"
                 )));
             }
         };
