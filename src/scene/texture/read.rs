@@ -48,6 +48,10 @@ pub struct TextureReader {
     names: HashMap<String, u32>,
     list: Vec<Texture>,
     images: ImageCache,
+    /// glTF base-colour images decoded so far, by the address of their bytes.
+    decoded: Vec<(usize, Arc<Texels>)>,
+    /// Those images, kept so that their addresses stay theirs.
+    kept: Vec<Arc<Rgb8Image>>,
 }
 
 impl TextureReader {
@@ -58,6 +62,8 @@ impl TextureReader {
             names: HashMap::new(),
             list: Vec::new(),
             images: ImageCache::default(),
+            decoded: Vec::new(),
+            kept: Vec::new(),
         }
     }
 
@@ -100,22 +106,32 @@ impl TextureReader {
     /// A glTF base-colour texture times its factor: the image sRGB-decoded, read at
     /// (u, 1 − v) (glTF's v runs down the image, pbrt's t up), repeating.
     pub fn base_color(&mut self, factor: Vec3, img: Arc<Rgb8Image>) -> TexRef {
-        let rgb = img
-            .pixels
-            .chunks_exact(3)
-            .map(|p| {
-                Vec3::from_array(
-                    [p[0], p[1], p[2]].map(|c| image::srgb_to_linear(c as f32 / 255.0)),
-                )
-            })
-            .collect();
-        let texels = Texels::from_top_rows([img.width as usize, img.height as usize], rgb);
+        // Primitives sharing an image share its decoded texels.
+        let key = Arc::as_ptr(&img) as usize;
+        let texels = match self.decoded.iter().find(|(k, _)| *k == key) {
+            Some((_, t)) => t.clone(),
+            None => {
+                let rgb = (img.pixels.chunks_exact(3))
+                    .map(|p| {
+                        Vec3::from_array(
+                            [p[0], p[1], p[2]].map(|c| image::srgb_to_linear(c as f32 / 255.0)),
+                        )
+                    })
+                    .collect();
+                let size = [img.width as usize, img.height as usize];
+                let t = Arc::new(Texels::from_top_rows(size, rgb));
+                // The image stays alive with its entry, so its address is not reused.
+                self.decoded.push((key, t.clone()));
+                self.kept.push(img);
+                t
+            }
+        };
         let map = Mapping2D::Uv {
             scale: Vec2::new(1.0, -1.0),
             delta: Vec2::new(0.0, 1.0),
         };
         let image = ImageMap {
-            texels: Arc::new(texels),
+            texels,
             wrap: Wrap::Repeat,
         };
         self.list.push(Texture::Image { map, image });
