@@ -33,7 +33,8 @@ pub struct Intersection<'a> {
     pub t: f32,
     /// The surface's material, its textures evaluated at the point.
     pub material: Material,
-    /// The surface's (u, v) parameterization at the point.
+    /// The surface's (u, v) parameterization at the point, where its material is textured
+    /// (what the textures read); zero otherwise, as nothing else reads it.
     pub uv: Vec2,
     /// The area light of the surface, if it emits.
     pub light: Option<&'a Light>,
@@ -317,23 +318,31 @@ impl World {
 
     fn intersection(&self, ray: &Ray, hit: Hit) -> Intersection<'_> {
         let prim = &self.accel.primitives()[hit.prim as usize];
-        let (point, ns, uv) = match &prim.geometry {
+        let mut quadric_uv = None;
+        let (point, ns) = match &prim.geometry {
             Geometry::Triangle(tri) => self.triangle_point(tri, hit.record.uv),
             Geometry::Sphere(s) => {
                 let sp = s.surface_point(ray.at(hit.record.t));
-                let uv = sphere_uv(self.sphere_frames[s.frame as usize] * sp.n);
-                (sp, sp.n, uv)
+                (sp, sp.n)
             }
             Geometry::Quadric(q) => {
                 let (sp, uv) = q.surface_at(ray);
-                (sp, sp.n, uv)
+                quadric_uv = Some(uv);
+                (sp, sp.n)
             }
         };
         let surface = &self.materials[prim.material as usize];
-        let material = if surface.textures.is_empty() {
-            surface.base
+        // (u, v) only where a texture reads them: an untextured hit skips their work.
+        let (material, uv) = if surface.textures.is_empty() {
+            (surface.base, Vec2::ZERO)
         } else {
-            surface.at(&self.textures, &TexturePoint { p: point.p, uv })
+            let uv = match &prim.geometry {
+                Geometry::Triangle(tri) => self.triangle_uv(tri, hit.record.uv),
+                Geometry::Sphere(s) => sphere_uv(self.sphere_frames[s.frame as usize] * point.n),
+                Geometry::Quadric(_) => quadric_uv.expect("set above"),
+            };
+            let at = TexturePoint { p: point.p, uv };
+            (surface.at(&self.textures, &at), uv)
         };
         Intersection {
             point,
@@ -345,33 +354,37 @@ impl World {
         }
     }
 
-    /// The surface point, shading normal and (u, v) at barycentrics `b` (of p1 and p2).
-    fn triangle_point(&self, tri: &Triangle, b: Vec2) -> (SurfacePoint, Vec3, Vec2) {
+    /// The surface point and shading normal at barycentrics `b` (of p1 and p2).
+    fn triangle_point(&self, tri: &Triangle, b: Vec2) -> (SurfacePoint, Vec3) {
         let (p, p_error) = tri.point_at(b);
         let mut n = tri.normal();
-        let weights = |[a0, a1, a2]: [Vec3; 3]| a0 * (1.0 - b.x - b.y) + a1 * b.x + a2 * b.y;
-        let Some(attrs) = (tri.attrs != NO_ATTRS).then(|| &self.vertex_attrs[tri.attrs as usize])
-        else {
-            let uv = weights(DEFAULT_UVS.map(|t| t.extend(0.0))).truncate();
-            return (SurfacePoint { p, p_error, n }, n, uv);
+        let normals = (tri.attrs != NO_ATTRS)
+            .then(|| self.vertex_attrs[tri.attrs as usize].normals)
+            .filter(|n| n[0] != Vec3::ZERO);
+        let Some(normals) = normals else {
+            return (SurfacePoint { p, p_error, n }, n);
         };
-        let uv = weights(attrs.uvs.map(|t| t.extend(0.0))).truncate();
-        let ns = if attrs.normals[0] == Vec3::ZERO {
-            n
-        } else {
-            let ns = weights(attrs.normals).normalize_or_zero();
-            if ns == Vec3::ZERO {
-                n
-            } else {
-                // pbrt: the geometric normal follows the shading normal's side.
-                if n.dot(ns) < 0.0 {
-                    n = -n;
-                }
-                ns
-            }
-        };
-        (SurfacePoint { p, p_error, n }, ns, uv)
+        let ns = barycentric(normals, b).normalize_or_zero();
+        if ns == Vec3::ZERO {
+            return (SurfacePoint { p, p_error, n }, n);
+        }
+        // pbrt: the geometric normal follows the shading normal's side.
+        if n.dot(ns) < 0.0 {
+            n = -n;
+        }
+        (SurfacePoint { p, p_error, n }, ns)
     }
+
+    /// The (u, v) at barycentrics `b`: the mesh's, or pbrt's defaults.
+    fn triangle_uv(&self, tri: &Triangle, b: Vec2) -> Vec2 {
+        let uvs = (tri.attrs != NO_ATTRS).then(|| self.vertex_attrs[tri.attrs as usize].uvs);
+        barycentric(uvs.unwrap_or(DEFAULT_UVS).map(|t| t.extend(0.0)), b).truncate()
+    }
+}
+
+/// b0·a0 + b1·a1 + b2·a2 with b0 = 1 − b1 − b2, `b` = (b1, b2).
+fn barycentric([a0, a1, a2]: [Vec3; 3], b: Vec2) -> Vec3 {
+    a0 * (1.0 - b.x - b.y) + a1 * b.x + a2 * b.y
 }
 
 /// pbrt-v3's (u, v) of a whole sphere at unit direction `d` in its own frame: (φ/2π, 1 − θ/π).
