@@ -377,11 +377,12 @@ impl Quadric {
         )
     }
 
-    /// Whether the transform is a similarity (rotation, mirror, translation, uniform scale).
+    /// Whether the transform is a similarity (rotation, mirror, translation, uniform scale),
+    /// to f32 precision (transforms are composed in f32).
     pub fn is_similarity(&self) -> bool {
         let m = self.to_world.matrix3;
         let s2 = m.determinant().abs().powf(2.0 / 3.0);
-        (m.transpose() * m).abs_diff_eq(DMat3::IDENTITY * s2, 1e-9 * s2)
+        (m.transpose() * m).abs_diff_eq(DMat3::IDENTITY * s2, 1e-5 * s2)
     }
 
     /// A point uniformly distributed over the surface, for the shapes pbrt-v3 samples exactly

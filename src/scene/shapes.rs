@@ -101,7 +101,8 @@ fn quad(p: &Params, ctx: &mut ShapeContext) -> Result<()> {
             Vec3::new(-x, y, 0.0),
         ],
         normals: None,
-        uvs: None,
+        // (u, v) across the whole quad, (0, 0) at its lower left corner.
+        uvs: Some(vec![Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y]),
         triangles: vec![[0, 1, 2], [0, 2, 3]],
         transform: Mat4::IDENTITY,
         base_color: Vec3::ONE,
