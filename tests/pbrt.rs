@@ -859,3 +859,15 @@ fn metal_matches_pbrt_v3() {
     );
     a.check(0.002, 0.005, 0.01);
 }
+
+/// pbrt-v3's goniometric light (an image scaling a point light's intensity by direction,
+/// under a rotation) against pbrt-v3's own render (measured: means within 0.02%, relative
+/// RMSE 0.006).
+#[test]
+fn a_goniometric_light_matches_pbrt_v3() {
+    let a = common::agreement(
+        "tests/data/pbrt-goniometric/scene.pbrt",
+        "tests/data/pbrt-goniometric/pbrt-v3.exr",
+    );
+    a.check(0.002, 0.005, 0.02);
+}

@@ -24,6 +24,19 @@ pub enum Light {
         /// Radiant intensity.
         intensity: Vec3,
     },
+    /// pbrt `goniometric`: a point light whose intensity is scaled per direction by an
+    /// equal-angle image (pbrt-v3's GonioPhotometricLight).
+    Goniometric {
+        /// Position.
+        position: Vec3,
+        /// World directions to the light's own (the inverse of its transform's linear part).
+        to_light: Mat3,
+        /// Radiant intensity before the image's scale.
+        intensity: Vec3,
+        /// The image, read at (φ/2π, θ/π) of the light-space direction with y and z
+        /// swapped (pbrt's convention: its +y is the image's pole), top row at θ = 0.
+        image: crate::scene::texture::image::ImageMap,
+    },
     /// pbrt spot light: full intensity inside `cos_falloff_start`, smooth (δ⁴) falloff to zero
     /// at `cos_total_width`.
     Spot {
@@ -72,6 +85,7 @@ pub const LIGHTS: Registry<LightConstructor> = Registry {
     entries: &[
         ("point", point),
         ("spot", spot),
+        ("goniometric", goniometric),
         ("distant", distant),
         ("environment", environment),
     ],
@@ -112,6 +126,44 @@ fn spot(p: &Params, _: &Path) -> Result<Light> {
         cos_total_width: cone.to_radians().cos(),
         cos_falloff_start: (cone - delta).to_radians().cos(),
     })
+}
+
+/// `intensity` (1), `scale` (1), `file` (the equal-angle image, EXR or PNG read as 8-bit
+/// values / 255) and `transform` (light to world: its origin is the light's position).
+fn goniometric(p: &Params, base: &Path) -> Result<Light> {
+    let m = transform::parse(p.get("transform"), &p.key_path("transform"))?;
+    let to_light = Mat3::from_mat4(m).inverse();
+    if !to_light.is_finite() {
+        return Err(p.error("transform", "must be invertible"));
+    }
+    let file = p.req_string("file")?;
+    let (w, rgb) = read_rows(&base.join(file)).map_err(|e| p.error("file", e.to_string()))?;
+    let h = rgb.len() / w;
+    Ok(Light::Goniometric {
+        position: m.transform_point3(Vec3::ZERO),
+        to_light,
+        intensity: scaled(p, "intensity")?,
+        image: crate::scene::texture::image::ImageMap {
+            texels: Arc::new(Texels { size: [w, h], rgb }),
+            wrap: crate::scene::texture::image::Wrap::Repeat,
+        },
+    })
+}
+
+/// pbrt-v3's GonioPhotometricLight::Scale: the image at the light-space direction of `w`.
+fn goniometric_scale(
+    to_light: Mat3,
+    image: &crate::scene::texture::image::ImageMap,
+    w: Vec3,
+) -> Vec3 {
+    let d = (to_light * w).normalize_or_zero();
+    let (x, y, z) = (d.x, d.z, d.y);
+    let theta = z.clamp(-1.0, 1.0).acos();
+    let mut phi = y.atan2(x);
+    if phi < 0.0 {
+        phi += 2.0 * PI;
+    }
+    image.lookup(Vec2::new(phi / (2.0 * PI), theta / PI))
 }
 
 fn distant(p: &Params, _: &Path) -> Result<Light> {
@@ -192,6 +244,17 @@ impl Light {
                 let ray = at.spawn_to(*position)?;
                 (*intensity / d2, ray.dir, 1.0, ray)
             }
+            Light::Goniometric {
+                position,
+                to_light,
+                intensity,
+                image,
+            } => {
+                let d2 = position.distance_squared(at.p);
+                let ray = at.spawn_to(*position)?;
+                let scale = goniometric_scale(*to_light, image, -ray.dir);
+                (*intensity * scale / d2, ray.dir, 1.0, ray)
+            }
             Light::Spot {
                 position,
                 axis,
@@ -260,7 +323,10 @@ impl Light {
     pub fn is_delta(&self) -> bool {
         matches!(
             self,
-            Light::Point { .. } | Light::Spot { .. } | Light::Distant { .. }
+            Light::Point { .. }
+                | Light::Spot { .. }
+                | Light::Goniometric { .. }
+                | Light::Distant { .. }
         )
     }
 

@@ -473,6 +473,17 @@ impl Builder {
                              "target": point(p.triple("to", [0.0, 0.0, 1.0])?),
                              "intensity": rgb(scaled(p.triple("I", [1.0; 3])?)),
                              "cone_angle": p.float("coneangle", 30.0)?, "cone_delta_angle": p.float("conedeltaangle", 5.0)?}),
+            "goniometric" => {
+                let intensity = rgb(scaled(p.triple("I", [1.0; 3])?));
+                match p.string("mapname") {
+                    // pbrt-v3 without a map: a point light at the transform's origin.
+                    None => {
+                        json!({"type": "point", "position": point([0.0; 3]), "intensity": intensity})
+                    }
+                    Some(map) => json!({"type": "goniometric", "file": map, "intensity": intensity,
+                                        "transform": matrix_json(&m)}),
+                }
+            }
             "distant" => {
                 let from = DVec3::from(p.triple("from", [0.0; 3])?);
                 let to = DVec3::from(p.triple("to", [0.0, 0.0, 1.0])?);
