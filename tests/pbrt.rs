@@ -427,19 +427,7 @@ fn reproduce_runs_the_paper_experiment_at_low_resolution() {
 fn an_unsupported_sampler_is_refused_not_replaced() {
     let dir = tempfile::tempdir().unwrap();
     let text = format!("Sampler \"sobol\" \"integer pixelsamples\" 16\n{HEAD}WorldEnd\n");
-    let path = write(dir.path(), "s.pbrt", &text);
-    let out = dir.path().join("s.exr");
-    let err = refused(&[
-        "render",
-        path.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
-    assert!(
-        err.contains("s.pbrt:1") && err.contains("\"sobol\""),
-        "{err}"
-    );
-    assert!(!out.exists());
+    common::assert_scene_refused(dir.path(), "s.pbrt", &text, "s.pbrt:1: Sampler \"sobol\"");
 }
 
 /// pbrt's `02sequence` (and its alias `lowdiscrepancy`): the (0, 2)-sequence sampler, its
