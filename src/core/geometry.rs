@@ -29,6 +29,16 @@ impl Ray {
     }
 }
 
+/// pbrt's SphericalPhi of a direction's (x, y): atan2(y, x) in [0, 2π).
+pub fn spherical_phi(y: f32, x: f32) -> f32 {
+    let p = y.atan2(x);
+    if p < 0.0 {
+        p + 2.0 * std::f32::consts::PI
+    } else {
+        p
+    }
+}
+
 /// pbrt's γ(n): a bound on the relative error of n floating-point operations.
 pub fn gamma(n: f32) -> f32 {
     let e = f32::EPSILON * 0.5;

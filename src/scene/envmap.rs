@@ -14,7 +14,8 @@
 //! changes only the noise.
 
 use crate::core::distribution::Distribution2D;
-use crate::scene::texture::image::{ImageMap, Texels, Wrap};
+use crate::core::geometry::spherical_phi;
+use crate::scene::texture::image::{ImageMap, Texels, Wrap, LUMINANCE};
 use glam::{Mat3, Vec2, Vec3};
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -41,9 +42,6 @@ impl std::fmt::Debug for EnvMap {
     }
 }
 
-/// pbrt-v3's RGB → Y weights.
-const LUMINANCE: Vec3 = Vec3::new(0.212671, 0.715160, 0.072169);
-
 impl EnvMap {
     /// A map of `texels` (top row first, already scaled) under the rotation `to_world`.
     pub fn new(texels: Texels, to_world: Mat3) -> Self {
@@ -66,10 +64,7 @@ impl EnvMap {
         // atan2 rather than acos: θ keeps its precision near the poles.
         let r = (d.x * d.x + d.y * d.y).sqrt();
         let theta = r.atan2(d.z);
-        let mut phi = d.y.atan2(d.x);
-        if phi < 0.0 {
-            phi += 2.0 * PI;
-        }
+        let phi = spherical_phi(d.y, d.x);
         (Vec2::new(phi / (2.0 * PI), theta / PI), r)
     }
 

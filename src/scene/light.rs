@@ -8,7 +8,7 @@ use crate::core::plugins::Registry;
 use crate::core::transform;
 use crate::scene::envmap::EnvMap;
 use crate::scene::shape::Geometry;
-use crate::scene::texture::image::{read_rows, Texels};
+use crate::scene::texture::image::{read_rows, ImageMap, Texels, Wrap};
 use glam::{Mat3, Vec2, Vec3};
 use std::f32::consts::PI;
 use std::path::Path;
@@ -35,7 +35,7 @@ pub enum Light {
         intensity: Vec3,
         /// The image, read at (φ/2π, θ/π) of the light-space direction with y and z
         /// swapped (pbrt's convention: its +y is the image's pole), top row at θ = 0.
-        image: crate::scene::texture::image::ImageMap,
+        image: ImageMap,
     },
     /// pbrt spot light: full intensity inside `cos_falloff_start`, smooth (δ⁴) falloff to zero
     /// at `cos_total_width`.
@@ -136,33 +136,33 @@ fn goniometric(p: &Params, base: &Path) -> Result<Light> {
     if !to_light.is_finite() {
         return Err(p.error("transform", "must be invertible"));
     }
-    let file = p.req_string("file")?;
-    let (w, rgb) = read_rows(&base.join(file)).map_err(|e| p.error("file", e.to_string()))?;
-    let h = rgb.len() / w;
+    let texels = read_map(p, base, p.req_string("file")?, Vec3::ONE)?;
     Ok(Light::Goniometric {
         position: m.transform_point3(Vec3::ZERO),
         to_light,
         intensity: scaled(p, "intensity")?,
-        image: crate::scene::texture::image::ImageMap {
-            texels: Arc::new(Texels { size: [w, h], rgb }),
-            wrap: crate::scene::texture::image::Wrap::Repeat,
+        image: ImageMap {
+            texels: Arc::new(texels),
+            wrap: Wrap::Repeat,
         },
     })
 }
 
+/// A light's equal-angle image `file`, top row first as the file holds it, times `factor`;
+/// a read error is located at the light's `file` key.
+fn read_map(p: &Params, base: &Path, file: &str, factor: Vec3) -> Result<Texels> {
+    let (w, rgb) = read_rows(&base.join(file)).map_err(|e| p.error("file", e.to_string()))?;
+    let rgb: Vec<Vec3> = rgb.into_iter().map(|t| t * factor).collect();
+    let h = rgb.len() / w;
+    Ok(Texels { size: [w, h], rgb })
+}
+
 /// pbrt-v3's GonioPhotometricLight::Scale: the image at the light-space direction of `w`.
-fn goniometric_scale(
-    to_light: Mat3,
-    image: &crate::scene::texture::image::ImageMap,
-    w: Vec3,
-) -> Vec3 {
+fn goniometric_scale(to_light: Mat3, image: &ImageMap, w: Vec3) -> Vec3 {
     let d = (to_light * w).normalize_or_zero();
     let (x, y, z) = (d.x, d.z, d.y);
     let theta = z.clamp(-1.0, 1.0).acos();
-    let mut phi = y.atan2(x);
-    if phi < 0.0 {
-        phi += 2.0 * PI;
-    }
+    let phi = crate::core::geometry::spherical_phi(y, x);
     image.lookup(Vec2::new(phi / (2.0 * PI), theta / PI))
 }
 
@@ -193,10 +193,7 @@ fn environment(p: &Params, base: &Path) -> Result<Light> {
     if !ortho {
         return Err(p.error("transform", "must be a rotation (no scale or shear)"));
     }
-    let (w, rgb) = read_rows(&base.join(file)).map_err(|e| p.error("file", e.to_string()))?;
-    let rgb: Vec<Vec3> = rgb.into_iter().map(|t| t * radiance).collect();
-    let h = rgb.len() / w;
-    let texels = Texels { size: [w, h], rgb };
+    let texels = read_map(p, base, file, radiance)?;
     Ok(Light::EnvironmentMap(Arc::new(EnvMap::new(
         texels, to_world,
     ))))

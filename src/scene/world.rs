@@ -389,10 +389,7 @@ fn barycentric([a0, a1, a2]: [Vec3; 3], b: Vec2) -> Vec3 {
 
 /// pbrt-v3's (u, v) of a whole sphere at unit direction `d` in its own frame: (φ/2π, 1 − θ/π).
 fn sphere_uv(d: Vec3) -> Vec2 {
-    let mut phi = d.y.atan2(d.x);
-    if phi < 0.0 {
-        phi += 2.0 * std::f32::consts::PI;
-    }
+    let phi = crate::core::geometry::spherical_phi(d.y, d.x);
     let theta = d.z.clamp(-1.0, 1.0).acos();
     Vec2::new(
         phi / (2.0 * std::f32::consts::PI),

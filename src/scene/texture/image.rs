@@ -81,7 +81,7 @@ impl ImageCache {
 }
 
 /// pbrt-v3's RGB → Y weights (its RGBSpectrum::y()).
-const LUMINANCE: Vec3 = Vec3::new(0.212671, 0.715160, 0.072169);
+pub const LUMINANCE: Vec3 = Vec3::new(0.212671, 0.715160, 0.072169);
 
 /// The sRGB decoding pbrt-v3 applies (its InverseGammaCorrect).
 pub fn srgb_to_linear(v: f32) -> f32 {

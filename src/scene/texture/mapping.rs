@@ -2,6 +2,7 @@
 
 use super::TexturePoint;
 use crate::core::error::Result;
+use crate::core::geometry::spherical_phi;
 use crate::core::params::Params;
 use glam::{Mat4, Vec2, Vec3};
 use std::f32::consts::PI;
@@ -72,7 +73,7 @@ impl Mapping2D {
             Mapping2D::Spherical { to_texture } => {
                 let d = to_texture.transform_point3(at.p).normalize_or_zero();
                 let theta = d.z.clamp(-1.0, 1.0).acos();
-                Vec2::new(theta / PI, phi(d.y, d.x) / (2.0 * PI))
+                Vec2::new(theta / PI, spherical_phi(d.y, d.x) / (2.0 * PI))
             }
             Mapping2D::Cylindrical { to_texture } => {
                 let q = to_texture.transform_point3(at.p);
@@ -80,16 +81,6 @@ impl Mapping2D {
             }
             Mapping2D::Planar { v1, v2, delta } => delta + Vec2::new(at.p.dot(v1), at.p.dot(v2)),
         }
-    }
-}
-
-/// pbrt's SphericalPhi: atan2(y, x) in [0, 2π).
-fn phi(y: f32, x: f32) -> f32 {
-    let p = y.atan2(x);
-    if p < 0.0 {
-        p + 2.0 * PI
-    } else {
-        p
     }
 }
 
