@@ -823,10 +823,11 @@ fn film_cache_reads_back_unchanged_films_and_never_a_stale_or_broken_one() {
     let third = display_run(dir.path(), &["--iterations", "1"]);
     assert_eq!(third["skips"]["cached_films"], 5);
     assert_eq!(film_bytes(&run), films);
-    // With the skip off everything is rendered, to the same bytes.
+    // With the skip off everything is rendered, to the same bytes, and so it is without the
+    // sample table.
     let fourth = display_run(
         dir.path(),
-        &["--iterations", "1", "--no-skip", "film-cache"],
+        &["--iterations", "1", "--no-skip", "film-cache,sample-table"],
     );
     assert_eq!(fourth["skips"]["cached_films"], 0);
     assert_eq!(film_bytes(&run), films);

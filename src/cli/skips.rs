@@ -17,6 +17,9 @@ pub enum Skip {
     /// A pixel's camera rays traverse the BVH together, each node fetched once for the
     /// packet (renderer, on CPUs with AVX2).
     Packets,
+    /// The sampler's film and first light draws are computed once for all of a display run's
+    /// films, not once per film (display).
+    SampleTable,
     /// B holds only the band of projectors with a kept weight (optimizer).
     WeightBand,
     /// A channel whose problem and starts repeat an earlier channel's at the same pixel reuses
@@ -77,6 +80,7 @@ impl SkipArgs {
             specular: self.on(Skip::Specular),
             empty_bvh: self.on(Skip::EmptyBvh),
             packets: self.on(Skip::Packets),
+            sample_table: self.on(Skip::SampleTable),
         }
     }
 }
@@ -93,11 +97,12 @@ pub const RENDER_SKIPS: [Skip; 4] = [
 pub const OPTIMIZE_SKIPS: [Skip; 2] = [Skip::WeightBand, Skip::RepeatedChannels];
 
 /// Every skip (`display` renders, optimizes and caches films).
-pub const DISPLAY_SKIPS: [Skip; 7] = [
+pub const DISPLAY_SKIPS: [Skip; 8] = [
     Skip::ShadowRays,
     Skip::Specular,
     Skip::EmptyBvh,
     Skip::Packets,
+    Skip::SampleTable,
     Skip::WeightBand,
     Skip::RepeatedChannels,
     Skip::FilmCache,

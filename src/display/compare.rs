@@ -49,7 +49,11 @@ pub fn run(
         )));
     }
     std::fs::create_dir_all(out).map_err(|err| Error::io(out, err))?;
-    let sampler = scene.sampler_for(d.screen.resolution);
+    let films = match images {
+        ProjectorImages::Render => 1 + d.projector_count(),
+        ProjectorImages::Given(..) => 1,
+    };
+    let sampler = super::pipeline::film_sampler(scene, d.screen.resolution, films);
     let job = |camera: &dyn crate::render::camera::Camera| {
         scene
             .job_with(camera, sampler.as_ref(), d.screen.resolution)

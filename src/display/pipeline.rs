@@ -12,14 +12,17 @@ use crate::optimizer::stage::{self, StageOptions};
 use crate::render::camera::Camera;
 use crate::render::film::Film;
 use crate::render::metrics::SsimVariant;
+use crate::render::sample_table;
 use crate::render::sampler::Sampler;
 use crate::render::tile_count;
 use crate::scene::Scene;
+use glam::UVec2;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::ops::Range;
 use std::path::Path;
+use std::sync::OnceLock;
 use std::time::Instant;
 
 /// Relative path of ground-truth view `k`.
@@ -114,17 +117,36 @@ fn kept_snapshots(opts: &RunOptions, snapshots: &[u32]) -> Vec<u32> {
     snapshots.iter().copied().filter(wanted).collect()
 }
 
+/// The scene's sampler for `films` films of `resolution`, tabulated where that skip is on.
+pub(crate) fn film_sampler(scene: &Scene, resolution: UVec2, films: usize) -> Box<dyn Sampler> {
+    let sampler = scene.sampler_for(resolution);
+    if scene.skips().sample_table {
+        sample_table::for_films(sampler, resolution, films)
+    } else {
+        sampler
+    }
+}
+
 /// What every film of one display run is rendered with, and where it is written.
 struct FilmJob<'a> {
     scene: &'a Scene,
     d: &'a Display,
-    sampler: Box<dyn Sampler>,
+    /// Made at the first film rendered (none is if the cache has them all).
+    sampler: OnceLock<Box<dyn Sampler>>,
+    /// Films this job may render.
+    films: usize,
     out: &'a Path,
     /// Read back films whose cache key matches instead of rendering them.
     cache: bool,
 }
 
 impl FilmJob<'_> {
+    fn sampler(&self) -> &dyn Sampler {
+        let res = self.d.screen.resolution;
+        let make = || film_sampler(self.scene, res, self.films);
+        self.sampler.get_or_init(make).as_ref()
+    }
+
     /// The film at `path` (relative to `out`) through `camera`: read back from the cache if
     /// it is there with its key (with the cache on), else rendered.
     fn film(&self, camera: &dyn Camera, path: &str, bar: &ProgressBar) -> Fetched {
@@ -137,10 +159,7 @@ impl FilmJob<'_> {
                 return Fetched::Cached(f);
             }
         }
-        let f = self
-            .scene
-            .job_with(camera, self.sampler.as_ref(), res)
-            .render(bar);
+        let f = self.scene.job_with(camera, self.sampler(), res).render(bar);
         Fetched::Rendered(f, key)
     }
 
@@ -380,7 +399,8 @@ pub fn render_films(
     let job = FilmJob {
         scene,
         d,
-        sampler: scene.sampler_for(d.screen.resolution),
+        sampler: OnceLock::new(),
+        films: ids.len(),
         out,
         cache,
     };

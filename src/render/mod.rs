@@ -6,6 +6,7 @@ pub mod film;
 pub mod integrator;
 pub mod metrics;
 pub mod output;
+pub mod sample_table;
 pub mod sampler;
 
 use crate::core::geometry::Ray;

@@ -42,6 +42,16 @@ impl SampleCursor {
         self.state
     }
 
+    /// The next dimension to be drawn.
+    pub fn dimension(&self) -> u32 {
+        self.dimension
+    }
+
+    /// Moves to `dimension` (samplers that tabulate or skip draws).
+    pub fn seek(&mut self, dimension: u32) {
+        self.dimension = dimension;
+    }
+
     /// Takes the next `n` dimensions and returns the first of them.
     pub fn take(&mut self, n: u32) -> u32 {
         let d = self.dimension;
@@ -84,7 +94,7 @@ impl CameraSample<'_> {
 const LENS_DIMENSION: u32 = 3;
 
 /// The dimensions a camera sample takes, as in pbrt: film (2), time (1), lens (2).
-const CAMERA_DIMENSIONS: u32 = 5;
+pub const CAMERA_DIMENSIONS: u32 = 5;
 
 /// One pixel sample's stream of values, what integrators draw from (pbrt-v4's sampler after
 /// StartPixelSample and GetCameraSample).

@@ -67,6 +67,9 @@ pub struct RenderSkips {
     pub empty_bvh: bool,
     /// A pixel's camera rays traced together in packets (where the CPU has AVX2).
     pub packets: bool,
+    /// The sampler's film and first light draws tabulated once for every film of a display
+    /// run ([`crate::render::sample_table`]).
+    pub sample_table: bool,
 }
 
 impl Default for RenderSkips {
@@ -77,6 +80,7 @@ impl Default for RenderSkips {
             specular: true,
             empty_bvh: true,
             packets: true,
+            sample_table: true,
         }
     }
 }
@@ -123,6 +127,11 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// The skips it was loaded with.
+    pub fn skips(&self) -> RenderSkips {
+        self.source.1.skips
+    }
+
     /// A hash of everything that determines the scene's images: its JSON (with the command
     /// line's overrides) and the world it built (mesh files' contents included). Computed on
     /// first use (only the film cache needs it).
