@@ -1,6 +1,8 @@
 //! What every other room uses and that uses nothing of them: errors, rays and surface
-//! points, transforms, typed JSON parameters, the plugin registry, content fingerprints.
+//! points, transforms, typed JSON parameters, the plugin registry, content fingerprints, the
+//! processor's features.
 
+pub mod cpu;
 pub mod distribution;
 pub mod error;
 pub mod files;

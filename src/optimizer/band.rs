@@ -76,6 +76,12 @@ impl Band {
         }
     }
 
+    /// The diagonal entries in order.
+    #[inline]
+    pub fn diagonal(&self) -> impl Iterator<Item = f64> + '_ {
+        self.data[self.b..].iter().step_by(2 * self.b + 1).copied()
+    }
+
     /// Diagonal entry i.
     #[inline]
     pub fn diag(&self, i: usize) -> f64 {
@@ -83,7 +89,7 @@ impl Band {
     }
 
     /// Row i times x.
-    #[inline]
+    #[inline(always)]
     pub fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
         let (lo, row) = self.row(i);
         dot(row, &x[lo..])
@@ -98,7 +104,7 @@ impl Band {
     }
 
     /// out += s·(column i of B).
-    #[inline]
+    #[inline(always)]
     pub fn add_column(&self, i: usize, s: f64, out: &mut [f64]) {
         if !self.span().contains(&i) {
             return;
@@ -113,10 +119,41 @@ impl Band {
     }
 
     /// out = B·x.
+    #[inline(always)]
     pub fn mul(&self, x: &[f64], out: &mut [f64]) {
         out.fill(0.0);
-        for i in self.span() {
+        // The common half-bandwidths with the row width a constant, so that the interior
+        // rows' dot products unroll; the arithmetic is [`dot`]'s.
+        macro_rules! widths {
+            ($($b:literal)*) => {
+                match self.b {
+                    $($b => self.mul_rows::<{ 2 * $b + 1 }>(x, out),)*
+                    _ => self.mul_rows::<0>(x, out),
+                }
+            };
+        }
+        widths!(1 2 3 4 5 6 7 8 9 10 11 12);
+    }
+
+    /// [`Band::mul`] after `out` is cleared: the rows whose band lies inside the span through
+    /// [`dot`] at the constant width `W` (2b + 1; 0: none is), the others as they are.
+    #[inline(always)]
+    fn mul_rows<const W: usize>(&self, x: &[f64], out: &mut [f64]) {
+        let (b, (lo, hi)) = (self.b, self.span);
+        let interior = if W == 0 {
+            0..0
+        } else {
+            (lo + b).min(hi)..hi.saturating_sub(b).max(lo + b).min(hi)
+        };
+        for i in (lo..interior.start).chain(interior.end..hi) {
             out[i] = self.row_dot(i, x);
+        }
+        for i in interior {
+            let row: &[f64; W] = self.data[i * W..(i + 1) * W]
+                .try_into()
+                .expect("W = 2b + 1");
+            let x: &[f64; W] = x[i - b..i - b + W].try_into().expect("row inside x");
+            out[i] = dot(row, x);
         }
     }
 
@@ -130,7 +167,7 @@ impl Band {
 /// short dot product is four short chains of additions instead of one long one. The sums
 /// pair up as (0 + 2) + (1 + 3), and addition commutes: the same row stored wider, with
 /// zeros before or after its entries, gives the same result bit for bit.
-#[inline]
+#[inline(always)]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (ca, cb) = (a[..n].chunks_exact(4), b[..n].chunks_exact(4));
@@ -619,6 +656,35 @@ mod tests {
         assert_eq!(removals(&[1, 2, 3], &[1, 4]), None, "4 is new");
         assert_eq!(removals(&[1, 2, 3, 4], &[4]), None, "three removed");
         assert_eq!(removals(&[], &[]), None, "nothing factored");
+    }
+
+    /// The constant-width rows give [`dot`]'s bits of each row, at every half-bandwidth (the
+    /// constant ones and beyond) and span (zero rows at either end, or none).
+    #[test]
+    fn products_are_each_rows_dot_product_bit_for_bit() {
+        let value = |i: usize, j: usize| ((i * 31 + j * 17) % 23) as f64 / 7.0 - 1.3;
+        for b in 0..15 {
+            for (n, zeros) in [(41, (0, 0)), (41, (5, 3)), (9, (1, 0)), (3, (0, 1))] {
+                let mut m = Band::zeros(n, b);
+                for i in zeros.0..n - zeros.1 {
+                    for j in i..(i + b + 1).min(n - zeros.1) {
+                        m.add(i, j, value(i, j) + if i == j { 9.0 } else { 0.0 });
+                    }
+                }
+                m.trim();
+                let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+                let mut y = vec![f64::NAN; n];
+                m.mul(&x, &mut y);
+                for (i, yi) in y.iter().enumerate() {
+                    let expect = if m.span().contains(&i) {
+                        m.row_dot(i, &x)
+                    } else {
+                        0.0
+                    };
+                    assert_eq!(yi.to_bits(), expect.to_bits(), "b {b} n {n} row {i}");
+                }
+            }
+        }
     }
 
     #[test]

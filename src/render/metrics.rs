@@ -1,5 +1,6 @@
 //! Image metrics per channel: MSE and PSNR (peak 1), computed in f64.
 
+use crate::core::cpu::has_avx2;
 use crate::render::film::Film;
 use glam::{DVec3, UVec2, Vec3};
 
@@ -135,18 +136,6 @@ pub struct RowMetrics {
     image: [Vec<f64>; 3],
     down: [Vec<f64>; 3],
     map: Vec<f64>,
-}
-
-/// Whether this processor runs AVX2 code.
-fn has_avx2() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
 }
 
 /// f32 planes per ring slot: the reference's 3 channels, then each image's.

@@ -24,14 +24,7 @@ const ENTRY_FLOOR: f32 = 0.0001;
 
 /// Whether this CPU runs the packet path (AVX2), checked once.
 pub fn available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    crate::core::cpu::has_avx2()
 }
 
 /// obvhs' octant code of a direction: bit 2, 1, 0 set where x, y, z are not negative

@@ -23,21 +23,21 @@ pub const CURVATURE_EPS: f64 = 1e-6;
 
 impl Paper {
     /// One iteration; `g` holds the gradient Bc − β at `c` (up to a factor 2)
-    /// on entry and is brought up to date for the new `c` on exit.
+    /// on entry and is brought up to date for the new `c` on exit; `diag` is B's diagonal.
     ///
     /// The authors recompute g = Bc − β each iteration; we update it from Bd, which the line
     /// search needs anyway: c moves by Δ = −λd except where the projection clips, so
     /// BΔ = −λ·Bd + Σ_clipped e_i·B_i with e_i the clipped amount. The iterates are theirs up
     /// to rounding, at half the products.
-    pub fn step(p: &Problem, c: &mut [f64], g: &mut [f64], d: &mut [f64], bd: &mut [f64]) {
+    #[inline(always)]
+    pub fn step(p: &Problem, diag: &[f64], c: &mut [f64], g: &mut [f64], d: &mut [f64], bd: &mut [f64]) {
         // The direction, scaled by the diagonal: d_i = g_i / B_ii, 0 where B_ii is ~0.
-        for i in 0..c.len() {
-            let bii = p.b.diag(i);
-            d[i] = if bii <= DIAG_EPS { 0.0 } else { g[i] / bii };
+        let entries = d.iter_mut().zip(g.iter()).zip(c.iter()).zip(diag);
+        for (((di, &gi), &ci), &bii) in entries {
+            let v = if bii <= DIAG_EPS { 0.0 } else { gi / bii };
             // No step out of an active bound.
-            if (d[i] < 0.0 && c[i] >= p.hi) || (d[i] > 0.0 && c[i] <= p.lo) {
-                d[i] = 0.0;
-            }
+            let blocked = (v < 0.0 && ci >= p.hi) || (v > 0.0 && ci <= p.lo);
+            *di = if blocked { 0.0 } else { v };
         }
         // Exact line search along -d: λ = dᵀg / dᵀBd, 0 where dᵀBd is ~0.
         p.b.mul(d, bd);
@@ -48,10 +48,10 @@ impl Paper {
         for (gi, bdi) in g.iter_mut().zip(bd.iter()) {
             *gi -= lambda * bdi;
         }
-        for i in 0..c.len() {
-            let free = c[i] - lambda * d[i];
+        for (i, (ci, &di)) in c.iter_mut().zip(d.iter()).enumerate() {
+            let free = *ci - lambda * di;
             let new = free.clamp(p.lo, p.hi);
-            c[i] = new;
+            *ci = new;
             if new != free {
                 p.b.add_column(i, new - free, g);
             }
@@ -60,6 +60,8 @@ impl Paper {
 }
 
 impl Solver for Paper {
+    /// With AVX2 where the processor has it: the same IEEE operations in the same order (no
+    /// fused multiply-add), so the same bits.
     fn solve(
         &self,
         p: &Problem,
@@ -69,12 +71,43 @@ impl Solver for Paper {
         iterations: u32,
         at: &mut dyn FnMut(u32, &[f64]),
     ) {
-        let n = c.len();
-        let (mut g, mut d, mut bd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        p.gradient(ch, c, &mut g);
-        for t in 1..=iterations {
-            Self::step(p, c, &mut g, &mut d, &mut bd);
-            at(t, c);
+        #[cfg(target_arch = "x86_64")]
+        if crate::core::cpu::has_avx2() {
+            // SAFETY: the processor supports AVX2, checked just above.
+            unsafe { iterate_avx2(p, ch, c, iterations, at) };
+            return;
         }
+        iterate(p, ch, c, iterations, at);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn iterate_avx2(
+    p: &Problem,
+    ch: usize,
+    c: &mut [f64],
+    iterations: u32,
+    at: &mut dyn FnMut(u32, &[f64]),
+) {
+    iterate(p, ch, c, iterations, at);
+}
+
+/// `iterations` steps from `c`, calling `at` after each.
+#[inline(always)]
+fn iterate(
+    p: &Problem,
+    ch: usize,
+    c: &mut [f64],
+    iterations: u32,
+    at: &mut dyn FnMut(u32, &[f64]),
+) {
+    let n = c.len();
+    let (mut g, mut d, mut bd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let diag: Vec<f64> = p.b.diagonal().collect();
+    p.gradient(ch, c, &mut g);
+    for t in 1..=iterations {
+        Paper::step(p, &diag, c, &mut g, &mut d, &mut bd);
+        at(t, c);
     }
 }
