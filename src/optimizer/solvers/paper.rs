@@ -111,3 +111,57 @@ fn iterate(
         at(t, c);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optimizer::band::Band;
+
+    /// A problem like a pixel's: B = Σ_k w_k w_kᵀ over bumps of 7 neighbouring projectors,
+    /// zero rows at both ends, targets that push some values past both bounds.
+    fn problem(n: usize) -> Problem {
+        let mut b = Band::zeros(n, 6);
+        let mut beta = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        for k in 3..n - 9 {
+            let w: Vec<f64> = (0..7).map(|j| (-((j as f64 - 3.0) / 1.7).powi(2)).exp()).collect();
+            let v = [1.4 * ((k as f64) * 0.7).sin(), 0.5, -0.3 + 0.1 * k as f64];
+            for a in 0..7 {
+                for c in a..7 {
+                    b.add(k + a, k + c, w[a] * w[c]);
+                }
+                for (ch, beta) in beta.iter_mut().enumerate() {
+                    beta[k + a] += w[a] * v[ch];
+                }
+            }
+        }
+        b.trim();
+        Problem {
+            b,
+            beta,
+            gamma: [0.0; 3],
+            lo: 0.0,
+            hi: 1.0,
+        }
+    }
+
+    #[test]
+    fn avx2_and_baseline_iterates_agree_bit_for_bit() {
+        if !crate::core::cpu::has_avx2() {
+            return;
+        }
+        let p = problem(41);
+        for ch in 0..3 {
+            let start: Vec<f64> = (0..41).map(|i| (i as f64 * 0.31).cos() * 1.2).collect();
+            let bits = |c: &[f64]| -> Vec<u64> { c.iter().map(|v| v.to_bits()).collect() };
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            let (mut ca, mut cb) = (start.clone(), start.clone());
+            iterate(&p, ch, &mut ca, 100, &mut |_, c| a.push(bits(c)));
+            // SAFETY: the processor supports AVX2, checked above.
+            unsafe { iterate_avx2(&p, ch, &mut cb, 100, &mut |_, c| b.push(bits(c))) };
+            assert_eq!(a, b, "channel {ch}");
+            // The iterates move, and stay within the bounds.
+            assert_ne!(a[0], a[99]);
+            assert!(ca.iter().all(|v| (0.0..=1.0).contains(v)));
+        }
+    }
+}
