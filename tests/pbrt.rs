@@ -848,6 +848,18 @@ fn metal_matches_pbrt_v3() {
     a.check(0.002, 0.005, 0.01);
 }
 
+/// pbrt-v3's substrate (FresnelBlend) with its defaults, coloured, smooth without remapping
+/// and textured, against pbrt-v3's own render (measured: means within 0.01%, every block
+/// within 0.06%, relative RMSE 0.0026).
+#[test]
+fn substrate_matches_pbrt_v3() {
+    let a = common::agreement(
+        "tests/data/pbrt-substrate/scene.pbrt",
+        "tests/data/pbrt-substrate/pbrt-v3.exr",
+    );
+    a.check(0.002, 0.005, 0.01);
+}
+
 /// pbrt-v3's goniometric light (an image scaling a point light's intensity by direction,
 /// under a rotation) against pbrt-v3's own render (measured: means within 0.02%, relative
 /// RMSE 0.006).

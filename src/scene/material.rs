@@ -48,6 +48,16 @@ pub enum Material {
         /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
         alpha: f32,
     },
+    /// pbrt `substrate`: pbrt-v3's FresnelBlend (Ashikhmin and Shirley's glossy coat over a
+    /// diffuse base, Schlick's Fresnel term between them), isotropic Trowbridge-Reitz.
+    Substrate {
+        /// Diffuse reflectance of the base.
+        kd: Vec3,
+        /// Specular reflectance of the coat at normal incidence.
+        ks: Vec3,
+        /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
+        alpha: f32,
+    },
     /// pbrt `mirror`: perfect specular reflection, no Fresnel.
     Mirror {
         /// Reflectance.
@@ -186,6 +196,7 @@ pub const MATERIALS: Registry<MaterialConstructor> = Registry {
         ("matte", matte),
         ("plastic", plastic),
         ("metal", metal),
+        ("substrate", substrate),
         ("mirror", mirror),
         ("glass", glass),
     ],
@@ -263,11 +274,35 @@ const COPPER_K: Vec3 = Vec3::new(3.904638, 2.447633, 2.137651);
 /// `eta`, `k` (pbrt-v3's copper), `roughness` (0.01) or equal `uroughness` and `vroughness`,
 /// `remap_roughness` (true).
 fn metal(p: &Params, b: &mut Bound) -> Result<Material> {
+    let mut m = Material::Metal {
+        eta: p.vec3("eta", COPPER_ETA)?,
+        k: p.vec3("k", COPPER_K)?,
+        alpha: 0.0,
+    };
+    isotropic_roughness(p, b, 0.01, &mut m)?;
+    Ok(m)
+}
+
+/// `kd` (0.5), `ks` (0.5), `roughness` (0.1) or equal `uroughness` and `vroughness`,
+/// `remap_roughness` (true): pbrt-v3's defaults.
+fn substrate(p: &Params, b: &mut Bound) -> Result<Material> {
+    let mut m = Material::Substrate {
+        kd: b.rgb(p, "kd", Slot::Kd, Vec3::splat(0.5))?,
+        ks: b.rgb(p, "ks", Slot::Ks, Vec3::splat(0.5))?,
+        alpha: 0.0,
+    };
+    isotropic_roughness(p, b, 0.1, &mut m)?;
+    Ok(m)
+}
+
+/// Reads `roughness` (a number or a texture; `default`) or equal `uroughness` and
+/// `vroughness` (numbers), and `remap_roughness` (true), into `m`'s alpha.
+fn isotropic_roughness(p: &Params, b: &mut Bound, default: f32, m: &mut Material) -> Result<()> {
     let remap = p.bool("remap_roughness", true)?;
     let (u, v) = (p.opt_f32("uroughness")?, p.opt_f32("vroughness")?);
     let slot = Slot::Roughness { remap };
     let roughness = match (u, v) {
-        (None, None) => b.float(p, "roughness", slot, 0.01)?,
+        (None, None) => b.float(p, "roughness", slot, default)?,
         (Some(u), Some(v)) if u == v => u,
         _ => {
             return Err(p.error(
@@ -279,13 +314,8 @@ fn metal(p: &Params, b: &mut Bound) -> Result<Material> {
     if roughness < 0.0 {
         return Err(p.error("roughness", format!("must be >= 0, found {roughness}")));
     }
-    let mut m = Material::Metal {
-        eta: p.vec3("eta", COPPER_ETA)?,
-        k: p.vec3("k", COPPER_K)?,
-        alpha: 0.0,
-    };
     m.set(slot, Vec3::splat(roughness));
-    Ok(m)
+    Ok(())
 }
 
 fn mirror(p: &Params, b: &mut Bound) -> Result<Material> {
@@ -366,14 +396,17 @@ impl Material {
         match (slot, self) {
             (Slot::Kd, Material::Matte { kd })
             | (Slot::Kd, Material::OrenNayar { kd, .. })
-            | (Slot::Kd, Material::Plastic { kd, .. }) => *kd = v.max(Vec3::ZERO),
-            (Slot::Ks, Material::Plastic { ks, .. }) => *ks = v.max(Vec3::ZERO),
+            | (Slot::Kd, Material::Plastic { kd, .. })
+            | (Slot::Kd, Material::Substrate { kd, .. }) => *kd = v.max(Vec3::ZERO),
+            (Slot::Ks, Material::Plastic { ks, .. })
+            | (Slot::Ks, Material::Substrate { ks, .. }) => *ks = v.max(Vec3::ZERO),
             (Slot::Kr, Material::Mirror { kr }) | (Slot::Kr, Material::Glass { kr, .. }) => {
                 *kr = v.max(Vec3::ZERO)
             }
             (Slot::Kt, Material::Glass { kt, .. }) => *kt = v.max(Vec3::ZERO),
             (Slot::Roughness { remap }, Material::Plastic { alpha, .. })
-            | (Slot::Roughness { remap }, Material::Metal { alpha, .. }) => {
+            | (Slot::Roughness { remap }, Material::Metal { alpha, .. })
+            | (Slot::Roughness { remap }, Material::Substrate { alpha, .. }) => {
                 let r = v.x.max(0.0);
                 *alpha = if remap {
                     roughness_to_alpha(r)
@@ -420,6 +453,7 @@ impl Material {
                 f
             }
             Material::Metal { eta, k, alpha } => conductor_reflection(wo, wi, alpha, eta, k),
+            Material::Substrate { kd, ks, alpha } => fresnel_blend(wo, wi, kd, ks, alpha),
             Material::Mirror { .. } | Material::Glass { .. } => Vec3::ZERO,
         }
     }
@@ -492,6 +526,23 @@ impl Material {
                 let value = f(wi);
                 (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(wi, value, pdf))
             }
+            Material::Substrate { kd, ks, alpha } => {
+                if kd == Vec3::ZERO && ks == Vec3::ZERO {
+                    return None;
+                }
+                // pbrt-v3's FresnelBlend::Sample_f: the diffuse base or the coat, half each.
+                let wi = if u.x < 0.5 {
+                    let u = Vec2::new((2.0 * u.x).min(ONE_MINUS_EPSILON), u.y);
+                    lambertian_direction(wo, u)
+                } else {
+                    let u = Vec2::new((2.0 * (u.x - 0.5)).min(ONE_MINUS_EPSILON), u.y);
+                    microfacet_direction(wo, u, alpha)?
+                };
+                let pdf = self.pdf(wo, wi);
+                // One lobe: pbrt returns the lobe's own value, without the geometric test.
+                let value = self.f(wo, wi, true);
+                (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(wi, value, pdf))
+            }
             Material::Mirror { .. } => {
                 let s = self.sample_specular_reflection(wo)?;
                 Some(BsdfSample::delta(s.wi, s.f, 1.0))
@@ -524,6 +575,9 @@ impl Material {
                 }
             }
             Material::Metal { alpha, .. } => microfacet_pdf(wo, wi, alpha),
+            Material::Substrate { kd, ks, alpha } if kd != Vec3::ZERO || ks != Vec3::ZERO => {
+                0.5 * (lambertian_pdf(wo, wi) + microfacet_pdf(wo, wi, alpha))
+            }
             _ => 0.0,
         }
     }
@@ -535,6 +589,7 @@ impl Material {
             Material::Matte { kd } | Material::OrenNayar { kd, .. } => kd != Vec3::ZERO,
             Material::Plastic { kd, ks, .. } => kd != Vec3::ZERO || ks != Vec3::ZERO,
             Material::Metal { .. } => true,
+            Material::Substrate { kd, ks, .. } => kd != Vec3::ZERO || ks != Vec3::ZERO,
             Material::Mirror { .. } | Material::Glass { .. } => false,
         }
     }
@@ -551,7 +606,7 @@ impl Material {
     pub fn base_color(&self) -> Vec3 {
         match *self {
             Material::Matte { kd } | Material::OrenNayar { kd, .. } => kd,
-            Material::Plastic { kd, ks, .. } => kd + ks,
+            Material::Plastic { kd, ks, .. } | Material::Substrate { kd, ks, .. } => kd + ks,
             Material::Metal { eta, k, .. } => fresnel_conductor(1.0, eta, k),
             Material::Mirror { kr } => kr,
             Material::Glass { kt, .. } => kt,
@@ -657,6 +712,26 @@ fn fresnel_specular(wo: Vec3, u: f32, (kr, kt, eta): (Vec3, Vec3, f32)) -> Optio
     let (wi, eta_i, eta_t) = refract_through(wo, eta)?;
     let f = kt * (1.0 - fresnel) * (eta_i * eta_i) / (eta_t * eta_t) / wi.z.abs();
     (f != Vec3::ZERO && wi.z != 0.0).then(|| BsdfSample::delta(wi, f, 1.0 - fresnel))
+}
+
+/// pbrt-v3's FresnelBlend::f: the base's diffuse term, dimmed where the coat reflects, plus
+/// the coat's microfacet term with Schlick's Fresnel.
+fn fresnel_blend(wo: Vec3, wi: Vec3, kd: Vec3, ks: Vec3, alpha: f32) -> Vec3 {
+    let pow5 = |v: f32| (v * v) * (v * v) * v;
+    let (cos_i, cos_o) = (wi.z.abs(), wo.z.abs());
+    let diffuse = (28.0 / (23.0 * PI))
+        * kd
+        * (Vec3::ONE - ks)
+        * (1.0 - pow5(1.0 - 0.5 * cos_i))
+        * (1.0 - pow5(1.0 - 0.5 * cos_o));
+    let wh = wi + wo;
+    if wh == Vec3::ZERO {
+        return Vec3::ZERO;
+    }
+    let wh = wh.normalize();
+    let schlick = ks + pow5(1.0 - wi.dot(wh)) * (Vec3::ONE - ks);
+    let specular = tr_d(wh, alpha) / (4.0 * wi.dot(wh).abs() * cos_i.max(cos_o)) * schlick;
+    diffuse + specular
 }
 
 /// Torrance-Sparrow reflection of pbrt's MicrofacetReflection, without the Ks scale, with
@@ -798,6 +873,50 @@ mod tests {
     }
 
     use super::*;
+
+    #[test]
+    fn substrate_follows_fresnel_blend_and_samples_its_own_density() {
+        let (kd, ks, alpha) = (Vec3::new(0.6, 0.3, 0.1), Vec3::splat(0.2), 0.3);
+        let m = Material::Substrate { kd, ks, alpha };
+        // At normal incidence: 28/(23π)·kd·(1 − ks)·(1 − 0.5⁵)² + ks·D(z)/4, D(z) = 1/(πα²).
+        let base = 28.0 / (23.0 * PI) * kd * (Vec3::ONE - ks) * (1.0 - 0.5f32.powi(5)).powi(2);
+        let expect = base + ks / (4.0 * PI * alpha * alpha);
+        assert!((m.f(Vec3::Z, Vec3::Z, true) - expect).length() < 1e-5);
+        // ∫ f cos over the hemisphere, by quadrature and by importance sampling (each sample's
+        // density the material's own pdf at its direction).
+        let wo = Vec3::new(0.5, 0.1, 0.86).normalize();
+        let n = 400;
+        let mut quadrature = Vec3::ZERO;
+        for i in 0..n {
+            for j in 0..n {
+                let (ct, phi) = (
+                    (i as f32 + 0.5) / n as f32,
+                    2.0 * PI * (j as f32 + 0.5) / n as f32,
+                );
+                let st = (1.0 - ct * ct).sqrt();
+                let wi = Vec3::new(st * phi.cos(), st * phi.sin(), ct);
+                quadrature += m.f(wo, wi, true) * ct * (2.0 * PI / (n * n) as f32);
+            }
+        }
+        let mut sampled = Vec3::ZERO;
+        for i in 0..n {
+            for j in 0..n {
+                let u = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+                if let Some(s) = m.sample_f(wo, u, |wi| m.f(wo, wi, true)) {
+                    assert!((s.pdf - m.pdf(wo, s.wi)).abs() <= 1e-5 * s.pdf, "{u}");
+                    sampled += s.f * s.wi.z.abs() / s.pdf / (n * n) as f32;
+                }
+            }
+        }
+        let rel = (sampled - quadrature).abs() / quadrature;
+        assert!(rel.max_element() < 0.01, "{sampled} against {quadrature}");
+        // Anisotropic roughness is refused.
+        let v = serde_json::json!({"type": "substrate", "uroughness": 0.1, "vroughness": 0.2});
+        let p = Params::new(&v, "m").unwrap();
+        let mut tex = TextureReader::new(std::path::Path::new("."));
+        let err = SurfaceMaterial::from_params(&p, &mut tex).unwrap_err();
+        assert!(err.to_string().contains("anisotropic"), "{err}");
+    }
 
     #[test]
     fn fresnel_normal_incidence_matches_closed_form() {

@@ -728,6 +728,18 @@ pub(super) fn material(
             }
             m
         }
+        "substrate" => {
+            // pbrt-v3 reads only uroughness and vroughness here (0.1 each).
+            let (u, v) = (float("uroughness", 0.1)?, float("vroughness", 0.1)?);
+            if u != v {
+                return Err(p.err(
+                    "anisotropic roughness (uroughness differing from vroughness) is not supported"
+                        .into(),
+                ));
+            }
+            json!({"type": "substrate", "kd": rgb("Kd", 0.5)?, "ks": rgb("Ks", 0.5)?,
+                   "roughness": u, "remap_roughness": p.bool("remaproughness", true)})
+        }
         "glass" => {
             if p.float("uroughness", 0.0)? != 0.0 || p.float("vroughness", 0.0)? != 0.0 {
                 return Err(p.err("rough glass is not supported".into()));
