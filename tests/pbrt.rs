@@ -860,6 +860,20 @@ fn substrate_matches_pbrt_v3() {
     a.check(0.002, 0.005, 0.01);
 }
 
+/// pbrt-v3's projection light, with an image and without one, under rotations, against
+/// pbrt-v3's own render (measured: means within 0.04%, blocks within 0.08%, relative RMSE
+/// 0.022). The frusta have hard edges: a camera sample whose light ray falls on the other
+/// side of one by rounding (the light's inverse is computed differently) moves its pixel
+/// by 1/8, which is most of the RMSE (0.4% of the pixels differ by more than 1%).
+#[test]
+fn a_projection_light_matches_pbrt_v3() {
+    let a = common::agreement(
+        "tests/data/pbrt-projection/scene.pbrt",
+        "tests/data/pbrt-projection/pbrt-v3.exr",
+    );
+    a.check(0.002, 0.005, 0.03);
+}
+
 /// pbrt-v3's goniometric light (an image scaling a point light's intensity by direction,
 /// under a rotation) against pbrt-v3's own render (measured: means within 0.02%, relative
 /// RMSE 0.006).

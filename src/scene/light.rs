@@ -37,6 +37,23 @@ pub enum Light {
         /// swapped (pbrt's convention: its +y is the image's pole), top row at θ = 0.
         image: ImageMap,
     },
+    /// pbrt `projection`: a point light that projects an image through a perspective frustum
+    /// along its +z (pbrt-v3's ProjectionLight); no light outside the frustum.
+    Projection {
+        /// Position.
+        position: Vec3,
+        /// World directions to the light's own (the inverse of its transform's linear part).
+        to_light: Mat3,
+        /// Radiant intensity before the image's scale.
+        intensity: Vec3,
+        /// tan(fov / 2).
+        tan_half_fov: f32,
+        /// The frustum's half extents on the plane z = 1, over tan(fov / 2): (aspect, 1) for a
+        /// wide image, (1, 1 / aspect) for a tall one.
+        bounds: Vec2,
+        /// The image, its top row at the frustum's −y edge as pbrt reads it; none: 1.
+        image: Option<ImageMap>,
+    },
     /// pbrt spot light: full intensity inside `cos_falloff_start`, smooth (δ⁴) falloff to zero
     /// at `cos_total_width`.
     Spot {
@@ -86,6 +103,7 @@ pub const LIGHTS: Registry<LightConstructor> = Registry {
         ("point", point),
         ("spot", spot),
         ("goniometric", goniometric),
+        ("projection", projection),
         ("distant", distant),
         ("environment", environment),
     ],
@@ -145,6 +163,68 @@ fn goniometric(p: &Params, base: &Path) -> Result<Light> {
             texels: Arc::new(texels),
             wrap: Wrap::Repeat,
         },
+    })
+}
+
+/// `intensity` (1), `scale` (1), `fov` (45 degrees: the frustum's smaller opening), `file`
+/// (optional; EXR or PNG read as [`goniometric`] reads it) and `transform` (light to world: the
+/// light sits at its origin and projects along its +z).
+fn projection(p: &Params, base: &Path) -> Result<Light> {
+    let m = transform::parse(p.get("transform"), &p.key_path("transform"))?;
+    let to_light = Mat3::from_mat4(m).inverse();
+    if !to_light.is_finite() {
+        return Err(p.error("transform", "must be invertible"));
+    }
+    let fov = p.positive_f32("fov", 45.0)?;
+    if fov >= 180.0 {
+        return Err(p.error("fov", format!("must be below 180 degrees, found {fov}")));
+    }
+    let image = match p.opt_string("file")? {
+        Some(file) => Some(ImageMap {
+            texels: Arc::new(read_map(p, base, file, Vec3::ONE)?),
+            wrap: Wrap::Repeat,
+        }),
+        None => None,
+    };
+    let aspect = image.as_ref().map_or(1.0, |i| {
+        let [w, h] = i.texels.size;
+        w as f32 / h as f32
+    });
+    Ok(Light::Projection {
+        position: m.transform_point3(Vec3::ZERO),
+        to_light,
+        intensity: scaled(p, "intensity")?,
+        tan_half_fov: (fov.to_radians() / 2.0).tan(),
+        bounds: if aspect > 1.0 {
+            Vec2::new(aspect, 1.0)
+        } else {
+            Vec2::new(1.0, 1.0 / aspect)
+        },
+        image,
+    })
+}
+
+/// pbrt-v3's ProjectionLight::Projection: the image where `w` (world, from the light) meets
+/// the frustum's plane, zero behind the light's near plane (z = 10⁻³ in light space, `w`
+/// not normalized there, as pbrt has it) or outside the frustum.
+fn projection_scale(
+    to_light: Mat3,
+    tan_half_fov: f32,
+    bounds: Vec2,
+    image: Option<&ImageMap>,
+    w: Vec3,
+) -> Vec3 {
+    let wl = to_light * w;
+    if wl.z < 1e-3 {
+        return Vec3::ZERO;
+    }
+    let inv_tan = 1.0 / tan_half_fov;
+    let p = Vec2::new(inv_tan * wl.x / wl.z, inv_tan * wl.y / wl.z);
+    if p.x.abs() > bounds.x || p.y.abs() > bounds.y {
+        return Vec3::ZERO;
+    }
+    image.map_or(Vec3::ONE, |image| {
+        image.lookup((p + bounds) / (2.0 * bounds))
     })
 }
 
@@ -252,6 +332,20 @@ impl Light {
                 let scale = goniometric_scale(*to_light, image, -ray.dir);
                 (*intensity * scale / d2, ray.dir, 1.0, ray)
             }
+            Light::Projection {
+                position,
+                to_light,
+                intensity,
+                tan_half_fov,
+                bounds,
+                image,
+            } => {
+                let d2 = position.distance_squared(at.p);
+                let ray = at.spawn_to(*position)?;
+                let w = -ray.dir;
+                let scale = projection_scale(*to_light, *tan_half_fov, *bounds, image.as_ref(), w);
+                (*intensity * scale / d2, ray.dir, 1.0, ray)
+            }
             Light::Spot {
                 position,
                 axis,
@@ -323,6 +417,7 @@ impl Light {
             Light::Point { .. }
                 | Light::Spot { .. }
                 | Light::Goniometric { .. }
+                | Light::Projection { .. }
                 | Light::Distant { .. }
         )
     }
@@ -390,6 +485,40 @@ fn spot_falloff(cos: f32, cos_total_width: f32, cos_falloff_start: f32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_projection_lights_only_inside_its_frustum() {
+        let light = |v: serde_json::Value| {
+            let p = Params::new(&v, "lights[0]").unwrap();
+            let l = Light::from_params(&p, Path::new("."));
+            l.map(|l| (l, p.finish()))
+        };
+        let v = serde_json::json!({"type": "projection", "fov": 90, "intensity": 2,
+            "transform": [{"rotate": {"axis": [1, 0, 0], "angle": 180}}]});
+        let (l, finished) = light(v).unwrap();
+        finished.unwrap();
+        let Light::Projection {
+            to_light,
+            tan_half_fov,
+            bounds,
+            ..
+        } = l
+        else {
+            panic!("not a projection light");
+        };
+        let scale = |w: Vec3| projection_scale(to_light, tan_half_fov, bounds, None, w);
+        // The light's +z is the world's −z here; a 90° frustum reaches 45° off its axis.
+        assert_eq!(scale(Vec3::NEG_Z), Vec3::ONE);
+        assert_eq!(scale(Vec3::new(0.9, 0.0, -1.0)), Vec3::ONE);
+        assert_eq!(scale(Vec3::new(1.1, 0.0, -1.0)), Vec3::ZERO);
+        assert_eq!(scale(Vec3::Z), Vec3::ZERO, "behind the light");
+        let bad = serde_json::json!({"type": "projection", "fov": 180});
+        let err = light(bad).map(|_| ()).unwrap_err().to_string();
+        assert!(
+            err.contains("lights[0].fov") && err.contains("below 180"),
+            "{err}"
+        );
+    }
 
     #[test]
     fn spot_falloff_edges() {

@@ -484,6 +484,14 @@ impl Builder {
                                         "transform": matrix_json(&m)}),
                 }
             }
+            "projection" => {
+                let mut l = json!({"type": "projection", "intensity": rgb(scaled(p.triple("I", [1.0; 3])?)),
+                                   "fov": p.float("fov", 45.0)?, "transform": matrix_json(&m)});
+                if let Some(map) = p.string("mapname") {
+                    l["file"] = json!(map);
+                }
+                l
+            }
             "distant" => {
                 let from = DVec3::from(p.triple("from", [0.0; 3])?);
                 let to = DVec3::from(p.triple("to", [0.0, 0.0, 1.0])?);
