@@ -874,6 +874,18 @@ fn a_projection_light_matches_pbrt_v3() {
     a.check(0.002, 0.005, 0.03);
 }
 
+/// pbrt-v3's environment camera under a LookAt (pbrt's left-handed camera space), against
+/// pbrt-v3's own render (measured: means within 0.002%, blocks within 0.08%, relative RMSE
+/// 0.007).
+#[test]
+fn an_environment_camera_matches_pbrt_v3() {
+    let a = common::agreement(
+        "tests/data/pbrt-envcamera/scene.pbrt",
+        "tests/data/pbrt-envcamera/pbrt-v3.exr",
+    );
+    a.check(0.002, 0.005, 0.01);
+}
+
 /// pbrt-v3's goniometric light (an image scaling a point light's intensity by direction,
 /// under a rotation) against pbrt-v3's own render (measured: means within 0.02%, relative
 /// RMSE 0.006).

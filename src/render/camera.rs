@@ -23,7 +23,11 @@ pub type CameraConstructor = fn(&Params, UVec2) -> Result<Box<dyn Camera>>;
 /// The camera types accepted in `camera.type`.
 pub const CAMERAS: Registry<CameraConstructor> = Registry {
     kind: "camera",
-    entries: &[("perspective", perspective), ("orthographic", orthographic)],
+    entries: &[
+        ("perspective", perspective),
+        ("orthographic", orthographic),
+        ("environment", environment),
+    ],
     aliases: &[],
 };
 
@@ -33,6 +37,71 @@ fn perspective(p: &Params, resolution: UVec2) -> Result<Box<dyn Camera>> {
 
 fn orthographic(p: &Params, resolution: UVec2) -> Result<Box<dyn Camera>> {
     Ok(Box::new(Orthographic::from_params(p, resolution)?))
+}
+
+fn environment(p: &Params, resolution: UVec2) -> Result<Box<dyn Camera>> {
+    Ok(Box::new(Environment::from_params(p, resolution)?))
+}
+
+/// A camera's frame from `from`, `to`, `up` and `right` (image right; default (to − from) ×
+/// up, as the perspective camera's; pbrt's left-handed camera space gives its own): the
+/// position, and the unit view direction, up and right.
+fn view_frame(p: &Params) -> Result<(Vec3, Vec3, Vec3, Vec3)> {
+    let from = p.req_vec3("from")?;
+    let to = p.req_vec3("to")?;
+    let up = p.vec3("up", Vec3::Y)?;
+    let dir = (to - from).normalize_or_zero();
+    let true_up = (up - dir * up.dot(dir)).normalize_or_zero();
+    let right = match p.opt_vec3("right")? {
+        Some(r) => r.normalize_or_zero(),
+        None => dir.cross(true_up),
+    };
+    if dir == Vec3::ZERO
+        || true_up == Vec3::ZERO
+        || right.dot(dir).abs() > 1e-4
+        || right == Vec3::ZERO
+    {
+        return Err(p.error(
+            "up",
+            "`from`, `to`, `up` (and `right`) must make a frame: up and right across the view",
+        ));
+    }
+    Ok((from, dir, true_up, right))
+}
+
+/// pbrt-v3's EnvironmentCamera: every direction around `from`, equal-angle: raster x is the
+/// azimuth φ = 2π·x/W from `right` toward the view direction, raster y the polar angle
+/// θ = π·y/H from `up`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Environment {
+    from: Vec3,
+    /// The frame's right, up and view direction (pbrt's camera x, y, z).
+    axes: [Vec3; 3],
+    raster: Vec2,
+}
+
+impl Environment {
+    /// Creates a camera from its JSON object: `from`, `to`, `up` and `right`, as the
+    /// orthographic camera reads them.
+    pub fn from_params(p: &Params, resolution: UVec2) -> Result<Self> {
+        let (from, dir, up, right) = view_frame(p)?;
+        Ok(Environment {
+            from,
+            axes: [right, up, dir],
+            raster: resolution.as_vec2(),
+        })
+    }
+}
+
+impl Camera for Environment {
+    fn generate_ray(&self, sample: &CameraSample) -> Option<Ray> {
+        let theta = std::f32::consts::PI * sample.film.y / self.raster.y;
+        let phi = 2.0 * std::f32::consts::PI * sample.film.x / self.raster.x;
+        let (st, ct) = theta.sin_cos();
+        let [x, y, z] = self.axes;
+        let dir = x * (st * phi.cos()) + y * ct + z * (st * phi.sin());
+        Some(Ray::new(self.from, dir))
+    }
 }
 
 /// pbrt-v3's orthographic camera: parallel rays along the view direction, leaving a
@@ -55,28 +124,10 @@ impl Orthographic {
     /// (image right; default (to − from) × up, as the perspective camera's; pbrt's left-handed
     /// camera space gives its own).
     pub fn from_params(p: &Params, resolution: UVec2) -> Result<Self> {
-        let from = p.req_vec3("from")?;
-        let to = p.req_vec3("to")?;
-        let up = p.vec3("up", Vec3::Y)?;
+        let (from, dir, true_up, right) = view_frame(p)?;
         let screen = p.f32("screen", 2.0)?;
         if !(screen > 0.0 && screen.is_finite()) {
             return Err(p.error("screen", format!("must be > 0, found {screen}")));
-        }
-        let dir = (to - from).normalize_or_zero();
-        let true_up = (up - dir * up.dot(dir)).normalize_or_zero();
-        let right = match p.opt_vec3("right")? {
-            Some(r) => r.normalize_or_zero(),
-            None => dir.cross(true_up),
-        };
-        if dir == Vec3::ZERO
-            || true_up == Vec3::ZERO
-            || right.dot(dir).abs() > 1e-4
-            || right == Vec3::ZERO
-        {
-            return Err(p.error(
-                "up",
-                "`from`, `to`, `up` (and `right`) must make a frame: up and right across the view",
-            ));
         }
         let aspect = resolution.x as f32 / resolution.y as f32;
         let (w, h) = match aspect >= 1.0 {
@@ -288,6 +339,35 @@ impl Camera for Pinhole {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_environment_camera_maps_raster_to_equal_angles() {
+        let v = serde_json::json!({"from": [1, 2, 3], "to": [1, 2, 2], "up": [0, 1, 0]});
+        let p = Params::new(&v, "camera").unwrap();
+        let cam = Environment::from_params(&p, UVec2::new(200, 100)).unwrap();
+        let dir = |x: f32, y: f32| {
+            let ray = cam
+                .generate_ray(&CameraSample::at(Vec2::new(x, y)))
+                .unwrap();
+            assert_eq!(ray.origin, Vec3::new(1.0, 2.0, 3.0));
+            ray.dir
+        };
+        // Right is (to − from) × up = +x; a quarter turn later the view direction, −z.
+        for (x, y, expect) in [
+            (0.0, 50.0, Vec3::X),
+            (50.0, 50.0, Vec3::NEG_Z),
+            (100.0, 50.0, Vec3::NEG_X),
+            (150.0, 50.0, Vec3::Z),
+            (37.0, 0.0, Vec3::Y),
+            (37.0, 100.0, Vec3::NEG_Y),
+        ] {
+            assert!(
+                (dir(x, y) - expect).length() < 1e-5,
+                "({x}, {y}): {}",
+                dir(x, y)
+            );
+        }
+    }
 
     #[test]
     fn centre_pixel_looks_forward_and_fov_spans_short_axis() {

@@ -46,8 +46,8 @@ pub(super) struct Builder {
 /// What the `Camera` directive gave.
 #[derive(Clone, Copy)]
 pub(super) struct PbrtCamera {
-    /// Whether it is `orthographic` (else `perspective`).
-    orthographic: bool,
+    /// `perspective`, `orthographic` or `environment`.
+    kind: &'static str,
     /// Field of view, degrees.
     fov: f64,
     /// Camera to world.
@@ -320,13 +320,19 @@ impl Builder {
     pub(super) fn camera(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
         let ty = r.string()?;
         let p = r.params(&format!("Camera \"{ty}\""), t)?;
-        if ty != "perspective" && ty != "orthographic" {
-            return Err(
-                p.err("only \"perspective\" and \"orthographic\" cameras are supported".into())
-            );
-        }
-        if ty == "orthographic" && p.float("lensradius", 0.0)? != 0.0 {
-            return Err(p.err("depth of field on the orthographic camera is not supported".into()));
+        let Some(kind) = ["perspective", "orthographic", "environment"]
+            .into_iter()
+            .find(|k| *k == ty)
+        else {
+            return Err(p.err(
+                "only \"perspective\", \"orthographic\" and \"environment\" cameras are supported"
+                    .into(),
+            ));
+        };
+        if kind != "perspective" && p.float("lensradius", 0.0)? != 0.0 {
+            return Err(p.err(format!(
+                "depth of field on the {kind} camera is not supported"
+            )));
         }
         let lens = (p.float("lensradius", 0.0)?, p.float("focaldistance", 1e6)?);
         if !(lens.0 >= 0.0 && lens.1 > 0.0) {
@@ -334,6 +340,15 @@ impl Builder {
         }
         let to_world = self.state.ctm.inverse();
         let (sx, sy) = (to_world.x_axis.length(), to_world.y_axis.length());
+        let sz = to_world.z_axis.length();
+        if kind == "environment"
+            && ((sx - sy).abs() > 1e-6 * sx.max(sy) || (sx - sz).abs() > 1e-6 * sx.max(sz))
+        {
+            return Err(p.err(
+                "an environment camera under a transform that scales unevenly is not supported"
+                    .into(),
+            ));
+        }
         if ty == "orthographic" && (sx - sy).abs() > 1e-6 * sx.max(sy) {
             return Err(p.err(
                 "an orthographic camera under a transform that scales x and y differently is not supported"
@@ -352,7 +367,7 @@ impl Builder {
         let fov = p.float("fov", 90.0)?;
         p.unused(&mut r.warnings, "not used by parallax");
         self.camera = Some(PbrtCamera {
-            orthographic: ty == "orthographic",
+            kind,
             fov,
             to_world,
             lens,
@@ -643,8 +658,10 @@ pub(super) fn loop_subdiv_shape(p: &Params) -> Result<Value> {
 /// thin lens's radius and focal distance go from camera to world units.
 pub(super) fn camera_json(cam: &PbrtCamera, w: f64, h: f64) -> Value {
     let m = &cam.to_world;
-    if cam.orthographic {
-        return orthographic_json(m);
+    match cam.kind {
+        "orthographic" => return orthographic_json(m),
+        "environment" => return environment_json(m),
+        _ => {}
     }
     let t = (cam.fov.to_radians() * 0.5).tan();
     let frame = w / h;
@@ -667,6 +684,16 @@ pub(super) fn camera_json(cam: &PbrtCamera, w: f64, h: f64) -> Value {
         camera["focal_distance"] = json!(focal * m.transform_vector3(DVec3::Z).length());
     }
     camera
+}
+
+/// pbrt's environment camera: its frame, with pbrt's own right (its camera space is
+/// left-handed).
+fn environment_json(m: &DMat4) -> Value {
+    let from = m.transform_point3(DVec3::ZERO);
+    let dir = m.transform_vector3(DVec3::Z);
+    let (right, up) = (m.transform_vector3(DVec3::X), m.transform_vector3(DVec3::Y));
+    json!({"type": "environment", "from": from.to_array(), "to": (from + dir).to_array(),
+           "up": up.normalize().to_array(), "right": right.normalize().to_array()})
 }
 
 /// pbrt's orthographic camera: the screen window [-1, 1] on the shorter axis, in camera units
