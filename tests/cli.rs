@@ -134,7 +134,10 @@ fn unknown_type_lists_registered_names() {
     let s = format!(r#"{{ {CAMERA}, "materials": {{"m": {{"type": "uber"}}}} }}"#);
     assert_bad_scene(
         &s,
-        &["materials.m.type", "matte, plastic, metal, substrate, mirror, glass"],
+        &[
+            "materials.m.type",
+            "matte, plastic, metal, substrate, mirror, glass",
+        ],
     );
 }
 

@@ -316,22 +316,15 @@ impl Light {
             Light::Point {
                 position,
                 intensity,
-            } => {
-                let d2 = position.distance_squared(at.p);
-                let ray = at.spawn_to(*position)?;
-                (*intensity / d2, ray.dir, 1.0, ray)
-            }
+            } => from_point(at, *position, |_| *intensity)?,
             Light::Goniometric {
                 position,
                 to_light,
                 intensity,
                 image,
-            } => {
-                let d2 = position.distance_squared(at.p);
-                let ray = at.spawn_to(*position)?;
-                let scale = goniometric_scale(*to_light, image, -ray.dir);
-                (*intensity * scale / d2, ray.dir, 1.0, ray)
-            }
+            } => from_point(at, *position, |w| {
+                *intensity * goniometric_scale(*to_light, image, w)
+            })?,
             Light::Projection {
                 position,
                 to_light,
@@ -339,26 +332,18 @@ impl Light {
                 tan_half_fov,
                 bounds,
                 image,
-            } => {
-                let d2 = position.distance_squared(at.p);
-                let ray = at.spawn_to(*position)?;
-                let w = -ray.dir;
-                let scale = projection_scale(*to_light, *tan_half_fov, *bounds, image.as_ref(), w);
-                (*intensity * scale / d2, ray.dir, 1.0, ray)
-            }
+            } => from_point(at, *position, |w| {
+                *intensity * projection_scale(*to_light, *tan_half_fov, *bounds, image.as_ref(), w)
+            })?,
             Light::Spot {
                 position,
                 axis,
                 intensity,
                 cos_total_width,
                 cos_falloff_start,
-            } => {
-                let ray = at.spawn_to(*position)?;
-                let cos = (-ray.dir).dot(*axis);
-                let falloff = spot_falloff(cos, *cos_total_width, *cos_falloff_start);
-                let d2 = position.distance_squared(at.p);
-                (*intensity * falloff / d2, ray.dir, 1.0, ray)
-            }
+            } => from_point(at, *position, |w| {
+                *intensity * spot_falloff(w.dot(*axis), *cos_total_width, *cos_falloff_start)
+            })?,
             Light::Distant { to_light, radiance } => {
                 (*radiance, *to_light, 1.0, at.spawn(*to_light))
             }
@@ -462,6 +447,19 @@ impl Light {
             _ => Vec3::ZERO,
         }
     }
+}
+
+/// A sample of a light at `position` as seen from `at`: the intensity toward `at`
+/// (`intensity` of the unit direction from the light) over the squared distance, the unit
+/// direction toward the light, density 1, and the shadow ray.
+fn from_point(
+    at: &SurfacePoint,
+    position: Vec3,
+    intensity: impl FnOnce(Vec3) -> Vec3,
+) -> Option<(Vec3, Vec3, f32, Ray)> {
+    let d2 = position.distance_squared(at.p);
+    let ray = at.spawn_to(position)?;
+    Some((intensity(-ray.dir) / d2, ray.dir, 1.0, ray))
 }
 
 /// The environment light's sampling density per solid angle at polar angle θ: uniform in
