@@ -364,7 +364,11 @@ impl Builder {
         if p.find("screenwindow").is_some() || p.find("frameaspectratio").is_some() {
             return Err(p.err("\"screenwindow\" and \"frameaspectratio\" are not supported".into()));
         }
-        let fov = p.float("fov", 90.0)?;
+        // Only the perspective camera reads `fov` (pbrt-v3 reports it unused on the others).
+        let fov = match kind {
+            "perspective" => p.float("fov", 90.0)?,
+            _ => 90.0,
+        };
         p.unused(&mut r.warnings, "not used by parallax");
         self.camera = Some(PbrtCamera {
             kind,
