@@ -690,25 +690,27 @@ pub(super) fn camera_json(cam: &PbrtCamera, w: f64, h: f64) -> Value {
     camera
 }
 
-/// pbrt's environment camera: its frame, with pbrt's own right (its camera space is
-/// left-handed).
-fn environment_json(m: &DMat4) -> Value {
+/// A camera of type `ty` in the frame of camera-to-world `m`: `from`, `to`, `up`, and pbrt's
+/// own `right` (its camera space is left-handed).
+fn framed_camera_json(ty: &str, m: &DMat4) -> Value {
     let from = m.transform_point3(DVec3::ZERO);
     let dir = m.transform_vector3(DVec3::Z);
     let (right, up) = (m.transform_vector3(DVec3::X), m.transform_vector3(DVec3::Y));
-    json!({"type": "environment", "from": from.to_array(), "to": (from + dir).to_array(),
+    json!({"type": ty, "from": from.to_array(), "to": (from + dir).to_array(),
            "up": up.normalize().to_array(), "right": right.normalize().to_array()})
+}
+
+/// pbrt's environment camera.
+fn environment_json(m: &DMat4) -> Value {
+    framed_camera_json("environment", m)
 }
 
 /// pbrt's orthographic camera: the screen window [-1, 1] on the shorter axis, in camera units
 /// (scaled by the camera transform; x and y must scale alike).
 fn orthographic_json(m: &DMat4) -> Value {
-    let from = m.transform_point3(DVec3::ZERO);
-    let dir = m.transform_vector3(DVec3::Z);
-    let (right, up) = (m.transform_vector3(DVec3::X), m.transform_vector3(DVec3::Y));
-    json!({"type": "orthographic", "from": from.to_array(), "to": (from + dir).to_array(),
-           "up": up.normalize().to_array(), "right": right.normalize().to_array(),
-           "screen": 2.0 * right.length()})
+    let mut camera = framed_camera_json("orthographic", m);
+    camera["screen"] = json!(2.0 * m.transform_vector3(DVec3::X).length());
+    camera
 }
 
 /// A triangle mesh's `uv` or `st` (pbrt-v3 takes either, as point2 or float), two per vertex;
