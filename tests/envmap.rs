@@ -3,16 +3,13 @@
 
 mod common;
 
-use common::{agreement, assert_scene_refused, repo};
+use common::{agreement_with_pbrt_v3, assert_scene_refused, repo};
 
 /// The two renderers sample the map with different densities, so their noise is independent:
 /// 64 spp each, relative RMSE 0.04 between them, the means within 0.03%.
 #[test]
 fn an_environment_map_lights_and_reflects_as_in_pbrt_v3() {
-    let a = agreement(
-        "tests/data/pbrt-envmap/scene.pbrt",
-        "tests/data/pbrt-envmap/pbrt-v3.exr",
-    );
+    let a = agreement_with_pbrt_v3("pbrt-envmap");
     a.check(0.005, 0.015, 0.1);
 }
 

@@ -764,10 +764,7 @@ fn orthographic_camera_as_pbrt_v3s() {
 /// 0.0025, the half floats of pbrt's EXR).
 #[test]
 fn blackbody_and_sampled_spectra_match_pbrt_v3() {
-    let a = common::agreement(
-        "tests/data/pbrt-spectra/scene.pbrt",
-        "tests/data/pbrt-spectra/pbrt-v3.exr",
-    );
+    let a = common::agreement_with_pbrt_v3("pbrt-spectra");
     a.check(0.002, 0.005, 0.01);
 }
 
@@ -841,10 +838,7 @@ fn an_instanced_object_renders_as_its_copies() {
 /// pbrt-v3's own render (measured: means within 0.01%, relative RMSE 0.0025).
 #[test]
 fn metal_matches_pbrt_v3() {
-    let a = common::agreement(
-        "tests/data/pbrt-metal/scene.pbrt",
-        "tests/data/pbrt-metal/pbrt-v3.exr",
-    );
+    let a = common::agreement_with_pbrt_v3("pbrt-metal");
     a.check(0.002, 0.005, 0.01);
 }
 
@@ -853,10 +847,7 @@ fn metal_matches_pbrt_v3() {
 /// within 0.06%, relative RMSE 0.0026).
 #[test]
 fn substrate_matches_pbrt_v3() {
-    let a = common::agreement(
-        "tests/data/pbrt-substrate/scene.pbrt",
-        "tests/data/pbrt-substrate/pbrt-v3.exr",
-    );
+    let a = common::agreement_with_pbrt_v3("pbrt-substrate");
     a.check(0.002, 0.005, 0.01);
 }
 
@@ -867,10 +858,7 @@ fn substrate_matches_pbrt_v3() {
 /// by 1/8, which is most of the RMSE (0.4% of the pixels differ by more than 1%).
 #[test]
 fn a_projection_light_matches_pbrt_v3() {
-    let a = common::agreement(
-        "tests/data/pbrt-projection/scene.pbrt",
-        "tests/data/pbrt-projection/pbrt-v3.exr",
-    );
+    let a = common::agreement_with_pbrt_v3("pbrt-projection");
     a.check(0.002, 0.005, 0.03);
 }
 
@@ -879,10 +867,7 @@ fn a_projection_light_matches_pbrt_v3() {
 /// 0.007).
 #[test]
 fn an_environment_camera_matches_pbrt_v3() {
-    let a = common::agreement(
-        "tests/data/pbrt-envcamera/scene.pbrt",
-        "tests/data/pbrt-envcamera/pbrt-v3.exr",
-    );
+    let a = common::agreement_with_pbrt_v3("pbrt-envcamera");
     a.check(0.002, 0.005, 0.01);
 }
 
@@ -891,9 +876,6 @@ fn an_environment_camera_matches_pbrt_v3() {
 /// RMSE 0.006).
 #[test]
 fn a_goniometric_light_matches_pbrt_v3() {
-    let a = common::agreement(
-        "tests/data/pbrt-goniometric/scene.pbrt",
-        "tests/data/pbrt-goniometric/pbrt-v3.exr",
-    );
+    let a = common::agreement_with_pbrt_v3("pbrt-goniometric");
     a.check(0.002, 0.005, 0.02);
 }

@@ -3,16 +3,13 @@
 
 mod common;
 
-use common::{agreement, assert_scene_refused};
+use common::{agreement_with_pbrt_v3, assert_scene_refused};
 
 /// Measured: means within 0.03%, blocks within 0.6%, relative RMSE 0.07 (the area lights'
 /// samples).
 #[test]
 fn quadrics_match_pbrt_v3s_render() {
-    let a = agreement(
-        "tests/data/pbrt-quadrics/scene.pbrt",
-        "tests/data/pbrt-quadrics/pbrt-v3.exr",
-    );
+    let a = agreement_with_pbrt_v3("pbrt-quadrics");
     a.check(0.005, 0.015, 0.12);
 }
 

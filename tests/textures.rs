@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{agreement, assert_scene_refused};
+use common::{agreement_with_pbrt_v3, assert_scene_refused};
 use glam::{Vec2, Vec3};
 use parallax::core::geometry::Ray;
 use parallax::scene::{self, LoadOptions};
@@ -15,10 +15,7 @@ use std::path::Path;
 /// 30% RMSE (the environment light's one sample per hit), from each other by 2.6%.
 #[test]
 fn every_texture_matches_pbrt_v3s_render() {
-    let a = agreement(
-        "tests/data/pbrt-textures/scene.pbrt",
-        "tests/data/pbrt-textures/pbrt-v3.exr",
-    );
+    let a = agreement_with_pbrt_v3("pbrt-textures");
     // Measured: means within 0.01%, blocks within 0.3%, relative RMSE 0.026.
     a.check(0.005, 0.01, 0.06);
 }

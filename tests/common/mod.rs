@@ -109,13 +109,15 @@ pub struct Agreement {
     pub rel_rmse: f32,
 }
 
-/// Renders `scene` (a path in the repository) as it says and compares it with the EXR
-/// `reference`.
-pub fn agreement(scene: &str, reference: &str) -> Agreement {
+/// Renders tests/data/`name`/scene.pbrt as it says and compares it with pbrt-v3's render of
+/// it, tests/data/`name`/pbrt-v3.exr.
+pub fn agreement_with_pbrt_v3(name: &str) -> Agreement {
     use parallax::render::film::Film;
-    let loaded = parallax::scene::load(&repo(scene), Default::default()).expect("load the scene");
+    let dir = repo("tests/data").join(name);
+    let loaded =
+        parallax::scene::load(&dir.join("scene.pbrt"), Default::default()).expect("load the scene");
     let ours = loaded.job().render(&indicatif::ProgressBar::hidden());
-    let theirs = Film::read_exr(&repo(reference)).expect("read the reference");
+    let theirs = Film::read_exr(&dir.join("pbrt-v3.exr")).expect("read the reference");
     assert_eq!(ours.resolution, theirs.resolution);
     let res = ours.resolution;
     let mean = |f: &Film, x0: u32, y0: u32, w: u32, h: u32| {
