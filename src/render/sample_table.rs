@@ -11,6 +11,10 @@ use crate::render::sampler::{SampleCursor, Sampler, CAMERA_DIMENSIONS};
 use glam::{UVec2, Vec2};
 use rayon::prelude::*;
 
+/// A cursor word meaning "the inner sampler's word is not computed yet". Were it a real
+/// word, that word would only be computed again at each draw: the values stay the same.
+const UNSTARTED: u64 = u64::MAX;
+
 /// The inner sampler, with its two tabulated draws per pixel sample.
 pub struct SampleTable {
     inner: Box<dyn Sampler>,
@@ -75,11 +79,14 @@ impl SampleTable {
         })
     }
 
-    /// The inner sampler's cursor for `c`'s pixel sample, at `c`'s dimension.
-    fn inner_cursor(&self, c: &SampleCursor) -> SampleCursor {
-        let mut inner = self.inner.start(c.pixel(), c.index());
-        inner.seek(c.dimension());
-        inner
+    /// The inner sampler's cursor for `c`'s pixel sample, at `c`'s dimension: its word is
+    /// computed at the first draw outside the table and kept in `c` for the next ones.
+    fn inner_cursor(&self, c: &mut SampleCursor) -> SampleCursor {
+        if c.state() == UNSTARTED {
+            let word = self.inner.start(c.pixel(), c.index()).state();
+            c.set_state(word);
+        }
+        *c
     }
 }
 
@@ -93,10 +100,10 @@ impl Sampler for SampleTable {
         self.inner.for_resolution(resolution)
     }
 
-    /// A cursor that does not hold the inner sampler's word: draws outside the table start
-    /// the inner sampler afresh ([`SampleTable::inner_cursor`]).
+    /// A cursor without the inner sampler's word yet: most pixel samples draw only from the
+    /// table ([`SampleTable::inner_cursor`] computes it when one does not).
     fn start(&self, pixel: UVec2, index: u32) -> SampleCursor {
-        SampleCursor::new(pixel, index, 0)
+        SampleCursor::new(pixel, index, UNSTARTED)
     }
 
     fn get_1d(&self, c: &mut SampleCursor) -> f32 {

@@ -42,6 +42,11 @@ impl SampleCursor {
         self.state
     }
 
+    /// Replaces the sampler's word (a sampler that computes it lazily).
+    pub fn set_state(&mut self, state: u64) {
+        self.state = state;
+    }
+
     /// The next dimension to be drawn.
     pub fn dimension(&self) -> u32 {
         self.dimension
