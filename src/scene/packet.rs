@@ -79,6 +79,7 @@ pub unsafe fn traverse(
     let inv = octant_inv(rays[0].direction);
     debug_assert!(rays.iter().all(|r| octant_inv(r.direction) == inv));
     let neg = [inv & 4 == 0, inv & 2 == 0, inv & 1 == 0];
+    let bounds = Bounds::new(rays);
     let mut active = all;
     // (node, lanes whose parent test hit it): depth first, highest priority on top.
     let mut stack = Stack::default();
@@ -93,11 +94,20 @@ pub unsafe fn traverse(
         let contrib = HitBits::new(node, inv);
         let mut masks = [0u32; LANES];
         let (mut prim_union, mut node_union) = (0u32, 0u32);
-        for lane in Bits(lanes as u32) {
-            let m = contrib.of(q.hits(node, &rays[lane], tmax[lane]));
-            masks[lane] = m;
-            prim_union |= m & 0x00ff_ffff;
-            node_union |= m & 0xff00_0000;
+        if let Some(children) = q.same_for_all(node, &bounds, lane_range(&tmax, lanes), &contrib) {
+            // Every lane would find these children: one mask serves them all.
+            let m = contrib.of(children);
+            for lane in Bits(lanes as u32) {
+                masks[lane] = m;
+            }
+            (prim_union, node_union) = (m & 0x00ff_ffff, m & 0xff00_0000);
+        } else {
+            for lane in Bits(lanes as u32) {
+                let m = contrib.of(q.hits(node, &rays[lane], tmax[lane]));
+                masks[lane] = m;
+                prim_union |= m & 0x00ff_ffff;
+                node_union |= m & 0xff00_0000;
+            }
         }
         // The node's primitives first, highest bit first, as obvhs does.
         while prim_union != 0 {
@@ -144,6 +154,40 @@ pub unsafe fn traverse(
         }
     }
     hit
+}
+
+/// The smallest and largest `tmax` of the `lanes`.
+#[inline(always)]
+fn lane_range(tmax: &[f32; LANES], lanes: u8) -> (f32, f32) {
+    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+    for lane in Bits(lanes as u32) {
+        (lo, hi) = (lo.min(tmax[lane]), hi.max(tmax[lane]));
+    }
+    (lo, hi)
+}
+
+/// The packet's rays as intervals: per axis the least and greatest origin and inverse
+/// direction over its lanes.
+struct Bounds {
+    origin: [glam::Vec3A; 2],
+    inv_dir: [glam::Vec3A; 2],
+}
+
+impl Bounds {
+    fn new(rays: &[BvhRay]) -> Self {
+        let mut b = Bounds {
+            origin: [rays[0].origin; 2],
+            inv_dir: [rays[0].inv_direction; 2],
+        };
+        for r in &rays[1..] {
+            b.origin = [b.origin[0].min(r.origin), b.origin[1].max(r.origin)];
+            b.inv_dir = [
+                b.inv_dir[0].min(r.inv_direction),
+                b.inv_dir[1].max(r.inv_direction),
+            ];
+        }
+        b
+    }
 }
 
 /// The traversal stack: on the stack frame up to a depth no sane tree reaches, then spilling
@@ -229,6 +273,15 @@ impl HitBits {
         HitBits(_mm256_loadu_si256(out.as_ptr() as *const __m256i))
     }
 
+    /// The child positions that add nothing to the hit mask (empty slots).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn empty(&self) -> u32 {
+        use std::arch::x86_64::*;
+        let zero = _mm256_cmpeq_epi32(self.0, _mm256_setzero_si256());
+        _mm256_movemask_ps(_mm256_castsi256_ps(zero)) as u32
+    }
+
     /// obvhs' hit mask for the children set in `children` (bit c for position c): the OR of
     /// their words, without a branch per child.
     #[target_feature(enable = "avx2")]
@@ -302,6 +355,66 @@ impl Decoded {
         let entry = _mm256_max_ps(entry, _mm256_set1_ps(ENTRY_FLOOR));
         let exit = _mm256_min_ps(exit, _mm256_set1_ps(tmax));
         _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(entry, exit)) as u32
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Decoded {
+    /// The children every ray of the packet enters below its `tmax` (in `tmax`'s range), where
+    /// the packet's bounds decide every child for every lane; `None` where they do not.
+    ///
+    /// Exact, not approximate: each lane's distances are `q · s + o` with `s` and `o` from its
+    /// origin and inverse direction, and rounded products and sums are monotone in each
+    /// argument (q ≥ 0). So the same operations on the packet's bounds bound every lane's
+    /// entry and exit as computed, and where the bounds say hit (or miss), each lane's own test
+    /// ([`Decoded::hits`]) says so too. With a bound not finite it decides nothing.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn same_for_all(
+        &self,
+        node: &CwBvhNode,
+        b: &Bounds,
+        tmax: (f32, f32),
+        contrib: &HitBits,
+    ) -> Option<u32> {
+        use std::arch::x86_64::*;
+        let extent = node.compute_extent();
+        let p = glam::Vec3A::from(node.p);
+        let scale = [extent * b.inv_dir[0], extent * b.inv_dir[1]];
+        let (d_lo, d_hi) = (p - b.origin[1], p - b.origin[0]);
+        let corners = [
+            d_lo * b.inv_dir[0],
+            d_lo * b.inv_dir[1],
+            d_hi * b.inv_dir[0],
+            d_hi * b.inv_dir[1],
+        ];
+        let offset = [
+            corners[0].min(corners[1]).min(corners[2].min(corners[3])),
+            corners[0].max(corners[1]).max(corners[2].max(corners[3])),
+        ];
+        let finite = scale[0].is_finite()
+            && scale[1].is_finite()
+            && offset[0].is_finite()
+            && offset[1].is_finite();
+        if !finite {
+            return None;
+        }
+        // [lower, upper] bounds of each lane's entry and exit, eight children at once.
+        let mut entry = [_mm256_set1_ps(ENTRY_FLOOR); 2];
+        let mut exit = [_mm256_set1_ps(tmax.0), _mm256_set1_ps(tmax.1)];
+        for a in 0..3 {
+            for k in 0..2 {
+                let s = _mm256_set1_ps(scale[k][a]);
+                let o = _mm256_set1_ps(offset[k][a]);
+                let near = _mm256_add_ps(_mm256_mul_ps(self.near[a], s), o);
+                let far = _mm256_add_ps(_mm256_mul_ps(self.far[a], s), o);
+                entry[k] = _mm256_max_ps(entry[k], near);
+                exit[k] = _mm256_min_ps(exit[k], far);
+            }
+        }
+        let hit = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(entry[1], exit[0])) as u32;
+        let miss = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_GT_OQ>(entry[0], exit[1])) as u32;
+        (hit | miss | contrib.empty() == 0xff).then_some(hit)
     }
 }
 
