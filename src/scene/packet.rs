@@ -83,8 +83,8 @@ pub unsafe fn traverse(
     let mut active = all;
     // (node, lanes whose parent test hit it): depth first, highest priority on top.
     let mut stack = Stack::default();
-    stack.push((0, all));
-    while let Some((index, lanes)) = stack.pop() {
+    stack.push((0, all, true));
+    while let Some((index, lanes, try_bounds)) = stack.pop() {
         let lanes = lanes & active;
         if lanes == 0 {
             continue;
@@ -94,7 +94,11 @@ pub unsafe fn traverse(
         let contrib = HitBits::new(node, inv);
         let mut masks = [0u32; LANES];
         let (mut prim_union, mut node_union) = (0u32, 0u32);
-        if let Some(children) = q.same_for_all(node, &bounds, lane_range(&tmax, lanes), &contrib) {
+        // Below a node the bounds did not decide they rarely do: not tried there.
+        let same = try_bounds
+            .then(|| q.same_for_all(node, &bounds, lane_range(&tmax, lanes), &contrib))
+            .flatten();
+        if let Some(children) = same {
             // Every lane would find these children: one mask serves them all.
             let m = contrib.of(children);
             for lane in Bits(lanes as u32) {
@@ -109,17 +113,13 @@ pub unsafe fn traverse(
                 node_union |= m & 0xff00_0000;
             }
         }
+        let by_lane = LaneMasks::new(&masks);
         // The node's primitives first, highest bit first, as obvhs does.
         while prim_union != 0 {
             let bit = 31 - prim_union.leading_zeros();
             prim_union &= !(1 << bit);
             let id = (node.primitive_base_idx + bit) as usize;
-            let mut testing = 0u8;
-            for lane in Bits((lanes & active) as u32) {
-                if masks[lane] & (1 << bit) != 0 {
-                    testing |= 1 << lane;
-                }
-            }
+            let testing = by_lane.with(bit) & active;
             if testing == 0 {
                 continue;
             }
@@ -144,16 +144,38 @@ pub unsafe fn traverse(
             pending &= !(1 << bit);
             let slot = (bit - 24) ^ inv;
             let relative = (node.imask as u32 & !(u32::MAX << slot)).count_ones();
-            let mut child_lanes = 0u8;
-            for lane in Bits(lanes as u32) {
-                if masks[lane] & (1 << bit) != 0 {
-                    child_lanes |= 1 << lane;
-                }
-            }
-            stack.push((node.child_base_idx + relative, child_lanes));
+            stack.push((
+                node.child_base_idx + relative,
+                by_lane.with(bit),
+                same.is_some(),
+            ));
         }
     }
     hit
+}
+
+/// Each lane's hit mask (zero for lanes not traversing the node), to ask which lanes have a
+/// given bit set in one step instead of lane by lane.
+#[cfg(target_arch = "x86_64")]
+struct LaneMasks(std::arch::x86_64::__m256i);
+
+#[cfg(target_arch = "x86_64")]
+impl LaneMasks {
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn new(masks: &[u32; LANES]) -> Self {
+        use std::arch::x86_64::*;
+        LaneMasks(_mm256_loadu_si256(masks.as_ptr() as *const __m256i))
+    }
+
+    /// The lanes whose mask has `bit` set (bit i for lane i).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn with(&self, bit: u32) -> u8 {
+        use std::arch::x86_64::*;
+        let top = _mm256_sll_epi32(self.0, _mm_cvtsi32_si128(31 - bit as i32));
+        _mm256_movemask_ps(_mm256_castsi256_ps(top)) as u8
+    }
 }
 
 /// The smallest and largest `tmax` of the `lanes`.
@@ -190,18 +212,22 @@ impl Bounds {
     }
 }
 
+/// A node to visit, the lanes whose parent test hit it, and whether to try the packet's
+/// bounds on it.
+type Entry = (u32, u8, bool);
+
 /// The traversal stack: on the stack frame up to a depth no sane tree reaches, then spilling
 /// to the heap.
 struct Stack {
-    inline: [(u32, u8); 96],
+    inline: [Entry; 96],
     len: usize,
-    spill: Vec<(u32, u8)>,
+    spill: Vec<Entry>,
 }
 
 impl Default for Stack {
     fn default() -> Self {
         Stack {
-            inline: [(0, 0); 96],
+            inline: [(0, 0, false); 96],
             len: 0,
             spill: Vec::new(),
         }
@@ -210,7 +236,7 @@ impl Default for Stack {
 
 impl Stack {
     #[inline(always)]
-    fn push(&mut self, entry: (u32, u8)) {
+    fn push(&mut self, entry: Entry) {
         if self.len < self.inline.len() {
             self.inline[self.len] = entry;
             self.len += 1;
@@ -220,7 +246,7 @@ impl Stack {
     }
 
     #[inline(always)]
-    fn pop(&mut self) -> Option<(u32, u8)> {
+    fn pop(&mut self) -> Option<Entry> {
         if let Some(e) = self.spill.pop() {
             return Some(e);
         }
