@@ -19,6 +19,7 @@ use crate::core::params::Params;
 use crate::core::sampling::power_heuristic;
 use crate::render::integrator::{Integrator, IntegratorContext};
 use crate::render::sampler::PixelSample;
+use crate::scene::bsdf::Bsdf;
 use crate::scene::light::Light;
 use crate::scene::world::{Intersection, World};
 use glam::{Vec2, Vec3};
@@ -50,6 +51,7 @@ pub fn create(p: &Params, ctx: &IntegratorContext) -> Result<Box<dyn Integrator>
 /// A path vertex: the surface met, its shading frame, and the direction back along the path.
 struct Vertex<'a> {
     isect: Intersection<'a>,
+    bsdf: Bsdf,
     frame: Frame,
     wo: Vec3,
 }
@@ -60,21 +62,21 @@ impl Vertex<'_> {
         let n = self.isect.point.n;
         let reflect = wi.dot(n) * self.wo.dot(n) > 0.0;
         let (wo, wi) = (self.frame.to_local(self.wo), self.frame.to_local(wi));
-        self.isect.material.f(wo, wi, reflect)
+        self.bsdf.f(wo, wi, reflect)
     }
 
     fn pdf(&self, wi: Vec3) -> f32 {
         let (wo, wi) = (self.frame.to_local(self.wo), self.frame.to_local(wi));
-        self.isect.material.pdf(wo, wi)
+        self.bsdf.pdf(wo, wi)
     }
 
     /// pbrt's BSDF::Sample_f, over every lobe or (for direct light) the non-delta ones only.
     fn sample(&self, u: Vec2, with_delta: bool) -> Option<(Vec3, Vec3, f32, bool)> {
-        if !with_delta && !self.isect.material.has_glossy_lobe() {
+        if !with_delta && !self.bsdf.has_glossy_lobe() {
             return None;
         }
         let wo = self.frame.to_local(self.wo);
-        let s = self.isect.material.sample_f(wo, u, |wi| self.f(self.frame.to_world(wi)))?;
+        let s = self.bsdf.sample_f(wo, u, |wi| self.f(self.frame.to_world(wi)))?;
         let wi = self.frame.to_world(s.wi);
         Some((wi, s.f, s.pdf, s.specular))
     }
@@ -106,11 +108,12 @@ impl Integrator for Path {
             }
             let frame = Frame::from_normal(isect.ns);
             let v = Vertex {
+                bsdf: world.bsdf(&isect),
                 isect,
                 frame,
                 wo: -ray.dir,
             };
-            if v.isect.material.has_glossy_lobe() {
+            if v.bsdf.has_glossy_lobe() {
                 l += beta * self.one_light(&v, world, samples);
             }
             let u = samples.get_2d();
@@ -123,7 +126,7 @@ impl Integrator for Path {
                 break;
             }
             specular_bounce = specular;
-            if let (true, Some(eta)) = (specular, v.isect.material.refraction_index()) {
+            if let (true, Some(eta)) = (specular, v.bsdf.refraction_index()) {
                 let into = wi.dot(v.isect.point.n) * v.wo.dot(v.isect.point.n) < 0.0;
                 if into {
                     eta_scale *= match v.wo.dot(v.isect.point.n) > 0.0 {

@@ -7,6 +7,7 @@
 use crate::core::error::Result;
 use crate::core::geometry::{Frame, Ray};
 use crate::render::integrator::{Integrator, IntegratorContext};
+use crate::scene::bsdf::Bsdf;
 use crate::scene::light::Light;
 use crate::scene::material::SpecularSample;
 use crate::core::params::Params;
@@ -56,7 +57,7 @@ impl Integrator for Whitted {
     ) {
         let mut at: [Option<Shading>; PACKET_LANES] = [None; PACKET_LANES];
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
-            at[k] = hit.as_ref().map(|isect| Shading::new(isect, ray));
+            at[k] = hit.as_ref().map(|isect| Shading::new(isect, ray, world));
             out[k] = match (hit, &at[k]) {
                 (Some(isect), Some(sh)) => emitted(isect, sh),
                 _ => world.escaped(ray),
@@ -93,16 +94,17 @@ impl Integrator for Whitted {
     }
 }
 
-/// What shading a hit needs of the ray: the outgoing direction, in world and local frame.
+/// What shading a hit needs: the outgoing direction, in world and local frame, and the BSDF.
 #[derive(Clone, Copy)]
 struct Shading {
     wo: Vec3,
     frame: Frame,
     wo_local: Vec3,
+    bsdf: Bsdf,
 }
 
 impl Shading {
-    fn new(isect: &Intersection, ray: &Ray) -> Self {
+    fn new(isect: &Intersection, ray: &Ray, world: &World) -> Self {
         let wo = -ray.dir;
         let frame = Frame::from_normal(isect.ns);
         let wo_local = frame.to_local(wo);
@@ -110,6 +112,7 @@ impl Shading {
             wo,
             frame,
             wo_local,
+            bsdf: world.bsdf(isect),
         }
     }
 }
@@ -133,7 +136,7 @@ impl Whitted {
         let Some(isect) = hit else {
             return world.escaped(ray);
         };
-        let sh = Shading::new(&isect, ray);
+        let sh = Shading::new(&isect, ray, world);
         let mut l = emitted(&isect, &sh);
         self.direct(&isect, &sh, world, samples, |c, shadow| {
             if !world.occluded(shadow) {
@@ -178,9 +181,7 @@ impl Whitted {
             return None;
         }
         let reflect = ls.wi.dot(isect.point.n) * sh.wo.dot(isect.point.n) > 0.0;
-        let f = isect
-            .material
-            .f(sh.wo_local, sh.frame.to_local(ls.wi), reflect);
+        let f = sh.bsdf.f(sh.wo_local, sh.frame.to_local(ls.wi), reflect);
         // No shadow ray where the light cannot contribute (with the skip off, the ray is
         // traced and its zero contribution added, to measure what the skip saves).
         if self.skips.skip_shadow_rays && (f == Vec3::ZERO || ls.li == Vec3::ZERO) {
@@ -204,15 +205,17 @@ impl Whitted {
         // dimensions, which nothing after them uses) leaves every pixel as it was.
         let no_lobes = self.skips.skip_specular && !world.has_specular();
         if depth + 1 < self.max_depth && !no_lobes {
-            let reflected = isect.material.sample_specular_reflection(sh.wo_local);
+            // One 2D sample per lobe kind either way, as pbrt's BSDF::Sample_f takes it.
+            let u = samples.get_2d();
+            let reflected = sh.bsdf.sample_specular_reflection(sh.wo_local, u);
             *l += self.specular(reflected, isect, &sh.frame, world, samples, depth);
-            let transmitted = isect.material.sample_specular_transmission(sh.wo_local);
+            let u = samples.get_2d();
+            let transmitted = sh.bsdf.sample_specular_transmission(sh.wo_local, u);
             *l += self.specular(transmitted, isect, &sh.frame, world, samples, depth);
         }
     }
 
     /// pbrt's SpecularReflect / SpecularTransmit: f · Li · |cos| / pdf along the sampled lobe.
-    /// Takes one 2D sample either way, as pbrt's BSDF::Sample_f does.
     fn specular(
         &self,
         sample: Option<SpecularSample>,
@@ -222,7 +225,6 @@ impl Whitted {
         samples: &mut PixelSample,
         depth: u32,
     ) -> Vec3 {
-        let _ = samples.get_2d();
         let Some(s) = sample else {
             return Vec3::ZERO;
         };

@@ -851,6 +851,14 @@ fn substrate_matches_pbrt_v3() {
     a.check(0.002, 0.005, 0.01);
 }
 
+/// pbrt-v3's mix material: plastic with matte, a mirror with matte (an rgb amount), glass
+/// with matte and two mattes by a texture, under Whitted, against pbrt-v3's own render.
+#[test]
+fn mix_matches_pbrt_v3() {
+    let a = common::agreement_with_pbrt_v3("pbrt-mix");
+    a.check(0.002, 0.005, 0.01);
+}
+
 /// pbrt-v3's projection light, with an image and without one, under rotations, against
 /// pbrt-v3's own render (measured: means within 0.04%, blocks within 0.08%, relative RMSE
 /// 0.022). The frusta have hard edges: a camera sample whose light ray falls on the other

@@ -102,6 +102,18 @@ pub struct SurfaceMaterial {
     pub base: Material,
     /// The textured parameters, applied in order.
     pub textures: Vec<(Slot, TexRef)>,
+    /// For pbrt-v3's `mix`, the second material and the weights: this material (the first)
+    /// is scaled by `amount`, the second by 1 − `amount`.
+    pub mix: Option<Box<SurfaceMix>>,
+}
+
+/// The second half of a `mix` ([`SurfaceMaterial::mix`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurfaceMix {
+    /// The second material (never itself a mix).
+    pub second: SurfaceMaterial,
+    /// The first material's weight per channel, clamped to [0, 1] where evaluated.
+    pub amount: TexRef,
 }
 
 impl From<Material> for SurfaceMaterial {
@@ -109,6 +121,7 @@ impl From<Material> for SurfaceMaterial {
         SurfaceMaterial {
             base,
             textures: Vec::new(),
+            mix: None,
         }
     }
 }
@@ -126,7 +139,26 @@ impl SurfaceMaterial {
         Ok(SurfaceMaterial {
             base,
             textures: bound.textures,
+            mix: None,
         })
+    }
+
+    /// pbrt-v3's `mix` of `first` and `second` (neither a mix), `first` weighted by `amount`.
+    pub fn mix(first: SurfaceMaterial, second: SurfaceMaterial, amount: TexRef) -> Self {
+        SurfaceMaterial {
+            mix: Some(Box::new(SurfaceMix { second, amount })),
+            ..first
+        }
+    }
+
+    /// Whether any part of the material has a delta lobe.
+    pub fn is_specular(&self) -> bool {
+        self.base.is_specular() || self.mix.as_ref().is_some_and(|m| m.second.is_specular())
+    }
+
+    /// Whether evaluating it at a point reads textures (and so the point's (u, v)).
+    pub fn is_textured(&self) -> bool {
+        !self.textures.is_empty() || self.mix.is_some()
     }
 
     /// The material at a surface point: its textures evaluated there.
@@ -431,6 +463,36 @@ impl Material {
         }
     }
 
+    /// How many BxDFs pbrt-v3 gives the material (its non-black lobes; glass one
+    /// FresnelSpecular, as pbrt-v3 builds it where several lobes are allowed).
+    pub fn lobes(&self) -> u32 {
+        match *self {
+            Material::Matte { kd } | Material::OrenNayar { kd, .. } => (kd != Vec3::ZERO) as u32,
+            Material::Plastic { kd, ks, .. } => (kd != Vec3::ZERO) as u32 + (ks != Vec3::ZERO) as u32,
+            Material::Metal { .. } => 1,
+            Material::Substrate { kd, ks, .. } => (kd != Vec3::ZERO || ks != Vec3::ZERO) as u32,
+            Material::Mirror { kr } => (kr != Vec3::ZERO) as u32,
+            Material::Glass { kr, kt, .. } => (kr != Vec3::ZERO || kt != Vec3::ZERO) as u32,
+        }
+    }
+
+    /// How many specular reflection lobes pbrt-v3 gives the material where it builds glass
+    /// as separate reflection and transmission (Whitted).
+    pub fn specular_reflection_lobes(&self) -> u32 {
+        match *self {
+            Material::Mirror { kr } | Material::Glass { kr, .. } => (kr != Vec3::ZERO) as u32,
+            _ => 0,
+        }
+    }
+
+    /// How many specular transmission lobes (glass with a non-black `kt`).
+    pub fn specular_transmission_lobes(&self) -> u32 {
+        match *self {
+            Material::Glass { kt, .. } => (kt != Vec3::ZERO) as u32,
+            _ => 0,
+        }
+    }
+
     /// Whether the material has a delta (specular) lobe the integrator must recurse into.
     pub fn is_specular(&self) -> bool {
         matches!(self, Material::Mirror { .. } | Material::Glass { .. })
@@ -615,7 +677,7 @@ impl Material {
 }
 
 /// The largest f32 below 1 (pbrt's OneMinusEpsilon).
-const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
+pub const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
 
 /// A direction drawn from a BSDF, with the BSDF's value and density there.
 #[derive(Clone, Copy, Debug)]
@@ -631,7 +693,8 @@ pub struct BsdfSample {
 }
 
 impl BsdfSample {
-    fn glossy(wi: Vec3, f: Vec3, pdf: f32) -> Self {
+    /// A sample of a non-delta lobe.
+    pub fn glossy(wi: Vec3, f: Vec3, pdf: f32) -> Self {
         BsdfSample {
             wi,
             f,
@@ -640,7 +703,8 @@ impl BsdfSample {
         }
     }
 
-    fn delta(wi: Vec3, f: Vec3, pdf: f32) -> Self {
+    /// A sample of a delta lobe.
+    pub fn delta(wi: Vec3, f: Vec3, pdf: f32) -> Self {
         BsdfSample {
             wi,
             f,

@@ -5,6 +5,7 @@
 //! and the JSON path.
 
 pub mod accel;
+pub mod bsdf;
 pub mod envmap;
 pub mod light;
 pub mod material;
@@ -340,13 +341,81 @@ fn read_materials(
             ),
         )
     })?;
-    for (name, m) in map {
-        let p = Params::new(m, format!("materials.{name}"))?;
-        let idx = builder.add_material(SurfaceMaterial::from_params(&p, textures)?);
-        p.finish()?;
-        names.insert(name.clone(), idx);
+    // Plain materials first, then the mixes, which name them.
+    for mixes in [false, true] {
+        for (name, m) in map {
+            let p = Params::new(m, format!("materials.{name}"))?;
+            if (p.type_name().ok() == Some(MIX)) != mixes {
+                continue;
+            }
+            let named = |n: &str| names.get(n).map(|&i| builder.material(i).clone());
+            let material = read_material(&p, textures, &named)?;
+            p.finish()?;
+            names.insert(name.clone(), builder.add_material(material));
+        }
     }
     Ok(names)
+}
+
+/// The material type that mixes two others (pbrt-v3's MixMaterial).
+const MIX: &str = "mix";
+
+/// A material object: one of the registered materials, or a `mix` of two materials, each a
+/// name `named` knows or an object, `amount` (default 0.5, a spectrum or a texture) the
+/// weight of the first.
+fn read_material(
+    p: &Params,
+    textures: &mut TextureReader,
+    named: &dyn Fn(&str) -> Option<SurfaceMaterial>,
+) -> Result<SurfaceMaterial> {
+    if p.type_name()? != MIX {
+        return SurfaceMaterial::from_params(p, textures);
+    }
+    let key = p.key_path("materials");
+    let list = match p.get("materials") {
+        Some(Value::Array(list)) if list.len() == 2 => list,
+        Some(v) => {
+            let found = match v {
+                Value::Array(list) => format!("{} entries", list.len()),
+                v => type_name(v).to_string(),
+            };
+            return Err(Error::at(
+                &key,
+                format!("expected two materials (names or objects), found {found}"),
+            ));
+        }
+        None => return Err(Error::at(p.path(), "a mix needs \"materials\": [first, second]")),
+    };
+    let mut halves = Vec::with_capacity(2);
+    for (i, v) in list.iter().enumerate() {
+        let path = format!("{key}[{i}]");
+        let m = match v {
+            Value::String(name) => named(name).ok_or_else(|| {
+                Error::at(
+                    &path,
+                    format!("no plain material named \"{name}\" (a mix names materials that are not mixes)"),
+                )
+            })?,
+            Value::Object(_) => {
+                let q = Params::new(v, path.clone())?;
+                let m = read_material(&q, textures, named)?;
+                q.finish()?;
+                m
+            }
+            v => {
+                let found = type_name(v);
+                return Err(Error::at(&path, format!("expected a material name or object, found {found}")));
+            }
+        };
+        if m.mix.is_some() {
+            return Err(Error::at(&path, "a mix of mixes is not supported: mix two plain materials"));
+        }
+        halves.push(m);
+    }
+    let amount = textures.spectrum(p, "amount", Vec3::splat(0.5))?;
+    let second = halves.pop().expect("two halves");
+    let first = halves.pop().expect("two halves");
+    Ok(SurfaceMaterial::mix(first, second, amount))
 }
 
 /// What reading a shape needs from the scene read so far.
@@ -375,7 +444,9 @@ fn material_ref(p: &Params, ctx: &mut Context) -> Result<Option<u32>> {
         }),
         Some(v @ Value::Object(_)) => {
             let mp = Params::new(v, p.key_path("material"))?;
-            let m = SurfaceMaterial::from_params(&mp, ctx.textures)?;
+            let builder = &*ctx.builder;
+            let named = |n: &str| ctx.materials.get(n).map(|&i| builder.material(i).clone());
+            let m = read_material(&mp, ctx.textures, &named)?;
             mp.finish()?;
             Ok(Some(ctx.builder.add_material(m)))
         }

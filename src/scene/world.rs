@@ -6,7 +6,8 @@ use crate::core::fingerprint::Fingerprint;
 use crate::core::geometry::{Ray, SurfacePoint};
 use crate::scene::accel::{Accel, AccelOptions, Hit};
 use crate::scene::light::Light;
-use crate::scene::material::{Material, SurfaceMaterial};
+use crate::scene::bsdf::Bsdf;
+use crate::scene::material::{Material, SurfaceMaterial, SurfaceMix};
 pub use crate::scene::packet::LANES as PACKET_LANES;
 use crate::scene::quadric::Quadric;
 use crate::scene::shape::{Geometry, Primitive, Sphere, Triangle, NO_ATTRS, NO_LIGHT};
@@ -38,6 +39,8 @@ pub struct Intersection<'a> {
     pub uv: Vec2,
     /// The area light of the surface, if it emits.
     pub light: Option<&'a Light>,
+    /// For a `mix` material, its second half ([`World::bsdf`] evaluates it at the point).
+    pub mix: Option<&'a SurfaceMix>,
 }
 
 /// Everything a ray can meet.
@@ -87,6 +90,11 @@ impl WorldBuilder {
     /// An empty builder.
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// The material at `index` (as [`WorldBuilder::add_material`] returned it).
+    pub fn material(&self, index: u32) -> &SurfaceMaterial {
+        &self.materials[index as usize]
     }
 
     /// Adds a material, returning its index.
@@ -244,7 +252,7 @@ impl WorldBuilder {
 
     /// Builds the BVH with `accel`'s options and freezes the world.
     pub fn build_with(self, accel: AccelOptions) -> World {
-        let has_specular = self.materials.iter().any(|m| m.base.is_specular());
+        let has_specular = self.materials.iter().any(SurfaceMaterial::is_specular);
         World {
             accel: Accel::build(self.prims, accel),
             materials: self.materials,
@@ -333,7 +341,7 @@ impl World {
         };
         let surface = &self.materials[prim.material as usize];
         // (u, v) only where a texture reads them: an untextured hit skips their work.
-        let (material, uv) = if surface.textures.is_empty() {
+        let (material, uv) = if !surface.is_textured() {
             (surface.base, Vec2::ZERO)
         } else {
             let uv = match &prim.geometry {
@@ -351,7 +359,21 @@ impl World {
             material,
             uv,
             light: (prim.light != NO_LIGHT).then(|| &self.lights[prim.light as usize]),
+            mix: surface.mix.as_deref(),
         }
+    }
+
+    /// The BSDF at a hit: its material, or for a `mix` both halves evaluated at the point.
+    pub fn bsdf(&self, isect: &Intersection) -> Bsdf {
+        let Some(mix) = isect.mix else {
+            return Bsdf::One(isect.material);
+        };
+        let at = TexturePoint {
+            p: isect.point.p,
+            uv: isect.uv,
+        };
+        let second = mix.second.at(&self.textures, &at);
+        Bsdf::mix(isect.material, second, self.textures.eval(mix.amount, &at))
     }
 
     /// The surface point and shading normal at barycentrics `b` (of p1 and p2).

@@ -244,7 +244,7 @@ impl Builder {
             "Material" => {
                 let ty = r.string()?;
                 let p = r.params(&format!("Material \"{ty}\""), t)?;
-                self.state.material = material(&ty, &p, &self.textures, &mut r.warnings)?;
+                self.state.material = material(&ty, &p, &self.textures, &self.named, &mut r.warnings)?;
             }
             "MakeNamedMaterial" => {
                 let name = r.string()?;
@@ -252,7 +252,7 @@ impl Builder {
                 let ty = p
                     .string("type")
                     .ok_or_else(|| p.err("missing \"string type\"".into()))?;
-                let m = material(&ty, &p, &self.textures, &mut r.warnings)?;
+                let m = material(&ty, &p, &self.textures, &self.named, &mut r.warnings)?;
                 self.named.insert(name, m);
             }
             "NamedMaterial" => {
@@ -739,6 +739,7 @@ pub(super) fn material(
     ty: &str,
     p: &Params,
     tex: &NamedTextures,
+    named: &Map<String, Value>,
     warnings: &mut Vec<String>,
 ) -> Result<Value> {
     let rgb = |name: &str, default: f64| tex.param(p, name, Kind::Spectrum, default);
@@ -790,6 +791,22 @@ pub(super) fn material(
                 None => p.float("index", 1.5)?,
             };
             json!({"type": "glass", "kr": rgb("Kr", 1.0)?, "kt": rgb("Kt", 1.0)?, "eta": eta})
+        }
+        "mix" => {
+            // pbrt-v3's MixMaterial: namedmaterial1 weighted by amount, namedmaterial2 by
+            // 1 − amount; both inline here, as every shape's material is.
+            let mut parts = Vec::with_capacity(2);
+            for key in ["namedmaterial1", "namedmaterial2"] {
+                let name = p.string(key).unwrap_or_default();
+                let m = named.get(&name).ok_or_else(|| {
+                    p.err(format!("{key} \"{name}\": no such named material"))
+                })?;
+                if m["type"] == "mix" {
+                    return Err(p.err(format!("{key} \"{name}\" is a mix: a mix of mixes is not supported")));
+                }
+                parts.push(m.clone());
+            }
+            json!({"type": "mix", "materials": parts, "amount": rgb("amount", 0.5)?})
         }
         other => return Err(p.err(format!("unsupported material \"{other}\""))),
     };

@@ -1,0 +1,240 @@
+//! The scattering at one surface point as the integrators see it: one material, or pbrt-v3's
+//! `mix` of two (its MixMaterial: every lobe of the first scaled by `amount`, every lobe of
+//! the second by 1 − `amount`, all of them in one BSDF).
+//!
+//! pbrt-v3's BSDF picks one of its N lobes uniformly and averages the N lobes' densities. A
+//! mix picks the first material with probability n₁/N and lets it pick among its own n₁
+//! lobes with the same sample remapped, so each lobe is picked with 1/N, as in pbrt-v3.
+
+use crate::scene::material::{BsdfSample, Material, SpecularSample, ONE_MINUS_EPSILON};
+use glam::{Vec2, Vec3};
+
+/// A surface point's BSDF.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Bsdf {
+    /// One material, as it is.
+    One(Material),
+    /// Two materials, each scaled (pbrt's ScaledBxDF on each of their lobes).
+    Mix {
+        /// The first and second material, evaluated at the point.
+        parts: [Material; 2],
+        /// Their scales: `amount` and 1 − `amount`, clamped to [0, 1].
+        scale: [Vec3; 2],
+    },
+}
+
+impl Bsdf {
+    /// A mix of `first` and `second` with the first's weight `amount` (clamped, as pbrt-v3).
+    pub fn mix(first: Material, second: Material, amount: Vec3) -> Self {
+        let s1 = amount.clamp(Vec3::ZERO, Vec3::ONE);
+        let s2 = (Vec3::ONE - s1).clamp(Vec3::ZERO, Vec3::ONE);
+        Bsdf::Mix {
+            parts: [first, second],
+            scale: [s1, s2],
+        }
+    }
+
+    /// Non-delta BSDF value f(wo, wi), local frame; `reflect` as in [`Material::f`].
+    pub fn f(&self, wo: Vec3, wi: Vec3, reflect: bool) -> Vec3 {
+        match self {
+            Bsdf::One(m) => m.f(wo, wi, reflect),
+            Bsdf::Mix { parts, scale } => {
+                scale[0] * parts[0].f(wo, wi, reflect) + scale[1] * parts[1].f(wo, wi, reflect)
+            }
+        }
+    }
+
+    /// pbrt-v3's BSDF::Pdf: the mean density of all lobes (delta lobes count, with density 0).
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        match self {
+            Bsdf::One(m) => m.pdf(wo, wi),
+            Bsdf::Mix { parts, .. } => {
+                let n = parts.map(|m| m.lobes());
+                let total = n[0] + n[1];
+                if total == 0 {
+                    return 0.0;
+                }
+                // Each material's pdf is the mean over its own lobes.
+                let sum = n[0] as f32 * parts[0].pdf(wo, wi) + n[1] as f32 * parts[1].pdf(wo, wi);
+                sum / total as f32
+            }
+        }
+    }
+
+    /// pbrt-v3's BSDF::Sample_f over every lobe ([`Material::sample_f`]); `f` is the whole
+    /// BSDF's non-delta value at a direction (with the geometric reflection test).
+    pub fn sample_f(&self, wo: Vec3, u: Vec2, f: impl Fn(Vec3) -> Vec3) -> Option<BsdfSample> {
+        let (parts, scale) = match self {
+            Bsdf::One(m) => return m.sample_f(wo, u, f),
+            Bsdf::Mix { parts, scale } => (parts, scale),
+        };
+        let n = parts.map(|m| m.lobes());
+        let total = n[0] + n[1];
+        let (k, ux) = pick(u.x, n)?;
+        let s = parts[k].sample_f(wo, Vec2::new(ux, u.y), &f)?;
+        if s.specular {
+            // A delta lobe: its own value, scaled, and its pdf times 1/N of being picked
+            // (a material with a delta lobe has just that one).
+            let pdf = s.pdf * n[k] as f32 / total as f32;
+            return Some(BsdfSample::delta(s.wi, scale[k] * s.f, pdf));
+        }
+        let pdf = self.pdf(wo, s.wi);
+        let value = f(s.wi);
+        (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(s.wi, value, pdf))
+    }
+
+    /// The specular reflection as pbrt-v3's Whitted samples it: one of the matching lobes
+    /// picked with `u.x`, its weight divided by the 1/M of picking it.
+    pub fn sample_specular_reflection(&self, wo: Vec3, u: Vec2) -> Option<SpecularSample> {
+        match self {
+            Bsdf::One(m) => m.sample_specular_reflection(wo),
+            Bsdf::Mix { parts, scale } => {
+                let n = parts.map(|m| m.specular_reflection_lobes());
+                let (k, _) = pick(u.x, n)?;
+                let s = parts[k].sample_specular_reflection(wo)?;
+                Some(scaled(s, scale[k] * (n[0] + n[1]) as f32))
+            }
+        }
+    }
+
+    /// The specular transmission, as [`Bsdf::sample_specular_reflection`].
+    pub fn sample_specular_transmission(&self, wo: Vec3, u: Vec2) -> Option<SpecularSample> {
+        match self {
+            Bsdf::One(m) => m.sample_specular_transmission(wo),
+            Bsdf::Mix { parts, scale } => {
+                let n = parts.map(|m| m.specular_transmission_lobes());
+                let (k, _) = pick(u.x, n)?;
+                let s = parts[k].sample_specular_transmission(wo)?;
+                Some(scaled(s, scale[k] * (n[0] + n[1]) as f32))
+            }
+        }
+    }
+
+    /// Whether a non-delta lobe exists (light sampling can reach the surface).
+    pub fn has_glossy_lobe(&self) -> bool {
+        match self {
+            Bsdf::One(m) => m.has_glossy_lobe(),
+            Bsdf::Mix { parts, .. } => parts.iter().any(Material::has_glossy_lobe),
+        }
+    }
+
+    /// The index of refraction of the BSDF: pbrt-v3's mix keeps the first material's.
+    pub fn refraction_index(&self) -> Option<f32> {
+        match self {
+            Bsdf::One(m) => m.refraction_index(),
+            Bsdf::Mix { parts, .. } => parts[0].refraction_index(),
+        }
+    }
+}
+
+/// Which part a sample `u` picks when part k has `n[k]` lobes and each lobe is equally
+/// likely, with `u` remapped to [0, 1) within that part; none without lobes.
+fn pick(u: f32, n: [u32; 2]) -> Option<(usize, f32)> {
+    let total = n[0] + n[1];
+    if total == 0 {
+        return None;
+    }
+    let lobe = ((u * total as f32) as u32).min(total - 1);
+    let (k, first) = if lobe < n[0] { (0, 0) } else { (1, n[0]) };
+    let within = ((u * total as f32 - first as f32) / n[k] as f32).min(ONE_MINUS_EPSILON);
+    Some((k, within))
+}
+
+fn scaled(s: SpecularSample, by: Vec3) -> SpecularSample {
+    SpecularSample {
+        wi: s.wi,
+        f: by * s.f,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MATTE: Material = Material::Matte {
+        kd: Vec3::new(0.8, 0.4, 0.2),
+    };
+    const PLASTIC: Material = Material::Plastic {
+        kd: Vec3::new(0.1, 0.5, 0.3),
+        ks: Vec3::new(0.6, 0.6, 0.6),
+        alpha: 0.3,
+    };
+    const MIRROR: Material = Material::Mirror { kr: Vec3::ONE };
+
+    #[test]
+    fn a_mix_of_two_mattes_is_the_matte_of_the_blend() {
+        let other = Material::Matte {
+            kd: Vec3::new(0.2, 0.2, 0.6),
+        };
+        let amount = Vec3::new(0.25, 0.5, 1.5);
+        let mix = Bsdf::mix(MATTE, other, amount);
+        let (wo, wi) = (Vec3::new(0.3, 0.1, 0.95).normalize(), Vec3::new(-0.5, 0.2, 0.8).normalize());
+        // amount 1.5 clamps to 1: all of the first.
+        let kd = Vec3::new(0.25 * 0.8 + 0.75 * 0.2, 0.5 * 0.4 + 0.5 * 0.2, 0.2);
+        let blended = Material::Matte { kd };
+        assert!((mix.f(wo, wi, true) - blended.f(wo, wi, true)).abs().max_element() < 1e-7);
+        assert_eq!(mix.pdf(wo, wi), blended.pdf(wo, wi));
+        assert_eq!(mix.f(wo, wi, false), Vec3::ZERO);
+    }
+
+    /// Importance-sampled ∫ f cos over the hemisphere against a midpoint quadrature of f cos:
+    /// the sampled density is the one `pdf` reports.
+    #[test]
+    fn a_mix_samples_the_density_it_reports() {
+        let mix = Bsdf::mix(PLASTIC, MATTE, Vec3::splat(0.3));
+        let wo = Vec3::new(0.4, -0.2, 0.89).normalize();
+        let f = |wi: Vec3| mix.f(wo, wi, wi.z * wo.z > 0.0);
+        let (mut sampled, mut count) = (Vec3::ZERO, 0);
+        let n = 400;
+        for i in 0..n {
+            for j in 0..n {
+                let u = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+                count += 1;
+                if let Some(s) = mix.sample_f(wo, u, f) {
+                    assert!(!s.specular);
+                    let pdf = mix.pdf(wo, s.wi);
+                    assert!((s.pdf - pdf).abs() <= 1e-6 * pdf, "{} vs {pdf}", s.pdf);
+                    sampled += s.f * s.wi.z.abs() / s.pdf;
+                }
+            }
+        }
+        sampled /= count as f32;
+        let (mut quad, m) = (Vec3::ZERO, 600);
+        for i in 0..m {
+            for j in 0..m {
+                let cos = (i as f32 + 0.5) / m as f32;
+                let phi = (j as f32 + 0.5) / m as f32 * std::f32::consts::TAU;
+                let sin = (1.0 - cos * cos).sqrt();
+                let wi = Vec3::new(sin * phi.cos(), sin * phi.sin(), cos);
+                quad += f(wi) * cos;
+            }
+        }
+        quad *= std::f32::consts::TAU / (m * m) as f32;
+        let err = ((sampled - quad) / quad).abs().max_element();
+        assert!(err < 0.01, "sampled {sampled} vs quadrature {quad}");
+    }
+
+    #[test]
+    fn a_mix_picks_its_lobes_as_pbrt_v3_does() {
+        // Plastic has two lobes and mirror one: the mirror is picked for u in [2/3, 1), with
+        // probability 1/3, and weighs its scale over that.
+        let mix = Bsdf::mix(PLASTIC, MIRROR, Vec3::splat(0.25));
+        let wo = Vec3::new(0.0, 0.6, 0.8);
+        let s = mix.sample_f(wo, Vec2::new(0.9, 0.5), |_| Vec3::ZERO).expect("mirror");
+        assert!(s.specular);
+        assert!((s.pdf - 1.0 / 3.0).abs() < 1e-7);
+        assert!((s.f - Vec3::splat(0.75) / 0.8).abs().max_element() < 1e-6);
+        assert_eq!(pick(0.5, [2, 1]), Some((0, 0.75)));
+        assert_eq!(pick(0.5, [0, 0]), None);
+        // Whitted's specular reflection: the mirror is the one matching lobe, picked always.
+        let r = mix.sample_specular_reflection(wo, Vec2::new(0.1, 0.1)).expect("mirror");
+        assert!((r.f - Vec3::splat(0.75) / 0.8).abs().max_element() < 1e-6);
+        assert!(mix.sample_specular_transmission(wo, Vec2::ZERO).is_none());
+        // Two mirrors: either is picked with 1/2, so each weighs twice its scale.
+        let two = Bsdf::mix(MIRROR, Material::Mirror { kr: Vec3::splat(0.5) }, Vec3::splat(0.5));
+        let a = two.sample_specular_reflection(wo, Vec2::new(0.2, 0.0)).expect("first");
+        let b = two.sample_specular_reflection(wo, Vec2::new(0.7, 0.0)).expect("second");
+        assert!((a.f - Vec3::splat(1.0) / 0.8).abs().max_element() < 1e-6);
+        assert!((b.f - Vec3::splat(0.5) / 0.8).abs().max_element() < 1e-6);
+    }
+}
