@@ -76,7 +76,7 @@ impl Vertex<'_> {
             return None;
         }
         let wo = self.frame.to_local(self.wo);
-        let s = self.bsdf.sample_f(wo, u, |wi| self.f(self.frame.to_world(wi)))?;
+        let s = self.bsdf.sample_f(wo, u, with_delta, |wi| self.f(self.frame.to_world(wi)))?;
         let wi = self.frame.to_world(s.wi);
         Some((wi, s.f, s.pdf, s.specular))
     }

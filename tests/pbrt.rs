@@ -852,7 +852,8 @@ fn substrate_matches_pbrt_v3() {
 }
 
 /// pbrt-v3's mix material: plastic with matte, a mirror with matte (an rgb amount), glass
-/// with matte and two mattes by a texture, under Whitted, against pbrt-v3's own render.
+/// with matte and two mattes by a texture, under Whitted, against pbrt-v3's own render
+/// (measured: means within 0.01%, blocks within 0.04%, relative RMSE 0.0022).
 #[test]
 fn mix_matches_pbrt_v3() {
     let a = common::agreement_with_pbrt_v3("pbrt-mix");
@@ -886,4 +887,14 @@ fn an_environment_camera_matches_pbrt_v3() {
 fn a_goniometric_light_matches_pbrt_v3() {
     let a = common::agreement_with_pbrt_v3("pbrt-goniometric");
     a.check(0.002, 0.005, 0.02);
+}
+
+/// The same mixes under the path integrator (256 spp), against pbrt-v3's own render
+/// (measured: means within 0.003%, blocks within 0.12%, relative RMSE 0.011). Direct
+/// lighting samples and weighs only the non-delta lobes, as pbrt-v3's EstimateDirect asks:
+/// with the delta lobes counted there, the glass and mirror mixes came out 3-13% bright.
+#[test]
+fn mix_under_the_path_integrator_matches_pbrt_v3() {
+    let a = common::agreement_with_pbrt_v3("pbrt-mix-path");
+    a.check(0.002, 0.005, 0.03);
 }

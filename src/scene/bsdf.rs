@@ -44,41 +44,39 @@ impl Bsdf {
         }
     }
 
-    /// pbrt-v3's BSDF::Pdf: the mean density of all lobes (delta lobes count, with density 0).
+    /// pbrt-v3's BSDF::Pdf over the non-delta lobes (its flags BSDF_ALL & ~BSDF_SPECULAR, as
+    /// direct lighting asks): their mean density.
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         match self {
             Bsdf::One(m) => m.pdf(wo, wi),
-            Bsdf::Mix { parts, .. } => {
-                let n = parts.map(|m| m.lobes());
-                let total = n[0] + n[1];
-                if total == 0 {
-                    return 0.0;
-                }
-                // Each material's pdf is the mean over its own lobes.
-                let sum = n[0] as f32 * parts[0].pdf(wo, wi) + n[1] as f32 * parts[1].pdf(wo, wi);
-                sum / total as f32
-            }
+            Bsdf::Mix { parts, .. } => mean_pdf(parts, matching(parts, false), wo, wi),
         }
     }
 
-    /// pbrt-v3's BSDF::Sample_f over every lobe ([`Material::sample_f`]); `f` is the whole
-    /// BSDF's non-delta value at a direction (with the geometric reflection test).
-    pub fn sample_f(&self, wo: Vec3, u: Vec2, f: impl Fn(Vec3) -> Vec3) -> Option<BsdfSample> {
+    /// pbrt-v3's BSDF::Sample_f ([`Material::sample_f`]) over every lobe, or the non-delta
+    /// ones only without `with_delta`; `f` is the whole BSDF's non-delta value at a direction
+    /// (with the geometric reflection test).
+    pub fn sample_f(
+        &self,
+        wo: Vec3,
+        u: Vec2,
+        with_delta: bool,
+        f: impl Fn(Vec3) -> Vec3,
+    ) -> Option<BsdfSample> {
         let (parts, scale) = match self {
             Bsdf::One(m) => return m.sample_f(wo, u, f),
             Bsdf::Mix { parts, scale } => (parts, scale),
         };
-        let n = parts.map(|m| m.lobes());
-        let total = n[0] + n[1];
+        let n = matching(parts, with_delta);
         let (k, ux) = pick(u.x, n)?;
         let s = parts[k].sample_f(wo, Vec2::new(ux, u.y), &f)?;
         if s.specular {
             // A delta lobe: its own value, scaled, and its pdf times 1/N of being picked
             // (a material with a delta lobe has just that one).
-            let pdf = s.pdf * n[k] as f32 / total as f32;
+            let pdf = s.pdf * n[k] as f32 / (n[0] + n[1]) as f32;
             return Some(BsdfSample::delta(s.wi, scale[k] * s.f, pdf));
         }
-        let pdf = self.pdf(wo, s.wi);
+        let pdf = mean_pdf(parts, n, wo, s.wi);
         let value = f(s.wi);
         (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(s.wi, value, pdf))
     }
@@ -127,6 +125,29 @@ impl Bsdf {
     }
 }
 
+/// The lobes of each part that match: all, or the non-delta ones (a material's lobes are
+/// all delta or none).
+fn matching(parts: &[Material; 2], with_delta: bool) -> [u32; 2] {
+    parts.map(|m| {
+        if with_delta || !m.is_specular() {
+            m.lobes()
+        } else {
+            0
+        }
+    })
+}
+
+/// The mean density of the matching lobes (`n` per part), delta lobes counting with 0.
+fn mean_pdf(parts: &[Material; 2], n: [u32; 2], wo: Vec3, wi: Vec3) -> f32 {
+    let total = n[0] + n[1];
+    if total == 0 {
+        return 0.0;
+    }
+    // Each material's pdf is the mean over its own lobes.
+    let sum = n[0] as f32 * parts[0].pdf(wo, wi) + n[1] as f32 * parts[1].pdf(wo, wi);
+    sum / total as f32
+}
+
 /// Which part a sample `u` picks when part k has `n[k]` lobes and each lobe is equally
 /// likely, with `u` remapped to [0, 1) within that part; none without lobes.
 fn pick(u: f32, n: [u32; 2]) -> Option<(usize, f32)> {
@@ -168,11 +189,19 @@ mod tests {
         };
         let amount = Vec3::new(0.25, 0.5, 1.5);
         let mix = Bsdf::mix(MATTE, other, amount);
-        let (wo, wi) = (Vec3::new(0.3, 0.1, 0.95).normalize(), Vec3::new(-0.5, 0.2, 0.8).normalize());
+        let (wo, wi) = (
+            Vec3::new(0.3, 0.1, 0.95).normalize(),
+            Vec3::new(-0.5, 0.2, 0.8).normalize(),
+        );
         // amount 1.5 clamps to 1: all of the first.
         let kd = Vec3::new(0.25 * 0.8 + 0.75 * 0.2, 0.5 * 0.4 + 0.5 * 0.2, 0.2);
         let blended = Material::Matte { kd };
-        assert!((mix.f(wo, wi, true) - blended.f(wo, wi, true)).abs().max_element() < 1e-7);
+        assert!(
+            (mix.f(wo, wi, true) - blended.f(wo, wi, true))
+                .abs()
+                .max_element()
+                < 1e-7
+        );
         assert_eq!(mix.pdf(wo, wi), blended.pdf(wo, wi));
         assert_eq!(mix.f(wo, wi, false), Vec3::ZERO);
     }
@@ -190,7 +219,7 @@ mod tests {
             for j in 0..n {
                 let u = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
                 count += 1;
-                if let Some(s) = mix.sample_f(wo, u, f) {
+                if let Some(s) = mix.sample_f(wo, u, true, f) {
                     assert!(!s.specular);
                     let pdf = mix.pdf(wo, s.wi);
                     assert!((s.pdf - pdf).abs() <= 1e-6 * pdf, "{} vs {pdf}", s.pdf);
@@ -220,20 +249,34 @@ mod tests {
         // probability 1/3, and weighs its scale over that.
         let mix = Bsdf::mix(PLASTIC, MIRROR, Vec3::splat(0.25));
         let wo = Vec3::new(0.0, 0.6, 0.8);
-        let s = mix.sample_f(wo, Vec2::new(0.9, 0.5), |_| Vec3::ZERO).expect("mirror");
+        let s = mix
+            .sample_f(wo, Vec2::new(0.9, 0.5), true, |_| Vec3::ZERO)
+            .expect("mirror");
         assert!(s.specular);
         assert!((s.pdf - 1.0 / 3.0).abs() < 1e-7);
         assert!((s.f - Vec3::splat(0.75) / 0.8).abs().max_element() < 1e-6);
         assert_eq!(pick(0.5, [2, 1]), Some((0, 0.75)));
         assert_eq!(pick(0.5, [0, 0]), None);
         // Whitted's specular reflection: the mirror is the one matching lobe, picked always.
-        let r = mix.sample_specular_reflection(wo, Vec2::new(0.1, 0.1)).expect("mirror");
+        let r = mix
+            .sample_specular_reflection(wo, Vec2::new(0.1, 0.1))
+            .expect("mirror");
         assert!((r.f - Vec3::splat(0.75) / 0.8).abs().max_element() < 1e-6);
         assert!(mix.sample_specular_transmission(wo, Vec2::ZERO).is_none());
         // Two mirrors: either is picked with 1/2, so each weighs twice its scale.
-        let two = Bsdf::mix(MIRROR, Material::Mirror { kr: Vec3::splat(0.5) }, Vec3::splat(0.5));
-        let a = two.sample_specular_reflection(wo, Vec2::new(0.2, 0.0)).expect("first");
-        let b = two.sample_specular_reflection(wo, Vec2::new(0.7, 0.0)).expect("second");
+        let two = Bsdf::mix(
+            MIRROR,
+            Material::Mirror {
+                kr: Vec3::splat(0.5),
+            },
+            Vec3::splat(0.5),
+        );
+        let a = two
+            .sample_specular_reflection(wo, Vec2::new(0.2, 0.0))
+            .expect("first");
+        let b = two
+            .sample_specular_reflection(wo, Vec2::new(0.7, 0.0))
+            .expect("second");
         assert!((a.f - Vec3::splat(1.0) / 0.8).abs().max_element() < 1e-6);
         assert!((b.f - Vec3::splat(0.5) / 0.8).abs().max_element() < 1e-6);
     }

@@ -468,7 +468,9 @@ impl Material {
     pub fn lobes(&self) -> u32 {
         match *self {
             Material::Matte { kd } | Material::OrenNayar { kd, .. } => (kd != Vec3::ZERO) as u32,
-            Material::Plastic { kd, ks, .. } => (kd != Vec3::ZERO) as u32 + (ks != Vec3::ZERO) as u32,
+            Material::Plastic { kd, ks, .. } => {
+                (kd != Vec3::ZERO) as u32 + (ks != Vec3::ZERO) as u32
+            }
             Material::Metal { .. } => 1,
             Material::Substrate { kd, ks, .. } => (kd != Vec3::ZERO || ks != Vec3::ZERO) as u32,
             Material::Mirror { kr } => (kr != Vec3::ZERO) as u32,

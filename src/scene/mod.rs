@@ -384,7 +384,12 @@ fn read_material(
                 format!("expected two materials (names or objects), found {found}"),
             ));
         }
-        None => return Err(Error::at(p.path(), "a mix needs \"materials\": [first, second]")),
+        None => {
+            return Err(Error::at(
+                p.path(),
+                "a mix needs \"materials\": [first, second]",
+            ))
+        }
     };
     let mut halves = Vec::with_capacity(2);
     for (i, v) in list.iter().enumerate() {
@@ -408,7 +413,10 @@ fn read_material(
             }
         };
         if m.mix.is_some() {
-            return Err(Error::at(&path, "a mix of mixes is not supported: mix two plain materials"));
+            return Err(Error::at(
+                &path,
+                "a mix of mixes is not supported: mix two plain materials",
+            ));
         }
         halves.push(m);
     }

@@ -244,7 +244,8 @@ impl Builder {
             "Material" => {
                 let ty = r.string()?;
                 let p = r.params(&format!("Material \"{ty}\""), t)?;
-                self.state.material = material(&ty, &p, &self.textures, &self.named, &mut r.warnings)?;
+                self.state.material =
+                    material(&ty, &p, &self.textures, &self.named, &mut r.warnings)?;
             }
             "MakeNamedMaterial" => {
                 let name = r.string()?;
@@ -798,11 +799,13 @@ pub(super) fn material(
             let mut parts = Vec::with_capacity(2);
             for key in ["namedmaterial1", "namedmaterial2"] {
                 let name = p.string(key).unwrap_or_default();
-                let m = named.get(&name).ok_or_else(|| {
-                    p.err(format!("{key} \"{name}\": no such named material"))
-                })?;
+                let m = named
+                    .get(&name)
+                    .ok_or_else(|| p.err(format!("{key} \"{name}\": no such named material")))?;
                 if m["type"] == "mix" {
-                    return Err(p.err(format!("{key} \"{name}\" is a mix: a mix of mixes is not supported")));
+                    return Err(p.err(format!(
+                        "{key} \"{name}\" is a mix: a mix of mixes is not supported"
+                    )));
                 }
                 parts.push(m.clone());
             }

@@ -1,0 +1,103 @@
+//! The `mix` material in JSON scenes: what a hit's BSDF is, and the errors. Its agreement with
+//! pbrt-v3's renders is in tests/pbrt.rs.
+
+mod common;
+
+use common::assert_scene_refused;
+use glam::Vec3;
+use parallax::core::geometry::Ray;
+use parallax::scene::bsdf::Bsdf;
+use parallax::scene::material::Material;
+use parallax::scene::{self, LoadOptions};
+
+#[test]
+fn a_mix_names_or_inlines_its_materials_and_weighs_the_first_by_amount() {
+    let dir = tempfile::tempdir().unwrap();
+    // The mix is listed before the material it names; its second half is inline.
+    let text = r#"{"camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]},
+      "materials": {
+        "half": {"type": "mix", "materials": ["red", {"type": "mirror", "kr": 0.5}], "amount": [0.2, 0.4, 0.6]},
+        "red": {"type": "matte", "kd": [0.9, 0.1, 0.1]}
+      },
+      "shapes": [{"type": "sphere", "material": "half"}]}"#;
+    std::fs::write(dir.path().join("s.json"), text).unwrap();
+    let s = scene::load(&dir.path().join("s.json"), LoadOptions::default()).unwrap();
+    let hit = s
+        .world
+        .intersect(&Ray::new(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z))
+        .expect("the sphere");
+    let amount = Vec3::new(0.2, 0.4, 0.6);
+    let expected = Bsdf::Mix {
+        parts: [
+            Material::Matte {
+                kd: Vec3::new(0.9, 0.1, 0.1),
+            },
+            Material::Mirror {
+                kr: Vec3::splat(0.5),
+            },
+        ],
+        scale: [amount, Vec3::ONE - amount],
+    };
+    assert_eq!(s.world.bsdf(&hit), expected);
+    // The mirror half makes the world specular: Whitted recurses into it.
+    assert!(s.world.has_specular());
+}
+
+#[test]
+fn bad_mixes_are_refused_naming_file_and_json_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let head = r#""camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]},
+      "shapes": [{"type": "sphere", "material": "m"}]"#;
+    let cases = [
+        (
+            r#""materials": {"m": {"type": "mix", "materials": ["a"]}, "a": {"type": "matte"}}"#,
+            "materials.m.materials: expected two materials (names or objects), found 1 entries",
+        ),
+        (
+            r#""materials": {"m": {"type": "mix", "materials": ["a", "b"]}, "a": {"type": "matte"}}"#,
+            "materials.m.materials[1]: no plain material named \"b\"",
+        ),
+        (
+            r#""materials": {"m": {"type": "mix", "materials": ["a", {"type": "mix", "materials": ["a", "a"]}]}, "a": {"type": "matte"}}"#,
+            "materials.m.materials[1]: a mix of mixes is not supported",
+        ),
+        (
+            r#""materials": {"m": {"type": "mix", "materials": ["a", 3]}, "a": {"type": "matte"}}"#,
+            "materials.m.materials[1]: expected a material name or object, found a number",
+        ),
+        (
+            r#""materials": {"m": {"type": "mix", "materials": ["a", "a"], "amont": 0.3}, "a": {"type": "matte"}}"#,
+            "materials.m.amont: unknown key",
+        ),
+        (
+            r#""materials": {"m": {"type": "mix"}}"#,
+            "materials.m: a mix needs \"materials\": [first, second]",
+        ),
+    ];
+    for (i, (body, expect)) in cases.iter().enumerate() {
+        let text = format!("{{{head}, {body}}}");
+        assert_scene_refused(dir.path(), &format!("bad{i}.json"), &text, expect);
+    }
+}
+
+#[test]
+fn a_pbrt_mix_of_unknown_or_mixed_materials_is_refused_with_file_and_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let head =
+        "Camera \"perspective\"\nWorldBegin\nMakeNamedMaterial \"a\" \"string type\" \"matte\"\n";
+    let cases = [
+        (
+            "Material \"mix\" \"string namedmaterial1\" \"a\" \"string namedmaterial2\" \"b\"\n",
+            "bad0.pbrt:4: Material \"mix\": namedmaterial2 \"b\": no such named material",
+        ),
+        (
+            "MakeNamedMaterial \"m\" \"string type\" \"mix\" \"string namedmaterial1\" \"a\" \"string namedmaterial2\" \"a\"\n\
+             Material \"mix\" \"string namedmaterial1\" \"m\" \"string namedmaterial2\" \"a\"\n",
+            "namedmaterial1 \"m\" is a mix: a mix of mixes is not supported",
+        ),
+    ];
+    for (i, (body, expect)) in cases.iter().enumerate() {
+        let text = format!("{head}{body}Shape \"sphere\"\nWorldEnd\n");
+        assert_scene_refused(dir.path(), &format!("bad{i}.pbrt"), &text, expect);
+    }
+}
