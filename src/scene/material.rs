@@ -1,5 +1,5 @@
-//! Materials with pbrt-v3's semantics: matte (Lambertian or Oren-Nayar), plastic, mirror and
-//! glass.
+//! Materials with pbrt-v3's semantics: matte (Lambertian or Oren-Nayar), plastic, metal,
+//! substrate, mirror and glass. A `mix` of two is a [`crate::scene::bsdf::Bsdf`].
 //!
 //! Every function works in the local shading frame (normal = +z), as pbrt's BxDFs do.
 
