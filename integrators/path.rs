@@ -50,8 +50,8 @@ pub fn create(p: &Params, ctx: &IntegratorContext) -> Result<Box<dyn Integrator>
 
 /// A path vertex: the surface met, its shading frame, and the direction back along the path.
 struct Vertex<'a> {
-    isect: Intersection<'a>,
-    bsdf: Bsdf,
+    isect: &'a Intersection<'a>,
+    bsdf: Bsdf<'a>,
     frame: Frame,
     wo: Vec3,
 }
@@ -109,7 +109,7 @@ impl Integrator for Path {
             let frame = Frame::from_normal(isect.ns);
             let v = Vertex {
                 bsdf: world.bsdf(&isect),
-                isect,
+                isect: &isect,
                 frame,
                 wo: -ray.dir,
             };

@@ -55,7 +55,7 @@ impl Integrator for Whitted {
         samples: &mut [PixelSample],
         out: &mut [Vec3],
     ) {
-        let mut at: [Option<Shading>; PACKET_LANES] = [None; PACKET_LANES];
+        let mut at: [Option<Shading>; PACKET_LANES] = std::array::from_fn(|_| None);
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
             at[k] = hit.as_ref().map(|isect| Shading::new(isect, ray, world));
             out[k] = match (hit, &at[k]) {
@@ -95,16 +95,15 @@ impl Integrator for Whitted {
 }
 
 /// What shading a hit needs: the outgoing direction, in world and local frame, and the BSDF.
-#[derive(Clone, Copy)]
-struct Shading {
+struct Shading<'a> {
     wo: Vec3,
     frame: Frame,
     wo_local: Vec3,
-    bsdf: Bsdf,
+    bsdf: Bsdf<'a>,
 }
 
-impl Shading {
-    fn new(isect: &Intersection, ray: &Ray, world: &World) -> Self {
+impl<'a> Shading<'a> {
+    fn new(isect: &'a Intersection, ray: &Ray, world: &World) -> Self {
         let wo = -ray.dir;
         let frame = Frame::from_normal(isect.ns);
         let wo_local = frame.to_local(wo);

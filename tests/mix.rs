@@ -6,7 +6,7 @@ mod common;
 use common::assert_scene_refused;
 use glam::Vec3;
 use parallax::core::geometry::Ray;
-use parallax::scene::bsdf::Bsdf;
+use parallax::scene::bsdf::{Bsdf, Mix};
 use parallax::scene::material::Material;
 use parallax::scene::{self, LoadOptions};
 
@@ -27,7 +27,7 @@ fn a_mix_names_or_inlines_its_materials_and_weighs_the_first_by_amount() {
         .intersect(&Ray::new(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z))
         .expect("the sphere");
     let amount = Vec3::new(0.2, 0.4, 0.6);
-    let expected = Bsdf::Mix {
+    let expected = Bsdf::Mix(Box::new(Mix {
         parts: [
             Material::Matte {
                 kd: Vec3::new(0.9, 0.1, 0.1),
@@ -37,7 +37,7 @@ fn a_mix_names_or_inlines_its_materials_and_weighs_the_first_by_amount() {
             },
         ],
         scale: [amount, Vec3::ONE - amount],
-    };
+    }));
     assert_eq!(s.world.bsdf(&hit), expected);
     // The mirror half makes the world specular: Whitted recurses into it.
     assert!(s.world.has_specular());

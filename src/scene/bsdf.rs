@@ -9,36 +9,42 @@
 use crate::scene::material::{BsdfSample, Material, SpecularSample, ONE_MINUS_EPSILON};
 use glam::{Vec2, Vec3};
 
-/// A surface point's BSDF.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Bsdf {
-    /// One material, as it is.
-    One(Material),
-    /// Two materials, each scaled (pbrt's ScaledBxDF on each of their lobes).
-    Mix {
-        /// The first and second material, evaluated at the point.
-        parts: [Material; 2],
-        /// Their scales: `amount` and 1 − `amount`, clamped to [0, 1].
-        scale: [Vec3; 2],
-    },
+/// A surface point's BSDF: small, as the integrators' inner loops hold one per sample.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Bsdf<'a> {
+    /// One material (the hit's own).
+    One(&'a Material),
+    /// Two materials, each scaled.
+    Mix(Box<Mix>),
 }
 
-impl Bsdf {
+/// Two materials, each scaled (pbrt's ScaledBxDF on each of their lobes).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mix {
+    /// The first and second material, evaluated at the point.
+    pub parts: [Material; 2],
+    /// Their scales: `amount` and 1 − `amount`, clamped to [0, 1].
+    pub scale: [Vec3; 2],
+}
+
+impl Bsdf<'_> {
     /// A mix of `first` and `second` with the first's weight `amount` (clamped, as pbrt-v3).
     pub fn mix(first: Material, second: Material, amount: Vec3) -> Self {
         let s1 = amount.clamp(Vec3::ZERO, Vec3::ONE);
         let s2 = (Vec3::ONE - s1).clamp(Vec3::ZERO, Vec3::ONE);
-        Bsdf::Mix {
+        Bsdf::Mix(Box::new(Mix {
             parts: [first, second],
             scale: [s1, s2],
-        }
+        }))
     }
 
     /// Non-delta BSDF value f(wo, wi), local frame; `reflect` as in [`Material::f`].
+    #[inline]
     pub fn f(&self, wo: Vec3, wi: Vec3, reflect: bool) -> Vec3 {
         match self {
             Bsdf::One(m) => m.f(wo, wi, reflect),
-            Bsdf::Mix { parts, scale } => {
+            Bsdf::Mix(mix) => {
+                let Mix { parts, scale } = &**mix;
                 scale[0] * parts[0].f(wo, wi, reflect) + scale[1] * parts[1].f(wo, wi, reflect)
             }
         }
@@ -49,7 +55,7 @@ impl Bsdf {
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         match self {
             Bsdf::One(m) => m.pdf(wo, wi),
-            Bsdf::Mix { parts, .. } => mean_pdf(parts, matching(parts, false), wo, wi),
+            Bsdf::Mix(mix) => mean_pdf(&mix.parts, matching(&mix.parts, false), wo, wi),
         }
     }
 
@@ -65,7 +71,7 @@ impl Bsdf {
     ) -> Option<BsdfSample> {
         let (parts, scale) = match self {
             Bsdf::One(m) => return m.sample_f(wo, u, f),
-            Bsdf::Mix { parts, scale } => (parts, scale),
+            Bsdf::Mix(mix) => (&mix.parts, &mix.scale),
         };
         let n = matching(parts, with_delta);
         let (k, ux) = pick(u.x, n)?;
@@ -86,7 +92,8 @@ impl Bsdf {
     pub fn sample_specular_reflection(&self, wo: Vec3, u: Vec2) -> Option<SpecularSample> {
         match self {
             Bsdf::One(m) => m.sample_specular_reflection(wo),
-            Bsdf::Mix { parts, scale } => {
+            Bsdf::Mix(mix) => {
+                let Mix { parts, scale } = &**mix;
                 let n = parts.map(|m| m.specular_reflection_lobes());
                 let (k, _) = pick(u.x, n)?;
                 let s = parts[k].sample_specular_reflection(wo)?;
@@ -99,7 +106,8 @@ impl Bsdf {
     pub fn sample_specular_transmission(&self, wo: Vec3, u: Vec2) -> Option<SpecularSample> {
         match self {
             Bsdf::One(m) => m.sample_specular_transmission(wo),
-            Bsdf::Mix { parts, scale } => {
+            Bsdf::Mix(mix) => {
+                let Mix { parts, scale } = &**mix;
                 let n = parts.map(|m| m.specular_transmission_lobes());
                 let (k, _) = pick(u.x, n)?;
                 let s = parts[k].sample_specular_transmission(wo)?;
@@ -112,7 +120,7 @@ impl Bsdf {
     pub fn has_glossy_lobe(&self) -> bool {
         match self {
             Bsdf::One(m) => m.has_glossy_lobe(),
-            Bsdf::Mix { parts, .. } => parts.iter().any(Material::has_glossy_lobe),
+            Bsdf::Mix(mix) => mix.parts.iter().any(Material::has_glossy_lobe),
         }
     }
 
@@ -120,7 +128,7 @@ impl Bsdf {
     pub fn refraction_index(&self) -> Option<f32> {
         match self {
             Bsdf::One(m) => m.refraction_index(),
-            Bsdf::Mix { parts, .. } => parts[0].refraction_index(),
+            Bsdf::Mix(mix) => mix.parts[0].refraction_index(),
         }
     }
 }

@@ -364,9 +364,10 @@ impl World {
     }
 
     /// The BSDF at a hit: its material, or for a `mix` both halves evaluated at the point.
-    pub fn bsdf(&self, isect: &Intersection) -> Bsdf {
+    #[inline]
+    pub fn bsdf<'a>(&self, isect: &'a Intersection) -> Bsdf<'a> {
         let Some(mix) = isect.mix else {
-            return Bsdf::One(isect.material);
+            return Bsdf::One(&isect.material);
         };
         let at = TexturePoint {
             p: isect.point.p,
