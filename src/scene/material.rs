@@ -587,7 +587,8 @@ impl Material {
             Material::Metal { alpha, .. } => {
                 let wi = microfacet_direction(wo, u, alpha)?;
                 let pdf = microfacet_pdf(wo, wi, alpha);
-                let value = f(wi);
+                // One lobe: pbrt returns the lobe's own value, without the geometric test.
+                let value = self.f(wo, wi, true);
                 (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(wi, value, pdf))
             }
             Material::Substrate { kd, ks, alpha } => {
@@ -982,6 +983,26 @@ mod tests {
         let mut tex = TextureReader::new(std::path::Path::new("."));
         let err = SurfaceMaterial::from_params(&p, &mut tex).unwrap_err();
         assert!(err.to_string().contains("anisotropic"), "{err}");
+    }
+
+    /// A one-lobe material's sample is the lobe's own value, as pbrt-v3's BSDF::Sample_f
+    /// returns it with one matching component: the caller's `f` (with the geometric-normal
+    /// test) is not asked, so a shading normal that disagrees does not zero the sample.
+    #[test]
+    fn one_lobe_materials_sample_their_own_value() {
+        let wo = Vec3::new(0.3, 0.1, 0.9).normalize();
+        let u = Vec2::new(0.3, 0.6);
+        let metal = Material::Metal {
+            eta: Vec3::new(0.2, 0.9, 1.1),
+            k: Vec3::new(3.9, 2.4, 2.1),
+            alpha: 0.3,
+        };
+        let matte = Material::Matte { kd: Vec3::splat(0.5) };
+        for m in [metal, matte] {
+            let s = m.sample_f(wo, u, |_| Vec3::ZERO).expect("a sample");
+            assert_eq!(s.f, m.f(wo, s.wi, true), "{m:?}");
+            assert!(s.f != Vec3::ZERO);
+        }
     }
 
     #[test]
