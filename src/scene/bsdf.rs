@@ -90,27 +90,39 @@ impl Bsdf<'_> {
     /// The specular reflection as pbrt-v3's Whitted samples it: one of the matching lobes
     /// picked with `u.x`, its weight divided by the 1/M of picking it.
     pub fn sample_specular_reflection(&self, wo: Vec3, u: Vec2) -> Option<SpecularSample> {
-        match self {
-            Bsdf::One(m) => m.sample_specular_reflection(wo),
-            Bsdf::Mix(mix) => {
-                let Mix { parts, scale } = &**mix;
-                let n = parts.map(|m| m.specular_reflection_lobes());
-                let (k, _) = pick(u.x, n)?;
-                let s = parts[k].sample_specular_reflection(wo)?;
-                Some(scaled(s, scale[k] * (n[0] + n[1]) as f32))
-            }
-        }
+        self.sample_specular(
+            wo,
+            u,
+            Material::specular_reflection_lobes,
+            Material::sample_specular_reflection,
+        )
     }
 
     /// The specular transmission, as [`Bsdf::sample_specular_reflection`].
     pub fn sample_specular_transmission(&self, wo: Vec3, u: Vec2) -> Option<SpecularSample> {
+        self.sample_specular(
+            wo,
+            u,
+            Material::specular_transmission_lobes,
+            Material::sample_specular_transmission,
+        )
+    }
+
+    /// One lobe of a kind (`lobes` counts a material's, `sample` draws one) picked with `u.x`.
+    fn sample_specular(
+        &self,
+        wo: Vec3,
+        u: Vec2,
+        lobes: fn(&Material) -> u32,
+        sample: fn(&Material, Vec3) -> Option<SpecularSample>,
+    ) -> Option<SpecularSample> {
         match self {
-            Bsdf::One(m) => m.sample_specular_transmission(wo),
+            Bsdf::One(m) => sample(m, wo),
             Bsdf::Mix(mix) => {
                 let Mix { parts, scale } = &**mix;
-                let n = parts.map(|m| m.specular_transmission_lobes());
+                let n = [lobes(&parts[0]), lobes(&parts[1])];
                 let (k, _) = pick(u.x, n)?;
-                let s = parts[k].sample_specular_transmission(wo)?;
+                let s = sample(&parts[k], wo)?;
                 Some(scaled(s, scale[k] * (n[0] + n[1]) as f32))
             }
         }

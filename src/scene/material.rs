@@ -997,7 +997,9 @@ mod tests {
             k: Vec3::new(3.9, 2.4, 2.1),
             alpha: 0.3,
         };
-        let matte = Material::Matte { kd: Vec3::splat(0.5) };
+        let matte = Material::Matte {
+            kd: Vec3::splat(0.5),
+        };
         for m in [metal, matte] {
             let s = m.sample_f(wo, u, |_| Vec3::ZERO).expect("a sample");
             assert_eq!(s.f, m.f(wo, s.wi, true), "{m:?}");
