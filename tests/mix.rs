@@ -28,15 +28,21 @@ fn a_mix_names_or_inlines_its_materials_and_weighs_the_first_by_amount() {
         .expect("the sphere");
     let amount = Vec3::new(0.2, 0.4, 0.6);
     let expected = Bsdf::Mix(Box::new(Mix {
-        parts: [
-            Material::Matte {
-                kd: Vec3::new(0.9, 0.1, 0.1),
-            },
-            Material::Mirror {
-                kr: Vec3::splat(0.5),
-            },
+        parts: vec![
+            (
+                Material::Matte {
+                    kd: Vec3::new(0.9, 0.1, 0.1),
+                },
+                amount,
+            ),
+            (
+                Material::Mirror {
+                    kr: Vec3::splat(0.5),
+                },
+                Vec3::ONE - amount,
+            ),
         ],
-        scale: [amount, Vec3::ONE - amount],
+        eta: None,
     }));
     assert_eq!(s.world.bsdf(&hit), expected);
     // The mirror half makes the world specular: Whitted recurses into it.

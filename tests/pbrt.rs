@@ -889,6 +889,15 @@ fn a_goniometric_light_matches_pbrt_v3() {
     a.check(0.002, 0.005, 0.02);
 }
 
+/// pbrt-v3's uber material: its defaults, a coat with specular reflection, opacity, specular
+/// transmission and an uber mixed with a matte, under Whitted, against pbrt-v3's render.
+#[test]
+fn uber_matches_pbrt_v3() {
+    let a = common::agreement_with_pbrt_v3("pbrt-uber");
+    eprintln!("MEAS {:?} {:?} {}", a.channels, a.blocks, a.rel_rmse);
+    a.check(0.002, 0.005, 0.01);
+}
+
 /// The same mixes under the path integrator (256 spp), against pbrt-v3's own render
 /// (measured: means within 0.003%, blocks within 0.12%, relative RMSE 0.011). Direct
 /// lighting samples and weighs only the non-delta lobes, as pbrt-v3's EstimateDirect asks:

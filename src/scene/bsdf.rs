@@ -12,30 +12,52 @@ use glam::{Vec2, Vec3};
 /// A surface point's BSDF: small, as the integrators' inner loops hold one per sample.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Bsdf<'a> {
-    /// One material (the hit's own).
+    /// One material (the hit's own), never an uber.
     One(&'a Material),
-    /// Two materials, each scaled.
+    /// Several materials' lobes, each material scaled: a mix, or an uber's lobes.
     Mix(Box<Mix>),
 }
 
-/// Two materials, each scaled (pbrt's ScaledBxDF on each of their lobes).
+/// Materials, each scaled (pbrt's ScaledBxDF on each of their lobes), in one BSDF.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mix {
-    /// The first and second material, evaluated at the point.
-    pub parts: [Material; 2],
-    /// Their scales: `amount` and 1 − `amount`, clamped to [0, 1].
-    pub scale: [Vec3; 2],
+    /// The materials (none an uber) and their scales.
+    pub parts: Vec<(Material, Vec3)>,
+    /// The BSDF's index of refraction (pbrt's `BSDF::eta`), where it has one.
+    pub eta: Option<f32>,
 }
 
-impl Bsdf<'_> {
-    /// A mix of `first` and `second` with the first's weight `amount` (clamped, as pbrt-v3).
-    pub fn mix(first: Material, second: Material, amount: Vec3) -> Self {
+impl<'a> Bsdf<'a> {
+    /// The BSDF of one material: itself, or for an uber its lobes as pbrt-v3's
+    /// UberMaterial makes them.
+    pub fn of(m: &'a Material) -> Self {
+        match *m {
+            Material::Uber { .. } => Bsdf::Mix(Box::new(uber_lobes(m))),
+            _ => Bsdf::One(m),
+        }
+    }
+
+    /// A mix of `first` and `second` with the first's weight `amount` (clamped, as pbrt-v3):
+    /// every lobe of each, scaled; the index of refraction is the first's.
+    pub fn mix(first: Material, second: Material, amount: Vec3) -> Bsdf<'static> {
         let s1 = amount.clamp(Vec3::ZERO, Vec3::ONE);
         let s2 = (Vec3::ONE - s1).clamp(Vec3::ZERO, Vec3::ONE);
-        Bsdf::Mix(Box::new(Mix {
-            parts: [first, second],
-            scale: [s1, s2],
-        }))
+        let eta = Bsdf::of(&first).refraction_index();
+        let scaled = |m: Material, s: Vec3| -> Vec<(Material, Vec3)> {
+            Bsdf::of(&m).parts().map(|(p, k)| (p, s * k)).collect()
+        };
+        let mut parts = scaled(first, s1);
+        parts.extend(scaled(second, s2));
+        Bsdf::Mix(Box::new(Mix { parts, eta }))
+    }
+
+    /// Its materials and their scales.
+    pub fn parts(&self) -> impl Iterator<Item = (Material, Vec3)> + '_ {
+        let (one, many) = match self {
+            Bsdf::One(m) => (Some((**m, Vec3::ONE)), &[][..]),
+            Bsdf::Mix(mix) => (None, &mix.parts[..]),
+        };
+        one.into_iter().chain(many.iter().copied())
     }
 
     /// Non-delta BSDF value f(wo, wi), local frame; `reflect` as in [`Material::f`].
@@ -43,10 +65,9 @@ impl Bsdf<'_> {
     pub fn f(&self, wo: Vec3, wi: Vec3, reflect: bool) -> Vec3 {
         match self {
             Bsdf::One(m) => m.f(wo, wi, reflect),
-            Bsdf::Mix(mix) => {
-                let Mix { parts, scale } = &**mix;
-                scale[0] * parts[0].f(wo, wi, reflect) + scale[1] * parts[1].f(wo, wi, reflect)
-            }
+            Bsdf::Mix(mix) => (mix.parts.iter())
+                .map(|(m, s)| *s * m.f(wo, wi, reflect))
+                .fold(Vec3::ZERO, |a, b| a + b),
         }
     }
 
@@ -55,7 +76,7 @@ impl Bsdf<'_> {
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         match self {
             Bsdf::One(m) => m.pdf(wo, wi),
-            Bsdf::Mix(mix) => mean_pdf(&mix.parts, matching(&mix.parts, false), wo, wi),
+            Bsdf::Mix(mix) => mean_pdf(&mix.parts, &matching(&mix.parts, false), wo, wi),
         }
     }
 
@@ -69,20 +90,23 @@ impl Bsdf<'_> {
         with_delta: bool,
         f: impl Fn(Vec3) -> Vec3,
     ) -> Option<BsdfSample> {
-        let (parts, scale) = match self {
+        let parts = match self {
             Bsdf::One(m) => return m.sample_f(wo, u, f),
-            Bsdf::Mix(mix) => (&mix.parts, &mix.scale),
+            Bsdf::Mix(mix) => &mix.parts,
         };
         let n = matching(parts, with_delta);
-        let (k, ux) = pick(u.x, n)?;
-        let s = parts[k].sample_f(wo, Vec2::new(ux, u.y), &f)?;
+        let (k, ux) = pick(u.x, &n)?;
+        let (part, scale) = parts[k];
+        // One instance for every closure: an uber's own sample_f comes back here.
+        let whole: &dyn Fn(Vec3) -> Vec3 = &f;
+        let s = part.sample_f(wo, Vec2::new(ux, u.y), whole)?;
         if s.specular {
             // A delta lobe: its own value, scaled, and its pdf times 1/N of being picked
             // (a material with a delta lobe has just that one).
-            let pdf = s.pdf * n[k] as f32 / (n[0] + n[1]) as f32;
-            return Some(BsdfSample::delta(s.wi, scale[k] * s.f, pdf));
+            let pdf = s.pdf * n[k] as f32 / n.iter().sum::<u32>() as f32;
+            return Some(BsdfSample::delta(s.wi, scale * s.f, pdf));
         }
-        let pdf = mean_pdf(parts, n, wo, s.wi);
+        let pdf = mean_pdf(parts, &n, wo, s.wi);
         let value = f(s.wi);
         (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(s.wi, value, pdf))
     }
@@ -119,11 +143,11 @@ impl Bsdf<'_> {
         match self {
             Bsdf::One(m) => sample(m, wo),
             Bsdf::Mix(mix) => {
-                let Mix { parts, scale } = &**mix;
-                let n = [lobes(&parts[0]), lobes(&parts[1])];
-                let (k, _) = pick(u.x, n)?;
-                let s = sample(&parts[k], wo)?;
-                Some(scaled(s, scale[k] * (n[0] + n[1]) as f32))
+                let n: Vec<u32> = mix.parts.iter().map(|(m, _)| lobes(m)).collect();
+                let (k, _) = pick(u.x, &n)?;
+                let (part, scale) = mix.parts[k];
+                let s = sample(&part, wo)?;
+                Some(scaled(s, scale * n.iter().sum::<u32>() as f32))
             }
         }
     }
@@ -132,51 +156,110 @@ impl Bsdf<'_> {
     pub fn has_glossy_lobe(&self) -> bool {
         match self {
             Bsdf::One(m) => m.has_glossy_lobe(),
-            Bsdf::Mix(mix) => mix.parts.iter().any(Material::has_glossy_lobe),
+            Bsdf::Mix(mix) => mix.parts.iter().any(|(m, _)| m.has_glossy_lobe()),
         }
     }
 
-    /// The index of refraction of the BSDF: pbrt-v3's mix keeps the first material's.
+    /// The index of refraction of the BSDF (pbrt-v3's mix keeps the first material's).
     pub fn refraction_index(&self) -> Option<f32> {
         match self {
             Bsdf::One(m) => m.refraction_index(),
-            Bsdf::Mix(mix) => mix.parts[0].refraction_index(),
+            Bsdf::Mix(mix) => mix.eta,
         }
+    }
+}
+
+/// pbrt-v3's UberMaterial: a pass-through (straight transmission, 1 − opacity) where the
+/// opacity is below 1, then Lambertian, the glossy coat, specular reflection and specular
+/// transmission, each scaled by the opacity and present only where not black. The BSDF's
+/// index of refraction is 1 with the pass-through, else `eta`.
+fn uber_lobes(m: &Material) -> Mix {
+    let Material::Uber {
+        kd,
+        ks,
+        kr,
+        kt,
+        alpha,
+        eta,
+        opacity,
+    } = *m
+    else {
+        unreachable!("only an uber has uber lobes")
+    };
+    let op = opacity.clamp(Vec3::ZERO, Vec3::ONE);
+    let through = (Vec3::ONE - op).clamp(Vec3::ZERO, Vec3::ONE);
+    let black = Vec3::ZERO;
+    let lobes = [
+        Material::Glass {
+            kr: black,
+            kt: through,
+            eta: 1.0,
+        },
+        Material::Matte { kd: op * kd },
+        Material::Coat {
+            ks: op * ks,
+            alpha,
+            eta,
+        },
+        Material::Glass {
+            kr: op * kr,
+            kt: black,
+            eta,
+        },
+        Material::Glass {
+            kr: black,
+            kt: op * kt,
+            eta,
+        },
+    ];
+    let parts = lobes
+        .into_iter()
+        .filter(|m| m.lobes() > 0)
+        .map(|m| (m, Vec3::ONE))
+        .collect();
+    let eta = if through != black { 1.0 } else { eta };
+    Mix {
+        parts,
+        eta: Some(eta),
     }
 }
 
 /// The lobes of each part that match: all, or the non-delta ones (a material's lobes are
 /// all delta or none).
-fn matching(parts: &[Material; 2], with_delta: bool) -> [u32; 2] {
-    parts.map(|m| {
-        if with_delta || !m.is_specular() {
-            m.lobes()
-        } else {
-            0
-        }
-    })
+fn matching(parts: &[(Material, Vec3)], with_delta: bool) -> Vec<u32> {
+    let count = |m: &Material| match with_delta || !m.is_specular() {
+        true => m.lobes(),
+        false => 0,
+    };
+    parts.iter().map(|(m, _)| count(m)).collect()
 }
 
 /// The mean density of the matching lobes (`n` per part), delta lobes counting with 0.
-fn mean_pdf(parts: &[Material; 2], n: [u32; 2], wo: Vec3, wi: Vec3) -> f32 {
-    let total = n[0] + n[1];
+fn mean_pdf(parts: &[(Material, Vec3)], n: &[u32], wo: Vec3, wi: Vec3) -> f32 {
+    let total: u32 = n.iter().sum();
     if total == 0 {
         return 0.0;
     }
     // Each material's pdf is the mean over its own lobes.
-    let sum = n[0] as f32 * parts[0].pdf(wo, wi) + n[1] as f32 * parts[1].pdf(wo, wi);
+    let sum: f32 = (parts.iter().zip(n))
+        .map(|((m, _), &k)| if k == 0 { 0.0 } else { k as f32 * m.pdf(wo, wi) })
+        .sum();
     sum / total as f32
 }
 
 /// Which part a sample `u` picks when part k has `n[k]` lobes and each lobe is equally
 /// likely, with `u` remapped to [0, 1) within that part; none without lobes.
-fn pick(u: f32, n: [u32; 2]) -> Option<(usize, f32)> {
-    let total = n[0] + n[1];
+fn pick(u: f32, n: &[u32]) -> Option<(usize, f32)> {
+    let total: u32 = n.iter().sum();
     if total == 0 {
         return None;
     }
     let lobe = ((u * total as f32) as u32).min(total - 1);
-    let (k, first) = if lobe < n[0] { (0, 0) } else { (1, n[0]) };
+    let (mut k, mut first) = (0, 0);
+    while lobe >= first + n[k] {
+        first += n[k];
+        k += 1;
+    }
     let within = ((u * total as f32 - first as f32) / n[k] as f32).min(ONE_MINUS_EPSILON);
     Some((k, within))
 }
@@ -275,8 +358,9 @@ mod tests {
         assert!(s.specular);
         assert!((s.pdf - 1.0 / 3.0).abs() < 1e-7);
         assert!((s.f - Vec3::splat(0.75) / 0.8).abs().max_element() < 1e-6);
-        assert_eq!(pick(0.5, [2, 1]), Some((0, 0.75)));
-        assert_eq!(pick(0.5, [0, 0]), None);
+        assert_eq!(pick(0.5, &[2, 1]), Some((0, 0.75)));
+        assert_eq!(pick(0.5, &[0, 1, 1]), Some((2, 0.0)));
+        assert_eq!(pick(0.5, &[0, 0]), None);
         // Whitted's specular reflection: the mirror is the one matching lobe, picked always.
         let r = mix
             .sample_specular_reflection(wo, Vec2::new(0.1, 0.1))

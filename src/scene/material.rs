@@ -6,6 +6,7 @@
 use crate::core::error::Result;
 use crate::core::params::Params;
 use crate::core::plugins::Registry;
+use crate::scene::bsdf::Bsdf;
 use crate::scene::texture::read::TextureReader;
 use crate::scene::texture::{TexRef, TexturePoint, Textures};
 use glam::{Vec2, Vec3};
@@ -58,6 +59,35 @@ pub enum Material {
         /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
         alpha: f32,
     },
+    /// The glossy lobe of pbrt `uber`: Trowbridge-Reitz microfacet reflection with the
+    /// dielectric Fresnel term from outside (pbrt-v3's FresnelDielectric(1, eta)).
+    Coat {
+        /// Glossy reflectance.
+        ks: Vec3,
+        /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
+        alpha: f32,
+        /// Index of refraction of the coat.
+        eta: f32,
+    },
+    /// pbrt `uber`: a pass-through lobe where `opacity` < 1, then Lambertian `kd`, a glossy
+    /// coat `ks`, specular reflection `kr` and specular transmission `kt`, each scaled by
+    /// the opacity; [`crate::scene::bsdf::Bsdf::of`] makes its lobes.
+    Uber {
+        /// Diffuse reflectance.
+        kd: Vec3,
+        /// Glossy reflectance.
+        ks: Vec3,
+        /// Specular reflectance.
+        kr: Vec3,
+        /// Specular transmittance.
+        kt: Vec3,
+        /// Trowbridge-Reitz alpha of the glossy lobe.
+        alpha: f32,
+        /// Index of refraction.
+        eta: f32,
+        /// Opacity per channel (1: opaque).
+        opacity: Vec3,
+    },
     /// pbrt `mirror`: perfect specular reflection, no Fresnel.
     Mirror {
         /// Reflectance.
@@ -92,6 +122,8 @@ pub enum Slot {
     },
     /// Matte's Oren-Nayar sigma, degrees (0: Lambertian).
     Sigma,
+    /// Uber's opacity.
+    Opacity,
 }
 
 /// A material as the scene gives it: constant parameters, and the textures that replace some
@@ -231,6 +263,7 @@ pub const MATERIALS: Registry<MaterialConstructor> = Registry {
         ("substrate", substrate),
         ("mirror", mirror),
         ("glass", glass),
+        ("uber", uber),
     ],
     aliases: &[],
 };
@@ -312,6 +345,23 @@ fn metal(p: &Params, b: &mut Bound) -> Result<Material> {
         alpha: 0.0,
     };
     isotropic_roughness(p, b, 0.01, &mut m)?;
+    Ok(m)
+}
+
+/// pbrt-v3's uber defaults: `kd` 0.25, `ks` 0.25, `kr` 0, `kt` 0, `roughness` 0.1 (or equal
+/// `uroughness` and `vroughness`, `remap_roughness` true), `eta` 1.5, `opacity` 1.
+fn uber(p: &Params, b: &mut Bound) -> Result<Material> {
+    let eta = p.positive_f32("eta", 1.5)?;
+    let mut m = Material::Uber {
+        kd: b.rgb(p, "kd", Slot::Kd, Vec3::splat(0.25))?,
+        ks: b.rgb(p, "ks", Slot::Ks, Vec3::splat(0.25))?,
+        kr: b.rgb(p, "kr", Slot::Kr, Vec3::ZERO)?,
+        kt: b.rgb(p, "kt", Slot::Kt, Vec3::ZERO)?,
+        alpha: 0.0,
+        eta,
+        opacity: b.rgb(p, "opacity", Slot::Opacity, Vec3::ONE)?,
+    };
+    isotropic_roughness(p, b, 0.1, &mut m)?;
     Ok(m)
 }
 
@@ -429,16 +479,26 @@ impl Material {
             (Slot::Kd, Material::Matte { kd })
             | (Slot::Kd, Material::OrenNayar { kd, .. })
             | (Slot::Kd, Material::Plastic { kd, .. })
-            | (Slot::Kd, Material::Substrate { kd, .. }) => *kd = v.max(Vec3::ZERO),
+            | (Slot::Kd, Material::Substrate { kd, .. })
+            | (Slot::Kd, Material::Uber { kd, .. }) => *kd = v.max(Vec3::ZERO),
             (Slot::Ks, Material::Plastic { ks, .. })
-            | (Slot::Ks, Material::Substrate { ks, .. }) => *ks = v.max(Vec3::ZERO),
-            (Slot::Kr, Material::Mirror { kr }) | (Slot::Kr, Material::Glass { kr, .. }) => {
-                *kr = v.max(Vec3::ZERO)
+            | (Slot::Ks, Material::Substrate { ks, .. })
+            | (Slot::Ks, Material::Coat { ks, .. })
+            | (Slot::Ks, Material::Uber { ks, .. }) => *ks = v.max(Vec3::ZERO),
+            (Slot::Kr, Material::Mirror { kr })
+            | (Slot::Kr, Material::Glass { kr, .. })
+            | (Slot::Kr, Material::Uber { kr, .. }) => *kr = v.max(Vec3::ZERO),
+            (Slot::Kt, Material::Glass { kt, .. }) | (Slot::Kt, Material::Uber { kt, .. }) => {
+                *kt = v.max(Vec3::ZERO)
             }
-            (Slot::Kt, Material::Glass { kt, .. }) => *kt = v.max(Vec3::ZERO),
+            (Slot::Opacity, Material::Uber { opacity, .. }) => {
+                *opacity = v.clamp(Vec3::ZERO, Vec3::ONE)
+            }
             (Slot::Roughness { remap }, Material::Plastic { alpha, .. })
             | (Slot::Roughness { remap }, Material::Metal { alpha, .. })
-            | (Slot::Roughness { remap }, Material::Substrate { alpha, .. }) => {
+            | (Slot::Roughness { remap }, Material::Substrate { alpha, .. })
+            | (Slot::Roughness { remap }, Material::Coat { alpha, .. })
+            | (Slot::Roughness { remap }, Material::Uber { alpha, .. }) => {
                 let r = v.x.max(0.0);
                 *alpha = if remap {
                     roughness_to_alpha(r)
@@ -473,6 +533,8 @@ impl Material {
             }
             Material::Metal { .. } => 1,
             Material::Substrate { kd, ks, .. } => (kd != Vec3::ZERO || ks != Vec3::ZERO) as u32,
+            Material::Coat { ks, .. } => (ks != Vec3::ZERO) as u32,
+            Material::Uber { .. } => Bsdf::of(self).parts().map(|(m, _)| m.lobes()).sum(),
             Material::Mirror { kr } => (kr != Vec3::ZERO) as u32,
             Material::Glass { kr, kt, .. } => (kr != Vec3::ZERO || kt != Vec3::ZERO) as u32,
         }
@@ -483,6 +545,10 @@ impl Material {
     pub fn specular_reflection_lobes(&self) -> u32 {
         match *self {
             Material::Mirror { kr } | Material::Glass { kr, .. } => (kr != Vec3::ZERO) as u32,
+            Material::Uber { .. } => Bsdf::of(self)
+                .parts()
+                .map(|(m, _)| m.specular_reflection_lobes())
+                .sum(),
             _ => 0,
         }
     }
@@ -491,13 +557,21 @@ impl Material {
     pub fn specular_transmission_lobes(&self) -> u32 {
         match *self {
             Material::Glass { kt, .. } => (kt != Vec3::ZERO) as u32,
+            Material::Uber { .. } => Bsdf::of(self)
+                .parts()
+                .map(|(m, _)| m.specular_transmission_lobes())
+                .sum(),
             _ => 0,
         }
     }
 
     /// Whether the material has a delta (specular) lobe the integrator must recurse into.
     pub fn is_specular(&self) -> bool {
-        matches!(self, Material::Mirror { .. } | Material::Glass { .. })
+        match self {
+            Material::Mirror { .. } | Material::Glass { .. } => true,
+            Material::Uber { .. } => Bsdf::of(self).parts().any(|(m, _)| m.is_specular()),
+            _ => false,
+        }
     }
 
     /// Non-delta BSDF value f(wo, wi), local frame. `reflect` says whether wo and wi lie on
@@ -512,12 +586,14 @@ impl Material {
             Material::Plastic { kd, ks, alpha } => {
                 let mut f = kd / PI;
                 if ks != Vec3::ZERO {
-                    f += ks * microfacet_reflection(wo, wi, alpha);
+                    f += ks * microfacet_reflection(wo, wi, alpha, 1.5, 1.0);
                 }
                 f
             }
             Material::Metal { eta, k, alpha } => conductor_reflection(wo, wi, alpha, eta, k),
             Material::Substrate { kd, ks, alpha } => fresnel_blend(wo, wi, kd, ks, alpha),
+            Material::Coat { ks, alpha, eta } => ks * microfacet_reflection(wo, wi, alpha, 1.0, eta),
+            Material::Uber { .. } => Bsdf::of(self).f(wo, wi, reflect),
             Material::Mirror { .. } | Material::Glass { .. } => Vec3::ZERO,
         }
     }
@@ -584,7 +660,8 @@ impl Material {
                 let value = f(wi);
                 (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(wi, value, pdf))
             }
-            Material::Metal { alpha, .. } => {
+            Material::Uber { .. } => Bsdf::of(self).sample_f(wo, u, true, f),
+            Material::Metal { alpha, .. } | Material::Coat { alpha, .. } => {
                 let wi = microfacet_direction(wo, u, alpha)?;
                 let pdf = microfacet_pdf(wo, wi, alpha);
                 // One lobe: pbrt returns the lobe's own value, without the geometric test.
@@ -640,6 +717,8 @@ impl Material {
                 }
             }
             Material::Metal { alpha, .. } => microfacet_pdf(wo, wi, alpha),
+            Material::Coat { ks, alpha, .. } if ks != Vec3::ZERO => microfacet_pdf(wo, wi, alpha),
+            Material::Uber { .. } => Bsdf::of(self).pdf(wo, wi),
             Material::Substrate { kd, ks, alpha } if kd != Vec3::ZERO || ks != Vec3::ZERO => {
                 0.5 * (lambertian_pdf(wo, wi) + microfacet_pdf(wo, wi, alpha))
             }
@@ -655,6 +734,8 @@ impl Material {
             Material::Plastic { kd, ks, .. } => kd != Vec3::ZERO || ks != Vec3::ZERO,
             Material::Metal { .. } => true,
             Material::Substrate { kd, ks, .. } => kd != Vec3::ZERO || ks != Vec3::ZERO,
+            Material::Coat { ks, .. } => ks != Vec3::ZERO,
+            Material::Uber { .. } => Bsdf::of(self).has_glossy_lobe(),
             Material::Mirror { .. } | Material::Glass { .. } => false,
         }
     }
@@ -663,6 +744,7 @@ impl Material {
     pub fn refraction_index(&self) -> Option<f32> {
         match *self {
             Material::Glass { eta, .. } => Some(eta),
+            Material::Uber { .. } => Bsdf::of(self).refraction_index(),
             _ => None,
         }
     }
@@ -671,7 +753,10 @@ impl Material {
     pub fn base_color(&self) -> Vec3 {
         match *self {
             Material::Matte { kd } | Material::OrenNayar { kd, .. } => kd,
-            Material::Plastic { kd, ks, .. } | Material::Substrate { kd, ks, .. } => kd + ks,
+            Material::Plastic { kd, ks, .. }
+            | Material::Substrate { kd, ks, .. }
+            | Material::Uber { kd, ks, .. } => kd + ks,
+            Material::Coat { ks, .. } => ks,
             Material::Metal { eta, k, .. } => fresnel_conductor(1.0, eta, k),
             Material::Mirror { kr } => kr,
             Material::Glass { kt, .. } => kt,
@@ -803,7 +888,9 @@ fn fresnel_blend(wo: Vec3, wi: Vec3, kd: Vec3, ks: Vec3, alpha: f32) -> Vec3 {
 
 /// Torrance-Sparrow reflection of pbrt's MicrofacetReflection, without the Ks scale, with
 /// pbrt-v3 plastic's Fresnel (FresnelDielectric(1.5, 1)).
-fn microfacet_reflection(wo: Vec3, wi: Vec3, alpha: f32) -> f32 {
+/// pbrt-v3's MicrofacetReflection::f with a dielectric Fresnel term FrDielectric(·, eta_i,
+/// eta_t), without its reflectance (plastic passes pbrt's 1.5, 1; uber's coat 1, eta).
+fn microfacet_reflection(wo: Vec3, wi: Vec3, alpha: f32, eta_i: f32, eta_t: f32) -> f32 {
     let cos_o = wo.z.abs();
     let cos_i = wi.z.abs();
     if cos_o == 0.0 || cos_i == 0.0 {
@@ -815,7 +902,7 @@ fn microfacet_reflection(wo: Vec3, wi: Vec3, alpha: f32) -> f32 {
     }
     let wh = wh.normalize();
     let wh_forward = if wh.z < 0.0 { -wh } else { wh };
-    let fresnel = fresnel_dielectric(wi.dot(wh_forward), 1.5, 1.0);
+    let fresnel = fresnel_dielectric(wi.dot(wh_forward), eta_i, eta_t);
     let g = 1.0 / (1.0 + tr_lambda(wo, alpha) + tr_lambda(wi, alpha));
     tr_d(wh, alpha) * g * fresnel / (4.0 * cos_i * cos_o)
 }

@@ -367,7 +367,7 @@ impl World {
     #[inline]
     pub fn bsdf<'a>(&self, isect: &'a Intersection) -> Bsdf<'a> {
         let Some(mix) = isect.mix else {
-            return Bsdf::One(&isect.material);
+            return Bsdf::of(&isect.material);
         };
         let at = TexturePoint {
             p: isect.point.p,

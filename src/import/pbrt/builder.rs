@@ -793,6 +793,30 @@ pub(super) fn material(
             };
             json!({"type": "glass", "kr": rgb("Kr", 1.0)?, "kt": rgb("Kt", 1.0)?, "eta": eta})
         }
+        "uber" => {
+            let (u, v) = (p.find("uroughness").is_some(), p.find("vroughness").is_some());
+            let roughness = match (u, v) {
+                (false, false) => float("roughness", 0.1)?,
+                _ => {
+                    let (u, v) = (float("uroughness", 0.0)?, float("vroughness", 0.0)?);
+                    if u != v {
+                        return Err(p.err(
+                            "anisotropic roughness (uroughness differing from vroughness) is not supported"
+                                .into(),
+                        ));
+                    }
+                    u
+                }
+            };
+            let eta = match p.find("eta") {
+                Some(_) => p.float("eta", 1.5)?,
+                None => p.float("index", 1.5)?,
+            };
+            json!({"type": "uber", "kd": rgb("Kd", 0.25)?, "ks": rgb("Ks", 0.25)?,
+                   "kr": rgb("Kr", 0.0)?, "kt": rgb("Kt", 0.0)?, "roughness": roughness,
+                   "eta": eta, "opacity": rgb("opacity", 1.0)?,
+                   "remap_roughness": p.bool("remaproughness", true)})
+        }
         "mix" => {
             // pbrt-v3's MixMaterial: namedmaterial1 weighted by amount, namedmaterial2 by
             // 1 − amount; both inline here, as every shape's material is.
