@@ -131,12 +131,12 @@ fn unknown_type_lists_registered_names() {
             "mesh, sphere, disk, cylinder, cone, paraboloid, hyperboloid, quad, gltf",
         ],
     );
-    let s = format!(r#"{{ {CAMERA}, "materials": {{"m": {{"type": "uber"}}}} }}"#);
+    let s = format!(r#"{{ {CAMERA}, "materials": {{"m": {{"type": "translucent"}}}} }}"#);
     assert_bad_scene(
         &s,
         &[
             "materials.m.type",
-            "matte, plastic, metal, substrate, mirror, glass",
+            "matte, plastic, metal, substrate, mirror, glass, uber, mix",
         ],
     );
 }

@@ -890,11 +890,11 @@ fn a_goniometric_light_matches_pbrt_v3() {
 }
 
 /// pbrt-v3's uber material: its defaults, a coat with specular reflection, opacity, specular
-/// transmission and an uber mixed with a matte, under Whitted, against pbrt-v3's render.
+/// transmission and an uber mixed with a matte, under Whitted, against pbrt-v3's render
+/// (measured: means within 0.012%, blocks within 0.05%, relative RMSE 0.0025).
 #[test]
 fn uber_matches_pbrt_v3() {
     let a = common::agreement_with_pbrt_v3("pbrt-uber");
-    eprintln!("MEAS {:?} {:?} {}", a.channels, a.blocks, a.rel_rmse);
     a.check(0.002, 0.005, 0.01);
 }
 
@@ -905,5 +905,13 @@ fn uber_matches_pbrt_v3() {
 #[test]
 fn mix_under_the_path_integrator_matches_pbrt_v3() {
     let a = common::agreement_with_pbrt_v3("pbrt-mix-path");
+    a.check(0.002, 0.005, 0.03);
+}
+
+/// The same ubers under the path integrator (256 spp), against pbrt-v3's own render
+/// (measured: means within 0.016%, blocks within 0.2%, relative RMSE 0.017).
+#[test]
+fn uber_under_the_path_integrator_matches_pbrt_v3() {
+    let a = common::agreement_with_pbrt_v3("pbrt-uber-path");
     a.check(0.002, 0.005, 0.03);
 }

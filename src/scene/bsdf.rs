@@ -1,9 +1,10 @@
-//! The scattering at one surface point as the integrators see it: one material, or pbrt-v3's
-//! `mix` of two (its MixMaterial: every lobe of the first scaled by `amount`, every lobe of
-//! the second by 1 − `amount`, all of them in one BSDF).
+//! The scattering at one surface point as the integrators see it: one material, or several
+//! scaled materials in one BSDF: pbrt-v3's `mix` of two (its MixMaterial: every lobe of the
+//! first scaled by `amount`, every lobe of the second by 1 − `amount`) and the lobes of an
+//! `uber` (its UberMaterial).
 //!
-//! pbrt-v3's BSDF picks one of its N lobes uniformly and averages the N lobes' densities. A
-//! mix picks the first material with probability n₁/N and lets it pick among its own n₁
+//! pbrt-v3's BSDF picks one of its N lobes uniformly and averages the N lobes' densities.
+//! Here part k (with n_k lobes) is picked with probability n_k/N and picks among its own
 //! lobes with the same sample remapped, so each lobe is picked with 1/N, as in pbrt-v3.
 
 use crate::scene::material::{BsdfSample, Material, SpecularSample, ONE_MINUS_EPSILON};
@@ -242,7 +243,13 @@ fn mean_pdf(parts: &[(Material, Vec3)], n: &[u32], wo: Vec3, wi: Vec3) -> f32 {
     }
     // Each material's pdf is the mean over its own lobes.
     let sum: f32 = (parts.iter().zip(n))
-        .map(|((m, _), &k)| if k == 0 { 0.0 } else { k as f32 * m.pdf(wo, wi) })
+        .map(|((m, _), &k)| {
+            if k == 0 {
+                0.0
+            } else {
+                k as f32 * m.pdf(wo, wi)
+            }
+        })
         .sum();
     sum / total as f32
 }
@@ -344,6 +351,60 @@ mod tests {
         quad *= std::f32::consts::TAU / (m * m) as f32;
         let err = ((sampled - quad) / quad).abs().max_element();
         assert!(err < 0.01, "sampled {sampled} vs quadrature {quad}");
+    }
+
+    #[test]
+    fn an_uber_has_pbrt_v3s_lobes() {
+        let uber = |kr: f32, opacity: f32| Material::Uber {
+            kd: Vec3::splat(0.25),
+            ks: Vec3::splat(0.25),
+            kr: Vec3::splat(kr),
+            kt: Vec3::ZERO,
+            alpha: 0.1,
+            eta: 1.5,
+            opacity: Vec3::splat(opacity),
+        };
+        // pbrt-v3's defaults: Lambertian and the glossy coat, index 1.5.
+        let m = uber(0.0, 1.0);
+        let coat = Material::Coat {
+            ks: Vec3::splat(0.25),
+            alpha: 0.1,
+            eta: 1.5,
+        };
+        let lobes: Vec<_> = Bsdf::of(&m).parts().collect();
+        let kd = Material::Matte {
+            kd: Vec3::splat(0.25),
+        };
+        assert_eq!(lobes, vec![(kd, Vec3::ONE), (coat, Vec3::ONE)]);
+        assert_eq!(Bsdf::of(&m).refraction_index(), Some(1.5));
+        assert!(!m.is_specular() && m.has_glossy_lobe());
+        // Opacity 0.6: a pass-through of 0.4 first, every other lobe scaled by 0.6; the
+        // index of refraction becomes 1.
+        let m = uber(0.5, 0.6);
+        let b = Bsdf::of(&m);
+        let lobes: Vec<_> = b.parts().map(|(m, _)| m).collect();
+        assert_eq!(lobes.len(), 4);
+        let through = Material::Glass {
+            kr: Vec3::ZERO,
+            kt: Vec3::splat(0.4),
+            eta: 1.0,
+        };
+        assert!(
+            (lobes[0].base_color() - through.base_color())
+                .abs()
+                .max_element()
+                < 1e-6
+        );
+        assert!(
+            matches!(lobes[3], Material::Glass { kr, .. } if (kr - Vec3::splat(0.3)).abs().max_element() < 1e-6)
+        );
+        assert_eq!(b.refraction_index(), Some(1.0));
+        assert!(m.is_specular());
+        // Straight through: the pass-through lobe keeps the direction and weighs 0.4.
+        let wo = Vec3::new(0.3, 0.0, 0.954).normalize();
+        let t = lobes[0].sample_specular_transmission(wo).expect("through");
+        assert!((t.wi + wo).length() < 1e-6);
+        assert!((t.f * t.wi.z.abs() - Vec3::splat(0.4)).abs().max_element() < 1e-6);
     }
 
     #[test]

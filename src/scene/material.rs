@@ -1,5 +1,6 @@
 //! Materials with pbrt-v3's semantics: matte (Lambertian or Oren-Nayar), plastic, metal,
-//! substrate, mirror and glass. A `mix` of two is a [`crate::scene::bsdf::Bsdf`].
+//! substrate, mirror, glass and uber (whose lobes, as a `mix` of two materials, make a
+//! [`crate::scene::bsdf::Bsdf`]).
 //!
 //! Every function works in the local shading frame (normal = +z), as pbrt's BxDFs do.
 
@@ -592,7 +593,9 @@ impl Material {
             }
             Material::Metal { eta, k, alpha } => conductor_reflection(wo, wi, alpha, eta, k),
             Material::Substrate { kd, ks, alpha } => fresnel_blend(wo, wi, kd, ks, alpha),
-            Material::Coat { ks, alpha, eta } => ks * microfacet_reflection(wo, wi, alpha, 1.0, eta),
+            Material::Coat { ks, alpha, eta } => {
+                ks * microfacet_reflection(wo, wi, alpha, 1.0, eta)
+            }
             Material::Uber { .. } => Bsdf::of(self).f(wo, wi, reflect),
             Material::Mirror { .. } | Material::Glass { .. } => Vec3::ZERO,
         }

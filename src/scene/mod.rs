@@ -30,7 +30,7 @@ use crate::render::sampler::{Sampler, SamplerContext};
 use crate::samplers::SAMPLERS;
 use crate::scene::accel::AccelOptions;
 use crate::scene::light::Light;
-use crate::scene::material::SurfaceMaterial;
+use crate::scene::material::{SurfaceMaterial, MATERIALS};
 use crate::scene::shapes::{ShapeContext, SHAPES};
 use crate::scene::texture::read::TextureReader;
 use crate::scene::world::{Emission, World, WorldBuilder};
@@ -368,7 +368,13 @@ fn read_material(
     textures: &mut TextureReader,
     named: &dyn Fn(&str) -> Option<SurfaceMaterial>,
 ) -> Result<SurfaceMaterial> {
-    if p.type_name()? != MIX {
+    let ty = p.type_name()?;
+    if ty != MIX {
+        if !MATERIALS.contains(ty) {
+            let valid = MATERIALS.names().join(", ");
+            let message = format!("unknown material \"{ty}\"; valid: {valid}, {MIX}");
+            return Err(Error::at(p.key_path("type"), message));
+        }
         return SurfaceMaterial::from_params(p, textures);
     }
     let key = p.key_path("materials");

@@ -794,7 +794,10 @@ pub(super) fn material(
             json!({"type": "glass", "kr": rgb("Kr", 1.0)?, "kt": rgb("Kt", 1.0)?, "eta": eta})
         }
         "uber" => {
-            let (u, v) = (p.find("uroughness").is_some(), p.find("vroughness").is_some());
+            let (u, v) = (
+                p.find("uroughness").is_some(),
+                p.find("vroughness").is_some(),
+            );
             let roughness = match (u, v) {
                 (false, false) => float("roughness", 0.1)?,
                 _ => {
