@@ -601,7 +601,8 @@ impl Material {
         }
     }
 
-    /// The specular reflection lobe (pbrt's SpecularReflection::Sample_f).
+    /// The specular reflection lobe (pbrt's SpecularReflection::Sample_f); none for an uber,
+    /// whose lobes its [`Bsdf`] picks among.
     pub fn sample_specular_reflection(&self, wo: Vec3) -> Option<SpecularSample> {
         let wi = Vec3::new(-wo.x, -wo.y, wo.z);
         let cos = wi.z.abs();
@@ -613,7 +614,8 @@ impl Material {
         (cos > 0.0 && f != Vec3::ZERO).then(|| SpecularSample { wi, f: f / cos })
     }
 
-    /// The specular transmission lobe (pbrt's SpecularTransmission::Sample_f, radiance mode).
+    /// The specular transmission lobe (pbrt's SpecularTransmission::Sample_f, radiance mode);
+    /// none for an uber, as for reflection.
     pub fn sample_specular_transmission(&self, wo: Vec3) -> Option<SpecularSample> {
         let Material::Glass { kt, eta, .. } = *self else {
             return None;
