@@ -77,7 +77,10 @@ impl<'a> Bsdf<'a> {
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         match self {
             Bsdf::One(m) => m.pdf(wo, wi),
-            Bsdf::Mix(mix) => mean_pdf(&mix.parts, &matching(&mix.parts, false), wo, wi),
+            Bsdf::Mix(mix) => {
+                let n = matching(&mix.parts, false);
+                mean_pdf(&mix.parts, &n[..mix.parts.len()], wo, wi)
+            }
         }
     }
 
@@ -96,7 +99,8 @@ impl<'a> Bsdf<'a> {
             Bsdf::Mix(mix) => &mix.parts,
         };
         let n = matching(parts, with_delta);
-        let (k, ux) = pick(u.x, &n)?;
+        let n = &n[..parts.len()];
+        let (k, ux) = pick(u.x, n)?;
         let (part, scale) = parts[k];
         // One instance for every closure: an uber's own sample_f comes back here.
         let whole: &dyn Fn(Vec3) -> Vec3 = &f;
@@ -107,7 +111,7 @@ impl<'a> Bsdf<'a> {
             let pdf = s.pdf * n[k] as f32 / n.iter().sum::<u32>() as f32;
             return Some(BsdfSample::delta(s.wi, scale * s.f, pdf));
         }
-        let pdf = mean_pdf(parts, &n, wo, s.wi);
+        let pdf = mean_pdf(parts, n, wo, s.wi);
         let value = f(s.wi);
         (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(s.wi, value, pdf))
     }
@@ -144,8 +148,9 @@ impl<'a> Bsdf<'a> {
         match self {
             Bsdf::One(m) => sample(m, wo),
             Bsdf::Mix(mix) => {
-                let n: Vec<u32> = mix.parts.iter().map(|(m, _)| lobes(m)).collect();
-                let (k, _) = pick(u.x, &n)?;
+                let n = counts(&mix.parts, lobes);
+                let n = &n[..mix.parts.len()];
+                let (k, _) = pick(u.x, n)?;
                 let (part, scale) = mix.parts[k];
                 let s = sample(&part, wo)?;
                 Some(scaled(s, scale * n.iter().sum::<u32>() as f32))
@@ -227,12 +232,24 @@ fn uber_lobes(m: &Material) -> Mix {
 
 /// The lobes of each part that match: all, or the non-delta ones (a material's lobes are
 /// all delta or none).
-fn matching(parts: &[(Material, Vec3)], with_delta: bool) -> Vec<u32> {
-    let count = |m: &Material| match with_delta || !m.is_specular() {
-        true => m.lobes(),
-        false => 0,
-    };
-    parts.iter().map(|(m, _)| count(m)).collect()
+fn matching(parts: &[(Material, Vec3)], with_delta: bool) -> [u32; MAX_PARTS] {
+    match with_delta {
+        true => counts(parts, Material::lobes),
+        false => counts(parts, |m| if m.is_specular() { 0 } else { m.lobes() }),
+    }
+}
+
+/// Most parts of a BSDF: a mix of two ubers, each with its five lobes.
+const MAX_PARTS: usize = 10;
+
+/// `count` of each part, on the stack (the first `parts.len()` entries).
+fn counts(parts: &[(Material, Vec3)], count: fn(&Material) -> u32) -> [u32; MAX_PARTS] {
+    debug_assert!(parts.len() <= MAX_PARTS);
+    let mut n = [0; MAX_PARTS];
+    for (n, (m, _)) in n.iter_mut().zip(parts) {
+        *n = count(m);
+    }
+    n
 }
 
 /// The mean density of the matching lobes (`n` per part), delta lobes counting with 0.

@@ -535,7 +535,7 @@ impl Material {
             Material::Metal { .. } => 1,
             Material::Substrate { kd, ks, .. } => (kd != Vec3::ZERO || ks != Vec3::ZERO) as u32,
             Material::Coat { ks, .. } => (ks != Vec3::ZERO) as u32,
-            Material::Uber { .. } => Bsdf::of(self).parts().map(|(m, _)| m.lobes()).sum(),
+            Material::Uber { .. } => self.over_uber_lobes(Material::lobes),
             Material::Mirror { kr } => (kr != Vec3::ZERO) as u32,
             Material::Glass { kr, kt, .. } => (kr != Vec3::ZERO || kt != Vec3::ZERO) as u32,
         }
@@ -546,10 +546,7 @@ impl Material {
     pub fn specular_reflection_lobes(&self) -> u32 {
         match *self {
             Material::Mirror { kr } | Material::Glass { kr, .. } => (kr != Vec3::ZERO) as u32,
-            Material::Uber { .. } => Bsdf::of(self)
-                .parts()
-                .map(|(m, _)| m.specular_reflection_lobes())
-                .sum(),
+            Material::Uber { .. } => self.over_uber_lobes(Material::specular_reflection_lobes),
             _ => 0,
         }
     }
@@ -558,19 +555,21 @@ impl Material {
     pub fn specular_transmission_lobes(&self) -> u32 {
         match *self {
             Material::Glass { kt, .. } => (kt != Vec3::ZERO) as u32,
-            Material::Uber { .. } => Bsdf::of(self)
-                .parts()
-                .map(|(m, _)| m.specular_transmission_lobes())
-                .sum(),
+            Material::Uber { .. } => self.over_uber_lobes(Material::specular_transmission_lobes),
             _ => 0,
         }
+    }
+
+    /// The sum of `count` over an uber's lobes.
+    fn over_uber_lobes(&self, count: fn(&Material) -> u32) -> u32 {
+        Bsdf::of(self).parts().map(|(m, _)| count(&m)).sum()
     }
 
     /// Whether the material has a delta (specular) lobe the integrator must recurse into.
     pub fn is_specular(&self) -> bool {
         match self {
             Material::Mirror { .. } | Material::Glass { .. } => true,
-            Material::Uber { .. } => Bsdf::of(self).parts().any(|(m, _)| m.is_specular()),
+            Material::Uber { .. } => self.over_uber_lobes(|m| m.is_specular() as u32) > 0,
             _ => false,
         }
     }
