@@ -362,7 +362,8 @@ const MIX: &str = "mix";
 
 /// A material object: one of the registered materials, or a `mix` of two materials, each a
 /// name `named` knows or an object, `amount` (default 0.5, a spectrum or a texture) the
-/// weight of the first.
+/// weight of the first. `mix` is not in the registry (it names other materials), so an
+/// unknown type lists it beside the registered ones.
 fn read_material(
     p: &Params,
     textures: &mut TextureReader,
@@ -377,6 +378,15 @@ fn read_material(
         }
         return SurfaceMaterial::from_params(p, textures);
     }
+    read_mix(p, textures, named)
+}
+
+/// A `mix`: its two `materials` and its `amount`.
+fn read_mix(
+    p: &Params,
+    textures: &mut TextureReader,
+    named: &dyn Fn(&str) -> Option<SurfaceMaterial>,
+) -> Result<SurfaceMaterial> {
     let key = p.key_path("materials");
     let list = match p.get("materials") {
         Some(Value::Array(list)) if list.len() == 2 => list,
@@ -385,51 +395,49 @@ fn read_material(
                 Value::Array(list) => format!("{} entries", list.len()),
                 v => type_name(v).to_string(),
             };
-            return Err(Error::at(
-                &key,
-                format!("expected two materials (names or objects), found {found}"),
-            ));
+            let message = format!("expected two materials (names or objects), found {found}");
+            return Err(Error::at(&key, message));
         }
         None => {
-            return Err(Error::at(
-                p.path(),
-                "a mix needs \"materials\": [first, second]",
-            ))
+            let message = "a mix needs \"materials\": [first, second]";
+            return Err(Error::at(p.path(), message));
         }
     };
-    let mut halves = Vec::with_capacity(2);
-    for (i, v) in list.iter().enumerate() {
-        let path = format!("{key}[{i}]");
-        let m = match v {
-            Value::String(name) => named(name).ok_or_else(|| {
-                Error::at(
-                    &path,
-                    format!("no plain material named \"{name}\" (a mix names materials that are not mixes)"),
-                )
-            })?,
-            Value::Object(_) => {
-                let q = Params::new(v, path.clone())?;
-                let m = read_material(&q, textures, named)?;
-                q.finish()?;
-                m
-            }
-            v => {
-                let found = type_name(v);
-                return Err(Error::at(&path, format!("expected a material name or object, found {found}")));
-            }
-        };
-        if m.mix.is_some() {
-            return Err(Error::at(
-                &path,
-                "a mix of mixes is not supported: mix two plain materials",
-            ));
-        }
-        halves.push(m);
-    }
+    let first = mix_half(&list[0], format!("{key}[0]"), textures, named)?;
+    let second = mix_half(&list[1], format!("{key}[1]"), textures, named)?;
     let amount = textures.spectrum(p, "amount", Vec3::splat(0.5))?;
-    let second = halves.pop().expect("two halves");
-    let first = halves.pop().expect("two halves");
     Ok(SurfaceMaterial::mix(first, second, amount))
+}
+
+/// One of a mix's materials at JSON path `path`: a name `named` knows, or an object; not a mix.
+fn mix_half(
+    v: &Value,
+    path: String,
+    textures: &mut TextureReader,
+    named: &dyn Fn(&str) -> Option<SurfaceMaterial>,
+) -> Result<SurfaceMaterial> {
+    let m = match v {
+        Value::String(name) => named(name).ok_or_else(|| {
+            let why = "(a mix names materials that are not mixes)";
+            Error::at(&path, format!("no plain material named \"{name}\" {why}"))
+        })?,
+        Value::Object(_) => {
+            let q = Params::new(v, path.clone())?;
+            let m = read_material(&q, textures, named)?;
+            q.finish()?;
+            m
+        }
+        v => {
+            let found = type_name(v);
+            let message = format!("expected a material name or object, found {found}");
+            return Err(Error::at(&path, message));
+        }
+    };
+    if m.mix.is_some() {
+        let message = "a mix of mixes is not supported: mix two plain materials";
+        return Err(Error::at(&path, message));
+    }
+    Ok(m)
 }
 
 /// What reading a shape needs from the scene read so far.
