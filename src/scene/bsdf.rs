@@ -43,12 +43,11 @@ impl<'a> Bsdf<'a> {
     pub fn mix(first: Material, second: Material, amount: Vec3) -> Bsdf<'static> {
         let s1 = amount.clamp(Vec3::ZERO, Vec3::ONE);
         let s2 = (Vec3::ONE - s1).clamp(Vec3::ZERO, Vec3::ONE);
-        let eta = Bsdf::of(&first).refraction_index();
-        let scaled = |m: Material, s: Vec3| -> Vec<(Material, Vec3)> {
-            Bsdf::of(&m).parts().map(|(p, k)| (p, s * k)).collect()
-        };
-        let mut parts = scaled(first, s1);
-        parts.extend(scaled(second, s2));
+        let (first, second) = (Bsdf::of(&first), Bsdf::of(&second));
+        let eta = first.refraction_index();
+        let parts = (first.parts().map(|(p, k)| (p, s1 * k)))
+            .chain(second.parts().map(|(p, k)| (p, s2 * k)))
+            .collect();
         Bsdf::Mix(Box::new(Mix { parts, eta }))
     }
 

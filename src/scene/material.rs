@@ -191,7 +191,9 @@ impl SurfaceMaterial {
 
     /// Whether evaluating it at a point reads textures (and so the point's (u, v)).
     pub fn is_textured(&self) -> bool {
-        !self.textures.is_empty() || self.mix.is_some()
+        let mix_textured =
+            |m: &SurfaceMix| m.second.is_textured() || matches!(m.amount, TexRef::Texture(_));
+        !self.textures.is_empty() || self.mix.as_deref().is_some_and(mix_textured)
     }
 
     /// The material at a surface point: its textures evaluated there.
