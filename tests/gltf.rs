@@ -118,7 +118,7 @@ fn scene_places_gltf_under_its_own_transform_with_base_colour_material() {
         .intersect(&Ray::new(Vec3::new(9.5, 0.5, 5.0), -Vec3::Z))
         .expect("the triangle spans (8..10, 0..2) at z = 1");
     assert!((hit.t - 4.0).abs() < 1e-5);
-    assert_eq!(hit.material.base_color(), Vec3::new(0.2, 0.4, 0.6));
+    assert_eq!(hit.surface.base.base_color(), Vec3::new(0.2, 0.4, 0.6));
     assert!(scene
         .world
         .intersect(&Ray::new(Vec3::new(0.5, 0.5, 5.0), -Vec3::Z))

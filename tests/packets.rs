@@ -29,7 +29,7 @@ fn same_hit(a: &Option<Intersection>, b: &Option<Intersection>) -> bool {
             a.t.to_bits() == b.t.to_bits()
                 && a.point.p.to_array().map(f32::to_bits) == b.point.p.to_array().map(f32::to_bits)
                 && a.ns.to_array().map(f32::to_bits) == b.ns.to_array().map(f32::to_bits)
-                && a.material == b.material
+                && std::ptr::eq(a.surface, b.surface)
                 && a.uv.to_array().map(f32::to_bits) == b.uv.to_array().map(f32::to_bits)
         }
         _ => false,

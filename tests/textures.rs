@@ -66,9 +66,10 @@ fn kd_at(world: &parallax::scene::world::World, x: f32, y: f32) -> Vec3 {
     let hit = world
         .intersect(&Ray::new(Vec3::new(x, y, 5.0), -Vec3::Z))
         .expect("the quad");
-    match hit.material {
-        parallax::scene::material::Material::Matte { kd } => kd,
-        m => panic!("{m:?}"),
+    let parts: Vec<_> = world.bsdf(&hit).parts().collect();
+    match parts[..] {
+        [(parallax::scene::material::Material::Matte { kd }, scale)] if scale == Vec3::ONE => kd,
+        _ => panic!("{parts:?}"),
     }
 }
 

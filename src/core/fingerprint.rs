@@ -1,6 +1,8 @@
 //! A 128-bit FNV-1a hash, for cache keys: stable across runs, platforms and compiler
 //! versions (std's hashers promise none of that), and fed through `fmt::Write` so that a
-//! value's `Debug` form can be hashed without building the string.
+//! value's `Debug` form can be hashed without building the string. Large data (the
+//! executable, meshes) goes in by 64-bit words: formatting a float costs about a hundred
+//! times more than hashing its bits.
 
 use std::fmt;
 
@@ -23,6 +25,36 @@ impl Fingerprint {
         self.feed(bytes);
         self.feed(&(bytes.len() as u64).to_le_bytes());
         self
+    }
+
+    /// Hashes 64-bit words, one multiply each (eight times fewer than [`Fingerprint::bytes`]
+    /// takes for the same data, for the executable and the meshes), then their count. Each
+    /// step folds the high half back into the low one, so every bit of a word reaches all
+    /// 128 bits of the hash.
+    pub fn words(&mut self, words: impl IntoIterator<Item = u64>) -> &mut Self {
+        let mut count = 0u64;
+        for w in words {
+            self.mix(w);
+            count += 1;
+        }
+        self.mix(count);
+        self
+    }
+
+    /// Hashes a byte string as [`Fingerprint::words`] (little-endian, the last one padded
+    /// with zeros), then its length in bytes.
+    pub fn bulk(&mut self, bytes: &[u8]) -> &mut Self {
+        let whole = bytes.chunks_exact(8);
+        let mut last = [0u8; 8];
+        last[..whole.remainder().len()].copy_from_slice(whole.remainder());
+        let tail = (!whole.remainder().is_empty()).then_some(last);
+        let words = whole.map(|c| c.try_into().expect("8 bytes")).chain(tail);
+        self.words(words.map(u64::from_le_bytes).chain([bytes.len() as u64]))
+    }
+
+    fn mix(&mut self, w: u64) {
+        let h = (self.0 ^ w as u128).wrapping_mul(PRIME);
+        self.0 = h ^ (h >> 64);
     }
 
     fn feed(&mut self, bytes: &[u8]) {
@@ -78,6 +110,24 @@ mod tests {
             Fingerprint::default()
                 .debug(&(1.5000001f32, [2u8, 3]))
                 .hex()
+        );
+    }
+
+    #[test]
+    fn every_bit_of_a_word_changes_the_whole_hash_and_padding_counts() {
+        let base = Fingerprint::default().words([0, 7]).0;
+        for bit in 0..64 {
+            let flipped = Fingerprint::default().words([1 << bit, 7]).0;
+            // Both halves move, whichever bit of the first word flips.
+            assert_ne!(base as u64, flipped as u64, "bit {bit}");
+            assert_ne!((base >> 64) as u64, (flipped >> 64) as u64, "bit {bit}");
+        }
+        let short = Fingerprint::default().bulk(b"abc").hex();
+        let padded = Fingerprint::default().bulk(b"abc\0").hex();
+        assert_ne!(short, padded);
+        assert_ne!(
+            Fingerprint::default().words([1, 2]).hex(),
+            Fingerprint::default().words([1]).words([2]).hex()
         );
     }
 }

@@ -20,7 +20,7 @@ fn program() -> Option<Fingerprint> {
         let exe = std::env::current_exe().ok()?;
         let bytes = std::fs::read(exe).ok()?;
         let mut f = Fingerprint::default();
-        f.bytes(&bytes);
+        f.bulk(&bytes);
         Some(f)
     })
 }

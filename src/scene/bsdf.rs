@@ -7,14 +7,16 @@
 //! Here part k (with n_k lobes) is picked with probability n_k/N and picks among its own
 //! lobes with the same sample remapped, so each lobe is picked with 1/N, as in pbrt-v3.
 
+use std::borrow::Cow;
+
 use crate::scene::material::{BsdfSample, Material, SpecularSample, ONE_MINUS_EPSILON};
 use glam::{Vec2, Vec3};
 
 /// A surface point's BSDF: small, as the integrators' inner loops hold one per sample.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Bsdf<'a> {
-    /// One material (the hit's own), never an uber.
-    One(&'a Material),
+    /// One material (the hit's own, or evaluated at the hit where textured), never an uber.
+    One(Cow<'a, Material>),
     /// Several materials' lobes, each material scaled: a mix, or an uber's lobes.
     Mix(Box<Mix>),
 }
@@ -34,7 +36,15 @@ impl<'a> Bsdf<'a> {
     pub fn of(m: &'a Material) -> Self {
         match *m {
             Material::Uber { .. } => Bsdf::Mix(Box::new(uber_lobes(m))),
-            _ => Bsdf::One(m),
+            _ => Bsdf::One(Cow::Borrowed(m)),
+        }
+    }
+
+    /// [`Bsdf::of`] a material made for this point alone (a textured one).
+    pub fn of_owned(m: Material) -> Bsdf<'static> {
+        match m {
+            Material::Uber { .. } => Bsdf::Mix(Box::new(uber_lobes(&m))),
+            _ => Bsdf::One(Cow::Owned(m)),
         }
     }
 

@@ -7,7 +7,7 @@ use crate::core::geometry::{Ray, SurfacePoint};
 use crate::scene::accel::{Accel, AccelOptions, Hit};
 use crate::scene::bsdf::Bsdf;
 use crate::scene::light::Light;
-use crate::scene::material::{Material, SurfaceMaterial, SurfaceMix};
+use crate::scene::material::SurfaceMaterial;
 pub use crate::scene::packet::LANES as PACKET_LANES;
 use crate::scene::quadric::Quadric;
 use crate::scene::shape::{Geometry, Primitive, Sphere, Triangle, NO_ATTRS, NO_LIGHT};
@@ -32,15 +32,14 @@ pub struct Intersection<'a> {
     pub ns: Vec3,
     /// Distance along the ray.
     pub t: f32,
-    /// The surface's material, its textures evaluated at the point.
-    pub material: Material,
+    /// The surface's material, textures unevaluated ([`World::bsdf`] evaluates them at the
+    /// point): a reference keeps the hit small, as hits are copied per ray.
+    pub surface: &'a SurfaceMaterial,
     /// The surface's (u, v) parameterization at the point, where its material is textured
     /// (what the textures read); zero otherwise, as nothing else reads it.
     pub uv: Vec2,
     /// The area light of the surface, if it emits.
     pub light: Option<&'a Light>,
-    /// For a `mix` material, its second half ([`World::bsdf`] evaluates it at the point).
-    pub mix: Option<&'a SurfaceMix>,
 }
 
 /// Everything a ray can meet.
@@ -52,6 +51,15 @@ pub struct World {
     vertex_attrs: Vec<VertexAttrs>,
     sphere_frames: Vec<Mat3>,
     has_specular: bool,
+}
+
+/// The bits of vectors' components, for [`World::fingerprint`].
+fn float_words<const N: usize>(
+    vs: &[impl Into<[f32; N]> + Copy],
+) -> impl Iterator<Item = u64> + '_ {
+    vs.iter()
+        .flat_map(|&v| v.into())
+        .map(|x| u64::from(x.to_bits()))
 }
 
 /// Per-vertex shading data of one triangle.
@@ -279,11 +287,24 @@ impl World {
     /// Adds everything a ray can meet to `f`: primitives (in BVH order), materials, lights
     /// textures, and vertex normals and (u, v).
     pub fn fingerprint(&self, f: &mut Fingerprint) {
-        f.debug(&self.accel.primitives())
-            .debug(&self.materials)
+        // Triangles and vertex attributes by their bits: the bulk of a scene.
+        for prim in self.accel.primitives() {
+            match &prim.geometry {
+                Geometry::Triangle(tri) => {
+                    let ints = [tri.attrs, prim.material, prim.light];
+                    f.words(float_words(&tri.p).chain(ints.map(u64::from)));
+                }
+                _ => {
+                    f.debug(prim);
+                }
+            }
+        }
+        for a in &self.vertex_attrs {
+            f.words(float_words(&a.normals).chain(float_words(&a.uvs)));
+        }
+        f.debug(&self.materials)
             .debug(&self.lights)
             .debug(&self.textures)
-            .debug(&self.vertex_attrs)
             .debug(&self.sphere_frames);
     }
 
@@ -341,40 +362,45 @@ impl World {
         };
         let surface = &self.materials[prim.material as usize];
         // (u, v) only where a texture reads them: an untextured hit skips their work.
-        let (material, uv) = if !surface.is_textured() {
-            (surface.base, Vec2::ZERO)
+        let uv = if !surface.is_textured() {
+            Vec2::ZERO
         } else {
-            let uv = match &prim.geometry {
+            match &prim.geometry {
                 Geometry::Triangle(tri) => self.triangle_uv(tri, hit.record.uv),
                 Geometry::Sphere(s) => sphere_uv(self.sphere_frames[s.frame as usize] * point.n),
                 Geometry::Quadric(_) => quadric_uv.expect("set above"),
-            };
-            let at = TexturePoint { p: point.p, uv };
-            (surface.at(&self.textures, &at), uv)
+            }
         };
         Intersection {
             point,
             ns,
             t: hit.record.t,
-            material,
+            surface,
             uv,
             light: (prim.light != NO_LIGHT).then(|| &self.lights[prim.light as usize]),
-            mix: surface.mix.as_deref(),
         }
     }
 
-    /// The BSDF at a hit: its material, or for a `mix` both halves evaluated at the point.
+    /// The BSDF at a hit: its material with its textures evaluated at the point, or for a
+    /// `mix` both halves so.
     #[inline]
-    pub fn bsdf<'a>(&self, isect: &'a Intersection) -> Bsdf<'a> {
-        let Some(mix) = isect.mix else {
-            return Bsdf::of(&isect.material);
-        };
+    pub fn bsdf<'a>(&self, isect: &Intersection<'a>) -> Bsdf<'a> {
+        let surface = isect.surface;
+        if !surface.is_textured() && surface.mix.is_none() {
+            return Bsdf::of(&surface.base);
+        }
         let at = TexturePoint {
             p: isect.point.p,
             uv: isect.uv,
         };
-        let second = mix.second.at(&self.textures, &at);
-        Bsdf::mix(isect.material, second, self.textures.eval(mix.amount, &at))
+        let first = surface.at(&self.textures, &at);
+        match surface.mix.as_deref() {
+            None => Bsdf::of_owned(first),
+            Some(mix) => {
+                let second = mix.second.at(&self.textures, &at);
+                Bsdf::mix(first, second, self.textures.eval(mix.amount, &at))
+            }
+        }
     }
 
     /// The surface point and shading normal at barycentrics `b` (of p1 and p2).
