@@ -131,12 +131,12 @@ fn unknown_type_lists_registered_names() {
             "mesh, sphere, disk, cylinder, cone, paraboloid, hyperboloid, quad, gltf",
         ],
     );
-    let s = format!(r#"{{ {CAMERA}, "materials": {{"m": {{"type": "translucent"}}}} }}"#);
+    let s = format!(r#"{{ {CAMERA}, "materials": {{"m": {{"type": "disney"}}}} }}"#);
     assert_bad_scene(
         &s,
         &[
             "materials.m.type",
-            "matte, plastic, metal, substrate, mirror, glass, uber, mix",
+            "matte, plastic, metal, substrate, mirror, glass, translucent, uber, mix",
         ],
     );
 }

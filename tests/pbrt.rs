@@ -915,3 +915,27 @@ fn uber_under_the_path_integrator_matches_pbrt_v3() {
     let a = common::agreement_with_pbrt_v3("pbrt-uber-path");
     a.check(0.002, 0.005, 0.03);
 }
+
+/// pbrt-v3's rough glass (remapped and raw roughness, and a checkerboard of smooth and rough
+/// cells) and translucent material (a sphere at its defaults, a coloured one, and a panel
+/// the light shines through), under Whitted, against pbrt-v3's own render (measured: means
+/// within 0.001%, blocks within 0.03%, relative RMSE 0.0015). The checkerboard's `aamode` is
+/// "none": pbrt-v3's closed-form filtering would blend smooth and rough cells at their
+/// edges, which a point-sampled texture does not (that made a 3% block difference).
+#[test]
+fn rough_glass_and_translucent_match_pbrt_v3() {
+    let a = common::agreement_with_pbrt_v3("pbrt-rough-dielectrics");
+    a.check(0.002, 0.005, 0.01);
+}
+
+/// The same scene under the path integrator (256 spp), against pbrt-v3's own render
+/// (measured: means within 0.02%, blocks within 0.9%, relative RMSE 0.082). The light's
+/// paths through the glass are noisy: against pbrt-v3's render at 2048 spp, pbrt-v3's own
+/// 256-spp render is within 0.39% per block (RMSE 0.052) and parallax's within 0.84% (RMSE
+/// 0.067), means within 0.01%; parallax draws microfacet normals without pbrt-v3's
+/// visible-area sampling (the same expectation, more variance), hence the wider block bound.
+#[test]
+fn rough_glass_and_translucent_under_the_path_integrator_match_pbrt_v3() {
+    let a = common::agreement_with_pbrt_v3("pbrt-rough-dielectrics-path");
+    a.check(0.002, 0.015, 0.12);
+}

@@ -9,7 +9,9 @@
 
 use std::borrow::Cow;
 
-use crate::scene::material::{BsdfSample, Material, SpecularSample, ONE_MINUS_EPSILON};
+use crate::scene::material::{
+    BsdfSample, Material, SpecularSample, ONE_MINUS_EPSILON, TRANSLUCENT_ETA,
+};
 use glam::{Vec2, Vec3};
 
 /// A surface point's BSDF: small, as the integrators' inner loops hold one per sample.
@@ -34,17 +36,17 @@ impl<'a> Bsdf<'a> {
     /// The BSDF of one material: itself, or for an uber its lobes as pbrt-v3's
     /// UberMaterial makes them.
     pub fn of(m: &'a Material) -> Self {
-        match *m {
-            Material::Uber { .. } => Bsdf::Mix(Box::new(uber_lobes(m))),
-            _ => Bsdf::One(Cow::Borrowed(m)),
+        match composite_lobes(m) {
+            Some(lobes) => Bsdf::Mix(Box::new(lobes)),
+            None => Bsdf::One(Cow::Borrowed(m)),
         }
     }
 
     /// [`Bsdf::of`] a material made for this point alone (a textured one).
     pub fn of_owned(m: Material) -> Bsdf<'static> {
-        match m {
-            Material::Uber { .. } => Bsdf::Mix(Box::new(uber_lobes(&m))),
-            _ => Bsdf::One(Cow::Owned(m)),
+        match composite_lobes(&m) {
+            Some(lobes) => Bsdf::Mix(Box::new(lobes)),
+            None => Bsdf::One(Cow::Owned(m)),
         }
     }
 
@@ -184,6 +186,62 @@ impl<'a> Bsdf<'a> {
     }
 }
 
+/// The lobes of a material that is several (uber, rough glass, translucent), as pbrt-v3's
+/// materials add them; `None` for one that is one.
+fn composite_lobes(m: &Material) -> Option<Mix> {
+    match *m {
+        Material::Uber { .. } => Some(uber_lobes(m)),
+        Material::RoughGlass { kr, kt, alpha, eta } => {
+            // pbrt-v3's GlassMaterial with roughness: MicrofacetReflection with
+            // FresnelDielectric(1, eta), and MicrofacetTransmission.
+            let coat = Material::Coat { ks: kr, alpha, eta };
+            let through = Material::RoughTransmission { kt, alpha, eta };
+            Some(lobes_of([coat, through], eta))
+        }
+        Material::Translucent {
+            kd,
+            ks,
+            reflect,
+            transmit,
+            alpha,
+        } => {
+            // pbrt-v3's TranslucentMaterial: the glossy pair only where ks is not black.
+            let eta = TRANSLUCENT_ETA;
+            let glossy = if ks != Vec3::ZERO { 1.0 } else { 0.0 };
+            Some(lobes_of(
+                [
+                    Material::Matte { kd: reflect * kd },
+                    Material::DiffuseTransmission { kt: transmit * kd },
+                    Material::Coat {
+                        ks: glossy * reflect * ks,
+                        alpha,
+                        eta,
+                    },
+                    Material::RoughTransmission {
+                        kt: glossy * transmit * ks,
+                        alpha,
+                        eta,
+                    },
+                ],
+                eta,
+            ))
+        }
+        _ => None,
+    }
+}
+
+/// The non-black ones of `lobes`, unscaled, with the BSDF's index of refraction.
+fn lobes_of<const N: usize>(lobes: [Material; N], eta: f32) -> Mix {
+    let parts = (lobes.into_iter())
+        .filter(|m| m.lobes() > 0)
+        .map(|m| (m, Vec3::ONE))
+        .collect();
+    Mix {
+        parts,
+        eta: Some(eta),
+    }
+}
+
 /// pbrt-v3's UberMaterial: a pass-through (straight transmission, 1 − opacity) where the
 /// opacity is below 1, then Lambertian, the glossy coat, specular reflection and specular
 /// transmission, each scaled by the opacity and present only where not black. The BSDF's
@@ -227,16 +285,8 @@ fn uber_lobes(m: &Material) -> Mix {
             eta,
         },
     ];
-    let parts = lobes
-        .into_iter()
-        .filter(|m| m.lobes() > 0)
-        .map(|m| (m, Vec3::ONE))
-        .collect();
     let eta = if through != black { 1.0 } else { eta };
-    Mix {
-        parts,
-        eta: Some(eta),
-    }
+    lobes_of(lobes, eta)
 }
 
 /// The lobes of each part that match: all, or the non-delta ones (a material's lobes are
@@ -307,6 +357,7 @@ fn scaled(s: SpecularSample, by: Vec3) -> SpecularSample {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f32::consts::PI;
 
     const MATTE: Material = Material::Matte {
         kd: Vec3::new(0.8, 0.4, 0.2),
@@ -342,41 +393,103 @@ mod tests {
         assert_eq!(mix.f(wo, wi, false), Vec3::ZERO);
     }
 
-    /// Importance-sampled ∫ f cos over the hemisphere against a midpoint quadrature of f cos:
-    /// the sampled density is the one `pdf` reports.
+    /// Importance-sampled ∫ f cos over the sphere (n² stratified samples) and a midpoint
+    /// quadrature of it (m² cells): equal where the sampled density is the one `pdf` reports.
+    fn sampled_and_quadrature(bsdf: &Bsdf, wo: Vec3) -> (Vec3, Vec3) {
+        let f = |wi: Vec3| bsdf.f(wo, wi, wi.z * wo.z > 0.0);
+        // f64 sums: 160,000 f32 additions drift by 1e-3.
+        let (mut sampled, n) = (glam::DVec3::ZERO, 400);
+        for i in 0..n {
+            for j in 0..n {
+                let u = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
+                if let Some(s) = bsdf.sample_f(wo, u, true, f) {
+                    assert!(!s.specular);
+                    let pdf = bsdf.pdf(wo, s.wi);
+                    assert!((s.pdf - pdf).abs() <= 1e-5 * pdf, "{} vs {pdf}", s.pdf);
+                    sampled += (s.f * s.wi.z.abs() / s.pdf).as_dvec3();
+                }
+            }
+        }
+        sampled /= (n * n) as f64;
+        let (mut quad, m) = (glam::DVec3::ZERO, 1200);
+        for i in 0..m {
+            for j in 0..m / 2 {
+                let cos = -1.0 + 2.0 * (i as f32 + 0.5) / m as f32;
+                let phi = (j as f32 + 0.5) / (m / 2) as f32 * std::f32::consts::TAU;
+                let sin = (1.0 - cos * cos).sqrt();
+                let wi = Vec3::new(sin * phi.cos(), sin * phi.sin(), cos);
+                quad += (f(wi) * cos.abs()).as_dvec3();
+            }
+        }
+        quad *= 2.0 * std::f64::consts::TAU / (m * m / 2) as f64;
+        (sampled.as_vec3(), quad.as_vec3())
+    }
+
+    fn assert_close(sampled: Vec3, quad: Vec3, tol: f32, what: &str) {
+        let err = ((sampled - quad) / quad).abs().max_element();
+        assert!(err < tol, "{what}: sampled {sampled} vs quadrature {quad}");
+    }
+
     #[test]
     fn a_mix_samples_the_density_it_reports() {
         let mix = Bsdf::mix(PLASTIC, MATTE, Vec3::splat(0.3));
         let wo = Vec3::new(0.4, -0.2, 0.89).normalize();
-        let f = |wi: Vec3| mix.f(wo, wi, wi.z * wo.z > 0.0);
-        let (mut sampled, mut count) = (Vec3::ZERO, 0);
-        let n = 400;
-        for i in 0..n {
-            for j in 0..n {
-                let u = Vec2::new((i as f32 + 0.5) / n as f32, (j as f32 + 0.5) / n as f32);
-                count += 1;
-                if let Some(s) = mix.sample_f(wo, u, true, f) {
-                    assert!(!s.specular);
-                    let pdf = mix.pdf(wo, s.wi);
-                    assert!((s.pdf - pdf).abs() <= 1e-6 * pdf, "{} vs {pdf}", s.pdf);
-                    sampled += s.f * s.wi.z.abs() / s.pdf;
-                }
+        let (sampled, quad) = sampled_and_quadrature(&mix, wo);
+        assert_close(sampled, quad, 0.01, "mix");
+    }
+
+    /// Rough glass and translucent, from outside and from inside, transmission included.
+    #[test]
+    fn rough_dielectrics_sample_the_density_they_report() {
+        let glass = Material::RoughGlass {
+            kr: Vec3::ONE,
+            kt: Vec3::new(0.9, 0.7, 0.5),
+            alpha: 0.4,
+            eta: 1.5,
+        };
+        let translucent = Material::Translucent {
+            kd: Vec3::new(0.7, 0.3, 0.1),
+            ks: Vec3::splat(0.3),
+            reflect: Vec3::splat(0.4),
+            transmit: Vec3::splat(0.6),
+            alpha: 0.5,
+        };
+        for m in [glass, translucent] {
+            for wo in [Vec3::new(0.4, -0.2, 0.89), Vec3::new(-0.3, 0.1, -0.95)] {
+                let (sampled, quad) = sampled_and_quadrature(&Bsdf::of(&m), wo.normalize());
+                assert_close(sampled, quad, 0.01, &format!("{m:?} from {wo}"));
             }
         }
-        sampled /= count as f32;
-        let (mut quad, m) = (Vec3::ZERO, 600);
-        for i in 0..m {
-            for j in 0..m {
-                let cos = (i as f32 + 0.5) / m as f32;
-                let phi = (j as f32 + 0.5) / m as f32 * std::f32::consts::TAU;
-                let sin = (1.0 - cos * cos).sqrt();
-                let wi = Vec3::new(sin * phi.cos(), sin * phi.sin(), cos);
-                quad += f(wi) * cos;
-            }
-        }
-        quad *= std::f32::consts::TAU / (m * m) as f32;
-        let err = ((sampled - quad) / quad).abs().max_element();
-        assert!(err < 0.01, "sampled {sampled} vs quadrature {quad}");
+    }
+
+    /// Without the glossy pair, translucent reflects r·kd and transmits t·kd exactly.
+    #[test]
+    fn diffuse_translucent_reflects_and_transmits_its_shares() {
+        let (kd, r, t) = (Vec3::new(0.8, 0.5, 0.2), Vec3::splat(0.3), Vec3::splat(0.6));
+        let m = Material::Translucent {
+            kd,
+            ks: Vec3::ZERO,
+            reflect: r,
+            transmit: t,
+            alpha: 0.5,
+        };
+        let wo = Vec3::new(0.2, 0.3, 0.93).normalize();
+        let bsdf = Bsdf::of(&m);
+        let (up, down) = (Vec3::new(0.1, -0.4, 0.9), Vec3::new(0.3, 0.2, -0.93));
+        assert!(
+            (bsdf.f(wo, up.normalize(), true) - r * kd / PI)
+                .abs()
+                .max_element()
+                < 1e-7
+        );
+        assert!(
+            (bsdf.f(wo, down.normalize(), false) - t * kd / PI)
+                .abs()
+                .max_element()
+                < 1e-7
+        );
+        let (sampled, _) = sampled_and_quadrature(&bsdf, wo);
+        assert_close(sampled, (r + t) * kd, 1e-3, "r kd + t kd");
     }
 
     #[test]

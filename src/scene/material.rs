@@ -1,6 +1,6 @@
 //! Materials with pbrt-v3's semantics: matte (Lambertian or Oren-Nayar), plastic, metal,
-//! substrate, mirror, glass and uber (whose lobes, as a `mix` of two materials, make a
-//! [`crate::scene::bsdf::Bsdf`]).
+//! substrate, mirror, glass (smooth or rough), translucent and uber (the last three, like a
+//! `mix` of two materials, are several lobes in one [`crate::scene::bsdf::Bsdf`]).
 //!
 //! Every function works in the local shading frame (normal = +z), as pbrt's BxDFs do.
 
@@ -103,7 +103,52 @@ pub enum Material {
         /// Index of refraction inside.
         eta: f32,
     },
+    /// pbrt `glass` with roughness: pbrt-v3's MicrofacetReflection (a [`Material::Coat`]
+    /// lobe) and MicrofacetTransmission, isotropic Trowbridge-Reitz.
+    RoughGlass {
+        /// Reflectance scale.
+        kr: Vec3,
+        /// Transmittance scale.
+        kt: Vec3,
+        /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
+        alpha: f32,
+        /// Index of refraction inside.
+        eta: f32,
+    },
+    /// pbrt `translucent`: Lambertian reflection and transmission of `kd`, and a glossy
+    /// reflection and transmission of `ks` (index 1.5), each scaled by `reflect` or
+    /// `transmit`.
+    Translucent {
+        /// Diffuse reflectance and transmittance.
+        kd: Vec3,
+        /// Glossy reflectance and transmittance.
+        ks: Vec3,
+        /// Scale of both reflection lobes.
+        reflect: Vec3,
+        /// Scale of both transmission lobes.
+        transmit: Vec3,
+        /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
+        alpha: f32,
+    },
+    /// A lobe of `translucent`: pbrt-v3's LambertianTransmission.
+    DiffuseTransmission {
+        /// Transmittance.
+        kt: Vec3,
+    },
+    /// A lobe of rough glass and `translucent`: pbrt-v3's MicrofacetTransmission from
+    /// outside index 1 into `eta`, for radiance.
+    RoughTransmission {
+        /// Transmittance.
+        kt: Vec3,
+        /// Trowbridge-Reitz alpha.
+        alpha: f32,
+        /// Index of refraction inside.
+        eta: f32,
+    },
 }
+
+/// pbrt-v3's fixed index of refraction of `translucent`.
+pub const TRANSLUCENT_ETA: f32 = 1.5;
 
 /// A material parameter that a texture can vary over a surface.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -125,6 +170,10 @@ pub enum Slot {
     Sigma,
     /// Uber's opacity.
     Opacity,
+    /// Translucent's reflection scale.
+    Reflect,
+    /// Translucent's transmission scale.
+    Transmit,
 }
 
 /// A material as the scene gives it: constant parameters, and the textures that replace some
@@ -266,6 +315,7 @@ pub const MATERIALS: Registry<MaterialConstructor> = Registry {
         ("substrate", substrate),
         ("mirror", mirror),
         ("glass", glass),
+        ("translucent", translucent),
         ("uber", uber),
     ],
     aliases: &[],
@@ -409,12 +459,47 @@ fn mirror(p: &Params, b: &mut Bound) -> Result<Material> {
     })
 }
 
+/// `kr` (1), `kt` (1), `eta` (1.5), and `roughness` (0: smooth) or equal `uroughness` and
+/// `vroughness`, `remap_roughness` (true): pbrt-v3's defaults. Smooth wherever the roughness
+/// is 0, as pbrt-v3 decides per point.
 fn glass(p: &Params, b: &mut Bound) -> Result<Material> {
-    Ok(Material::Glass {
+    let mut m = Material::Glass {
         kr: b.rgb(p, "kr", Slot::Kr, Vec3::ONE)?,
         kt: b.rgb(p, "kt", Slot::Kt, Vec3::ONE)?,
         eta: p.positive_f32("eta", 1.5)?,
-    })
+    };
+    isotropic_roughness(p, b, 0.0, &mut m)?;
+    Ok(m)
+}
+
+/// `kd` (0.25), `ks` (0.25), `reflect` (0.5), `transmit` (0.5), `roughness` (0.1),
+/// `remap_roughness` (true): pbrt-v3's defaults.
+fn translucent(p: &Params, b: &mut Bound) -> Result<Material> {
+    let remap = p.bool("remap_roughness", true)?;
+    let roughness = b.float(p, "roughness", Slot::Roughness { remap }, 0.1)?;
+    if roughness < 0.0 {
+        return Err(p.error("roughness", format!("must be >= 0, found {roughness}")));
+    }
+    let mut m = Material::Translucent {
+        kd: b.rgb(p, "kd", Slot::Kd, Vec3::splat(0.25))?,
+        ks: b.rgb(p, "ks", Slot::Ks, Vec3::splat(0.25))?,
+        reflect: b.rgb(p, "reflect", Slot::Reflect, Vec3::splat(0.5))?,
+        transmit: b.rgb(p, "transmit", Slot::Transmit, Vec3::splat(0.5))?,
+        alpha: 0.0,
+    };
+    m.set(Slot::Roughness { remap }, Vec3::splat(roughness));
+    Ok(m)
+}
+
+/// Trowbridge-Reitz alpha of a roughness, remapped or not; at least 0.001, as pbrt-v3's
+/// TrowbridgeReitzDistribution keeps it.
+fn alpha_of(roughness: f32, remap: bool) -> f32 {
+    let alpha = if remap {
+        roughness_to_alpha(roughness)
+    } else {
+        roughness
+    };
+    alpha.max(1e-3)
 }
 
 /// pbrt-v3's TrowbridgeReitzDistribution::RoughnessToAlpha.
@@ -483,16 +568,42 @@ impl Material {
             | (Slot::Kd, Material::OrenNayar { kd, .. })
             | (Slot::Kd, Material::Plastic { kd, .. })
             | (Slot::Kd, Material::Substrate { kd, .. })
-            | (Slot::Kd, Material::Uber { kd, .. }) => *kd = v.max(Vec3::ZERO),
+            | (Slot::Kd, Material::Uber { kd, .. })
+            | (Slot::Kd, Material::Translucent { kd, .. }) => *kd = v.max(Vec3::ZERO),
             (Slot::Ks, Material::Plastic { ks, .. })
             | (Slot::Ks, Material::Substrate { ks, .. })
             | (Slot::Ks, Material::Coat { ks, .. })
-            | (Slot::Ks, Material::Uber { ks, .. }) => *ks = v.max(Vec3::ZERO),
+            | (Slot::Ks, Material::Uber { ks, .. })
+            | (Slot::Ks, Material::Translucent { ks, .. }) => *ks = v.max(Vec3::ZERO),
             (Slot::Kr, Material::Mirror { kr })
             | (Slot::Kr, Material::Glass { kr, .. })
+            | (Slot::Kr, Material::RoughGlass { kr, .. })
             | (Slot::Kr, Material::Uber { kr, .. }) => *kr = v.max(Vec3::ZERO),
-            (Slot::Kt, Material::Glass { kt, .. }) | (Slot::Kt, Material::Uber { kt, .. }) => {
-                *kt = v.max(Vec3::ZERO)
+            (Slot::Kt, Material::Glass { kt, .. })
+            | (Slot::Kt, Material::RoughGlass { kt, .. })
+            | (Slot::Kt, Material::Uber { kt, .. }) => *kt = v.max(Vec3::ZERO),
+            (Slot::Reflect, Material::Translucent { reflect, .. }) => *reflect = v.max(Vec3::ZERO),
+            (Slot::Transmit, Material::Translucent { transmit, .. }) => {
+                *transmit = v.max(Vec3::ZERO)
+            }
+            (
+                Slot::Roughness { remap },
+                m @ (Material::Glass { .. } | Material::RoughGlass { .. }),
+            ) => {
+                let (kr, kt, eta) = match *m {
+                    Material::Glass { kr, kt, eta } | Material::RoughGlass { kr, kt, eta, .. } => {
+                        (kr, kt, eta)
+                    }
+                    _ => unreachable!("matched above"),
+                };
+                // pbrt-v3's glass is smooth exactly where its roughness is 0.
+                let r = v.x.max(0.0);
+                *m = if r == 0.0 {
+                    Material::Glass { kr, kt, eta }
+                } else {
+                    let alpha = alpha_of(r, remap);
+                    Material::RoughGlass { kr, kt, alpha, eta }
+                };
             }
             (Slot::Opacity, Material::Uber { opacity, .. }) => {
                 *opacity = v.clamp(Vec3::ZERO, Vec3::ONE)
@@ -501,13 +612,9 @@ impl Material {
             | (Slot::Roughness { remap }, Material::Metal { alpha, .. })
             | (Slot::Roughness { remap }, Material::Substrate { alpha, .. })
             | (Slot::Roughness { remap }, Material::Coat { alpha, .. })
-            | (Slot::Roughness { remap }, Material::Uber { alpha, .. }) => {
-                let r = v.x.max(0.0);
-                *alpha = if remap {
-                    roughness_to_alpha(r)
-                } else {
-                    r.max(1e-4)
-                };
+            | (Slot::Roughness { remap }, Material::Uber { alpha, .. })
+            | (Slot::Roughness { remap }, Material::Translucent { alpha, .. }) => {
+                *alpha = alpha_of(v.x.max(0.0), remap)
             }
             (Slot::Sigma, m @ (Material::Matte { .. } | Material::OrenNayar { .. })) => {
                 let kd = match *m {
@@ -537,7 +644,12 @@ impl Material {
             Material::Metal { .. } => 1,
             Material::Substrate { kd, ks, .. } => (kd != Vec3::ZERO || ks != Vec3::ZERO) as u32,
             Material::Coat { ks, .. } => (ks != Vec3::ZERO) as u32,
-            Material::Uber { .. } => self.over_uber_lobes(Material::lobes),
+            Material::Uber { .. } | Material::RoughGlass { .. } | Material::Translucent { .. } => {
+                self.over_parts(Material::lobes)
+            }
+            Material::DiffuseTransmission { kt } | Material::RoughTransmission { kt, .. } => {
+                (kt != Vec3::ZERO) as u32
+            }
             Material::Mirror { kr } => (kr != Vec3::ZERO) as u32,
             Material::Glass { kr, kt, .. } => (kr != Vec3::ZERO || kt != Vec3::ZERO) as u32,
         }
@@ -548,7 +660,7 @@ impl Material {
     pub fn specular_reflection_lobes(&self) -> u32 {
         match *self {
             Material::Mirror { kr } | Material::Glass { kr, .. } => (kr != Vec3::ZERO) as u32,
-            Material::Uber { .. } => self.over_uber_lobes(Material::specular_reflection_lobes),
+            Material::Uber { .. } => self.over_parts(Material::specular_reflection_lobes),
             _ => 0,
         }
     }
@@ -557,13 +669,14 @@ impl Material {
     pub fn specular_transmission_lobes(&self) -> u32 {
         match *self {
             Material::Glass { kt, .. } => (kt != Vec3::ZERO) as u32,
-            Material::Uber { .. } => self.over_uber_lobes(Material::specular_transmission_lobes),
+            Material::Uber { .. } => self.over_parts(Material::specular_transmission_lobes),
             _ => 0,
         }
     }
 
-    /// The sum of `count` over an uber's lobes.
-    fn over_uber_lobes(&self, count: fn(&Material) -> u32) -> u32 {
+    /// The sum of `count` over the lobes of a material made of several (uber, rough glass,
+    /// translucent).
+    fn over_parts(&self, count: fn(&Material) -> u32) -> u32 {
         Bsdf::of(self).parts().map(|(m, _)| count(&m)).sum()
     }
 
@@ -571,7 +684,7 @@ impl Material {
     pub fn is_specular(&self) -> bool {
         match self {
             Material::Mirror { .. } | Material::Glass { .. } => true,
-            Material::Uber { .. } => self.over_uber_lobes(|m| m.is_specular() as u32) > 0,
+            Material::Uber { .. } => self.over_parts(|m| m.is_specular() as u32) > 0,
             _ => false,
         }
     }
@@ -579,8 +692,16 @@ impl Material {
     /// Non-delta BSDF value f(wo, wi), local frame. `reflect` says whether wo and wi lie on
     /// the same side of the geometric surface (pbrt's BSDF::f test).
     pub fn f(&self, wo: Vec3, wi: Vec3, reflect: bool) -> Vec3 {
-        if !reflect {
-            return Vec3::ZERO;
+        match *self {
+            Material::Uber { .. } | Material::RoughGlass { .. } | Material::Translucent { .. } => {
+                return Bsdf::of(self).f(wo, wi, reflect)
+            }
+            Material::DiffuseTransmission { kt } if !reflect => return kt / PI,
+            Material::RoughTransmission { kt, alpha, eta } if !reflect => {
+                return kt * microfacet_transmission(wo, wi, alpha, eta)
+            }
+            _ if !reflect => return Vec3::ZERO,
+            _ => {}
         }
         match *self {
             Material::Matte { kd } => kd / PI,
@@ -597,8 +718,7 @@ impl Material {
             Material::Coat { ks, alpha, eta } => {
                 ks * microfacet_reflection(wo, wi, alpha, 1.0, eta)
             }
-            Material::Uber { .. } => Bsdf::of(self).f(wo, wi, reflect),
-            Material::Mirror { .. } | Material::Glass { .. } => Vec3::ZERO,
+            _ => Vec3::ZERO,
         }
     }
 
@@ -631,21 +751,14 @@ impl Material {
     /// `u.x` among the material's (non-black) lobes, a direction drawn from it, and the BSDF
     /// value and density there. `f` evaluates the non-delta BSDF at the sampled direction as
     /// pbrt's BSDF::f does (its reflection test uses the geometric normal, which only the
-    /// caller knows). Glass is one Fresnel-weighted delta lobe (pbrt's FresnelSpecular, which
+    /// caller knows); pbrt-v3 takes a non-delta sample's value from it even for one lobe,
+    /// so a direction that the geometric normal puts on the wrong side carries nothing. Glass is one Fresnel-weighted delta lobe (pbrt's FresnelSpecular, which
     /// its path integrator uses). `None` where the sample carries nothing.
     pub fn sample_f(&self, wo: Vec3, u: Vec2, f: impl Fn(Vec3) -> Vec3) -> Option<BsdfSample> {
         match *self {
-            Material::Matte { kd } => {
+            Material::Matte { kd } | Material::OrenNayar { kd, .. } => {
                 let wi = lambertian_direction(wo, u);
-                let pdf = lambertian_pdf(wo, wi);
-                // One lobe: pbrt returns the lobe's own value, without the geometric test.
-                (kd != Vec3::ZERO && pdf > 0.0).then(|| BsdfSample::glossy(wi, kd / PI, pdf))
-            }
-            Material::OrenNayar { kd, a, b } => {
-                let wi = lambertian_direction(wo, u);
-                let pdf = lambertian_pdf(wo, wi);
-                let value = kd / PI * oren_nayar(wo, wi, a, b);
-                (kd != Vec3::ZERO && pdf > 0.0).then(|| BsdfSample::glossy(wi, value, pdf))
+                glossy_sample(kd != Vec3::ZERO, wi, lambertian_pdf(wo, wi), &f)
             }
             Material::Plastic { kd, ks, alpha } => {
                 let lobes = (kd != Vec3::ZERO) as u32 + (ks != Vec3::ZERO) as u32;
@@ -662,17 +775,25 @@ impl Material {
                     true => lambertian_direction(wo, remapped),
                     false => microfacet_direction(wo, remapped, alpha)?,
                 };
-                let pdf = self.pdf(wo, wi);
-                let value = f(wi);
-                (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(wi, value, pdf))
+                glossy_sample(true, wi, self.pdf(wo, wi), &f)
             }
-            Material::Uber { .. } => Bsdf::of(self).sample_f(wo, u, true, f),
+            Material::Uber { .. } | Material::RoughGlass { .. } | Material::Translucent { .. } => {
+                Bsdf::of(self).sample_f(wo, u, true, f)
+            }
+            Material::DiffuseTransmission { kt } => {
+                let mut wi = crate::core::sampling::cosine_hemisphere(u);
+                if wo.z > 0.0 {
+                    wi.z = -wi.z;
+                }
+                glossy_sample(kt != Vec3::ZERO, wi, self.pdf(wo, wi), &f)
+            }
+            Material::RoughTransmission { alpha, eta, .. } => {
+                let wi = microfacet_refraction(wo, u, alpha, eta)?;
+                glossy_sample(true, wi, self.pdf(wo, wi), &f)
+            }
             Material::Metal { alpha, .. } | Material::Coat { alpha, .. } => {
                 let wi = microfacet_direction(wo, u, alpha)?;
-                let pdf = microfacet_pdf(wo, wi, alpha);
-                // One lobe: pbrt returns the lobe's own value, without the geometric test.
-                let value = self.f(wo, wi, true);
-                (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(wi, value, pdf))
+                glossy_sample(true, wi, microfacet_pdf(wo, wi, alpha), &f)
             }
             Material::Substrate { kd, ks, alpha } => {
                 if kd == Vec3::ZERO && ks == Vec3::ZERO {
@@ -686,10 +807,7 @@ impl Material {
                     let u = Vec2::new((2.0 * (u.x - 0.5)).min(ONE_MINUS_EPSILON), u.y);
                     microfacet_direction(wo, u, alpha)?
                 };
-                let pdf = self.pdf(wo, wi);
-                // One lobe: pbrt returns the lobe's own value, without the geometric test.
-                let value = self.f(wo, wi, true);
-                (pdf > 0.0 && value != Vec3::ZERO).then(|| BsdfSample::glossy(wi, value, pdf))
+                glossy_sample(true, wi, self.pdf(wo, wi), &f)
             }
             Material::Mirror { .. } => {
                 let s = self.sample_specular_reflection(wo)?;
@@ -697,6 +815,14 @@ impl Material {
             }
             Material::Glass { kr, kt, eta } => fresnel_specular(wo, u.x, (kr, kt, eta)),
         }
+    }
+
+    /// Whether the material is several lobes in one BSDF ([`Bsdf::of`] lists them).
+    pub fn is_composite(&self) -> bool {
+        matches!(
+            self,
+            Material::Uber { .. } | Material::RoughGlass { .. } | Material::Translucent { .. }
+        )
     }
 
     /// pbrt-v3's BSDF::Pdf over the non-delta lobes: the mean of their densities at wi.
@@ -724,7 +850,15 @@ impl Material {
             }
             Material::Metal { alpha, .. } => microfacet_pdf(wo, wi, alpha),
             Material::Coat { ks, alpha, .. } if ks != Vec3::ZERO => microfacet_pdf(wo, wi, alpha),
-            Material::Uber { .. } => Bsdf::of(self).pdf(wo, wi),
+            Material::Uber { .. } | Material::RoughGlass { .. } | Material::Translucent { .. } => {
+                Bsdf::of(self).pdf(wo, wi)
+            }
+            Material::DiffuseTransmission { kt } if kt != Vec3::ZERO && wo.z * wi.z <= 0.0 => {
+                wi.z.abs() / PI
+            }
+            Material::RoughTransmission { kt, alpha, eta } if kt != Vec3::ZERO => {
+                microfacet_transmission_pdf(wo, wi, alpha, eta)
+            }
             Material::Substrate { kd, ks, alpha } if kd != Vec3::ZERO || ks != Vec3::ZERO => {
                 0.5 * (lambertian_pdf(wo, wi) + microfacet_pdf(wo, wi, alpha))
             }
@@ -741,7 +875,12 @@ impl Material {
             Material::Metal { .. } => true,
             Material::Substrate { kd, ks, .. } => kd != Vec3::ZERO || ks != Vec3::ZERO,
             Material::Coat { ks, .. } => ks != Vec3::ZERO,
-            Material::Uber { .. } => Bsdf::of(self).has_glossy_lobe(),
+            Material::DiffuseTransmission { kt } | Material::RoughTransmission { kt, .. } => {
+                kt != Vec3::ZERO
+            }
+            Material::Uber { .. } | Material::RoughGlass { .. } | Material::Translucent { .. } => {
+                Bsdf::of(self).has_glossy_lobe()
+            }
             Material::Mirror { .. } | Material::Glass { .. } => false,
         }
     }
@@ -749,7 +888,8 @@ impl Material {
     /// The index of refraction of a refracting material (glass).
     pub fn refraction_index(&self) -> Option<f32> {
         match *self {
-            Material::Glass { eta, .. } => Some(eta),
+            Material::Glass { eta, .. } | Material::RoughGlass { eta, .. } => Some(eta),
+            Material::Translucent { .. } => Some(TRANSLUCENT_ETA),
             Material::Uber { .. } => Bsdf::of(self).refraction_index(),
             _ => None,
         }
@@ -765,7 +905,11 @@ impl Material {
             Material::Coat { ks, .. } => ks,
             Material::Metal { eta, k, .. } => fresnel_conductor(1.0, eta, k),
             Material::Mirror { kr } => kr,
-            Material::Glass { kt, .. } => kt,
+            Material::Glass { kt, .. }
+            | Material::RoughGlass { kt, .. }
+            | Material::DiffuseTransmission { kt }
+            | Material::RoughTransmission { kt, .. } => kt,
+            Material::Translucent { kd, ks, .. } => kd + ks,
         }
     }
 }
@@ -808,6 +952,19 @@ impl BsdfSample {
     }
 }
 
+/// A non-delta lobe's sample at `wi` with density `pdf`: its value is the whole BSDF's `f`
+/// there (pbrt-v3's BSDF::Sample_f); `None` where the lobe is black or the sample carries
+/// nothing.
+fn glossy_sample(lobe: bool, wi: Vec3, pdf: f32, f: impl Fn(Vec3) -> Vec3) -> Option<BsdfSample> {
+    // A NaN density fails the comparison too.
+    let positive = pdf > 0.0;
+    if !lobe || !positive {
+        return None;
+    }
+    let value = f(wi);
+    (value != Vec3::ZERO).then(|| BsdfSample::glossy(wi, value, pdf))
+}
+
 /// pbrt's LambertianReflection::Sample_f direction: cosine-weighted, on wo's side.
 fn lambertian_direction(wo: Vec3, u: Vec2) -> Vec3 {
     let mut wi = crate::core::sampling::cosine_hemisphere(u);
@@ -828,6 +985,14 @@ fn lambertian_pdf(wo: Vec3, wi: Vec3) -> f32 {
 /// from D(ωh) cos θh (pbrt-v3's sampleVisibleArea = false: the same expectation as its
 /// default visible-normal sampling, with more variance at grazing angles).
 fn microfacet_direction(wo: Vec3, u: Vec2, alpha: f32) -> Option<Vec3> {
+    let wh = half_vector(wo, u, alpha)?;
+    let wi = -wo + 2.0 * wo.dot(wh) * wh;
+    (wo.z * wi.z > 0.0).then_some(wi)
+}
+
+/// A Trowbridge-Reitz half vector drawn from D(ωh) cos θh on wo's side (pbrt-v3's Sample_wh
+/// without visible-area sampling); `None` where wo is tangent or faces away from it.
+fn half_vector(wo: Vec3, u: Vec2, alpha: f32) -> Option<Vec3> {
     if wo.z == 0.0 {
         return None;
     }
@@ -839,11 +1004,58 @@ fn microfacet_direction(wo: Vec3, u: Vec2, alpha: f32) -> Option<Vec3> {
     if wo.z * wh.z <= 0.0 {
         wh = -wh;
     }
-    if wo.dot(wh) < 0.0 {
+    (wo.dot(wh) >= 0.0).then_some(wh)
+}
+
+/// pbrt-v3's MicrofacetTransmission::Sample_f direction: wo refracted through a sampled
+/// half vector (from index 1 outside into `eta`).
+fn microfacet_refraction(wo: Vec3, u: Vec2, alpha: f32, eta: f32) -> Option<Vec3> {
+    let wh = half_vector(wo, u, alpha)?;
+    let relative = if wo.z > 0.0 { 1.0 / eta } else { eta };
+    refract(wo, wh, relative)
+}
+
+/// The half vector of a refraction from wo into wi (pbrt-v3's ωo + η ωi with η the index on
+/// wi's side over wo's) and η; `None` where it is degenerate.
+fn refraction_half_vector(wo: Vec3, wi: Vec3, eta: f32) -> Option<(Vec3, f32)> {
+    if wo.z * wi.z > 0.0 || wo.z == 0.0 || wi.z == 0.0 {
         return None;
     }
-    let wi = -wo + 2.0 * wo.dot(wh) * wh;
-    (wo.z * wi.z > 0.0).then_some(wi)
+    let e = if wo.z > 0.0 { eta } else { 1.0 / eta };
+    let wh = (wo + wi * e).try_normalize()?;
+    Some((wh, e))
+}
+
+/// pbrt-v3's MicrofacetTransmission::f (radiance transport) without its transmittance.
+fn microfacet_transmission(wo: Vec3, wi: Vec3, alpha: f32, eta: f32) -> f32 {
+    let Some((wh, e)) = refraction_half_vector(wo, wi, eta) else {
+        return 0.0;
+    };
+    let wh = if wh.z < 0.0 { -wh } else { wh };
+    let (o, i) = (wo.dot(wh), wi.dot(wh));
+    if o * i > 0.0 {
+        return 0.0;
+    }
+    let fresnel = fresnel_dielectric(o, 1.0, eta);
+    let denom = o + e * i;
+    let factor = 1.0 / e;
+    let g = 1.0 / (1.0 + tr_lambda(wo, alpha) + tr_lambda(wi, alpha));
+    let value = tr_d(wh, alpha) * g * e * e * i.abs() * o.abs() * factor * factor
+        / (wi.z * wo.z * denom * denom);
+    (1.0 - fresnel) * value.abs()
+}
+
+/// pbrt-v3's MicrofacetTransmission::Pdf: the half vector's density times dωh/dωi.
+fn microfacet_transmission_pdf(wo: Vec3, wi: Vec3, alpha: f32, eta: f32) -> f32 {
+    let Some((wh, e)) = refraction_half_vector(wo, wi, eta) else {
+        return 0.0;
+    };
+    let (o, i) = (wo.dot(wh), wi.dot(wh));
+    if o * i > 0.0 {
+        return 0.0;
+    }
+    let denom = o + e * i;
+    tr_d(wh, alpha) * wh.z.abs() * (e * e * i / (denom * denom)).abs()
 }
 
 fn microfacet_pdf(wo: Vec3, wi: Vec3, alpha: f32) -> f32 {
@@ -1078,11 +1290,11 @@ mod tests {
         assert!(err.to_string().contains("anisotropic"), "{err}");
     }
 
-    /// A one-lobe material's sample is the lobe's own value, as pbrt-v3's BSDF::Sample_f
-    /// returns it with one matching component: the caller's `f` (with the geometric-normal
-    /// test) is not asked, so a shading normal that disagrees does not zero the sample.
+    /// A non-delta sample's value is the caller's `f` (the whole BSDF with the geometric-normal
+    /// reflection test), as pbrt-v3's BSDF::Sample_f recomputes it even for one lobe: where
+    /// the geometric normal puts the sampled direction on the other side, it carries nothing.
     #[test]
-    fn one_lobe_materials_sample_their_own_value() {
+    fn non_delta_samples_take_the_callers_value() {
         let wo = Vec3::new(0.3, 0.1, 0.9).normalize();
         let u = Vec2::new(0.3, 0.6);
         let metal = Material::Metal {
@@ -1093,9 +1305,13 @@ mod tests {
         let matte = Material::Matte {
             kd: Vec3::splat(0.5),
         };
-        for m in [metal, matte] {
-            let s = m.sample_f(wo, u, |_| Vec3::ZERO).expect("a sample");
-            assert_eq!(s.f, m.f(wo, s.wi, true), "{m:?}");
+        let transmission = Material::DiffuseTransmission {
+            kt: Vec3::splat(0.5),
+        };
+        for m in [metal, matte, transmission] {
+            assert!(m.sample_f(wo, u, |_| Vec3::ZERO).is_none(), "{m:?}");
+            let s = (m.sample_f(wo, u, |wi| m.f(wo, wi, wi.z * wo.z > 0.0))).expect("a sample");
+            assert_eq!(s.f, m.f(wo, s.wi, s.wi.z > 0.0), "{m:?}");
             assert!(s.f != Vec3::ZERO);
         }
     }

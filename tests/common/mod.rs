@@ -100,6 +100,7 @@ pub fn agree(a: &Value, b: &Value, rel: f64, path: &str) -> usize {
 }
 
 /// How a parallax render of a scene agrees with a reference image (pbrt-v3's render of it).
+#[derive(Debug)]
 pub struct Agreement {
     /// Mean of ours over mean of theirs, per channel.
     pub channels: glam::Vec3,

@@ -784,14 +784,26 @@ pub(super) fn material(
                    "roughness": u, "remap_roughness": p.bool("remaproughness", true)})
         }
         "glass" => {
-            if p.float("uroughness", 0.0)? != 0.0 || p.float("vroughness", 0.0)? != 0.0 {
-                return Err(p.err("rough glass is not supported".into()));
+            // pbrt-v3 reads only uroughness and vroughness here (0 each: smooth).
+            let (u, v) = (float("uroughness", 0.0)?, float("vroughness", 0.0)?);
+            if u != v {
+                return Err(p.err(
+                    "anisotropic roughness (uroughness differing from vroughness) is not supported"
+                        .into(),
+                ));
             }
             let eta = match p.nums("eta")? {
                 Some(v) => v[0],
                 None => p.float("index", 1.5)?,
             };
-            json!({"type": "glass", "kr": rgb("Kr", 1.0)?, "kt": rgb("Kt", 1.0)?, "eta": eta})
+            json!({"type": "glass", "kr": rgb("Kr", 1.0)?, "kt": rgb("Kt", 1.0)?, "eta": eta,
+                   "roughness": u, "remap_roughness": p.bool("remaproughness", true)})
+        }
+        "translucent" => {
+            json!({"type": "translucent", "kd": rgb("Kd", 0.25)?, "ks": rgb("Ks", 0.25)?,
+                   "reflect": rgb("reflect", 0.5)?, "transmit": rgb("transmit", 0.5)?,
+                   "roughness": float("roughness", 0.1)?,
+                   "remap_roughness": p.bool("remaproughness", true)})
         }
         "uber" => {
             let (u, v) = (
