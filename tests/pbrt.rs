@@ -939,3 +939,27 @@ fn rough_glass_and_translucent_under_the_path_integrator_match_pbrt_v3() {
     let a = common::agreement_with_pbrt_v3("pbrt-rough-dielectrics-path");
     a.check(0.002, 0.015, 0.12);
 }
+
+/// pbrt-v3 finds a material's spectrum only among spectrum-typed values of three numbers: a
+/// `float Kd` or an `rgb Kd` of one number is not found, so the default holds, with a
+/// warning naming file, line and parameter.
+#[test]
+fn a_spectrum_given_as_a_float_or_one_number_is_ignored_as_pbrt_v3_ignores_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "{HEAD}AttributeBegin\nMaterial \"matte\" \"float Kd\" 0.2\nShape \"sphere\"\nAttributeEnd\n\
+         AttributeBegin\nMaterial \"plastic\" \"rgb Ks\" [0.3]\nShape \"sphere\"\nAttributeEnd\n\
+         Material \"matte\" \"rgb Kd\" [0.1 0.2 0.3]\nShape \"sphere\"\nWorldEnd\n"
+    );
+    let (v, warnings) =
+        parallax::import::pbrt::to_json(&write(dir.path(), "p.pbrt", &text)).unwrap();
+    let material = |i: usize| &v["shapes"][i]["material"];
+    assert_eq!(material(0)["kd"], serde_json::json!([0.5, 0.5, 0.5]));
+    assert_eq!(material(1)["ks"], serde_json::json!([0.25, 0.25, 0.25]));
+    assert_eq!(material(2)["kd"], serde_json::json!([0.1, 0.2, 0.3]));
+    for param in ["float Kd", "rgb Ks"] {
+        let w = (warnings.iter().find(|w| w.contains(param)))
+            .unwrap_or_else(|| panic!("a warning for {param}: {warnings:?}"));
+        assert!(w.contains("p.pbrt:") && w.contains("ignored"), "{w}");
+    }
+}
