@@ -370,18 +370,25 @@ fn oren_nayar(wo: Vec3, wi: Vec3, a: f32, b: f32) -> f32 {
 }
 
 fn plastic(p: &Params, b: &mut Bound) -> Result<Material> {
-    let remap = p.bool("remap_roughness", true)?;
-    let roughness = b.float(p, "roughness", Slot::Roughness { remap }, 0.1)?;
-    if roughness < 0.0 {
-        return Err(p.error("roughness", format!("must be >= 0, found {roughness}")));
-    }
     let mut m = Material::Plastic {
         kd: b.rgb(p, "kd", Slot::Kd, Vec3::splat(0.25))?,
         ks: b.rgb(p, "ks", Slot::Ks, Vec3::splat(0.25))?,
         alpha: 0.0,
     };
-    m.set(Slot::Roughness { remap }, Vec3::splat(roughness));
+    roughness(p, b, 0.1, &mut m)?;
     Ok(m)
+}
+
+/// Reads `roughness` (a number or a texture; `default`) and `remap_roughness` (true) into
+/// `m`'s alpha.
+fn roughness(p: &Params, b: &mut Bound, default: f32, m: &mut Material) -> Result<()> {
+    let remap = p.bool("remap_roughness", true)?;
+    let roughness = b.float(p, "roughness", Slot::Roughness { remap }, default)?;
+    if roughness < 0.0 {
+        return Err(p.error("roughness", format!("must be >= 0, found {roughness}")));
+    }
+    m.set(Slot::Roughness { remap }, Vec3::splat(roughness));
+    Ok(())
 }
 
 /// pbrt-v3's copper (its CopperN and CopperK spectra, as its RGBSpectrum::FromSampled turns
@@ -433,11 +440,8 @@ fn substrate(p: &Params, b: &mut Bound) -> Result<Material> {
 /// Reads `roughness` (a number or a texture; `default`) or equal `uroughness` and
 /// `vroughness` (numbers), and `remap_roughness` (true), into `m`'s alpha.
 fn isotropic_roughness(p: &Params, b: &mut Bound, default: f32, m: &mut Material) -> Result<()> {
-    let remap = p.bool("remap_roughness", true)?;
-    let (u, v) = (p.opt_f32("uroughness")?, p.opt_f32("vroughness")?);
-    let slot = Slot::Roughness { remap };
-    let roughness = match (u, v) {
-        (None, None) => b.float(p, "roughness", slot, default)?,
+    let roughness = match (p.opt_f32("uroughness")?, p.opt_f32("vroughness")?) {
+        (None, None) => return self::roughness(p, b, default, m),
         (Some(u), Some(v)) if u == v => u,
         _ => {
             return Err(p.error(
@@ -447,9 +451,10 @@ fn isotropic_roughness(p: &Params, b: &mut Bound, default: f32, m: &mut Material
         }
     };
     if roughness < 0.0 {
-        return Err(p.error("roughness", format!("must be >= 0, found {roughness}")));
+        return Err(p.error("uroughness", format!("must be >= 0, found {roughness}")));
     }
-    m.set(slot, Vec3::splat(roughness));
+    let remap = p.bool("remap_roughness", true)?;
+    m.set(Slot::Roughness { remap }, Vec3::splat(roughness));
     Ok(())
 }
 
@@ -475,11 +480,6 @@ fn glass(p: &Params, b: &mut Bound) -> Result<Material> {
 /// `kd` (0.25), `ks` (0.25), `reflect` (0.5), `transmit` (0.5), `roughness` (0.1),
 /// `remap_roughness` (true): pbrt-v3's defaults.
 fn translucent(p: &Params, b: &mut Bound) -> Result<Material> {
-    let remap = p.bool("remap_roughness", true)?;
-    let roughness = b.float(p, "roughness", Slot::Roughness { remap }, 0.1)?;
-    if roughness < 0.0 {
-        return Err(p.error("roughness", format!("must be >= 0, found {roughness}")));
-    }
     let mut m = Material::Translucent {
         kd: b.rgb(p, "kd", Slot::Kd, Vec3::splat(0.25))?,
         ks: b.rgb(p, "ks", Slot::Ks, Vec3::splat(0.25))?,
@@ -487,7 +487,7 @@ fn translucent(p: &Params, b: &mut Bound) -> Result<Material> {
         transmit: b.rgb(p, "transmit", Slot::Transmit, Vec3::splat(0.5))?,
         alpha: 0.0,
     };
-    m.set(Slot::Roughness { remap }, Vec3::splat(roughness));
+    roughness(p, b, 0.1, &mut m)?;
     Ok(m)
 }
 
