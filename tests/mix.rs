@@ -61,11 +61,19 @@ fn bad_mixes_are_refused_naming_file_and_json_path() {
         ),
         (
             r#""materials": {"m": {"type": "mix", "materials": ["a", "b"]}, "a": {"type": "matte"}}"#,
-            "materials.m.materials[1]: no plain material named \"b\"",
+            "materials.m.materials[1]: no material named \"b\"",
         ),
         (
-            r#""materials": {"m": {"type": "mix", "materials": ["a", {"type": "mix", "materials": ["a", "a"]}]}, "a": {"type": "matte"}}"#,
-            "materials.m.materials[1]: a mix of mixes is not supported",
+            r#""materials": {"m": {"type": "mix", "materials": ["n", "a"]}, "n": {"type": "mix", "materials": ["m", "a"]}, "a": {"type": "matte"}}"#,
+            "materials.m: names the mix \"n\", which names it back",
+        ),
+        (
+            r#""materials": {"m": {"type": "mix", "materials": ["n", "a"]}, "n": {"type": "mix", "materials": ["x", "a"]}, "a": {"type": "matte"}}"#,
+            "materials.n.materials[0]: no material named \"x\"",
+        ),
+        (
+            r#""materials": {"m": {"type": "mix", "materials": ["u", {"type": "mix", "materials": ["u", "a"]}]}, "u": {"type": "uber", "kr": 0.5, "kt": 0.5, "opacity": 0.5}, "a": {"type": "matte"}}"#,
+            "materials.m.materials: this mix holds up to 11 materials or lobes",
         ),
         (
             r#""materials": {"m": {"type": "mix", "materials": ["a", 3]}, "a": {"type": "matte"}}"#,
@@ -87,23 +95,66 @@ fn bad_mixes_are_refused_naming_file_and_json_path() {
 }
 
 #[test]
-fn a_pbrt_mix_of_unknown_or_mixed_materials_is_refused_with_file_and_line() {
+fn a_pbrt_mix_of_an_unknown_material_is_refused_with_file_and_line() {
     let dir = tempfile::tempdir().unwrap();
     let head =
         "Camera \"perspective\"\nWorldBegin\nMakeNamedMaterial \"a\" \"string type\" \"matte\"\n";
-    let cases = [
-        (
-            "Material \"mix\" \"string namedmaterial1\" \"a\" \"string namedmaterial2\" \"b\"\n",
-            "bad0.pbrt:4: Material \"mix\": namedmaterial2 \"b\": no such named material",
-        ),
-        (
-            "MakeNamedMaterial \"m\" \"string type\" \"mix\" \"string namedmaterial1\" \"a\" \"string namedmaterial2\" \"a\"\n\
-             Material \"mix\" \"string namedmaterial1\" \"m\" \"string namedmaterial2\" \"a\"\n",
-            "namedmaterial1 \"m\" is a mix: a mix of mixes is not supported",
-        ),
-    ];
+    let cases = [(
+        "Material \"mix\" \"string namedmaterial1\" \"a\" \"string namedmaterial2\" \"b\"\n",
+        "bad0.pbrt:4: Material \"mix\": namedmaterial2 \"b\": no such named material",
+    )];
     for (i, (body, expect)) in cases.iter().enumerate() {
         let text = format!("{head}{body}Shape \"sphere\"\nWorldEnd\n");
         assert_scene_refused(dir.path(), &format!("bad{i}.pbrt"), &text, expect);
     }
+}
+
+/// A mix of mixes, named and inline: every lobe scaled by the product of its mixes' weights,
+/// and the index of refraction the first's, as pbrt-v3's nested MixMaterial makes them.
+#[test]
+fn a_mix_of_mixes_scales_each_lobe_by_its_weights() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = r#"{"camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]},
+      "materials": {
+        "outer": {"type": "mix", "materials": ["inner", {"type": "mix", "materials": ["red", "chrome"], "amount": 0.25}], "amount": 0.6},
+        "inner": {"type": "mix", "materials": ["glass", "red"], "amount": 0.5},
+        "red": {"type": "matte", "kd": [0.9, 0.1, 0.1]},
+        "chrome": {"type": "mirror", "kr": 0.8},
+        "glass": {"type": "glass", "eta": 1.4}
+      },
+      "shapes": [{"type": "sphere", "material": "outer"}]}"#;
+    std::fs::write(dir.path().join("s.json"), text).unwrap();
+    let s = scene::load(&dir.path().join("s.json"), LoadOptions::default()).unwrap();
+    let hit = s
+        .world
+        .intersect(&Ray::new(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z))
+        .expect("the sphere");
+    let red = Material::Matte {
+        kd: Vec3::new(0.9, 0.1, 0.1),
+    };
+    let glass = Material::Glass {
+        kr: Vec3::ONE,
+        kt: Vec3::ONE,
+        eta: 1.4,
+    };
+    let chrome = Material::Mirror {
+        kr: Vec3::splat(0.8),
+    };
+    let Bsdf::Mix(mix) = s.world.bsdf(&hit) else {
+        panic!("a mix")
+    };
+    let weights: Vec<(Material, f32)> = (mix.parts.iter()).map(|&(m, w)| (m, w.x)).collect();
+    let want = [
+        (glass, 0.6 * 0.5),
+        (red, 0.6 * 0.5),
+        (red, 0.4 * 0.25),
+        (chrome, 0.4 * 0.75),
+    ];
+    assert_eq!(weights.len(), want.len());
+    for ((m, w), (wm, ww)) in weights.iter().zip(want) {
+        assert_eq!(*m, wm);
+        assert!((w - ww).abs() < 1e-6, "{m:?}: {w} against {ww}");
+    }
+    assert_eq!(mix.eta, Some(1.4));
+    assert!(s.world.has_specular());
 }

@@ -963,3 +963,12 @@ fn a_spectrum_given_as_a_float_or_one_number_is_ignored_as_pbrt_v3_ignores_it() 
         assert!(w.contains("p.pbrt:") && w.contains("ignored"), "{w}");
     }
 }
+
+/// pbrt-v3's mix within mixes (named and by a texture; a mix of two mixes; an inner mix as
+/// the second material), under Whitted, against pbrt-v3's own render (measured: means within
+/// 0.006%, blocks within 0.02%, relative RMSE 0.0011).
+#[test]
+fn a_mix_of_mixes_matches_pbrt_v3() {
+    let a = common::agreement_with_pbrt_v3("pbrt-mix-of-mixes");
+    a.check(0.002, 0.005, 0.01);
+}

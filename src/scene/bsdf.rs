@@ -52,10 +52,9 @@ impl<'a> Bsdf<'a> {
 
     /// A mix of `first` and `second` with the first's weight `amount` (clamped, as pbrt-v3):
     /// every lobe of each, scaled; the index of refraction is the first's.
-    pub fn mix(first: Material, second: Material, amount: Vec3) -> Bsdf<'static> {
+    pub fn mix(first: &Bsdf, second: &Bsdf, amount: Vec3) -> Bsdf<'static> {
         let s1 = amount.clamp(Vec3::ZERO, Vec3::ONE);
         let s2 = (Vec3::ONE - s1).clamp(Vec3::ZERO, Vec3::ONE);
-        let (first, second) = (Bsdf::of(&first), Bsdf::of(&second));
         let eta = first.refraction_index();
         let parts = (first.parts().map(|(p, k)| (p, s1 * k)))
             .chain(second.parts().map(|(p, k)| (p, s2 * k)))
@@ -298,8 +297,8 @@ fn matching(parts: &[(Material, Vec3)], with_delta: bool) -> [u32; MAX_PARTS] {
     }
 }
 
-/// Most parts of a BSDF: a mix of two ubers, each with its five lobes.
-const MAX_PARTS: usize = 10;
+/// Most parts of a BSDF: a mix of two ubers, each with its five lobes (pbrt-v3 allows 8).
+pub const MAX_PARTS: usize = 10;
 
 /// `count` of each part, on the stack (the first `parts.len()` entries).
 fn counts(parts: &[(Material, Vec3)], count: fn(&Material) -> u32) -> [u32; MAX_PARTS] {
@@ -375,7 +374,7 @@ mod tests {
             kd: Vec3::new(0.2, 0.2, 0.6),
         };
         let amount = Vec3::new(0.25, 0.5, 1.5);
-        let mix = Bsdf::mix(MATTE, other, amount);
+        let mix = Bsdf::mix(&Bsdf::of(&MATTE), &Bsdf::of(&other), amount);
         let (wo, wi) = (
             Vec3::new(0.3, 0.1, 0.95).normalize(),
             Vec3::new(-0.5, 0.2, 0.8).normalize(),
@@ -432,7 +431,7 @@ mod tests {
 
     #[test]
     fn a_mix_samples_the_density_it_reports() {
-        let mix = Bsdf::mix(PLASTIC, MATTE, Vec3::splat(0.3));
+        let mix = Bsdf::mix(&Bsdf::of(&PLASTIC), &Bsdf::of(&MATTE), Vec3::splat(0.3));
         let wo = Vec3::new(0.4, -0.2, 0.89).normalize();
         let (sampled, quad) = sampled_and_quadrature(&mix, wo);
         assert_close(sampled, quad, 0.01, "mix");
@@ -550,7 +549,7 @@ mod tests {
     fn a_mix_picks_its_lobes_as_pbrt_v3_does() {
         // Plastic has two lobes and mirror one: the mirror is picked for u in [2/3, 1), with
         // probability 1/3, and weighs its scale over that.
-        let mix = Bsdf::mix(PLASTIC, MIRROR, Vec3::splat(0.25));
+        let mix = Bsdf::mix(&Bsdf::of(&PLASTIC), &Bsdf::of(&MIRROR), Vec3::splat(0.25));
         let wo = Vec3::new(0.0, 0.6, 0.8);
         let s = mix
             .sample_f(wo, Vec2::new(0.9, 0.5), true, |_| Vec3::ZERO)
@@ -568,13 +567,10 @@ mod tests {
         assert!((r.f - Vec3::splat(0.75) / 0.8).abs().max_element() < 1e-6);
         assert!(mix.sample_specular_transmission(wo, Vec2::ZERO).is_none());
         // Two mirrors: either is picked with 1/2, so each weighs twice its scale.
-        let two = Bsdf::mix(
-            MIRROR,
-            Material::Mirror {
-                kr: Vec3::splat(0.5),
-            },
-            Vec3::splat(0.5),
-        );
+        let half = Material::Mirror {
+            kr: Vec3::splat(0.5),
+        };
+        let two = Bsdf::mix(&Bsdf::of(&MIRROR), &Bsdf::of(&half), Vec3::splat(0.5));
         let a = two
             .sample_specular_reflection(wo, Vec2::new(0.2, 0.0))
             .expect("first");

@@ -184,15 +184,17 @@ pub struct SurfaceMaterial {
     pub base: Material,
     /// The textured parameters, applied in order.
     pub textures: Vec<(Slot, TexRef)>,
-    /// For pbrt-v3's `mix`, the second material and the weights: this material (the first)
-    /// is scaled by `amount`, the second by 1 − `amount`.
+    /// For pbrt-v3's `mix`, its two materials and the weights (then `base` and `textures`
+    /// are the first's, unused).
     pub mix: Option<Box<SurfaceMix>>,
 }
 
-/// The second half of a `mix` ([`SurfaceMaterial::mix`]).
+/// The two halves of a `mix` ([`SurfaceMaterial::mix`]); either may be a mix itself.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SurfaceMix {
-    /// The second material (never itself a mix).
+    /// The first material, scaled by `amount`.
+    pub first: SurfaceMaterial,
+    /// The second material, scaled by 1 − `amount`.
     pub second: SurfaceMaterial,
     /// The first material's weight per channel, clamped to [0, 1] where evaluated.
     pub amount: TexRef,
@@ -225,24 +227,54 @@ impl SurfaceMaterial {
         })
     }
 
-    /// pbrt-v3's `mix` of `first` and `second` (neither a mix), `first` weighted by `amount`.
+    /// pbrt-v3's `mix` of `first` and `second` (either may be a mix), `first` weighted by
+    /// `amount`.
     pub fn mix(first: SurfaceMaterial, second: SurfaceMaterial, amount: TexRef) -> Self {
         SurfaceMaterial {
-            mix: Some(Box::new(SurfaceMix { second, amount })),
-            ..first
+            base: first.base,
+            textures: Vec::new(),
+            mix: Some(Box::new(SurfaceMix {
+                first,
+                second,
+                amount,
+            })),
         }
     }
 
     /// Whether any part of the material has a delta lobe.
     pub fn is_specular(&self) -> bool {
-        self.base.is_specular() || self.mix.as_ref().is_some_and(|m| m.second.is_specular())
+        match self.mix.as_deref() {
+            Some(m) => m.first.is_specular() || m.second.is_specular(),
+            None => self.base.is_specular(),
+        }
     }
 
     /// Whether evaluating it at a point reads textures (and so the point's (u, v)).
     pub fn is_textured(&self) -> bool {
-        let mix_textured =
-            |m: &SurfaceMix| m.second.is_textured() || matches!(m.amount, TexRef::Texture(_));
-        !self.textures.is_empty() || self.mix.as_deref().is_some_and(mix_textured)
+        match self.mix.as_deref() {
+            Some(m) => {
+                m.first.is_textured()
+                    || m.second.is_textured()
+                    || matches!(m.amount, TexRef::Texture(_))
+            }
+            None => !self.textures.is_empty(),
+        }
+    }
+
+    /// The most parts its [`Bsdf`] can have at a point: an untextured material's own count;
+    /// a textured one may gain lobes where a texture makes them non-black (uber 5,
+    /// translucent 4, glass 2 where its roughness makes it rough glass).
+    pub fn max_parts(&self) -> usize {
+        match self.mix.as_deref() {
+            Some(m) => m.first.max_parts() + m.second.max_parts(),
+            None if self.textures.is_empty() => Bsdf::of(&self.base).parts().count(),
+            None => match self.base {
+                Material::Uber { .. } => 5,
+                Material::Translucent { .. } => 4,
+                Material::Glass { .. } | Material::RoughGlass { .. } => 2,
+                _ => 1,
+            },
+        }
     }
 
     /// The material at a surface point: its textures evaluated there.

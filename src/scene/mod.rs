@@ -29,6 +29,7 @@ use crate::render::integrator::{Integrator, IntegratorContext};
 use crate::render::sampler::{Sampler, SamplerContext};
 use crate::samplers::SAMPLERS;
 use crate::scene::accel::AccelOptions;
+use crate::scene::bsdf::MAX_PARTS;
 use crate::scene::light::Light;
 use crate::scene::material::{SurfaceMaterial, MATERIALS};
 use crate::scene::shapes::{ShapeContext, SHAPES};
@@ -341,20 +342,72 @@ fn read_materials(
             ),
         )
     })?;
-    // Plain materials first, then the mixes, which name them.
-    for mixes in [false, true] {
-        for (name, m) in map {
-            let p = Params::new(m, format!("materials.{name}"))?;
-            if (p.type_name().ok() == Some(MIX)) != mixes {
-                continue;
-            }
-            let named = |n: &str| names.get(n).map(|&i| builder.material(i).clone());
-            let material = read_material(&p, textures, &named)?;
-            p.finish()?;
-            names.insert(name.clone(), builder.add_material(material));
-        }
+    // Plain materials first, then each mix once every material it names is read.
+    let is_mix = |m: &Value| m.get("type").and_then(Value::as_str) == Some(MIX);
+    let mut pending: Vec<(&String, &Value)> = map.iter().filter(|(_, m)| is_mix(m)).collect();
+    let plain = map.iter().filter(|(_, m)| !is_mix(m));
+    let mut next = |names: &HashMap<String, u32>| -> Result<Option<(&String, &Value)>> {
+        let ready = |m: &Value| named_by(m).iter().all(|r| names.contains_key(r));
+        let Some(first) = pending.first() else {
+            return Ok(None);
+        };
+        let unknown = |m: &Value| {
+            (named_by(m).into_iter())
+                .find(|r| !names.contains_key(r) && !map.get(r).is_some_and(is_mix))
+        };
+        let i = match pending.iter().position(|(_, m)| ready(m)) {
+            Some(i) => i,
+            // None is ready: one names a material that does not exist (reading it says
+            // which), or the rest name each other in a cycle.
+            None => match pending.iter().position(|(_, m)| unknown(m).is_some()) {
+                Some(i) => i,
+                None => {
+                    let missing = named_by(first.1)
+                        .into_iter()
+                        .find(|r| !names.contains_key(r));
+                    let r = missing.unwrap_or_default();
+                    let message = format!(
+                        "names the mix \"{r}\", which names it back (directly or through other mixes)"
+                    );
+                    return Err(Error::at(format!("materials.{}", first.0), message));
+                }
+            },
+        };
+        Ok(Some(pending.remove(i)))
+    };
+    let mut read = |name: &String, m: &Value, names: &mut HashMap<String, u32>| -> Result<()> {
+        let p = Params::new(m, format!("materials.{name}"))?;
+        let named = |n: &str| names.get(n).map(|&i| builder.material(i).clone());
+        let material = read_material(&p, textures, &named)?;
+        p.finish()?;
+        names.insert(name.clone(), builder.add_material(material));
+        Ok(())
+    };
+    for (name, m) in plain {
+        read(name, m, &mut names)?;
+    }
+    while let Some((name, m)) = next(&names)? {
+        read(name, m, &mut names)?;
     }
     Ok(names)
+}
+
+/// The names a mix's JSON object refers to, in its inline mixes too.
+fn named_by(m: &Value) -> Vec<String> {
+    let mut out = Vec::new();
+    for v in m
+        .get("materials")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+    {
+        match v {
+            Value::String(name) => out.push(name.clone()),
+            Value::Object(_) => out.extend(named_by(v)),
+            _ => {}
+        }
+    }
+    out
 }
 
 /// The material type that mixes two others (pbrt-v3's MixMaterial).
@@ -406,10 +459,19 @@ fn read_mix(
     let first = mix_half(&list[0], format!("{key}[0]"), textures, named)?;
     let second = mix_half(&list[1], format!("{key}[1]"), textures, named)?;
     let amount = textures.spectrum(p, "amount", Vec3::splat(0.5))?;
-    Ok(SurfaceMaterial::mix(first, second, amount))
+    let mix = SurfaceMaterial::mix(first, second, amount);
+    if mix.max_parts() > MAX_PARTS {
+        let message = format!(
+            "this mix holds up to {} materials or lobes (an uber's count as up to 5, \
+             translucent's 4), more than the {MAX_PARTS} one BSDF holds",
+            mix.max_parts()
+        );
+        return Err(Error::at(&key, message));
+    }
+    Ok(mix)
 }
 
-/// One of a mix's materials at JSON path `path`: a name `named` knows, or an object; not a mix.
+/// One of a mix's materials at JSON path `path`: a name `named` knows, or an object.
 fn mix_half(
     v: &Value,
     path: String,
@@ -418,8 +480,10 @@ fn mix_half(
 ) -> Result<SurfaceMaterial> {
     let m = match v {
         Value::String(name) => named(name).ok_or_else(|| {
-            let why = "(a mix names materials that are not mixes)";
-            Error::at(&path, format!("no plain material named \"{name}\" {why}"))
+            Error::at(
+                &path,
+                format!("no material named \"{name}\" (defined before the mix)"),
+            )
         })?,
         Value::Object(_) => {
             let q = Params::new(v, path.clone())?;
@@ -433,10 +497,6 @@ fn mix_half(
             return Err(Error::at(&path, message));
         }
     };
-    if m.mix.is_some() {
-        let message = "a mix of mixes is not supported: mix two plain materials";
-        return Err(Error::at(&path, message));
-    }
     Ok(m)
 }
 

@@ -393,13 +393,18 @@ impl World {
             p: isect.point.p,
             uv: isect.uv,
         };
-        let first = surface.at(&self.textures, &at);
+        self.bsdf_at(surface, &at)
+    }
+
+    /// The BSDF of `surface` evaluated at `at`, mixes within mixes included.
+    fn bsdf_at(&self, surface: &SurfaceMaterial, at: &TexturePoint) -> Bsdf<'static> {
         match surface.mix.as_deref() {
-            None => Bsdf::of_owned(first),
-            Some(mix) => {
-                let second = mix.second.at(&self.textures, &at);
-                Bsdf::mix(first, second, self.textures.eval(mix.amount, &at))
-            }
+            None => Bsdf::of_owned(surface.at(&self.textures, at)),
+            Some(mix) => Bsdf::mix(
+                &self.bsdf_at(&mix.first, at),
+                &self.bsdf_at(&mix.second, at),
+                self.textures.eval(mix.amount, at),
+            ),
         }
     }
 

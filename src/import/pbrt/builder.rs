@@ -834,18 +834,13 @@ pub(super) fn material(
         }
         "mix" => {
             // pbrt-v3's MixMaterial: namedmaterial1 weighted by amount, namedmaterial2 by
-            // 1 − amount; both inline here, as every shape's material is.
+            // 1 − amount (either may be a mix); both inline here, as every shape's material is.
             let mut parts = Vec::with_capacity(2);
             for key in ["namedmaterial1", "namedmaterial2"] {
                 let name = p.string(key).unwrap_or_default();
                 let m = named
                     .get(&name)
                     .ok_or_else(|| p.err(format!("{key} \"{name}\": no such named material")))?;
-                if m["type"] == "mix" {
-                    return Err(p.err(format!(
-                        "{key} \"{name}\" is a mix: a mix of mixes is not supported"
-                    )));
-                }
                 parts.push(m.clone());
             }
             json!({"type": "mix", "materials": parts, "amount": rgb("amount", 0.5)?})
