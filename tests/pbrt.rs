@@ -50,7 +50,7 @@ fn parameters_materials_lights_and_camera() {
     let dir = tempfile::tempdir().unwrap();
     let text = format!(
         "{HEAD}LightSource \"point\" \"point from\" [1 2 3] \"color I\" [4 5 6] \"rgb scale\" [2 2 2]\n\
-         LightSource \"distant\" \"point from\" [0 0 1] \"point to\" [0 0 0] \"rgb L\" 3 \"float scale\" 5\n\
+         LightSource \"distant\" \"point from\" [0 0 1] \"point to\" [0 0 0] \"rgb L\" [3 3 3] \"float scale\" 5\n\
          AttributeBegin\nAreaLightSource \"diffuse\" \"rgb L\" [1 2 3] \"bool twosided\" \"true\"\n\
          Material \"plastic\" \"rgb Kd\" [.1 .2 .3] \"float roughness\" .25 \"bool remaproughness\" \"false\"\n\
          Shape \"sphere\" \"float radius\" 2\nAttributeEnd\nShape \"sphere\"\nWorldEnd\n"
@@ -940,14 +940,15 @@ fn rough_glass_and_translucent_under_the_path_integrator_match_pbrt_v3() {
     a.check(0.002, 0.015, 0.12);
 }
 
-/// pbrt-v3 finds a material's spectrum only among spectrum-typed values of three numbers: a
-/// `float Kd` or an `rgb Kd` of one number is not found, so the default holds, with a
+/// pbrt-v3 finds a spectrum only among spectrum-typed values of three numbers: a `float Kd`,
+/// an `rgb Kd` of one number or a `float I` is not found, so the default holds, with a
 /// warning naming file, line and parameter.
 #[test]
 fn a_spectrum_given_as_a_float_or_one_number_is_ignored_as_pbrt_v3_ignores_it() {
     let dir = tempfile::tempdir().unwrap();
     let text = format!(
-        "{HEAD}AttributeBegin\nMaterial \"matte\" \"float Kd\" 0.2\nShape \"sphere\"\nAttributeEnd\n\
+        "{HEAD}LightSource \"distant\" \"rgb L\" 3\nLightSource \"point\" \"float I\" 2\n\
+         AttributeBegin\nMaterial \"matte\" \"float Kd\" 0.2\nShape \"sphere\"\nAttributeEnd\n\
          AttributeBegin\nMaterial \"plastic\" \"rgb Ks\" [0.3]\nShape \"sphere\"\nAttributeEnd\n\
          Material \"matte\" \"rgb Kd\" [0.1 0.2 0.3]\nShape \"sphere\"\nWorldEnd\n"
     );
@@ -957,7 +958,15 @@ fn a_spectrum_given_as_a_float_or_one_number_is_ignored_as_pbrt_v3_ignores_it() 
     assert_eq!(material(0)["kd"], serde_json::json!([0.5, 0.5, 0.5]));
     assert_eq!(material(1)["ks"], serde_json::json!([0.25, 0.25, 0.25]));
     assert_eq!(material(2)["kd"], serde_json::json!([0.1, 0.2, 0.3]));
-    for param in ["float Kd", "rgb Ks"] {
+    assert_eq!(
+        v["lights"][0]["radiance"],
+        serde_json::json!([1.0, 1.0, 1.0])
+    );
+    assert_eq!(
+        v["lights"][1]["intensity"],
+        serde_json::json!([1.0, 1.0, 1.0])
+    );
+    for param in ["float Kd", "rgb Ks", "rgb L", "float I"] {
         let w = (warnings.iter().find(|w| w.contains(param)))
             .unwrap_or_else(|| panic!("a warning for {param}: {warnings:?}"));
         assert!(w.contains("p.pbrt:") && w.contains("ignored"), "{w}");

@@ -270,7 +270,7 @@ impl Builder {
                 if ty != "diffuse" {
                     return Err(p.err("only \"diffuse\" area lights are supported".into()));
                 }
-                let l = p.triple("L", [1.0; 3])?;
+                let l = p.spectrum("L", [1.0; 3])?;
                 let scale = light_scale(&p, &mut r.warnings)?;
                 let two = p.bool("twosided", false);
                 p.unused(&mut r.warnings, "not used by parallax");
@@ -488,13 +488,13 @@ impl Builder {
         let point = |v: [f64; 3]| m.transform_point3(DVec3::from(v)).to_array();
         let light = match ty.as_str() {
             "point" => json!({"type": "point", "position": point(p.triple("from", [0.0; 3])?),
-                              "intensity": rgb(scaled(p.triple("I", [1.0; 3])?))}),
+                              "intensity": rgb(scaled(p.spectrum("I", [1.0; 3])?))}),
             "spot" => json!({"type": "spot", "position": point(p.triple("from", [0.0; 3])?),
                              "target": point(p.triple("to", [0.0, 0.0, 1.0])?),
-                             "intensity": rgb(scaled(p.triple("I", [1.0; 3])?)),
+                             "intensity": rgb(scaled(p.spectrum("I", [1.0; 3])?)),
                              "cone_angle": p.float("coneangle", 30.0)?, "cone_delta_angle": p.float("conedeltaangle", 5.0)?}),
             "goniometric" => {
-                let intensity = rgb(scaled(p.triple("I", [1.0; 3])?));
+                let intensity = rgb(scaled(p.spectrum("I", [1.0; 3])?));
                 match p.string("mapname") {
                     // pbrt-v3 without a map: a point light at the transform's origin.
                     None => {
@@ -505,7 +505,7 @@ impl Builder {
                 }
             }
             "projection" => {
-                let mut l = json!({"type": "projection", "intensity": rgb(scaled(p.triple("I", [1.0; 3])?)),
+                let mut l = json!({"type": "projection", "intensity": rgb(scaled(p.spectrum("I", [1.0; 3])?)),
                                    "fov": p.float("fov", 45.0)?, "transform": matrix_json(&m)});
                 if let Some(map) = p.string("mapname") {
                     l["file"] = json!(map);
@@ -516,10 +516,10 @@ impl Builder {
                 let from = DVec3::from(p.triple("from", [0.0; 3])?);
                 let to = DVec3::from(p.triple("to", [0.0, 0.0, 1.0])?);
                 let dir = m.transform_vector3(from - to);
-                json!({"type": "distant", "direction": dir.to_array(), "radiance": rgb(scaled(p.triple("L", [1.0; 3])?))})
+                json!({"type": "distant", "direction": dir.to_array(), "radiance": rgb(scaled(p.spectrum("L", [1.0; 3])?))})
             }
             "infinite" => {
-                let mut env = json!({"type": "environment", "radiance": rgb(scaled(p.triple("L", [1.0; 3])?))});
+                let mut env = json!({"type": "environment", "radiance": rgb(scaled(p.spectrum("L", [1.0; 3])?))});
                 if let Some(map) = p.string("mapname") {
                     let r = glam::DMat3::from_mat4(m);
                     if !(r.transpose() * r).abs_diff_eq(glam::DMat3::IDENTITY, 1e-6) {
@@ -755,8 +755,8 @@ pub(super) fn material(
         "metal" => {
             let mut m = json!({"type": "metal", "remap_roughness": p.bool("remaproughness", true)});
             for (key, json_key) in [("eta", "eta"), ("k", "k")] {
-                if p.find(key).is_some() {
-                    m[json_key] = json!(p.triple(key, [1.0; 3])?);
+                if let Some(v) = p.opt_spectrum(key)? {
+                    m[json_key] = json!(v);
                 }
             }
             match (

@@ -36,6 +36,14 @@ pub(super) struct Param {
     pub(super) used: std::cell::Cell<bool>,
 }
 
+impl Param {
+    /// Whether pbrt-v3 would find it as a spectrum ([`Params::spectrum`]).
+    pub(super) fn is_spectrum(&self) -> bool {
+        matches!(self.ty.as_str(), "rgb" | "color")
+            && matches!(&self.values, Values::Nums(v) if v.len() == 3)
+    }
+}
+
 /// The parameter list of one directive.
 pub(super) struct Params {
     pub(super) what: String,
@@ -417,6 +425,21 @@ impl Params {
             Some(v) if v.len() == 3 => Ok([v[0], v[1], v[2]]),
             Some(v) if v.len() == 1 => Ok([v[0]; 3]),
             Some(_) => Err(self.err(format!("\"{name}\": expected 3 values"))),
+        }
+    }
+
+    /// A spectrum as pbrt-v3 finds one: `rgb` or `color` (spectra and blackbodies are read as
+    /// rgb) with three numbers. A value of another type or count is not found: the default,
+    /// and the parameter left unread, for the unused-parameter warning (file:line).
+    pub(super) fn spectrum(&self, name: &str, default: [f64; 3]) -> Result<[f64; 3]> {
+        Ok(self.opt_spectrum(name)?.unwrap_or(default))
+    }
+
+    /// [`Params::spectrum`] without a default: `None` where pbrt-v3 finds none.
+    pub(super) fn opt_spectrum(&self, name: &str) -> Result<Option<[f64; 3]>> {
+        match self.items.iter().find(|q| q.name == name) {
+            Some(q) if q.is_spectrum() => Ok(Some(self.triple(name, [0.0; 3])?)),
+            _ => Ok(None),
         }
     }
 

@@ -7,7 +7,7 @@
 //! name is defined again.
 
 use super::builder::matrix_json;
-use super::reader::{Param, Params, Reader, Token, Values};
+use super::reader::{Params, Reader, Token, Values};
 use crate::core::error::Result;
 use glam::DMat4;
 use serde_json::{json, Map, Value};
@@ -155,15 +155,11 @@ impl NamedTextures {
     /// A parameter that may be a texture of `kind`: `{"texture": json name}`, or its value
     /// (one number for a float, `[r, g, b]` for a spectrum).
     pub(super) fn param(&self, p: &Params, name: &str, kind: Kind, default: f64) -> Result<Value> {
-        // pbrt-v3 finds a spectrum only among spectrum-typed values of three numbers (a
-        // `float Kd`, or an `rgb Kd` of one number, is not found): the default, and the
-        // parameter left unread, for the caller's unused-parameter warning (file:line).
-        let given = p.items.iter().find(|q| q.name == name);
-        if kind == Kind::Spectrum && given.is_some_and(|q| q.ty != "texture" && !is_spectrum(q)) {
-            return Ok(json!([default, default, default]));
-        }
-        match p.find(name) {
-            Some(param) if param.ty == "texture" => {
+        // A texture is looked up by name; any other spectrum as pbrt-v3 finds one (a
+        // `float Kd`, or an `rgb Kd` of one number, is not found: the default, with a warning).
+        let textured = p.items.iter().any(|q| q.name == name && q.ty == "texture");
+        match textured.then(|| p.find(name)).flatten() {
+            Some(param) => {
                 let Values::Strs(v) = &param.values else {
                     unreachable!("texture values are strings")
                 };
@@ -180,19 +176,12 @@ impl NamedTextures {
                 })?;
                 Ok(json!({ "texture": found }))
             }
-            _ => Ok(match kind {
+            None => Ok(match kind {
                 Kind::Float => json!(p.float(name, default)?),
-                Kind::Spectrum => json!(p.triple(name, [default; 3])?),
+                Kind::Spectrum => json!(p.spectrum(name, [default; 3])?),
             }),
         }
     }
-}
-
-/// Whether pbrt-v3 would find `param` as a spectrum: `rgb` or `color` (spectra and blackbodies
-/// are read as rgb) with three numbers.
-fn is_spectrum(param: &Param) -> bool {
-    matches!(param.ty.as_str(), "rgb" | "color")
-        && matches!(&param.values, Values::Nums(v) if v.len() == 3)
 }
 
 /// A parameter as its JSON value (a number, an array of numbers, a string or a bool), if
