@@ -430,6 +430,29 @@ fn an_unsupported_sampler_is_refused_not_replaced() {
     common::assert_scene_refused(dir.path(), "s.pbrt", &text, "s.pbrt:1: Sampler \"sobol\"");
 }
 
+/// pbrt-v3's default pixel filter, a box of radius 0.5, is parallax's film: accepted, the
+/// same scene as without it; any other filter or radius is refused naming file and line.
+#[test]
+fn the_default_box_filter_is_accepted_and_others_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let plain = format!("{HEAD}Shape \"sphere\"\nWorldEnd\n");
+    let boxed = format!("PixelFilter \"box\" \"float xwidth\" 0.5\n{plain}");
+    let json = |text: &str| {
+        let (v, warnings) =
+            parallax::import::pbrt::to_json(&write(dir.path(), "f.pbrt", text)).unwrap();
+        assert!(warnings.is_empty(), "{warnings:?}");
+        v
+    };
+    assert_eq!(json(&boxed), json(&plain));
+    for (filter, expect) in [
+        ("\"gaussian\"", "f.pbrt:1: PixelFilter \"gaussian\": only the box filter of radius 0.5"),
+        ("\"box\" \"float ywidth\" 1", "f.pbrt:1: PixelFilter \"box\": only the box filter of radius 0.5 (pbrt-v3's default) is supported; this box is 0.5 x 1"),
+    ] {
+        let text = format!("PixelFilter {filter}\n{plain}");
+        common::assert_scene_refused(dir.path(), "f.pbrt", &text, expect);
+    }
+}
+
 /// pbrt's `02sequence` (and its alias `lowdiscrepancy`): the (0, 2)-sequence sampler, its
 /// pixel samples rounded up to a power of two as pbrt-v3 rounds them, with warnings saying so.
 #[test]

@@ -241,6 +241,7 @@ impl Builder {
             "Film" => self.film(r, t)?,
             "Sampler" => self.sampler(r, t)?,
             "Integrator" => self.integrator(r, t)?,
+            "PixelFilter" => pixel_filter(r, t)?,
             "Material" => {
                 let ty = r.string()?;
                 let p = r.params(&format!("Material \"{ty}\""), t)?;
@@ -853,6 +854,24 @@ pub(super) fn material(
     p.find("type");
     p.unused(warnings, "not used by parallax");
     Ok(m)
+}
+
+/// pbrt-v3's `PixelFilter`: its default, a box of radius 0.5 (each sample counts in its own
+/// pixel alone), is what parallax's film does; other filters and radii are refused.
+fn pixel_filter(r: &mut Reader, t: &Token) -> Result<()> {
+    let ty = r.string()?;
+    let p = r.params(&format!("PixelFilter \"{ty}\""), t)?;
+    let supported = "only the box filter of radius 0.5 (pbrt-v3's default) is supported";
+    if ty != "box" {
+        return Err(p.err(format!("{supported}, not \"{ty}\"")));
+    }
+    let radius = (p.float("xwidth", 0.5)?, p.float("ywidth", 0.5)?);
+    if radius != (0.5, 0.5) {
+        let (x, y) = radius;
+        return Err(p.err(format!("{supported}; this box is {x} x {y}")));
+    }
+    p.unused(&mut r.warnings, "not used by parallax");
+    Ok(())
 }
 
 /// The `scale` of a light as pbrt-v3 reads it (FindOneSpectrum): `rgb` or `color` values; a
