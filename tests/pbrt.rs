@@ -430,27 +430,48 @@ fn an_unsupported_sampler_is_refused_not_replaced() {
     common::assert_scene_refused(dir.path(), "s.pbrt", &text, "s.pbrt:1: Sampler \"sobol\"");
 }
 
-/// pbrt-v3's default pixel filter, a box of radius 0.5, is parallax's film: accepted, the
-/// same scene as without it; any other filter or radius is refused naming file and line.
+/// pbrt-v3's `PixelFilter`s become the film's filter with pbrt-v3's defaults; an unknown one
+/// is refused naming file and line.
 #[test]
-fn the_default_box_filter_is_accepted_and_others_refused() {
+fn pixel_filters_are_read_with_pbrt_v3s_defaults() {
     let dir = tempfile::tempdir().unwrap();
     let plain = format!("{HEAD}Shape \"sphere\"\nWorldEnd\n");
-    let boxed = format!("PixelFilter \"box\" \"float xwidth\" 0.5\n{plain}");
-    let json = |text: &str| {
+    let filter_of = |directive: &str| {
+        let text = format!("{directive}\n{plain}");
         let (v, warnings) =
-            parallax::import::pbrt::to_json(&write(dir.path(), "f.pbrt", text)).unwrap();
+            parallax::import::pbrt::to_json(&write(dir.path(), "f.pbrt", &text)).unwrap();
         assert!(warnings.is_empty(), "{warnings:?}");
-        v
+        v["film"]["filter"].clone()
     };
-    assert_eq!(json(&boxed), json(&plain));
-    for (filter, expect) in [
-        ("\"gaussian\"", "f.pbrt:1: PixelFilter \"gaussian\": only the box filter of radius 0.5"),
-        ("\"box\" \"float ywidth\" 1", "f.pbrt:1: PixelFilter \"box\": only the box filter of radius 0.5 (pbrt-v3's default) is supported; this box is 0.5 x 1"),
-    ] {
-        let text = format!("PixelFilter {filter}\n{plain}");
-        common::assert_scene_refused(dir.path(), "f.pbrt", &text, expect);
-    }
+    assert_eq!(
+        filter_of("PixelFilter \"box\""),
+        serde_json::json!({"type": "box", "radius": [0.5, 0.5]})
+    );
+    assert_eq!(
+        filter_of("PixelFilter \"gaussian\" \"float ywidth\" 1.5"),
+        serde_json::json!({"type": "gaussian", "radius": [2.0, 1.5], "alpha": 2.0})
+    );
+    assert_eq!(
+        filter_of("PixelFilter \"mitchell\" \"float B\" 0.5"),
+        serde_json::json!({"type": "mitchell", "radius": [2.0, 2.0], "b": 0.5, "c": 1.0 / 3.0})
+    );
+    assert_eq!(
+        filter_of("PixelFilter \"sinc\""),
+        serde_json::json!({"type": "sinc", "radius": [4.0, 4.0], "tau": 3.0})
+    );
+    let text = format!("PixelFilter \"blackman\"\n{plain}");
+    let expect = "f.pbrt:1: PixelFilter \"blackman\": unsupported filter \"blackman\"";
+    common::assert_scene_refused(dir.path(), "f.pbrt", &text, expect);
+}
+
+/// pbrt-v3's Mitchell filter (radius 2, a negative lobe) over a checkerboard, against
+/// pbrt-v3's own render (measured: means within 0.005%, blocks within 0.02%, relative RMSE
+/// 0.0002: the same samples in the same pixels, beyond the image's edge too, and the same
+/// weight table). The same scene through the box filter differs from it by RMSE 0.107.
+#[test]
+fn a_mitchell_filtered_render_matches_pbrt_v3() {
+    let a = common::agreement_with_pbrt_v3("pbrt-filter-mitchell");
+    a.check(0.002, 0.005, 0.005);
 }
 
 /// pbrt's `02sequence` (and its alias `lowdiscrepancy`): the (0, 2)-sequence sampler, its

@@ -3,6 +3,7 @@
 
 pub mod camera;
 pub mod film;
+pub mod filter;
 pub mod integrator;
 pub mod metrics;
 pub mod output;
@@ -12,10 +13,11 @@ pub mod sampler;
 use crate::core::geometry::Ray;
 use crate::render::camera::Camera;
 use crate::render::film::Film;
+use crate::render::filter::Filter;
 use crate::render::integrator::Integrator;
 use crate::render::sampler::{PixelSample, Sampler};
 use crate::scene::world::{World, PACKET_LANES};
-use glam::{UVec2, Vec3};
+use glam::{UVec2, Vec2, Vec3};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 
@@ -35,6 +37,9 @@ pub struct RenderJob<'a> {
     pub integrator: &'a dyn Integrator,
     /// Film resolution.
     pub resolution: UVec2,
+    /// The pixel filter, where not the box of radius 0.5 (each sample in its own pixel);
+    /// then `sampler` is made for the resolution plus the filter's margin on each side.
+    pub filter: Option<&'a Filter>,
 }
 
 /// Per-pixel tallies of samples that carried no radiance.
@@ -57,6 +62,25 @@ impl RenderJob<'_> {
     pub fn pixel(&self, pixel: UVec2) -> (Vec3, SampleCounts) {
         let spp = self.sampler.samples_per_pixel();
         let mut sum = [0f64; 3];
+        let counts = self.samples(pixel, Vec2::ZERO, |_, l| {
+            sum[0] += l.x as f64;
+            sum[1] += l.y as f64;
+            sum[2] += l.z as f64;
+        });
+        let n = spp as f64;
+        let mean = Vec3::new(
+            (sum[0] / n) as f32,
+            (sum[1] / n) as f32,
+            (sum[2] / n) as f32,
+        );
+        (mean, counts)
+    }
+
+    /// Traces sample pixel `pixel`'s samples, each at film position (its raster position less
+    /// `shift`), and gives `add` each one's position and radiance (black where non-finite or
+    /// where the camera had no ray), in sample order; returns those counts.
+    fn samples(&self, pixel: UVec2, shift: Vec2, mut add: impl FnMut(Vec2, Vec3)) -> SampleCounts {
+        let spp = self.sampler.samples_per_pixel();
         let mut counts = SampleCounts::default();
         // The pixel's samples in packets: camera rays made, traced together, then shaded
         // one by one in sample order.
@@ -67,14 +91,20 @@ impl RenderJob<'_> {
             let mut streams: [PixelSample; PACKET_LANES] =
                 std::array::from_fn(|_| samples0.clone());
             let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES];
+            let mut films = [Vec2::ZERO; PACKET_LANES];
             let mut n = 0;
-            for (camera_sample, samples) in std::iter::once((camera0, samples0)).chain(started) {
+            for (mut camera_sample, samples) in std::iter::once((camera0, samples0)).chain(started)
+            {
+                camera_sample.film -= shift;
                 match self.camera.generate_ray(&camera_sample) {
                     Some(ray) => {
-                        (rays[n], streams[n]) = (ray, samples);
+                        (rays[n], streams[n], films[n]) = (ray, samples, camera_sample.film);
                         n += 1;
                     }
-                    None => counts.misses += 1,
+                    None => {
+                        counts.misses += 1;
+                        add(camera_sample.film, Vec3::ZERO);
+                    }
                 }
             }
             let mut hits = [None; PACKET_LANES];
@@ -87,27 +117,23 @@ impl RenderJob<'_> {
                 &mut streams[..n],
                 &mut l[..n],
             );
-            for l in &l[..n] {
+            for (l, &film) in l[..n].iter().zip(&films) {
                 if l.is_finite() {
-                    sum[0] += l.x as f64;
-                    sum[1] += l.y as f64;
-                    sum[2] += l.z as f64;
+                    add(film, *l);
                 } else {
                     counts.dropped += 1;
+                    add(film, Vec3::ZERO);
                 }
             }
         }
-        let n = spp as f64;
-        let mean = Vec3::new(
-            (sum[0] / n) as f32,
-            (sum[1] / n) as f32,
-            (sum[2] / n) as f32,
-        );
-        (mean, counts)
+        counts
     }
 
     /// Renders the whole image, advancing `progress` by one per tile.
     pub fn render(&self, progress: &ProgressBar) -> Film {
+        if let Some(filter) = self.filter {
+            return self.render_filtered(filter, progress);
+        }
         let res = self.resolution;
         let (tx, ty) = (res.x.div_ceil(TILE), res.y.div_ceil(TILE));
         let tiles: Vec<(UVec2, Vec<Vec3>, SampleCounts)> = (0..tx * ty)
@@ -141,6 +167,120 @@ impl RenderJob<'_> {
         }
         film
     }
+
+    /// [`RenderJob::render`] through a filter wider than a pixel, as pbrt-v3's film: samples
+    /// are taken in pixels up to the filter's margin beyond the image too, each is added to
+    /// every pixel within the radius with the filter's weight, and a pixel is its weighted sum
+    /// over its weights (at least 0). Tiles are summed into the film in tile order, so the
+    /// bytes do not depend on the thread count.
+    fn render_filtered(&self, filter: &Filter, progress: &ProgressBar) -> Film {
+        let res = self.resolution;
+        let margin = filter.margin();
+        let samples = res + 2 * margin;
+        // The sampler sees film pixel p as p + shift: a multiple of the Halton sampler's
+        // 128-pixel tiling, so a pixel beyond the image draws what pbrt-v3's draws there.
+        let shift = margin.map(|m| m.div_ceil(128) * 128);
+        let start = shift - margin;
+        let (tx, ty) = (samples.x.div_ceil(TILE), samples.y.div_ceil(TILE));
+        // Each tile's sums over the film pixels its samples reach: (x, y, weighted sum, weight).
+        type Sums = Vec<(u32, u32, glam::DVec3, f64)>;
+        let tiles: Vec<(Sums, SampleCounts)> = (0..tx * ty)
+            .into_par_iter()
+            .map(|t| {
+                let origin = UVec2::new(t % tx, t / tx) * TILE;
+                let end = (origin + TILE).min(samples);
+                let mut sums = TileSums::new(origin, end, margin, filter, res);
+                let mut counts = SampleCounts::default();
+                for y in origin.y..end.y {
+                    for x in origin.x..end.x {
+                        let q = start + UVec2::new(x, y);
+                        let c = self.samples(q, shift.as_vec2(), |p, l| sums.add(p, l));
+                        counts.dropped += c.dropped;
+                        counts.misses += c.misses;
+                    }
+                }
+                progress.inc(1);
+                (sums.into_entries(), counts)
+            })
+            .collect();
+        let n = (res.x * res.y) as usize;
+        let (mut sum, mut weight) = (vec![glam::DVec3::ZERO; n], vec![0f64; n]);
+        let mut film = Film::new(res);
+        for (entries, counts) in tiles {
+            for (x, y, s, w) in entries {
+                let i = (y * res.x + x) as usize;
+                sum[i] += s;
+                weight[i] += w;
+            }
+            film.dropped_samples += counts.dropped;
+            film.camera_misses += counts.misses;
+        }
+        for ((p, s), w) in film.pixels.iter_mut().zip(&sum).zip(&weight) {
+            if *w != 0.0 {
+                *p = (*s / *w).max(glam::DVec3::ZERO).as_vec3();
+            }
+        }
+        film
+    }
+}
+
+/// One tile's filtered sums over the film pixels its samples reach.
+struct TileSums<'a> {
+    filter: &'a Filter,
+    /// The first film pixel covered, and the covered width and height.
+    first: (i64, i64),
+    size: (i64, i64),
+    res: UVec2,
+    sum: Vec<glam::DVec3>,
+    weight: Vec<f64>,
+}
+
+impl<'a> TileSums<'a> {
+    /// For sample pixels `origin..end` (sample space: film pixels plus `margin`).
+    fn new(origin: UVec2, end: UVec2, margin: UVec2, filter: &'a Filter, res: UVec2) -> Self {
+        // A sample of sample pixel q sits in film pixel q − margin and reaches ⌈r⌉ further.
+        let reach = filter.radius.ceil().as_ivec2().as_i64vec2() + 1;
+        let m = margin.as_i64vec2();
+        let lo = origin.as_i64vec2() - m - reach;
+        let hi = end.as_i64vec2() - m + reach;
+        let size = (hi.x - lo.x, hi.y - lo.y);
+        let cells = (size.0 * size.1) as usize;
+        TileSums {
+            filter,
+            first: (lo.x, lo.y),
+            size,
+            res,
+            sum: vec![glam::DVec3::ZERO; cells],
+            weight: vec![0.0; cells],
+        }
+    }
+
+    /// Adds a sample of radiance `l` at film position `p`.
+    fn add(&mut self, p: Vec2, l: Vec3) {
+        let (first, size, res) = (self.first, self.size, self.res);
+        let (sum, weight) = (&mut self.sum, &mut self.weight);
+        let l = l.as_dvec3();
+        self.filter.splat(p, |x, y, w| {
+            if x < 0 || y < 0 || x >= res.x as i64 || y >= res.y as i64 {
+                return;
+            }
+            let i = ((y - first.1) * size.0 + (x - first.0)) as usize;
+            sum[i] += l * w as f64;
+            weight[i] += w as f64;
+        });
+    }
+
+    /// The film pixels it reached, in row order.
+    fn into_entries(self) -> Vec<(u32, u32, glam::DVec3, f64)> {
+        let (first, size) = (self.first, self.size);
+        (self.sum.into_iter().zip(self.weight).enumerate())
+            .filter(|(_, (_, w))| *w != 0.0)
+            .map(|(i, (s, w))| {
+                let (x, y) = (first.0 + i as i64 % size.0, first.1 + i as i64 / size.0);
+                (x as u32, y as u32, s, w)
+            })
+            .collect()
+    }
 }
 
 #[cfg(test)]
@@ -150,7 +290,6 @@ mod tests {
     use crate::render::camera::Pinhole;
     use crate::samplers::halton::Halton;
     use crate::scene::world::{Intersection, WorldBuilder};
-    use glam::Vec2;
 
     /// Returns NaN for odd sample indices, infinity for index 2, else 1.
     struct Poisoned;
@@ -170,6 +309,57 @@ mod tests {
         }
     }
 
+    /// Radiance 1 everywhere.
+    struct Constant;
+    impl Integrator for Constant {
+        fn li_hit(
+            &self,
+            _: &Ray,
+            _: Option<Intersection<'_>>,
+            _: &World,
+            _: &mut PixelSample,
+        ) -> Vec3 {
+            Vec3::ONE
+        }
+    }
+
+    /// A filtered pixel is a weighted sum over its weights: a constant image stays that
+    /// constant, at the edges too and through Mitchell's negative lobe, on any thread count.
+    #[test]
+    fn a_filtered_constant_image_is_that_constant() {
+        let world = WorldBuilder::new().build();
+        let res = UVec2::new(21, 13);
+        let camera = Pinhole::through_window(Vec3::Z, Vec3::ZERO, Vec3::X, Vec3::Y, Vec2::ONE, res);
+        for json in [
+            r#"{"type": "mitchell"}"#,
+            r#"{"type": "gaussian", "radius": [1, 3]}"#,
+        ] {
+            let v: serde_json::Value = serde_json::from_str(json).unwrap();
+            let p = crate::core::params::Params::new(&v, "filter").unwrap();
+            let (_, create) = p.plugin(&crate::render::filter::FILTERS).unwrap();
+            let filter = create(&p).unwrap();
+            let sampler = Halton::new(8, res + 2 * filter.margin(), false);
+            let job = RenderJob {
+                world: &world,
+                camera: &camera,
+                sampler: &sampler,
+                integrator: &Constant,
+                resolution: res,
+                filter: Some(&filter),
+            };
+            let film = job.render(&ProgressBar::hidden());
+            for p in &film.pixels {
+                assert!((*p - Vec3::ONE).abs().max_element() < 1e-6, "{json}: {p}");
+            }
+            let one = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .unwrap();
+            let again = one.install(|| job.render(&ProgressBar::hidden()));
+            assert_eq!(again.pixels, film.pixels);
+        }
+    }
+
     #[test]
     fn non_finite_samples_are_dropped_and_counted() {
         let world = WorldBuilder::new().build();
@@ -182,6 +372,7 @@ mod tests {
             sampler: &sampler,
             integrator: &Poisoned,
             resolution: res,
+            filter: None,
         };
         let film = job.render(&ProgressBar::hidden());
         // Of 8 samples, 0, 4, 6 are finite ones: each pixel is 3/8.

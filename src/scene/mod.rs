@@ -25,6 +25,7 @@ use crate::display::{self, Display};
 use crate::integrators::INTEGRATORS;
 use crate::render::camera::{Camera, CAMERAS};
 use crate::render::film::check_fits;
+use crate::render::filter::{Filter, FILTERS};
 use crate::render::integrator::{Integrator, IntegratorContext};
 use crate::render::sampler::{Sampler, SamplerContext};
 use crate::samplers::SAMPLERS;
@@ -111,8 +112,11 @@ pub struct Scene {
     pub world: World,
     /// The scene's own camera (`camera`, or the display's central viewer).
     pub camera: Box<dyn Camera>,
-    /// The sampler.
+    /// The sampler (made for the resolution plus the filter's margin on each side).
     pub sampler: Box<dyn Sampler>,
+    /// The pixel filter of renders through the scene's camera (display films always use
+    /// the box of radius 0.5: a projector pixel is its samples' mean).
+    pub filter: Filter,
     /// The integrator.
     pub integrator: Box<dyn Integrator>,
     /// Film resolution.
@@ -160,7 +164,11 @@ impl Scene {
 
     /// The render job of this scene's own camera.
     pub fn job(&self) -> crate::render::RenderJob<'_> {
-        self.job_with(self.camera.as_ref(), self.sampler.as_ref(), self.resolution)
+        let job = self.job_with(self.camera.as_ref(), self.sampler.as_ref(), self.resolution);
+        crate::render::RenderJob {
+            filter: (!self.filter.is_pixel_box()).then_some(&self.filter),
+            ..job
+        }
     }
 
     /// A render job of this scene's world and integrator through another camera (a display's
@@ -177,6 +185,7 @@ impl Scene {
             sampler,
             integrator: self.integrator.as_ref(),
             resolution,
+            filter: None,
         }
     }
 }
@@ -229,6 +238,16 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
     let resolution = opts.resolution.unwrap_or(resolution);
     check_fits(resolution, "film.resolution")?;
     let output = film.opt_string("output")?.map(PathBuf::from);
+    let filter = match film.get("filter") {
+        None => Filter::default(),
+        Some(v) => {
+            let p = Params::new(v, "film.filter")?;
+            let (_, create) = p.plugin(&FILTERS)?;
+            let filter = create(&p)?;
+            p.finish()?;
+            filter
+        }
+    };
     film.finish()?;
 
     let camera: Box<dyn Camera> = match (top.get("camera"), &display) {
@@ -250,8 +269,9 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
 
     let default_sampler = serde_json::json!({"type": "halton"});
     let sampler = plugin_object(&top, "sampler", &default_sampler)?;
+    // A filter wider than a pixel takes samples beyond the image too (pbrt-v3's sample bounds).
     let ctx = SamplerContext {
-        resolution,
+        resolution: resolution + 2 * filter.margin(),
         spp_override: opts.spp,
     };
     let (_, sampler_ctor) = sampler.plugin(&SAMPLERS)?;
@@ -269,6 +289,13 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
     textures.read_named(top.get("textures"))?;
     let materials = read_materials(top.get("materials"), &mut textures, &mut builder)?;
     let mut warnings = Vec::new();
+    if display.is_some() && !filter.is_pixel_box() {
+        let name = filter.name;
+        warnings.push(format!(
+            "film.filter: the {name} filter applies to renders through the scene's camera; \
+             the display's films use the box of radius 0.5 (a projector pixel is its samples' mean)"
+        ));
+    }
     let shapes = array(top.get("shapes"), "shapes")?;
     for (i, shape) in shapes.iter().enumerate() {
         let p = Params::new(shape, format!("shapes[{i}]"))?;
@@ -297,6 +324,7 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
         sampler: sampler_plugin,
         integrator,
         resolution,
+        filter,
         output,
         warnings,
         display,

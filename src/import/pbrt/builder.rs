@@ -41,6 +41,8 @@ pub(super) struct Builder {
     pub(super) object: Option<(String, Vec<(DMat4, Value)>)>,
     /// Defined objects.
     pub(super) objects: std::collections::HashMap<String, Vec<(DMat4, Value)>>,
+    /// The `PixelFilter` directive, as the JSON film's `filter`.
+    pub(super) filter: Option<Value>,
 }
 
 /// What the `Camera` directive gave.
@@ -75,6 +77,7 @@ impl Default for Builder {
             textures: NamedTextures::default(),
             object: None,
             objects: Default::default(),
+            filter: None,
         }
     }
 }
@@ -114,6 +117,9 @@ impl Builder {
         let film = top
             .entry("film")
             .or_insert_with(|| json!({"resolution": [640, 480]}));
+        if let Some(filter) = self.filter.take() {
+            film["filter"] = filter;
+        }
         let res = film["resolution"].clone();
         top.insert(
             "camera".into(),
@@ -241,7 +247,7 @@ impl Builder {
             "Film" => self.film(r, t)?,
             "Sampler" => self.sampler(r, t)?,
             "Integrator" => self.integrator(r, t)?,
-            "PixelFilter" => pixel_filter(r, t)?,
+            "PixelFilter" => self.filter = Some(pixel_filter(r, t)?),
             "Material" => {
                 let ty = r.string()?;
                 let p = r.params(&format!("Material \"{ty}\""), t)?;
@@ -856,22 +862,33 @@ pub(super) fn material(
     Ok(m)
 }
 
-/// pbrt-v3's `PixelFilter`: its default, a box of radius 0.5 (each sample counts in its own
-/// pixel alone), is what parallax's film does; other filters and radii are refused.
-fn pixel_filter(r: &mut Reader, t: &Token) -> Result<()> {
+/// pbrt-v3's `PixelFilter` (box, gaussian, mitchell, sinc, triangle, with their parameters
+/// and defaults) as the JSON film's `filter`.
+fn pixel_filter(r: &mut Reader, t: &Token) -> Result<Value> {
     let ty = r.string()?;
     let p = r.params(&format!("PixelFilter \"{ty}\""), t)?;
-    let supported = "only the box filter of radius 0.5 (pbrt-v3's default) is supported";
-    if ty != "box" {
-        return Err(p.err(format!("{supported}, not \"{ty}\"")));
-    }
-    let radius = (p.float("xwidth", 0.5)?, p.float("ywidth", 0.5)?);
-    if radius != (0.5, 0.5) {
-        let (x, y) = radius;
-        return Err(p.err(format!("{supported}; this box is {x} x {y}")));
+    let default_radius = match ty.as_str() {
+        "box" => 0.5,
+        "gaussian" | "mitchell" | "triangle" => 2.0,
+        "sinc" => 4.0,
+        other => return Err(p.err(format!("unsupported filter \"{other}\""))),
+    };
+    let radius = [
+        p.float("xwidth", default_radius)?,
+        p.float("ywidth", default_radius)?,
+    ];
+    let mut filter = json!({"type": ty, "radius": radius});
+    let extra: &[(&str, &str, f64)] = match ty.as_str() {
+        "gaussian" => &[("alpha", "alpha", 2.0)],
+        "mitchell" => &[("B", "b", 1.0 / 3.0), ("C", "c", 1.0 / 3.0)],
+        "sinc" => &[("tau", "tau", 3.0)],
+        _ => &[],
+    };
+    for &(key, json_key, default) in extra {
+        filter[json_key] = json!(p.float(key, default)?);
     }
     p.unused(&mut r.warnings, "not used by parallax");
-    Ok(())
+    Ok(filter)
 }
 
 /// The `scale` of a light as pbrt-v3 reads it (FindOneSpectrum): `rgb` or `color` values; a
