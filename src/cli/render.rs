@@ -6,7 +6,7 @@ use clap::Args;
 use glam::UVec2;
 use parallax::scene::{self, LoadOptions};
 use parallax::tools::progress;
-use parallax::{render, Result};
+use parallax::Result;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -79,7 +79,7 @@ fn run_render(
         eprintln!("warning: {w}");
     }
     let loaded = start.elapsed();
-    let bar = progress::bar(render::tile_count(scene.resolution), "render", common.quiet);
+    let bar = progress::bar(scene.job().tiles(), "render", common.quiet);
     let film = with_threads(common.threads, || scene.job().render(&bar))?;
     bar.finish_and_clear();
     film.save(&out)?;

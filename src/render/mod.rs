@@ -57,6 +57,13 @@ pub fn tile_count(resolution: UVec2) -> u64 {
 }
 
 impl RenderJob<'_> {
+    /// How many tiles [`RenderJob::render`] advances its progress bar by: the image's, or
+    /// with a filter wider than a pixel those of the image and its margin.
+    pub fn tiles(&self) -> u64 {
+        let margin = self.filter.map_or(UVec2::ZERO, Filter::margin);
+        tile_count(self.resolution + 2 * margin)
+    }
+
     /// Mean radiance of the pixel's samples, with the counts of non-finite samples dropped
     /// and of samples the camera had no ray for.
     pub fn pixel(&self, pixel: UVec2) -> (Vec3, SampleCounts) {
