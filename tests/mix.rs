@@ -10,6 +10,19 @@ use parallax::scene::bsdf::{Bsdf, Mix};
 use parallax::scene::material::Material;
 use parallax::scene::{self, LoadOptions};
 
+/// Writes `text` as s.json in `dir` and loads it.
+fn load(dir: &std::path::Path, text: &str) -> scene::Scene {
+    std::fs::write(dir.join("s.json"), text).unwrap();
+    scene::load(&dir.join("s.json"), LoadOptions::default()).unwrap()
+}
+
+/// What the ray from (0, 0, 5) down −z meets: the scene's sphere.
+fn centre_hit(s: &scene::Scene) -> parallax::scene::world::Intersection<'_> {
+    (s.world
+        .intersect(&Ray::new(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z)))
+    .expect("the sphere")
+}
+
 #[test]
 fn a_mix_names_or_inlines_its_materials_and_weighs_the_first_by_amount() {
     let dir = tempfile::tempdir().unwrap();
@@ -20,12 +33,8 @@ fn a_mix_names_or_inlines_its_materials_and_weighs_the_first_by_amount() {
         "red": {"type": "matte", "kd": [0.9, 0.1, 0.1]}
       },
       "shapes": [{"type": "sphere", "material": "half"}]}"#;
-    std::fs::write(dir.path().join("s.json"), text).unwrap();
-    let s = scene::load(&dir.path().join("s.json"), LoadOptions::default()).unwrap();
-    let hit = s
-        .world
-        .intersect(&Ray::new(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z))
-        .expect("the sphere");
+    let s = load(dir.path(), text);
+    let hit = centre_hit(&s);
     let amount = Vec3::new(0.2, 0.4, 0.6);
     let expected = Bsdf::Mix(Box::new(Mix {
         parts: vec![
@@ -123,12 +132,8 @@ fn a_mix_of_mixes_scales_each_lobe_by_its_weights() {
         "glass": {"type": "glass", "eta": 1.4}
       },
       "shapes": [{"type": "sphere", "material": "outer"}]}"#;
-    std::fs::write(dir.path().join("s.json"), text).unwrap();
-    let s = scene::load(&dir.path().join("s.json"), LoadOptions::default()).unwrap();
-    let hit = s
-        .world
-        .intersect(&Ray::new(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z))
-        .expect("the sphere");
+    let s = load(dir.path(), text);
+    let hit = centre_hit(&s);
     let red = Material::Matte {
         kd: Vec3::new(0.9, 0.1, 0.1),
     };
