@@ -1025,3 +1025,35 @@ fn a_mix_of_mixes_matches_pbrt_v3() {
     let a = common::agreement_with_pbrt_v3("pbrt-mix-of-mixes");
     a.check(0.002, 0.005, 0.01);
 }
+
+/// pbrt-v3's film defaults to 1280 × 720; its `scale` and `maxsampleluminance` change the
+/// picture and are refused rather than dropped.
+#[test]
+fn the_film_defaults_to_pbrt_v3s_resolution_and_refuses_what_it_cannot_do() {
+    let dir = tempfile::tempdir().unwrap();
+    let world = "WorldBegin\nShape \"sphere\"\nWorldEnd\n";
+    let text = format!("Camera \"perspective\"\n{world}");
+    let (v, _) = parallax::import::pbrt::to_json(&write(dir.path(), "f.pbrt", &text)).unwrap();
+    assert_eq!(v["film"]["resolution"], serde_json::json!([1280, 720]));
+    let (v, _) = parallax::import::pbrt::to_json(&write(
+        dir.path(),
+        "g.pbrt",
+        &format!("Camera \"perspective\"\nFilm \"image\" \"integer yresolution\" 100\n{world}"),
+    ))
+    .unwrap();
+    assert_eq!(v["film"]["resolution"], serde_json::json!([1280, 100]));
+    for (param, expect) in [
+        (
+            "\"float scale\" 2",
+            "\"scale\" other than 1 is not supported",
+        ),
+        (
+            "\"float maxsampleluminance\" 10",
+            "\"maxsampleluminance\" is not supported",
+        ),
+    ] {
+        let text = format!("Camera \"perspective\"\nFilm \"image\" {param}\n{world}");
+        let expect = format!("f.pbrt:2: Film \"image\": {expect}");
+        common::assert_scene_refused(dir.path(), "f.pbrt", &text, &expect);
+    }
+}

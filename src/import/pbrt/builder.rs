@@ -45,6 +45,9 @@ pub(super) struct Builder {
     pub(super) filter: Option<Value>,
 }
 
+/// pbrt-v3's film resolution where `Film` does not give one.
+const PBRT_RESOLUTION: [u64; 2] = [1280, 720];
+
 /// What the `Camera` directive gave.
 #[derive(Clone, Copy)]
 pub(super) struct PbrtCamera {
@@ -116,7 +119,7 @@ impl Builder {
         let mut top = self.top;
         let film = top
             .entry("film")
-            .or_insert_with(|| json!({"resolution": [640, 480]}));
+            .or_insert_with(|| json!({"resolution": PBRT_RESOLUTION}));
         if let Some(filter) = self.filter.take() {
             film["filter"] = filter;
         }
@@ -125,8 +128,8 @@ impl Builder {
             "camera".into(),
             camera_json(
                 &cam,
-                res[0].as_f64().unwrap_or(640.0),
-                res[1].as_f64().unwrap_or(480.0),
+                res[0].as_f64().unwrap_or(PBRT_RESOLUTION[0] as f64),
+                res[1].as_f64().unwrap_or(PBRT_RESOLUTION[1] as f64),
             ),
         );
         if !self.textures.json.is_empty() {
@@ -396,8 +399,16 @@ impl Builder {
         if p.find("cropwindow").is_some() || p.find("pixelbounds").is_some() {
             return Err(p.err("\"cropwindow\" / \"pixelbounds\" are not supported".into()));
         }
-        let x = p.float("xresolution", 640.0)?;
-        let y = p.float("yresolution", 480.0)?;
+        let x = p.float("xresolution", PBRT_RESOLUTION[0] as f64)?;
+        let y = p.float("yresolution", PBRT_RESOLUTION[1] as f64)?;
+        // pbrt-v3 scales every pixel by `scale` and clamps bright samples to
+        // `maxsampleluminance` (default none): both change the picture.
+        if p.float("scale", 1.0)? != 1.0 {
+            return Err(p.err("\"scale\" other than 1 is not supported".into()));
+        }
+        if p.float("maxsampleluminance", f64::INFINITY)? != f64::INFINITY {
+            return Err(p.err("\"maxsampleluminance\" is not supported".into()));
+        }
         let mut film = json!({"resolution": [x as u64, y as u64]});
         if let Some(f) = p.string("filename") {
             film["output"] = json!(f);
