@@ -371,38 +371,8 @@ fn read_materials(
         )
     })?;
     // Plain materials first, then each mix once every material it names is read.
-    let is_mix = |m: &Value| m.get("type").and_then(Value::as_str) == Some(MIX);
     let mut pending: Vec<(&String, &Value)> = map.iter().filter(|(_, m)| is_mix(m)).collect();
     let plain = map.iter().filter(|(_, m)| !is_mix(m));
-    let mut next = |names: &HashMap<String, u32>| -> Result<Option<(&String, &Value)>> {
-        let ready = |m: &Value| named_by(m).iter().all(|r| names.contains_key(r));
-        let Some(first) = pending.first() else {
-            return Ok(None);
-        };
-        let unknown = |m: &Value| {
-            (named_by(m).into_iter())
-                .find(|r| !names.contains_key(r) && !map.get(r).is_some_and(is_mix))
-        };
-        let i = match pending.iter().position(|(_, m)| ready(m)) {
-            Some(i) => i,
-            // None is ready: one names a material that does not exist (reading it says
-            // which), or the rest name each other in a cycle.
-            None => match pending.iter().position(|(_, m)| unknown(m).is_some()) {
-                Some(i) => i,
-                None => {
-                    let missing = named_by(first.1)
-                        .into_iter()
-                        .find(|r| !names.contains_key(r));
-                    let r = missing.unwrap_or_default();
-                    let message = format!(
-                        "names the mix \"{r}\", which names it back (directly or through other mixes)"
-                    );
-                    return Err(Error::at(format!("materials.{}", first.0), message));
-                }
-            },
-        };
-        Ok(Some(pending.remove(i)))
-    };
     let mut read = |name: &String, m: &Value, names: &mut HashMap<String, u32>| -> Result<()> {
         let p = Params::new(m, format!("materials.{name}"))?;
         let named = |n: &str| names.get(n).map(|&i| builder.material(i).clone());
@@ -414,10 +384,49 @@ fn read_materials(
     for (name, m) in plain {
         read(name, m, &mut names)?;
     }
-    while let Some((name, m)) = next(&names)? {
+    while let Some((name, m)) = next_mix(&mut pending, &names, map)? {
         read(name, m, &mut names)?;
     }
     Ok(names)
+}
+
+/// Whether a material's JSON object is a `mix`.
+fn is_mix(m: &Value) -> bool {
+    m.get("type").and_then(Value::as_str) == Some(MIX)
+}
+
+/// Takes the first of the `pending` mixes whose named materials are all read (`names`);
+/// where none is, one that names a material `map` lacks (reading it says which), else an
+/// error: the rest name each other in a cycle.
+fn next_mix<'m>(
+    pending: &mut Vec<(&'m String, &'m Value)>,
+    names: &HashMap<String, u32>,
+    map: &serde_json::Map<String, Value>,
+) -> Result<Option<(&'m String, &'m Value)>> {
+    let Some(&(first, first_value)) = pending.first() else {
+        return Ok(None);
+    };
+    let ready = |m: &Value| named_by(m).iter().all(|r| names.contains_key(r));
+    let unknown = |m: &Value| {
+        (named_by(m).iter()).any(|r| !names.contains_key(r) && !map.get(r).is_some_and(is_mix))
+    };
+    let i = match pending.iter().position(|(_, m)| ready(m)) {
+        Some(i) => i,
+        None => match pending.iter().position(|(_, m)| unknown(m)) {
+            Some(i) => i,
+            None => {
+                let missing = named_by(first_value)
+                    .into_iter()
+                    .find(|r| !names.contains_key(r));
+                let r = missing.unwrap_or_default();
+                let message = format!(
+                    "names the mix \"{r}\", which names it back (directly or through other mixes)"
+                );
+                return Err(Error::at(format!("materials.{first}"), message));
+            }
+        },
+    };
+    Ok(Some(pending.remove(i)))
 }
 
 /// The names a mix's JSON object refers to, in its inline mixes too.
