@@ -849,14 +849,6 @@ impl Material {
         }
     }
 
-    /// Whether the material is several lobes in one BSDF ([`Bsdf::of`] lists them).
-    pub fn is_composite(&self) -> bool {
-        matches!(
-            self,
-            Material::Uber { .. } | Material::RoughGlass { .. } | Material::Translucent { .. }
-        )
-    }
-
     /// pbrt-v3's BSDF::Pdf over the non-delta lobes: the mean of their densities at wi.
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         match *self {
