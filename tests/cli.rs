@@ -398,3 +398,28 @@ fn bench_render_reports_camera_and_shadow_ray_rates() {
     assert!(text.contains("2400 camera rays (nearest hit)"), "{text}");
     assert!(text.contains("2400 shadow rays from their hits"), "{text}");
 }
+
+#[test]
+fn bad_pixel_filters_name_the_json_path() {
+    let cases = [
+        (
+            r#""film": {"filter": {"type": "lanczos"}}"#,
+            vec!["film.filter.type", "box, gaussian, mitchell, sinc, triangle"],
+        ),
+        (
+            r#""film": {"filter": {"type": "gaussian", "radius": -1}}"#,
+            vec!["film.filter.radius"],
+        ),
+        (
+            r#""film": {"filter": {"type": "mitchell", "radius": [2]}}"#,
+            vec!["film.filter.radius", "expected [width, height]"],
+        ),
+        (
+            r#""film": {"filter": {"type": "box", "alpha": 2}}"#,
+            vec!["film.filter.alpha", "unknown key"],
+        ),
+    ];
+    for (film, expect) in cases {
+        assert_bad_scene(&format!("{{ {CAMERA}, {film} }}"), &expect);
+    }
+}
