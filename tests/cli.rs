@@ -404,7 +404,10 @@ fn bad_pixel_filters_name_the_json_path() {
     let cases = [
         (
             r#""film": {"filter": {"type": "lanczos"}}"#,
-            vec!["film.filter.type", "box, gaussian, mitchell, sinc, triangle"],
+            vec![
+                "film.filter.type",
+                "box, gaussian, mitchell, sinc, triangle",
+            ],
         ),
         (
             r#""film": {"filter": {"type": "gaussian", "radius": -1}}"#,
