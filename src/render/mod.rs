@@ -277,15 +277,20 @@ impl<'a> TileSums<'a> {
         });
     }
 
-    /// The film pixels it reached, in row order.
+    /// Its sums over the film pixels it covers inside the image, in row order.
     fn into_entries(self) -> Vec<(u32, u32, glam::DVec3, f64)> {
-        let (first, size) = (self.first, self.size);
+        let (first, size, res) = (self.first, self.size, self.res.as_i64vec2());
         (self.sum.into_iter().zip(self.weight).enumerate())
-            .filter(|(_, (_, w))| *w != 0.0)
             .map(|(i, (s, w))| {
-                let (x, y) = (first.0 + i as i64 % size.0, first.1 + i as i64 / size.0);
-                (x as u32, y as u32, s, w)
+                (
+                    first.0 + i as i64 % size.0,
+                    first.1 + i as i64 / size.0,
+                    s,
+                    w,
+                )
             })
+            .filter(|&(x, y, ..)| (0..res.x).contains(&x) && (0..res.y).contains(&y))
+            .map(|(x, y, s, w)| (x as u32, y as u32, s, w))
             .collect()
     }
 }
