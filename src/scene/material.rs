@@ -726,16 +726,15 @@ impl Material {
     pub fn f(&self, wo: Vec3, wi: Vec3, reflect: bool) -> Vec3 {
         match *self {
             Material::Uber { .. } | Material::RoughGlass { .. } | Material::Translucent { .. } => {
-                return Bsdf::of(self).f(wo, wi, reflect)
+                Bsdf::of(self).f(wo, wi, reflect)
             }
-            Material::DiffuseTransmission { kt } if !reflect => return kt / PI,
+            // Transmission lobes count only across the surface, reflection lobes only on wo's side.
+            Material::DiffuseTransmission { kt } if !reflect => kt / PI,
             Material::RoughTransmission { kt, alpha, eta } if !reflect => {
-                return kt * microfacet_transmission(wo, wi, alpha, eta)
+                kt * microfacet_transmission(wo, wi, alpha, eta)
             }
-            _ if !reflect => return Vec3::ZERO,
-            _ => {}
-        }
-        match *self {
+            Material::DiffuseTransmission { .. } | Material::RoughTransmission { .. } => Vec3::ZERO,
+            _ if !reflect => Vec3::ZERO,
             Material::Matte { kd } => kd / PI,
             Material::OrenNayar { kd, a, b } => kd / PI * oren_nayar(wo, wi, a, b),
             Material::Plastic { kd, ks, alpha } => {
