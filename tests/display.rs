@@ -248,7 +248,7 @@ fn tiny_sigma_and_viewer_on_the_cone_intersections_reproduce_ground_truth() {
                 sampler: sampler.as_ref(),
                 integrator: scene.integrator.as_ref(),
                 resolution: d.screen.resolution,
-                filter: None,
+                film: None,
             }
             .render(&indicatif::ProgressBar::hidden())
         };
@@ -328,7 +328,7 @@ fn cone_missing_the_line_leaves_black_counted_pixels() {
         sampler: sampler.as_ref(),
         integrator: scene.integrator.as_ref(),
         resolution: d.screen.resolution,
-        filter: None,
+        film: None,
     }
     .render(&indicatif::ProgressBar::hidden());
     assert_eq!(film.camera_misses, 8 * 6 * 2);

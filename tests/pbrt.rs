@@ -1026,34 +1026,31 @@ fn a_mix_of_mixes_matches_pbrt_v3() {
     a.check(0.002, 0.005, 0.01);
 }
 
-/// pbrt-v3's film defaults to 1280 × 720; its `scale` and `maxsampleluminance` change the
-/// picture and are refused rather than dropped.
+/// pbrt-v3's film defaults to 1280 × 720, and its `scale` and `maxsampleluminance` become
+/// the JSON film's.
 #[test]
-fn the_film_defaults_to_pbrt_v3s_resolution_and_refuses_what_it_cannot_do() {
+fn the_film_defaults_to_pbrt_v3s_resolution_and_reads_scale_and_clamp() {
     let dir = tempfile::tempdir().unwrap();
     let world = "WorldBegin\nShape \"sphere\"\nWorldEnd\n";
-    let text = format!("Camera \"perspective\"\n{world}");
-    let (v, _) = parallax::import::pbrt::to_json(&write(dir.path(), "f.pbrt", &text)).unwrap();
-    assert_eq!(v["film"]["resolution"], serde_json::json!([1280, 720]));
-    let (v, _) = parallax::import::pbrt::to_json(&write(
-        dir.path(),
-        "g.pbrt",
-        &format!("Camera \"perspective\"\nFilm \"image\" \"integer yresolution\" 100\n{world}"),
-    ))
-    .unwrap();
-    assert_eq!(v["film"]["resolution"], serde_json::json!([1280, 100]));
-    for (param, expect) in [
-        (
-            "\"float scale\" 2",
-            "\"scale\" other than 1 is not supported",
-        ),
-        (
-            "\"float maxsampleluminance\" 10",
-            "\"maxsampleluminance\" is not supported",
-        ),
-    ] {
-        let text = format!("Camera \"perspective\"\nFilm \"image\" {param}\n{world}");
-        let expect = format!("f.pbrt:2: Film \"image\": {expect}");
-        common::assert_scene_refused(dir.path(), "f.pbrt", &text, &expect);
-    }
+    let film_of = |film: &str| {
+        let text = format!("Camera \"perspective\"\n{film}{world}");
+        let (v, _) = parallax::import::pbrt::to_json(&write(dir.path(), "f.pbrt", &text)).unwrap();
+        v["film"].clone()
+    };
+    assert_eq!(film_of("")["resolution"], serde_json::json!([1280, 720]));
+    let film = film_of(
+        "Film \"image\" \"integer yresolution\" 100 \"float scale\" 2 \"float maxsampleluminance\" 5\n",
+    );
+    assert_eq!(film["resolution"], serde_json::json!([1280, 100]));
+    assert_eq!(film["scale"], 2.0);
+    assert_eq!(film["max_sample_luminance"], 5.0);
+}
+
+/// pbrt-v3's film scale and sample clamp, against pbrt-v3's own render (measured: means
+/// within 0.0004%, blocks within 0.013%, relative RMSE 0.00017; the same scene without
+/// them differs from this reference by RMSE 0.44).
+#[test]
+fn the_film_scale_and_sample_clamp_match_pbrt_v3() {
+    let a = common::agreement_with_pbrt_v3("pbrt-film-scale-clamp");
+    a.check(0.002, 0.005, 0.005);
 }

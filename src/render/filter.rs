@@ -1,5 +1,6 @@
-//! Pixel reconstruction filters with pbrt-v3's semantics (src/filters): `box`, `gaussian`,
-//! `mitchell`, `sinc` (Lanczos-windowed) and `triangle`, each with a radius per axis.
+//! How samples become pixels, with pbrt-v3's semantics: its pixel filters (src/filters:
+//! `box`, `gaussian`, `mitchell`, `sinc` (Lanczos-windowed) and `triangle`, each with a
+//! radius per axis), and its film's clamp of bright samples and scale of every pixel.
 //!
 //! A sample at film position p counts in every pixel whose centre lies within the radius,
 //! weighted by the filter at the offset, and a pixel is its weighted sum over its weights.
@@ -10,7 +11,7 @@
 use crate::core::error::Result;
 use crate::core::params::Params;
 use crate::core::plugins::Registry;
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 use std::f32::consts::PI;
 
 /// Cells per axis of the filter table (pbrt-v3's filterTableWidth).
@@ -84,6 +85,47 @@ impl Filter {
                 let cx = Filter::cell(x as f32 - d.x, self.radius.x);
                 add(x, y, self.table[cy * TABLE_WIDTH + cx]);
             }
+        }
+    }
+}
+
+/// pbrt-v3's film beyond its size: the filter, a sample's largest luminance (brighter samples
+/// are scaled down to it) and the scale of every pixel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reconstruction {
+    /// The pixel filter.
+    pub filter: Filter,
+    /// pbrt-v3's `maxsampleluminance` (infinite: no clamp).
+    pub max_sample_luminance: f32,
+    /// pbrt-v3's film `scale`.
+    pub scale: f32,
+}
+
+impl Default for Reconstruction {
+    fn default() -> Self {
+        Reconstruction {
+            filter: Filter::default(),
+            max_sample_luminance: f32::INFINITY,
+            scale: 1.0,
+        }
+    }
+}
+
+impl Reconstruction {
+    /// Whether each pixel is just its samples' mean (the default).
+    pub fn is_plain(&self) -> bool {
+        self.filter.is_pixel_box()
+            && self.max_sample_luminance == f32::INFINITY
+            && self.scale == 1.0
+    }
+
+    /// A sample's radiance after the clamp: scaled down to the largest luminance where
+    /// brighter (pbrt-v3's FilmTile::AddSample, with its RGB luminance weights).
+    pub fn clamped(&self, l: Vec3) -> Vec3 {
+        let y = l.dot(Vec3::new(0.212671, 0.715160, 0.072169));
+        match y > self.max_sample_luminance {
+            true => l * (self.max_sample_luminance / y),
+            false => l,
         }
     }
 }

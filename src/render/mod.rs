@@ -13,7 +13,7 @@ pub mod sampler;
 use crate::core::geometry::Ray;
 use crate::render::camera::Camera;
 use crate::render::film::Film;
-use crate::render::filter::Filter;
+use crate::render::filter::{Filter, Reconstruction};
 use crate::render::integrator::Integrator;
 use crate::render::sampler::{PixelSample, Sampler};
 use crate::scene::world::{World, PACKET_LANES};
@@ -37,9 +37,10 @@ pub struct RenderJob<'a> {
     pub integrator: &'a dyn Integrator,
     /// Film resolution.
     pub resolution: UVec2,
-    /// The pixel filter, where not the box of radius 0.5 (each sample in its own pixel);
-    /// then `sampler` is made for the resolution plus the filter's margin on each side.
-    pub filter: Option<&'a Filter>,
+    /// How samples become pixels, where a pixel is not just its samples' mean (a filter wider
+    /// than a pixel, a clamp, a scale); then `sampler` is made for the resolution plus the
+    /// filter's margin on each side.
+    pub film: Option<&'a Reconstruction>,
 }
 
 /// Per-pixel tallies of samples that carried no radiance.
@@ -60,7 +61,7 @@ impl RenderJob<'_> {
     /// How many tiles [`RenderJob::render`] advances its progress bar by: the image's, or
     /// with a filter wider than a pixel those of the image and its margin.
     pub fn tiles(&self) -> u64 {
-        let margin = self.filter.map_or(UVec2::ZERO, Filter::margin);
+        let margin = self.film.map_or(UVec2::ZERO, |f| f.filter.margin());
         tile_count(self.resolution + 2 * margin)
     }
 
@@ -138,8 +139,8 @@ impl RenderJob<'_> {
 
     /// Renders the whole image, advancing `progress` by one per tile.
     pub fn render(&self, progress: &ProgressBar) -> Film {
-        if let Some(filter) = self.filter {
-            return self.render_filtered(filter, progress);
+        if let Some(film) = self.film {
+            return self.render_filtered(film, progress);
         }
         let res = self.resolution;
         let (tx, ty) = (res.x.div_ceil(TILE), res.y.div_ceil(TILE));
@@ -175,13 +176,13 @@ impl RenderJob<'_> {
         film
     }
 
-    /// [`RenderJob::render`] through a filter wider than a pixel, as pbrt-v3's film: samples
-    /// are taken in pixels up to the filter's margin beyond the image too, each is added to
-    /// every pixel within the radius with the filter's weight, and a pixel is its weighted sum
-    /// over its weights (at least 0). Tiles are summed into the film in tile order, so the
-    /// bytes do not depend on the thread count.
-    fn render_filtered(&self, filter: &Filter, progress: &ProgressBar) -> Film {
-        let res = self.resolution;
+    /// [`RenderJob::render`] as pbrt-v3's film: samples are taken in pixels up to the
+    /// filter's margin beyond the image too, each (clamped) is added to every pixel within the
+    /// radius with the filter's weight, and a pixel is its weighted sum over its weights (at
+    /// least 0), scaled. Tiles are summed into the film in tile order, so the bytes do not
+    /// depend on the thread count.
+    fn render_filtered(&self, film_options: &Reconstruction, progress: &ProgressBar) -> Film {
+        let (filter, res) = (&film_options.filter, self.resolution);
         let margin = filter.margin();
         let samples = res + 2 * margin;
         // The sampler sees film pixel p as p + shift: a multiple of the Halton sampler's
@@ -201,7 +202,9 @@ impl RenderJob<'_> {
                 for y in origin.y..end.y {
                     for x in origin.x..end.x {
                         let q = start + UVec2::new(x, y);
-                        let c = self.samples(q, shift.as_vec2(), |p, l| sums.add(p, l));
+                        let c = self.samples(q, shift.as_vec2(), |p, l| {
+                            sums.add(p, film_options.clamped(l))
+                        });
                         counts.dropped += c.dropped;
                         counts.misses += c.misses;
                     }
@@ -224,7 +227,7 @@ impl RenderJob<'_> {
         }
         for ((p, s), w) in film.pixels.iter_mut().zip(&sum).zip(&weight) {
             if *w != 0.0 {
-                *p = (*s / *w).max(glam::DVec3::ZERO).as_vec3();
+                *p = (*s / *w).max(glam::DVec3::ZERO).as_vec3() * film_options.scale;
             }
         }
         film
@@ -349,15 +352,18 @@ mod tests {
             let v: serde_json::Value = serde_json::from_str(json).unwrap();
             let p = crate::core::params::Params::new(&v, "filter").unwrap();
             let (_, create) = p.plugin(&crate::render::filter::FILTERS).unwrap();
-            let filter = create(&p).unwrap();
-            let sampler = Halton::new(8, res + 2 * filter.margin(), false);
+            let film = crate::render::filter::Reconstruction {
+                filter: create(&p).unwrap(),
+                ..Default::default()
+            };
+            let sampler = Halton::new(8, res + 2 * film.filter.margin(), false);
             let job = RenderJob {
                 world: &world,
                 camera: &camera,
                 sampler: &sampler,
                 integrator: &Constant,
                 resolution: res,
-                filter: Some(&filter),
+                film: Some(&film),
             };
             let film = job.render(&ProgressBar::hidden());
             for p in &film.pixels {
@@ -369,6 +375,44 @@ mod tests {
                 .unwrap();
             let again = one.install(|| job.render(&ProgressBar::hidden()));
             assert_eq!(again.pixels, film.pixels);
+        }
+    }
+
+    /// Radiance 10 everywhere, clamped to luminance 1 (scaled to [1, 1, 1]) and the film
+    /// scaled by 2: every pixel [2, 2, 2].
+    #[test]
+    fn the_sample_clamp_and_the_film_scale_apply_as_pbrt_v3s() {
+        struct Bright;
+        impl Integrator for Bright {
+            fn li_hit(
+                &self,
+                _: &Ray,
+                _: Option<Intersection<'_>>,
+                _: &World,
+                _: &mut PixelSample,
+            ) -> Vec3 {
+                Vec3::splat(10.0)
+            }
+        }
+        let world = WorldBuilder::new().build();
+        let res = UVec2::new(9, 7);
+        let camera = Pinhole::through_window(Vec3::Z, Vec3::ZERO, Vec3::X, Vec3::Y, Vec2::ONE, res);
+        let sampler = Halton::new(4, res, false);
+        let film = crate::render::filter::Reconstruction {
+            max_sample_luminance: 1.0,
+            scale: 2.0,
+            ..Default::default()
+        };
+        let job = RenderJob {
+            world: &world,
+            camera: &camera,
+            sampler: &sampler,
+            integrator: &Bright,
+            resolution: res,
+            film: Some(&film),
+        };
+        for p in job.render(&ProgressBar::hidden()).pixels {
+            assert!((p - Vec3::splat(2.0)).abs().max_element() < 1e-5, "{p}");
         }
     }
 
@@ -384,7 +428,7 @@ mod tests {
             sampler: &sampler,
             integrator: &Poisoned,
             resolution: res,
-            filter: None,
+            film: None,
         };
         let film = job.render(&ProgressBar::hidden());
         // Of 8 samples, 0, 4, 6 are finite ones: each pixel is 3/8.

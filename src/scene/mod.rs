@@ -25,7 +25,7 @@ use crate::display::{self, Display};
 use crate::integrators::INTEGRATORS;
 use crate::render::camera::{Camera, CAMERAS};
 use crate::render::film::check_fits;
-use crate::render::filter::{Filter, FILTERS};
+use crate::render::filter::{Filter, Reconstruction, FILTERS};
 use crate::render::integrator::{Integrator, IntegratorContext};
 use crate::render::sampler::{Sampler, SamplerContext};
 use crate::samplers::SAMPLERS;
@@ -114,9 +114,9 @@ pub struct Scene {
     pub camera: Box<dyn Camera>,
     /// The sampler (made for the resolution plus the filter's margin on each side).
     pub sampler: Box<dyn Sampler>,
-    /// The pixel filter of renders through the scene's camera (display films always use
-    /// the box of radius 0.5: a projector pixel is its samples' mean).
-    pub filter: Filter,
+    /// How samples become pixels in renders through the scene's camera (display films are
+    /// always their samples' means: a projector pixel is what its samples say).
+    pub film: Reconstruction,
     /// The integrator.
     pub integrator: Box<dyn Integrator>,
     /// Film resolution.
@@ -166,7 +166,7 @@ impl Scene {
     pub fn job(&self) -> crate::render::RenderJob<'_> {
         let job = self.job_with(self.camera.as_ref(), self.sampler.as_ref(), self.resolution);
         crate::render::RenderJob {
-            filter: (!self.filter.is_pixel_box()).then_some(&self.filter),
+            film: (!self.film.is_plain()).then_some(&self.film),
             ..job
         }
     }
@@ -185,7 +185,7 @@ impl Scene {
             sampler,
             integrator: self.integrator.as_ref(),
             resolution,
-            filter: None,
+            film: None,
         }
     }
 }
@@ -238,16 +238,7 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
     let resolution = opts.resolution.unwrap_or(resolution);
     check_fits(resolution, "film.resolution")?;
     let output = film.opt_string("output")?.map(PathBuf::from);
-    let filter = match film.get("filter") {
-        None => Filter::default(),
-        Some(v) => {
-            let p = Params::new(v, "film.filter")?;
-            let (_, create) = p.plugin(&FILTERS)?;
-            let filter = create(&p)?;
-            p.finish()?;
-            filter
-        }
-    };
+    let reconstruction = read_reconstruction(&film)?;
     film.finish()?;
 
     let camera: Box<dyn Camera> = match (top.get("camera"), &display) {
@@ -271,7 +262,7 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
     let sampler = plugin_object(&top, "sampler", &default_sampler)?;
     // A filter wider than a pixel takes samples beyond the image too (pbrt-v3's sample bounds).
     let ctx = SamplerContext {
-        resolution: resolution + 2 * filter.margin(),
+        resolution: resolution + 2 * reconstruction.filter.margin(),
         spp_override: opts.spp,
     };
     let (_, sampler_ctor) = sampler.plugin(&SAMPLERS)?;
@@ -289,12 +280,13 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
     textures.read_named(top.get("textures"))?;
     let materials = read_materials(top.get("materials"), &mut textures, &mut builder)?;
     let mut warnings = Vec::new();
-    if display.is_some() && !filter.is_pixel_box() {
-        let name = filter.name;
-        warnings.push(format!(
-            "film.filter: the {name} filter applies to renders through the scene's camera; \
-             the display's films use the box of radius 0.5 (a projector pixel is its samples' mean)"
-        ));
+    if display.is_some() && !reconstruction.is_plain() {
+        warnings.push(
+            "film: its filter, scale and sample clamp apply to renders through the scene's \
+             camera; the display's films are their samples' means (a projector pixel is what \
+             its samples say)"
+                .into(),
+        );
     }
     let shapes = array(top.get("shapes"), "shapes")?;
     for (i, shape) in shapes.iter().enumerate() {
@@ -324,7 +316,7 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
         sampler: sampler_plugin,
         integrator,
         resolution,
-        filter,
+        film: reconstruction,
         output,
         warnings,
         display,
@@ -388,6 +380,31 @@ fn read_materials(
         read(name, m, &mut names)?;
     }
     Ok(names)
+}
+
+/// The film's `filter` (default the box of radius 0.5), `max_sample_luminance` (default
+/// none) and `scale` (1), as pbrt-v3's film.
+fn read_reconstruction(film: &Params) -> Result<Reconstruction> {
+    let filter = match film.get("filter") {
+        None => Filter::default(),
+        Some(v) => {
+            let p = Params::new(v, "film.filter")?;
+            let (_, create) = p.plugin(&FILTERS)?;
+            let filter = create(&p)?;
+            p.finish()?;
+            filter
+        }
+    };
+    let max = film.positive_f32("max_sample_luminance", f32::INFINITY)?;
+    let scale = film.positive_f32("scale", 1.0)?;
+    if !scale.is_finite() {
+        return Err(film.error("scale", format!("must be finite, found {scale}")));
+    }
+    Ok(Reconstruction {
+        filter,
+        max_sample_luminance: max,
+        scale,
+    })
 }
 
 /// Whether a material's JSON object is a `mix`.

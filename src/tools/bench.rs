@@ -176,7 +176,7 @@ pub fn run(resolution: UVec2, spp: u32, repeats: u32, progress: &ProgressBar) ->
         sampler: &sampler,
         integrator: integrator.as_ref(),
         resolution,
-        filter: None,
+        film: None,
     };
     let mut best = f64::INFINITY;
     let mut film = None;

@@ -402,14 +402,16 @@ impl Builder {
         let x = p.float("xresolution", PBRT_RESOLUTION[0] as f64)?;
         let y = p.float("yresolution", PBRT_RESOLUTION[1] as f64)?;
         // pbrt-v3 scales every pixel by `scale` and clamps bright samples to
-        // `maxsampleluminance` (default none): both change the picture.
-        if p.float("scale", 1.0)? != 1.0 {
-            return Err(p.err("\"scale\" other than 1 is not supported".into()));
-        }
-        if p.float("maxsampleluminance", f64::INFINITY)? != f64::INFINITY {
-            return Err(p.err("\"maxsampleluminance\" is not supported".into()));
-        }
+        // `maxsampleluminance` (default none).
+        let scale = p.float("scale", 1.0)?;
+        let max = p.float("maxsampleluminance", f64::INFINITY)?;
         let mut film = json!({"resolution": [x as u64, y as u64]});
+        if scale != 1.0 {
+            film["scale"] = json!(scale);
+        }
+        if max != f64::INFINITY {
+            film["max_sample_luminance"] = json!(max);
+        }
         if let Some(f) = p.string("filename") {
             film["output"] = json!(f);
         }
