@@ -190,40 +190,41 @@ impl RenderJob<'_> {
         let shift = margin.map(|m| m.div_ceil(128) * 128);
         let start = shift - margin;
         let (tx, ty) = (samples.x.div_ceil(TILE), samples.y.div_ceil(TILE));
-        // Each tile's sums over the film pixels its samples reach: (x, y, weighted sum, weight).
-        type Sums = Vec<(u32, u32, glam::DVec3, f64)>;
-        let tiles: Vec<(Sums, SampleCounts)> = (0..tx * ty)
-            .into_par_iter()
-            .map(|t| {
-                let origin = UVec2::new(t % tx, t / tx) * TILE;
-                let end = (origin + TILE).min(samples);
-                let mut sums = TileSums::new(origin, end, margin, filter, res);
-                let mut counts = SampleCounts::default();
-                for y in origin.y..end.y {
-                    for x in origin.x..end.x {
-                        let q = start + UVec2::new(x, y);
-                        let c = self.samples(q, shift.as_vec2(), |p, l| {
-                            sums.add(p, film_options.clamped(l))
-                        });
-                        counts.dropped += c.dropped;
-                        counts.misses += c.misses;
-                    }
+        let tile = |t: u32| {
+            let origin = UVec2::new(t % tx, t / tx) * TILE;
+            let end = (origin + TILE).min(samples);
+            let mut sums = TileSums::new(origin, end, margin, filter, res);
+            let mut counts = SampleCounts::default();
+            for y in origin.y..end.y {
+                for x in origin.x..end.x {
+                    let q = start + UVec2::new(x, y);
+                    let c = self.samples(q, shift.as_vec2(), |p, l| {
+                        sums.add(p, film_options.clamped(l))
+                    });
+                    counts.dropped += c.dropped;
+                    counts.misses += c.misses;
                 }
-                progress.inc(1);
-                (sums.into_entries(), counts)
-            })
-            .collect();
+            }
+            progress.inc(1);
+            (sums.into_entries(), counts)
+        };
         let n = (res.x * res.y) as usize;
         let (mut sum, mut weight) = (vec![glam::DVec3::ZERO; n], vec![0f64; n]);
         let mut film = Film::new(res);
-        for (entries, counts) in tiles {
-            for (x, y, s, w) in entries {
-                let i = (y * res.x + x) as usize;
-                sum[i] += s;
-                weight[i] += w;
+        // A few rows of tiles at a time, summed in tile order: what is held besides the film
+        // does not grow with the image's height.
+        for rows in (0..ty).step_by(4) {
+            let batch = rows * tx..(rows + 4).min(ty) * tx;
+            let tiles: Vec<_> = batch.into_par_iter().map(tile).collect();
+            for (entries, counts) in tiles {
+                for (x, y, s, w) in entries {
+                    let i = (y * res.x + x) as usize;
+                    sum[i] += s;
+                    weight[i] += w;
+                }
+                film.dropped_samples += counts.dropped;
+                film.camera_misses += counts.misses;
             }
-            film.dropped_samples += counts.dropped;
-            film.camera_misses += counts.misses;
         }
         for ((p, s), w) in film.pixels.iter_mut().zip(&sum).zip(&weight) {
             if *w != 0.0 {
