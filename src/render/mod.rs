@@ -325,8 +325,8 @@ mod tests {
         }
     }
 
-    /// Radiance 1 everywhere.
-    struct Constant;
+    /// The same radiance everywhere.
+    struct Constant(Vec3);
     impl Integrator for Constant {
         fn li_hit(
             &self,
@@ -335,7 +335,7 @@ mod tests {
             _: &World,
             _: &mut PixelSample,
         ) -> Vec3 {
-            Vec3::ONE
+            self.0
         }
     }
 
@@ -362,7 +362,7 @@ mod tests {
                 world: &world,
                 camera: &camera,
                 sampler: &sampler,
-                integrator: &Constant,
+                integrator: &Constant(Vec3::ONE),
                 resolution: res,
                 film: Some(&film),
             };
@@ -383,18 +383,6 @@ mod tests {
     /// scaled by 2: every pixel [2, 2, 2].
     #[test]
     fn the_sample_clamp_and_the_film_scale_apply_as_pbrt_v3s() {
-        struct Bright;
-        impl Integrator for Bright {
-            fn li_hit(
-                &self,
-                _: &Ray,
-                _: Option<Intersection<'_>>,
-                _: &World,
-                _: &mut PixelSample,
-            ) -> Vec3 {
-                Vec3::splat(10.0)
-            }
-        }
         let world = WorldBuilder::new().build();
         let res = UVec2::new(9, 7);
         let camera = Pinhole::through_window(Vec3::Z, Vec3::ZERO, Vec3::X, Vec3::Y, Vec2::ONE, res);
@@ -408,7 +396,7 @@ mod tests {
             world: &world,
             camera: &camera,
             sampler: &sampler,
-            integrator: &Bright,
+            integrator: &Constant(Vec3::splat(10.0)),
             resolution: res,
             film: Some(&film),
         };
