@@ -1,7 +1,7 @@
 //! The scattering at one surface point as the integrators see it: one material, or several
 //! scaled materials in one BSDF: pbrt-v3's `mix` of two (its MixMaterial: every lobe of the
-//! first scaled by `amount`, every lobe of the second by 1 − `amount`) and the lobes of an
-//! `uber` (its UberMaterial).
+//! first scaled by `amount`, every lobe of the second by 1 − `amount`; mixes within mixes
+//! flattened), and the lobes of an `uber`, a rough `glass` and a `translucent` material.
 //!
 //! pbrt-v3's BSDF picks one of its N lobes uniformly and averages the N lobes' densities.
 //! Here part k (with n_k lobes) is picked with probability n_k/N and picks among its own
@@ -17,24 +17,26 @@ use glam::{Vec2, Vec3};
 /// A surface point's BSDF: small, as the integrators' inner loops hold one per sample.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Bsdf<'a> {
-    /// One material (the hit's own, or evaluated at the hit where textured), never an uber.
+    /// One material (the hit's own, or evaluated at the hit where textured), never one that
+    /// is several lobes (uber, rough glass, translucent).
     One(Cow<'a, Material>),
-    /// Several materials' lobes, each material scaled: a mix, or an uber's lobes.
+    /// Several materials' lobes, each material scaled: a mix, or the lobes of an uber, a rough
+    /// glass or a translucent material.
     Mix(Box<Mix>),
 }
 
 /// Materials, each scaled (pbrt's ScaledBxDF on each of their lobes), in one BSDF.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Mix {
-    /// The materials (none an uber) and their scales.
+    /// The materials (none itself several lobes) and their scales.
     pub parts: Vec<(Material, Vec3)>,
     /// The BSDF's index of refraction (pbrt's `BSDF::eta`), where it has one.
     pub eta: Option<f32>,
 }
 
 impl<'a> Bsdf<'a> {
-    /// The BSDF of one material: itself, or for an uber its lobes as pbrt-v3's
-    /// UberMaterial makes them.
+    /// The BSDF of one material: itself, or for an uber, a rough glass or a translucent
+    /// material its lobes as pbrt-v3's material makes them.
     pub fn of(m: &'a Material) -> Self {
         match composite_lobes(m) {
             Some(lobes) => Bsdf::Mix(Box::new(lobes)),
