@@ -39,7 +39,11 @@ fn same_hit(a: &Option<Intersection>, b: &Option<Intersection>) -> bool {
 /// Checks every ray of `rays` (at most one packet) both ways; returns how many hit.
 fn check(world: &World, rays: &[Ray], what: &str) -> usize {
     let mut hits = [None; PACKET_LANES];
-    world.intersect_packet(rays, &mut hits[..rays.len()]);
+    world.intersect_packet(
+        rays,
+        &[None; PACKET_LANES][..rays.len()],
+        &mut hits[..rays.len()],
+    );
     let mut blocked = [false; PACKET_LANES];
     world.occluded_packet(rays, &mut blocked[..rays.len()]);
     for (k, r) in rays.iter().enumerate() {

@@ -12,12 +12,23 @@ use std::path::Path;
 /// tests/data/pbrt-textures/scene.pbrt against pbrt-v3's render of it (pbrt-v3.exr, made by
 /// upstream pbrt-v3 13d871f; the command is in the scene file). Same sampler and spp, so the
 /// two share their sample positions; the 16-spp renders differ from a converged one by about
-/// 30% RMSE (the environment light's one sample per hit), from each other by 2.6%.
+/// 30% RMSE (the environment light's one sample per hit), from each other by 0.9% (2.6%
+/// with every lookup a point sample: the checkerboards' and the noise's footprints count).
 #[test]
 fn every_texture_matches_pbrt_v3s_render() {
     let a = agreement_with_pbrt_v3("pbrt-textures");
-    // Measured: means within 0.01%, blocks within 0.3%, relative RMSE 0.026.
-    a.check(0.005, 0.01, 0.06);
+    // Measured: means within 0.012%, blocks within 0.27%, relative RMSE 0.0093.
+    a.check(0.005, 0.01, 0.015);
+}
+
+/// tests/data/pbrt-footprints: a checkerboard floor receding to the horizon and noise at 4
+/// spp, where pbrt-v3 filters each lookup over the camera ray's footprint (its ray
+/// differentials). Point-sampled, the same render is 0.22 RMSE from pbrt-v3's.
+#[test]
+fn footprint_filtered_textures_match_pbrt_v3s_render() {
+    let a = agreement_with_pbrt_v3("pbrt-footprints");
+    // Measured: means within 0.012%, blocks within 0.09%, relative RMSE 0.0073.
+    a.check(0.002, 0.003, 0.02);
 }
 
 /// A quad with vertex UVs, made as a .gltf beside a .bin and a 2×2 PNG.

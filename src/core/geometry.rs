@@ -29,6 +29,33 @@ impl Ray {
     }
 }
 
+/// The rays through the film points one pixel to the right and one pixel down of a camera
+/// ray's (pbrt-v3's ray differentials), for the footprint a texture lookup filters over.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RayDifferential {
+    /// Origin and unit direction of the ray one pixel to the right.
+    pub rx: (Vec3, Vec3),
+    /// Origin and unit direction of the ray one pixel down.
+    pub ry: (Vec3, Vec3),
+}
+
+impl RayDifferential {
+    /// The differentials moved toward `ray` by `s` (pbrt-v3's ScaleDifferentials: a pixel's
+    /// n samples each cover 1/√n of it).
+    pub fn scaled(self, ray: &Ray, s: f32) -> Self {
+        let toward = |(o, d): (Vec3, Vec3)| {
+            (
+                ray.origin + (o - ray.origin) * s,
+                ray.dir + (d - ray.dir) * s,
+            )
+        };
+        RayDifferential {
+            rx: toward(self.rx),
+            ry: toward(self.ry),
+        }
+    }
+}
+
 /// pbrt's SphericalPhi of a direction's (x, y): atan2(y, x) in [0, 2π).
 pub fn spherical_phi(y: f32, x: f32) -> f32 {
     let p = y.atan2(x);

@@ -2,7 +2,7 @@
 //! off-axis window so a camera at a point can look through a given rectangle.
 
 use crate::core::error::{Error, Result};
-use crate::core::geometry::Ray;
+use crate::core::geometry::{Ray, RayDifferential};
 use crate::core::params::Params;
 use crate::core::plugins::Registry;
 use crate::core::sampling::concentric_disk;
@@ -15,6 +15,41 @@ pub trait Camera: Send + Sync {
     /// resolution), or `None` where the camera sees nothing (the pixel stays black and is
     /// counted).
     fn generate_ray(&self, sample: &CameraSample) -> Option<Ray>;
+
+    /// The differentials of `ray`, [`Camera::generate_ray`]'s ray for `sample`, unscaled;
+    /// `None` where the camera has none (the hit's texture footprint is then zero). By
+    /// default pbrt-v3's Camera::GenerateRayDifferential: finite differences of rays a
+    /// twentieth of a pixel away, forward, or backward where forward sees nothing.
+    fn ray_differential(&self, sample: &CameraSample, ray: &Ray) -> Option<RayDifferential> {
+        let toward = |axis: Vec2| {
+            [0.05f32, -0.05].into_iter().find_map(|eps| {
+                let mut near = *sample;
+                near.film += axis * eps;
+                let r = self.generate_ray(&near)?;
+                let o = ray.origin + (r.origin - ray.origin) / eps;
+                Some((o, ray.dir + (r.dir - ray.dir) / eps))
+            })
+        };
+        Some(RayDifferential {
+            rx: toward(Vec2::X)?,
+            ry: toward(Vec2::Y)?,
+        })
+    }
+}
+
+/// The rays of the film points one pixel to the right and one down, with the same lens
+/// point: pbrt-v3's own differentials for its perspective (thin lens included) and
+/// orthographic cameras, whose rays vary linearly across the film.
+fn one_pixel_over(camera: &impl Camera, sample: &CameraSample) -> Option<RayDifferential> {
+    let toward = |axis: Vec2| {
+        let mut near = *sample;
+        near.film += axis;
+        camera.generate_ray(&near).map(|r| (r.origin, r.dir))
+    };
+    Some(RayDifferential {
+        rx: toward(Vec2::X)?,
+        ry: toward(Vec2::Y)?,
+    })
 }
 
 /// A camera constructor: the camera's JSON object and the film resolution.
@@ -152,6 +187,10 @@ impl Camera for Orthographic {
             self.corner + self.right * fx + self.down * fy,
             self.dir,
         ))
+    }
+
+    fn ray_differential(&self, sample: &CameraSample, _: &Ray) -> Option<RayDifferential> {
+        one_pixel_over(self, sample)
     }
 }
 
@@ -333,6 +372,10 @@ impl Camera for Pinhole {
         let origin = self.origin + x * on_lens.x + y * on_lens.y;
         let to_focus = focus - origin;
         (to_focus != Vec3::ZERO).then(|| Ray::new(origin, to_focus))
+    }
+
+    fn ray_differential(&self, sample: &CameraSample, _: &Ray) -> Option<RayDifferential> {
+        one_pixel_over(self, sample)
     }
 }
 

@@ -10,12 +10,12 @@ pub mod output;
 pub mod sample_table;
 pub mod sampler;
 
-use crate::core::geometry::Ray;
+use crate::core::geometry::{Ray, RayDifferential};
 use crate::render::camera::Camera;
 use crate::render::film::Film;
 use crate::render::filter::{Filter, Reconstruction};
 use crate::render::integrator::Integrator;
-use crate::render::sampler::{PixelSample, Sampler};
+use crate::render::sampler::{CameraSample, PixelSample, Sampler};
 use crate::scene::world::{World, PACKET_LANES};
 use glam::{UVec2, Vec2, Vec3};
 use indicatif::ProgressBar;
@@ -99,6 +99,7 @@ impl RenderJob<'_> {
             let mut streams: [PixelSample; PACKET_LANES] =
                 std::array::from_fn(|_| samples0.clone());
             let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES];
+            let mut diffs = [None; PACKET_LANES];
             let mut films = [Vec2::ZERO; PACKET_LANES];
             let mut n = 0;
             for (mut camera_sample, samples) in std::iter::once((camera0, samples0)).chain(started)
@@ -106,6 +107,9 @@ impl RenderJob<'_> {
                 camera_sample.film -= shift;
                 match self.camera.generate_ray(&camera_sample) {
                     Some(ray) => {
+                        if self.world.uses_footprints() {
+                            diffs[n] = self.differential(&camera_sample, &ray, spp);
+                        }
                         (rays[n], streams[n], films[n]) = (ray, samples, camera_sample.film);
                         n += 1;
                     }
@@ -116,7 +120,8 @@ impl RenderJob<'_> {
                 }
             }
             let mut hits = [None; PACKET_LANES];
-            self.world.intersect_packet(&rays[..n], &mut hits[..n]);
+            self.world
+                .intersect_packet(&rays[..n], &diffs[..n], &mut hits[..n]);
             let mut l = [Vec3::ZERO; PACKET_LANES];
             self.integrator.li_packet(
                 &rays[..n],
@@ -135,6 +140,12 @@ impl RenderJob<'_> {
             }
         }
         counts
+    }
+
+    /// A camera ray's differentials, scaled to its share of the pixel (1/√spp, as pbrt-v3).
+    fn differential(&self, sample: &CameraSample, ray: &Ray, spp: u32) -> Option<RayDifferential> {
+        let d = self.camera.ray_differential(sample, ray)?;
+        Some(d.scaled(ray, 1.0 / (spp as f32).sqrt()))
     }
 
     /// Renders the whole image, advancing `progress` by one per tile.

@@ -95,6 +95,17 @@ struct ObjectHit {
     phi: f64,
 }
 
+/// A hit on a quadric, in world space.
+#[derive(Clone, Copy, Debug)]
+pub struct QuadricPoint {
+    /// The point and its normal.
+    pub point: SurfacePoint,
+    /// pbrt's (u, v).
+    pub uv: Vec2,
+    /// ∂p/∂u and ∂p/∂v.
+    pub dpduv: [Vec3; 2],
+}
+
 impl Quadric {
     /// `kind` swept to `phi_max_deg` degrees (clamped to [0, 360]) under `to_world`, which
     /// must be invertible.
@@ -259,12 +270,19 @@ impl Quadric {
     }
 
     /// The surface point where the world `ray` first meets this quadric (which it must, as
-    /// [`Quadric::intersect`] found), its normal and pbrt's (u, v).
-    pub fn surface_at(&self, ray: &Ray) -> (SurfacePoint, Vec2) {
+    /// [`Quadric::intersect`] found), its normal, pbrt's (u, v) and their derivatives.
+    pub fn surface_at(&self, ray: &Ray) -> QuadricPoint {
         let h = self
             .object_hit(ray.origin, ray.dir, ray.t_max)
             .expect("the ray hit this quadric");
-        self.surface_point(&h)
+        let (point, uv) = self.surface_point(&h);
+        let (_, dpdu, dpdv) = self.parameterization(&h);
+        let world = |d: DVec3| (self.to_world.matrix3 * d).as_vec3();
+        QuadricPoint {
+            point,
+            uv,
+            dpduv: [world(dpdu), world(dpdv)],
+        }
     }
 
     /// The world surface point of an object-space hit, with its normal and (u, v).

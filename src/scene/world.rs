@@ -3,7 +3,7 @@
 
 use crate::core::error::{Error, Result};
 use crate::core::fingerprint::Fingerprint;
-use crate::core::geometry::{Ray, SurfacePoint};
+use crate::core::geometry::{Ray, RayDifferential, SurfacePoint};
 use crate::scene::accel::{Accel, AccelOptions, Hit};
 use crate::scene::bsdf::Bsdf;
 use crate::scene::light::Light;
@@ -11,7 +11,7 @@ use crate::scene::material::SurfaceMaterial;
 pub use crate::scene::packet::LANES as PACKET_LANES;
 use crate::scene::quadric::Quadric;
 use crate::scene::shape::{Geometry, Primitive, Sphere, Triangle, NO_ATTRS, NO_LIGHT};
-use crate::scene::texture::{TexturePoint, Textures};
+use crate::scene::texture::{Footprint, TexturePoint, Textures};
 use glam::{Mat3, Mat4, Vec2, Vec3};
 
 /// Emission of a diffuse area light attached to a shape.
@@ -38,6 +38,9 @@ pub struct Intersection<'a> {
     /// The surface's (u, v) parameterization at the point, where its material is textured
     /// (what the textures read); zero otherwise, as nothing else reads it.
     pub uv: Vec2,
+    /// What a texture lookup here filters over: set where the ray had differentials and a
+    /// texture reads it ([`World::uses_footprints`]), zero otherwise.
+    pub footprint: Footprint,
     /// The area light of the surface, if it emits.
     pub light: Option<&'a Light>,
 }
@@ -51,6 +54,7 @@ pub struct World {
     vertex_attrs: Vec<VertexAttrs>,
     sphere_frames: Vec<Mat3>,
     has_specular: bool,
+    uses_footprints: bool,
 }
 
 /// The bits of vectors' components, for [`World::fingerprint`].
@@ -261,6 +265,7 @@ impl WorldBuilder {
     /// Builds the BVH with `accel`'s options and freezes the world.
     pub fn build_with(self, accel: AccelOptions) -> World {
         let has_specular = self.materials.iter().any(SurfaceMaterial::is_specular);
+        let uses_footprints = self.textures.use_footprints();
         World {
             accel: Accel::build(self.prims, accel),
             materials: self.materials,
@@ -269,6 +274,7 @@ impl WorldBuilder {
             vertex_attrs: self.vertex_attrs,
             sphere_frames: self.sphere_frames,
             has_specular,
+            uses_footprints,
         }
     }
 }
@@ -277,6 +283,13 @@ impl World {
     /// All lights, area lights included.
     pub fn lights(&self) -> &[Light] {
         &self.lights
+    }
+
+    /// Whether some texture filters over a lookup's footprint, so that camera rays need
+    /// their differentials (none is made otherwise: the work a scene without such textures
+    /// skips).
+    pub fn uses_footprints(&self) -> bool {
+        self.uses_footprints
     }
 
     /// Whether some material has a specular (delta) lobe.
@@ -326,16 +339,29 @@ impl World {
     /// The nearest surface along `ray`.
     pub fn intersect(&self, ray: &Ray) -> Option<Intersection<'_>> {
         let hit = self.accel.intersect(ray)?;
-        Some(self.intersection(ray, hit))
+        Some(self.intersection(ray, hit, None))
     }
 
     /// The nearest surface along each ray (at most [`PACKET_LANES`]), traced together: the
-    /// same as [`World::intersect`] on each, bit for bit.
-    pub fn intersect_packet<'a>(&'a self, rays: &[Ray], out: &mut [Option<Intersection<'a>>]) {
+    /// same as [`World::intersect`] on each, bit for bit; with the rays' differentials
+    /// (`diffs`, one per ray), the hits' footprints where textures use them.
+    pub fn intersect_packet<'a>(
+        &'a self,
+        rays: &[Ray],
+        diffs: &[Option<RayDifferential>],
+        out: &mut [Option<Intersection<'a>>],
+    ) {
         let mut hits = [None; PACKET_LANES];
         self.accel.intersect_packet(rays, &mut hits[..rays.len()]);
-        for ((o, h), r) in out.iter_mut().zip(hits).zip(rays) {
-            *o = h.map(|h| self.intersection(r, h));
+        let lanes = out.iter_mut().zip(hits).zip(rays);
+        if !self.uses_footprints {
+            for ((o, h), r) in lanes {
+                *o = h.map(|h| self.intersection(r, h, None));
+            }
+            return;
+        }
+        for (((o, h), r), d) in lanes.zip(diffs) {
+            *o = h.map(|h| self.intersection(r, h, d.as_ref()));
         }
     }
 
@@ -345,9 +371,14 @@ impl World {
         self.accel.occluded_packet(rays, out)
     }
 
-    fn intersection(&self, ray: &Ray, hit: Hit) -> Intersection<'_> {
+    fn intersection(
+        &self,
+        ray: &Ray,
+        hit: Hit,
+        diff: Option<&RayDifferential>,
+    ) -> Intersection<'_> {
         let prim = &self.accel.primitives()[hit.prim as usize];
-        let mut quadric_uv = None;
+        let mut quadric = None;
         let (point, ns) = match &prim.geometry {
             Geometry::Triangle(tri) => self.triangle_point(tri, hit.record.uv),
             Geometry::Sphere(s) => {
@@ -355,9 +386,9 @@ impl World {
                 (sp, sp.n)
             }
             Geometry::Quadric(q) => {
-                let (sp, uv) = q.surface_at(ray);
-                quadric_uv = Some(uv);
-                (sp, sp.n)
+                let qp = q.surface_at(ray);
+                quadric = Some(qp);
+                (qp.point, qp.point.n)
             }
         };
         let surface = &self.materials[prim.material as usize];
@@ -368,7 +399,20 @@ impl World {
             match &prim.geometry {
                 Geometry::Triangle(tri) => self.triangle_uv(tri, hit.record.uv),
                 Geometry::Sphere(s) => sphere_uv(self.sphere_frames[s.frame as usize] * point.n),
-                Geometry::Quadric(_) => quadric_uv.expect("set above"),
+                Geometry::Quadric(_) => quadric.expect("set above").uv,
+            }
+        };
+        let footprint = match diff.filter(|_| self.uses_footprints) {
+            None => Footprint::default(),
+            Some(d) => {
+                let dp = match &prim.geometry {
+                    Geometry::Triangle(tri) => self.triangle_dpduv(tri),
+                    Geometry::Sphere(s) => {
+                        sphere_dpduv(s.radius, self.sphere_frames[s.frame as usize], point.n)
+                    }
+                    Geometry::Quadric(_) => quadric.expect("set above").dpduv,
+                };
+                footprint(&point, dp, d)
             }
         };
         Intersection {
@@ -377,8 +421,32 @@ impl World {
             t: hit.record.t,
             surface,
             uv,
+            footprint,
             light: (prim.light != NO_LIGHT).then(|| &self.lights[prim.light as usize]),
         }
+    }
+
+    /// A triangle's ∂p/∂u and ∂p/∂v from its vertices' (u, v) (pbrt-v3's Triangle: any
+    /// frame around the normal where the (u, v) are degenerate).
+    fn triangle_dpduv(&self, tri: &Triangle) -> [Vec3; 2] {
+        let uv = if tri.attrs != NO_ATTRS {
+            self.vertex_attrs[tri.attrs as usize].uvs
+        } else {
+            DEFAULT_UVS
+        };
+        let (duv02, duv12) = (uv[0] - uv[2], uv[1] - uv[2]);
+        let (dp02, dp12) = (tri.p[0] - tri.p[2], tri.p[1] - tri.p[2]);
+        let det = duv02.x * duv12.y - duv02.y * duv12.x;
+        if det.abs() >= 1e-8 {
+            let inv = 1.0 / det;
+            let dpdu = (duv12.y * dp02 - duv02.y * dp12) * inv;
+            let dpdv = (-duv12.x * dp02 + duv02.x * dp12) * inv;
+            if dpdu.cross(dpdv).length_squared() != 0.0 {
+                return [dpdu, dpdv];
+            }
+        }
+        let (s, t) = tri.normal().any_orthonormal_pair();
+        [s, t]
     }
 
     /// The BSDF at a hit: its material with its textures evaluated at the point, or for a
@@ -392,6 +460,7 @@ impl World {
         let at = TexturePoint {
             p: isect.point.p,
             uv: isect.uv,
+            footprint: isect.footprint,
         };
         self.bsdf_at(surface, &at)
     }
@@ -436,6 +505,67 @@ impl World {
     }
 }
 
+/// A whole sphere's ∂p/∂u and ∂p/∂v at unit normal `n` (pbrt-v3's Sphere with φ_max = 2π,
+/// θ from π to 0); `frame` turns world directions into the sphere's own.
+fn sphere_dpduv(radius: f32, frame: Mat3, n: Vec3) -> [Vec3; 2] {
+    use std::f32::consts::{PI, TAU};
+    let mut q = frame * n * radius;
+    if q.x == 0.0 && q.y == 0.0 {
+        q.x = 1e-5 * radius;
+    }
+    let zr = (q.x * q.x + q.y * q.y).sqrt();
+    let (cos_phi, sin_phi) = (q.x / zr, q.y / zr);
+    let sin_theta = (1.0 - (q.z / radius).clamp(-1.0, 1.0).powi(2)).sqrt();
+    let dpdu = Vec3::new(-TAU * q.y, TAU * q.x, 0.0);
+    let dpdv = -PI * Vec3::new(q.z * cos_phi, q.z * sin_phi, -radius * sin_theta);
+    let to_world = frame.inverse();
+    [to_world * dpdu, to_world * dpdv]
+}
+
+/// pbrt-v3's SurfaceInteraction::ComputeDifferentials: where the differential rays meet the
+/// tangent plane at `point`, and the (u, v) changes that reach those points along
+/// `dpduv` (least squares over the two axes the normal is least along).
+fn footprint(point: &SurfacePoint, [dpdu, dpdv]: [Vec3; 2], d: &RayDifferential) -> Footprint {
+    let (p, n) = (point.p, point.n);
+    let plane = n.dot(p);
+    let meet = |(o, dir): (Vec3, Vec3)| {
+        let t = -(n.dot(o) - plane) / n.dot(dir);
+        t.is_finite().then(|| o + t * dir)
+    };
+    let (Some(px), Some(py)) = (meet(d.rx), meet(d.ry)) else {
+        return Footprint::default();
+    };
+    let (dpdx, dpdy) = (px - p, py - p);
+    let a = n.abs();
+    let dim = if a.x > a.y && a.x > a.z {
+        [1, 2]
+    } else if a.y > a.z {
+        [0, 2]
+    } else {
+        [0, 1]
+    };
+    let m = [[dpdu[dim[0]], dpdv[dim[0]]], [dpdu[dim[1]], dpdv[dim[1]]]];
+    let solve = |b: Vec3| solve_2x2(m, [b[dim[0]], b[dim[1]]]).unwrap_or(Vec2::ZERO);
+    Footprint {
+        dpdx,
+        dpdy,
+        duvdx: solve(dpdx),
+        duvdy: solve(dpdy),
+    }
+}
+
+/// pbrt-v3's SolveLinearSystem2x2: x with m·x = b, `None` where m is near singular or the
+/// solution is not finite.
+fn solve_2x2(m: [[f32; 2]; 2], b: [f32; 2]) -> Option<Vec2> {
+    let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    if det.abs() < 1e-10 {
+        return None;
+    }
+    let x = (m[1][1] * b[0] - m[0][1] * b[1]) / det;
+    let y = (m[0][0] * b[1] - m[1][0] * b[0]) / det;
+    (x.is_finite() && y.is_finite()).then_some(Vec2::new(x, y))
+}
+
 /// b0·a0 + b1·a1 + b2·a2 with b0 = 1 − b1 − b2, `b` = (b1, b2).
 fn barycentric([a0, a1, a2]: [Vec3; 3], b: Vec2) -> Vec3 {
     a0 * (1.0 - b.x - b.y) + a1 * b.x + a2 * b.y
@@ -449,4 +579,78 @@ fn sphere_uv(d: Vec3) -> Vec2 {
         phi / (2.0 * std::f32::consts::PI),
         1.0 - theta / std::f32::consts::PI,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::camera::{Camera, Pinhole};
+    use crate::render::sampler::CameraSample;
+    use crate::scene::material::Material;
+    use crate::scene::texture::Texture;
+    use glam::UVec2;
+
+    /// A camera `d` above the plane z = 0 looking straight down at a 20 × 20 quad whose
+    /// (u, v) run 0..1 across it, with a texture that asks for footprints.
+    fn plane_below(d: f32) -> (World, Pinhole) {
+        let mut b = WorldBuilder::new();
+        b.set_textures(Textures::new(vec![Texture::Fbm {
+            map: crate::scene::texture::mapping::Mapping3D {
+                to_texture: Mat4::IDENTITY,
+            },
+            omega: 0.5,
+            octaves: 4,
+        }]));
+        let m = b.add_material(Material::Matte { kd: Vec3::ONE });
+        let p = [
+            [-10., -10., 0.],
+            [10., -10., 0.],
+            [10., 10., 0.],
+            [-10., 10., 0.],
+        ]
+        .map(Vec3::from);
+        let uv = [[0., 0.], [1., 0.], [1., 1.], [0., 1.]].map(Vec2::from);
+        let shading = VertexShading {
+            normals: None,
+            uvs: Some(&uv),
+        };
+        b.add_mesh(
+            &p,
+            &[[0, 1, 2], [0, 2, 3]],
+            shading,
+            Mat4::IDENTITY,
+            m,
+            None,
+        )
+        .unwrap();
+        let res = UVec2::new(100, 100);
+        let cam = Pinhole::look_at(Vec3::new(0.0, 0.0, d), Vec3::ZERO, Vec3::Y, 90.0, res);
+        (b.build(), cam.unwrap())
+    }
+
+    #[test]
+    fn a_footprint_on_a_plane_is_the_pixel_seen_at_its_distance() {
+        let (world, cam) = plane_below(5.0);
+        let sample = CameraSample::at(Vec2::new(50.5, 50.5));
+        let ray = cam.generate_ray(&sample).unwrap();
+        let diff = cam
+            .ray_differential(&sample, &ray)
+            .unwrap()
+            .scaled(&ray, 0.5);
+        let mut hits = [None];
+        world.intersect_packet(&[ray], &[Some(diff)], &mut hits);
+        let f = hits[0].unwrap().footprint;
+        // A 90° view 5 above the plane spans 10 world units over 100 pixels: 0.1 per pixel,
+        // 0.05 at half scale; u and v span 20 units, so they move 0.0025.
+        assert!((f.dpdx.length() - 0.05).abs() < 1e-4, "{:?}", f);
+        assert!((f.dpdy.length() - 0.05).abs() < 1e-4, "{:?}", f);
+        assert!(f.dpdx.dot(f.dpdy).abs() < 1e-6);
+        assert!((f.duvdx.length() - 0.0025).abs() < 1e-5, "{:?}", f);
+        assert!((f.duvdy.length() - 0.0025).abs() < 1e-5, "{:?}", f);
+        // Image right is +x here: u grows to the right.
+        assert!(f.duvdx.x > 0.0 && f.duvdx.y.abs() < 1e-6);
+        // Without differentials there is no footprint.
+        world.intersect_packet(&[ray], &[None], &mut hits);
+        assert_eq!(hits[0].unwrap().footprint, Footprint::default());
+    }
 }

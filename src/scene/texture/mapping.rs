@@ -68,19 +68,57 @@ impl Mapping2D {
 
     /// (s, t) at `at`.
     pub fn map(&self, at: &TexturePoint) -> Vec2 {
+        self.st(at.p, at.uv)
+    }
+
+    fn st(&self, p: Vec3, uv: Vec2) -> Vec2 {
         match *self {
-            Mapping2D::Uv { scale, delta } => scale * at.uv + delta,
+            Mapping2D::Uv { scale, delta } => scale * uv + delta,
             Mapping2D::Spherical { to_texture } => {
-                let d = to_texture.transform_point3(at.p).normalize_or_zero();
+                let d = to_texture.transform_point3(p).normalize_or_zero();
                 let theta = d.z.clamp(-1.0, 1.0).acos();
                 Vec2::new(theta / PI, spherical_phi(d.y, d.x) / (2.0 * PI))
             }
             Mapping2D::Cylindrical { to_texture } => {
-                let q = to_texture.transform_point3(at.p);
+                let q = to_texture.transform_point3(p);
                 Vec2::new((PI + q.y.atan2(q.x)) / (2.0 * PI), q.z)
             }
-            Mapping2D::Planar { v1, v2, delta } => delta + Vec2::new(at.p.dot(v1), at.p.dot(v2)),
+            Mapping2D::Planar { v1, v2, delta } => delta + Vec2::new(p.dot(v1), p.dot(v2)),
         }
+    }
+
+    /// (s, t) at `at`, and its change along the film's x and y (pbrt-v3's dstdx, dstdy):
+    /// exact for `uv` and `planar`, finite differences over a tenth (spherical) or a
+    /// hundredth (cylindrical) of the footprint, as pbrt-v3 takes them.
+    pub fn map_with_footprint(&self, at: &TexturePoint) -> (Vec2, [Vec2; 2]) {
+        let st = self.map(at);
+        let f = &at.footprint;
+        let dst = match *self {
+            Mapping2D::Uv { scale, .. } => [scale * f.duvdx, scale * f.duvdy],
+            Mapping2D::Planar { v1, v2, .. } => {
+                let along = |d: Vec3| Vec2::new(d.dot(v1), d.dot(v2));
+                [along(f.dpdx), along(f.dpdy)]
+            }
+            Mapping2D::Spherical { .. } | Mapping2D::Cylindrical { .. } => {
+                let delta = if matches!(self, Mapping2D::Spherical { .. }) {
+                    0.1
+                } else {
+                    0.01
+                };
+                let diff = |d: Vec3| {
+                    let mut ds = (self.st(at.p + delta * d, at.uv) - st) / delta;
+                    // Across the seam of the second coordinate's wrap, the short way round.
+                    if ds.y > 0.5 {
+                        ds.y = 1.0 - ds.y;
+                    } else if ds.y < -0.5 {
+                        ds.y = -(ds.y + 1.0);
+                    }
+                    ds
+                };
+                [diff(f.dpdx), diff(f.dpdy)]
+            }
+        };
+        (st, dst)
     }
 }
 
@@ -96,6 +134,13 @@ impl Mapping3D {
     pub fn map(&self, at: &TexturePoint) -> Vec3 {
         self.to_texture.transform_point3(at.p)
     }
+
+    /// The texture-space point of `at` and its change along the film's x and y.
+    pub fn map_with_footprint(&self, at: &TexturePoint) -> (Vec3, [Vec3; 2]) {
+        let f = &at.footprint;
+        let along = |d: Vec3| self.to_texture.transform_vector3(d);
+        (self.map(at), [along(f.dpdx), along(f.dpdy)])
+    }
 }
 
 #[cfg(test)]
@@ -103,7 +148,11 @@ mod tests {
     use super::*;
 
     fn at(p: Vec3, uv: Vec2) -> TexturePoint {
-        TexturePoint { p, uv }
+        TexturePoint {
+            p,
+            uv,
+            footprint: Default::default(),
+        }
     }
 
     #[test]

@@ -3,9 +3,10 @@
 //!
 //! A parameter that may be textured is a [`TexRef`]: a constant, or an index into the world's
 //! [`Textures`]. Every texture evaluates to RGB; a float parameter reads the mean of the three
-//! channels (equal for every float texture). Lookups are point samples: this renderer has no
-//! ray differentials, so where pbrt-v3 filters over a ray's footprint (checkerboard's closed
-//! form, MIP maps, the octave count of noise) this takes the footprint's zero-width limit.
+//! channels (equal for every float texture). A lookup's [`Footprint`] comes from the camera
+//! ray's differentials: the closed-form checkerboard and the noise textures filter over it as
+//! pbrt-v3's do; image maps are bilinear at any footprint (no MIP map), and rays that did not
+//! leave the camera have a zero footprint (a point sample).
 //!
 //! `read` holds the plugins' constructors (the `TEXTURES` registry), `mapping` the 2D and 3D
 //! texture coordinates, `image` the image files, `noise` Perlin noise and its octave sums.
@@ -19,7 +20,8 @@ use glam::{Vec2, Vec3};
 use image::ImageMap;
 use mapping::{Mapping2D, Mapping3D};
 
-/// Where a texture is looked up: the world point and the surface's (u, v).
+/// Where a texture is looked up: the world point and the surface's (u, v), with the
+/// footprint of the lookup.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TexturePoint {
     /// World-space point.
@@ -27,6 +29,23 @@ pub struct TexturePoint {
     /// Surface parameterization: a mesh's vertex UVs interpolated, pbrt's (0,0), (1,0),
     /// (1,1) per triangle without them; a sphere's (φ/2π, 1 − θ/π) in its own frame.
     pub uv: Vec2,
+    /// How the point and (u, v) change across the sample's share of a pixel.
+    pub footprint: Footprint,
+}
+
+/// The change of a surface point and of its (u, v) from a camera ray to its differentials
+/// (pbrt-v3's dpdx, dpdy, dudx, ...): what a texture lookup filters over. Zero where the ray
+/// has no differentials (a point sample, as pbrt-v3 for rays that did not leave the camera).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Footprint {
+    /// ∂p/∂x and ∂p/∂y (x, y: the film's axes).
+    pub dpdx: Vec3,
+    /// See `dpdx`.
+    pub dpdy: Vec3,
+    /// (∂u/∂x, ∂v/∂x).
+    pub duvdx: Vec2,
+    /// (∂u/∂y, ∂v/∂y).
+    pub duvdy: Vec2,
 }
 
 /// A parameter's value: a constant, or a texture of the world's table.
@@ -62,6 +81,9 @@ pub enum Texture {
         tex1: TexRef,
         /// Odd squares.
         tex2: TexRef,
+        /// pbrt's `aamode` `closedform`: the squares box-filtered over the lookup's
+        /// footprint (else a point sample).
+        closed_form: bool,
     },
     /// `checkerboard`, dimension 3: tex1 where ⌊x⌋ + ⌊y⌋ + ⌊z⌋ is even, else tex2.
     Checkerboard3D {
@@ -160,6 +182,19 @@ impl Textures {
         self.list.is_empty()
     }
 
+    /// Whether some texture filters over the lookup's footprint (a closed-form checkerboard,
+    /// noise), so that hits need one.
+    pub fn use_footprints(&self) -> bool {
+        self.list.iter().any(|t| match t {
+            Texture::Checkerboard { closed_form, .. } => *closed_form,
+            Texture::Fbm { .. }
+            | Texture::Wrinkled { .. }
+            | Texture::Windy { .. }
+            | Texture::Marble { .. } => true,
+            _ => false,
+        })
+    }
+
     /// The value of `r` at `at`.
     pub fn eval(&self, r: TexRef, at: &TexturePoint) -> Vec3 {
         match r {
@@ -183,9 +218,18 @@ impl Textures {
                 let amt = self.eval_float(*amount, at);
                 (1.0 - amt) * self.eval(*tex1, at) + amt * self.eval(*tex2, at)
             }
-            Texture::Checkerboard { map, tex1, tex2 } => {
-                let st = map.map(at).floor();
-                pick(is_even(st.x + st.y), *tex1, *tex2)
+            Texture::Checkerboard {
+                map,
+                tex1,
+                tex2,
+                closed_form,
+            } => {
+                let (st, dst) = map.map_with_footprint(at);
+                let area = checker_odd_share(st, dst).filter(|_| *closed_form);
+                match area {
+                    Some(a) => (1.0 - a) * self.eval(*tex1, at) + a * self.eval(*tex2, at),
+                    None => pick(is_even(st.x.floor() + st.y.floor()), *tex1, *tex2),
+                }
             }
             Texture::Checkerboard3D { map, tex1, tex2 } => {
                 let q = map.map(at).floor();
@@ -214,15 +258,22 @@ impl Textures {
                 map,
                 omega,
                 octaves,
-            } => Vec3::splat(noise::fbm(map.map(at), *omega, *octaves)),
+            } => {
+                let (p, dp) = map.map_with_footprint(at);
+                Vec3::splat(noise::fbm(p, dp, *omega, *octaves))
+            }
             Texture::Wrinkled {
                 map,
                 omega,
                 octaves,
-            } => Vec3::splat(noise::turbulence(map.map(at), *omega, *octaves)),
+            } => {
+                let (p, dp) = map.map_with_footprint(at);
+                Vec3::splat(noise::turbulence(p, dp, *omega, *octaves))
+            }
             Texture::Windy { map } => {
-                let p = map.map(at);
-                Vec3::splat(noise::fbm(0.1 * p, 0.5, 3).abs() * noise::fbm(p, 0.5, 6))
+                let (p, dp) = map.map_with_footprint(at);
+                let wind = noise::fbm(0.1 * p, dp.map(|d| 0.1 * d), 0.5, 3).abs();
+                Vec3::splat(wind * noise::fbm(p, dp, 0.5, 6))
             }
             Texture::Marble {
                 map,
@@ -231,8 +282,9 @@ impl Textures {
                 scale,
                 variation,
             } => {
-                let p = map.map(at) * *scale;
-                noise::marble(p.y + variation * noise::fbm(p, *omega, *octaves))
+                let (p, dp) = map.map_with_footprint(at);
+                let (p, dp) = (p * *scale, dp.map(|d| d * *scale));
+                noise::marble(p.y + variation * noise::fbm(p, dp, *omega, *octaves))
             }
         }
     }
@@ -258,6 +310,37 @@ impl Textures {
         state[i as usize] = 2;
         cyclic
     }
+}
+
+/// The share of a box around (s, t), of half-widths the largest |∂s| and |∂t| of `dst`, that
+/// lies in odd squares (pbrt-v3's closed-form checkerboard: the box filter's integral over
+/// each axis, combined as two independent square waves); `None` where the box lies in one
+/// square, which pbrt-v3 point-samples.
+fn checker_odd_share(st: Vec2, dst: [Vec2; 2]) -> Option<f32> {
+    let ds = dst[0].x.abs().max(dst[1].x.abs());
+    let dt = dst[0].y.abs().max(dst[1].y.abs());
+    let (s0, s1, t0, t1) = (st.x - ds, st.x + ds, st.y - dt, st.y + dt);
+    if s0.floor() == s1.floor() && t0.floor() == t1.floor() {
+        return None;
+    }
+    // ∫ of the square wave that is 1 on odd cells, from 0 to x.
+    let bump_int = |x: f32| {
+        let h = (x / 2.0).floor();
+        h + 2.0 * (x / 2.0 - h - 0.5).max(0.0)
+    };
+    // One axis's share of odd cells; a zero width (whose box pbrt-v3 divides by zero) is
+    // that axis's point value.
+    let share = |a0: f32, a1: f32, d: f32, a: f32| {
+        if d > 0.0 {
+            (bump_int(a1) - bump_int(a0)) / (2.0 * d)
+        } else {
+            f32::from(u8::from(!is_even(a.floor())))
+        }
+    };
+    let (sint, tint) = (share(s0, s1, ds, st.x), share(t0, t1, dt, st.y));
+    let area = sint + tint - 2.0 * sint * tint;
+    // A box wider than two squares: pbrt-v3 takes the average.
+    Some(if ds > 1.0 || dt > 1.0 { 0.5 } else { area })
 }
 
 /// Whether a sum of floors is even (pbrt's `(int)` sum `% 2 == 0`; negatives included).
@@ -288,6 +371,7 @@ mod tests {
         TexturePoint {
             p: Vec3::ZERO,
             uv: Vec2::new(u, v),
+            footprint: Footprint::default(),
         }
     }
 
@@ -320,6 +404,7 @@ mod tests {
             map: UV,
             tex1: TexRef::Value(Vec3::ONE),
             tex2: TexRef::Value(Vec3::ZERO),
+            closed_form: true,
         }]);
         let v = |u, w| t.eval(TexRef::Texture(0), &at_uv(u, w)).x;
         assert_eq!(v(0.1, 0.1), 1.0); // (0, 0)
@@ -337,10 +422,45 @@ mod tests {
         let p = |x, y, z| TexturePoint {
             p: Vec3::new(x, y, z),
             uv: Vec2::ZERO,
+            footprint: Footprint::default(),
         };
         assert_eq!(c3.eval(TexRef::Texture(0), &p(0.5, 0.5, 0.5)).x, 1.0);
         assert_eq!(c3.eval(TexRef::Texture(0), &p(1.5, 0.5, -0.5)).x, 1.0);
         assert_eq!(c3.eval(TexRef::Texture(0), &p(1.5, 0.5, 0.5)).x, 0.0);
+    }
+
+    #[test]
+    fn the_closed_form_checkerboard_is_the_box_filtered_share_of_odd_squares() {
+        let share = |s: f32, ds: f32, t: f32, dt: f32| {
+            checker_odd_share(Vec2::new(s, t), [Vec2::new(ds, 0.0), Vec2::new(0.0, dt)])
+        };
+        // Inside one square: a point sample.
+        assert_eq!(share(0.5, 0.2, 0.5, 0.2), None);
+        // [0.9, 1.3] in s: 3/4 of it in column 1 (odd); in row 0 that is odd squares, in
+        // row 1 even ones.
+        let a = share(1.1, 0.2, 0.5, 0.1).unwrap();
+        assert!((a - 0.75).abs() < 1e-6, "{a}");
+        let b = share(1.1, 0.2, 1.5, 0.1).unwrap();
+        assert!((b - 0.25).abs() < 1e-6, "{b}");
+        // A box wider than two squares: pbrt-v3's average.
+        assert_eq!(share(0.3, 1.5, 0.3, 0.1), Some(0.5));
+        // A zero width along s with t crossing rows: s's column at its point value.
+        let c = share(1.5, 0.0, 1.0, 0.25).unwrap();
+        assert!((c - 0.5).abs() < 1e-6, "{c}");
+        let t = Textures::new(vec![Texture::Checkerboard {
+            map: Mapping2D::Uv {
+                scale: Vec2::ONE,
+                delta: Vec2::ZERO,
+            },
+            tex1: TexRef::Value(Vec3::ONE),
+            tex2: TexRef::Value(Vec3::ZERO),
+            closed_form: true,
+        }]);
+        let mut p = at_uv(1.1, 0.5);
+        p.footprint.duvdx = Vec2::new(0.2, 0.0);
+        p.footprint.duvdy = Vec2::new(0.0, 0.1);
+        let v = t.eval(TexRef::Texture(0), &p).x;
+        assert!((v - 0.25).abs() < 1e-6, "{v}");
     }
 
     #[test]

@@ -1,9 +1,9 @@
 //! Ken Perlin's gradient noise and the sums of its octaves that pbrt-v3's procedural textures
 //! are made of (pbrt-v3 core/texture.cpp: Noise, FBm, Turbulence).
 //!
-//! There are no ray differentials in this renderer, so a lookup's filter footprint is zero:
-//! pbrt-v3's octave count for that footprint is the texture's maximum, and its fractional
-//! octave is zero.
+//! As pbrt-v3, the sums stop at the octave whose wavelength the lookup's footprint (the
+//! point's change across the sample's share of a pixel) would alias, fading the last one in;
+//! a zero footprint takes every octave.
 
 use glam::Vec3;
 
@@ -84,28 +84,57 @@ pub fn noise2(x: f32, y: f32) -> f32 {
     noise(Vec3::new(x, y, 0.5))
 }
 
-/// Fractional Brownian motion: `octaves` octaves of noise, each at 1.99× the frequency and
-/// `omega`× the amplitude of the one before.
-pub fn fbm(p: Vec3, omega: f32, octaves: u32) -> f32 {
+/// The octaves a footprint `dp` (∂p/∂x, ∂p/∂y) leaves of `max`: pbrt-v3's
+/// clamp(−1 − ½·log2 max(|∂p/∂x|², |∂p/∂y|²), 0, max), whole and fractional part.
+fn octaves_for(dp: [Vec3; 2], max: u32) -> (u32, f32) {
+    let len2 = dp[0].length_squared().max(dp[1].length_squared());
+    let n = match -1.0 - 0.5 * len2.log2() {
+        n if n.is_nan() => max as f32,
+        n => n.clamp(0.0, max as f32),
+    };
+    let whole = n.floor();
+    (whole as u32, n - whole)
+}
+
+/// pbrt's SmoothStep from 0 at `a` to 1 at `b`.
+fn smooth_step(x: f32, a: f32, b: f32) -> f32 {
+    if a == b {
+        return if x < a { 0.0 } else { 1.0 };
+    }
+    let t = ((x - a) / (b - a)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+/// Fractional Brownian motion: up to `octaves` octaves of noise, each at 1.99× the frequency
+/// and `omega`× the amplitude of the one before, as many as the footprint `dp` resolves.
+pub fn fbm(p: Vec3, dp: [Vec3; 2], omega: f32, octaves: u32) -> f32 {
+    let (whole, partial) = octaves_for(dp, octaves);
     let (mut sum, mut lambda, mut o) = (0.0, 1.0, 1.0);
-    for _ in 0..octaves {
+    for _ in 0..whole {
         sum += o * noise(lambda * p);
         lambda *= 1.99;
         o *= omega;
     }
-    sum
+    sum + o * smooth_step(partial, 0.3, 0.7) * noise(lambda * p)
 }
 
-/// Turbulence: as [`fbm`] with |noise|, plus pbrt-v3's 0.2 for the octave past the last
-/// (its fractional octave, zero with a zero footprint, blends |noise| toward 0.2).
-pub fn turbulence(p: Vec3, omega: f32, octaves: u32) -> f32 {
+/// Turbulence: as [`fbm`] with |noise|; each octave the footprint leaves out counts as
+/// pbrt-v3's 0.2 (|noise|'s mean), and the fractional one blends toward it.
+pub fn turbulence(p: Vec3, dp: [Vec3; 2], omega: f32, octaves: u32) -> f32 {
+    let (whole, partial) = octaves_for(dp, octaves);
     let (mut sum, mut lambda, mut o) = (0.0, 1.0, 1.0);
-    for _ in 0..octaves {
+    for _ in 0..whole {
         sum += o * noise(lambda * p).abs();
         lambda *= 1.99;
         o *= omega;
     }
-    sum + o * 0.2
+    let t = smooth_step(partial, 0.3, 0.7);
+    sum += o * ((1.0 - t) * 0.2 + t * noise(lambda * p).abs());
+    for _ in whole..octaves {
+        sum += o * 0.2;
+        o *= omega;
+    }
+    sum
 }
 
 /// Whether (s, t) is inside one of pbrt-v3's dots: the cell around the nearest lattice point
@@ -184,10 +213,24 @@ mod tests {
     #[test]
     fn sums_of_octaves_follow_their_definitions() {
         let p = Vec3::new(0.37, 0.81, 0.23);
-        assert_eq!(fbm(p, 0.5, 1), noise(p));
+        let point = [Vec3::ZERO; 2];
+        assert_eq!(fbm(p, point, 0.5, 1), noise(p));
         let two = noise(p) + 0.5 * noise(1.99 * p);
-        assert!((fbm(p, 0.5, 2) - two).abs() < 1e-7);
-        assert!((turbulence(p, 0.5, 1) - (noise(p).abs() + 0.1)).abs() < 1e-7);
+        assert!((fbm(p, point, 0.5, 2) - two).abs() < 1e-7);
+        let turb = noise(p).abs() + 0.1;
+        assert!((turbulence(p, point, 0.5, 1) - turb).abs() < 1e-7);
+        // A footprint of 2^-3.5 leaves 2.5 octaves: two whole, the third at half weight
+        // (smooth_step(0.5, 0.3, 0.7) = 0.5).
+        let dp = [Vec3::new(2f32.powf(-3.5), 0.0, 0.0), Vec3::ZERO];
+        let partial = two + 0.25 * 0.5 * noise(1.99 * 1.99 * p);
+        assert!((fbm(p, dp, 0.5, 6) - partial).abs() < 1e-6);
+        // Turbulence: the third octave halfway to 0.2, the fourth to sixth 0.2 each.
+        let third = 0.25 * (0.5 * 0.2 + 0.5 * noise(1.99 * 1.99 * p).abs());
+        let rest = 0.2 * (0.25 + 0.125 + 0.0625 + 0.03125);
+        let expect = noise(p).abs() + 0.5 * noise(1.99 * p).abs() + third + rest;
+        assert!((turbulence(p, dp, 0.5, 6) - expect).abs() < 1e-6);
+        // A footprint wider than the first wavelength leaves none.
+        assert_eq!(fbm(p, [Vec3::X; 2], 0.5, 6), 0.0);
     }
 
     #[test]

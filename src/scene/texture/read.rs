@@ -228,21 +228,22 @@ fn mix(p: &Params, r: &mut TextureReader, _: Mat4) -> Result<Texture> {
 fn checkerboard(p: &Params, r: &mut TextureReader, to_texture: Mat4) -> Result<Texture> {
     let tex1 = r.spectrum(p, "tex1", Vec3::ONE)?;
     let tex2 = r.spectrum(p, "tex2", Vec3::ZERO)?;
-    // pbrt's "closedform" filters over the ray footprint, zero here: a point sample, as "none".
-    match p.opt_string("aamode")? {
-        None | Some("closedform") | Some("none") => {}
+    let closed_form = match p.opt_string("aamode")? {
+        None | Some("closedform") => true,
+        Some("none") => false,
         Some(other) => {
             return Err(p.error(
                 "aamode",
                 format!("unknown \"{other}\"; valid: closedform, none"),
             ))
         }
-    }
+    };
     match p.u32("dimension", 2)? {
         2 => Ok(Texture::Checkerboard {
             map: Mapping2D::from_params(p, to_texture)?,
             tex1,
             tex2,
+            closed_form,
         }),
         3 => Ok(Texture::Checkerboard3D {
             map: Mapping3D { to_texture },
