@@ -31,6 +31,18 @@ fn footprint_filtered_textures_match_pbrt_v3s_render() {
     a.check(0.002, 0.003, 0.02);
 }
 
+/// tests/data/pbrt-bump: bump maps (noise, a closed-form checkerboard) on a floor, a mesh
+/// with vertex normals, a sphere and a cylinder at 4 spp, against pbrt-v3's render. One of
+/// the noise textures is defined under a `Scale`, which pbrt-v3 applies to 3D textures as
+/// world-to-texture without inverting it. Without the bump maps the render is 0.22 RMSE from
+/// pbrt-v3's.
+#[test]
+fn bump_maps_match_pbrt_v3s_render() {
+    let a = agreement_with_pbrt_v3("pbrt-bump");
+    // Measured: means within 0.001%, blocks within 0.03%, relative RMSE 0.0050.
+    a.check(0.002, 0.003, 0.012);
+}
+
 /// A quad with vertex UVs, made as a .gltf beside a .bin and a 2×2 PNG.
 fn write_textured_gltf(dir: &Path, with_texture: bool) {
     // Positions (−1,−1,0) (1,−1,0) (1,1,0) (−1,1,0); glTF UVs with v down the image.
@@ -166,6 +178,14 @@ fn bad_textures_are_refused_naming_file_and_json_path() {
         (
             r#""materials": {"m": {"type": "matte", "kd": {"type": "constant", "valu": 1}}}"#,
             "materials.m.kd.valu: unknown key",
+        ),
+        (
+            r#""materials": {"m": {"type": "matte", "bump": "deep"}}"#,
+            "materials.m.bump",
+        ),
+        (
+            r#""materials": {"m": {"type": "mix", "materials": [{"type": "matte"}, {"type": "mirror"}], "bump": 0.1}}"#,
+            "materials.m.bump: unknown key",
         ),
     ];
     for (i, (body, expect)) in cases.iter().enumerate() {

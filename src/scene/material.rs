@@ -187,6 +187,9 @@ pub struct SurfaceMaterial {
     /// For pbrt-v3's `mix`, its two materials and the weights (then `base` and `textures`
     /// are the first's, unused).
     pub mix: Option<Box<SurfaceMix>>,
+    /// A bump map: the float texture whose value displaces the surface along its shading
+    /// normal (pbrt-v3's `bumpmap`), tilting the normal by the displacement's slope.
+    pub bump: Option<TexRef>,
 }
 
 /// The two halves of a `mix` ([`SurfaceMaterial::mix`]); either may be a mix itself.
@@ -206,6 +209,7 @@ impl From<Material> for SurfaceMaterial {
             base,
             textures: Vec::new(),
             mix: None,
+            bump: None,
         }
     }
 }
@@ -220,10 +224,15 @@ impl SurfaceMaterial {
             textures: Vec::new(),
         };
         let base = create(p, &mut bound)?;
+        let bump = match p.get("bump") {
+            Some(_) => Some(bound.tex.float(p, "bump", 0.0)?),
+            None => None,
+        };
         Ok(SurfaceMaterial {
             base,
             textures: bound.textures,
             mix: None,
+            bump,
         })
     }
 
@@ -238,6 +247,16 @@ impl SurfaceMaterial {
                 second,
                 amount,
             })),
+            bump: None,
+        }
+    }
+
+    /// The bump map that shapes the shading normal: a mix's first material's, as pbrt-v3's
+    /// MixMaterial shades with the first's geometry (the second's bump map bends nothing).
+    pub fn bump_map(&self) -> Option<TexRef> {
+        match self.mix.as_deref() {
+            Some(m) => m.first.bump_map(),
+            None => self.bump,
         }
     }
 
@@ -257,7 +276,7 @@ impl SurfaceMaterial {
                     || m.second.is_textured()
                     || matches!(m.amount, TexRef::Texture(_))
             }
-            None => !self.textures.is_empty(),
+            None => !self.textures.is_empty() || self.bump.is_some(),
         }
     }
 

@@ -104,6 +104,8 @@ pub struct QuadricPoint {
     pub uv: Vec2,
     /// ∂p/∂u and ∂p/∂v.
     pub dpduv: [Vec3; 2],
+    /// ∂n/∂u and ∂n/∂v.
+    pub dnduv: [Vec3; 2],
 }
 
 impl Quadric {
@@ -278,11 +280,57 @@ impl Quadric {
         let (point, uv) = self.surface_point(&h);
         let (_, dpdu, dpdv) = self.parameterization(&h);
         let world = |d: DVec3| (self.to_world.matrix3 * d).as_vec3();
+        let [dndu, dndv] = self.normal_derivatives(&h, dpdu, dpdv);
+        let normal = |d: DVec3| (self.normal_m * d).as_vec3();
         QuadricPoint {
             point,
             uv,
             dpduv: [world(dpdu), world(dpdv)],
+            dnduv: [normal(dndu), normal(dndv)],
         }
+    }
+
+    /// ∂n/∂u and ∂n/∂v in object space from the Weingarten equations, with pbrt-v3's second
+    /// derivatives of each shape's parameterization.
+    fn normal_derivatives(&self, h: &ObjectHit, dpdu: DVec3, dpdv: DVec3) -> [DVec3; 2] {
+        let (p, pm) = (h.p, self.phi_max);
+        let d2u = -pm * pm * DVec3::new(p.x, p.y, 0.0);
+        let (d2uv, d2v) = match self.kind {
+            QuadricKind::Sphere {
+                radius,
+                z_min,
+                z_max,
+            } => {
+                let th = |z: f64| (z / radius).clamp(-1.0, 1.0).acos();
+                let dth = th(z_max) - th(z_min);
+                let (s, c) = h.phi.sin_cos();
+                (dth * p.z * pm * DVec3::new(-s, c, 0.0), -dth * dth * p)
+            }
+            QuadricKind::Disk { .. } => return [DVec3::ZERO; 2],
+            QuadricKind::Cylinder { .. } => (DVec3::ZERO, DVec3::ZERO),
+            QuadricKind::Cone { height, .. } => {
+                let v = p.z / height;
+                (pm / (1.0 - v) * DVec3::new(p.y, -p.x, 0.0), DVec3::ZERO)
+            }
+            QuadricKind::Paraboloid { z_min, z_max, .. } => {
+                let dz = z_max - z_min;
+                let uv = dz * pm * DVec3::new(-p.y / (2.0 * p.z), p.x / (2.0 * p.z), 0.0);
+                let vv = -dz * dz * DVec3::new(p.x, p.y, 0.0) / (4.0 * p.z * p.z);
+                (uv, vv)
+            }
+            QuadricKind::Hyperboloid { .. } => (pm * DVec3::new(-dpdv.y, dpdv.x, 0.0), DVec3::ZERO),
+        };
+        let n = dpdu.cross(dpdv).normalize_or_zero();
+        let (e1, f1, g1) = (dpdu.dot(dpdu), dpdu.dot(dpdv), dpdv.dot(dpdv));
+        let (e2, f2, g2) = (n.dot(d2u), n.dot(d2uv), n.dot(d2v));
+        let inv = 1.0 / (e1 * g1 - f1 * f1);
+        if !inv.is_finite() {
+            return [DVec3::ZERO; 2];
+        }
+        [
+            (f2 * f1 - e2 * g1) * inv * dpdu + (e2 * f1 - f2 * e1) * inv * dpdv,
+            (g2 * f1 - f2 * g1) * inv * dpdu + (f2 * f1 - g2 * e1) * inv * dpdv,
+        ]
     }
 
     /// The world surface point of an object-space hit, with its normal and (u, v).

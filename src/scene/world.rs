@@ -11,7 +11,7 @@ use crate::scene::material::SurfaceMaterial;
 pub use crate::scene::packet::LANES as PACKET_LANES;
 use crate::scene::quadric::Quadric;
 use crate::scene::shape::{Geometry, Primitive, Sphere, Triangle, NO_ATTRS, NO_LIGHT};
-use crate::scene::texture::{Footprint, TexturePoint, Textures};
+use crate::scene::texture::{Footprint, TexRef, TexturePoint, Textures};
 use glam::{Mat3, Mat4, Vec2, Vec3};
 
 /// Emission of a diffuse area light attached to a shape.
@@ -265,7 +265,9 @@ impl WorldBuilder {
     /// Builds the BVH with `accel`'s options and freezes the world.
     pub fn build_with(self, accel: AccelOptions) -> World {
         let has_specular = self.materials.iter().any(SurfaceMaterial::is_specular);
-        let uses_footprints = self.textures.use_footprints();
+        // Bump maps step by the footprint's change of (u, v), as pbrt-v3's.
+        let uses_footprints =
+            self.textures.use_footprints() || self.materials.iter().any(|m| m.bump_map().is_some());
         World {
             accel: Accel::build(self.prims, accel),
             materials: self.materials,
@@ -402,20 +404,18 @@ impl World {
                 Geometry::Quadric(_) => quadric.expect("set above").uv,
             }
         };
+        let dpduv = || match &prim.geometry {
+            Geometry::Triangle(tri) => self.triangle_dpduv(tri),
+            Geometry::Sphere(s) => {
+                sphere_dpduv(s.radius, self.sphere_frames[s.frame as usize], point.n)
+            }
+            Geometry::Quadric(_) => quadric.expect("set above").dpduv,
+        };
         let footprint = match diff.filter(|_| self.uses_footprints) {
             None => Footprint::default(),
-            Some(d) => {
-                let dp = match &prim.geometry {
-                    Geometry::Triangle(tri) => self.triangle_dpduv(tri),
-                    Geometry::Sphere(s) => {
-                        sphere_dpduv(s.radius, self.sphere_frames[s.frame as usize], point.n)
-                    }
-                    Geometry::Quadric(_) => quadric.expect("set above").dpduv,
-                };
-                footprint(&point, dp, d)
-            }
+            Some(d) => footprint(&point, dpduv(), d),
         };
-        Intersection {
+        let mut isect = Intersection {
             point,
             ns,
             t: hit.record.t,
@@ -423,6 +423,97 @@ impl World {
             uv,
             footprint,
             light: (prim.light != NO_LIGHT).then(|| &self.lights[prim.light as usize]),
+        };
+        if let Some(bump) = surface.bump_map() {
+            let geometry = match &prim.geometry {
+                Geometry::Triangle(tri) => self.triangle_shading(tri, dpduv(), ns),
+                Geometry::Sphere(s) => {
+                    let [dpdu, dpdv] = dpduv();
+                    let r = s.radius;
+                    ShadingGeometry::new(dpdu, dpdv, ns, [dpdu / r, dpdv / r])
+                }
+                Geometry::Quadric(_) => {
+                    let q = quadric.expect("set above");
+                    ShadingGeometry::new(q.dpduv[0], q.dpduv[1], ns, q.dnduv)
+                }
+            };
+            isect.ns = self.bumped_normal(bump, &geometry, &isect);
+        }
+        isect
+    }
+
+    /// A triangle's shading geometry (pbrt-v3's Triangle): with vertex normals, unit
+    /// tangents around the interpolated normal and ∂n/∂u, ∂n/∂v from the normals' changes;
+    /// without, the triangle's own ∂p/∂u, ∂p/∂v and a constant normal.
+    fn triangle_shading(
+        &self,
+        tri: &Triangle,
+        [dpdu, dpdv]: [Vec3; 2],
+        ns: Vec3,
+    ) -> ShadingGeometry {
+        let attrs = (tri.attrs != NO_ATTRS).then(|| &self.vertex_attrs[tri.attrs as usize]);
+        let Some(a) = attrs.filter(|a| a.normals[0] != Vec3::ZERO) else {
+            return ShadingGeometry::new(dpdu, dpdv, ns, [Vec3::ZERO; 2]);
+        };
+        let ss = dpdu.normalize_or_zero();
+        let ts = ss.cross(ns);
+        let (ss, ts) = if ts.length_squared() > 0.0 {
+            let ts = ts.normalize();
+            (ts.cross(ns), ts)
+        } else {
+            coordinate_system(ns)
+        };
+        let (duv02, duv12) = (a.uvs[0] - a.uvs[2], a.uvs[1] - a.uvs[2]);
+        let (dn1, dn2) = (a.normals[0] - a.normals[2], a.normals[1] - a.normals[2]);
+        let det = duv02.x * duv12.y - duv02.y * duv12.x;
+        let dndu_v = if det.abs() < 1e-8 {
+            let dn = (a.normals[2] - a.normals[0]).cross(a.normals[1] - a.normals[0]);
+            if dn.length_squared() == 0.0 {
+                [Vec3::ZERO; 2]
+            } else {
+                let (u, v) = coordinate_system(dn);
+                [u, v]
+            }
+        } else {
+            let inv = 1.0 / det;
+            [
+                (duv12.y * dn1 - duv02.y * dn2) * inv,
+                (-duv12.x * dn1 + duv02.x * dn2) * inv,
+            ]
+        };
+        ShadingGeometry::new(ss, ts, ns, dndu_v)
+    }
+
+    /// pbrt-v3's Material::Bump: the displacement d read at the point and a step du (dv)
+    /// along ∂p/∂u (∂p/∂v), the step half the footprint's change of u (v) or 0.0005 without
+    /// one; the surface moved by d along the normal has tangents ∂p/∂u + (∂d/∂u)·n +
+    /// d·∂n/∂u (and so for v), and its normal, on the geometric normal's side, is theirs.
+    fn bumped_normal(&self, bump: TexRef, g: &ShadingGeometry, isect: &Intersection) -> Vec3 {
+        let f = &isect.footprint;
+        let step = |a: f32, b: f32| match 0.5 * (a.abs() + b.abs()) {
+            0.0 => 0.0005,
+            d => d,
+        };
+        let (du, dv) = (step(f.duvdx.x, f.duvdy.x), step(f.duvdx.y, f.duvdy.y));
+        let at = |p: Vec3, uv: Vec2| {
+            let point = TexturePoint {
+                p,
+                uv,
+                footprint: *f,
+            };
+            self.textures.eval_float(bump, &point)
+        };
+        let (p, uv) = (isect.point.p, isect.uv);
+        let d = at(p, uv);
+        let d_u = at(p + du * g.dpdu, uv + Vec2::new(du, 0.0));
+        let d_v = at(p + dv * g.dpdv, uv + Vec2::new(0.0, dv));
+        let dpdu = g.dpdu + (d_u - d) / du * g.n + d * g.dndu;
+        let dpdv = g.dpdv + (d_v - d) / dv * g.n + d * g.dndv;
+        let n = dpdu.cross(dpdv).normalize_or_zero();
+        match n {
+            Vec3::ZERO => isect.ns,
+            n if n.dot(isect.point.n) < 0.0 => -n,
+            n => n,
         }
     }
 
@@ -445,7 +536,7 @@ impl World {
                 return [dpdu, dpdv];
             }
         }
-        let (s, t) = tri.normal().any_orthonormal_pair();
+        let (s, t) = coordinate_system(tri.normal());
         [s, t]
     }
 
@@ -503,6 +594,38 @@ impl World {
         let uvs = (tri.attrs != NO_ATTRS).then(|| self.vertex_attrs[tri.attrs as usize].uvs);
         barycentric(uvs.unwrap_or(DEFAULT_UVS).map(|t| t.extend(0.0)), b).truncate()
     }
+}
+
+/// What a bump map bends at a hit (pbrt-v3's shading dpdu, dpdv, n, dndu, dndv).
+struct ShadingGeometry {
+    dpdu: Vec3,
+    dpdv: Vec3,
+    n: Vec3,
+    dndu: Vec3,
+    dndv: Vec3,
+}
+
+impl ShadingGeometry {
+    fn new(dpdu: Vec3, dpdv: Vec3, n: Vec3, [dndu, dndv]: [Vec3; 2]) -> Self {
+        ShadingGeometry {
+            dpdu,
+            dpdv,
+            n,
+            dndu,
+            dndv,
+        }
+    }
+}
+
+/// pbrt-v3's CoordinateSystem: two vectors perpendicular to `v` (and to each other), the
+/// first of unit length, the second |v| long.
+fn coordinate_system(v: Vec3) -> (Vec3, Vec3) {
+    let a = if v.x.abs() > v.y.abs() {
+        Vec3::new(-v.z, 0.0, v.x) / (v.x * v.x + v.z * v.z).sqrt()
+    } else {
+        Vec3::new(0.0, v.z, -v.y) / (v.y * v.y + v.z * v.z).sqrt()
+    };
+    (a, v.cross(a))
 }
 
 /// A whole sphere's ∂p/∂u and ∂p/∂v at unit normal `n` (pbrt-v3's Sphere with φ_max = 2π,
@@ -626,6 +749,51 @@ mod tests {
         let res = UVec2::new(100, 100);
         let cam = Pinhole::look_at(Vec3::new(0.0, 0.0, d), Vec3::ZERO, Vec3::Y, 90.0, res);
         (b.build(), cam.unwrap())
+    }
+
+    #[test]
+    fn a_bump_map_tilts_the_normal_by_its_slope() {
+        // d = a·u on the quad of `plane_below`, whose u runs 0..1 over 20 units of x: the
+        // surface rises a per 20 along x, so its normal is (−a, 0, 20), normalized.
+        let a = 2.0;
+        let mut b = WorldBuilder::new();
+        let uv = crate::scene::texture::mapping::Mapping2D::Uv {
+            scale: Vec2::ONE,
+            delta: Vec2::ZERO,
+        };
+        let corners = [Vec3::ZERO, Vec3::ZERO, Vec3::splat(a), Vec3::splat(a)];
+        b.set_textures(Textures::new(vec![Texture::Bilerp { map: uv, corners }]));
+        let mut m = SurfaceMaterial::from(Material::Matte { kd: Vec3::ONE });
+        m.bump = Some(TexRef::Texture(0));
+        let m = b.add_material(m);
+        let p = [
+            [-10., -10., 0.],
+            [10., -10., 0.],
+            [10., 10., 0.],
+            [-10., 10., 0.],
+        ]
+        .map(Vec3::from);
+        let uvs = [[0., 0.], [1., 0.], [1., 1.], [0., 1.]].map(Vec2::from);
+        let shading = VertexShading {
+            normals: None,
+            uvs: Some(&uvs),
+        };
+        b.add_mesh(
+            &p,
+            &[[0, 1, 2], [0, 2, 3]],
+            shading,
+            Mat4::IDENTITY,
+            m,
+            None,
+        )
+        .unwrap();
+        let world = b.build();
+        let hit = world
+            .intersect(&Ray::new(Vec3::new(1.0, 2.0, 5.0), Vec3::NEG_Z))
+            .unwrap();
+        let expect = Vec3::new(-a, 0.0, 20.0).normalize();
+        assert!((hit.ns - expect).length() < 1e-4, "{} vs {expect}", hit.ns);
+        assert_eq!(hit.point.n, Vec3::Z);
     }
 
     #[test]

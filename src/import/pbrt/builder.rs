@@ -867,8 +867,10 @@ pub(super) fn material(
         }
         other => return Err(p.err(format!("unsupported material \"{other}\""))),
     };
-    if p.find("bumpmap").is_some() {
-        return Err(p.err("bump maps are not supported".into()));
+    // pbrt-v3's mix reads no bump map of its own (its first material's bends the normal).
+    let mut m = m;
+    if ty != "mix" && p.find("bumpmap").is_some() {
+        m["bump"] = float("bumpmap", 0.0)?;
     }
     p.find("type");
     p.unused(warnings, "not used by parallax");

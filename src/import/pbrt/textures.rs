@@ -54,7 +54,17 @@ impl NamedTextures {
         };
         let mut tex = self.class(&class, kind, &p)?;
         if *ctm != DMat4::IDENTITY {
-            tex["transform"] = matrix_json(ctm);
+            // pbrt-v3 inverts the current transform for the 2D mappings but hands it to the
+            // 3D ones (IdentityMapping3D) as world-to-texture as it is: a "Scale 0.3" before
+            // a noise texture makes its features 1/0.3 times larger there. JSON's
+            // `transform` is texture-to-world, so a 3D texture's is the inverse.
+            let is_3d = matches!(class.as_str(), "fbm" | "wrinkled" | "windy" | "marble")
+                || (class == "checkerboard" && tex.get("dimension") == Some(&json!(3)));
+            let m = if is_3d { ctm.inverse() } else { *ctm };
+            if !m.is_finite() {
+                return Err(p.err("a 3D texture's transform must be invertible".into()));
+            }
+            tex["transform"] = matrix_json(&m);
         }
         p.unused(&mut r.warnings, "not used by parallax");
         let base = match kind {
