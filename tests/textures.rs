@@ -13,12 +13,24 @@ use std::path::Path;
 /// upstream pbrt-v3 13d871f; the command is in the scene file). Same sampler and spp, so the
 /// two share their sample positions; the 16-spp renders differ from a converged one by about
 /// 30% RMSE (the environment light's one sample per hit), from each other by 0.9% (2.6%
-/// with every lookup a point sample: the checkerboards' and the noise's footprints count).
+/// with every lookup a point sample: the checkerboards', images' and noise's footprints
+/// count).
 #[test]
 fn every_texture_matches_pbrt_v3s_render() {
     let a = agreement_with_pbrt_v3("pbrt-textures");
-    // Measured: means within 0.012%, blocks within 0.27%, relative RMSE 0.0093.
-    a.check(0.005, 0.01, 0.015);
+    // Measured: means within 0.008%, blocks within 0.04%, relative RMSE 0.0090.
+    a.check(0.005, 0.005, 0.015);
+}
+
+/// tests/data/pbrt-imagemaps: images whose sides are not powers of two, read through EWA
+/// (a floor to the horizon), trilinear, clamped and anisotropy-limited lookups at 4 spp,
+/// against pbrt-v3's render. Read bilinearly from the unresampled image, the same render is
+/// 0.18 RMSE from pbrt-v3's.
+#[test]
+fn mip_mapped_image_lookups_match_pbrt_v3s_render() {
+    let a = agreement_with_pbrt_v3("pbrt-imagemaps");
+    // Measured: means within 0.02%, blocks within 0.05%, relative RMSE 0.0118.
+    a.check(0.002, 0.003, 0.025);
 }
 
 /// tests/data/pbrt-footprints: a checkerboard floor receding to the horizon and noise at 4

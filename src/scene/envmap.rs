@@ -9,13 +9,14 @@
 //! piecewise-constant density over (s, t) that follows the map's luminance times sin θ, so
 //! the density per solid angle is p(s, t) / (2π² sin θ).
 //!
-//! pbrt-v3 also resamples images whose sides are not powers of two; this reads them as they
-//! are. Its sampling density (from a filtered copy of the map) differs from this one, which
-//! changes only the noise.
+//! As pbrt-v3, the map is a [`MipMap`]'s finest level: an image whose sides are not powers
+//! of two is resampled up to them first. pbrt-v3's sampling density (from a filtered copy of
+//! the map) differs from this one, which changes only the noise.
 
 use crate::core::distribution::Distribution2D;
 use crate::core::geometry::spherical_phi;
-use crate::scene::texture::image::{ImageMap, Texels, Wrap, LUMINANCE};
+use crate::scene::texture::image::{Texels, Wrap, LUMINANCE};
+use crate::scene::texture::mipmap::MipMap;
 use glam::{Mat3, Vec2, Vec3};
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -23,7 +24,7 @@ use std::sync::Arc;
 /// The map, its orientation and its sampling distribution.
 #[derive(Clone, PartialEq)]
 pub struct EnvMap {
-    image: ImageMap,
+    image: Arc<MipMap>,
     /// World directions to the light's space (a rotation).
     to_light: Mat3,
     /// The light's space to world.
@@ -36,7 +37,7 @@ pub struct EnvMap {
 impl std::fmt::Debug for EnvMap {
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
         f.debug_struct("EnvMap")
-            .field("texels", &self.image.texels)
+            .field("map", &self.image)
             .field("to_world", &self.to_world)
             .finish()
     }
@@ -45,10 +46,7 @@ impl std::fmt::Debug for EnvMap {
 impl EnvMap {
     /// A map of `texels` (top row first, already scaled) under the rotation `to_world`.
     pub fn new(texels: Texels, to_world: Mat3) -> Self {
-        let image = ImageMap {
-            texels: Arc::new(texels),
-            wrap: Wrap::Repeat,
-        };
+        let image = Arc::new(MipMap::new(texels, Wrap::Repeat));
         let distribution = sampling_distribution(&image);
         EnvMap {
             image,
@@ -70,7 +68,7 @@ impl EnvMap {
 
     /// Radiance arriving along world direction `-w`, from the map in direction `w`.
     pub fn radiance(&self, w: Vec3) -> Vec3 {
-        self.image.lookup(self.st(w).0)
+        self.image.bilinear(0, self.st(w).0)
     }
 
     /// A direction toward the map from `u`, its radiance and its density per solid angle;
@@ -84,7 +82,7 @@ impl EnvMap {
         }
         let local = Vec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), theta.cos());
         let pdf = map_pdf / (2.0 * PI * PI * sin_theta);
-        Some((self.to_world * local, self.image.lookup(st), pdf))
+        Some((self.to_world * local, self.image.bilinear(0, st), pdf))
     }
 
     /// The density [`EnvMap::sample`] gives world direction `w`.
@@ -102,11 +100,11 @@ impl EnvMap {
 /// patch) times sin θ at its centre. Radiance over density is then bounded within each cell,
 /// where texel values alone would leave the bilinear spread of a bright texel into its dim
 /// neighbours with a small density (bright single samples).
-fn sampling_distribution(image: &ImageMap) -> Distribution2D {
-    let [w, h] = image.texels.size.map(|n| 2 * n);
+fn sampling_distribution(image: &MipMap) -> Distribution2D {
+    let [w, h] = image.size().map(|n| 2 * n);
     let lum = |i: usize, j: usize| {
         let st = Vec2::new(i as f32 / w as f32, j as f32 / h as f32);
-        image.lookup(st).dot(LUMINANCE).max(0.0)
+        image.bilinear(0, st).dot(LUMINANCE).max(0.0)
     };
     let mut func = Vec::with_capacity(w * h);
     for j in 0..h {

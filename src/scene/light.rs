@@ -8,7 +8,8 @@ use crate::core::plugins::Registry;
 use crate::core::transform;
 use crate::scene::envmap::EnvMap;
 use crate::scene::shape::Geometry;
-use crate::scene::texture::image::{read_rows, ImageMap, Texels, Wrap};
+use crate::scene::texture::image::{read_rows, Texels, Wrap};
+use crate::scene::texture::mipmap::MipMap;
 use glam::{Mat3, Vec2, Vec3};
 use std::f32::consts::PI;
 use std::path::Path;
@@ -35,7 +36,7 @@ pub enum Light {
         intensity: Vec3,
         /// The image, read at (φ/2π, θ/π) of the light-space direction with y and z
         /// swapped (pbrt's convention: its +y is the image's pole), top row at θ = 0.
-        image: ImageMap,
+        image: Arc<MipMap>,
     },
     /// pbrt `projection`: a point light that projects an image through a perspective frustum
     /// along its +z (pbrt-v3's ProjectionLight); no light outside the frustum.
@@ -52,7 +53,7 @@ pub enum Light {
         /// wide image, (1, 1 / aspect) for a tall one.
         bounds: Vec2,
         /// The image, its top row at the frustum's −y edge as pbrt reads it; none: 1.
-        image: Option<ImageMap>,
+        image: Option<Arc<MipMap>>,
     },
     /// pbrt spot light: full intensity inside `cos_falloff_start`, smooth (δ⁴) falloff to zero
     /// at `cos_total_width`.
@@ -159,10 +160,7 @@ fn goniometric(p: &Params, base: &Path) -> Result<Light> {
         position: m.transform_point3(Vec3::ZERO),
         to_light,
         intensity: scaled(p, "intensity")?,
-        image: ImageMap {
-            texels: Arc::new(texels),
-            wrap: Wrap::Repeat,
-        },
+        image: Arc::new(MipMap::new(texels, Wrap::Repeat)),
     })
 }
 
@@ -179,17 +177,16 @@ fn projection(p: &Params, base: &Path) -> Result<Light> {
     if fov >= 180.0 {
         return Err(p.error("fov", format!("must be below 180 degrees, found {fov}")));
     }
-    let image = match p.opt_string("file")? {
-        Some(file) => Some(ImageMap {
-            texels: Arc::new(read_map(p, base, file, Vec3::ONE)?),
-            wrap: Wrap::Repeat,
-        }),
+    let texels = match p.opt_string("file")? {
+        Some(file) => Some(read_map(p, base, file, Vec3::ONE)?),
         None => None,
     };
-    let aspect = image.as_ref().map_or(1.0, |i| {
-        let [w, h] = i.texels.size;
+    // The file's own aspect, as pbrt-v3's (its MIP map may be resampled to other sides).
+    let aspect = texels.as_ref().map_or(1.0, |t| {
+        let [w, h] = t.size;
         w as f32 / h as f32
     });
+    let image = texels.map(|t| Arc::new(MipMap::new(t, Wrap::Repeat)));
     Ok(Light::Projection {
         position: m.transform_point3(Vec3::ZERO),
         to_light,
@@ -211,7 +208,7 @@ fn projection_scale(
     to_light: Mat3,
     tan_half_fov: f32,
     bounds: Vec2,
-    image: Option<&ImageMap>,
+    image: Option<&MipMap>,
     w: Vec3,
 ) -> Vec3 {
     let wl = to_light * w;
@@ -224,7 +221,7 @@ fn projection_scale(
         return Vec3::ZERO;
     }
     image.map_or(Vec3::ONE, |image| {
-        image.lookup((p + bounds) / (2.0 * bounds))
+        image.bilinear(0, (p + bounds) / (2.0 * bounds))
     })
 }
 
@@ -238,12 +235,12 @@ fn read_map(p: &Params, base: &Path, file: &str, factor: Vec3) -> Result<Texels>
 }
 
 /// pbrt-v3's GonioPhotometricLight::Scale: the image at the light-space direction of `w`.
-fn goniometric_scale(to_light: Mat3, image: &ImageMap, w: Vec3) -> Vec3 {
+fn goniometric_scale(to_light: Mat3, image: &MipMap, w: Vec3) -> Vec3 {
     let d = (to_light * w).normalize_or_zero();
     let (x, y, z) = (d.x, d.z, d.y);
     let theta = z.clamp(-1.0, 1.0).acos();
     let phi = crate::core::geometry::spherical_phi(y, x);
-    image.lookup(Vec2::new(phi / (2.0 * PI), theta / PI))
+    image.bilinear(0, Vec2::new(phi / (2.0 * PI), theta / PI))
 }
 
 fn distant(p: &Params, _: &Path) -> Result<Light> {
@@ -333,7 +330,8 @@ impl Light {
                 bounds,
                 image,
             } => from_point(at, *position, |w| {
-                *intensity * projection_scale(*to_light, *tan_half_fov, *bounds, image.as_ref(), w)
+                *intensity
+                    * projection_scale(*to_light, *tan_half_fov, *bounds, image.as_deref(), w)
             })?,
             Light::Spot {
                 position,

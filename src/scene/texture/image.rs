@@ -1,12 +1,11 @@
-//! pbrt-v3's `imagemap`: texels from a PNG or EXR file, looked up bilinearly.
+//! pbrt-v3's `imagemap`: texels from a PNG or EXR file, read through a MIP map.
 //!
 //! As pbrt-v3: the image is flipped so that t = 0 is its bottom row, 8-bit files are decoded
 //! from sRGB when `gamma` is true (the default for PNG), texels are multiplied by `scale`, and
-//! a float texture keeps each texel's luminance. pbrt-v3 filters lookups over the ray's
-//! footprint (EWA or trilinear MIP-mapping); without ray differentials the footprint is zero,
-//! which is pbrt's bilinear lookup in the finest level. pbrt-v3 also resamples images whose
-//! sides are not powers of two; this does not.
+//! a float texture keeps each texel's luminance; lookups filter over the ray's footprint
+//! through the [`MipMap`] (EWA, or trilinear where asked).
 
+use super::mipmap::{ImageFilter, MipMap};
 use crate::core::error::{Error, Result};
 use crate::render::film::Film;
 use glam::{Vec2, Vec3};
@@ -40,13 +39,13 @@ pub struct Texels {
     pub rgb: Vec<Vec3>,
 }
 
-/// An image texture's data and wrap mode.
+/// An image texture: its MIP map and how lookups filter it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ImageMap {
-    /// The texels (shared by every texture that reads the same file the same way).
-    pub texels: Arc<Texels>,
-    /// Outside [0, 1]².
-    pub wrap: Wrap,
+    /// The pyramid (shared by every texture that reads the same file the same way).
+    pub mip: Arc<MipMap>,
+    /// The filter over a lookup's footprint.
+    pub filter: ImageFilter,
 }
 
 /// How a file's texels are turned into the texture's (the key of the image cache).
@@ -62,21 +61,23 @@ pub struct ImageKey {
     pub scale_bits: u32,
 }
 
-/// Images read so far in one scene, so that textures sharing a file share its texels.
+/// Images read so far in one scene, so that textures sharing a file (and its wrap mode, which
+/// the pyramid's building reads) share its MIP map.
 #[derive(Default)]
 pub struct ImageCache {
-    loaded: HashMap<ImageKey, Arc<Texels>>,
+    loaded: HashMap<(ImageKey, Wrap), Arc<MipMap>>,
 }
 
 impl ImageCache {
-    /// The texels for `key`, read on first use.
-    pub fn get(&mut self, key: &ImageKey) -> Result<Arc<Texels>> {
-        if let Some(t) = self.loaded.get(key) {
-            return Ok(t.clone());
+    /// The MIP map for `key` under `wrap`, read and built on first use.
+    pub fn get(&mut self, key: &ImageKey, wrap: Wrap) -> Result<Arc<MipMap>> {
+        let entry = (key.clone(), wrap);
+        if let Some(m) = self.loaded.get(&entry) {
+            return Ok(m.clone());
         }
-        let texels = Arc::new(read(key)?);
-        self.loaded.insert(key.clone(), texels.clone());
-        Ok(texels)
+        let mip = Arc::new(MipMap::new(read(key)?, wrap));
+        self.loaded.insert(entry, mip.clone());
+        Ok(mip)
     }
 }
 
@@ -173,30 +174,9 @@ fn flip_rows(px: &mut [Vec3], w: usize) {
 }
 
 impl ImageMap {
-    fn texel(&self, x: i64, y: i64) -> Vec3 {
-        let [w, h] = self.texels.size.map(|n| n as i64);
-        let (x, y) = match self.wrap {
-            Wrap::Repeat => (x.rem_euclid(w), y.rem_euclid(h)),
-            Wrap::Clamp => (x.clamp(0, w - 1), y.clamp(0, h - 1)),
-            Wrap::Black if x < 0 || y < 0 || x >= w || y >= h => return Vec3::ZERO,
-            Wrap::Black => (x, y),
-        };
-        self.texels.rgb[(y * w + x) as usize]
-    }
-
-    /// The bilinear lookup at (s, t), texel centres at ((i + ½)/w, (j + ½)/h) (pbrt-v3's
-    /// MIPMap::triangle at level 0).
-    pub fn lookup(&self, st: Vec2) -> Vec3 {
-        let [w, h] = self.texels.size;
-        let s = st.x * w as f32 - 0.5;
-        let t = st.y * h as f32 - 0.5;
-        let (s0, t0) = (s.floor(), t.floor());
-        let (ds, dt) = (s - s0, t - t0);
-        let (x, y) = (s0 as i64, t0 as i64);
-        (1.0 - ds) * (1.0 - dt) * self.texel(x, y)
-            + (1.0 - ds) * dt * self.texel(x, y + 1)
-            + ds * (1.0 - dt) * self.texel(x + 1, y)
-            + ds * dt * self.texel(x + 1, y + 1)
+    /// The value at `st` filtered over the footprint `dst` (∂(s, t)/∂x and ∂(s, t)/∂y).
+    pub fn lookup(&self, st: Vec2, dst: [Vec2; 2]) -> Vec3 {
+        self.mip.lookup(st, dst, self.filter)
     }
 }
 
@@ -218,27 +198,34 @@ mod tests {
         // 2×2, bottom row first: (0,0) red, (1,0) green, (0,1) blue, (1,1) white.
         let rgb = vec![Vec3::X, Vec3::Y, Vec3::Z, Vec3::ONE];
         ImageMap {
-            texels: Arc::new(Texels { size: [2, 2], rgb }),
-            wrap,
+            mip: Arc::new(MipMap::new(Texels { size: [2, 2], rgb }, wrap)),
+            filter: ImageFilter::Ewa {
+                max_anisotropy: 8.0,
+            },
         }
+    }
+
+    /// A point lookup (a zero footprint).
+    fn at(m: &ImageMap, s: f32, t: f32) -> Vec3 {
+        m.lookup(Vec2::new(s, t), [Vec2::ZERO; 2])
     }
 
     #[test]
     fn texel_centres_read_their_texel_and_between_them_is_bilinear() {
         let m = map(Wrap::Clamp);
-        assert_eq!(m.lookup(Vec2::new(0.25, 0.25)), Vec3::X);
-        assert_eq!(m.lookup(Vec2::new(0.75, 0.25)), Vec3::Y);
-        assert_eq!(m.lookup(Vec2::new(0.25, 0.75)), Vec3::Z);
-        assert_eq!(m.lookup(Vec2::new(0.75, 0.75)), Vec3::ONE);
-        let mid = m.lookup(Vec2::new(0.5, 0.5));
+        assert_eq!(at(&m, 0.25, 0.25), Vec3::X);
+        assert_eq!(at(&m, 0.75, 0.25), Vec3::Y);
+        assert_eq!(at(&m, 0.25, 0.75), Vec3::Z);
+        assert_eq!(at(&m, 0.75, 0.75), Vec3::ONE);
+        let mid = at(&m, 0.5, 0.5);
         assert!((mid - (Vec3::X + Vec3::Y + Vec3::Z + Vec3::ONE) / 4.0).length() < 1e-6);
     }
 
     #[test]
     fn wrap_modes_read_outside_the_unit_square_as_pbrt_does() {
-        assert_eq!(map(Wrap::Repeat).lookup(Vec2::new(1.25, -0.75)), Vec3::X);
-        assert_eq!(map(Wrap::Clamp).lookup(Vec2::new(-3.0, 0.25)), Vec3::X);
-        assert_eq!(map(Wrap::Black).lookup(Vec2::new(-3.0, 0.25)), Vec3::ZERO);
+        assert_eq!(at(&map(Wrap::Repeat), 1.25, -0.75), Vec3::X);
+        assert_eq!(at(&map(Wrap::Clamp), -3.0, 0.25), Vec3::X);
+        assert_eq!(at(&map(Wrap::Black), -3.0, 0.25), Vec3::ZERO);
     }
 
     #[test]

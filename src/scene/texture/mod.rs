@@ -4,15 +4,17 @@
 //! A parameter that may be textured is a [`TexRef`]: a constant, or an index into the world's
 //! [`Textures`]. Every texture evaluates to RGB; a float parameter reads the mean of the three
 //! channels (equal for every float texture). A lookup's [`Footprint`] comes from the camera
-//! ray's differentials: the closed-form checkerboard and the noise textures filter over it as
-//! pbrt-v3's do; image maps are bilinear at any footprint (no MIP map), and rays that did not
+//! ray's differentials: image maps (through their [`mipmap::MipMap`]), the closed-form
+//! checkerboard and the noise textures filter over it as pbrt-v3's do; rays that did not
 //! leave the camera have a zero footprint (a point sample).
 //!
 //! `read` holds the plugins' constructors (the `TEXTURES` registry), `mapping` the 2D and 3D
-//! texture coordinates, `image` the image files, `noise` Perlin noise and its octave sums.
+//! texture coordinates, `image` the image files, `mipmap` their pyramids and filters,
+//! `noise` Perlin noise and its octave sums.
 
 pub mod image;
 pub mod mapping;
+pub mod mipmap;
 pub mod noise;
 pub mod read;
 
@@ -183,11 +185,12 @@ impl Textures {
     }
 
     /// Whether some texture filters over the lookup's footprint (a closed-form checkerboard,
-    /// noise), so that hits need one.
+    /// an image, noise), so that hits need one.
     pub fn use_footprints(&self) -> bool {
         self.list.iter().any(|t| match t {
             Texture::Checkerboard { closed_form, .. } => *closed_form,
-            Texture::Fbm { .. }
+            Texture::Image { .. }
+            | Texture::Fbm { .. }
             | Texture::Wrinkled { .. }
             | Texture::Windy { .. }
             | Texture::Marble { .. } => true,
@@ -235,7 +238,10 @@ impl Textures {
                 let q = map.map(at).floor();
                 pick(is_even(q.x + q.y + q.z), *tex1, *tex2)
             }
-            Texture::Image { map, image } => image.lookup(map.map(at)),
+            Texture::Image { map, image } => {
+                let (st, dst) = map.map_with_footprint(at);
+                image.lookup(st, dst)
+            }
             Texture::Uv { map } => {
                 let st = map.map(at);
                 (st - st.floor()).extend(0.0)

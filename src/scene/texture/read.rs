@@ -6,6 +6,7 @@
 
 use super::image::{self, ImageCache, ImageMap, Texels, Wrap};
 use super::mapping::{Mapping2D, Mapping3D};
+use super::mipmap::{ImageFilter, MipMap};
 use super::{TexRef, Texture, Textures};
 use crate::core::error::{Error, Result};
 use crate::core::mesh::Rgb8Image;
@@ -49,7 +50,7 @@ pub struct TextureReader {
     list: Vec<Texture>,
     images: ImageCache,
     /// glTF base-colour images decoded so far, by the address of their bytes.
-    decoded: Vec<(usize, Arc<Texels>)>,
+    decoded: Vec<(usize, Arc<MipMap>)>,
     /// Those images, kept so that their addresses stay theirs.
     kept: Vec<Arc<Rgb8Image>>,
 }
@@ -108,7 +109,7 @@ impl TextureReader {
     pub fn base_color(&mut self, factor: Vec3, img: Arc<Rgb8Image>) -> TexRef {
         // Primitives sharing an image share its decoded texels.
         let key = Arc::as_ptr(&img) as usize;
-        let texels = match self.decoded.iter().find(|(k, _)| *k == key) {
+        let mip = match self.decoded.iter().find(|(k, _)| *k == key) {
             Some((_, t)) => t.clone(),
             None => {
                 let rgb = (img.pixels.chunks_exact(3))
@@ -119,7 +120,8 @@ impl TextureReader {
                     })
                     .collect();
                 let size = [img.width as usize, img.height as usize];
-                let t = Arc::new(Texels::from_top_rows(size, rgb));
+                let texels = Texels::from_top_rows(size, rgb);
+                let t = Arc::new(MipMap::new(texels, Wrap::Repeat));
                 // The image stays alive with its entry, so its address is not reused.
                 self.decoded.push((key, t.clone()));
                 self.kept.push(img);
@@ -131,8 +133,10 @@ impl TextureReader {
             delta: Vec2::new(0.0, 1.0),
         };
         let image = ImageMap {
-            texels,
-            wrap: Wrap::Repeat,
+            mip,
+            filter: ImageFilter::Ewa {
+                max_anisotropy: 8.0,
+            },
         };
         self.list.push(Texture::Image { map, image });
         let tex = TexRef::Texture(self.list.len() as u32 - 1);
@@ -264,17 +268,25 @@ fn imagemap(p: &Params, r: &mut TextureReader, to_texture: Mat4) -> Result<Textu
         None => Wrap::Repeat,
         Some(w) => Wrap::parse(w).map_err(|e| p.error("wrap", e))?,
     };
-    // pbrt's filter settings; every lookup here is the footprint-free bilinear one.
-    p.bool("trilinear", false)?;
-    p.f32("maxanisotropy", 8.0)?;
+    let filter = match p.bool("trilinear", false)? {
+        true => ImageFilter::Trilinear,
+        false => {
+            let max_anisotropy = p.f32("maxanisotropy", 8.0)?;
+            if !(max_anisotropy >= 1.0 && max_anisotropy.is_finite()) {
+                let e = format!("must be a number >= 1, found {max_anisotropy}");
+                return Err(p.error("maxanisotropy", e));
+            }
+            ImageFilter::Ewa { max_anisotropy }
+        }
+    };
     let key = image::key(&r.base, file, gamma, luminance, scale);
-    let texels = r
+    let mip = r
         .images
-        .get(&key)
+        .get(&key, wrap)
         .map_err(|e| p.error("filename", e.to_string()))?;
     Ok(Texture::Image {
         map: Mapping2D::from_params(p, to_texture)?,
-        image: ImageMap { texels, wrap },
+        image: ImageMap { mip, filter },
     })
 }
 
