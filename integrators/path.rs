@@ -106,9 +106,10 @@ impl Integrator for Path {
             if bounces >= self.max_depth {
                 break;
             }
-            let frame = Frame::from_normal(isect.ns);
+            let bsdf = world.bsdf(&isect);
+            let frame = world.shading_frame(&isect, &bsdf);
             let v = Vertex {
-                bsdf: world.bsdf(&isect),
+                bsdf,
                 isect: &isect,
                 frame,
                 wo: -ray.dir,

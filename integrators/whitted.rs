@@ -105,13 +105,14 @@ struct Shading<'a> {
 impl<'a> Shading<'a> {
     fn new(isect: &'a Intersection, ray: &Ray, world: &World) -> Self {
         let wo = -ray.dir;
-        let frame = Frame::from_normal(isect.ns);
+        let bsdf = world.bsdf(isect);
+        let frame = world.shading_frame(isect, &bsdf);
         let wo_local = frame.to_local(wo);
         Shading {
             wo,
             frame,
             wo_local,
-            bsdf: world.bsdf(isect),
+            bsdf,
         }
     }
 }

@@ -886,6 +886,16 @@ fn metal_matches_pbrt_v3() {
     a.check(0.002, 0.005, 0.01);
 }
 
+/// Anisotropic roughness on metal, substrate and uber (a sphere, a cylinder, a floor with
+/// (u, v), a mesh with vertex normals), the shading frames along ∂p/∂u, against pbrt-v3's
+/// render (measured: means within 0.001%, blocks within 0.02%, relative RMSE 0.0036; the
+/// uber's missing vroughness taken from its uroughness, as pbrt-v3's uber does).
+#[test]
+fn anisotropic_roughness_matches_pbrt_v3() {
+    let a = common::agreement_with_pbrt_v3("pbrt-anisotropic");
+    a.check(0.002, 0.003, 0.01);
+}
+
 /// pbrt-v3's substrate (FresnelBlend) with its defaults, coloured, smooth without remapping
 /// and textured, against pbrt-v3's own render (measured: means within 0.01%, every block
 /// within 0.06%, relative RMSE 0.0026).

@@ -35,6 +35,14 @@ pub struct Mix {
 }
 
 impl<'a> Bsdf<'a> {
+    /// Whether a lobe is anisotropic (its shading frame must follow ∂p/∂u).
+    pub fn is_anisotropic(&self) -> bool {
+        match self {
+            Bsdf::One(m) => m.is_anisotropic(),
+            Bsdf::Mix(mix) => mix.parts.iter().any(|(m, _)| m.is_anisotropic()),
+        }
+    }
+
     /// The BSDF of one material: itself, or for an uber, a rough glass or a translucent
     /// material its lobes as pbrt-v3's material makes them.
     pub fn of(m: &'a Material) -> Self {
@@ -207,7 +215,7 @@ fn composite_lobes(m: &Material) -> Option<Mix> {
             alpha,
         } => {
             // pbrt-v3's TranslucentMaterial: the glossy pair only where ks is not black.
-            let eta = TRANSLUCENT_ETA;
+            let (eta, alpha) = (TRANSLUCENT_ETA, glam::Vec2::splat(alpha));
             let glossy = if ks != Vec3::ZERO { 1.0 } else { 0.0 };
             Some(lobes_of(
                 [
@@ -445,7 +453,7 @@ mod tests {
         let glass = Material::RoughGlass {
             kr: Vec3::ONE,
             kt: Vec3::new(0.9, 0.7, 0.5),
-            alpha: 0.4,
+            alpha: Vec2::splat(0.4),
             eta: 1.5,
         };
         let translucent = Material::Translucent {
@@ -457,6 +465,37 @@ mod tests {
         };
         for m in [glass, translucent] {
             for wo in [Vec3::new(0.4, -0.2, 0.89), Vec3::new(-0.3, 0.1, -0.95)] {
+                let (sampled, quad) = sampled_and_quadrature(&Bsdf::of(&m), wo.normalize());
+                assert_close(sampled, quad, 0.01, &format!("{m:?} from {wo}"));
+            }
+        }
+    }
+
+    /// Anisotropic metal, substrate and uber, seen from several azimuths.
+    #[test]
+    fn anisotropic_lobes_sample_the_density_they_report() {
+        let alpha = Vec2::new(0.5, 0.12);
+        let metal = Material::Metal {
+            eta: Vec3::new(0.2, 0.9, 1.1),
+            k: Vec3::new(3.9, 2.4, 2.1),
+            alpha,
+        };
+        let substrate = Material::Substrate {
+            kd: Vec3::new(0.5, 0.3, 0.2),
+            ks: Vec3::splat(0.1),
+            alpha,
+        };
+        let uber = Material::Uber {
+            kd: Vec3::splat(0.2),
+            ks: Vec3::splat(0.5),
+            kr: Vec3::ZERO,
+            kt: Vec3::ZERO,
+            alpha,
+            eta: 1.5,
+            opacity: Vec3::ONE,
+        };
+        for m in [metal, substrate, uber] {
+            for wo in [Vec3::new(0.4, -0.2, 0.89), Vec3::new(-0.1, 0.6, 0.5)] {
                 let (sampled, quad) = sampled_and_quadrature(&Bsdf::of(&m), wo.normalize());
                 assert_close(sampled, quad, 0.01, &format!("{m:?} from {wo}"));
             }
@@ -500,7 +539,7 @@ mod tests {
             ks: Vec3::splat(0.25),
             kr: Vec3::splat(kr),
             kt: Vec3::ZERO,
-            alpha: 0.1,
+            alpha: Vec2::splat(0.1),
             eta: 1.5,
             opacity: Vec3::splat(opacity),
         };
@@ -508,7 +547,7 @@ mod tests {
         let m = uber(0.0, 1.0);
         let coat = Material::Coat {
             ks: Vec3::splat(0.25),
-            alpha: 0.1,
+            alpha: Vec2::splat(0.1),
             eta: 1.5,
         };
         let lobes: Vec<_> = Bsdf::of(&m).parts().collect();

@@ -40,33 +40,35 @@ pub enum Material {
         /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
         alpha: f32,
     },
-    /// pbrt `metal`: Trowbridge-Reitz microfacet reflection with a conductor's Fresnel term
-    /// (isotropic roughness).
+    /// pbrt `metal`: Trowbridge-Reitz microfacet reflection with a conductor's Fresnel term.
     Metal {
         /// Index of refraction, per channel.
         eta: Vec3,
         /// Absorption coefficient, per channel.
         k: Vec3,
-        /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
-        alpha: f32,
+        /// Trowbridge-Reitz alpha along the shading frame's two tangents (∂p/∂u's first; after
+        /// pbrt's roughness remapping when asked for).
+        alpha: Vec2,
     },
     /// pbrt `substrate`: pbrt-v3's FresnelBlend (Ashikhmin and Shirley's glossy coat over a
-    /// diffuse base, Schlick's Fresnel term between them), isotropic Trowbridge-Reitz.
+    /// diffuse base, Schlick's Fresnel term between them), Trowbridge-Reitz.
     Substrate {
         /// Diffuse reflectance of the base.
         kd: Vec3,
         /// Specular reflectance of the coat at normal incidence.
         ks: Vec3,
-        /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
-        alpha: f32,
+        /// Trowbridge-Reitz alpha along the shading frame's two tangents (∂p/∂u's first; after
+        /// pbrt's roughness remapping when asked for).
+        alpha: Vec2,
     },
     /// The glossy lobe of pbrt `uber`: Trowbridge-Reitz microfacet reflection with the
     /// dielectric Fresnel term from outside (pbrt-v3's FresnelDielectric(1, eta)).
     Coat {
         /// Glossy reflectance.
         ks: Vec3,
-        /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
-        alpha: f32,
+        /// Trowbridge-Reitz alpha along the shading frame's two tangents (∂p/∂u's first; after
+        /// pbrt's roughness remapping when asked for).
+        alpha: Vec2,
         /// Index of refraction of the coat.
         eta: f32,
     },
@@ -82,8 +84,8 @@ pub enum Material {
         kr: Vec3,
         /// Specular transmittance.
         kt: Vec3,
-        /// Trowbridge-Reitz alpha of the glossy lobe.
-        alpha: f32,
+        /// Trowbridge-Reitz alpha of the glossy lobe, along the two tangents.
+        alpha: Vec2,
         /// Index of refraction.
         eta: f32,
         /// Opacity per channel (1: opaque).
@@ -104,14 +106,15 @@ pub enum Material {
         eta: f32,
     },
     /// pbrt `glass` with roughness: pbrt-v3's MicrofacetReflection (a [`Material::Coat`]
-    /// lobe) and MicrofacetTransmission, isotropic Trowbridge-Reitz.
+    /// lobe) and MicrofacetTransmission, Trowbridge-Reitz.
     RoughGlass {
         /// Reflectance scale.
         kr: Vec3,
         /// Transmittance scale.
         kt: Vec3,
-        /// Trowbridge-Reitz alpha (after pbrt's roughness remapping when asked for).
-        alpha: f32,
+        /// Trowbridge-Reitz alpha along the shading frame's two tangents (∂p/∂u's first; after
+        /// pbrt's roughness remapping when asked for).
+        alpha: Vec2,
         /// Index of refraction inside.
         eta: f32,
     },
@@ -140,8 +143,8 @@ pub enum Material {
     RoughTransmission {
         /// Transmittance.
         kt: Vec3,
-        /// Trowbridge-Reitz alpha.
-        alpha: f32,
+        /// Trowbridge-Reitz alpha along the two tangents.
+        alpha: Vec2,
         /// Index of refraction inside.
         eta: f32,
     },
@@ -163,6 +166,16 @@ pub enum Slot {
     Kt,
     /// Plastic's roughness, remapped to alpha as pbrt does when `remap` is set.
     Roughness {
+        /// pbrt's `remaproughness`.
+        remap: bool,
+    },
+    /// The roughness along ∂p/∂u (pbrt's `uroughness`).
+    URoughness {
+        /// pbrt's `remaproughness`.
+        remap: bool,
+    },
+    /// The roughness along the other tangent (pbrt's `vroughness`).
+    VRoughness {
         /// pbrt's `remaproughness`.
         remap: bool,
     },
@@ -453,9 +466,9 @@ fn metal(p: &Params, b: &mut Bound) -> Result<Material> {
     let mut m = Material::Metal {
         eta: p.vec3("eta", COPPER_ETA)?,
         k: p.vec3("k", COPPER_K)?,
-        alpha: 0.0,
+        alpha: Vec2::ZERO,
     };
-    isotropic_roughness(p, b, 0.01, &mut m)?;
+    uv_roughness(p, b, 0.01, &mut m)?;
     Ok(m)
 }
 
@@ -468,11 +481,11 @@ fn uber(p: &Params, b: &mut Bound) -> Result<Material> {
         ks: b.rgb(p, "ks", Slot::Ks, Vec3::splat(0.25))?,
         kr: b.rgb(p, "kr", Slot::Kr, Vec3::ZERO)?,
         kt: b.rgb(p, "kt", Slot::Kt, Vec3::ZERO)?,
-        alpha: 0.0,
+        alpha: Vec2::ZERO,
         eta,
         opacity: b.rgb(p, "opacity", Slot::Opacity, Vec3::ONE)?,
     };
-    isotropic_roughness(p, b, 0.1, &mut m)?;
+    uv_roughness(p, b, 0.1, &mut m)?;
     Ok(m)
 }
 
@@ -482,10 +495,32 @@ fn substrate(p: &Params, b: &mut Bound) -> Result<Material> {
     let mut m = Material::Substrate {
         kd: b.rgb(p, "kd", Slot::Kd, Vec3::splat(0.5))?,
         ks: b.rgb(p, "ks", Slot::Ks, Vec3::splat(0.5))?,
-        alpha: 0.0,
+        alpha: Vec2::ZERO,
     };
-    isotropic_roughness(p, b, 0.1, &mut m)?;
+    uv_roughness(p, b, 0.1, &mut m)?;
     Ok(m)
+}
+
+/// Reads `roughness` (a number or a texture; `default`), or `uroughness` and `vroughness`
+/// (each a number or a texture; either missing takes `roughness`, as pbrt-v3's), with
+/// `remap_roughness` (true), into `m`'s two alphas.
+fn uv_roughness(p: &Params, b: &mut Bound, default: f32, m: &mut Material) -> Result<()> {
+    if p.get("uroughness").is_none() && p.get("vroughness").is_none() {
+        return roughness(p, b, default, m);
+    }
+    let remap = p.bool("remap_roughness", true)?;
+    let fallback = p.f32("roughness", default)?;
+    for (key, slot) in [
+        ("uroughness", Slot::URoughness { remap }),
+        ("vroughness", Slot::VRoughness { remap }),
+    ] {
+        let r = b.float(p, key, slot, fallback)?;
+        if r < 0.0 {
+            return Err(p.error(key, format!("must be >= 0, found {r}")));
+        }
+        m.set(slot, Vec3::splat(r));
+    }
+    Ok(())
 }
 
 /// Reads `roughness` (a number or a texture; `default`) or equal `uroughness` and
@@ -578,26 +613,47 @@ pub fn fresnel_dielectric(cos_theta_i: f32, eta_i: f32, eta_t: f32) -> f32 {
     0.5 * (r_parl * r_parl + r_perp * r_perp)
 }
 
-/// Trowbridge-Reitz (GGX) normal distribution D(wh), isotropic.
-fn tr_d(wh: Vec3, alpha: f32) -> f32 {
+/// Trowbridge-Reitz (GGX) normal distribution D(wh), of alphas `a` along the local x and y.
+fn tr_d(wh: Vec3, a: Vec2) -> f32 {
     let cos2 = wh.z * wh.z;
     let tan2 = (1.0 - cos2).max(0.0) / cos2;
     if !tan2.is_finite() {
         return 0.0;
     }
-    let a2 = alpha * alpha;
-    let e = 1.0 + tan2 / a2;
-    1.0 / (PI * a2 * cos2 * cos2 * e * e)
+    let e = if a.x == a.y {
+        1.0 + tan2 / (a.x * a.x)
+    } else {
+        let (cos2_phi, sin2_phi) = cos2_sin2_phi(wh);
+        1.0 + (cos2_phi / (a.x * a.x) + sin2_phi / (a.y * a.y)) * tan2
+    };
+    1.0 / (PI * a.x * a.y * cos2 * cos2 * e * e)
 }
 
-/// Smith's Λ(w) for Trowbridge-Reitz.
-fn tr_lambda(w: Vec3, alpha: f32) -> f32 {
+/// cos²φ and sin²φ of a local direction (pbrt's Cos2Phi, Sin2Phi: 1 and 0 along z).
+fn cos2_sin2_phi(w: Vec3) -> (f32, f32) {
+    let sin_theta = (1.0 - w.z * w.z).max(0.0).sqrt();
+    if sin_theta == 0.0 {
+        return (1.0, 0.0);
+    }
+    let c = (w.x / sin_theta).clamp(-1.0, 1.0);
+    let s = (w.y / sin_theta).clamp(-1.0, 1.0);
+    (c * c, s * s)
+}
+
+/// Smith's Λ(w) for Trowbridge-Reitz, with the alpha `a` gives w's azimuth.
+fn tr_lambda(w: Vec3, a: Vec2) -> f32 {
     let cos2 = w.z * w.z;
     let tan2 = (1.0 - cos2).max(0.0) / cos2;
     if !tan2.is_finite() {
         return 0.0;
     }
-    0.5 * (-1.0 + (1.0 + alpha * alpha * tan2).sqrt())
+    let alpha2 = if a.x == a.y {
+        a.x * a.x
+    } else {
+        let (cos2_phi, sin2_phi) = cos2_sin2_phi(w);
+        cos2_phi * a.x * a.x + sin2_phi * a.y * a.y
+    };
+    0.5 * (-1.0 + (1.0 + alpha2 * tan2).sqrt())
 }
 
 /// A specular lobe's sampled direction and value f / |cos θi| already folded in (pbrt returns
@@ -652,7 +708,7 @@ impl Material {
                 *m = if r == 0.0 {
                     Material::Glass { kr, kt, eta }
                 } else {
-                    let alpha = alpha_of(r, remap);
+                    let alpha = Vec2::splat(alpha_of(r, remap));
                     Material::RoughGlass { kr, kt, alpha, eta }
                 };
             }
@@ -660,12 +716,24 @@ impl Material {
                 *opacity = v.clamp(Vec3::ZERO, Vec3::ONE)
             }
             (Slot::Roughness { remap }, Material::Plastic { alpha, .. })
-            | (Slot::Roughness { remap }, Material::Metal { alpha, .. })
-            | (Slot::Roughness { remap }, Material::Substrate { alpha, .. })
-            | (Slot::Roughness { remap }, Material::Coat { alpha, .. })
-            | (Slot::Roughness { remap }, Material::Uber { alpha, .. })
             | (Slot::Roughness { remap }, Material::Translucent { alpha, .. }) => {
                 *alpha = alpha_of(v.x.max(0.0), remap)
+            }
+            (Slot::Roughness { remap }, Material::Metal { alpha, .. })
+            | (Slot::Roughness { remap }, Material::Substrate { alpha, .. })
+            | (Slot::Roughness { remap }, Material::Coat { alpha, .. })
+            | (Slot::Roughness { remap }, Material::Uber { alpha, .. }) => {
+                *alpha = Vec2::splat(alpha_of(v.x.max(0.0), remap))
+            }
+            (Slot::URoughness { remap }, Material::Metal { alpha, .. })
+            | (Slot::URoughness { remap }, Material::Substrate { alpha, .. })
+            | (Slot::URoughness { remap }, Material::Uber { alpha, .. }) => {
+                alpha.x = alpha_of(v.x.max(0.0), remap)
+            }
+            (Slot::VRoughness { remap }, Material::Metal { alpha, .. })
+            | (Slot::VRoughness { remap }, Material::Substrate { alpha, .. })
+            | (Slot::VRoughness { remap }, Material::Uber { alpha, .. }) => {
+                alpha.y = alpha_of(v.x.max(0.0), remap)
             }
             (Slot::Sigma, m @ (Material::Matte { .. } | Material::OrenNayar { .. })) => {
                 let kd = match *m {
@@ -732,6 +800,20 @@ impl Material {
     }
 
     /// Whether the material has a delta (specular) lobe the integrator must recurse into.
+    /// Whether its microfacets are rougher along one tangent than the other, so that the
+    /// shading frame's tangents must follow the surface's ∂p/∂u.
+    pub fn is_anisotropic(&self) -> bool {
+        match *self {
+            Material::Metal { alpha, .. }
+            | Material::Substrate { alpha, .. }
+            | Material::Coat { alpha, .. }
+            | Material::Uber { alpha, .. }
+            | Material::RoughGlass { alpha, .. }
+            | Material::RoughTransmission { alpha, .. } => alpha.x != alpha.y,
+            _ => false,
+        }
+    }
+
     pub fn is_specular(&self) -> bool {
         match self {
             Material::Mirror { .. } | Material::Glass { .. } => true,
@@ -757,6 +839,7 @@ impl Material {
             Material::Matte { kd } => kd / PI,
             Material::OrenNayar { kd, a, b } => kd / PI * oren_nayar(wo, wi, a, b),
             Material::Plastic { kd, ks, alpha } => {
+                let alpha = Vec2::splat(alpha);
                 let mut f = kd / PI;
                 if ks != Vec3::ZERO {
                     f += ks * microfacet_reflection(wo, wi, alpha, 1.5, 1.0);
@@ -811,6 +894,7 @@ impl Material {
                 glossy_sample(kd != Vec3::ZERO, wi, lambertian_pdf(wo, wi), &f)
             }
             Material::Plastic { kd, ks, alpha } => {
+                let alpha = Vec2::splat(alpha);
                 let lobes = (kd != Vec3::ZERO) as u32 + (ks != Vec3::ZERO) as u32;
                 if lobes == 0 {
                     return None;
@@ -874,6 +958,7 @@ impl Material {
                 lambertian_pdf(wo, wi)
             }
             Material::Plastic { kd, ks, alpha } => {
+                let alpha = Vec2::splat(alpha);
                 let mut sum = 0.0;
                 let mut lobes = 0;
                 if kd != Vec3::ZERO {
@@ -1026,7 +1111,7 @@ fn lambertian_pdf(wo: Vec3, wi: Vec3) -> f32 {
 /// pbrt's MicrofacetReflection::Sample_f direction with a Trowbridge-Reitz half vector drawn
 /// from D(ωh) cos θh (pbrt-v3's sampleVisibleArea = false: the same expectation as its
 /// default visible-normal sampling, with more variance at grazing angles).
-fn microfacet_direction(wo: Vec3, u: Vec2, alpha: f32) -> Option<Vec3> {
+fn microfacet_direction(wo: Vec3, u: Vec2, alpha: Vec2) -> Option<Vec3> {
     let wh = half_vector(wo, u, alpha)?;
     let wi = -wo + 2.0 * wo.dot(wh) * wh;
     (wo.z * wi.z > 0.0).then_some(wi)
@@ -1034,14 +1119,25 @@ fn microfacet_direction(wo: Vec3, u: Vec2, alpha: f32) -> Option<Vec3> {
 
 /// A Trowbridge-Reitz half vector drawn from D(ωh) cos θh on wo's side (pbrt-v3's Sample_wh
 /// without visible-area sampling); `None` where wo is tangent or faces away from it.
-fn half_vector(wo: Vec3, u: Vec2, alpha: f32) -> Option<Vec3> {
+fn half_vector(wo: Vec3, u: Vec2, alpha: Vec2) -> Option<Vec3> {
     if wo.z == 0.0 {
         return None;
     }
-    let tan2 = alpha * alpha * u.x / (1.0 - u.x);
+    let (phi, alpha2) = if alpha.x == alpha.y {
+        (2.0 * PI * u.y, alpha.x * alpha.x)
+    } else {
+        // pbrt-v3's anisotropic φ, and the alpha of that azimuth.
+        let (ax, ay) = (alpha.x, alpha.y);
+        let mut phi = (ay / ax * (2.0 * PI * u.y + 0.5 * PI).tan()).atan();
+        if u.y > 0.5 {
+            phi += PI;
+        }
+        let (s, c) = phi.sin_cos();
+        (phi, 1.0 / (c * c / (ax * ax) + s * s / (ay * ay)))
+    };
+    let tan2 = alpha2 * u.x / (1.0 - u.x);
     let cos = 1.0 / (1.0 + tan2).sqrt();
     let sin = (1.0 - cos * cos).max(0.0).sqrt();
-    let phi = 2.0 * PI * u.y;
     let mut wh = Vec3::new(sin * phi.cos(), sin * phi.sin(), cos);
     if wo.z * wh.z <= 0.0 {
         wh = -wh;
@@ -1051,7 +1147,7 @@ fn half_vector(wo: Vec3, u: Vec2, alpha: f32) -> Option<Vec3> {
 
 /// pbrt-v3's MicrofacetTransmission::Sample_f direction: wo refracted through a sampled
 /// half vector (from index 1 outside into `eta`).
-fn microfacet_refraction(wo: Vec3, u: Vec2, alpha: f32, eta: f32) -> Option<Vec3> {
+fn microfacet_refraction(wo: Vec3, u: Vec2, alpha: Vec2, eta: f32) -> Option<Vec3> {
     let wh = half_vector(wo, u, alpha)?;
     let relative = if wo.z > 0.0 { 1.0 / eta } else { eta };
     refract(wo, wh, relative)
@@ -1069,7 +1165,7 @@ fn refraction_half_vector(wo: Vec3, wi: Vec3, eta: f32) -> Option<(Vec3, f32)> {
 }
 
 /// pbrt-v3's MicrofacetTransmission::f (radiance transport) without its transmittance.
-fn microfacet_transmission(wo: Vec3, wi: Vec3, alpha: f32, eta: f32) -> f32 {
+fn microfacet_transmission(wo: Vec3, wi: Vec3, alpha: Vec2, eta: f32) -> f32 {
     let Some((wh, e)) = refraction_half_vector(wo, wi, eta) else {
         return 0.0;
     };
@@ -1088,7 +1184,7 @@ fn microfacet_transmission(wo: Vec3, wi: Vec3, alpha: f32, eta: f32) -> f32 {
 }
 
 /// pbrt-v3's MicrofacetTransmission::Pdf: the half vector's density times dωh/dωi.
-fn microfacet_transmission_pdf(wo: Vec3, wi: Vec3, alpha: f32, eta: f32) -> f32 {
+fn microfacet_transmission_pdf(wo: Vec3, wi: Vec3, alpha: Vec2, eta: f32) -> f32 {
     let Some((wh, e)) = refraction_half_vector(wo, wi, eta) else {
         return 0.0;
     };
@@ -1100,7 +1196,7 @@ fn microfacet_transmission_pdf(wo: Vec3, wi: Vec3, alpha: f32, eta: f32) -> f32 
     tr_d(wh, alpha) * wh.z.abs() * (e * e * i / (denom * denom)).abs()
 }
 
-fn microfacet_pdf(wo: Vec3, wi: Vec3, alpha: f32) -> f32 {
+fn microfacet_pdf(wo: Vec3, wi: Vec3, alpha: Vec2) -> f32 {
     if wo.z * wi.z <= 0.0 {
         return 0.0;
     }
@@ -1128,7 +1224,7 @@ fn fresnel_specular(wo: Vec3, u: f32, (kr, kt, eta): (Vec3, Vec3, f32)) -> Optio
 
 /// pbrt-v3's FresnelBlend::f: the base's diffuse term, dimmed where the coat reflects, plus
 /// the coat's microfacet term with Schlick's Fresnel.
-fn fresnel_blend(wo: Vec3, wi: Vec3, kd: Vec3, ks: Vec3, alpha: f32) -> Vec3 {
+fn fresnel_blend(wo: Vec3, wi: Vec3, kd: Vec3, ks: Vec3, alpha: Vec2) -> Vec3 {
     let pow5 = |v: f32| (v * v) * (v * v) * v;
     let (cos_i, cos_o) = (wi.z.abs(), wo.z.abs());
     let diffuse = (28.0 / (23.0 * PI))
@@ -1150,7 +1246,7 @@ fn fresnel_blend(wo: Vec3, wi: Vec3, kd: Vec3, ks: Vec3, alpha: f32) -> Vec3 {
 /// pbrt-v3 plastic's Fresnel (FresnelDielectric(1.5, 1)).
 /// pbrt-v3's MicrofacetReflection::f with a dielectric Fresnel term FrDielectric(·, eta_i,
 /// eta_t), without its reflectance (plastic passes pbrt's 1.5, 1; uber's coat 1, eta).
-fn microfacet_reflection(wo: Vec3, wi: Vec3, alpha: f32, eta_i: f32, eta_t: f32) -> f32 {
+fn microfacet_reflection(wo: Vec3, wi: Vec3, alpha: Vec2, eta_i: f32, eta_t: f32) -> f32 {
     let cos_o = wo.z.abs();
     let cos_i = wi.z.abs();
     if cos_o == 0.0 || cos_i == 0.0 {
@@ -1186,7 +1282,7 @@ pub fn fresnel_conductor(cos_theta_i: f32, eta: Vec3, k: Vec3) -> Vec3 {
 }
 
 /// pbrt-v3's MicrofacetReflection with a conductor's Fresnel term.
-fn conductor_reflection(wo: Vec3, wi: Vec3, alpha: f32, eta: Vec3, k: Vec3) -> Vec3 {
+fn conductor_reflection(wo: Vec3, wi: Vec3, alpha: Vec2, eta: Vec3, k: Vec3) -> Vec3 {
     let (cos_o, cos_i) = (wo.z.abs(), wi.z.abs());
     let wh = wi + wo;
     if cos_o == 0.0 || cos_i == 0.0 || wh == Vec3::ZERO {
@@ -1291,7 +1387,11 @@ mod tests {
     #[test]
     fn substrate_follows_fresnel_blend_and_samples_its_own_density() {
         let (kd, ks, alpha) = (Vec3::new(0.6, 0.3, 0.1), Vec3::splat(0.2), 0.3);
-        let m = Material::Substrate { kd, ks, alpha };
+        let m = Material::Substrate {
+            kd,
+            ks,
+            alpha: Vec2::splat(alpha),
+        };
         // At normal incidence: 28/(23π)·kd·(1 − ks)·(1 − 0.5⁵)² + ks·D(z)/4, D(z) = 1/(πα²).
         let base = 28.0 / (23.0 * PI) * kd * (Vec3::ONE - ks) * (1.0 - 0.5f32.powi(5)).powi(2);
         let expect = base + ks / (4.0 * PI * alpha * alpha);
@@ -1324,12 +1424,21 @@ mod tests {
         }
         let rel = (sampled - quadrature).abs() / quadrature;
         assert!(rel.max_element() < 0.01, "{sampled} against {quadrature}");
-        // Anisotropic roughness is refused.
-        let v = serde_json::json!({"type": "substrate", "uroughness": 0.1, "vroughness": 0.2});
-        let p = Params::new(&v, "m").unwrap();
-        let mut tex = TextureReader::new(std::path::Path::new("."));
-        let err = SurfaceMaterial::from_params(&p, &mut tex).unwrap_err();
-        assert!(err.to_string().contains("anisotropic"), "{err}");
+        // uroughness and vroughness are the two alphas, remapped; glass refuses them unequal.
+        let read = |v: serde_json::Value| {
+            let p = Params::new(&v, "m").unwrap();
+            let mut tex = TextureReader::new(std::path::Path::new("."));
+            SurfaceMaterial::from_params(&p, &mut tex)
+        };
+        let m =
+            read(serde_json::json!({"type": "substrate", "uroughness": 0.1, "vroughness": 0.2}));
+        let Material::Substrate { alpha, .. } = m.unwrap().base else {
+            panic!("a substrate")
+        };
+        let expect = Vec2::new(roughness_to_alpha(0.1), roughness_to_alpha(0.2));
+        assert_eq!(alpha, expect);
+        let err = read(serde_json::json!({"type": "glass", "uroughness": 0.1, "vroughness": 0.2}));
+        assert!(err.unwrap_err().to_string().contains("anisotropic"));
     }
 
     /// A non-delta sample's value is the caller's `f` (the whole BSDF with the geometric-normal
@@ -1342,7 +1451,7 @@ mod tests {
         let metal = Material::Metal {
             eta: Vec3::new(0.2, 0.9, 1.1),
             k: Vec3::new(3.9, 2.4, 2.1),
-            alpha: 0.3,
+            alpha: Vec2::splat(0.3),
         };
         let matte = Material::Matte {
             kd: Vec3::splat(0.5),
@@ -1409,7 +1518,7 @@ mod tests {
     #[test]
     fn ggx_distribution_is_normalized() {
         // ∫ D(wh) cos θh dω = 1, by midpoint quadrature over θ.
-        let alpha = 0.3;
+        let alpha = Vec2::splat(0.3);
         let n = 20000;
         let mut sum = 0.0f64;
         for i in 0..n {
@@ -1419,5 +1528,33 @@ mod tests {
         }
         sum *= 2.0 * std::f64::consts::PI * std::f64::consts::FRAC_PI_2 / n as f64;
         assert!((sum - 1.0).abs() < 2e-3, "{sum}");
+    }
+
+    #[test]
+    fn anisotropic_ggx_is_normalized_and_stretched_along_its_rougher_axis() {
+        // ∫ D(wh) cos θh dω = 1 over θ and φ, and the distribution reaches further from the
+        // normal along x (alpha 0.4) than along y (alpha 0.1).
+        let alpha = Vec2::new(0.4, 0.1);
+        let (nt, np) = (4000, 400);
+        let mut sum = 0.0f64;
+        for i in 0..nt {
+            let theta = (i as f64 + 0.5) / nt as f64 * std::f64::consts::FRAC_PI_2;
+            for j in 0..np {
+                let phi = (j as f64 + 0.5) / np as f64 * std::f64::consts::TAU;
+                let (st, ct) = theta.sin_cos();
+                let wh = Vec3::new((st * phi.cos()) as f32, (st * phi.sin()) as f32, ct as f32);
+                sum += tr_d(wh, alpha) as f64 * ct * st;
+            }
+        }
+        sum *= std::f64::consts::TAU / np as f64 * std::f64::consts::FRAC_PI_2 / nt as f64;
+        assert!((sum - 1.0).abs() < 5e-3, "{sum}");
+        let tilt = 0.2f32;
+        let along = |x: f32, y: f32| tr_d(Vec3::new(x, y, 1.0).normalize(), alpha);
+        assert!(along(tilt, 0.0) > 10.0 * along(0.0, tilt));
+        // Isotropic alphas take the isotropic formula: equal in every azimuth.
+        let iso = Vec2::splat(0.25);
+        let a = tr_d(Vec3::new(0.3, 0.0, 1.0).normalize(), iso);
+        let b = tr_d(Vec3::new(0.0, 0.3, 1.0).normalize(), iso);
+        assert_eq!(a, b);
     }
 }

@@ -290,6 +290,14 @@ impl Quadric {
         }
     }
 
+    /// ∂p/∂u in world space at the world point `p` of the surface (it depends on the point
+    /// alone: (−φmax·y, φmax·x, 0) in object space).
+    pub fn dpdu_at(&self, p: Vec3) -> Vec3 {
+        let q = self.to_object.transform_point3(p.as_dvec3());
+        let d = DVec3::new(-self.phi_max * q.y, self.phi_max * q.x, 0.0);
+        (self.to_world.matrix3 * d).as_vec3()
+    }
+
     /// ∂n/∂u and ∂n/∂v in object space from the Weingarten equations, with pbrt-v3's second
     /// derivatives of each shape's parameterization.
     fn normal_derivatives(&self, h: &ObjectHit, dpdu: DVec3, dpdv: DVec3) -> [DVec3; 2] {

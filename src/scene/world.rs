@@ -3,7 +3,7 @@
 
 use crate::core::error::{Error, Result};
 use crate::core::fingerprint::Fingerprint;
-use crate::core::geometry::{Ray, RayDifferential, SurfacePoint};
+use crate::core::geometry::{Frame, Ray, RayDifferential, SurfacePoint};
 use crate::scene::accel::{Accel, AccelOptions, Hit};
 use crate::scene::bsdf::Bsdf;
 use crate::scene::light::Light;
@@ -43,6 +43,8 @@ pub struct Intersection<'a> {
     pub footprint: Footprint,
     /// The area light of the surface, if it emits.
     pub light: Option<&'a Light>,
+    /// The primitive hit (its index in the BVH's order), for [`World::shading_frame`].
+    pub prim: u32,
 }
 
 /// Everything a ray can meet.
@@ -423,6 +425,7 @@ impl World {
             uv,
             footprint,
             light: (prim.light != NO_LIGHT).then(|| &self.lights[prim.light as usize]),
+            prim: hit.prim,
         };
         if let Some(bump) = surface.bump_map() {
             let geometry = match &prim.geometry {
@@ -538,6 +541,34 @@ impl World {
         }
         let (s, t) = coordinate_system(tri.normal());
         [s, t]
+    }
+
+    /// The frame the BSDF at a hit lives in: around the shading normal, and for an
+    /// anisotropic BSDF with its first tangent along the surface's ∂p/∂u (pbrt-v3's BSDF
+    /// frame; made perpendicular to the normal where a bump map tilted it).
+    pub fn shading_frame(&self, isect: &Intersection, bsdf: &Bsdf) -> Frame {
+        let ns = isect.ns;
+        if !bsdf.is_anisotropic() {
+            return Frame::from_normal(ns);
+        }
+        let prim = &self.accel.primitives()[isect.prim as usize];
+        let dpdu = match &prim.geometry {
+            Geometry::Triangle(tri) => self.triangle_dpduv(tri)[0],
+            Geometry::Sphere(s) => {
+                let frame = self.sphere_frames[s.frame as usize];
+                sphere_dpduv(s.radius, frame, (isect.point.p - s.center) / s.radius)[0]
+            }
+            Geometry::Quadric(q) => q.dpdu_at(isect.point.p),
+        };
+        let t = ns.cross(dpdu).normalize_or_zero();
+        if t == Vec3::ZERO {
+            return Frame::from_normal(ns);
+        }
+        Frame {
+            s: t.cross(ns),
+            t,
+            n: ns,
+        }
     }
 
     /// The BSDF at a hit: its material with its textures evaluated at the point, or for a

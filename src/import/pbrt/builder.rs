@@ -784,9 +784,16 @@ pub(super) fn material(
                 p.find("vroughness").is_some(),
             ) {
                 (false, false) => m["roughness"] = float("roughness", 0.01)?,
+                // pbrt-v3: either missing is the roughness.
                 _ => {
-                    m["uroughness"] = json!(p.float("uroughness", 0.0)?);
-                    m["vroughness"] = json!(p.float("vroughness", 0.0)?);
+                    let r = float("roughness", 0.01)?;
+                    m["uroughness"] = tex.param(p, "uroughness", Kind::Float, 0.0)?;
+                    m["vroughness"] = tex.param(p, "vroughness", Kind::Float, 0.0)?;
+                    for key in ["uroughness", "vroughness"] {
+                        if p.find(key).is_none() {
+                            m[key] = r.clone();
+                        }
+                    }
                 }
             }
             m
@@ -794,14 +801,9 @@ pub(super) fn material(
         "substrate" => {
             // pbrt-v3 reads only uroughness and vroughness here (0.1 each).
             let (u, v) = (float("uroughness", 0.1)?, float("vroughness", 0.1)?);
-            if u != v {
-                return Err(p.err(
-                    "anisotropic roughness (uroughness differing from vroughness) is not supported"
-                        .into(),
-                ));
-            }
             json!({"type": "substrate", "kd": rgb("Kd", 0.5)?, "ks": rgb("Ks", 0.5)?,
-                   "roughness": u, "remap_roughness": p.bool("remaproughness", true)})
+                   "uroughness": u, "vroughness": v,
+                   "remap_roughness": p.bool("remaproughness", true)})
         }
         "glass" => {
             // pbrt-v3 reads only uroughness and vroughness here (0 each: smooth).
@@ -830,27 +832,33 @@ pub(super) fn material(
                 p.find("uroughness").is_some(),
                 p.find("vroughness").is_some(),
             );
-            let roughness = match (u, v) {
-                (false, false) => float("roughness", 0.1)?,
-                _ => {
-                    let (u, v) = (float("uroughness", 0.0)?, float("vroughness", 0.0)?);
-                    if u != v {
-                        return Err(p.err(
-                            "anisotropic roughness (uroughness differing from vroughness) is not supported"
-                                .into(),
-                        ));
-                    }
-                    u
+            // pbrt-v3's uber: a missing uroughness is the roughness, a missing vroughness
+            // the uroughness.
+            let r = float("roughness", 0.1)?;
+            let rough = match (u, v) {
+                (false, false) => json!({ "roughness": r }),
+                (u, v) => {
+                    let ur = if u { float("uroughness", 0.0)? } else { r };
+                    let vr = if v {
+                        float("vroughness", 0.0)?
+                    } else {
+                        ur.clone()
+                    };
+                    json!({ "uroughness": ur, "vroughness": vr })
                 }
             };
             let eta = match p.find("eta") {
                 Some(_) => p.float("eta", 1.5)?,
                 None => p.float("index", 1.5)?,
             };
-            json!({"type": "uber", "kd": rgb("Kd", 0.25)?, "ks": rgb("Ks", 0.25)?,
-                   "kr": rgb("Kr", 0.0)?, "kt": rgb("Kt", 0.0)?, "roughness": roughness,
+            let mut m = json!({"type": "uber", "kd": rgb("Kd", 0.25)?, "ks": rgb("Ks", 0.25)?,
+                   "kr": rgb("Kr", 0.0)?, "kt": rgb("Kt", 0.0)?,
                    "eta": eta, "opacity": rgb("opacity", 1.0)?,
-                   "remap_roughness": p.bool("remaproughness", true)})
+                   "remap_roughness": p.bool("remaproughness", true)});
+            for (k, v) in rough.as_object().expect("an object") {
+                m[k] = v.clone();
+            }
+            m
         }
         "mix" => {
             // pbrt-v3's MixMaterial: namedmaterial1 weighted by amount, namedmaterial2 by
