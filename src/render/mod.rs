@@ -99,7 +99,12 @@ impl RenderJob<'_> {
             let mut streams: [PixelSample; PACKET_LANES] =
                 std::array::from_fn(|_| samples0.clone());
             let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES];
-            let mut diffs = [None; PACKET_LANES];
+            // Differentials only where textures filter over footprints: empty (and free)
+            // otherwise.
+            let mut diffs = Vec::new();
+            if self.world.uses_footprints() {
+                diffs.resize(PACKET_LANES, None);
+            }
             let mut films = [Vec2::ZERO; PACKET_LANES];
             let mut n = 0;
             for (mut camera_sample, samples) in std::iter::once((camera0, samples0)).chain(started)
@@ -107,8 +112,8 @@ impl RenderJob<'_> {
                 camera_sample.film -= shift;
                 match self.camera.generate_ray(&camera_sample) {
                     Some(ray) => {
-                        if self.world.uses_footprints() {
-                            diffs[n] = self.differential(&camera_sample, &ray, spp);
+                        if let Some(d) = diffs.get_mut(n) {
+                            *d = self.differential(&camera_sample, &ray, spp);
                         }
                         (rays[n], streams[n], films[n]) = (ray, samples, camera_sample.film);
                         n += 1;
@@ -120,8 +125,9 @@ impl RenderJob<'_> {
                 }
             }
             let mut hits = [None; PACKET_LANES];
+            let diffs = &diffs[..diffs.len().min(n)];
             self.world
-                .intersect_packet(&rays[..n], &diffs[..n], &mut hits[..n]);
+                .intersect_packet(&rays[..n], diffs, &mut hits[..n]);
             let mut l = [Vec3::ZERO; PACKET_LANES];
             self.integrator.li_packet(
                 &rays[..n],

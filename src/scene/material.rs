@@ -264,6 +264,20 @@ impl SurfaceMaterial {
         }
     }
 
+    /// Whether some point of it may be anisotropic (unequal alphas, or u and v roughness
+    /// textures), so that its shading frames may need ∂p/∂u.
+    pub fn may_be_anisotropic(&self) -> bool {
+        match self.mix.as_deref() {
+            Some(m) => m.first.may_be_anisotropic() || m.second.may_be_anisotropic(),
+            None => {
+                self.base.is_anisotropic()
+                    || self.textures.iter().any(|(slot, _)| {
+                        matches!(slot, Slot::URoughness { .. } | Slot::VRoughness { .. })
+                    })
+            }
+        }
+    }
+
     /// The bump map that shapes the shading normal: a mix's first material's, as pbrt-v3's
     /// MixMaterial shades with the first's geometry (the second's bump map bends nothing).
     pub fn bump_map(&self) -> Option<TexRef> {

@@ -57,6 +57,10 @@ pub struct World {
     sphere_frames: Vec<Mat3>,
     has_specular: bool,
     uses_footprints: bool,
+    /// Some material has a bump map.
+    has_bump: bool,
+    /// Some material may be anisotropic.
+    has_anisotropic: bool,
 }
 
 /// The bits of vectors' components, for [`World::fingerprint`].
@@ -268,8 +272,12 @@ impl WorldBuilder {
     pub fn build_with(self, accel: AccelOptions) -> World {
         let has_specular = self.materials.iter().any(SurfaceMaterial::is_specular);
         // Bump maps step by the footprint's change of (u, v), as pbrt-v3's.
-        let uses_footprints =
-            self.textures.use_footprints() || self.materials.iter().any(|m| m.bump_map().is_some());
+        let has_bump = self.materials.iter().any(|m| m.bump_map().is_some());
+        let uses_footprints = self.textures.use_footprints() || has_bump;
+        let has_anisotropic = self
+            .materials
+            .iter()
+            .any(SurfaceMaterial::may_be_anisotropic);
         World {
             accel: Accel::build(self.prims, accel),
             materials: self.materials,
@@ -279,6 +287,8 @@ impl WorldBuilder {
             sphere_frames: self.sphere_frames,
             has_specular,
             uses_footprints,
+            has_bump,
+            has_anisotropic,
         }
     }
 }
@@ -348,7 +358,7 @@ impl World {
 
     /// The nearest surface along each ray (at most [`PACKET_LANES`]), traced together: the
     /// same as [`World::intersect`] on each, bit for bit; with the rays' differentials
-    /// (`diffs`, one per ray), the hits' footprints where textures use them.
+    /// (`diffs`, one per ray, read only where textures use footprints), the hits' footprints.
     pub fn intersect_packet<'a>(
         &'a self,
         rays: &[Ray],
@@ -417,7 +427,31 @@ impl World {
             None => Footprint::default(),
             Some(d) => footprint(&point, dpduv(), d),
         };
-        let mut isect = Intersection {
+        // The bumped normal first, so that the hit is built in place.
+        let ns = match surface.bump_map().filter(|_| self.has_bump) {
+            None => ns,
+            Some(bump) => {
+                let geometry = match &prim.geometry {
+                    Geometry::Triangle(tri) => self.triangle_shading(tri, dpduv(), ns),
+                    Geometry::Sphere(s) => {
+                        let [dpdu, dpdv] = dpduv();
+                        let r = s.radius;
+                        ShadingGeometry::new(dpdu, dpdv, ns, [dpdu / r, dpdv / r])
+                    }
+                    Geometry::Quadric(_) => {
+                        let q = quadric.expect("set above");
+                        ShadingGeometry::new(q.dpduv[0], q.dpduv[1], ns, q.dnduv)
+                    }
+                };
+                let at = TexturePoint {
+                    p: point.p,
+                    uv,
+                    footprint,
+                };
+                self.bumped_normal(bump, &geometry, &at, point.n)
+            }
+        };
+        Intersection {
             point,
             ns,
             t: hit.record.t,
@@ -426,23 +460,7 @@ impl World {
             footprint,
             light: (prim.light != NO_LIGHT).then(|| &self.lights[prim.light as usize]),
             prim: hit.prim,
-        };
-        if let Some(bump) = surface.bump_map() {
-            let geometry = match &prim.geometry {
-                Geometry::Triangle(tri) => self.triangle_shading(tri, dpduv(), ns),
-                Geometry::Sphere(s) => {
-                    let [dpdu, dpdv] = dpduv();
-                    let r = s.radius;
-                    ShadingGeometry::new(dpdu, dpdv, ns, [dpdu / r, dpdv / r])
-                }
-                Geometry::Quadric(_) => {
-                    let q = quadric.expect("set above");
-                    ShadingGeometry::new(q.dpduv[0], q.dpduv[1], ns, q.dnduv)
-                }
-            };
-            isect.ns = self.bumped_normal(bump, &geometry, &isect);
         }
-        isect
     }
 
     /// A triangle's shading geometry (pbrt-v3's Triangle): with vertex normals, unit
@@ -490,33 +508,30 @@ impl World {
     /// pbrt-v3's Material::Bump: the displacement d read at the point and a step du (dv)
     /// along ∂p/∂u (∂p/∂v), the step half the footprint's change of u (v) or 0.0005 without
     /// one; the surface moved by d along the normal has tangents ∂p/∂u + (∂d/∂u)·n +
-    /// d·∂n/∂u (and so for v), and its normal, on the geometric normal's side, is theirs.
-    fn bumped_normal(&self, bump: TexRef, g: &ShadingGeometry, isect: &Intersection) -> Vec3 {
-        let f = &isect.footprint;
+    /// d·∂n/∂u (and so for v), and its normal, on the side of the geometric normal `n`, is
+    /// theirs.
+    fn bumped_normal(&self, bump: TexRef, g: &ShadingGeometry, at: &TexturePoint, n: Vec3) -> Vec3 {
+        let f = &at.footprint;
         let step = |a: f32, b: f32| match 0.5 * (a.abs() + b.abs()) {
             0.0 => 0.0005,
             d => d,
         };
         let (du, dv) = (step(f.duvdx.x, f.duvdy.x), step(f.duvdx.y, f.duvdy.y));
-        let at = |p: Vec3, uv: Vec2| {
-            let point = TexturePoint {
-                p,
-                uv,
-                footprint: *f,
-            };
+        let value = |p: Vec3, uv: Vec2| {
+            let point = TexturePoint { p, uv, ..*at };
             self.textures.eval_float(bump, &point)
         };
-        let (p, uv) = (isect.point.p, isect.uv);
-        let d = at(p, uv);
-        let d_u = at(p + du * g.dpdu, uv + Vec2::new(du, 0.0));
-        let d_v = at(p + dv * g.dpdv, uv + Vec2::new(0.0, dv));
+        let (p, uv) = (at.p, at.uv);
+        let d = value(p, uv);
+        let d_u = value(p + du * g.dpdu, uv + Vec2::new(du, 0.0));
+        let d_v = value(p + dv * g.dpdv, uv + Vec2::new(0.0, dv));
         let dpdu = g.dpdu + (d_u - d) / du * g.n + d * g.dndu;
         let dpdv = g.dpdv + (d_v - d) / dv * g.n + d * g.dndv;
-        let n = dpdu.cross(dpdv).normalize_or_zero();
-        match n {
-            Vec3::ZERO => isect.ns,
-            n if n.dot(isect.point.n) < 0.0 => -n,
-            n => n,
+        let bumped = dpdu.cross(dpdv).normalize_or_zero();
+        match bumped {
+            Vec3::ZERO => g.n,
+            b if b.dot(n) < 0.0 => -b,
+            b => b,
         }
     }
 
@@ -546,11 +561,17 @@ impl World {
     /// The frame the BSDF at a hit lives in: around the shading normal, and for an
     /// anisotropic BSDF with its first tangent along the surface's ∂p/∂u (pbrt-v3's BSDF
     /// frame; made perpendicular to the normal where a bump map tilted it).
+    #[inline]
     pub fn shading_frame(&self, isect: &Intersection, bsdf: &Bsdf) -> Frame {
-        let ns = isect.ns;
-        if !bsdf.is_anisotropic() {
-            return Frame::from_normal(ns);
+        if !self.has_anisotropic || !bsdf.is_anisotropic() {
+            return Frame::from_normal(isect.ns);
         }
+        self.tangent_frame(isect)
+    }
+
+    /// The frame around the shading normal with its first tangent along ∂p/∂u.
+    fn tangent_frame(&self, isect: &Intersection) -> Frame {
+        let ns = isect.ns;
         let prim = &self.accel.primitives()[isect.prim as usize];
         let dpdu = match &prim.geometry {
             Geometry::Triangle(tri) => self.triangle_dpduv(tri)[0],
