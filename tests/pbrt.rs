@@ -886,8 +886,8 @@ fn metal_matches_pbrt_v3() {
     a.check(0.002, 0.005, 0.01);
 }
 
-/// Anisotropic roughness on metal, substrate and uber (a sphere, a cylinder, a floor with
-/// (u, v), a mesh with vertex normals), the shading frames along ∂p/∂u, against pbrt-v3's
+/// Anisotropic roughness on metal, substrate, uber and glass (spheres, a cylinder, a floor
+/// with (u, v), a mesh with vertex normals), the shading frames along ∂p/∂u, against pbrt-v3's
 /// render (measured: means within 0.001%, blocks within 0.02%, relative RMSE 0.0036; the
 /// uber's missing vroughness taken from its uroughness, as pbrt-v3's uber does).
 #[test]

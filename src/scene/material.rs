@@ -537,44 +537,52 @@ fn uv_roughness(p: &Params, b: &mut Bound, default: f32, m: &mut Material) -> Re
     Ok(())
 }
 
-/// Reads `roughness` (a number or a texture; `default`) or equal `uroughness` and
-/// `vroughness` (numbers), and `remap_roughness` (true), into `m`'s alpha.
-fn isotropic_roughness(p: &Params, b: &mut Bound, default: f32, m: &mut Material) -> Result<()> {
-    let roughness = match (p.opt_f32("uroughness")?, p.opt_f32("vroughness")?) {
-        (None, None) => return self::roughness(p, b, default, m),
-        (Some(u), Some(v)) if u == v => u,
-        _ => {
-            return Err(p.error(
-                "uroughness",
-                "anisotropic roughness (uroughness differing from vroughness) is not supported",
-            ))
-        }
-    };
-    if roughness < 0.0 {
-        return Err(p.error("uroughness", format!("must be >= 0, found {roughness}")));
-    }
-    let remap = p.bool("remap_roughness", true)?;
-    m.set(Slot::Roughness { remap }, Vec3::splat(roughness));
-    Ok(())
-}
-
 fn mirror(p: &Params, b: &mut Bound) -> Result<Material> {
     Ok(Material::Mirror {
         kr: b.rgb(p, "kr", Slot::Kr, Vec3::splat(0.9))?,
     })
 }
 
-/// `kr` (1), `kt` (1), `eta` (1.5), and `roughness` (0: smooth) or equal `uroughness` and
-/// `vroughness`, `remap_roughness` (true): pbrt-v3's defaults. Smooth wherever the roughness
-/// is 0, as pbrt-v3 decides per point.
+/// `kr` (1), `kt` (1), `eta` (1.5), and `roughness` (0: smooth) or `uroughness` and
+/// `vroughness` (numbers where they differ), `remap_roughness` (true): pbrt-v3's defaults.
+/// Smooth wherever the roughness is 0, as pbrt-v3 decides per point.
 fn glass(p: &Params, b: &mut Bound) -> Result<Material> {
     let mut m = Material::Glass {
         kr: b.rgb(p, "kr", Slot::Kr, Vec3::ONE)?,
         kt: b.rgb(p, "kt", Slot::Kt, Vec3::ONE)?,
         eta: p.positive_f32("eta", 1.5)?,
     };
-    isotropic_roughness(p, b, 0.0, &mut m)?;
+    if p.get("uroughness").is_none() && p.get("vroughness").is_none() {
+        roughness(p, b, 0.0, &mut m)?;
+        return Ok(m);
+    }
+    // pbrt-v3's glass: each of uroughness and vroughness 0 where missing.
+    let (u, v) = (p.f32("uroughness", 0.0)?, p.f32("vroughness", 0.0)?);
+    if u != v {
+        return anisotropic_glass(p, m, [u, v]);
+    }
+    if u < 0.0 {
+        return Err(p.error("uroughness", format!("must be >= 0, found {u}")));
+    }
+    let remap = p.bool("remap_roughness", true)?;
+    m.set(Slot::Roughness { remap }, Vec3::splat(u));
     Ok(m)
+}
+
+/// pbrt-v3's rough glass with unequal `uroughness` and `vroughness` (numbers: smooth or
+/// rough is decided once here, as neither is 0 at every point).
+fn anisotropic_glass(p: &Params, m: Material, uv: [f32; 2]) -> Result<Material> {
+    let Material::Glass { kr, kt, eta } = m else {
+        unreachable!("made as glass")
+    };
+    let remap = p.bool("remap_roughness", true)?;
+    for (key, r) in ["uroughness", "vroughness"].into_iter().zip(uv) {
+        if r < 0.0 || r.is_nan() {
+            return Err(p.error(key, format!("must be >= 0, found {r}")));
+        }
+    }
+    let alpha = Vec2::new(alpha_of(uv[0], remap), alpha_of(uv[1], remap));
+    Ok(Material::RoughGlass { kr, kt, alpha, eta })
 }
 
 /// `kd` (0.25), `ks` (0.25), `reflect` (0.5), `transmit` (0.5), `roughness` (0.1),
@@ -1451,8 +1459,19 @@ mod tests {
         };
         let expect = Vec2::new(roughness_to_alpha(0.1), roughness_to_alpha(0.2));
         assert_eq!(alpha, expect);
-        let err = read(serde_json::json!({"type": "glass", "uroughness": 0.1, "vroughness": 0.2}));
-        assert!(err.unwrap_err().to_string().contains("anisotropic"));
+        let g = read(serde_json::json!({"type": "glass", "uroughness": 0.1, "vroughness": 0.0}));
+        let Material::RoughGlass { alpha, .. } = g.unwrap().base else {
+            panic!("rough glass")
+        };
+        assert_eq!(
+            alpha,
+            Vec2::new(roughness_to_alpha(0.1), roughness_to_alpha(0.0))
+        );
+        let err = read(
+            serde_json::json!({"type": "glass", "uroughness": {"type": "fbm"}, "vroughness": 0.2}),
+        );
+        let err = err.unwrap_err().to_string();
+        assert!(err.contains("m.uroughness"), "{err}");
     }
 
     /// A non-delta sample's value is the caller's `f` (the whole BSDF with the geometric-normal

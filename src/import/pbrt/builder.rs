@@ -808,18 +808,18 @@ pub(super) fn material(
         "glass" => {
             // pbrt-v3 reads only uroughness and vroughness here (0 each: smooth).
             let (u, v) = (float("uroughness", 0.0)?, float("vroughness", 0.0)?);
-            if u != v {
-                return Err(p.err(
-                    "anisotropic roughness (uroughness differing from vroughness) is not supported"
-                        .into(),
-                ));
-            }
             let eta = match p.nums("eta")? {
                 Some(v) => v[0],
                 None => p.float("index", 1.5)?,
             };
-            json!({"type": "glass", "kr": rgb("Kr", 1.0)?, "kt": rgb("Kt", 1.0)?, "eta": eta,
-                   "roughness": u, "remap_roughness": p.bool("remaproughness", true)})
+            let mut m = json!({"type": "glass", "kr": rgb("Kr", 1.0)?, "kt": rgb("Kt", 1.0)?,
+                   "eta": eta, "remap_roughness": p.bool("remaproughness", true)});
+            if u == v {
+                m["roughness"] = u;
+            } else {
+                (m["uroughness"], m["vroughness"]) = (u, v);
+            }
+            m
         }
         "translucent" => {
             json!({"type": "translucent", "kd": rgb("Kd", 0.25)?, "ks": rgb("Ks", 0.25)?,
