@@ -765,81 +765,54 @@ mod tests {
     use crate::scene::texture::Texture;
     use glam::UVec2;
 
-    /// A camera `d` above the plane z = 0 looking straight down at a 20 × 20 quad whose
-    /// (u, v) run 0..1 across it, with a texture that asks for footprints.
-    fn plane_below(d: f32) -> (World, Pinhole) {
+    /// A world of one 20 × 20 quad in the plane z = 0, its (u, v) running 0..1 across it,
+    /// of `material` over `textures`.
+    fn quad_world(textures: Vec<Texture>, material: SurfaceMaterial) -> World {
         let mut b = WorldBuilder::new();
-        b.set_textures(Textures::new(vec![Texture::Fbm {
-            map: crate::scene::texture::mapping::Mapping3D {
-                to_texture: Mat4::IDENTITY,
-            },
-            omega: 0.5,
-            octaves: 4,
-        }]));
-        let m = b.add_material(Material::Matte { kd: Vec3::ONE });
-        let p = [
-            [-10., -10., 0.],
-            [10., -10., 0.],
-            [10., 10., 0.],
-            [-10., 10., 0.],
-        ]
-        .map(Vec3::from);
+        b.set_textures(Textures::new(textures));
+        let m = b.add_material(material);
+        let p =
+            [[-10., -10.], [10., -10.], [10., 10.], [-10., 10.]].map(|[x, y]| Vec3::new(x, y, 0.0));
         let uv = [[0., 0.], [1., 0.], [1., 1.], [0., 1.]].map(Vec2::from);
         let shading = VertexShading {
             normals: None,
             uvs: Some(&uv),
         };
-        b.add_mesh(
-            &p,
-            &[[0, 1, 2], [0, 2, 3]],
-            shading,
-            Mat4::IDENTITY,
-            m,
-            None,
-        )
-        .unwrap();
+        let faces = [[0, 1, 2], [0, 2, 3]];
+        b.add_mesh(&p, &faces, shading, Mat4::IDENTITY, m, None)
+            .unwrap();
+        b.build()
+    }
+
+    /// The quad under a texture that asks for footprints, and a camera `d` above it looking
+    /// straight down.
+    fn plane_below(d: f32) -> (World, Pinhole) {
+        let fbm = Texture::Fbm {
+            map: crate::scene::texture::mapping::Mapping3D {
+                to_texture: Mat4::IDENTITY,
+            },
+            omega: 0.5,
+            octaves: 4,
+        };
+        let world = quad_world(vec![fbm], Material::Matte { kd: Vec3::ONE }.into());
         let res = UVec2::new(100, 100);
         let cam = Pinhole::look_at(Vec3::new(0.0, 0.0, d), Vec3::ZERO, Vec3::Y, 90.0, res);
-        (b.build(), cam.unwrap())
+        (world, cam.unwrap())
     }
 
     #[test]
     fn a_bump_map_tilts_the_normal_by_its_slope() {
-        // d = a·u on the quad of `plane_below`, whose u runs 0..1 over 20 units of x: the
-        // surface rises a per 20 along x, so its normal is (−a, 0, 20), normalized.
+        // d = a·u on the quad, whose u runs 0..1 over 20 units of x: the surface rises a per
+        // 20 along x, so its normal is (−a, 0, 20), normalized.
         let a = 2.0;
-        let mut b = WorldBuilder::new();
         let uv = crate::scene::texture::mapping::Mapping2D::Uv {
             scale: Vec2::ONE,
             delta: Vec2::ZERO,
         };
         let corners = [Vec3::ZERO, Vec3::ZERO, Vec3::splat(a), Vec3::splat(a)];
-        b.set_textures(Textures::new(vec![Texture::Bilerp { map: uv, corners }]));
         let mut m = SurfaceMaterial::from(Material::Matte { kd: Vec3::ONE });
         m.bump = Some(TexRef::Texture(0));
-        let m = b.add_material(m);
-        let p = [
-            [-10., -10., 0.],
-            [10., -10., 0.],
-            [10., 10., 0.],
-            [-10., 10., 0.],
-        ]
-        .map(Vec3::from);
-        let uvs = [[0., 0.], [1., 0.], [1., 1.], [0., 1.]].map(Vec2::from);
-        let shading = VertexShading {
-            normals: None,
-            uvs: Some(&uvs),
-        };
-        b.add_mesh(
-            &p,
-            &[[0, 1, 2], [0, 2, 3]],
-            shading,
-            Mat4::IDENTITY,
-            m,
-            None,
-        )
-        .unwrap();
-        let world = b.build();
+        let world = quad_world(vec![Texture::Bilerp { map: uv, corners }], m);
         let hit = world
             .intersect(&Ray::new(Vec3::new(1.0, 2.0, 5.0), Vec3::NEG_Z))
             .unwrap();
