@@ -299,9 +299,9 @@ impl World {
         &self.lights
     }
 
-    /// Whether some texture filters over a lookup's footprint, so that camera rays need
-    /// their differentials (none is made otherwise: the work a scene without such textures
-    /// skips).
+    /// Whether some texture filters over a lookup's footprint or a bump map steps by it, so
+    /// that camera rays need their differentials (none is made otherwise: the work a scene
+    /// without them skips).
     pub fn uses_footprints(&self) -> bool {
         self.uses_footprints
     }
@@ -358,7 +358,8 @@ impl World {
 
     /// The nearest surface along each ray (at most [`PACKET_LANES`]), traced together: the
     /// same as [`World::intersect`] on each, bit for bit; with the rays' differentials
-    /// (`diffs`, one per ray, read only where textures use footprints), the hits' footprints.
+    /// (`diffs[k]` for ray k, read only where textures use footprints; a ray without one
+    /// has a zero footprint), the hits' footprints.
     pub fn intersect_packet<'a>(
         &'a self,
         rays: &[Ray],
@@ -374,8 +375,9 @@ impl World {
             }
             return;
         }
-        for (((o, h), r), d) in lanes.zip(diffs) {
-            *o = h.map(|h| self.intersection(r, h, d.as_ref()));
+        for (k, ((o, h), r)) in lanes.enumerate() {
+            let d = diffs.get(k).and_then(Option::as_ref);
+            *o = h.map(|h| self.intersection(r, h, d));
         }
     }
 
