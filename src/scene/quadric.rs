@@ -272,21 +272,24 @@ impl Quadric {
     }
 
     /// The surface point where the world `ray` first meets this quadric (which it must, as
-    /// [`Quadric::intersect`] found), its normal, pbrt's (u, v) and their derivatives.
-    pub fn surface_at(&self, ray: &Ray) -> QuadricPoint {
+    /// [`Quadric::intersect`] found), its normal, pbrt's (u, v), ∂p/∂u and ∂p/∂v, and
+    /// where `curvature` asks (a bump map's), ∂n/∂u and ∂n/∂v (zero otherwise).
+    pub fn surface_at(&self, ray: &Ray, curvature: bool) -> QuadricPoint {
         let h = self
             .object_hit(ray.origin, ray.dir, ray.t_max)
             .expect("the ray hit this quadric");
-        let (point, uv) = self.surface_point(&h);
-        let (_, dpdu, dpdv) = self.parameterization(&h);
+        let (point, uv, [dpdu, dpdv]) = self.surface_point(&h);
         let world = |d: DVec3| (self.to_world.matrix3 * d).as_vec3();
-        let [dndu, dndv] = self.normal_derivatives(&h, dpdu, dpdv);
         let normal = |d: DVec3| (self.normal_m * d).as_vec3();
+        let dnduv = match curvature {
+            true => self.normal_derivatives(&h, dpdu, dpdv).map(normal),
+            false => [Vec3::ZERO; 2],
+        };
         QuadricPoint {
             point,
             uv,
             dpduv: [world(dpdu), world(dpdv)],
-            dnduv: [normal(dndu), normal(dndv)],
+            dnduv,
         }
     }
 
@@ -341,8 +344,9 @@ impl Quadric {
         ]
     }
 
-    /// The world surface point of an object-space hit, with its normal and (u, v).
-    fn surface_point(&self, h: &ObjectHit) -> (SurfacePoint, Vec2) {
+    /// The world surface point of an object-space hit, with its normal, (u, v) and the
+    /// object-space ∂p/∂u and ∂p/∂v.
+    fn surface_point(&self, h: &ObjectHit) -> (SurfacePoint, Vec2, [DVec3; 2]) {
         let (uv, dpdu, dpdv) = self.parameterization(h);
         let mut n = (self.normal_m * dpdu.cross(dpdv)).normalize_or_zero();
         if self.flip {
@@ -354,7 +358,7 @@ impl Quadric {
         let p = pw.as_vec3();
         let p_error = p.abs() * gamma(1.0) + (scale * 1e-10).as_vec3();
         let n = n.as_vec3();
-        (SurfacePoint { p, p_error, n }, uv)
+        (SurfacePoint { p, p_error, n }, uv, [dpdu, dpdv])
     }
 
     /// pbrt's (u, v), ∂p/∂u and ∂p/∂v at a hit.

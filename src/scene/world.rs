@@ -394,6 +394,7 @@ impl World {
         diff: Option<&RayDifferential>,
     ) -> Intersection<'_> {
         let prim = &self.accel.primitives()[hit.prim as usize];
+        let surface = &self.materials[prim.material as usize];
         let mut quadric = None;
         let (point, ns) = match &prim.geometry {
             Geometry::Triangle(tri) => self.triangle_point(tri, hit.record.uv),
@@ -402,12 +403,12 @@ impl World {
                 (sp, sp.n)
             }
             Geometry::Quadric(q) => {
-                let qp = q.surface_at(ray);
+                let bumped = self.has_bump && surface.bump_map().is_some();
+                let qp = q.surface_at(ray, bumped);
                 quadric = Some(qp);
                 (qp.point, qp.point.n)
             }
         };
-        let surface = &self.materials[prim.material as usize];
         // (u, v) only where a texture reads them: an untextured hit skips their work.
         let uv = if !surface.is_textured() {
             Vec2::ZERO
