@@ -395,6 +395,7 @@ impl World {
     ) -> Intersection<'_> {
         let prim = &self.accel.primitives()[hit.prim as usize];
         let surface = &self.materials[prim.material as usize];
+        let bump = surface.bump_map().filter(|_| self.has_bump);
         let mut quadric = None;
         let (point, ns) = match &prim.geometry {
             Geometry::Triangle(tri) => self.triangle_point(tri, hit.record.uv),
@@ -403,8 +404,7 @@ impl World {
                 (sp, sp.n)
             }
             Geometry::Quadric(q) => {
-                let bumped = self.has_bump && surface.bump_map().is_some();
-                let qp = q.surface_at(ray, bumped);
+                let qp = q.surface_at(ray, bump.is_some());
                 quadric = Some(qp);
                 (qp.point, qp.point.n)
             }
@@ -419,19 +419,22 @@ impl World {
                 Geometry::Quadric(_) => quadric.expect("set above").uv,
             }
         };
-        let dpduv = || match &prim.geometry {
+        // ∂p/∂u and ∂p/∂v once, where a footprint or a bump map reads them.
+        let diff = diff.filter(|_| self.uses_footprints);
+        let dp = (diff.is_some() || bump.is_some()).then(|| match &prim.geometry {
             Geometry::Triangle(tri) => self.triangle_dpduv(tri),
             Geometry::Sphere(s) => {
                 sphere_dpduv(s.radius, self.sphere_frames[s.frame as usize], point.n)
             }
             Geometry::Quadric(_) => quadric.expect("set above").dpduv,
-        };
-        let footprint = match diff.filter(|_| self.uses_footprints) {
+        });
+        let dpduv = || dp.expect("set where read");
+        let footprint = match diff {
             None => Footprint::default(),
             Some(d) => footprint(&point, dpduv(), d),
         };
         // The bumped normal first, so that the hit is built in place.
-        let ns = match surface.bump_map().filter(|_| self.has_bump) {
+        let ns = match bump {
             None => ns,
             Some(bump) => {
                 let geometry = match &prim.geometry {

@@ -184,15 +184,18 @@ impl MipMap {
 }
 
 /// Texel coordinates `st` in an image of `size` under `wrap`; `None` outside a black one.
-fn wrapped(wrap: Wrap, [s, t]: [i64; 2], size: [usize; 2]) -> Option<[usize; 2]> {
-    let [w, h] = size.map(|n| n as i64);
-    let (s, t) = match wrap {
-        Wrap::Repeat => (s.rem_euclid(w), t.rem_euclid(h)),
-        Wrap::Clamp => (s.clamp(0, w - 1), t.clamp(0, h - 1)),
-        Wrap::Black if s < 0 || t < 0 || s >= w || t >= h => return None,
-        Wrap::Black => (s, t),
-    };
-    Some([s as usize, t as usize])
+fn wrapped(wrap: Wrap, [s, t]: [i64; 2], [w, h]: [usize; 2]) -> Option<[usize; 2]> {
+    Some([wrapped_axis(wrap, s, w)?, wrapped_axis(wrap, t, h)?])
+}
+
+/// One axis of [`wrapped`]: index `k` of a line of `n` texels.
+fn wrapped_axis(wrap: Wrap, k: i64, n: usize) -> Option<usize> {
+    let n = n as i64;
+    match wrap {
+        Wrap::Repeat => Some(k.rem_euclid(n) as usize),
+        Wrap::Clamp => Some(k.clamp(0, n - 1) as usize),
+        Wrap::Black => (0..n).contains(&k).then_some(k as usize),
+    }
 }
 
 /// pbrt-v3's Lanczos(x, τ = 2): sinc(x)·sinc(x/τ)-shaped, zero beyond |x| = 1.
@@ -235,12 +238,7 @@ fn resample_to_powers_of_two(image: Texels, wrap: Wrap) -> Texels {
     if [pw, ph] == [w, h] {
         return image;
     }
-    // One axis: the texel at `k` of a line of `n` under the wrap mode (None: black).
-    let along = |k: i64, n: usize| match wrap {
-        Wrap::Repeat => Some(k.rem_euclid(n as i64) as usize),
-        Wrap::Clamp => Some(k.clamp(0, n as i64 - 1) as usize),
-        Wrap::Black => (0..n as i64).contains(&k).then_some(k as usize),
-    };
+    let along = |k: i64, n: usize| wrapped_axis(wrap, k, n);
     let sw = resample_weights(w, pw);
     let mut wide = vec![Vec3::ZERO; pw * h];
     for t in 0..h {
