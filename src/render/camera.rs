@@ -155,11 +155,34 @@ pub struct Orthographic {
 }
 
 impl Orthographic {
-    /// Creates a camera from its JSON object: `from`, `to`, `up`, `screen`, and `right`
-    /// (image right; default (to − from) × up, as the perspective camera's; pbrt's left-handed
-    /// camera space gives its own).
+    /// Creates a camera from its JSON object: `from`, `to`, `up`, `screen` or
+    /// `screen_window`, and `right` (image right; default (to − from) × up, as the perspective
+    /// camera's; pbrt's left-handed camera space gives its own).
     pub fn from_params(p: &Params, resolution: UVec2) -> Result<Self> {
         let (from, dir, true_up, right) = view_frame(p)?;
+        let [x0, x1, y0, y1] = Self::screen_window(p, resolution)?;
+        Ok(Orthographic {
+            corner: from + right * x0 + true_up * y1,
+            right: right * (x1 - x0),
+            down: -true_up * (y1 - y0),
+            dir,
+            raster: resolution.as_vec2(),
+        })
+    }
+
+    /// The rectangle the rays leave, [x_min, x_max, y_min, y_max] along image right and up
+    /// from `from`: `screen_window` as given, or centred with its shorter side `screen`.
+    fn screen_window(p: &Params, resolution: UVec2) -> Result<[f32; 4]> {
+        if let Some(w) = p.opt_numbers("screen_window")? {
+            let ok = w.len() == 4 && w.iter().all(|v| v.is_finite()) && w[0] < w[1] && w[2] < w[3];
+            return match ok {
+                true => Ok([w[0], w[1], w[2], w[3]]),
+                false => Err(p.error(
+                    "screen_window",
+                    "must be [x_min, x_max, y_min, y_max] with x_min < x_max and y_min < y_max",
+                )),
+            };
+        }
         let screen = p.f32("screen", 2.0)?;
         if !(screen > 0.0 && screen.is_finite()) {
             return Err(p.error("screen", format!("must be > 0, found {screen}")));
@@ -169,14 +192,7 @@ impl Orthographic {
             true => (screen * aspect, screen),
             false => (screen, screen / aspect),
         };
-        let (right, down) = (right * w, -true_up * h);
-        Ok(Orthographic {
-            corner: from - 0.5 * (right + down),
-            right,
-            down,
-            dir,
-            raster: resolution.as_vec2(),
-        })
+        Ok([-0.5 * w, 0.5 * w, -0.5 * h, 0.5 * h])
     }
 }
 
@@ -495,6 +511,31 @@ mod tests {
         assert!((ray(100.0, 50.0).origin - Vec3::new(0.0, 0.0, 10.0)).length() < 1e-5);
         assert!((ray(0.0, 0.0).origin - Vec3::new(-4.0, 2.0, 10.0)).length() < 1e-5);
         assert!((ray(200.0, 100.0).origin - Vec3::new(4.0, -2.0, 10.0)).length() < 1e-5);
+    }
+
+    #[test]
+    fn an_orthographic_screen_window_places_the_raster_corners() {
+        let v = serde_json::json!({"from": [0, 0, 10], "to": [0, 0, 0], "up": [0, 1, 0],
+                                   "screen_window": [-1, 3, -0.5, 1.5]});
+        let p = Params::new(&v, "camera").unwrap();
+        let cam = Orthographic::from_params(&p, UVec2::new(200, 100)).unwrap();
+        let origin = |x, y| {
+            let s = CameraSample::at(Vec2::new(x, y));
+            cam.generate_ray(&s).unwrap().origin
+        };
+        // Raster (0, 0) is (x_min, y_max), raster (W, H) is (x_max, y_min).
+        assert!((origin(0.0, 0.0) - Vec3::new(-1.0, 1.5, 10.0)).length() < 1e-5);
+        assert!((origin(200.0, 100.0) - Vec3::new(3.0, -0.5, 10.0)).length() < 1e-5);
+        for bad in [
+            serde_json::json!([1, -1, 0, 1]),
+            serde_json::json!([0, 1, 0]),
+        ] {
+            let v = serde_json::json!({"from": [0, 0, 10], "to": [0, 0, 0], "up": [0, 1, 0],
+                                       "screen_window": bad});
+            let p = Params::new(&v, "camera").unwrap();
+            let err = Orthographic::from_params(&p, UVec2::new(200, 100)).unwrap_err();
+            assert!(err.to_string().contains("camera.screen_window"), "{err}");
+        }
     }
 
     #[test]

@@ -113,12 +113,17 @@ pub struct Agreement {
 /// Renders tests/data/`name`/scene.pbrt as it says and compares it with pbrt-v3's render of
 /// it, tests/data/`name`/pbrt-v3.exr.
 pub fn agreement_with_pbrt_v3(name: &str) -> Agreement {
-    use parallax::render::film::Film;
     let dir = repo("tests/data").join(name);
-    let loaded =
-        parallax::scene::load(&dir.join("scene.pbrt"), Default::default()).expect("load the scene");
+    agreement(&dir.join("scene.pbrt"), &dir.join("pbrt-v3.exr")).unwrap()
+}
+
+/// Renders `scene` as it says and compares it with `reference`, an image of the same size;
+/// the loader's error where the scene does not load.
+pub fn agreement(scene: &Path, reference: &Path) -> Result<Agreement, String> {
+    use parallax::render::film::Film;
+    let loaded = parallax::scene::load(scene, Default::default()).map_err(|e| e.to_string())?;
     let ours = loaded.job().render(&indicatif::ProgressBar::hidden());
-    let theirs = Film::read_exr(&dir.join("pbrt-v3.exr")).expect("read the reference");
+    let theirs = Film::read_exr(reference).expect("read the reference");
     assert_eq!(ours.resolution, theirs.resolution);
     let res = ours.resolution;
     let mean = |f: &Film, x0: u32, y0: u32, w: u32, h: u32| {
@@ -150,11 +155,11 @@ pub fn agreement_with_pbrt_v3(name: &str) -> Agreement {
     let sq: f32 = (ours.pixels.iter().zip(&theirs.pixels))
         .map(|(p, q)| (*p - *q).length_squared())
         .sum();
-    Agreement {
+    Ok(Agreement {
         channels: a / b,
         blocks,
         rel_rmse: (sq / (3 * ours.pixels.len()) as f32).sqrt() / (b.element_sum() / 3.0),
-    }
+    })
 }
 
 impl Agreement {

@@ -59,6 +59,25 @@ pub(super) struct PbrtCamera {
     to_world: DMat4,
     /// `lensradius` and `focaldistance`, camera space.
     lens: (f64, f64),
+    /// `screenwindow` [x_min, x_max, y_min, y_max], screen space, where given.
+    screen_window: Option<[f64; 4]>,
+    /// `frameaspectratio`, where given (pbrt-v3's default is the film's).
+    frame: Option<f64>,
+}
+
+impl PbrtCamera {
+    /// pbrt-v3's screen window for a `w` × `h` film: [x_min, x_max, y_min, y_max], [-1, 1]
+    /// on the shorter side of the frame unless `screenwindow` gives it.
+    fn screen(&self, w: f64, h: f64) -> [f64; 4] {
+        if let Some(sw) = self.screen_window {
+            return sw;
+        }
+        let frame = self.frame.unwrap_or(w / h);
+        match frame > 1.0 {
+            true => [-frame, frame, -1.0, 1.0],
+            false => [-1.0, 1.0, -1.0 / frame, 1.0 / frame],
+        }
+    }
 }
 
 impl Default for Builder {
@@ -372,12 +391,28 @@ impl Builder {
                     .into(),
             ));
         }
-        if p.find("screenwindow").is_some() || p.find("frameaspectratio").is_some() {
-            return Err(p.err("\"screenwindow\" and \"frameaspectratio\" are not supported".into()));
-        }
-        // Only the perspective camera reads `fov` (pbrt-v3 reports it unused on the others).
-        let fov = match kind {
-            "perspective" => p.float("fov", 90.0)?,
+        let screen_window = match p.nums("screenwindow")? {
+            Some(w) if w.len() == 4 && w[0] < w[1] && w[2] < w[3] => Some([w[0], w[1], w[2], w[3]]),
+            Some(_) => {
+                return Err(p.err(
+                    "\"screenwindow\" must be [x_min x_max y_min y_max], each min below its max"
+                        .into(),
+                ))
+            }
+            None => None,
+        };
+        let frame = match p.find("frameaspectratio") {
+            Some(_) => match p.float("frameaspectratio", 1.0)? {
+                f if f > 0.0 && f.is_finite() => Some(f),
+                f => return Err(p.err(format!("\"frameaspectratio\" must be > 0, found {f}"))),
+            },
+            None => None,
+        };
+        // Only the perspective camera reads `fov` (pbrt-v3 reports it unused on the others);
+        // `halffov`, where positive, is half of it (pbrt-v3's hack for Structure Synth).
+        let fov = match (kind, p.float("halffov", -1.0)?) {
+            ("perspective", half) if half > 0.0 => 2.0 * half,
+            ("perspective", _) => p.float("fov", 90.0)?,
             _ => 90.0,
         };
         p.unused(&mut r.warnings, "not used by parallax");
@@ -386,6 +421,8 @@ impl Builder {
             fov,
             to_world,
             lens,
+            screen_window,
+            frame,
         });
         Ok(())
     }
@@ -597,6 +634,7 @@ impl Builder {
                 quadric_shape(&ty, &p)?
             }
             "loopsubdiv" => loop_subdiv_shape(&p)?,
+            "heightfield" => heightfield_shape(&p)?,
             "plymesh" => {
                 let file = p
                     .string("filename")
@@ -678,31 +716,74 @@ pub(super) fn loop_subdiv_shape(p: &Params) -> Result<Value> {
     Ok(sub.to_mesh().map_err(|e| p.err(e.message))?.to_shape_json())
 }
 
-/// pbrt's perspective camera as an off-axis window: the screen window spans [-1, 1] on the
-/// shorter image axis at distance 1, scaled by tan(fov / 2); raster right is camera +x. A
-/// thin lens's radius and focal distance go from camera to world units.
+/// pbrt-v3's heightfield: `nu` × `nv` heights `Pz` over the unit square of object space, row
+/// by row, as a triangle mesh with (u, v) = (x, y) and two triangles per cell, as pbrt-v3
+/// splits them.
+fn heightfield_shape(p: &Params) -> Result<Value> {
+    let (nu, nv) = (p.float("nu", -1.0)?, p.float("nv", -1.0)?);
+    if !(nu >= 2.0 && nv >= 2.0 && nu.fract() == 0.0 && nv.fract() == 0.0) {
+        return Err(p.err(format!(
+            "\"nu\" and \"nv\" must be whole numbers >= 2, found {nu} and {nv}"
+        )));
+    }
+    let (nu, nv) = (nu as usize, nv as usize);
+    let z = p
+        .nums("Pz")?
+        .ok_or_else(|| p.err("missing \"float Pz\"".into()))?;
+    if z.len() != nu * nv {
+        return Err(p.err(format!("\"Pz\" holds {} heights for {nu} × {nv}", z.len())));
+    }
+    let (mut positions, mut uvs) = (Vec::new(), Vec::new());
+    for y in 0..nv {
+        for x in 0..nu {
+            // pbrt-v3 divides in single precision.
+            let (u, v) = (
+                (x as f32 / (nu - 1) as f32) as f64,
+                (y as f32 / (nv - 1) as f32) as f64,
+            );
+            positions.extend([u, v, z[x + y * nu]]);
+            uvs.extend([u, v]);
+        }
+    }
+    let vert = |x: usize, y: usize| x + y * nu;
+    let mut indices = Vec::new();
+    for y in 0..nv - 1 {
+        for x in 0..nu - 1 {
+            indices.extend([vert(x, y), vert(x + 1, y), vert(x + 1, y + 1)]);
+            indices.extend([vert(x, y), vert(x + 1, y + 1), vert(x, y + 1)]);
+        }
+    }
+    Ok(json!({"type": "mesh", "positions": positions, "indices": indices, "uvs": uvs}))
+}
+
+/// pbrt's perspective camera as an off-axis window: the screen window (by default [-1, 1] on
+/// the shorter image axis) at distance 1, scaled by tan(fov / 2); raster right is camera +x
+/// and raster up camera +y. A thin lens's radius and focal distance go from camera to world
+/// units.
 pub(super) fn camera_json(cam: &PbrtCamera, w: f64, h: f64) -> Value {
     let m = &cam.to_world;
+    let screen = cam.screen(w, h);
     match cam.kind {
-        "orthographic" => return orthographic_json(m),
+        "orthographic" => {
+            return orthographic_json(
+                m,
+                screen,
+                cam.screen_window.is_some() || cam.frame.is_some(),
+            )
+        }
         "environment" => return environment_json(m),
         _ => {}
     }
     let t = (cam.fov.to_radians() * 0.5).tan();
-    let frame = w / h;
-    let (hw, hh) = if frame > 1.0 {
-        (frame * t, t)
-    } else {
-        (t, t / frame)
-    };
+    let [x0, x1, y0, y1] = screen.map(|v| v * t);
     let origin = m.transform_point3(DVec3::ZERO);
-    let center = m.transform_point3(DVec3::Z);
+    let center = m.transform_point3(DVec3::new(0.5 * (x0 + x1), 0.5 * (y0 + y1), 1.0));
     let right = m.transform_vector3(DVec3::X);
     let up = m.transform_vector3(DVec3::Y);
     let mut camera = json!({"type": "perspective", "from": origin.to_array(),
            "window": {"center": center.to_array(), "right": right.normalize().to_array(),
                       "up": up.normalize().to_array(),
-                      "size": [2.0 * hw * right.length(), 2.0 * hh * up.length()]}});
+                      "size": [(x1 - x0) * right.length(), (y1 - y0) * up.length()]}});
     let (radius, focal) = cam.lens;
     if radius > 0.0 {
         camera["lens_radius"] = json!(radius * right.length());
@@ -726,11 +807,16 @@ fn environment_json(m: &DMat4) -> Value {
     framed_camera_json("environment", m)
 }
 
-/// pbrt's orthographic camera: the screen window [-1, 1] on the shorter axis, in camera units
-/// (scaled by the camera transform; x and y must scale alike).
-fn orthographic_json(m: &DMat4) -> Value {
+/// pbrt's orthographic camera: its screen window in camera units, scaled by the camera
+/// transform (x and y must scale alike); written as `screen` where it is the default window
+/// ([-1, 1] on the shorter axis), else as `screen_window`.
+fn orthographic_json(m: &DMat4, screen: [f64; 4], given: bool) -> Value {
     let mut camera = framed_camera_json("orthographic", m);
-    camera["screen"] = json!(2.0 * m.transform_vector3(DVec3::X).length());
+    let scale = m.transform_vector3(DVec3::X).length();
+    match given {
+        true => camera["screen_window"] = json!(screen.map(|v| v * scale)),
+        false => camera["screen"] = json!(2.0 * scale),
+    }
     camera
 }
 
