@@ -2,7 +2,7 @@
 //! where the ray escapes. A small second integrator, registered like any other.
 
 use crate::core::error::Result;
-use crate::core::geometry::Ray;
+use crate::core::geometry::{Ray, RayDifferential};
 use crate::render::integrator::{Integrator, IntegratorContext};
 use crate::core::params::Params;
 use crate::render::sampler::PixelSample;
@@ -24,6 +24,7 @@ impl Integrator for Normals {
     fn li_hit(
         &self,
         _: &Ray,
+        _: Option<&RayDifferential>,
         hit: Option<Intersection<'_>>,
         _: &World,
         _: &mut PixelSample,

@@ -14,7 +14,7 @@
 //! bounce on.
 
 use crate::core::error::Result;
-use crate::core::geometry::{Frame, Ray};
+use crate::core::geometry::{Frame, Ray, RayDifferential};
 use crate::core::params::Params;
 use crate::core::sampling::power_heuristic;
 use crate::render::integrator::{Integrator, IntegratorContext};
@@ -86,6 +86,7 @@ impl Integrator for Path {
     fn li_hit(
         &self,
         ray: &Ray,
+        _: Option<&RayDifferential>,
         first: Option<Intersection<'_>>,
         world: &World,
         samples: &mut PixelSample,

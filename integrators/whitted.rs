@@ -5,7 +5,7 @@
 //! transmission lobes. A ray that escapes returns the environment's radiance.
 
 use crate::core::error::Result;
-use crate::core::geometry::{Frame, Ray};
+use crate::core::geometry::{Frame, Ray, RayDifferential};
 use crate::render::integrator::{Integrator, IntegratorContext};
 use crate::scene::bsdf::Bsdf;
 use crate::scene::light::Light;
@@ -36,11 +36,12 @@ impl Integrator for Whitted {
     fn li_hit(
         &self,
         ray: &Ray,
+        diff: Option<&RayDifferential>,
         hit: Option<Intersection<'_>>,
         world: &World,
         samples: &mut PixelSample,
     ) -> Vec3 {
-        self.li_depth(ray, hit, world, samples, 0)
+        self.li_depth(&Traced { ray, diff }, hit, world, samples, 0)
     }
 
     /// Camera rays' shadow rays are traced together: light by light, every sample's light
@@ -50,6 +51,7 @@ impl Integrator for Whitted {
     fn li_packet(
         &self,
         rays: &[Ray],
+        diffs: &[Option<RayDifferential>],
         hits: &[Option<Intersection<'_>>],
         world: &World,
         samples: &mut [PixelSample],
@@ -88,10 +90,18 @@ impl Integrator for Whitted {
         }
         for (k, hit) in hits.iter().enumerate() {
             if let (Some(isect), Some(sh)) = (hit, &at[k]) {
-                self.specular_lobes(isect, sh, world, &mut samples[k], 0, &mut out[k]);
+                let diff = diffs.get(k).and_then(Option::as_ref);
+                let traced = Traced { ray: &rays[k], diff };
+                self.specular_lobes(isect, sh, &traced, world, &mut samples[k], 0, &mut out[k]);
             }
         }
     }
+}
+
+/// A ray being followed, and its differential where footprints are made.
+struct Traced<'r> {
+    ray: &'r Ray,
+    diff: Option<&'r RayDifferential>,
 }
 
 /// What shading a hit needs: the outgoing direction, in world and local frame, and the BSDF.
@@ -127,23 +137,23 @@ fn emitted(isect: &Intersection, sh: &Shading) -> Vec3 {
 impl Whitted {
     fn li_depth(
         &self,
-        ray: &Ray,
+        traced: &Traced,
         hit: Option<Intersection<'_>>,
         world: &World,
         samples: &mut PixelSample,
         depth: u32,
     ) -> Vec3 {
         let Some(isect) = hit else {
-            return world.escaped(ray);
+            return world.escaped(traced.ray);
         };
-        let sh = Shading::new(&isect, ray, world);
+        let sh = Shading::new(&isect, traced.ray, world);
         let mut l = emitted(&isect, &sh);
         self.direct(&isect, &sh, world, samples, |c, shadow| {
             if !world.occluded(shadow) {
                 l += c;
             }
         });
-        self.specular_lobes(&isect, &sh, world, samples, depth, &mut l);
+        self.specular_lobes(&isect, &sh, traced, world, samples, depth, &mut l);
         l
     }
 
@@ -192,10 +202,12 @@ impl Whitted {
     }
 
     /// Adds the specular reflection and transmission, recursing while depth + 1 < max_depth.
+    #[allow(clippy::too_many_arguments)]
     fn specular_lobes(
         &self,
         isect: &Intersection,
         sh: &Shading,
+        traced: &Traced,
         world: &World,
         samples: &mut PixelSample,
         depth: u32,
@@ -208,32 +220,102 @@ impl Whitted {
             // One 2D sample per lobe kind either way, as pbrt's BSDF::Sample_f takes it.
             let u = samples.get_2d();
             let reflected = sh.bsdf.sample_specular_reflection(sh.wo_local, u);
-            *l += self.specular(reflected, isect, &sh.frame, world, samples, depth);
+            let lobe = reflected.map(|s| (s, Bounce::Reflect));
+            *l += self.specular(lobe, isect, sh, traced, world, samples, depth);
             let u = samples.get_2d();
             let transmitted = sh.bsdf.sample_specular_transmission(sh.wo_local, u);
-            *l += self.specular(transmitted, isect, &sh.frame, world, samples, depth);
+            let eta = sh.bsdf.refraction_index().unwrap_or(1.0);
+            let lobe = transmitted.map(|s| (s, Bounce::Transmit { eta }));
+            *l += self.specular(lobe, isect, sh, traced, world, samples, depth);
         }
     }
 
-    /// pbrt's SpecularReflect / SpecularTransmit: f · Li · |cos| / pdf along the sampled lobe.
+    /// pbrt's SpecularReflect / SpecularTransmit: f · Li · |cos| / pdf along the sampled lobe,
+    /// the bounced ray carrying differentials where the traced one does.
+    #[allow(clippy::too_many_arguments)]
     fn specular(
         &self,
-        sample: Option<SpecularSample>,
+        lobe: Option<(SpecularSample, Bounce)>,
         isect: &Intersection,
-        frame: &Frame,
+        sh: &Shading,
+        traced: &Traced,
         world: &World,
         samples: &mut PixelSample,
         depth: u32,
     ) -> Vec3 {
-        let Some(s) = sample else {
+        let Some((s, bounce)) = lobe else {
             return Vec3::ZERO;
         };
-        let wi = frame.to_world(s.wi);
+        let wi = sh.frame.to_world(s.wi);
         let cos = wi.dot(isect.ns).abs();
         if cos == 0.0 {
             return Vec3::ZERO;
         }
         let next = isect.point.spawn(wi);
-        s.f * self.li_depth(&next, world.intersect(&next), world, samples, depth + 1) * cos
+        let diff = traced.diff.map(|d| {
+            let dn = world.normal_changes(isect, traced.ray);
+            bounce.differential(d, isect, dn, sh.wo, wi)
+        });
+        let hit = world.intersect_differential(&next, diff.as_ref());
+        let traced = Traced {
+            ray: &next,
+            diff: diff.as_ref(),
+        };
+        s.f * self.li_depth(&traced, hit, world, samples, depth + 1) * cos
+    }
+}
+
+/// Which way a specular lobe sends the ray.
+#[derive(Clone, Copy)]
+enum Bounce {
+    Reflect,
+    /// Through a surface whose BSDF has index of refraction `eta` (pbrt-v3's `BSDF::eta`).
+    Transmit { eta: f32 },
+}
+
+impl Bounce {
+    /// pbrt-v3's differentials of the bounced ray: origins moved by the hit's footprint, and
+    /// directions by how wo and the shading normal (`dn`: ∂n/∂x, ∂n/∂y) change across the
+    /// film.
+    fn differential(
+        self,
+        d: &RayDifferential,
+        isect: &Intersection,
+        [dndx, dndy]: [Vec3; 2],
+        wo: Vec3,
+        wi: Vec3,
+    ) -> RayDifferential {
+        let (p, f) = (isect.point.p, &isect.footprint);
+        let mut ns = isect.ns;
+        let mut dn = [dndx, dndy];
+        let direction = |rx_dir: Vec3, dndx: Vec3, ns: Vec3, eta: Option<f32>| {
+            let dwodx = -rx_dir - wo;
+            let d_dn = dwodx.dot(ns) + wo.dot(dndx);
+            match eta {
+                None => wi - dwodx + 2.0 * (wo.dot(ns) * dndx + d_dn * ns),
+                Some(eta) => {
+                    let (won, win) = (wo.dot(ns), wi.dot(ns).abs());
+                    let mu = eta * won - win;
+                    let dmudx = (eta - (eta * eta * won) / win) * d_dn;
+                    wi - eta * dwodx + (mu * dndx + dmudx * ns)
+                }
+            }
+        };
+        let eta = match self {
+            Bounce::Reflect => None,
+            Bounce::Transmit { eta } => {
+                // The relative index from wo's side to wi's: entering unless wo is behind.
+                let entering = wo.dot(ns) >= 0.0;
+                if !entering {
+                    ns = -ns;
+                    dn = [-dn[0], -dn[1]];
+                }
+                Some(if entering { 1.0 / eta } else { eta })
+            }
+        };
+        RayDifferential {
+            rx: (p + f.dpdx, direction(d.rx.1, dn[0], ns, eta)),
+            ry: (p + f.dpdy, direction(d.ry.1, dn[1], ns, eta)),
+        }
     }
 }

@@ -43,6 +43,18 @@ fn footprint_filtered_textures_match_pbrt_v3s_render() {
     a.check(0.002, 0.003, 0.02);
 }
 
+/// tests/data/pbrt-specular-footprints: a fine checkerboard floor and an image-mapped wall
+/// seen in mirrors (a sphere, a cylinder, a mesh with vertex normals) and through a glass
+/// sphere at 4 spp. pbrt-v3's Whitted carries the ray differentials through each specular
+/// bounce (SpecularReflect / SpecularTransmit); without them, the same render is 0.12 RMSE
+/// from pbrt-v3's, its blocks up to 1.1% off.
+#[test]
+fn textures_seen_in_mirrors_and_through_glass_match_pbrt_v3s_render() {
+    let a = agreement_with_pbrt_v3("pbrt-specular-footprints");
+    // Measured: means within 0.023%, blocks within 0.15%, relative RMSE 0.0196.
+    a.check(0.002, 0.005, 0.04);
+}
+
 /// tests/data/pbrt-bump: bump maps (noise, a closed-form checkerboard) on a floor, a mesh
 /// with vertex normals, a sphere and a cylinder at 4 spp, against pbrt-v3's render. One of
 /// the noise textures is defined under a `Scale`, which pbrt-v3 applies to 3D textures as

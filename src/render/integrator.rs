@@ -1,7 +1,7 @@
 //! The `Integrator` trait: the radiance arriving along a camera ray.
 
 use crate::core::error::Result;
-use crate::core::geometry::Ray;
+use crate::core::geometry::{Ray, RayDifferential};
 use crate::core::params::Params;
 use crate::render::sampler::PixelSample;
 use crate::scene::world::{Intersection, World};
@@ -11,35 +11,42 @@ use glam::Vec3;
 pub trait Integrator: Send + Sync {
     /// Radiance arriving at the ray's origin from direction `-ray.dir`, given the ray's
     /// nearest surface `hit` (`world.intersect(ray)`; the render loop traces a pixel's camera
-    /// rays together and hands each its hit). Sample values are drawn from `samples` in a
-    /// fixed order, so each is fixed by (pixel, index, dimension).
+    /// rays together and hands each its hit). `diff` is the ray's differential, where the
+    /// world's textures filter over footprints ([`World::uses_footprints`]): an integrator
+    /// that follows specular bounces may carry it on, as pbrt-v3's Whitted does. Sample
+    /// values are drawn from `samples` in a fixed order, so each is fixed by (pixel, index,
+    /// dimension).
     fn li_hit(
         &self,
         ray: &Ray,
+        diff: Option<&RayDifferential>,
         hit: Option<Intersection<'_>>,
         world: &World,
         samples: &mut PixelSample,
     ) -> Vec3;
 
     /// Radiance along each of a pixel's camera rays (at most [`crate::scene::world::PACKET_LANES`]) into `out`,
-    /// given their hits. The same as [`Integrator::li_hit`] on each, bit for bit; an
+    /// given their hits and their differentials (`diffs[k]` for ray k; a short list leaves
+    /// the rest without). The same as [`Integrator::li_hit`] on each, bit for bit; an
     /// integrator may override it to trace the samples' next rays together.
     fn li_packet(
         &self,
         rays: &[Ray],
+        diffs: &[Option<RayDifferential>],
         hits: &[Option<Intersection<'_>>],
         world: &World,
         samples: &mut [PixelSample],
         out: &mut [Vec3],
     ) {
         for k in 0..rays.len() {
-            out[k] = self.li_hit(&rays[k], hits[k], world, &mut samples[k]);
+            let diff = diffs.get(k).and_then(Option::as_ref);
+            out[k] = self.li_hit(&rays[k], diff, hits[k], world, &mut samples[k]);
         }
     }
 
-    /// Radiance along `ray`, its first hit found here.
+    /// Radiance along `ray`, its first hit found here (without differentials).
     fn li(&self, ray: &Ray, world: &World, samples: &mut PixelSample) -> Vec3 {
-        self.li_hit(ray, world.intersect(ray), world, samples)
+        self.li_hit(ray, None, world.intersect(ray), world, samples)
     }
 }
 

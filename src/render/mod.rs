@@ -131,6 +131,7 @@ impl RenderJob<'_> {
             let mut l = [Vec3::ZERO; PACKET_LANES];
             self.integrator.li_packet(
                 &rays[..n],
+                diffs,
                 &hits[..n],
                 self.world,
                 &mut streams[..n],
@@ -330,6 +331,7 @@ mod tests {
         fn li_hit(
             &self,
             _: &Ray,
+            _: Option<&RayDifferential>,
             _: Option<Intersection<'_>>,
             _: &World,
             samples: &mut PixelSample,
@@ -348,6 +350,7 @@ mod tests {
         fn li_hit(
             &self,
             _: &Ray,
+            _: Option<&RayDifferential>,
             _: Option<Intersection<'_>>,
             _: &World,
             _: &mut PixelSample,

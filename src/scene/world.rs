@@ -356,6 +356,40 @@ impl World {
         Some(self.intersection(ray, hit, None))
     }
 
+    /// The nearest surface along `ray`, with its footprint where `diff` is given and the
+    /// world's textures read footprints.
+    pub fn intersect_differential(
+        &self,
+        ray: &Ray,
+        diff: Option<&RayDifferential>,
+    ) -> Option<Intersection<'_>> {
+        let hit = self.accel.intersect(ray)?;
+        Some(self.intersection(ray, hit, diff))
+    }
+
+    /// How the shading normal at a hit changes across the film (pbrt-v3's ∂n/∂x and ∂n/∂y:
+    /// the shading ∂n/∂u, ∂n/∂v times the footprint's changes of u and v), for the
+    /// differentials of a specularly bounced ray; `ray` is the one that made the hit.
+    pub fn normal_changes(&self, isect: &Intersection, ray: &Ray) -> [Vec3; 2] {
+        let prim = &self.accel.primitives()[isect.prim as usize];
+        let [dndu, dndv] = match &prim.geometry {
+            Geometry::Triangle(tri) => {
+                let g = self.triangle_shading(tri, self.triangle_dpduv(tri), isect.ns);
+                [g.dndu, g.dndv]
+            }
+            Geometry::Sphere(s) => {
+                let frame = self.sphere_frames[s.frame as usize];
+                sphere_dpduv(s.radius, frame, isect.point.n).map(|d| d / s.radius)
+            }
+            Geometry::Quadric(q) => q.surface_at(ray, true).dnduv,
+        };
+        let f = &isect.footprint;
+        [
+            dndu * f.duvdx.x + dndv * f.duvdx.y,
+            dndu * f.duvdy.x + dndv * f.duvdy.y,
+        ]
+    }
+
     /// The nearest surface along each ray (at most [`PACKET_LANES`]), traced together: the
     /// same as [`World::intersect`] on each, bit for bit; with the rays' differentials
     /// (`diffs[k]` for ray k, read only where textures use footprints; a ray without one
