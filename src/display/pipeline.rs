@@ -458,9 +458,7 @@ pub fn save_start(films: &[Film], out: &Path) -> Result<Vec<String>> {
     let dir = out.join(projector_dir(0));
     std::fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let paths: Vec<String> = (0..films.len()).map(|i| projector_path(0, i)).collect();
-    for (film, p) in films.iter().zip(&paths) {
-        film.save(&out.join(p))?;
-    }
+    (films.par_iter().zip(&paths)).try_for_each(|(film, p)| film.save(&out.join(p)))?;
     Ok(paths)
 }
 
@@ -706,9 +704,9 @@ pub(crate) fn report_run(
         let paths: Vec<String> = (0..d.projector_count())
             .map(|i| projector_path(it, i))
             .collect();
-        for (film, p) in stage.films[k].iter().zip(&paths) {
-            film.save(&out.join(p))?;
-        }
+        // One film per thread: each file's bytes are its own, so the order does not matter.
+        (stage.films[k].par_iter().zip(&paths))
+            .try_for_each(|(film, p)| film.save(&out.join(p)))?;
         files.projectors.insert(it.to_string(), paths);
     }
     let last = opts.stage.iterations;
