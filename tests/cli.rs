@@ -1,7 +1,7 @@
 //! The `parallax` binary: determinism across thread counts and every bad-input path.
 
 mod common;
-use common::{parallax, refused, repo};
+use common::{parallax, refused, repo, succeeds};
 
 use std::path::Path;
 
@@ -425,4 +425,35 @@ fn bad_pixel_filters_name_the_json_path() {
     for (film, expect) in cases {
         assert_bad_scene(&format!("{{ {CAMERA}, {film} }}"), &expect);
     }
+}
+
+#[test]
+fn bench_exr_compares_every_compression_on_the_films_given() {
+    let dir = tempfile::tempdir().unwrap();
+    let film = dir.path().join("f.exr");
+    let path = repo("tests/data/pbrt-features/scenes/camera-perspective.pbrt");
+    succeeds(&[
+        "render",
+        path.to_str().unwrap(),
+        "-o",
+        film.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let o = succeeds(&["bench", "exr", film.to_str().unwrap(), "--rounds", "1"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    let rows: Vec<&str> = text
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| compression"))
+        .collect();
+    assert_eq!(rows.len(), 5, "{text}");
+    // Uncompressed: 64 × 64 RGB floats and a header.
+    let none = rows.iter().find(|r| r.starts_with("| none")).unwrap();
+    let kb: f64 = none.split('|').nth(3).unwrap().trim().parse().unwrap();
+    assert!((49.0..60.0).contains(&kb), "{none}");
+    let err = refused(&[
+        "bench",
+        "exr",
+        dir.path().join("missing.exr").to_str().unwrap(),
+    ]);
+    assert!(err.contains("missing.exr"), "{err}");
 }

@@ -64,6 +64,15 @@ pub enum BenchCommand {
         #[command(flatten)]
         common: Common,
     },
+    /// The time to write EXR films with each lossless compression, and their sizes.
+    Exr {
+        /// EXR films to write (for example a display run's gt/view_*.exr).
+        #[arg(required = true)]
+        films: Vec<PathBuf>,
+        /// Rounds over the films per compression; the best is reported.
+        #[arg(long, default_value_t = 3)]
+        rounds: u32,
+    },
     /// ε = (L − L*)/L* against wall time for every solver, on a display run's films.
     Optimize {
         /// A folder written by `parallax display`.
@@ -104,6 +113,12 @@ impl BenchArgs {
                 use parallax::tools::pipeline_bench;
                 let m = pipeline_bench::measure(&exe, &output, resolution, common.threads)?;
                 println!("{}", pipeline_bench::markdown(&m, resolution));
+                Ok(())
+            }
+            Some(BenchCommand::Exr { films, rounds }) => {
+                use parallax::tools::exr_bench;
+                let rows = exr_bench::measure(&films, rounds)?;
+                println!("{}", exr_bench::markdown(&rows, films.len()));
                 Ok(())
             }
             Some(BenchCommand::Optimize {

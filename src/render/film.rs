@@ -287,6 +287,17 @@ impl Film {
     }
 
     fn write_exr(&self, path: &Path, tags: &[(&str, String)]) -> Result<()> {
+        self.write_exr_compressed(path, tags, exr::prelude::Compression::ZIP16)
+    }
+
+    /// The film as an EXR file compressed with `compression`, in scan lines written in
+    /// order (what `parallax bench exr` compares; films are saved with ZIP over 16 lines).
+    pub fn write_exr_compressed(
+        &self,
+        path: &Path,
+        tags: &[(&str, String)],
+        compression: exr::prelude::Compression,
+    ) -> Result<()> {
         use exr::prelude::*;
         let w = self.resolution.x as usize;
         let channels = SpecificChannels::rgb(|pos: Vec2<usize>| {
@@ -295,11 +306,13 @@ impl Film {
         });
         // Scan lines in increasing order, compressed on this thread: exr's parallel writer
         // emits blocks in completion order, which would make the bytes depend on timing.
-        let mut image = Image::from_encoded_channels(
-            (w, self.resolution.y as usize),
-            Encoding::SMALL_LOSSLESS,
-            channels,
-        );
+        let encoding = Encoding {
+            compression,
+            blocks: Blocks::ScanLines,
+            line_order: LineOrder::Increasing,
+        };
+        let mut image =
+            Image::from_encoded_channels((w, self.resolution.y as usize), encoding, channels);
         for (name, value) in tags {
             let text = |s: &str| {
                 Text::new_or_none(s).ok_or_else(|| ParallaxError::io(path, "tag is not ASCII"))
