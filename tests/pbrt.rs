@@ -430,6 +430,83 @@ fn an_unsupported_sampler_is_refused_not_replaced() {
     common::assert_scene_refused(dir.path(), "s.pbrt", &text, "s.pbrt:1: Sampler \"sobol\"");
 }
 
+/// `--sampler` renders a scene whose sampler parallax lacks with one of its own, at the
+/// file's sample count, saying so; the refusal without it names the flag.
+#[test]
+fn sampler_flag_replaces_a_sampler_parallax_lacks() {
+    use parallax::render::film::Film;
+    let dir = tempfile::tempdir().unwrap();
+    let data = common::repo("tests/data/pbrt-features/scenes");
+    let (sobol, halton) = (
+        data.join("sampler-sobol.pbrt"),
+        data.join("camera-perspective.pbrt"),
+    );
+    let out = |name: &str| dir.path().join(name);
+    let err = refused(&[
+        "render",
+        sobol.to_str().unwrap(),
+        "-o",
+        out("a.exr").to_str().unwrap(),
+    ]);
+    assert!(err.contains("--sampler NAME"), "{err}");
+    let o = common::succeeds(&[
+        "render",
+        sobol.to_str().unwrap(),
+        "-o",
+        out("a.exr").to_str().unwrap(),
+        "--sampler",
+        "halton",
+    ]);
+    let said = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        said.contains("sampler-sobol.pbrt:5: Sampler \"sobol\": replaced by parallax's \"halton\" with 16 samples"),
+        "{said}"
+    );
+    // The same picture as the scene that asks for halton at 16 spp.
+    common::succeeds(&[
+        "render",
+        halton.to_str().unwrap(),
+        "-o",
+        out("b.exr").to_str().unwrap(),
+        "-q",
+    ]);
+    let (a, b) = (
+        Film::read_exr(&out("a.exr")).unwrap(),
+        Film::read_exr(&out("b.exr")).unwrap(),
+    );
+    assert_eq!(a.pixels, b.pixels);
+    // A stratified file's count is its grid's; a JSON scene's grid count is kept too.
+    let strat = data.join("sampler-stratified-unjittered.pbrt");
+    let o = common::succeeds(&[
+        "render",
+        strat.to_str().unwrap(),
+        "-o",
+        out("c.exr").to_str().unwrap(),
+        "--sampler",
+        "02sequence",
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("with 16 samples"));
+    let json = out("s.json");
+    std::fs::write(&json, r#"{"camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0], "up": [0, 1, 0]},
+        "sampler": {"type": "stratified", "grid": [3, 2], "jitter": false}, "film": {"resolution": [8, 8]}}"#).unwrap();
+    let o = common::succeeds(&[
+        "render",
+        json.to_str().unwrap(),
+        "-o",
+        out("d.exr").to_str().unwrap(),
+        "--sampler",
+        "halton",
+    ]);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("6 spp"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let o = parallax(&["render", json.to_str().unwrap(), "--sampler", "sobol"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("valid: halton"));
+}
+
 /// pbrt-v3's `PixelFilter`s become the film's filter with pbrt-v3's defaults; an unknown one
 /// is refused naming file and line.
 #[test]

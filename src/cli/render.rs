@@ -24,6 +24,10 @@ pub struct RenderArgs {
     /// Resolution WxH, replacing the scene's film.resolution.
     #[arg(long, value_parser = parse_resolution)]
     pub resolution: Option<UVec2>,
+    /// A sampler replacing the scene's, with its sample count (halton, stratified,
+    /// independent, 02sequence): renders a pbrt-v3 scene whose sampler parallax lacks.
+    #[arg(long, value_parser = parse_sampler)]
+    pub sampler: Option<&'static str>,
     #[command(flatten)]
     pub skips: RenderSkipOption,
     #[command(flatten)]
@@ -38,6 +42,7 @@ impl RenderArgs {
             output,
             spp,
             resolution,
+            sampler,
             skips,
             common,
         } = self;
@@ -46,10 +51,17 @@ impl RenderArgs {
             spp,
             resolution,
             display_resolution: None,
+            sampler,
             skips: skips.render(),
         };
         run_render(&scene, output, opts, common)
     }
+}
+
+/// A sampler's registered name, from any name the registry knows.
+fn parse_sampler(name: &str) -> std::result::Result<&'static str, String> {
+    let samplers = &parallax::samplers::SAMPLERS;
+    (samplers.canonical(name)).ok_or_else(|| format!("valid: {}", samplers.names().join(", ")))
 }
 
 fn run_render(

@@ -20,6 +20,7 @@ pub fn display_load_options(
         spp,
         resolution: None,
         display_resolution: resolution,
+        sampler: None,
         skips: skips.render(),
     }
 }

@@ -51,6 +51,9 @@ pub struct LoadOptions {
     pub resolution: Option<UVec2>,
     /// Display image resolution, replacing `display.screen.resolution`.
     pub display_resolution: Option<UVec2>,
+    /// A sampler type replacing the scene's sampler (its sample count kept; `spp` still
+    /// overrides it).
+    pub sampler: Option<&'static str>,
     /// The renderer's skips (all on by default).
     pub skips: RenderSkips,
 }
@@ -194,7 +197,7 @@ impl Scene {
 pub fn load(path: &Path, opts: LoadOptions) -> Result<Scene> {
     let base = path.parent().unwrap_or(Path::new("."));
     if path.extension().is_some_and(|e| e == "pbrt") {
-        let (value, warnings) = crate::import::pbrt::to_json(path)?;
+        let (value, warnings) = crate::import::pbrt::to_json_with_sampler(path, opts.sampler)?;
         let mut scene = from_value(&value, base, opts).map_err(|e| e.in_file(path))?;
         scene.warnings.splice(0..0, warnings);
         return Ok(scene);
@@ -259,7 +262,11 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
     };
 
     let default_sampler = serde_json::json!({"type": "halton"});
-    let sampler = plugin_object(&top, "sampler", &default_sampler)?;
+    let replaced = opts.sampler.map(|name| replaced_sampler(&top, name));
+    let sampler = match &replaced {
+        Some(v) => Params::new(v, "sampler")?,
+        None => plugin_object(&top, "sampler", &default_sampler)?,
+    };
     // A filter wider than a pixel takes samples beyond the image too (pbrt-v3's sample bounds).
     let ctx = SamplerContext {
         resolution: resolution + 2 * reconstruction.filter.margin(),
@@ -324,6 +331,20 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
 }
 
 /// A plugin object at `key`, or `default` when absent.
+/// The sampler `name` with the scene's sample count (its sampler's `spp`, or the cells of
+/// its `grid`, else 16), in place of the scene's sampler and its other parameters.
+fn replaced_sampler(top: &Params, name: &str) -> Value {
+    let old = top.get("sampler");
+    let grid = old.and_then(|s| s.get("grid")).and_then(Value::as_array);
+    let cells = grid.map(|g| g.iter().filter_map(Value::as_f64).product::<f64>() as u64);
+    let spp = match (old.and_then(|s| s.get("spp")), cells) {
+        (Some(v), _) => v.clone(),
+        (None, Some(n)) => serde_json::json!(n),
+        (None, None) => serde_json::json!(16),
+    };
+    serde_json::json!({"type": name, "spp": spp})
+}
+
 fn plugin_object<'a>(
     top: &Params<'a>,
     key: &'static str,

@@ -35,6 +35,8 @@ pub(super) struct Builder {
     pub(super) in_world: bool,
     /// The `Camera` directive.
     pub(super) camera: Option<PbrtCamera>,
+    /// A sampler (parallax's JSON name) replacing the file's, as `--sampler` asks.
+    pub(super) sampler_override: Option<String>,
     /// The `Texture` directives so far.
     pub(super) textures: NamedTextures,
     /// The object being defined (`ObjectBegin`), with its shapes and their transforms.
@@ -96,6 +98,7 @@ impl Default for Builder {
             lights: Vec::new(),
             in_world: false,
             camera: None,
+            sampler_override: None,
             textures: NamedTextures::default(),
             object: None,
             objects: Default::default(),
@@ -460,6 +463,11 @@ impl Builder {
     pub(super) fn sampler(&mut self, r: &mut Reader, t: &Token) -> Result<()> {
         let ty = r.string()?;
         let p = r.params(&format!("Sampler \"{ty}\""), t)?;
+        if let Some(name) = &self.sampler_override {
+            let s = replaced_sampler(&ty, &p, name, &mut r.warnings)?;
+            self.top.insert("sampler".into(), s);
+            return Ok(());
+        }
         let s = match ty.as_str() {
             "halton" => json!({"type": "halton", "spp": p.float("pixelsamples", 16.0)? as u64}),
             "random" => {
@@ -501,7 +509,7 @@ impl Builder {
             other => {
                 // A different sampler gives different noise: refused, not replaced.
                 return Err(p.err(format!(
-                    "sampler \"{other}\" is not supported (halton, random, stratified and 02sequence are)"
+                    "sampler \"{other}\" is not supported (halton, random, stratified and 02sequence are; `--sampler NAME` renders the scene with one of parallax's)"
                 )));
             }
         };
@@ -714,6 +722,26 @@ pub(super) fn loop_subdiv_shape(p: &Params) -> Result<Value> {
     let sub = crate::import::loop_subdiv::subdivide(&control, &tris, levels as u32)
         .map_err(|e| p.err(e.message))?;
     Ok(sub.to_mesh().map_err(|e| p.err(e.message))?.to_shape_json())
+}
+
+/// The sampler `name` (one of parallax's, by its JSON name) in place of the file's sampler
+/// `ty`, with as many samples per pixel as pbrt-v3 would take for `ty`; warns that it did.
+fn replaced_sampler(ty: &str, p: &Params, name: &str, warnings: &mut Vec<String>) -> Result<Value> {
+    let spp = match ty {
+        "stratified" => p.float("xsamples", 4.0)? * p.float("ysamples", 4.0)?,
+        "random" => p.float("pixelsamples", 4.0)?,
+        _ => p.float("pixelsamples", 16.0)?,
+    };
+    if !(spp >= 1.0 && spp.fract() == 0.0 && spp <= u32::MAX as f64) {
+        return Err(p.err(format!(
+            "{spp} samples per pixel: must be a whole number >= 1"
+        )));
+    }
+    warnings.push(format!(
+        "{}: Sampler \"{ty}\": replaced by parallax's \"{name}\" with {spp} samples per pixel (--sampler)",
+        p.at
+    ));
+    Ok(json!({"type": name, "spp": spp as u64}))
 }
 
 /// pbrt-v3's heightfield: `nu` × `nv` heights `Pz` over the unit square of object space, row

@@ -23,6 +23,12 @@ use serde_json::Value;
 use std::path::Path;
 
 pub fn to_json(path: &Path) -> Result<(Value, Vec<String>)> {
+    to_json_with_sampler(path, None)
+}
+
+/// [`to_json`], with the sampler `sampler` (a parallax sampler's JSON name, with the sample
+/// count the file asks for) in place of the file's, where given.
+pub fn to_json_with_sampler(path: &Path, sampler: Option<&str>) -> Result<(Value, Vec<String>)> {
     let mut r = Reader {
         files: Vec::new(),
         tokens: Vec::new(),
@@ -30,6 +36,10 @@ pub fn to_json(path: &Path) -> Result<(Value, Vec<String>)> {
         warnings: Vec::new(),
     };
     r.tokens = r.tokenize_file(path, None)?;
-    let scene = builder::Builder::default().run(&mut r)?;
+    let builder = builder::Builder {
+        sampler_override: sampler.map(str::to_owned),
+        ..Default::default()
+    };
+    let scene = builder.run(&mut r)?;
     Ok((scene, r.warnings))
 }
