@@ -41,7 +41,7 @@ impl Integrator for Whitted {
         world: &World,
         samples: &mut PixelSample,
     ) -> Vec3 {
-        self.li_depth(&Traced { ray, diff }, hit, world, samples, 0)
+        self.li_depth(&Traced { ray, diff, depth: 0 }, hit, world, samples)
     }
 
     /// Camera rays' shadow rays are traced together: light by light, every sample's light
@@ -91,17 +91,23 @@ impl Integrator for Whitted {
         for (k, hit) in hits.iter().enumerate() {
             if let (Some(isect), Some(sh)) = (hit, &at[k]) {
                 let diff = diffs.get(k).and_then(Option::as_ref);
-                let traced = Traced { ray: &rays[k], diff };
-                self.specular_lobes(isect, sh, &traced, world, &mut samples[k], 0, &mut out[k]);
+                let traced = Traced {
+                    ray: &rays[k],
+                    diff,
+                    depth: 0,
+                };
+                self.specular_lobes(isect, sh, &traced, world, &mut samples[k], &mut out[k]);
             }
         }
     }
 }
 
-/// A ray being followed, and its differential where footprints are made.
+/// A ray being followed: its differential where footprints are made, and how many specular
+/// bounces led to it.
 struct Traced<'r> {
     ray: &'r Ray,
     diff: Option<&'r RayDifferential>,
+    depth: u32,
 }
 
 /// What shading a hit needs: the outgoing direction, in world and local frame, and the BSDF.
@@ -141,7 +147,6 @@ impl Whitted {
         hit: Option<Intersection<'_>>,
         world: &World,
         samples: &mut PixelSample,
-        depth: u32,
     ) -> Vec3 {
         let Some(isect) = hit else {
             return world.escaped(traced.ray);
@@ -153,7 +158,7 @@ impl Whitted {
                 l += c;
             }
         });
-        self.specular_lobes(&isect, &sh, traced, world, samples, depth, &mut l);
+        self.specular_lobes(&isect, &sh, traced, world, samples, &mut l);
         l
     }
 
@@ -201,8 +206,8 @@ impl Whitted {
         Some((c, ls.shadow_ray))
     }
 
-    /// Adds the specular reflection and transmission, recursing while depth + 1 < max_depth.
-    #[allow(clippy::too_many_arguments)]
+    /// Adds the specular reflection and transmission to `l`, recursing while depth + 1 <
+    /// max_depth.
     fn specular_lobes(
         &self,
         isect: &Intersection,
@@ -210,29 +215,28 @@ impl Whitted {
         traced: &Traced,
         world: &World,
         samples: &mut PixelSample,
-        depth: u32,
         l: &mut Vec3,
     ) {
         // Without specular materials no lobe can be sampled: skipping them (and their sample
         // dimensions, which nothing after them uses) leaves every pixel as it was.
         let no_lobes = self.skips.skip_specular && !world.has_specular();
-        if depth + 1 < self.max_depth && !no_lobes {
-            // One 2D sample per lobe kind either way, as pbrt's BSDF::Sample_f takes it.
-            let u = samples.get_2d();
-            let reflected = sh.bsdf.sample_specular_reflection(sh.wo_local, u);
-            let lobe = reflected.map(|s| (s, Bounce::Reflect));
-            *l += self.specular(lobe, isect, sh, traced, world, samples, depth);
-            let u = samples.get_2d();
-            let transmitted = sh.bsdf.sample_specular_transmission(sh.wo_local, u);
-            let eta = sh.bsdf.refraction_index().unwrap_or(1.0);
-            let lobe = transmitted.map(|s| (s, Bounce::Transmit { eta }));
-            *l += self.specular(lobe, isect, sh, traced, world, samples, depth);
+        if traced.depth + 1 >= self.max_depth || no_lobes {
+            return;
         }
+        // One 2D sample per lobe kind either way, as pbrt's BSDF::Sample_f takes it.
+        let u = samples.get_2d();
+        let reflected = sh.bsdf.sample_specular_reflection(sh.wo_local, u);
+        let lobe = reflected.map(|s| (s, Bounce::Reflect));
+        *l += self.specular(lobe, isect, sh, traced, world, samples);
+        let u = samples.get_2d();
+        let transmitted = sh.bsdf.sample_specular_transmission(sh.wo_local, u);
+        let eta = sh.bsdf.refraction_index().unwrap_or(1.0);
+        let lobe = transmitted.map(|s| (s, Bounce::Transmit { eta }));
+        *l += self.specular(lobe, isect, sh, traced, world, samples);
     }
 
     /// pbrt's SpecularReflect / SpecularTransmit: f · Li · |cos| / pdf along the sampled lobe,
     /// the bounced ray carrying differentials where the traced one does.
-    #[allow(clippy::too_many_arguments)]
     fn specular(
         &self,
         lobe: Option<(SpecularSample, Bounce)>,
@@ -241,7 +245,6 @@ impl Whitted {
         traced: &Traced,
         world: &World,
         samples: &mut PixelSample,
-        depth: u32,
     ) -> Vec3 {
         let Some((s, bounce)) = lobe else {
             return Vec3::ZERO;
@@ -260,8 +263,9 @@ impl Whitted {
         let traced = Traced {
             ray: &next,
             diff: diff.as_ref(),
+            depth: traced.depth + 1,
         };
-        s.f * self.li_depth(&traced, hit, world, samples, depth + 1) * cos
+        s.f * self.li_depth(&traced, hit, world, samples) * cos
     }
 }
 
