@@ -174,6 +174,12 @@ impl Orthographic {
     /// from `from`: `screen_window` as given, or centred with its shorter side `screen`.
     fn screen_window(p: &Params, resolution: UVec2) -> Result<[f32; 4]> {
         if let Some(w) = p.opt_numbers("screen_window")? {
+            if p.get("screen").is_some() {
+                return Err(p.error(
+                    "screen_window",
+                    "give `screen` or `screen_window`, not both",
+                ));
+            }
             let ok = w.len() == 4 && w.iter().all(|v| v.is_finite()) && w[0] < w[1] && w[2] < w[3];
             return match ok {
                 true => Ok([w[0], w[1], w[2], w[3]]),
@@ -526,12 +532,16 @@ mod tests {
         // Raster (0, 0) is (x_min, y_max), raster (W, H) is (x_max, y_min).
         assert!((origin(0.0, 0.0) - Vec3::new(-1.0, 1.5, 10.0)).length() < 1e-5);
         assert!((origin(200.0, 100.0) - Vec3::new(3.0, -0.5, 10.0)).length() < 1e-5);
-        for bad in [
-            serde_json::json!([1, -1, 0, 1]),
-            serde_json::json!([0, 1, 0]),
+        for (bad, screen) in [
+            (serde_json::json!([1, -1, 0, 1]), None),
+            (serde_json::json!([0, 1, 0]), None),
+            (serde_json::json!([0, 1, 0, 1]), Some(2.0)),
         ] {
-            let v = serde_json::json!({"from": [0, 0, 10], "to": [0, 0, 0], "up": [0, 1, 0],
-                                       "screen_window": bad});
+            let mut v = serde_json::json!({"from": [0, 0, 10], "to": [0, 0, 0], "up": [0, 1, 0],
+                                           "screen_window": bad});
+            if let Some(screen) = screen {
+                v["screen"] = serde_json::json!(screen);
+            }
             let p = Params::new(&v, "camera").unwrap();
             let err = Orthographic::from_params(&p, UVec2::new(200, 100)).unwrap_err();
             assert!(err.to_string().contains("camera.screen_window"), "{err}");
