@@ -502,6 +502,21 @@ fn sampler_flag_replaces_a_sampler_parallax_lacks() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    // `import` takes it too: the JSON it writes has the replacement.
+    let imported = out("sobol.json");
+    common::succeeds(&[
+        "import",
+        sobol.to_str().unwrap(),
+        "-o",
+        imported.to_str().unwrap(),
+        "--sampler",
+        "halton",
+    ]);
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&imported).unwrap()).unwrap();
+    assert_eq!(
+        v["sampler"],
+        serde_json::json!({"type": "halton", "spp": 16})
+    );
     let o = parallax(&["render", json.to_str().unwrap(), "--sampler", "sobol"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("valid: halton"));

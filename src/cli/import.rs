@@ -14,6 +14,9 @@ pub struct ImportArgs {
     /// The JSON scene to write.
     #[arg(short, long)]
     pub output: PathBuf,
+    /// A sampler replacing the file's, with its sample count, as `render --sampler`.
+    #[arg(long, value_parser = super::render::parse_sampler)]
+    pub sampler: Option<&'static str>,
     #[command(flatten)]
     pub common: Common,
 }
@@ -24,15 +27,21 @@ impl ImportArgs {
         let Self {
             scene,
             output,
+            sampler,
             common,
         } = self;
-        run_import(&scene, &output, common)
+        run_import(&scene, &output, sampler, common)
     }
 }
 
-fn run_import(scene: &Path, out: &Path, common: Common) -> Result<()> {
+fn run_import(
+    scene: &Path,
+    out: &Path,
+    sampler: Option<&'static str>,
+    common: Common,
+) -> Result<()> {
     parallax::render::output::check_file(out)?;
-    let (value, warnings) = parallax::import::pbrt::to_json(scene)?;
+    let (value, warnings) = parallax::import::pbrt::to_json_with_sampler(scene, sampler)?;
     for w in &warnings {
         eprintln!("warning: {w}");
     }

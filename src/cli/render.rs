@@ -59,7 +59,7 @@ impl RenderArgs {
 }
 
 /// A sampler's registered name, from any name the registry knows.
-fn parse_sampler(name: &str) -> std::result::Result<&'static str, String> {
+pub(super) fn parse_sampler(name: &str) -> std::result::Result<&'static str, String> {
     let samplers = &parallax::samplers::SAMPLERS;
     (samplers.canonical(name)).ok_or_else(|| format!("valid: {}", samplers.names().join(", ")))
 }
