@@ -9,7 +9,7 @@ use crate::scene::bsdf::Bsdf;
 use crate::scene::light::Light;
 use crate::scene::material::SurfaceMaterial;
 pub use crate::scene::packet::LANES as PACKET_LANES;
-use crate::scene::quadric::Quadric;
+use crate::scene::quadric::{Quadric, QuadricPoint};
 use crate::scene::shape::{Geometry, Primitive, Sphere, Triangle, NO_ATTRS, NO_LIGHT};
 use crate::scene::texture::{Footprint, TexRef, TexturePoint, Textures};
 use glam::{Mat3, Mat4, Vec2, Vec3};
@@ -371,23 +371,48 @@ impl World {
     /// the shading ∂n/∂u, ∂n/∂v times the footprint's changes of u and v), for the
     /// differentials of a specularly bounced ray; `ray` is the one that made the hit.
     pub fn normal_changes(&self, isect: &Intersection, ray: &Ray) -> [Vec3; 2] {
-        let prim = &self.accel.primitives()[isect.prim as usize];
-        let [dndu, dndv] = match &prim.geometry {
-            Geometry::Triangle(tri) => {
-                let g = self.triangle_shading(tri, self.triangle_dpduv(tri), isect.ns);
-                [g.dndu, g.dndv]
-            }
+        let geometry = &self.accel.primitives()[isect.prim as usize].geometry;
+        let (dpduv, quadric) = match geometry {
+            Geometry::Triangle(tri) => (self.triangle_dpduv(tri), None),
             Geometry::Sphere(s) => {
                 let frame = self.sphere_frames[s.frame as usize];
-                sphere_dpduv(s.radius, frame, isect.point.n).map(|d| d / s.radius)
+                (sphere_dpduv(s.radius, frame, isect.point.n), None)
             }
-            Geometry::Quadric(q) => q.surface_at(ray, true).dnduv,
+            Geometry::Quadric(q) => {
+                let qp = q.surface_at(ray, true);
+                (qp.dpduv, Some(qp))
+            }
         };
+        let g = self.shading_geometry(geometry, dpduv, isect.ns, quadric);
         let f = &isect.footprint;
         [
-            dndu * f.duvdx.x + dndv * f.duvdx.y,
-            dndu * f.duvdy.x + dndv * f.duvdy.y,
+            g.dndu * f.duvdx.x + g.dndv * f.duvdx.y,
+            g.dndu * f.duvdy.x + g.dndv * f.duvdy.y,
         ]
+    }
+
+    /// pbrt-v3's shading geometry of a hit on `geometry` with ∂p/∂u, ∂p/∂v `dpduv` and
+    /// shading normal `ns`: a triangle's from its vertex normals, a sphere's ∂n = ∂p/r, a
+    /// quadric's from its point `quadric` (made with its curvature).
+    fn shading_geometry(
+        &self,
+        geometry: &Geometry,
+        dpduv: [Vec3; 2],
+        ns: Vec3,
+        quadric: Option<QuadricPoint>,
+    ) -> ShadingGeometry {
+        let [dpdu, dpdv] = dpduv;
+        match geometry {
+            Geometry::Triangle(tri) => self.triangle_shading(tri, dpduv, ns),
+            Geometry::Sphere(s) => {
+                let r = s.radius;
+                ShadingGeometry::new(dpdu, dpdv, ns, [dpdu / r, dpdv / r])
+            }
+            Geometry::Quadric(_) => {
+                let q = quadric.expect("a quadric hit's point");
+                ShadingGeometry::new(q.dpduv[0], q.dpduv[1], ns, q.dnduv)
+            }
+        }
     }
 
     /// The nearest surface along each ray (at most [`PACKET_LANES`]), traced together: the
@@ -471,18 +496,7 @@ impl World {
         let ns = match bump {
             None => ns,
             Some(bump) => {
-                let geometry = match &prim.geometry {
-                    Geometry::Triangle(tri) => self.triangle_shading(tri, dpduv(), ns),
-                    Geometry::Sphere(s) => {
-                        let [dpdu, dpdv] = dpduv();
-                        let r = s.radius;
-                        ShadingGeometry::new(dpdu, dpdv, ns, [dpdu / r, dpdv / r])
-                    }
-                    Geometry::Quadric(_) => {
-                        let q = quadric.expect("set above");
-                        ShadingGeometry::new(q.dpduv[0], q.dpduv[1], ns, q.dnduv)
-                    }
-                };
+                let geometry = self.shading_geometry(&prim.geometry, dpduv(), ns, quadric);
                 let at = TexturePoint {
                     p: point.p,
                     uv,
