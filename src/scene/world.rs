@@ -352,8 +352,7 @@ impl World {
 
     /// The nearest surface along `ray`.
     pub fn intersect(&self, ray: &Ray) -> Option<Intersection<'_>> {
-        let hit = self.accel.intersect(ray)?;
-        Some(self.intersection(ray, hit, None))
+        self.intersect_differential(ray, None)
     }
 
     /// The nearest surface along `ray`, with its footprint where `diff` is given and the
