@@ -442,34 +442,24 @@ fn sampler_flag_replaces_a_sampler_parallax_lacks() {
         data.join("camera-perspective.pbrt"),
     );
     let out = |name: &str| dir.path().join(name);
-    let err = refused(&[
-        "render",
-        sobol.to_str().unwrap(),
-        "-o",
-        out("a.exr").to_str().unwrap(),
-    ]);
+    // `render SCENE -o OUT [--sampler NAME]`, expected to succeed.
+    let render = |scene: &Path, image: &str, sampler: Option<&str>| {
+        let (scene, image) = (scene.to_str().unwrap(), out(image));
+        let mut args = vec!["render", scene, "-o", image.to_str().unwrap()];
+        args.extend(sampler.map(|s| ["--sampler", s]).into_iter().flatten());
+        common::succeeds(&args)
+    };
+    let a = out("a.exr");
+    let err = refused(&["render", sobol.to_str().unwrap(), "-o", a.to_str().unwrap()]);
     assert!(err.contains("--sampler NAME"), "{err}");
-    let o = common::succeeds(&[
-        "render",
-        sobol.to_str().unwrap(),
-        "-o",
-        out("a.exr").to_str().unwrap(),
-        "--sampler",
-        "halton",
-    ]);
+    let o = render(&sobol, "a.exr", Some("halton"));
     let said = String::from_utf8_lossy(&o.stderr);
     assert!(
         said.contains("sampler-sobol.pbrt:5: Sampler \"sobol\": replaced by parallax's \"halton\" with 16 samples"),
         "{said}"
     );
     // The same picture as the scene that asks for halton at 16 spp.
-    common::succeeds(&[
-        "render",
-        halton.to_str().unwrap(),
-        "-o",
-        out("b.exr").to_str().unwrap(),
-        "-q",
-    ]);
+    render(&halton, "b.exr", None);
     let (a, b) = (
         Film::read_exr(&out("a.exr")).unwrap(),
         Film::read_exr(&out("b.exr")).unwrap(),
@@ -477,26 +467,12 @@ fn sampler_flag_replaces_a_sampler_parallax_lacks() {
     assert_eq!(a.pixels, b.pixels);
     // A stratified file's count is its grid's; a JSON scene's grid count is kept too.
     let strat = data.join("sampler-stratified-unjittered.pbrt");
-    let o = common::succeeds(&[
-        "render",
-        strat.to_str().unwrap(),
-        "-o",
-        out("c.exr").to_str().unwrap(),
-        "--sampler",
-        "02sequence",
-    ]);
+    let o = render(&strat, "c.exr", Some("02sequence"));
     assert!(String::from_utf8_lossy(&o.stderr).contains("with 16 samples"));
     let json = out("s.json");
     std::fs::write(&json, r#"{"camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0], "up": [0, 1, 0]},
         "sampler": {"type": "stratified", "grid": [3, 2], "jitter": false}, "film": {"resolution": [8, 8]}}"#).unwrap();
-    let o = common::succeeds(&[
-        "render",
-        json.to_str().unwrap(),
-        "-o",
-        out("d.exr").to_str().unwrap(),
-        "--sampler",
-        "halton",
-    ]);
+    let o = render(&json, "d.exr", Some("halton"));
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("6 spp"),
         "{}",
