@@ -60,9 +60,13 @@ pub fn numbers(v: &Value, path: &str) -> Result<Vec<f32>> {
             format!("expected an array of numbers, found {}", type_name(v)),
         )
     })?;
+    // The element's path is formatted only for an error: meshes have millions of numbers.
     arr.iter()
         .enumerate()
-        .map(|(i, x)| number(x, &format!("{path}[{i}]")))
+        .map(|(i, x)| match x.as_f64() {
+            Some(f) if (f as f32).is_finite() => Ok(f as f32),
+            _ => number(x, &format!("{path}[{i}]")),
+        })
         .collect()
 }
 

@@ -217,9 +217,10 @@ impl Bounds {
 type Entry = (u32, u8, bool);
 
 /// The traversal stack: on the stack frame up to a depth no sane tree reaches, then spilling
-/// to the heap.
+/// to the heap. The inline slots start uninitialized: writing 96 entries for every traversal
+/// cost more than a shallow traversal's pushes.
 struct Stack {
-    inline: [Entry; 96],
+    inline: [std::mem::MaybeUninit<Entry>; 96],
     len: usize,
     spill: Vec<Entry>,
 }
@@ -227,7 +228,7 @@ struct Stack {
 impl Default for Stack {
     fn default() -> Self {
         Stack {
-            inline: [(0, 0, false); 96],
+            inline: [std::mem::MaybeUninit::uninit(); 96],
             len: 0,
             spill: Vec::new(),
         }
@@ -238,7 +239,7 @@ impl Stack {
     #[inline(always)]
     fn push(&mut self, entry: Entry) {
         if self.len < self.inline.len() {
-            self.inline[self.len] = entry;
+            self.inline[self.len].write(entry);
             self.len += 1;
         } else {
             self.spill.push(entry);
@@ -251,7 +252,8 @@ impl Stack {
             return Some(e);
         }
         self.len = self.len.checked_sub(1)?;
-        Some(self.inline[self.len])
+        // SAFETY: slots below `len` were written by `push`.
+        Some(unsafe { self.inline[self.len].assume_init() })
     }
 }
 
