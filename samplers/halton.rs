@@ -31,7 +31,9 @@ pub struct Halton {
     base_scales: [u64; 2],
     base_exponents: [u32; 2],
     sample_stride: u64,
-    mult_inverse: [u64; 2],
+    /// Per axis, (sample_stride / base_scale) · multiplicative inverse: pbrt's per-pixel
+    /// offset factor, a constant of the sampler (two divisions per sample less).
+    offset_factors: [u64; 2],
     center: bool,
 }
 
@@ -55,15 +57,19 @@ impl Halton {
                 base_exponents[i] += 1;
             }
         }
+        let sample_stride = base_scales[0] * base_scales[1];
+        let mult_inverse = [
+            multiplicative_inverse(base_scales[1] as i64, base_scales[0] as i64),
+            multiplicative_inverse(base_scales[0] as i64, base_scales[1] as i64),
+        ];
         Halton {
             spp,
             base_scales,
             base_exponents,
-            sample_stride: base_scales[0] * base_scales[1],
-            mult_inverse: [
-                multiplicative_inverse(base_scales[1] as i64, base_scales[0] as i64),
-                multiplicative_inverse(base_scales[0] as i64, base_scales[1] as i64),
-            ],
+            sample_stride,
+            offset_factors: std::array::from_fn(|i| {
+                sample_stride / base_scales[i] * mult_inverse[i]
+            }),
             center,
         }
     }
@@ -75,7 +81,7 @@ impl Halton {
             let pm = [pixel.x % MAX_RESOLUTION, pixel.y % MAX_RESOLUTION];
             for (i, (base, p)) in [(2, pm[0]), (3, pm[1])].into_iter().enumerate() {
                 let dim_offset = inverse_radical_inverse(base, p as u64, self.base_exponents[i]);
-                offset += dim_offset * (self.sample_stride / self.base_scales[i]) * self.mult_inverse[i];
+                offset += dim_offset * self.offset_factors[i];
             }
             offset %= self.sample_stride;
         }
@@ -152,50 +158,64 @@ fn primes(n: usize) -> Vec<u64> {
     ps
 }
 
-/// The prime bases and the start of each base's permutation in one table.
+/// The first `count` prime bases' digit permutations in one table, and where each starts.
 struct Tables {
-    primes: Vec<u64>,
     offsets: Vec<usize>,
     perms: Vec<u16>,
 }
 
-fn tables() -> &'static Tables {
-    static TABLES: OnceLock<Tables> = OnceLock::new();
-    TABLES.get_or_init(|| {
-        let primes = primes(PRIME_TABLE_SIZE);
-        let mut offsets = Vec::with_capacity(primes.len());
-        let mut perms = Vec::new();
-        let mut rng = Pcg32::pbrt_default();
-        for &p in &primes {
-            offsets.push(perms.len());
-            let start = perms.len();
-            perms.extend(0..p as u16);
-            // pbrt's Shuffle with one dimension.
-            let slice = &mut perms[start..];
-            let count = slice.len() as u32;
-            for i in 0..count {
-                let other = i + rng.uniform_below(count - i);
-                slice.swap(i as usize, other as usize);
-            }
+/// Dimensions whose permutations are made without the rest: renders rarely draw more, and
+/// making all 1000 (3.7 M entries) cost every process about 120 M instructions.
+const FIRST_DIMENSIONS: usize = 64;
+
+/// The prime bases, [`PRIME_TABLE_SIZE`] of them.
+fn prime_table() -> &'static [u64] {
+    static PRIMES: OnceLock<Vec<u64>> = OnceLock::new();
+    PRIMES.get_or_init(|| primes(PRIME_TABLE_SIZE))
+}
+
+/// pbrt's permutations of the first `count` bases: one RNG shuffles them in order, so the
+/// first dimensions' permutations are the same whichever `count`.
+fn make_tables(count: usize) -> Tables {
+    let primes = &prime_table()[..count];
+    let mut offsets = Vec::with_capacity(count);
+    let mut perms = Vec::new();
+    let mut rng = Pcg32::pbrt_default();
+    for &p in primes {
+        offsets.push(perms.len());
+        let start = perms.len();
+        perms.extend(0..p as u16);
+        // pbrt's Shuffle with one dimension.
+        let slice = &mut perms[start..];
+        let count = slice.len() as u32;
+        for i in 0..count {
+            let other = i + rng.uniform_below(count - i);
+            slice.swap(i as usize, other as usize);
         }
-        Tables {
-            primes,
-            offsets,
-            perms,
-        }
-    })
+    }
+    Tables { offsets, perms }
+}
+
+/// The tables that hold dimension `dim`'s permutation.
+fn tables(dim: usize) -> &'static Tables {
+    static FIRST: OnceLock<Tables> = OnceLock::new();
+    static ALL: OnceLock<Tables> = OnceLock::new();
+    if dim < FIRST_DIMENSIONS {
+        FIRST.get_or_init(|| make_tables(FIRST_DIMENSIONS))
+    } else {
+        ALL.get_or_init(|| make_tables(PRIME_TABLE_SIZE))
+    }
 }
 
 /// The digit permutation pbrt uses for dimension `dim`.
 pub fn permutation(dim: usize) -> &'static [u16] {
-    let t = tables();
-    let start = t.offsets[dim];
-    &t.perms[start..start + t.primes[dim] as usize]
+    let start = tables(dim).offsets[dim];
+    &tables(dim).perms[start..start + prime(dim) as usize]
 }
 
 /// The `i`-th prime (`i` = 0 is 2).
 pub fn prime(i: usize) -> u64 {
-    tables().primes[i]
+    prime_table()[i]
 }
 
 /// pbrt's RadicalInverse in the `base_index`-th prime, with pbrt's f32 arithmetic.
@@ -298,6 +318,20 @@ mod tests {
                 let general = reverse_in(prime(i), a, |d| d * 3 + 1);
                 assert_eq!(digits_reversed(i, a, |d| d * 3 + 1), general, "base index {i}");
             }
+        }
+    }
+
+    #[test]
+    fn the_first_dimensions_table_is_the_start_of_the_whole_one() {
+        let (first, all) = (make_tables(FIRST_DIMENSIONS), make_tables(PRIME_TABLE_SIZE));
+        let end = first.perms.len();
+        assert_eq!(first.offsets[..], all.offsets[..FIRST_DIMENSIONS]);
+        assert_eq!(first.perms[..], all.perms[..end]);
+        // Each dimension's slice is a permutation of its base's digits.
+        for dim in [0, 5, FIRST_DIMENSIONS - 1, FIRST_DIMENSIONS, PRIME_TABLE_SIZE - 1] {
+            let mut p = permutation(dim).to_vec();
+            p.sort_unstable();
+            assert!(p.iter().copied().eq(0..prime(dim) as u16), "dimension {dim}");
         }
     }
 }

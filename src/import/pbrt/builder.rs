@@ -45,6 +45,17 @@ pub(super) struct Builder {
     pub(super) objects: std::collections::HashMap<String, Vec<(DMat4, Value)>>,
     /// The `PixelFilter` directive, as the JSON film's `filter`.
     pub(super) filter: Option<Value>,
+    /// `loopsubdiv` shapes subdivided so far: a file that includes one mesh several times
+    /// (the paper's scene: three killeroos) subdivides it once.
+    pub(super) subdivided: Vec<(SubdivInput, Value)>,
+}
+
+/// What a `loopsubdiv` shape's result depends on: its points, indices and levels.
+#[derive(PartialEq)]
+pub(super) struct SubdivInput {
+    points: Vec<f64>,
+    indices: Vec<usize>,
+    levels: f64,
 }
 
 /// pbrt-v3's film resolution where `Film` does not give one.
@@ -103,6 +114,7 @@ impl Default for Builder {
             object: None,
             objects: Default::default(),
             filter: None,
+            subdivided: Vec::new(),
         }
     }
 }
@@ -641,7 +653,7 @@ impl Builder {
             "sphere" | "disk" | "cylinder" | "cone" | "paraboloid" | "hyperboloid" => {
                 quadric_shape(&ty, &p)?
             }
-            "loopsubdiv" => loop_subdiv_shape(&p)?,
+            "loopsubdiv" => self.loop_subdiv_shape(&p)?,
             "heightfield" => heightfield_shape(&p)?,
             "plymesh" => {
                 let file = p
@@ -698,19 +710,35 @@ fn quadric_shape(ty: &str, p: &Params) -> Result<Value> {
     Ok(shape)
 }
 
-/// pbrt's `loopsubdiv`: the control mesh subdivided `nlevels` times (default 3) and pushed to
-/// the limit surface, as an inline mesh with limit normals.
-pub(super) fn loop_subdiv_shape(p: &Params) -> Result<Value> {
-    let pts = p
-        .nums("P")?
-        .ok_or_else(|| p.err("missing \"point P\"".into()))?;
-    let idx = p
-        .indices("indices")?
-        .ok_or_else(|| p.err("missing \"integer indices\"".into()))?;
+impl Builder {
+    /// pbrt's `loopsubdiv`: the control mesh subdivided `nlevels` times (default 3) and pushed
+    /// to the limit surface, as an inline mesh with limit normals; the same input twice is
+    /// subdivided once.
+    fn loop_subdiv_shape(&mut self, p: &Params) -> Result<Value> {
+        let input = SubdivInput {
+            points: p
+                .nums("P")?
+                .ok_or_else(|| p.err("missing \"point P\"".into()))?,
+            indices: p
+                .indices("indices")?
+                .ok_or_else(|| p.err("missing \"integer indices\"".into()))?,
+            levels: p.float("nlevels", 3.0)?,
+        };
+        if let Some((_, done)) = self.subdivided.iter().find(|(i, _)| *i == input) {
+            return Ok(done.clone());
+        }
+        let shape = loop_subdiv(&input, p)?;
+        self.subdivided.push((input, shape.clone()));
+        Ok(shape)
+    }
+}
+
+/// [`Builder::loop_subdiv_shape`]'s work, with `p` for its errors.
+fn loop_subdiv(input: &SubdivInput, p: &Params) -> Result<Value> {
+    let (pts, idx, levels) = (&input.points, &input.indices, input.levels);
     if !pts.len().is_multiple_of(3) || !idx.len().is_multiple_of(3) {
         return Err(p.err("\"P\" and \"indices\" must come in threes".into()));
     }
-    let levels = p.float("nlevels", 3.0)?;
     if !(0.0..=8.0).contains(&levels) {
         return Err(p.err(format!("\"nlevels\" {levels} is outside 0..8")));
     }
