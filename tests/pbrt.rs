@@ -1132,3 +1132,43 @@ fn the_film_scale_and_sample_clamp_match_pbrt_v3() {
     let a = common::agreement_with_pbrt_v3("pbrt-film-scale-clamp");
     a.check(0.002, 0.005, 0.005);
 }
+
+#[test]
+fn a_repeated_loopsubdiv_mesh_is_subdivided_once_with_the_same_result() {
+    // The same control mesh twice (as the paper's scene includes one killeroo three times),
+    // then at another level: the repeat is the first's mesh, the other level its own.
+    let dir = tempfile::tempdir().unwrap();
+    let shape = |levels: u32| {
+        format!(
+            "Shape \"loopsubdiv\" \"integer nlevels\" {levels} \"point P\" [0 0 0  1 0 0  0 1 0  0 0 1] \
+             \"integer indices\" [0 2 1  0 1 3  0 3 2  1 2 3]\n"
+        )
+    };
+    let text = format!(
+        "{HEAD}{}Translate 1 0 0\n{}{}WorldEnd\n",
+        shape(2),
+        shape(2),
+        shape(1)
+    );
+    let (v, warnings) =
+        parallax::import::pbrt::to_json(&write(dir.path(), "s.pbrt", &text)).unwrap();
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let mesh = |k: usize| {
+        let s = &v["shapes"][k];
+        (
+            s["positions"].clone(),
+            s["indices"].clone(),
+            s["normals"].clone(),
+        )
+    };
+    assert_eq!(mesh(0), mesh(1));
+    assert_ne!(mesh(0).0, mesh(2).0);
+    // Level 2 of a tetrahedron: 4 · 4² triangles; level 1: 4 · 4.
+    let triangles = |k: usize| mesh(k).1.as_array().unwrap().len() / 3;
+    assert_eq!((triangles(0), triangles(2)), (64, 16));
+    assert_ne!(
+        shape_matrix(&v, 0),
+        shape_matrix(&v, 1),
+        "each keeps its own transform"
+    );
+}
