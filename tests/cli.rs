@@ -150,6 +150,24 @@ fn wrong_value_type_names_expected_type() {
     );
     let s = format!(r#"{{ {CAMERA}, "lights": {{"type": "point"}} }}"#);
     assert_bad_scene(&s, &["lights: expected an array"]);
+    // An array's element is named by its index, whether it is no number or too large.
+    let s = format!(
+        r#"{{ {CAMERA}, "shapes": [{{"type": "mesh", "positions": [0,0,0, 1,0,0, 0,"y",0]}}] }}"#
+    );
+    assert_bad_scene(
+        &s,
+        &[
+            "shapes[0].positions[7]",
+            "expected a number, found a string",
+        ],
+    );
+    let s = format!(
+        r#"{{ {CAMERA}, "shapes": [{{"type": "mesh", "positions": [0,0,0, 1,0,0, 0,1,1e39]}}] }}"#
+    );
+    assert_bad_scene(
+        &s,
+        &["shapes[0].positions[8]", "not a finite 32-bit number"],
+    );
 }
 
 #[test]

@@ -39,13 +39,19 @@ pub fn join(path: &str, key: &str) -> String {
 
 /// Reads a JSON number as a finite f32.
 pub fn number(v: &Value, path: &str) -> Result<f32> {
-    let x = v
-        .as_f64()
-        .ok_or_else(|| Error::at(path, format!("expected a number, found {}", type_name(v))))?;
+    number_at(v, || path.to_string())
+}
+
+/// [`number`] with its path made only for an error: meshes have millions of numbers.
+fn number_at(v: &Value, path: impl FnOnce() -> String) -> Result<f32> {
+    let Some(x) = v.as_f64() else {
+        let msg = format!("expected a number, found {}", type_name(v));
+        return Err(Error::at(path(), msg));
+    };
     let y = x as f32;
     if !y.is_finite() {
         return Err(Error::at(
-            path,
+            path(),
             format!("{x} is not a finite 32-bit number"),
         ));
     }
@@ -60,13 +66,9 @@ pub fn numbers(v: &Value, path: &str) -> Result<Vec<f32>> {
             format!("expected an array of numbers, found {}", type_name(v)),
         )
     })?;
-    // The element's path is formatted only for an error: meshes have millions of numbers.
     arr.iter()
         .enumerate()
-        .map(|(i, x)| match x.as_f64() {
-            Some(f) if (f as f32).is_finite() => Ok(f as f32),
-            _ => number(x, &format!("{path}[{i}]")),
-        })
+        .map(|(i, x)| number_at(x, || format!("{path}[{i}]")))
         .collect()
 }
 
