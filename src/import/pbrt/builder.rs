@@ -51,11 +51,21 @@ pub(super) struct Builder {
 }
 
 /// What a `loopsubdiv` shape's result depends on: its points, indices and levels.
-#[derive(PartialEq)]
 pub(super) struct SubdivInput {
     points: Vec<f64>,
     indices: Vec<usize>,
     levels: f64,
+}
+
+impl PartialEq for SubdivInput {
+    /// The same bits: -0 and 0 are not the same input, and NaN is itself.
+    fn eq(&self, o: &Self) -> bool {
+        let same = |a: &f64, b: &f64| a.to_bits() == b.to_bits();
+        self.indices == o.indices
+            && same(&self.levels, &o.levels)
+            && self.points.len() == o.points.len()
+            && self.points.iter().zip(&o.points).all(|(a, b)| same(a, b))
+    }
 }
 
 /// pbrt-v3's film resolution where `Film` does not give one.
