@@ -475,20 +475,15 @@ impl ShearedLanes {
     #[target_feature(enable = "avx2")]
     pub unsafe fn new(axes: [usize; 3], origins: &[glam::Vec3], shears: &[glam::Vec3]) -> Self {
         use std::arch::x86_64::*;
+        // Components as array elements: indexing a Vec3 by a run-time axis is a branch.
         let lane = |v: &[glam::Vec3], a: usize| {
-            let mut x = [v[0][a]; LANES];
+            let mut x = [v[0].to_array()[a]; LANES];
             for (x, v) in x.iter_mut().zip(v) {
-                *x = v[a];
+                *x = v.to_array()[a];
             }
             _mm256_loadu_ps(x.as_ptr())
         };
-        let shear = |a: usize| {
-            let mut x = [shears[0][a]; LANES];
-            for (x, v) in x.iter_mut().zip(shears) {
-                *x = v[a];
-            }
-            _mm256_loadu_ps(x.as_ptr())
-        };
+        let shear = |a: usize| lane(shears, a);
         ShearedLanes {
             axes,
             origin: [
@@ -537,6 +532,8 @@ pub unsafe fn triangle(
     let zero = _mm256_setzero_ps();
     let mut sheared = [[zero; 3]; 3];
     for (out, v) in sheared.iter_mut().zip(p) {
+        // As an array: indexing a Vec3 by a run-time axis is a branch per component.
+        let v: &[f32; 3] = v.as_ref();
         let qx = _mm256_sub_ps(_mm256_set1_ps(v[kx]), r.origin[0]);
         let qy = _mm256_sub_ps(_mm256_set1_ps(v[ky]), r.origin[1]);
         let qz = _mm256_sub_ps(_mm256_set1_ps(v[kz]), r.origin[2]);

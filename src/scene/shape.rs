@@ -45,10 +45,11 @@ impl ShearedRay {
         };
         let kx = (kz + 1) % 3;
         let ky = (kx + 1) % 3;
-        let d = ray.dir;
+        // As an array: indexing a Vec3 by a run-time axis is a branch per component.
+        let d = ray.dir.to_array();
         ShearedRay {
             origin: ray.origin,
-            dir: d,
+            dir: ray.dir,
             axes: [kx, ky, kz],
             shear: Vec3::new(-d[kx] / d[kz], -d[ky] / d[kz], 1.0 / d[kz]),
             t_max: ray.t_max,
@@ -136,7 +137,7 @@ impl Triangle {
         let [kx, ky, kz] = ray.axes;
         let s = ray.shear;
         let prep = |p: Vec3| {
-            let q = p - ray.origin;
+            let q = (p - ray.origin).to_array();
             Vec3::new(q[kx] + s.x * q[kz], q[ky] + s.y * q[kz], q[kz])
         };
         let (p0, p1, p2) = (prep(self.p[0]), prep(self.p[1]), prep(self.p[2]));
