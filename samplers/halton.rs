@@ -209,8 +209,9 @@ fn tables(dim: usize) -> &'static Tables {
 
 /// The digit permutation pbrt uses for dimension `dim`.
 pub fn permutation(dim: usize) -> &'static [u16] {
-    let start = tables(dim).offsets[dim];
-    &tables(dim).perms[start..start + prime(dim) as usize]
+    let t = tables(dim);
+    let start = t.offsets[dim];
+    &t.perms[start..start + prime(dim) as usize]
 }
 
 /// The `i`-th prime (`i` = 0 is 2).

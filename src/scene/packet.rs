@@ -533,7 +533,7 @@ pub unsafe fn triangle(
     let mut sheared = [[zero; 3]; 3];
     for (out, v) in sheared.iter_mut().zip(p) {
         // As an array: indexing a Vec3 by a run-time axis is a branch per component.
-        let v: &[f32; 3] = v.as_ref();
+        let v = v.to_array();
         let qx = _mm256_sub_ps(_mm256_set1_ps(v[kx]), r.origin[0]);
         let qy = _mm256_sub_ps(_mm256_set1_ps(v[ky]), r.origin[1]);
         let qz = _mm256_sub_ps(_mm256_set1_ps(v[kz]), r.origin[2]);
