@@ -21,6 +21,7 @@ use glam::Vec3;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use std::ops::Range;
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// What the stage is asked to do.
@@ -214,6 +215,16 @@ impl Row {
         }
     }
 
+    /// Readies this row for another image row in the memory it has: a row is megabytes, and
+    /// fresh ones cost a page fault per 4 KiB. The sums start again; the values and the
+    /// perceived rows are written anew for every pixel and snapshot.
+    fn reset_sums(&mut self) {
+        self.objective.fill([0.0; 3]);
+        self.kkt.fill(0.0);
+        self.sample_objective.fill([0.0; 3]);
+        self.counts = Counts::default();
+    }
+
     /// Adds channel `ch`'s objective and KKT residual at snapshot `k`.
     fn add(&mut self, k: usize, ch: usize, (l, kkt): (f64, f64), sampled: bool) {
         self.objective[k][ch] += l;
@@ -307,15 +318,22 @@ struct PixelAt {
 impl RowJob<'_> {
     /// Every pixel of row `y`, left to right, for every run, each warm-started from the one
     /// before: the problem is assembled once per pixel for all runs.
-    fn solve_row(&self, y: u32) -> Vec<Row> {
+    /// `reused`: an earlier row's results, whose memory this row takes over.
+    fn solve_row(&self, y: u32, reused: Option<Vec<Row>>) -> Vec<Row> {
         let (w, m) = (
             self.d.screen.resolution.x as usize,
             self.d.projector_count(),
         );
         let viewers = || self.sets.iter().map(|s| s.viewers.len());
-        let mut rows: Vec<Row> = (self.runs.iter())
-            .map(|r| Row::new(r.snapshots.len(), m, w, viewers()))
-            .collect();
+        let mut rows: Vec<Row> = match reused {
+            Some(mut rows) => {
+                rows.iter_mut().for_each(Row::reset_sums);
+                rows
+            }
+            None => (self.runs.iter())
+                .map(|r| Row::new(r.snapshots.len(), m, w, viewers()))
+                .collect(),
+        };
         let mut scratch = Scratch::default();
         let mut perceive = PerceiveScratch::default();
         let mut warms: Vec<[Option<Vec<f64>>; 3]> = vec![[None, None, None]; self.runs.len()];
@@ -497,6 +515,12 @@ impl RunPlan<'_> {
             let solver = self.solver.as_ref();
             solver.solve(p, ch, &mut c, warm, iterations, &mut snapshot_at);
         }
+        // A solver that stopped reporting early holds its final point: the rows are reused,
+        // so every snapshot is written.
+        while next < self.snapshots.len() {
+            record(next, &c);
+            next += 1;
+        }
         row.counts.solver_s += t.elapsed().as_secs_f64();
         row.counts.uniform += closed.is_some() as u64;
         let star = if !sampled {
@@ -537,14 +561,14 @@ struct Totals {
 impl Totals {
     /// The band's `dy`-th row's values into `values` ([kept snapshot][projector]; `kept[k]`:
     /// whether snapshot k is kept) and its sums into these.
-    fn absorb(&mut self, values: &mut [Vec<Vec<Vec3>>], kept: &[bool], dy: usize, row: Row) {
+    fn absorb(&mut self, values: &mut [Vec<Vec<Vec3>>], kept: &[bool], dy: usize, row: &Row) {
         let mut kept_values = values.iter_mut();
-        for (k, per_proj) in row.values.into_iter().enumerate() {
+        for (k, per_proj) in row.values.iter().enumerate() {
             if kept[k] {
                 let set = kept_values.next().expect("values per kept snapshot");
                 for (f, vals) in set.iter_mut().zip(per_proj) {
                     let w = vals.len();
-                    f[dy * w..(dy + 1) * w].copy_from_slice(&vals);
+                    f[dy * w..(dy + 1) * w].copy_from_slice(vals);
                 }
             }
             let s = &mut self.stats[k];
@@ -667,7 +691,9 @@ pub fn run_band(
         sets,
     };
     // Rows are solved in parallel a batch at a time and scattered into the films and scorers
-    // at once, so that only one batch of row results exists besides the films.
+    // at once, so that only one batch of row results exists besides the films; the next
+    // batch reuses its memory.
+    let spare: Mutex<Vec<Vec<Row>>> = Mutex::new(Vec::new());
     for batch in solved.clone().step_by(ROW_BATCH) {
         let end = (batch + ROW_BATCH as u32).min(solved.end);
         // One task per row: rows differ in cost (uniform against busy ones), and rayon's
@@ -676,7 +702,8 @@ pub fn run_band(
             .into_par_iter()
             .with_max_len(1)
             .map(|y| {
-                let row = job.solve_row(y);
+                let reused = spare.lock().expect("no panic holds the lock").pop();
+                let row = job.solve_row(y, reused);
                 bar.inc(1);
                 row
             })
@@ -690,13 +717,14 @@ pub fn run_band(
                 scorer.push(&perceived);
             }
         }
-        for (y, runs) in (batch..end).zip(solved_batch) {
+        for (y, runs) in (batch..end).zip(&solved_batch) {
             if rows.contains(&y) {
                 for (state, row) in states.iter_mut().zip(runs) {
                     state.absorb((y - rows.start) as usize, row);
                 }
             }
         }
+        *spare.lock().expect("no panic holds the lock") = solved_batch;
     }
     let outputs = states.into_iter().zip(&job.runs);
     Ok(outputs
@@ -874,7 +902,7 @@ impl<'a> RunState<'a> {
         }
     }
 
-    fn absorb(&mut self, dy: usize, row: Row) {
+    fn absorb(&mut self, dy: usize, row: &Row) {
         self.totals.absorb(&mut self.values, &self.kept, dy, row);
     }
 

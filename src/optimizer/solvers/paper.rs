@@ -94,6 +94,10 @@ unsafe fn iterate_avx2(
 }
 
 /// `iterations` steps from `c`, calling `at` after each.
+///
+/// A step is a function of (c, g) alone, so once one leaves both the same bit for bit, every
+/// later step would too: the rest are not computed, only reported. Most pixels get there
+/// within the 100 iterations (a uniform background, every direction blocked by a bound).
 #[inline(always)]
 fn iterate(
     p: &Problem,
@@ -104,12 +108,25 @@ fn iterate(
 ) {
     let n = c.len();
     let (mut g, mut d, mut bd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut c_before, mut g_before) = (vec![0.0; n], vec![0.0; n]);
     let diag: Vec<f64> = p.b.diagonal().collect();
     p.gradient(ch, c, &mut g);
+    let mut fixed = false;
     for t in 1..=iterations {
-        Paper::step(p, &diag, c, &mut g, &mut d, &mut bd);
+        if !fixed {
+            c_before.copy_from_slice(c);
+            g_before.copy_from_slice(&g);
+            Paper::step(p, &diag, c, &mut g, &mut d, &mut bd);
+            fixed = same_bits(c, &c_before) && same_bits(&g, &g_before);
+        }
         at(t, c);
     }
+}
+
+/// Whether `a` and `b` hold the same numbers bit for bit (0 and -0 differ).
+#[inline(always)]
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 #[cfg(test)]
@@ -141,6 +158,48 @@ mod tests {
             gamma: [0.0; 3],
             lo: 0.0,
             hi: 1.0,
+        }
+    }
+
+    /// Every iterate of [`iterate`], which stops computing at a fixed point, against every
+    /// step taken: on a problem whose targets all lie below the lower bound (every projector
+    /// ends at 0, so the steps reach a fixed point soon) and on the problem above (whose
+    /// iterates move for longer).
+    #[test]
+    fn iterates_after_a_fixed_point_are_the_steps_not_taken() {
+        let dark = {
+            let mut p = problem(41);
+            p.beta = std::array::from_fn(|ch| p.beta[ch].iter().map(|b| -b.abs()).collect());
+            p
+        };
+        let bits = |c: &[f64]| -> Vec<u64> { c.iter().map(|v| v.to_bits()).collect() };
+        for (p, dark) in [(dark, true), (problem(41), false)] {
+            for ch in 0..3 {
+                let start: Vec<f64> = (0..41).map(|i| 0.5 + 0.4 * (i as f64 * 0.7).sin()).collect();
+                let mut taken = Vec::new();
+                let (mut c, n) = (start.clone(), start.len());
+                let (mut g, mut d, mut bd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                let diag: Vec<f64> = p.b.diagonal().collect();
+                p.gradient(ch, &c, &mut g);
+                for _ in 0..100 {
+                    Paper::step(&p, &diag, &mut c, &mut g, &mut d, &mut bd);
+                    taken.push(bits(&c));
+                }
+                let mut reported = Vec::new();
+                let mut c = start.clone();
+                iterate(&p, ch, &mut c, 100, &mut |t, c| {
+                    assert_eq!(t as usize, reported.len() + 1);
+                    reported.push(bits(c));
+                });
+                assert_eq!(reported, taken, "channel {ch}");
+                if dark {
+                    assert_eq!(taken[10], taken[99], "channel {ch} at its fixed point");
+                    let seen = p.b.diagonal().map(|b| b > DIAG_EPS);
+                    assert!(c.iter().zip(seen).all(|(&v, seen)| v == 0.0 || !seen));
+                } else {
+                    assert_ne!(taken[1], taken[10], "channel {ch}: the iterates move");
+                }
+            }
         }
     }
 
