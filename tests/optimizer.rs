@@ -246,6 +246,7 @@ fn the_gap_stop_certifies_its_excess_and_stops_early() {
         let opts = SolverOptions {
             tolerance: 1e-12,
             gap,
+            ..Default::default()
         };
         let s = solver("fast", &opts).unwrap();
         let mut early = 0;

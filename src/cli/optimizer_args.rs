@@ -61,6 +61,7 @@ impl OptimizerArgs {
             &parallax::optimizer::SolverOptions {
                 tolerance: self.tolerance,
                 gap: self.gap,
+                skip_fixed_points: skips.on(Skip::FixedPoints),
             },
         )?;
         let ssim = parallax::render::metrics::SsimVariant::parse(&self.ssim)
@@ -95,6 +96,7 @@ impl OptimizerArgs {
                 gap: self.gap,
                 skip_uniform: self.skip_uniform,
                 skip_repeated: skips.on(Skip::RepeatedChannels),
+                skip_fixed_points: skips.on(Skip::FixedPoints),
                 ..Default::default()
             },
             save: self.save.clone(),

@@ -25,6 +25,9 @@ pub enum Skip {
     /// A channel whose problem and starts repeat an earlier channel's at the same pixel reuses
     /// its iterates (optimizer).
     RepeatedChannels,
+    /// `paper` stops computing once a step changes nothing, and reports that point for the
+    /// remaining iterations (optimizer).
+    FixedPoints,
     /// Films whose inputs have not changed are read back instead of rendered (display).
     FilmCache,
 }
@@ -94,10 +97,10 @@ pub const RENDER_SKIPS: [Skip; 4] = [
 ];
 
 /// The optimizer's skips (`optimize`).
-pub const OPTIMIZE_SKIPS: [Skip; 2] = [Skip::WeightBand, Skip::RepeatedChannels];
+pub const OPTIMIZE_SKIPS: [Skip; 3] = [Skip::WeightBand, Skip::RepeatedChannels, Skip::FixedPoints];
 
 /// Every skip (`display` renders, optimizes and caches films).
-pub const DISPLAY_SKIPS: [Skip; 8] = [
+pub const DISPLAY_SKIPS: [Skip; 9] = [
     Skip::ShadowRays,
     Skip::Specular,
     Skip::EmptyBvh,
@@ -105,5 +108,6 @@ pub const DISPLAY_SKIPS: [Skip; 8] = [
     Skip::SampleTable,
     Skip::WeightBand,
     Skip::RepeatedChannels,
+    Skip::FixedPoints,
     Skip::FilmCache,
 ];

@@ -49,14 +49,19 @@ pub struct SolverOptions {
     /// optimum: L − (a lower bound on L*) <= gap·L (`active` only; 0: off). Over any set of
     /// pixel channels the excess (ΣL − ΣL*)/ΣL is then at most `gap` as well.
     pub gap: f64,
+    /// A solver whose step depends on its point alone (`paper`) stops computing once a step
+    /// changes nothing, and reports that point for the remaining iterations. Exact; off only
+    /// to measure what it saves, or to time the authors' iteration as they ran it.
+    pub skip_fixed_points: bool,
 }
 
 impl Default for SolverOptions {
-    /// KKT tolerance 1e-7 (the stage's default), no gap stop.
+    /// KKT tolerance 1e-7 (the stage's default), no gap stop, fixed points skipped.
     fn default() -> Self {
         SolverOptions {
             tolerance: 1e-7,
             gap: 0.0,
+            skip_fixed_points: true,
         }
     }
 }

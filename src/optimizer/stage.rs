@@ -48,6 +48,9 @@ pub struct StageOptions {
     /// A channel whose solve would repeat an earlier channel's bit for bit reuses its iterates
     /// ([`super::repeated_channel`]): exact for every solver.
     pub skip_repeated: bool,
+    /// A solver whose step depends on its point alone stops computing at a fixed point
+    /// ([`SolverOptions::skip_fixed_points`]): exact.
+    pub skip_fixed_points: bool,
     /// The snapshots whose projector films the output holds; `None`: every one.
     pub keep: Option<Vec<u32>>,
 }
@@ -64,6 +67,7 @@ impl Default for StageOptions {
             optimum_pixels: 20_000,
             skip_uniform: None,
             skip_repeated: true,
+            skip_fixed_points: true,
             keep: None,
         }
     }
@@ -264,6 +268,7 @@ impl<'a> RunPlan<'a> {
             &SolverOptions {
                 tolerance: opts.tolerance,
                 gap: opts.gap,
+                skip_fixed_points: opts.skip_fixed_points,
             },
         )?;
         Ok(RunPlan {

@@ -29,39 +29,55 @@ pub struct Point {
     pub objective: f64,
 }
 
-/// The stage's two solve skips, as a bench run uses them.
+/// The stage's solve skips, as a bench run uses them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SolveSkips {
     /// Uniform pixel channels take their closed form ([`crate::optimizer::uniform_optimum`]).
     pub uniform: bool,
     /// A channel repeating an earlier one's solve reuses it ([`super::repeated_channel`]).
     pub repeated: bool,
+    /// No step computed after a fixed point ([`SolverOptions::skip_fixed_points`]).
+    pub fixed_points: bool,
 }
 
 impl SolveSkips {
-    /// Both skips.
+    /// Every skip.
     pub const ALL: SolveSkips = SolveSkips {
         uniform: true,
         repeated: true,
+        fixed_points: true,
     };
-    /// Neither skip: every channel solved, as the authors did.
+    /// No skip: every channel solved and every step computed, as the authors did.
     pub const NONE: SolveSkips = SolveSkips {
         uniform: false,
         repeated: false,
+        fixed_points: false,
     };
-    /// Only the exact repeated-channel skip (it leaves every solver's iterates unchanged).
+    /// Only the repeated-channel skip.
     pub const REPEATED: SolveSkips = SolveSkips {
         uniform: false,
         repeated: true,
+        fixed_points: false,
+    };
+    /// The skips that leave every solver's iterates unchanged: repeated channels and fixed
+    /// points.
+    pub const EXACT: SolveSkips = SolveSkips {
+        uniform: false,
+        repeated: true,
+        fixed_points: true,
     };
 
-    /// How tables name the combination.
-    pub fn label(self) -> &'static str {
-        match (self.uniform, self.repeated) {
-            (true, true) => "uniform, repeated",
-            (true, false) => "uniform",
-            (false, true) => "repeated",
-            (false, false) => "none",
+    /// How tables name the combination: the skips that are on, or "none".
+    pub fn label(self) -> String {
+        let on = [
+            (self.uniform, "uniform"),
+            (self.repeated, "repeated"),
+            (self.fixed_points, "fixed points"),
+        ];
+        let names: Vec<&str> = on.iter().filter(|(o, _)| *o).map(|(_, n)| *n).collect();
+        match names.is_empty() {
+            true => "none".to_string(),
+            false => names.join(", "),
         }
     }
 }
@@ -194,6 +210,7 @@ impl<'a> Run<'a> {
             opts: SolverOptions {
                 tolerance: TOLERANCE,
                 gap: 0.0,
+                skip_fixed_points: skips.fixed_points,
             },
         }
     }
@@ -312,12 +329,12 @@ fn solve_all(
 pub const TOLERANCE: f64 = 1e-9;
 
 /// The benchmark's solver runs (name, skips, gap): `paper` as the authors ran it (no skip)
-/// and with the exact repeated-channel skip, `fast` with both skips and with none, `fast`
+/// and with the exact skips (repeated channels, fixed points), `fast` with both skips and with none, `fast`
 /// with both and the gap stop at 1e-3 (each pixel channel certified within 0.1% of its
 /// optimum), `pgs` with both.
 pub const RUNS: [(&str, SolveSkips, f64); 6] = [
     ("paper", SolveSkips::NONE, 0.0),
-    ("paper", SolveSkips::REPEATED, 0.0),
+    ("paper", SolveSkips::EXACT, 0.0),
     ("fast", SolveSkips::ALL, 0.0),
     ("fast", SolveSkips::NONE, 0.0),
     ("fast", SolveSkips::ALL, 1e-3),
@@ -394,12 +411,12 @@ pub fn epsilon_text(epsilon: f64) -> String {
     }
 }
 
-/// The speed-ups every report states: `fast` with both skips and with none over `paper` as
-/// the authors ran it, and `fast` with both over `paper` with the exact skip it can share.
+/// The speed-ups every report states: `fast` with every skip and with none over `paper` as
+/// the authors ran it, and `fast` with every skip over `paper` with the exact skips.
 pub const SPEED_UPS: [(SolveSkips, SolveSkips); 3] = [
     (SolveSkips::ALL, SolveSkips::NONE),
     (SolveSkips::NONE, SolveSkips::NONE),
-    (SolveSkips::ALL, SolveSkips::REPEATED),
+    (SolveSkips::ALL, SolveSkips::EXACT),
 ];
 
 #[cfg(test)]

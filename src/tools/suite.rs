@@ -497,12 +497,25 @@ fn optimizer(
             &fast_repeated,
         ));
     }
-    let (paper_on, paper_off) = (
-        at_100("paper", obench::SolveSkips::REPEATED),
+    // `paper` with the repeated-channel skip alone: each exact skip against the other.
+    let paper_repeated = obench::measure(
+        &s,
+        obench::Run::new("paper", obench::SolveSkips::REPEATED, 100),
+    )?;
+    let (paper_exact, paper_none) = (
+        at_100("paper", obench::SolveSkips::EXACT),
         at_100("paper", obench::SolveSkips::NONE),
     );
-    if let (Some(on), Some(off)) = (paper_on, paper_off) {
-        rows.push(solve_row("repeated-channels", "paper", on, off));
+    if let Some(off) = paper_none {
+        rows.push(solve_row(
+            "repeated-channels",
+            "paper",
+            &paper_repeated,
+            off,
+        ));
+    }
+    if let Some(on) = paper_exact {
+        rows.push(solve_row("fixed-points", "paper", on, &paper_repeated));
     }
     // The weight band off: the same pixels assembled as full matrices, then `fast` as above.
     let full = crate::optimizer::AssembleOptions {

@@ -9,11 +9,17 @@ use crate::optimizer::{Problem, Solver, SolverOptions};
 pub const NAME: &str = "paper";
 
 /// The authors' iteration.
-pub struct Paper;
+pub struct Paper {
+    /// No step computed after one that changed nothing ([`SolverOptions::skip_fixed_points`]).
+    skip_fixed_points: bool,
+}
 
-/// Creates the solver (it has no options; it never stops early).
-pub fn create(_: &SolverOptions) -> Box<dyn Solver> {
-    Box::new(Paper)
+/// Creates the solver. It reports every iteration asked for; of its options it reads only
+/// the fixed-point skip.
+pub fn create(opts: &SolverOptions) -> Box<dyn Solver> {
+    Box::new(Paper {
+        skip_fixed_points: opts.skip_fixed_points,
+    })
 }
 
 /// Below this a diagonal entry counts as zero (the authors' 1e-5).
@@ -74,10 +80,10 @@ impl Solver for Paper {
         #[cfg(target_arch = "x86_64")]
         if crate::core::cpu::has_avx2() {
             // SAFETY: the processor supports AVX2, checked just above.
-            unsafe { iterate_avx2(p, ch, c, iterations, at) };
+            unsafe { iterate_avx2(p, ch, c, (iterations, self.skip_fixed_points), at) };
             return;
         }
-        iterate(p, ch, c, iterations, at);
+        iterate(p, ch, c, (iterations, self.skip_fixed_points), at);
     }
 }
 
@@ -87,23 +93,24 @@ unsafe fn iterate_avx2(
     p: &Problem,
     ch: usize,
     c: &mut [f64],
-    iterations: u32,
+    run: (u32, bool),
     at: &mut dyn FnMut(u32, &[f64]),
 ) {
-    iterate(p, ch, c, iterations, at);
+    iterate(p, ch, c, run, at);
 }
 
 /// `iterations` steps from `c`, calling `at` after each.
 ///
 /// A step is a function of (c, g) alone, so once one leaves both the same bit for bit, every
-/// later step would too: the rest are not computed, only reported. Most pixels get there
-/// within the 100 iterations (a uniform background, every direction blocked by a bound).
+/// later step would too: with `skip_fixed_points` the rest are not computed, only reported.
+/// Most pixels get there within the 100 iterations (a uniform background, every direction
+/// blocked by a bound).
 #[inline(always)]
 fn iterate(
     p: &Problem,
     ch: usize,
     c: &mut [f64],
-    iterations: u32,
+    (iterations, skip_fixed_points): (u32, bool),
     at: &mut dyn FnMut(u32, &[f64]),
 ) {
     let n = c.len();
@@ -114,10 +121,12 @@ fn iterate(
     let mut fixed = false;
     for t in 1..=iterations {
         if !fixed {
-            c_before.copy_from_slice(c);
-            g_before.copy_from_slice(&g);
+            if skip_fixed_points {
+                c_before.copy_from_slice(c);
+                g_before.copy_from_slice(&g);
+            }
             Paper::step(p, &diag, c, &mut g, &mut d, &mut bd);
-            fixed = same_bits(c, &c_before) && same_bits(&g, &g_before);
+            fixed = skip_fixed_points && same_bits(c, &c_before) && same_bits(&g, &g_before);
         }
         at(t, c);
     }
@@ -185,13 +194,15 @@ mod tests {
                     Paper::step(&p, &diag, &mut c, &mut g, &mut d, &mut bd);
                     taken.push(bits(&c));
                 }
-                let mut reported = Vec::new();
-                let mut c = start.clone();
-                iterate(&p, ch, &mut c, 100, &mut |t, c| {
-                    assert_eq!(t as usize, reported.len() + 1);
-                    reported.push(bits(c));
-                });
-                assert_eq!(reported, taken, "channel {ch}");
+                for skip in [true, false] {
+                    let mut reported = Vec::new();
+                    let mut c = start.clone();
+                    iterate(&p, ch, &mut c, (100, skip), &mut |t, c| {
+                        assert_eq!(t as usize, reported.len() + 1);
+                        reported.push(bits(c));
+                    });
+                    assert_eq!(reported, taken, "channel {ch}, skip {skip}");
+                }
                 if dark {
                     assert_eq!(taken[10], taken[99], "channel {ch} at its fixed point");
                     let seen = p.b.diagonal().map(|b| b > DIAG_EPS);
@@ -214,9 +225,9 @@ mod tests {
             let bits = |c: &[f64]| -> Vec<u64> { c.iter().map(|v| v.to_bits()).collect() };
             let (mut a, mut b) = (Vec::new(), Vec::new());
             let (mut ca, mut cb) = (start.clone(), start.clone());
-            iterate(&p, ch, &mut ca, 100, &mut |_, c| a.push(bits(c)));
+            iterate(&p, ch, &mut ca, (100, true), &mut |_, c| a.push(bits(c)));
             // SAFETY: the processor supports AVX2, checked above.
-            unsafe { iterate_avx2(&p, ch, &mut cb, 100, &mut |_, c| b.push(bits(c))) };
+            unsafe { iterate_avx2(&p, ch, &mut cb, (100, true), &mut |_, c| b.push(bits(c))) };
             assert_eq!(a, b, "channel {ch}");
             // The iterates move, and stay within the bounds.
             assert_ne!(a[0], a[99]);
