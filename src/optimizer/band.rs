@@ -76,6 +76,29 @@ impl Band {
         }
     }
 
+    /// Adds `s·w[t]` to (i, i + t) for every t, in the upper triangle only (i + t within the
+    /// band and the matrix): a builder's fast path, to be followed by [`Band::mirror_upper`].
+    /// The same additions as [`Band::add`] on each entry, so the same bits.
+    #[inline]
+    pub fn add_upper_row(&mut self, i: usize, s: f64, w: &[f64]) {
+        debug_assert!(w.len() <= self.b + 1 && i + w.len() <= self.n);
+        let start = self.at(i, i);
+        for (d, &wt) in self.data[start..start + w.len()].iter_mut().zip(w) {
+            *d += s * wt;
+        }
+    }
+
+    /// Sets the lower triangle to the upper one, after [`Band::add_upper_row`]: B is
+    /// symmetric, and [`Band::add`] would have made both triangles alike bit for bit.
+    pub fn mirror_upper(&mut self) {
+        for i in 0..self.n {
+            for j in i + 1..(i + self.b + 1).min(self.n) {
+                let (lower, upper) = (self.at(j, i), self.at(i, j));
+                self.data[lower] = self.data[upper];
+            }
+        }
+    }
+
     /// The diagonal entries in order.
     #[inline]
     pub fn diagonal(&self) -> impl Iterator<Item = f64> + '_ {
@@ -522,6 +545,30 @@ mod tests {
             }
         }
         b
+    }
+
+    #[test]
+    fn upper_rows_mirrored_are_the_symmetric_adds_bit_for_bit() {
+        let (n, bw) = (17, 5);
+        let (mut by_entry, mut by_row) = (Band::zeros(n, bw), Band::zeros(n, bw));
+        // Sums of outer products, as the assembly makes them: one bump per "viewer".
+        for k in 0..40 {
+            let lo = (k * 7) % (n - bw);
+            let w: Vec<f64> = (0..=bw)
+                .map(|t| (0.37 * (k + t) as f64).sin().abs())
+                .collect();
+            let mu = 0.1 + 0.01 * k as f64;
+            for a in 0..w.len() {
+                for b in a..w.len() {
+                    by_entry.add(lo + a, lo + b, mu * w[a] * w[b]);
+                }
+                by_row.add_upper_row(lo + a, mu * w[a], &w[a..]);
+            }
+        }
+        by_row.mirror_upper();
+        let bits = |m: &Band| m.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&by_row), bits(&by_entry));
+        assert_ne!(by_entry.get(3, 5), 0.0);
     }
 
     #[test]

@@ -333,9 +333,7 @@ pub fn assemble_from_rows(
             if *wa == 0.0 && opts.weight_band {
                 continue;
             }
-            for (bb, wb) in w.iter().enumerate().skip(a) {
-                b.add(lo + a, lo + bb, mu * wa * wb);
-            }
+            b.add_upper_row(lo + a, mu * wa, &w[a..]);
             for c in 0..3 {
                 beta[c][lo + a] += mu * wa * v[c];
             }
@@ -344,6 +342,7 @@ pub fn assemble_from_rows(
             gamma[c] += mu * v[c] * v[c];
         }
     }
+    b.mirror_upper();
     if opts.weight_band {
         b.trim();
     }
