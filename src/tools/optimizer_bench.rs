@@ -196,7 +196,7 @@ pub struct Run<'a> {
     pub skips: SolveSkips,
     /// Iterations.
     pub iterations: u32,
-    /// The solver's options.
+    /// The solver's options (its fixed-point skip is taken from `skips`).
     pub opts: SolverOptions,
 }
 
@@ -209,8 +209,7 @@ impl<'a> Run<'a> {
             iterations,
             opts: SolverOptions {
                 tolerance: TOLERANCE,
-                gap: 0.0,
-                skip_fixed_points: skips.fixed_points,
+                ..Default::default()
             },
         }
     }
@@ -228,7 +227,14 @@ pub fn measure(s: &Sample, run: Run) -> crate::Result<Point> {
 /// it, and ratios between points stay fair.
 pub fn measure_many(s: &Sample, runs: &[Run]) -> crate::Result<Vec<Point>> {
     let solvers = (runs.iter())
-        .map(|r| solver(r.solver, &r.opts))
+        .map(|r| {
+            // The fixed-point skip is the solver's: taken from the run's skips, its one source.
+            let opts = SolverOptions {
+                skip_fixed_points: r.skips.fixed_points,
+                ..r.opts
+            };
+            solver(r.solver, &opts)
+        })
         .collect::<crate::Result<Vec<_>>>()?;
     let mut seconds = vec![f64::INFINITY; runs.len()];
     let mut objective = vec![0.0; runs.len()];
