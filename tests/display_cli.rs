@@ -898,42 +898,38 @@ fn an_interrupted_display_run_leaves_only_whole_films_and_resumes_from_them() {
     assert_eq!(film_bytes(&run), film_bytes(&clean));
 }
 
-/// `optimize` of `run` into `out` with `args`: its report, and the optimized images (every
-/// file under projectors/iter_NNN) by name.
-fn optimized_films(
-    run: &Path,
-    out: &Path,
-    args: &[&str],
-) -> (
-    serde_json::Value,
-    std::collections::BTreeMap<PathBuf, Vec<u8>>,
-) {
-    let r = optimize_into(run, out, args);
-    let mut films = std::collections::BTreeMap::new();
-    for it in std::fs::read_dir(out.join("projectors")).unwrap() {
-        for f in std::fs::read_dir(it.unwrap().path()).unwrap() {
-            let p = f.unwrap().path();
-            films.insert(
-                p.strip_prefix(out).unwrap().to_owned(),
-                std::fs::read(&p).unwrap(),
-            );
+/// A report and the optimized images (every file under projectors/iter_NNN) by name.
+type Optimized = (Value, std::collections::BTreeMap<PathBuf, Vec<u8>>);
+
+/// A fresh one-iteration display run optimized with `args`, once with every skip and once
+/// with `--no-skip skip`: the two reports and their optimized images.
+fn optimized_with_and_without(args: &[&str], skip: &str) -> (Optimized, Optimized) {
+    let dir = tempfile::tempdir().unwrap();
+    display_run(dir.path(), &["--iterations", "1"]);
+    let run = dir.path().join("run");
+    let optimize = |name: &str, extra: &[&str]| -> Optimized {
+        let out = dir.path().join(name);
+        let all: Vec<&str> = args.iter().chain(extra).copied().collect();
+        let r = optimize_into(&run, &out, &all);
+        let mut films = std::collections::BTreeMap::new();
+        for it in std::fs::read_dir(out.join("projectors")).unwrap() {
+            for f in std::fs::read_dir(it.unwrap().path()).unwrap() {
+                let p = f.unwrap().path();
+                films.insert(
+                    p.strip_prefix(&out).unwrap().to_owned(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
         }
-    }
-    (r, films)
+        (r, films)
+    };
+    (optimize("on", &[]), optimize("off", &["--no-skip", skip]))
 }
 
 #[test]
 fn optimize_without_the_repeated_channel_skip_gives_the_same_bytes() {
-    let dir = tempfile::tempdir().unwrap();
-    display_run(dir.path(), &["--iterations", "1"]);
-    let run = dir.path().join("run");
-    let optimize = |name: &str, extra: &[&str]| {
-        let mut args = vec!["--iterations", "3", "--save", "1,3"];
-        args.extend_from_slice(extra);
-        optimized_films(&run, &dir.path().join(name), &args)
-    };
-    let (on, on_films) = optimize("on", &[]);
-    let (off, off_films) = optimize("off", &["--no-skip", "repeated-channels"]);
+    let args = ["--iterations", "3", "--save", "1,3"];
+    let ((on, on_films), (off, off_films)) = optimized_with_and_without(&args, "repeated-channels");
     let repeats = on["skips"]["repeated_pixel_channels"].as_u64().unwrap();
     assert!(repeats > 0, "the grey scene repeats channels");
     assert_eq!(off["skips"]["repeated_pixel_channels"], 0);
@@ -944,23 +940,15 @@ fn optimize_without_the_repeated_channel_skip_gives_the_same_bytes() {
 
 #[test]
 fn paper_without_the_fixed_point_skip_gives_the_same_bytes() {
-    let dir = tempfile::tempdir().unwrap();
-    display_run(dir.path(), &["--iterations", "1"]);
-    let run = dir.path().join("run");
-    let optimize = |name: &str, extra: &[&str]| {
-        let mut args = vec![
-            "--solver",
-            "paper",
-            "--iterations",
-            "40",
-            "--save",
-            "2,10,40",
-        ];
-        args.extend_from_slice(extra);
-        optimized_films(&run, &dir.path().join(name), &args)
-    };
-    let (on, on_films) = optimize("on", &[]);
-    let (off, off_films) = optimize("off", &["--no-skip", "fixed-points"]);
+    let args = [
+        "--solver",
+        "paper",
+        "--iterations",
+        "40",
+        "--save",
+        "2,10,40",
+    ];
+    let ((on, on_films), (off, off_films)) = optimized_with_and_without(&args, "fixed-points");
     assert!(on_films.len() >= 5 && on_films == off_films);
     assert_eq!(on["iterations"], off["iterations"]);
     assert_eq!(on["optimum"], off["optimum"]);
