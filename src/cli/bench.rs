@@ -73,6 +73,19 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 3)]
         rounds: u32,
     },
+    /// MSE and SSIM of random images against a random reference, row by row as the
+    /// optimizer stage scores a viewer's snapshots: milliseconds per image, one thread.
+    Metrics {
+        /// Resolution WxH (the paper: 800x600).
+        #[arg(long, value_parser = parse_resolution, default_value = "800x600")]
+        resolution: UVec2,
+        /// Images scored together (a run's snapshots).
+        #[arg(long, default_value_t = 9)]
+        images: usize,
+        /// Times to score them; the best is reported.
+        #[arg(long, default_value_t = 5)]
+        repeats: u32,
+    },
     /// ε = (L − L*)/L* against wall time for every solver, on a display run's films.
     Optimize {
         /// A folder written by `parallax display`.
@@ -121,6 +134,11 @@ impl BenchArgs {
                 println!("{}", exr_bench::markdown(&rows, films.len()));
                 Ok(())
             }
+            Some(BenchCommand::Metrics {
+                resolution,
+                images,
+                repeats,
+            }) => run_bench_metrics(resolution, images, repeats),
             Some(BenchCommand::Optimize {
                 dir,
                 pixels,
@@ -192,6 +210,21 @@ fn run_bench_render(
     if let Some(out) = output {
         r.film.save(&out)?;
     }
+    Ok(())
+}
+
+fn run_bench_metrics(resolution: UVec2, images: usize, repeats: u32) -> Result<()> {
+    parallax::render::film::check_fits(resolution, "--resolution")?;
+    if resolution.x < 11 || resolution.y < 11 || images == 0 || repeats == 0 {
+        return Err(Error::msg(
+            "bench metrics: --resolution must be at least 11x11, --images and --repeats at least 1",
+        ));
+    }
+    let t = parallax::tools::metrics_bench::measure(resolution, images, repeats);
+    println!(
+        "{images} images of {}x{} scored together: {:.2} ms per image (best of {repeats}; SSIM of the first {:.4})",
+        resolution.x, resolution.y, t.ms_per_image, t.ssim
+    );
     Ok(())
 }
 

@@ -76,30 +76,112 @@ fn reflect101(i: isize, n: usize) -> usize {
 const WINDOW: usize = 11;
 
 /// The window along a row: `out[c] = Σ_k taps[k]·src[c + k − 5]` for the columns `cols`
-/// (reflect-101 at the borders), each summed tap by tap in order. The interior runs tap by tap
-/// across all its columns, which vectorizes.
+/// (reflect-101 at the borders), each summed tap by tap in order. The interior runs in blocks
+/// of columns whose sums stay in registers across the taps, which vectorizes.
 #[inline(always)]
 fn along(taps: &[f64; 11], src: &[f64], out: &mut [f64], cols: std::ops::Range<usize>) {
     let w = src.len();
     let interior = cols.start.max(5)..cols.end.min(w.saturating_sub(5));
-    for c in cols.clone() {
-        if !interior.contains(&c) {
-            out[c] = (0..11)
-                .map(|k| (k, reflect101(c as isize + k as isize - 5, w)))
-                .fold(0.0, |a, (k, j)| a + taps[k] * src[j]);
-        }
+    let (left, right) = if interior.is_empty() {
+        (cols.clone(), 0..0)
+    } else {
+        (cols.start..interior.start, interior.end..cols.end)
+    };
+    for c in left.chain(right) {
+        out[c] = (0..11)
+            .map(|k| (k, reflect101(c as isize + k as isize - 5, w)))
+            .fold(0.0, |a, (k, j)| a + taps[k] * src[j]);
     }
-    if interior.is_empty() {
-        return;
+    let (blocks, rest) = blocks(interior);
+    for c in blocks {
+        along_block::<BLOCK>(taps, src, out, c);
     }
-    let out = &mut out[interior.clone()];
-    out.fill(0.0);
+    for c in rest {
+        along_block::<1>(taps, src, out, c);
+    }
+}
+
+/// Plane `plane`'s rows of `w` values in ring `slots` of `ring` (`planes` planes a slot): an
+/// output row's window rows of that plane.
+fn window_rows<'a>(
+    ring: &'a [f32],
+    (w, planes): (usize, usize),
+    slots: &[usize; 11],
+    plane: usize,
+) -> [&'a [f32]; 11] {
+    slots.map(|slot| &ring[(slot * planes + plane) * w..][..w])
+}
+
+/// Columns a block of the window passes holds in registers: two AVX2 vectors of f64.
+const BLOCK: usize = 8;
+
+/// The first columns of the whole blocks of `cols`, and the columns left after them.
+fn blocks(cols: std::ops::Range<usize>) -> (impl Iterator<Item = usize>, std::ops::Range<usize>) {
+    let whole = cols.len() / BLOCK * BLOCK;
+    let rest = cols.start + whole..cols.end;
+    ((cols.start..cols.start + whole).step_by(BLOCK), rest)
+}
+
+/// [`along`] for the `N` interior columns from `c0`: from zero, tap by tap in order.
+#[inline(always)]
+fn along_block<const N: usize>(taps: &[f64; 11], src: &[f64], out: &mut [f64], c0: usize) {
+    let mut sum = [0.0f64; N];
     for (k, &t) in taps.iter().enumerate() {
-        let src = &src[interior.start + k - 5..interior.end + k - 5];
-        for (o, &v) in out.iter_mut().zip(src) {
-            *o += t * v;
+        let src = &src[c0 + k - 5..][..N];
+        for (s, &v) in sum.iter_mut().zip(src) {
+            *s += t * v;
         }
     }
+    out[c0..c0 + N].copy_from_slice(&sum);
+}
+
+/// The window down the columns of the reference, for the `N` columns from `c0`: [y, y²]
+/// summed tap by tap in order over its window `rows`.
+#[inline(always)]
+fn down_reference_block<const N: usize>(
+    taps: &[f64; 11],
+    rows: &[&[f32]; 11],
+    [dy, dyy]: [&mut [f64]; 2],
+    c0: usize,
+) {
+    let (mut a, mut b) = ([0.0f64; N], [0.0f64; N]);
+    for (&t, row) in taps.iter().zip(rows) {
+        let ys = &row[c0..c0 + N];
+        for j in 0..N {
+            let y = ys[j] as f64;
+            a[j] += t * y;
+            b[j] += t * (y * y);
+        }
+    }
+    dy[c0..c0 + N].copy_from_slice(&a);
+    dyy[c0..c0 + N].copy_from_slice(&b);
+}
+
+/// The window down the columns of an image against the reference, for the `N` columns from
+/// `c0`: [x, x², xy] summed tap by tap in order over the image's window rows `xs` and the
+/// reference's `ys`.
+#[inline(always)]
+fn down_image_block<const N: usize>(
+    taps: &[f64; 11],
+    (xs, ys): (&[&[f32]; 11], &[&[f32]; 11]),
+    [dx, dxx, dxy]: [&mut [f64]; 3],
+    c0: usize,
+) {
+    let (mut a, mut b, mut c) = ([0.0f64; N], [0.0f64; N], [0.0f64; N]);
+    for k in 0..11 {
+        let t = taps[k];
+        let (xr, yr) = (&xs[k][c0..c0 + N], &ys[k][c0..c0 + N]);
+        for j in 0..N {
+            let (x, y) = (xr[j] as f64, yr[j] as f64);
+            let tx = t * x;
+            a[j] += tx;
+            b[j] += tx * x;
+            c[j] += tx * y;
+        }
+    }
+    dx[c0..c0 + N].copy_from_slice(&a);
+    dxx[c0..c0 + N].copy_from_slice(&b);
+    dxy[c0..c0 + N].copy_from_slice(&c);
 }
 
 /// MSE and SSIM per channel of several images against one reference, fed a row at a time from
@@ -270,17 +352,14 @@ impl RowMetrics {
             std::array::from_fn(|k| reflect101(row as isize + k as isize - 5, h) % WINDOW);
         let (taps, cols) = (self.taps, self.columns());
         for ch in 0..3 {
+            let rows = window_rows(&self.ring, (self.w, planes(self.count)), &slots, ch);
             let [dy, dyy] = &mut self.down_reference[ch];
-            dy.fill(0.0);
-            dyy.fill(0.0);
-            for (&t, &slot) in taps.iter().zip(&slots) {
-                let start = (slot * planes(self.count) + ch) * self.w;
-                let y = &self.ring[start..start + self.w];
-                for ((a, b), &y) in dy.iter_mut().zip(dyy.iter_mut()).zip(y) {
-                    let y = y as f64;
-                    *a += t * y;
-                    *b += t * (y * y);
-                }
+            let (blocks, rest) = blocks(0..self.w);
+            for c in blocks {
+                down_reference_block::<BLOCK>(&taps, &rows, [dy, dyy], c);
+            }
+            for c in rest {
+                down_reference_block::<1>(&taps, &rows, [dy, dyy], c);
             }
             for q in 0..2 {
                 along(
@@ -313,22 +392,16 @@ impl RowMetrics {
     /// window rows sit in ring `slots`: down the columns, then along the row.
     #[inline(always)]
     fn image_statistics(&mut self, slots: &[usize; 11], i: usize, ch: usize) {
-        let (taps, w, stride) = (self.taps, self.w, planes(self.count) * self.w);
+        let (taps, size) = (self.taps, (self.w, planes(self.count)));
+        let xs = window_rows(&self.ring, size, slots, 3 + 3 * i + ch);
+        let ys = window_rows(&self.ring, size, slots, ch);
         let [dx, dxx, dxy] = &mut self.down;
-        for d in [&mut *dx, &mut *dxx, &mut *dxy] {
-            d.fill(0.0);
+        let (blocks, rest) = blocks(0..self.w);
+        for c in blocks {
+            down_image_block::<BLOCK>(&taps, (&xs, &ys), [dx, dxx, dxy], c);
         }
-        for (&t, &slot) in taps.iter().zip(slots) {
-            let xs = &self.ring[slot * stride + (3 + 3 * i + ch) * w..][..w];
-            let ys = &self.ring[slot * stride + ch * w..][..w];
-            let sums = dx.iter_mut().zip(dxx.iter_mut()).zip(dxy.iter_mut());
-            for (((a, b), c), (&x, &y)) in sums.zip(xs.iter().zip(ys)) {
-                let (x, y) = (x as f64, y as f64);
-                let tx = t * x;
-                *a += tx;
-                *b += tx * x;
-                *c += tx * y;
-            }
+        for c in rest {
+            down_image_block::<1>(&taps, (&xs, &ys), [dx, dxx, dxy], c);
         }
         let cols = self.columns();
         for q in 0..3 {
@@ -502,6 +575,51 @@ mod tests {
             };
             let direct = mse_and_ssim(&image_film, &reference_film, variant);
             assert_eq!(whole.mse_and_ssim(res, variant), direct);
+        }
+    }
+
+    #[test]
+    fn blocked_window_passes_sum_each_column_tap_by_tap() {
+        let taps = gaussian_taps();
+        for w in [3usize, 11, 12, 29, 40] {
+            let src: Vec<f64> = random_images(w as u32, 1, w)[0]
+                .iter()
+                .map(|p| p.x as f64)
+                .collect();
+            let mut out = vec![f64::NAN; w];
+            along(&taps, &src, &mut out, 0..w);
+            for (c, &v) in out.iter().enumerate() {
+                let plain = (0..11)
+                    .map(|k| taps[k] * src[reflect101(c as isize + k as isize - 5, w)])
+                    .fold(0.0, |a, b| a + b);
+                assert_eq!(v.to_bits(), plain.to_bits(), "width {w}, column {c}");
+            }
+            // Down the columns: 11 rows of one plane, each column summed tap by tap.
+            let rows: Vec<Vec<f32>> = random_images(7 + w as u32, 11, w)
+                .iter()
+                .map(|img| img.iter().map(|p| p.y).collect())
+                .collect();
+            let window: [&[f32]; 11] = std::array::from_fn(|k| &rows[k][..]);
+            let (mut dy, mut dyy) = (vec![f64::NAN; w], vec![f64::NAN; w]);
+            let (blocks, rest) = blocks(0..w);
+            for c in blocks {
+                down_reference_block::<BLOCK>(&taps, &window, [&mut dy, &mut dyy], c);
+            }
+            for c in rest {
+                down_reference_block::<1>(&taps, &window, [&mut dy, &mut dyy], c);
+            }
+            for c in 0..w {
+                let (mut a, mut b) = (0.0f64, 0.0f64);
+                for k in 0..11 {
+                    let y = rows[k][c] as f64;
+                    a += taps[k] * y;
+                    b += taps[k] * (y * y);
+                }
+                assert_eq!(
+                    [dy[c].to_bits(), dyy[c].to_bits()],
+                    [a.to_bits(), b.to_bits()]
+                );
+            }
         }
     }
 

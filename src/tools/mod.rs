@@ -4,6 +4,7 @@
 
 pub mod bench;
 pub mod exr_bench;
+pub mod metrics_bench;
 pub mod optimizer_bench;
 pub mod pipeline_bench;
 pub mod plot;
