@@ -46,10 +46,13 @@ pub struct Accel {
     packets: bool,
 }
 
-/// One packet's primitive tests: each lane's prepared ray, and its nearest hit so far.
+/// One packet's primitive tests: each lane's ray, prepared for the triangle test where a
+/// test needs it, and its nearest hit so far.
 struct LaneTests<'a> {
     prims: &'a [Primitive],
-    sheared: &'a [ShearedRay; LANES],
+    rays: [&'a Ray; LANES],
+    /// Each lane's ray prepared for the scalar tests, made at its first.
+    sheared: [Option<ShearedRay>; LANES],
     /// The lanes as one structure of arrays, where they share an axis permutation.
     lanes: Option<packet::ShearedLanes>,
     best: [Option<Hit>; LANES],
@@ -57,8 +60,11 @@ struct LaneTests<'a> {
 
 impl LaneTests<'_> {
     fn scalar(&mut self, lane: usize, id: usize, tmax: f32) -> Option<f32> {
-        let r = self.sheared[lane].with_t_max(tmax);
-        let record = self.prims[id].geometry.intersect(&r)?;
+        let ray = self.rays[lane];
+        let sheared = self.sheared[lane].get_or_insert_with(|| ShearedRay::new(ray));
+        let record = self.prims[id]
+            .geometry
+            .intersect(&sheared.with_t_max(tmax))?;
         self.best[lane] = Some(Hit {
             prim: id as u32,
             record,
@@ -195,34 +201,26 @@ impl Accel {
         let Some(bvh) = self.bvh.as_ref().filter(|_| self.packets) else {
             return false;
         };
-        for_octants(rays, |lanes, group| {
-            let mut tests = self.lane_tests(group);
+        for_octants(rays, |group| {
+            let mut tests = self.lane_tests(rays, group);
             // SAFETY: `packets` is on only where the CPU has AVX2.
             let hit = unsafe { packet::traverse(bvh, &group.bvh[..group.n], query, &mut tests) };
-            for (i, &lane) in lanes.iter().enumerate() {
+            for (i, &lane) in group.lanes[..group.n].iter().enumerate() {
                 take(lane, &tests, i, hit & (1 << i) != 0);
             }
         });
         true
     }
 
-    fn lane_tests<'a>(&'a self, group: &'a Group) -> LaneTests<'a> {
-        let sheared = &group.sheared[..group.n];
-        let (_, axes, _) = sheared[0].parts();
-        let uniform = sheared.iter().all(|r| r.parts().1 == axes);
-        let lanes = uniform.then(|| {
-            let (mut origins, mut shears) = ([Vec3::ZERO; LANES], [Vec3::ZERO; LANES]);
-            for (i, r) in sheared.iter().enumerate() {
-                (origins[i], _, shears[i]) = r.parts();
-            }
-            let n = sheared.len();
-            // SAFETY: packets run only where the CPU has AVX2.
-            unsafe { packet::ShearedLanes::new(axes, &origins[..n], &shears[..n]) }
-        });
+    fn lane_tests<'a>(&'a self, rays: &'a [Ray], group: &Group) -> LaneTests<'a> {
+        let lanes = &group.lanes[..group.n];
+        let picked: [&Ray; LANES] = std::array::from_fn(|i| &rays[lanes[i.min(group.n - 1)]]);
         LaneTests {
             prims: &self.prims,
-            sheared: &group.sheared,
-            lanes,
+            rays: picked,
+            sheared: [None; LANES],
+            // SAFETY: packets run only where the CPU has AVX2.
+            lanes: unsafe { packet::ShearedLanes::new(&picked[..group.n]) },
             best: [None; LANES],
         }
     }
@@ -242,16 +240,16 @@ impl Accel {
     }
 }
 
-/// Rays of one octant, prepared for obvhs and for the triangle test.
+/// Rays of one octant: where they are in the packet, and prepared for obvhs.
 struct Group {
     n: usize,
+    lanes: [usize; LANES],
     bvh: [obvhs::ray::Ray; LANES],
-    sheared: [ShearedRay; LANES],
 }
 
-/// Calls `f` once per octant present in `rays`, with the lanes of that octant (in order) and
-/// their prepared rays.
-fn for_octants(rays: &[Ray], mut f: impl FnMut(&[usize], &Group)) {
+/// Calls `f` once per octant present in `rays`, with the lanes of that octant (in order)
+/// prepared for obvhs.
+fn for_octants(rays: &[Ray], mut f: impl FnMut(&Group)) {
     let Some(first_ray) = rays.first() else {
         return;
     };
@@ -262,25 +260,23 @@ fn for_octants(rays: &[Ray], mut f: impl FnMut(&[usize], &Group)) {
     let mut done = 0u32;
     let mut group = Group {
         n: 0,
+        lanes: [0; LANES],
         bvh: [Accel::obvhs_ray(first_ray); LANES],
-        sheared: [ShearedRay::new(first_ray); LANES],
     };
     for first in 0..rays.len() {
         if done & (1 << first) != 0 {
             continue;
         }
-        let mut lanes = [0usize; LANES];
         group.n = 0;
         for i in first..rays.len() {
             if done & (1 << i) == 0 && octants[i] == octants[first] {
                 done |= 1 << i;
-                lanes[group.n] = i;
+                group.lanes[group.n] = i;
                 group.bvh[group.n] = Accel::obvhs_ray(&rays[i]);
-                group.sheared[group.n] = ShearedRay::new(&rays[i]);
                 group.n += 1;
             }
         }
-        f(&lanes[..group.n], &group);
+        f(&group);
     }
 }
 

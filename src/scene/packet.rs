@@ -12,6 +12,8 @@
 //! The node test takes AVX2 (eight children in one register), chosen at run time; without it
 //! every ray goes through obvhs alone.
 
+#[cfg(target_arch = "x86_64")]
+use crate::core::geometry::Ray;
 use obvhs::cwbvh::node::CwBvhNode;
 use obvhs::cwbvh::CwBvh;
 use obvhs::ray::Ray as BvhRay;
@@ -468,31 +470,51 @@ pub struct ShearedLanes {
 
 #[cfg(target_arch = "x86_64")]
 impl ShearedLanes {
-    /// The lanes of `rays` (their `axes` must all be `axes`; missing lanes repeat the first).
+    /// The lanes of `rays` (one to [`LANES`]; missing lanes repeat the first) sheared as
+    /// [`crate::scene::shape::ShearedRay::new`] does, with the same IEEE operations lane by
+    /// lane; none unless every ray has the same axis permutation.
     ///
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
-    pub unsafe fn new(axes: [usize; 3], origins: &[glam::Vec3], shears: &[glam::Vec3]) -> Self {
+    pub unsafe fn new(rays: &[&Ray]) -> Option<Self> {
         use std::arch::x86_64::*;
-        // Components as array elements: indexing a Vec3 by a run-time axis is a branch.
-        let lane = |v: &[glam::Vec3], a: usize| {
-            let mut x = [v[0].to_array()[a]; LANES];
-            for (x, v) in x.iter_mut().zip(v) {
-                *x = v.to_array()[a];
+        let mut c = [[0f32; LANES]; 6];
+        for i in 0..LANES {
+            let r = rays[i.min(rays.len() - 1)];
+            let [ox, oy, oz] = r.origin.to_array();
+            let [dx, dy, dz] = r.dir.to_array();
+            for (k, v) in [ox, oy, oz, dx, dy, dz].into_iter().enumerate() {
+                c[k][i] = v;
             }
-            _mm256_loadu_ps(x.as_ptr())
-        };
-        let shear = |a: usize| lane(shears, a);
-        ShearedLanes {
-            axes,
-            origin: [
-                lane(origins, axes[0]),
-                lane(origins, axes[1]),
-                lane(origins, axes[2]),
-            ],
-            shear: [shear(0), shear(1), shear(2)],
         }
+        let [ox, oy, oz, dx, dy, dz] = c.map(|v| _mm256_loadu_ps(v.as_ptr()));
+        // ShearedRay::axes lane by lane: z is x where |x| is largest, else y if |y| > |z|.
+        let abs = |v: __m256| _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
+        let (ax, ay, az) = (abs(dx), abs(dy), abs(dz));
+        let gt = |a: __m256, b: __m256| _mm256_cmp_ps::<_CMP_GT_OQ>(a, b);
+        let x_largest = _mm256_movemask_ps(_mm256_and_ps(gt(ax, ay), gt(ax, az)));
+        let y_over_z = _mm256_movemask_ps(gt(ay, az));
+        let kz = match (x_largest, y_over_z) {
+            (0xff, _) => 0,
+            (0, 0xff) => 1,
+            (0, 0) => 2,
+            _ => return None,
+        };
+        let kx = (kz + 1) % 3;
+        let axes = [kx, (kx + 1) % 3, kz];
+        let (o, d) = ([ox, oy, oz], [dx, dy, dz]);
+        let minus = |v: __m256| _mm256_xor_ps(v, _mm256_set1_ps(-0.0));
+        let dz = d[axes[2]];
+        Some(ShearedLanes {
+            axes,
+            origin: axes.map(|a| o[a]),
+            shear: [
+                _mm256_div_ps(minus(d[axes[0]]), dz),
+                _mm256_div_ps(minus(d[axes[1]]), dz),
+                _mm256_div_ps(_mm256_set1_ps(1.0), dz),
+            ],
+        })
     }
 }
 

@@ -35,16 +35,7 @@ pub struct ShearedRay {
 impl ShearedRay {
     /// Prepares `ray`.
     pub fn new(ray: &Ray) -> Self {
-        let a = ray.dir.abs();
-        let kz = if a.x > a.y && a.x > a.z {
-            0
-        } else if a.y > a.z {
-            1
-        } else {
-            2
-        };
-        let kx = (kz + 1) % 3;
-        let ky = (kx + 1) % 3;
+        let [kx, ky, kz] = Self::axes(ray.dir);
         // As an array: indexing a Vec3 by a run-time axis is a branch per component.
         let d = ray.dir.to_array();
         ShearedRay {
@@ -54,6 +45,22 @@ impl ShearedRay {
             shear: Vec3::new(-d[kx] / d[kz], -d[ky] / d[kz], 1.0 / d[kz]),
             t_max: ray.t_max,
         }
+    }
+
+    /// The axis permutation for direction `dir`: the sheared frame's x, y and z, z the axis
+    /// of the largest component.
+    #[inline]
+    pub fn axes(dir: Vec3) -> [usize; 3] {
+        let a = dir.abs();
+        let kz = if a.x > a.y && a.x > a.z {
+            0
+        } else if a.y > a.z {
+            1
+        } else {
+            2
+        };
+        let kx = (kz + 1) % 3;
+        [kx, (kx + 1) % 3, kz]
     }
 
     /// The origin, the axis permutation (x, y, z of the sheared frame) and the shear.
