@@ -475,3 +475,50 @@ fn bench_exr_compares_every_compression_on_the_films_given() {
     ]);
     assert!(err.contains("missing.exr"), "{err}");
 }
+
+#[test]
+fn bench_metrics_times_scoring_and_refuses_sizes_it_cannot_score() {
+    let o = succeeds(&[
+        "bench",
+        "metrics",
+        "--resolution",
+        "24x16",
+        "--images",
+        "2",
+        "--repeats",
+        "1",
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.starts_with("2 images of 24x16 scored together: "),
+        "{text}"
+    );
+    // Independent random images: SSIM near zero, and the time a positive number.
+    let ssim: f64 = text
+        .trim_end()
+        .trim_end_matches(')')
+        .rsplit(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(ssim.abs() < 0.2, "{text}");
+    let ms: f64 = text
+        .split(": ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(ms > 0.0, "{text}");
+    for bad in [
+        ["--resolution", "10x40"],
+        ["--images", "0"],
+        ["--repeats", "0"],
+    ] {
+        let err = refused(&["bench", "metrics", bad[0], bad[1]]);
+        assert!(err.contains("bench metrics"), "{bad:?}: {err}");
+    }
+}
