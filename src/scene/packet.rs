@@ -470,7 +470,7 @@ pub struct ShearedLanes {
 
 #[cfg(target_arch = "x86_64")]
 impl ShearedLanes {
-    /// The lanes of `rays` (one to [`LANES`]; missing lanes repeat the first) sheared as
+    /// The lanes of `rays` (one to [`LANES`]; missing lanes repeat the last) sheared as
     /// [`crate::scene::shape::ShearedRay::new`] does, with the same IEEE operations lane by
     /// lane; none unless every ray has the same axis permutation.
     ///

@@ -50,7 +50,7 @@ impl ShearedRay {
     /// The axis permutation for direction `dir`: the sheared frame's x, y and z, z the axis
     /// of the largest component.
     #[inline]
-    pub fn axes(dir: Vec3) -> [usize; 3] {
+    fn axes(dir: Vec3) -> [usize; 3] {
         let a = dir.abs();
         let kz = if a.x > a.y && a.x > a.z {
             0
@@ -61,11 +61,6 @@ impl ShearedRay {
         };
         let kx = (kz + 1) % 3;
         [kx, (kx + 1) % 3, kz]
-    }
-
-    /// The origin, the axis permutation (x, y, z of the sheared frame) and the shear.
-    pub fn parts(&self) -> (Vec3, [usize; 3], Vec3) {
-        (self.origin, self.axes, self.shear)
     }
 
     /// With a new maximum distance.
