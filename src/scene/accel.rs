@@ -213,6 +213,7 @@ impl Accel {
     }
 
     fn lane_tests<'a>(&'a self, rays: &'a [Ray], group: &Group) -> LaneTests<'a> {
+        // Lanes past the group's rays repeat its last ray, so that every lane is a real ray.
         let lanes = &group.lanes[..group.n];
         let picked: [&Ray; LANES] = std::array::from_fn(|i| &rays[lanes[i.min(group.n - 1)]]);
         LaneTests {
@@ -220,7 +221,7 @@ impl Accel {
             rays: picked,
             sheared: [None; LANES],
             // SAFETY: packets run only where the CPU has AVX2.
-            lanes: unsafe { packet::ShearedLanes::new(&picked[..group.n]) },
+            lanes: unsafe { packet::ShearedLanes::new(&picked) },
             best: [None; LANES],
         }
     }

@@ -470,18 +470,17 @@ pub struct ShearedLanes {
 
 #[cfg(target_arch = "x86_64")]
 impl ShearedLanes {
-    /// The lanes of `rays` (one to [`LANES`]; missing lanes repeat the last) sheared as
-    /// [`crate::scene::shape::ShearedRay::new`] does, with the same IEEE operations lane by
-    /// lane; none unless every ray has the same axis permutation.
+    /// The lanes of `rays` (a packet of fewer rays fills the rest with copies of its own)
+    /// sheared as [`crate::scene::shape::ShearedRay::new`] does, with the same IEEE operations
+    /// lane by lane; none unless every ray has the same axis permutation.
     ///
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
-    pub unsafe fn new(rays: &[&Ray]) -> Option<Self> {
+    pub unsafe fn new(rays: &[&Ray; LANES]) -> Option<Self> {
         use std::arch::x86_64::*;
         let mut c = [[0f32; LANES]; 6];
-        for i in 0..LANES {
-            let r = rays[i.min(rays.len() - 1)];
+        for (i, r) in rays.iter().enumerate() {
             let [ox, oy, oz] = r.origin.to_array();
             let [dx, dy, dz] = r.dir.to_array();
             for (k, v) in [ox, oy, oz, dx, dy, dz].into_iter().enumerate() {
