@@ -522,3 +522,34 @@ fn bench_metrics_times_scoring_and_refuses_sizes_it_cannot_score() {
         assert!(err.contains("bench metrics"), "{bad:?}: {err}");
     }
 }
+
+#[test]
+fn bench_cameras_times_a_projectors_rays_and_refuses_scenes_without_a_display() {
+    let scene = repo("scenes/display_paper.json");
+    let scene = scene.to_str().unwrap();
+    let o = succeeds(&["bench", "cameras", scene, "--spp", "1", "--repeats", "1"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    // 800×600 pixels at one sample; the middle one of 41 projectors.
+    assert!(
+        text.starts_with("480000 rays of projector 20 (of 41), one thread: "),
+        "{text}"
+    );
+    assert!(text.trim_end().ends_with("the same rays)"), "{text}");
+    let times: Vec<f64> = text
+        .split(" ns per ray")
+        .filter_map(|s| s.rsplit(' ').next()?.parse().ok())
+        .collect();
+    assert_eq!(times.len(), 2, "{text}");
+    assert!(times.iter().all(|&t| t > 0.0), "{text}");
+    let err = refused(&["bench", "cameras", scene, "--projector", "41"]);
+    assert!(
+        err.contains("--projector must be below the display's 41"),
+        "{err}"
+    );
+    let plain = repo("scenes/showcase.json");
+    let err = refused(&["bench", "cameras", plain.to_str().unwrap()]);
+    assert!(
+        err.contains("showcase.json") && err.contains("no `display` block"),
+        "{err}"
+    );
+}

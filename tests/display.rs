@@ -442,3 +442,116 @@ fn a_display_read_back_from_its_report_is_the_same_display() {
         (d.screen.size, d.screen.resolution)
     );
 }
+
+/// Film positions over the screen and past its edges, from a fixed LCG.
+fn scattered_films(n: usize, res: Vec2) -> Vec<Vec2> {
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    (0..n)
+        .map(|_| {
+            Vec2::new(
+                next() * (res.x + 20.0) - 10.0,
+                next() * (res.y + 20.0) - 10.0,
+            )
+        })
+        .collect()
+}
+
+fn ray_bits(r: &Option<parallax::core::geometry::Ray>) -> Option<[u32; 7]> {
+    r.map(|r| {
+        let (o, d) = (r.origin, r.dir);
+        [o.x, o.y, o.z, d.x, d.y, d.z, r.t_max].map(f32::to_bits)
+    })
+}
+
+#[test]
+fn display_camera_rays_made_four_at_a_time_are_its_rays_one_at_a_time() {
+    let paper = paper_display("", "0.158");
+    let placements = [
+        paper.clone(),
+        // Tilted viewer line, projectors off the screen's height, a linear diffuser, a
+        // viewer line nearly along z: the lanes' degenerate and fallback cases.
+        paper.replace(
+            r#""first": [-500, 0, 400], "last": [500, 0, 400]"#,
+            r#""first": [-500, 40, 300], "last": [700, -30, 520]"#,
+        ),
+        paper.replace(
+            r#""first": [-1000, 0, -400]"#,
+            r#""first": [-1000, 90, -150]"#,
+        ),
+        paper.replace(r#""model": "conical""#, r#""model": "linear""#),
+        paper.replace(
+            r#""count": 101, "first": [-500, 0, 400], "last": [500, 0, 400]"#,
+            r#""count": 2, "first": [30, 0, 300], "last": [31, 0, 500]"#,
+        ),
+    ];
+    for (p, json) in placements.iter().enumerate() {
+        let d = display(&format!("{{ {json} }}"));
+        let films = scattered_films(2000, d.screen.resolution.as_vec2());
+        for i in [0, 13, 40] {
+            let cam = DisplayCamera::new(&d, i);
+            let one: Vec<_> = (films.iter())
+                .map(|&f| cam.generate_ray(&CameraSample::at(f)))
+                .collect();
+            // Packets of every length, as a pixel's last packet can be short.
+            for len in 1..=8 {
+                let mut made = vec![None; films.len()];
+                for (f, m) in films.chunks(len).zip(made.chunks_mut(len)) {
+                    let samples: Vec<_> = f.iter().map(|&f| CameraSample::at(f)).collect();
+                    cam.generate_rays(&samples, m);
+                }
+                for (k, (a, b)) in one.iter().zip(&made).enumerate() {
+                    assert_eq!(
+                        ray_bits(a),
+                        ray_bits(b),
+                        "placement {p}, projector {i}, sample {k}"
+                    );
+                }
+            }
+            if p == 0 {
+                assert!(
+                    one.iter().all(Option::is_some),
+                    "the paper's cones all meet the line"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn eye_lanes_decide_the_papers_samples_as_the_scalar_camera() {
+    use parallax::display::eye_lanes::{eyes, Eye};
+    if !parallax::core::cpu::has_avx2() {
+        return;
+    }
+    let d = display(&format!("{{ {} }}", paper_display("", "0.158")));
+    let films = scattered_films(4000, d.screen.resolution.as_vec2());
+    let cam = DisplayCamera::new(&d, 7);
+    let mut decided = 0;
+    for f in films.chunks_exact(4) {
+        // SAFETY: AVX2 checked above.
+        let lanes = unsafe { eyes(&d, d.projectors[7], &[f[0], f[1], f[2], f[3]]) };
+        for (film, lane) in f.iter().zip(lanes) {
+            let s = d.screen.point(film.x as f64, film.y as f64);
+            if let Eye::Decided(ls, e) = lane {
+                decided += 1;
+                assert_eq!(
+                    ls.to_array().map(f64::to_bits),
+                    s.to_array().map(f64::to_bits)
+                );
+                let bits = |e: Option<DVec3>| e.map(|e| e.to_array().map(f64::to_bits));
+                assert_eq!(bits(e), bits(cam.eye_for(s)), "film {film}");
+            }
+        }
+    }
+    assert_eq!(
+        decided,
+        films.len(),
+        "every sample of the paper's display is decided in lanes"
+    );
+}

@@ -86,6 +86,21 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 5)]
         repeats: u32,
     },
+    /// One projector film's display-camera rays for a display scene, one at a time and in
+    /// the render's packets of 8: nanoseconds per ray, one thread.
+    Cameras {
+        /// A scene file with a display block (for example scenes/display_paper.json).
+        scene: PathBuf,
+        /// The projector whose camera makes the rays [default: the middle one].
+        #[arg(long)]
+        projector: Option<usize>,
+        /// Samples per pixel.
+        #[arg(long, default_value_t = 8)]
+        spp: u32,
+        /// Rounds each way; the best is reported.
+        #[arg(long, default_value_t = 5)]
+        repeats: u32,
+    },
     /// ε = (L − L*)/L* against wall time for every solver, on a display run's films.
     Optimize {
         /// A folder written by `parallax display`.
@@ -139,6 +154,12 @@ impl BenchArgs {
                 images,
                 repeats,
             }) => run_bench_metrics(resolution, images, repeats),
+            Some(BenchCommand::Cameras {
+                scene,
+                projector,
+                spp,
+                repeats,
+            }) => run_bench_cameras(&scene, projector, spp, repeats),
             Some(BenchCommand::Optimize {
                 dir,
                 pixels,
@@ -224,6 +245,30 @@ fn run_bench_metrics(resolution: UVec2, images: usize, repeats: u32) -> Result<(
     println!(
         "{images} images of {}x{} scored together: {:.2} ms per image (best of {repeats}; SSIM of the first {:.4})",
         resolution.x, resolution.y, t.ms_per_image, t.ssim
+    );
+    Ok(())
+}
+
+fn run_bench_cameras(scene: &Path, projector: Option<usize>, spp: u32, repeats: u32) -> Result<()> {
+    let loaded = parallax::scene::load(scene, parallax::scene::LoadOptions::default())?;
+    let d = loaded.display.ok_or_else(|| {
+        Error::msg(format!(
+            "bench cameras: {}: the scene has no `display` block",
+            scene.display()
+        ))
+    })?;
+    let count = d.projector_count();
+    let p = projector.unwrap_or(count / 2);
+    if p >= count || spp == 0 || repeats == 0 {
+        return Err(Error::msg(format!(
+            "bench cameras: --projector must be below the display's {count}, --spp and --repeats at least 1"
+        )));
+    }
+    let t = parallax::tools::camera_bench::measure(&d, p, spp, repeats)?;
+    println!(
+        "{} rays of projector {p} (of {count}), one thread: {:.1} ns per ray one at a time, \
+         {:.1} ns per ray in packets of 8 (best of {repeats}; the same rays)",
+        t.rays, t.one_ns, t.packet_ns
     );
     Ok(())
 }

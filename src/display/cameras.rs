@@ -1,6 +1,7 @@
 //! The display's cameras: a viewer's off-axis pinhole (ground truth) and the display camera of
 //! one projector (paper, section II-B).
 
+use super::eye_lanes::{self, Eye, LANES};
 use super::Display;
 use crate::core::geometry::Ray;
 use crate::render::camera::{Camera, Pinhole};
@@ -40,13 +41,44 @@ impl<'a> DisplayCamera<'a> {
     }
 }
 
+impl DisplayCamera<'_> {
+    /// The scene ray e → s, none where e and s meet in the world.
+    fn ray_between(&self, s: DVec3, e: DVec3) -> Option<Ray> {
+        let screen = &self.display.screen;
+        let origin = screen.to_world(e);
+        let dir = screen.to_world(s) - origin;
+        (dir.length_squared() > 0.0).then(|| Ray::new(origin, dir))
+    }
+}
+
 impl Camera for DisplayCamera<'_> {
     fn generate_ray(&self, sample: &CameraSample) -> Option<Ray> {
         let screen = &self.display.screen;
         let s = screen.point(sample.film.x as f64, sample.film.y as f64);
-        let e = self.eye_for(s)?;
-        let origin = screen.to_world(e);
-        let dir = screen.to_world(s) - origin;
-        (dir.length_squared() > 0.0).then(|| Ray::new(origin, dir))
+        self.ray_between(s, self.eye_for(s)?)
+    }
+
+    /// Four samples at a time through [`eye_lanes::eyes`] where the CPU has AVX2: the same
+    /// rays, bit for bit.
+    fn generate_rays(&self, samples: &[CameraSample], rays: &mut [Option<Ray>]) {
+        if !crate::core::cpu::has_avx2() {
+            return samples
+                .iter()
+                .zip(rays)
+                .for_each(|(sample, ray)| *ray = self.generate_ray(sample));
+        }
+        #[cfg(target_arch = "x86_64")]
+        for (samples, rays) in samples.chunks(LANES).zip(rays.chunks_mut(LANES)) {
+            // A short chunk repeats its last sample in the spare lanes.
+            let films = std::array::from_fn(|i| samples[i.min(samples.len() - 1)].film);
+            // SAFETY: AVX2 was checked above.
+            let eyes = unsafe { eye_lanes::eyes(self.display, self.projector, &films) };
+            for ((sample, ray), eye) in samples.iter().zip(rays).zip(eyes) {
+                *ray = match eye {
+                    Eye::Decided(s, e) => e.and_then(|e| self.ray_between(s, e)),
+                    Eye::Undecided => self.generate_ray(sample),
+                };
+            }
+        }
     }
 }

@@ -11,6 +11,7 @@ pub mod cache;
 pub mod cameras;
 pub mod compare;
 pub mod evaluate;
+pub mod eye_lanes;
 pub mod parse;
 pub mod perceive;
 pub mod pipeline;

@@ -16,6 +16,14 @@ pub trait Camera: Send + Sync {
     /// counted).
     fn generate_ray(&self, sample: &CameraSample) -> Option<Ray>;
 
+    /// [`Camera::generate_ray`] for each of `samples` into `rays` (as long): a camera whose
+    /// rays are cheaper made together overrides it, with the same rays.
+    fn generate_rays(&self, samples: &[CameraSample], rays: &mut [Option<Ray>]) {
+        for (sample, ray) in samples.iter().zip(rays) {
+            *ray = self.generate_ray(sample);
+        }
+    }
+
     /// The differentials of `ray`, [`Camera::generate_ray`]'s ray for `sample`, unscaled;
     /// `None` where the camera has none (the hit's texture footprint is then zero). By
     /// default pbrt-v3's Camera::GenerateRayDifferential: finite differences of rays a

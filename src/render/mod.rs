@@ -94,10 +94,21 @@ impl RenderJob<'_> {
         // one by one in sample order.
         for start in (0..spp).step_by(PACKET_LANES) {
             let end = (start + PACKET_LANES as u32).min(spp);
+            let count = (end - start) as usize;
             let mut started = (start..end).map(|i| PixelSample::start(self.sampler, pixel, i));
             let (camera0, samples0) = started.next().expect("start < end");
+            let mut cameras = [camera0; PACKET_LANES];
             let mut streams: [PixelSample; PACKET_LANES] =
                 std::array::from_fn(|_| samples0.clone());
+            for (i, (camera_sample, samples)) in started.enumerate() {
+                (cameras[i + 1], streams[i + 1]) = (camera_sample, samples);
+            }
+            for camera_sample in &mut cameras[..count] {
+                camera_sample.film -= shift;
+            }
+            let mut made = [None; PACKET_LANES];
+            self.camera
+                .generate_rays(&cameras[..count], &mut made[..count]);
             let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES];
             // Differentials only where textures filter over footprints: empty (and free)
             // otherwise.
@@ -107,15 +118,15 @@ impl RenderJob<'_> {
             }
             let mut films = [Vec2::ZERO; PACKET_LANES];
             let mut n = 0;
-            for (mut camera_sample, samples) in std::iter::once((camera0, samples0)).chain(started)
-            {
-                camera_sample.film -= shift;
-                match self.camera.generate_ray(&camera_sample) {
+            for (i, (camera_sample, made)) in cameras[..count].iter().zip(made).enumerate() {
+                match made {
                     Some(ray) => {
                         if let Some(d) = diffs.get_mut(n) {
-                            *d = self.differential(&camera_sample, &ray, spp);
+                            *d = self.differential(camera_sample, &ray, spp);
                         }
-                        (rays[n], streams[n], films[n]) = (ray, samples, camera_sample.film);
+                        // The lanes that made a ray move to the front, in order (n ≤ i).
+                        streams.swap(n, i);
+                        (rays[n], films[n]) = (ray, camera_sample.film);
                         n += 1;
                     }
                     None => {

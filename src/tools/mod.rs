@@ -3,6 +3,7 @@
 //! nothing in core, scene, render, import, display or optimizer depends on them.
 
 pub mod bench;
+pub mod camera_bench;
 pub mod exr_bench;
 pub mod metrics_bench;
 pub mod optimizer_bench;
