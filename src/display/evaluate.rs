@@ -36,32 +36,81 @@ pub struct ScoreSet<'a> {
 }
 
 /// What every viewer of a set perceives along one row at every snapshot.
+///
+/// Pixels are written a block of [`PerceivedRow::BLOCK`] at a time ([`PerceivedRow::pixel`]):
+/// one pixel's values for every viewer and snapshot are scattered over the whole row, so
+/// written straight into it each pixel touched a thousand cache lines; staged, a pixel's
+/// values are contiguous, and each block moves into the row in runs of whole cache lines.
 #[derive(Clone, Debug)]
 pub struct PerceivedRow {
+    /// [snapshot][viewer][x].
     values: Vec<Vec3>,
+    snapshots: usize,
     viewers: usize,
     w: usize,
+    /// The block being written: [pixel in block][viewer][snapshot].
+    stage: Vec<Vec3>,
+    /// The first pixel of the staged block, and how many of its pixels were written.
+    staged: Option<(usize, usize)>,
 }
 
 impl PerceivedRow {
+    /// Pixels staged together.
+    pub const BLOCK: usize = 16;
+
     /// A black row of `w` pixels for `snapshots` × `viewers` images.
     pub fn new(snapshots: usize, viewers: usize, w: usize) -> Self {
         PerceivedRow {
             values: vec![Vec3::ZERO; snapshots * viewers * w],
+            snapshots,
             viewers,
             w,
+            stage: vec![Vec3::ZERO; Self::BLOCK * snapshots * viewers],
+            staged: None,
         }
     }
 
-    /// Snapshot `s`'s row as viewer `k` perceives it.
+    /// Snapshot `s`'s row as viewer `k` perceives it ([`PerceivedRow::flush`] first).
     pub fn get(&self, s: usize, k: usize) -> &[Vec3] {
+        debug_assert!(self.staged.is_none(), "a staged block was not flushed");
         let start = (s * self.viewers + k) * self.w;
         &self.values[start..start + self.w]
     }
 
-    /// Sets pixel `x` of snapshot `s` for viewer `k`.
-    pub fn set(&mut self, s: usize, k: usize, x: usize, v: Vec3) {
-        self.values[(s * self.viewers + k) * self.w + x] = v;
+    /// Pixel `x`'s values, [viewer][snapshot] (index `k * snapshots + s`), to be set in
+    /// full; pixels go left to right.
+    pub fn pixel(&mut self, x: usize) -> &mut [Vec3] {
+        let x0 = x - x % Self::BLOCK;
+        match self.staged {
+            Some((first, _)) if first == x0 => {}
+            _ => {
+                self.flush();
+                self.staged = Some((x0, 0));
+            }
+        }
+        let n = self.snapshots * self.viewers;
+        let j = x - x0;
+        if let Some((_, written)) = &mut self.staged {
+            *written = (*written).max(j + 1);
+        }
+        &mut self.stage[j * n..(j + 1) * n]
+    }
+
+    /// Moves the staged block into the row.
+    pub fn flush(&mut self) {
+        let Some((x0, len)) = self.staged.take() else {
+            return;
+        };
+        let (ns, n) = (self.snapshots, self.snapshots * self.viewers);
+        for k in 0..self.viewers {
+            for s in 0..ns {
+                let start = (s * self.viewers + k) * self.w + x0;
+                let out = &mut self.values[start..start + len];
+                for (j, v) in out.iter_mut().enumerate() {
+                    *v = self.stage[j * n + k * ns + s];
+                }
+            }
+        }
     }
 }
 
@@ -165,5 +214,48 @@ impl ScoreSums {
             }
         }
         scores
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A value that names its snapshot, viewer and pixel.
+    fn value(s: usize, k: usize, x: usize) -> Vec3 {
+        Vec3::new(s as f32, k as f32, x as f32 + 0.5)
+    }
+
+    #[test]
+    fn staged_pixels_land_where_get_reads_them() {
+        let (snapshots, viewers) = (3, 5);
+        // Widths below, at and across block boundaries.
+        for w in [
+            1,
+            7,
+            PerceivedRow::BLOCK,
+            PerceivedRow::BLOCK + 1,
+            3 * PerceivedRow::BLOCK + 5,
+        ] {
+            let mut row = PerceivedRow::new(snapshots, viewers, w);
+            // Twice over the same memory, as the stage reuses rows.
+            for round in 0..2 {
+                for x in 0..w {
+                    let px = row.pixel(x);
+                    for k in 0..viewers {
+                        for s in 0..snapshots {
+                            px[k * snapshots + s] = value(s + round, k, x);
+                        }
+                    }
+                }
+                row.flush();
+                for s in 0..snapshots {
+                    for k in 0..viewers {
+                        let want: Vec<Vec3> = (0..w).map(|x| value(s + round, k, x)).collect();
+                        assert_eq!(row.get(s, k), &want[..], "w {w}, s {s}, k {k}");
+                    }
+                }
+            }
+        }
     }
 }

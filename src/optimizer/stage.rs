@@ -366,6 +366,9 @@ impl RowJob<'_> {
                 *warm = solved.map(|s| Some(s.point));
             }
         }
+        for row in &mut rows {
+            row.perceived.iter_mut().for_each(PerceivedRow::flush);
+        }
         rows
     }
 
@@ -455,15 +458,17 @@ impl RowJob<'_> {
         }
         let mut lives = ps.lives.iter();
         for (set, out) in self.sets.iter().zip(&mut row.perceived) {
+            let pixel = out.pixel(x);
             for k in 0..set.viewers.len() {
                 let live = lives.next().expect("one list per viewer");
+                let at = &mut pixel[k * snapshots..(k + 1) * snapshots];
                 let mut v = Vec3::ZERO;
-                for (s, c) in ps.values.chunks_exact(m).enumerate() {
+                for ((c, out), &repeat) in ps.values.chunks_exact(m).zip(at).zip(&ps.repeats) {
                     // A snapshot that repeats the one before perceives the same.
-                    if !ps.repeats[s] {
+                    if !repeat {
                         v = weighted_sum(live, |i| c[i]);
                     }
-                    out.set(s, k, x, v);
+                    *out = v;
                 }
             }
         }
