@@ -4,7 +4,7 @@
 use super::eye_lanes::{self, Eye, LANES};
 use super::Display;
 use crate::core::geometry::Ray;
-use crate::render::camera::{Camera, Pinhole};
+use crate::render::camera::{rays_one_at_a_time, Camera, Pinhole};
 use crate::render::sampler::CameraSample;
 use glam::{DVec3, UVec2};
 
@@ -62,10 +62,7 @@ impl Camera for DisplayCamera<'_> {
     /// rays, bit for bit.
     fn generate_rays(&self, samples: &[CameraSample], rays: &mut [Option<Ray>]) {
         if !crate::core::cpu::has_avx2() {
-            return samples
-                .iter()
-                .zip(rays)
-                .for_each(|(sample, ray)| *ray = self.generate_ray(sample));
+            return rays_one_at_a_time(self, samples, rays);
         }
         #[cfg(target_arch = "x86_64")]
         for (samples, rays) in samples.chunks(LANES).zip(rays.chunks_mut(LANES)) {

@@ -50,8 +50,8 @@ pub struct PerceivedRow {
     w: usize,
     /// The block being written: [pixel in block][viewer][snapshot].
     stage: Vec<Vec3>,
-    /// The first pixel of the staged block, and how many of its pixels were written.
-    staged: Option<(usize, usize)>,
+    /// The first pixel of the staged block.
+    staged: Option<usize>,
 }
 
 impl PerceivedRow {
@@ -81,26 +81,20 @@ impl PerceivedRow {
     /// full; pixels go left to right.
     pub fn pixel(&mut self, x: usize) -> &mut [Vec3] {
         let x0 = x - x % Self::BLOCK;
-        match self.staged {
-            Some((first, _)) if first == x0 => {}
-            _ => {
-                self.flush();
-                self.staged = Some((x0, 0));
-            }
+        if self.staged != Some(x0) {
+            self.flush();
+            self.staged = Some(x0);
         }
         let n = self.snapshots * self.viewers;
-        let j = x - x0;
-        if let Some((_, written)) = &mut self.staged {
-            *written = (*written).max(j + 1);
-        }
-        &mut self.stage[j * n..(j + 1) * n]
+        &mut self.stage[(x - x0) * n..(x - x0 + 1) * n]
     }
 
-    /// Moves the staged block into the row.
+    /// Moves the staged block (every pixel of it within the row) into the row.
     pub fn flush(&mut self) {
-        let Some((x0, len)) = self.staged.take() else {
+        let Some(x0) = self.staged.take() else {
             return;
         };
+        let len = Self::BLOCK.min(self.w - x0);
         let (ns, n) = (self.snapshots, self.snapshots * self.viewers);
         for k in 0..self.viewers {
             for s in 0..ns {

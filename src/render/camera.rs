@@ -9,6 +9,17 @@ use crate::core::sampling::concentric_disk;
 use crate::render::sampler::CameraSample;
 use glam::{UVec2, Vec2, Vec3};
 
+/// [`Camera::generate_rays`] the plain way: [`Camera::generate_ray`] for each sample.
+pub fn rays_one_at_a_time<C: Camera + ?Sized>(
+    camera: &C,
+    samples: &[CameraSample],
+    rays: &mut [Option<Ray>],
+) {
+    for (sample, ray) in samples.iter().zip(rays) {
+        *ray = camera.generate_ray(sample);
+    }
+}
+
 /// Turns a film position into a primary ray.
 pub trait Camera: Send + Sync {
     /// The ray through the sample's film point (raster coordinates of the camera's own
@@ -19,9 +30,7 @@ pub trait Camera: Send + Sync {
     /// [`Camera::generate_ray`] for each of `samples` into `rays` (as long): a camera whose
     /// rays are cheaper made together overrides it, with the same rays.
     fn generate_rays(&self, samples: &[CameraSample], rays: &mut [Option<Ray>]) {
-        for (sample, ray) in samples.iter().zip(rays) {
-            *ray = self.generate_ray(sample);
-        }
+        rays_one_at_a_time(self, samples, rays);
     }
 
     /// The differentials of `ray`, [`Camera::generate_ray`]'s ray for `sample`, unscaled;

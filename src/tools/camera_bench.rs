@@ -53,7 +53,8 @@ pub fn measure(d: &Display, projector: usize, spp: u32, repeats: u32) -> Result<
         }
         packet_s = packet_s.min(t.elapsed().as_secs_f64());
     }
-    let bits = |r: &Option<Ray>| r.map(|r| (r.origin.to_array(), r.dir.to_array()));
+    let bits =
+        |r: &Option<Ray>| r.map(|r| [r.origin, r.dir].map(|v| v.to_array().map(f32::to_bits)));
     if !one.iter().map(bits).eq(packets.iter().map(bits)) {
         return Err(Error::msg(
             "bench cameras: packets made rays other than the single rays",
