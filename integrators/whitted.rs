@@ -12,6 +12,8 @@ use crate::scene::light::Light;
 use crate::scene::material::SpecularSample;
 use crate::core::params::Params;
 use crate::render::sampler::PixelSample;
+use crate::core::lanes::V8;
+use crate::scene::hit_lanes::HitLanes;
 use crate::scene::world::{Intersection, World, PACKET_LANES};
 use glam::Vec3;
 
@@ -44,19 +46,33 @@ impl Integrator for Whitted {
         self.li_depth(&Traced { ray, diff, depth: 0 }, hit, world, samples)
     }
 
-    /// Camera rays' shadow rays are traced together: light by light, every sample's light
-    /// sample is drawn and the shadow rays traced as one packet; then each sample's specular
-    /// lobes. Each sample draws its dimensions and sums its terms in the order
+    /// Camera rays' hits are shaded together: where every hit is on a plain triangle
+    /// ([`crate::scene::hit_lanes`]) and every light is distant, in lanes
+    /// ([`Whitted::direct_in_lanes`]); otherwise light by light, every sample's light sample
+    /// drawn and the shadow rays traced as one packet, then each sample's specular lobes.
+    /// Each sample draws its dimensions and sums its terms in the order
     /// [`Whitted::li_depth`] does.
     fn li_packet(
         &self,
         rays: &[Ray],
         diffs: &[Option<RayDifferential>],
-        hits: &[Option<Intersection<'_>>],
         world: &World,
         samples: &mut [PixelSample],
         out: &mut [Vec3],
     ) {
+        let mut traced = [None; PACKET_LANES];
+        let traced = &mut traced[..rays.len()];
+        world.trace_packet(rays, traced);
+        let only_distant = world.lights().iter().all(|l| matches!(l, Light::Distant { .. }));
+        if only_distant && !self.follows_specular(0, world) {
+            if let Some(lanes) = world.plain_hit_lanes(rays, traced) {
+                return self.direct_in_lanes(rays, &lanes, world, samples, out);
+            }
+        }
+        let mut hits = [None; PACKET_LANES];
+        let hits = &mut hits[..rays.len()];
+        world.intersections(rays, diffs, traced, hits);
+        let hits = &*hits;
         let mut at: [Option<Shading>; PACKET_LANES] = std::array::from_fn(|_| None);
         for (k, (ray, hit)) in rays.iter().zip(hits).enumerate() {
             at[k] = hit.as_ref().map(|isect| Shading::new(isect, ray, world));
@@ -87,6 +103,9 @@ impl Integrator for Whitted {
                     out[lanes[i]] += terms[i];
                 }
             }
+        }
+        if !self.follows_specular(0, world) {
+            return;
         }
         for (k, hit) in hits.iter().enumerate() {
             if let (Some(isect), Some(sh)) = (hit, &at[k]) {
@@ -141,6 +160,68 @@ fn emitted(isect: &Intersection, sh: &Shading) -> Vec3 {
 }
 
 impl Whitted {
+    /// [`Whitted::li_packet`] where every hit is on a plain triangle, every light is
+    /// distant and no specular lobe is followed: each lane's terms as
+    /// [`Whitted::light_term`] makes them, bit for bit, the lanes' geometry made together.
+    fn direct_in_lanes(
+        &self,
+        rays: &[Ray],
+        lanes: &HitLanes,
+        world: &World,
+        samples: &mut [PixelSample],
+        out: &mut [Vec3],
+    ) {
+        for (k, ray) in rays.iter().enumerate() {
+            // A plain surface emits nothing.
+            out[k] = if lanes.hit[k] { Vec3::ZERO } else { world.escaped(ray) };
+        }
+        let wo_local = lanes.to_local(lanes.wo);
+        let wo_n = lanes.wo.dot(lanes.n);
+        for light in world.lights() {
+            let &Light::Distant { to_light, radiance } = light else {
+                unreachable!("only distant lights come here");
+            };
+            let wi = V8::splat(to_light);
+            let wi_local = lanes.to_local(wi);
+            let reflect = (wi.dot(lanes.n) * wo_n).0.map(|c| c > 0.0);
+            let cos = wi.dot(lanes.ns).abs();
+            // The shadow ray's direction as `Ray::new` normalizes it.
+            let dir = to_light.normalize();
+            let mut lane = [0usize; PACKET_LANES];
+            let mut terms = [Vec3::ZERO; PACKET_LANES];
+            let mut shadow_rays = [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES];
+            let mut n = 0;
+            for (k, material) in lanes.material.iter().enumerate().take(rays.len()) {
+                let Some(material) = material else {
+                    continue;
+                };
+                // A distant light's sample does not read its 2D value.
+                samples[k].skip(2);
+                // `Light::sample_li`: a black light's sample carries nothing.
+                if radiance == Vec3::ZERO {
+                    continue;
+                }
+                let f = material.f(wo_local.lane(k), wi_local.lane(k), reflect[k]);
+                if self.skips.skip_shadow_rays && f == Vec3::ZERO {
+                    continue;
+                }
+                let origin = lanes.point(k).offset_origin(to_light);
+                let pdf = 1.0;
+                terms[n] = f * radiance * cos.0[k] / pdf;
+                shadow_rays[n] = Ray { origin, dir, t_max: f32::INFINITY };
+                lane[n] = k;
+                n += 1;
+            }
+            let mut blocked = [false; PACKET_LANES];
+            world.occluded_packet(&shadow_rays[..n], &mut blocked[..n]);
+            for i in 0..n {
+                if !blocked[i] {
+                    out[lane[i]] += terms[i];
+                }
+            }
+        }
+    }
+
     fn li_depth(
         &self,
         traced: &Traced,
@@ -206,6 +287,15 @@ impl Whitted {
         Some((c, ls.shadow_ray))
     }
 
+    /// Whether a hit at `depth` samples its specular lobes: while depth + 1 < max_depth, and
+    /// in a world with specular materials. Without them no lobe can be sampled: skipping them
+    /// (and their sample dimensions, which nothing after them uses) leaves every pixel as it
+    /// was.
+    fn follows_specular(&self, depth: u32, world: &World) -> bool {
+        let no_lobes = self.skips.skip_specular && !world.has_specular();
+        depth + 1 < self.max_depth && !no_lobes
+    }
+
     /// Adds the specular reflection and transmission to `l`, recursing while depth + 1 <
     /// max_depth.
     fn specular_lobes(
@@ -217,10 +307,7 @@ impl Whitted {
         samples: &mut PixelSample,
         l: &mut Vec3,
     ) {
-        // Without specular materials no lobe can be sampled: skipping them (and their sample
-        // dimensions, which nothing after them uses) leaves every pixel as it was.
-        let no_lobes = self.skips.skip_specular && !world.has_specular();
-        if traced.depth + 1 >= self.max_depth || no_lobes {
+        if !self.follows_specular(traced.depth, world) {
             return;
         }
         // One 2D sample per lobe kind either way, as pbrt's BSDF::Sample_f takes it.

@@ -8,6 +8,7 @@ pub mod error;
 pub mod files;
 pub mod fingerprint;
 pub mod geometry;
+pub mod lanes;
 pub mod mesh;
 pub mod names;
 pub mod params;

@@ -4,7 +4,7 @@ use crate::core::error::Result;
 use crate::core::geometry::{Ray, RayDifferential};
 use crate::core::params::Params;
 use crate::render::sampler::PixelSample;
-use crate::scene::world::{Intersection, World};
+use crate::scene::world::{Intersection, World, PACKET_LANES};
 use glam::Vec3;
 
 /// A light transport algorithm plugin.
@@ -25,19 +25,22 @@ pub trait Integrator: Send + Sync {
         samples: &mut PixelSample,
     ) -> Vec3;
 
-    /// Radiance along each of a pixel's camera rays (at most [`crate::scene::world::PACKET_LANES`]) into `out`,
-    /// given their hits and their differentials (`diffs[k]` for ray k; a short list leaves
-    /// the rest without). The same as [`Integrator::li_hit`] on each, bit for bit; an
-    /// integrator may override it to trace the samples' next rays together.
+    /// Radiance along each of a pixel's camera rays (at most [`crate::scene::world::PACKET_LANES`])
+    /// into `out`, their nearest hits found here together ([`World::intersect_packet`]),
+    /// given their differentials (`diffs[k]` for ray k; a short list leaves the rest
+    /// without). The same as [`Integrator::li_hit`] on each, bit for bit; an integrator may
+    /// override it to shade the hits, or trace the samples' next rays, together.
     fn li_packet(
         &self,
         rays: &[Ray],
         diffs: &[Option<RayDifferential>],
-        hits: &[Option<Intersection<'_>>],
         world: &World,
         samples: &mut [PixelSample],
         out: &mut [Vec3],
     ) {
+        let mut hits = [None; PACKET_LANES];
+        let hits = &mut hits[..rays.len()];
+        world.intersect_packet(rays, diffs, hits);
         for k in 0..rays.len() {
             let diff = diffs.get(k).and_then(Option::as_ref);
             out[k] = self.li_hit(&rays[k], diff, hits[k], world, &mut samples[k]);

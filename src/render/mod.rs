@@ -135,15 +135,11 @@ impl RenderJob<'_> {
                     }
                 }
             }
-            let mut hits = [None; PACKET_LANES];
             let diffs = &diffs[..diffs.len().min(n)];
-            self.world
-                .intersect_packet(&rays[..n], diffs, &mut hits[..n]);
             let mut l = [Vec3::ZERO; PACKET_LANES];
             self.integrator.li_packet(
                 &rays[..n],
                 diffs,
-                &hits[..n],
                 self.world,
                 &mut streams[..n],
                 &mut l[..n],

@@ -138,6 +138,13 @@ impl<'a> PixelSample<'a> {
     pub fn get_2d(&mut self) -> Vec2 {
         self.sampler.get_2d(&mut self.cursor)
     }
+
+    /// Passes over the next `n` dimensions without computing their values (a draw whose
+    /// value the caller would not read): every value is fixed by (pixel, index,
+    /// dimension), so the draws after are the same.
+    pub fn skip(&mut self, n: u32) {
+        self.cursor.take(n);
+    }
 }
 
 /// What a sampler needs to know about the render it serves.

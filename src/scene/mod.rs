@@ -7,6 +7,7 @@
 pub mod accel;
 pub mod bsdf;
 pub mod envmap;
+pub mod hit_lanes;
 pub mod light;
 pub mod material;
 pub mod packet;

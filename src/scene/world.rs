@@ -4,10 +4,11 @@
 use crate::core::error::{Error, Result};
 use crate::core::fingerprint::Fingerprint;
 use crate::core::geometry::{Frame, Ray, RayDifferential, SurfacePoint};
-use crate::scene::accel::{Accel, AccelOptions, Hit};
+pub use crate::scene::accel::Hit;
+use crate::scene::accel::{Accel, AccelOptions};
 use crate::scene::bsdf::Bsdf;
 use crate::scene::light::Light;
-use crate::scene::material::SurfaceMaterial;
+use crate::scene::material::{Material, SurfaceMaterial};
 pub use crate::scene::packet::LANES as PACKET_LANES;
 use crate::scene::quadric::{Quadric, QuadricPoint};
 use crate::scene::shape::{Geometry, Primitive, Sphere, Triangle, NO_ATTRS, NO_LIGHT};
@@ -61,6 +62,9 @@ pub struct World {
     has_bump: bool,
     /// Some material may be anisotropic.
     has_anisotropic: bool,
+    /// Per material, whether it is plain ([`crate::scene::hit_lanes`]): untextured, one
+    /// isotropic lobe set, no mix.
+    plain: Vec<bool>,
 }
 
 /// The bits of vectors' components, for [`World::fingerprint`].
@@ -278,7 +282,9 @@ impl WorldBuilder {
             .materials
             .iter()
             .any(SurfaceMaterial::may_be_anisotropic);
+        let plain = self.materials.iter().map(is_plain).collect();
         World {
+            plain,
             accel: Accel::build(self.prims, accel),
             materials: self.materials,
             textures: self.textures,
@@ -293,7 +299,24 @@ impl WorldBuilder {
     }
 }
 
+/// Whether a material's BSDF at every point is its own constant material, one isotropic
+/// lobe set: no texture, bump map or mix, not an uber, rough glass or translucent.
+fn is_plain(m: &SurfaceMaterial) -> bool {
+    let one = matches!(Bsdf::of(&m.base), Bsdf::One(_));
+    !m.is_textured() && m.mix.is_none() && !m.may_be_anisotropic() && one
+}
+
 impl World {
+    /// The accelerator.
+    pub(crate) fn accel(&self) -> &Accel {
+        &self.accel
+    }
+
+    /// Material `index`'s constant material, if it is plain ([`crate::scene::hit_lanes`]).
+    pub(crate) fn plain_material(&self, index: usize) -> Option<&Material> {
+        self.plain[index].then(|| &self.materials[index].base)
+    }
+
     /// All lights, area lights included.
     pub fn lights(&self) -> &[Light] {
         &self.lights
@@ -425,8 +448,26 @@ impl World {
         out: &mut [Option<Intersection<'a>>],
     ) {
         let mut hits = [None; PACKET_LANES];
-        self.accel.intersect_packet(rays, &mut hits[..rays.len()]);
-        let lanes = out.iter_mut().zip(hits).zip(rays);
+        self.trace_packet(rays, &mut hits[..rays.len()]);
+        self.intersections(rays, diffs, &hits[..rays.len()], out);
+    }
+
+    /// The nearest primitive hit of each ray (at most [`PACKET_LANES`]), traced together:
+    /// what [`World::intersections`] makes the surfaces of.
+    pub fn trace_packet(&self, rays: &[Ray], hits: &mut [Option<Hit>]) {
+        self.accel.intersect_packet(rays, hits);
+    }
+
+    /// The surfaces of `rays`' primitive hits ([`World::trace_packet`]), with footprints
+    /// as [`World::intersect_packet`] makes them.
+    pub fn intersections<'a>(
+        &'a self,
+        rays: &[Ray],
+        diffs: &[Option<RayDifferential>],
+        hits: &[Option<Hit>],
+        out: &mut [Option<Intersection<'a>>],
+    ) {
+        let lanes = out.iter_mut().zip(hits.iter().copied()).zip(rays);
         if !self.uses_footprints {
             for ((o, h), r) in lanes {
                 *o = h.map(|h| self.intersection(r, h, None));
@@ -677,10 +718,7 @@ impl World {
     fn triangle_point(&self, tri: &Triangle, b: Vec2) -> (SurfacePoint, Vec3) {
         let (p, p_error) = tri.point_at(b);
         let mut n = tri.normal();
-        let normals = (tri.attrs != NO_ATTRS)
-            .then(|| self.vertex_attrs[tri.attrs as usize].normals)
-            .filter(|n| n[0] != Vec3::ZERO);
-        let Some(normals) = normals else {
+        let Some(normals) = self.vertex_normals(tri) else {
             return (SurfacePoint { p, p_error, n }, n);
         };
         let ns = barycentric(normals, b).normalize_or_zero();
@@ -692,6 +730,14 @@ impl World {
             n = -n;
         }
         (SurfacePoint { p, p_error, n }, ns)
+    }
+
+    /// A triangle's vertex normals, where its mesh has them.
+    #[inline]
+    pub(crate) fn vertex_normals(&self, tri: &Triangle) -> Option<[Vec3; 3]> {
+        (tri.attrs != NO_ATTRS)
+            .then(|| self.vertex_attrs[tri.attrs as usize].normals)
+            .filter(|n| n[0] != Vec3::ZERO)
     }
 
     /// The (u, v) at barycentrics `b`: the mesh's, or pbrt's defaults.

@@ -1,0 +1,311 @@
+//! Eight f32 lanes as plain arrays, for structure-of-arrays arithmetic over a packet's hits.
+//!
+//! Every operation is one IEEE operation per lane, in the order the scalar code does it, so
+//! each lane's result is the scalar code's bit for bit whatever the compiler vectorizes the
+//! loops to. Functions here mirror the glam `Vec3` methods the scalar paths call (`dot`,
+//! `cross`, `normalize_or_zero`, `any_orthonormal_pair`), with glam's operation order.
+
+use glam::Vec3;
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// How many lanes.
+pub const N: usize = 8;
+
+/// Eight f32 values.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct F8(pub [f32; N]);
+
+/// Eight lanes' yes or no.
+pub type M8 = [bool; N];
+
+impl F8 {
+    /// Every lane `v`.
+    #[inline(always)]
+    pub fn splat(v: f32) -> Self {
+        F8([v; N])
+    }
+
+    #[inline(always)]
+    fn map(self, f: impl Fn(f32) -> f32) -> Self {
+        let mut out = self.0;
+        for v in &mut out {
+            *v = f(*v);
+        }
+        F8(out)
+    }
+
+    #[inline(always)]
+    fn zip(self, o: Self, f: impl Fn(f32, f32) -> f32) -> Self {
+        let mut out = self.0;
+        for (v, o) in out.iter_mut().zip(o.0) {
+            *v = f(*v, o);
+        }
+        F8(out)
+    }
+
+    /// |v| per lane.
+    #[inline(always)]
+    pub fn abs(self) -> Self {
+        self.map(f32::abs)
+    }
+
+    /// √v per lane.
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        self.map(f32::sqrt)
+    }
+
+    /// `f32::max` per lane.
+    #[inline(always)]
+    pub fn max(self, o: Self) -> Self {
+        self.zip(o, f32::max)
+    }
+
+    /// `f32::signum` per lane.
+    #[inline(always)]
+    pub fn signum(self) -> Self {
+        self.map(f32::signum)
+    }
+
+    /// Lanes below `o`.
+    #[inline(always)]
+    pub fn lt(self, o: Self) -> M8 {
+        std::array::from_fn(|i| self.0[i] < o.0[i])
+    }
+
+    /// `a` where `m`, else `b` (by bits, without a branch per lane).
+    #[inline(always)]
+    pub fn select(m: M8, a: Self, b: Self) -> Self {
+        let mut out = [0.0; N];
+        for i in 0..N {
+            let keep = (m[i] as u32).wrapping_neg();
+            out[i] = f32::from_bits((a.0[i].to_bits() & keep) | (b.0[i].to_bits() & !keep));
+        }
+        F8(out)
+    }
+}
+
+macro_rules! lane_op {
+    ($trait:ident, $f:ident, $op:tt) => {
+        impl $trait for F8 {
+            type Output = F8;
+            #[inline(always)]
+            fn $f(self, o: F8) -> F8 {
+                self.zip(o, |a, b| a $op b)
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+lane_op!(Div, div, /);
+
+impl Neg for F8 {
+    type Output = F8;
+    #[inline(always)]
+    fn neg(self) -> F8 {
+        self.map(|a| -a)
+    }
+}
+
+/// Eight 3-vectors, one per lane, as three [`F8`].
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct V8 {
+    /// x of each lane.
+    pub x: F8,
+    /// y of each lane.
+    pub y: F8,
+    /// z of each lane.
+    pub z: F8,
+}
+
+impl V8 {
+    /// Every lane `v`.
+    #[inline(always)]
+    pub fn splat(v: Vec3) -> Self {
+        V8 {
+            x: F8::splat(v.x),
+            y: F8::splat(v.y),
+            z: F8::splat(v.z),
+        }
+    }
+
+    /// The lanes from eight vectors.
+    #[inline(always)]
+    pub fn from_lanes(v: &[Vec3; N]) -> Self {
+        V8 {
+            x: F8(v.map(|v| v.x)),
+            y: F8(v.map(|v| v.y)),
+            z: F8(v.map(|v| v.z)),
+        }
+    }
+
+    /// Lane `i` as a vector.
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> Vec3 {
+        Vec3::new(self.x.0[i], self.y.0[i], self.z.0[i])
+    }
+
+    /// Each component times the lane's `s`.
+    #[inline(always)]
+    pub fn scale(self, s: F8) -> Self {
+        V8 {
+            x: self.x * s,
+            y: self.y * s,
+            z: self.z * s,
+        }
+    }
+
+    /// `Vec3::dot`: (x·x' + y·y') + z·z'.
+    #[inline(always)]
+    pub fn dot(self, o: Self) -> F8 {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+
+    /// `Vec3::cross`.
+    #[inline(always)]
+    pub fn cross(self, o: Self) -> Self {
+        V8 {
+            x: self.y * o.z - o.y * self.z,
+            y: self.z * o.x - o.z * self.x,
+            z: self.x * o.y - o.x * self.y,
+        }
+    }
+
+    /// Componentwise |v|.
+    #[inline(always)]
+    pub fn abs(self) -> Self {
+        V8 {
+            x: self.x.abs(),
+            y: self.y.abs(),
+            z: self.z.abs(),
+        }
+    }
+
+    /// `Vec3::normalize_or_zero`: times 1/√(v·v) where that is finite and positive, else 0.
+    #[inline(always)]
+    pub fn normalize_or_zero(self) -> Self {
+        let rcp = F8::splat(1.0) / self.dot(self).sqrt();
+        // Finite and positive: 0 < rcp < ∞ (NaN fails both).
+        let ok: M8 = std::array::from_fn(|i| (rcp.0[i] > 0.0) & (rcp.0[i] < f32::INFINITY));
+        V8::select(ok, self.scale(rcp), V8::default())
+    }
+
+    /// `Vec3::any_orthonormal_pair` of unit vectors (Duff et al.'s branchless frame).
+    #[inline(always)]
+    pub fn any_orthonormal_pair(self) -> (Self, Self) {
+        let one = F8::splat(1.0);
+        let sign = self.z.signum();
+        let a = -one / (sign + self.z);
+        let b = self.x * self.y * a;
+        (
+            V8 {
+                x: one + sign * self.x * self.x * a,
+                y: sign * b,
+                z: -sign * self.x,
+            },
+            V8 {
+                x: b,
+                y: sign + self.y * self.y * a,
+                z: -self.y,
+            },
+        )
+    }
+
+    /// Lane by lane `a` where `m`, else `b`.
+    #[inline(always)]
+    pub fn select(m: M8, a: Self, b: Self) -> Self {
+        V8 {
+            x: F8::select(m, a.x, b.x),
+            y: F8::select(m, a.y, b.y),
+            z: F8::select(m, a.z, b.z),
+        }
+    }
+}
+
+impl Add for V8 {
+    type Output = V8;
+    #[inline(always)]
+    fn add(self, o: V8) -> V8 {
+        V8 {
+            x: self.x + o.x,
+            y: self.y + o.y,
+            z: self.z + o.z,
+        }
+    }
+}
+
+impl Sub for V8 {
+    type Output = V8;
+    #[inline(always)]
+    fn sub(self, o: V8) -> V8 {
+        V8 {
+            x: self.x - o.x,
+            y: self.y - o.y,
+            z: self.z - o.z,
+        }
+    }
+}
+
+impl Neg for V8 {
+    type Output = V8;
+    #[inline(always)]
+    fn neg(self) -> V8 {
+        V8 {
+            x: -self.x,
+            y: -self.y,
+            z: -self.z,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Vectors with every kind of value the scalar paths meet: unit, tiny, huge, zero,
+    /// negative zero, infinite and NaN components.
+    fn vectors() -> [Vec3; N] {
+        [
+            Vec3::new(0.3, -0.8, 0.52).normalize(),
+            Vec3::new(1e-30, 2e-30, -1e-30),
+            Vec3::new(3e30, -1e30, 2e30),
+            Vec3::ZERO,
+            Vec3::new(-0.0, 0.0, -1.0),
+            Vec3::new(f32::INFINITY, 1.0, 0.0),
+            Vec3::new(f32::NAN, 0.5, 0.5),
+            Vec3::new(-0.6, 0.0, 0.8),
+        ]
+    }
+
+    fn bits(v: Vec3) -> [u32; 3] {
+        v.to_array().map(f32::to_bits)
+    }
+
+    #[test]
+    fn lanes_are_glams_scalar_results_bit_for_bit() {
+        let a = vectors();
+        let mut b = vectors();
+        b.rotate_left(3);
+        let (la, lb) = (V8::from_lanes(&a), V8::from_lanes(&b));
+        let (s, t) = la.normalize_or_zero().any_orthonormal_pair();
+        for i in 0..N {
+            let (x, y) = (a[i], b[i]);
+            assert_eq!(la.dot(lb).0[i].to_bits(), x.dot(y).to_bits(), "dot {i}");
+            assert_eq!(bits(la.cross(lb).lane(i)), bits(x.cross(y)), "cross {i}");
+            let n = x.normalize_or_zero();
+            assert_eq!(
+                bits(la.normalize_or_zero().lane(i)),
+                bits(n),
+                "normalize {i}"
+            );
+            let (ss, tt) = n.any_orthonormal_pair();
+            assert_eq!(
+                (bits(s.lane(i)), bits(t.lane(i))),
+                (bits(ss), bits(tt)),
+                "{i}"
+            );
+        }
+    }
+}

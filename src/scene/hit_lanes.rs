@@ -1,0 +1,169 @@
+//! A packet's hits as lanes (structure of arrays), where every hit is on a plain triangle:
+//! a triangle whose material is one untextured, isotropic lobe set without emission. There a
+//! hit needs only its point, normals and shading frame, made here for all lanes at once with
+//! the same IEEE operations as [`World::intersect`] and [`Frame::from_normal`] per hit.
+//!
+//! [`Frame::from_normal`]: crate::core::geometry::Frame::from_normal
+
+use crate::core::geometry::{gamma, Ray, SurfacePoint};
+use crate::core::lanes::{F8, M8, N, V8};
+use crate::scene::accel::Hit;
+use crate::scene::material::Material;
+use crate::scene::shape::{Geometry, NO_LIGHT};
+use crate::scene::world::World;
+use glam::Vec3;
+
+/// The hits of a packet's rays, each on a plain triangle or a miss.
+pub struct HitLanes<'a> {
+    /// Lanes whose ray hit.
+    pub hit: M8,
+    /// Each hit's material.
+    pub material: [Option<&'a Material>; N],
+    /// The points, as `Intersection::point.p`.
+    pub p: V8,
+    /// Their error bounds.
+    pub p_error: V8,
+    /// Geometric normals, on the shading normal's side.
+    pub n: V8,
+    /// The shading frame: tangents `s`, `t` and the shading normal `ns`.
+    pub s: V8,
+    /// Second tangent.
+    pub t: V8,
+    /// Unit shading normal.
+    pub ns: V8,
+    /// Directions toward the rays' origins (−dir).
+    pub wo: V8,
+}
+
+impl HitLanes<'_> {
+    /// Lane `k`'s surface point.
+    pub fn point(&self, k: usize) -> SurfacePoint {
+        SurfacePoint {
+            p: self.p.lane(k),
+            p_error: self.p_error.lane(k),
+            n: self.n.lane(k),
+        }
+    }
+
+    /// Directions `w` (world) in each lane's shading frame (`Frame::to_local`).
+    pub fn to_local(&self, w: V8) -> V8 {
+        V8 {
+            x: w.dot(self.s),
+            y: w.dot(self.t),
+            z: w.dot(self.ns),
+        }
+    }
+}
+
+impl World {
+    /// `rays`' hits (at most [`N`], from [`World::trace_packet`]) as lanes, if every hit is
+    /// on a plain triangle; `None` otherwise.
+    pub fn plain_hit_lanes(&self, rays: &[Ray], hits: &[Option<Hit>]) -> Option<HitLanes<'_>> {
+        let mut g = Gathered::default();
+        let mut material = [None; N];
+        for (k, (hit, ray)) in hits.iter().zip(rays).enumerate() {
+            let wo = -ray.dir;
+            (g.wo[0].0[k], g.wo[1].0[k], g.wo[2].0[k]) = (wo.x, wo.y, wo.z);
+            let Some(hit) = hit else {
+                continue;
+            };
+            let prim = &self.accel().primitives()[hit.prim as usize];
+            let Geometry::Triangle(tri) = &prim.geometry else {
+                return None;
+            };
+            if prim.light != NO_LIGHT {
+                return None;
+            }
+            material[k] = Some(self.plain_material(prim.material as usize)?);
+            g.hit[k] = true;
+            (g.u.0[k], g.v.0[k]) = (hit.record.uv.x, hit.record.uv.y);
+            g.set_corners(k, &tri.p);
+            if let Some(normals) = self.vertex_normals(tri) {
+                g.shaded[k] = true;
+                g.set_normals(k, &normals);
+            }
+        }
+        Some(g.lanes(material))
+    }
+}
+
+/// A packet's triangle data, lane by lane, before the arithmetic.
+#[derive(Default)]
+struct Gathered {
+    hit: M8,
+    shaded: M8,
+    u: F8,
+    v: F8,
+    /// [vertex][axis].
+    corner: [[F8; 3]; 3],
+    normal: [[F8; 3]; 3],
+    wo: [F8; 3],
+}
+
+impl Gathered {
+    fn set_corners(&mut self, k: usize, p: &[Vec3; 3]) {
+        for (c, p) in self.corner.iter_mut().zip(p) {
+            (c[0].0[k], c[1].0[k], c[2].0[k]) = (p.x, p.y, p.z);
+        }
+    }
+
+    fn set_normals(&mut self, k: usize, n: &[Vec3; 3]) {
+        for (c, n) in self.normal.iter_mut().zip(n) {
+            (c[0].0[k], c[1].0[k], c[2].0[k]) = (n.x, n.y, n.z);
+        }
+    }
+
+    /// The lanes' points, normals and frames: `Triangle::point_at`, `Triangle::normal`, the
+    /// vertex normals' barycentric mean normalized (the geometric normal where there is
+    /// none, or it is zero; else the geometric normal turned to its side), and the frame
+    /// `Frame::from_normal` makes around it.
+    fn lanes<'a>(&self, material: [Option<&'a Material>; N]) -> HitLanes<'a> {
+        #[cfg(target_arch = "x86_64")]
+        if crate::core::cpu::has_avx2() {
+            // SAFETY: the processor has AVX2.
+            return unsafe { self.lanes_avx2(material) };
+        }
+        self.lanes_in(material)
+    }
+
+    /// [`Gathered::lanes`] in AVX2 registers: the same operations, eight lanes at once.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn lanes_avx2<'a>(&self, material: [Option<&'a Material>; N]) -> HitLanes<'a> {
+        self.lanes_in(material)
+    }
+
+    #[inline(always)]
+    fn lanes_in<'a>(&self, material: [Option<&'a Material>; N]) -> HitLanes<'a> {
+        let v8 = |[x, y, z]: [F8; 3]| V8 { x, y, z };
+        let [p0, p1, p2] = self.corner.map(v8);
+        let (u, v) = (self.u, self.v);
+        let b0 = F8::splat(1.0) - u - v;
+        let mean = |[a0, a1, a2]: [V8; 3]| a0.scale(b0) + a1.scale(u) + a2.scale(v);
+        let p = mean([p0, p1, p2]);
+        let err = p0.scale(b0).abs() + p1.scale(u).abs() + p2.scale(v).abs();
+        let p_error = err.scale(F8::splat(gamma(7.0)));
+        let n = (p1 - p0).cross(p2 - p0).normalize_or_zero();
+        let interpolated = mean(self.normal.map(v8)).normalize_or_zero();
+        let zero = F8::default();
+        let usable: M8 = std::array::from_fn(|k| {
+            let z = |a: F8| a.0[k] == 0.0;
+            self.shaded[k] && !(z(interpolated.x) && z(interpolated.y) && z(interpolated.z))
+        });
+        let behind = n.dot(interpolated).lt(zero);
+        let turned: M8 = std::array::from_fn(|k| usable[k] && behind[k]);
+        let ns = V8::select(usable, interpolated, n);
+        let (s, t) = ns.any_orthonormal_pair();
+        HitLanes {
+            hit: self.hit,
+            material,
+            p,
+            p_error,
+            n: V8::select(turned, -n, n),
+            s,
+            t,
+            ns,
+            wo: v8(self.wo),
+        }
+    }
+}
