@@ -183,6 +183,12 @@ impl V8 {
         }
     }
 
+    /// `Vec3::normalize`: times 1/√(v·v).
+    #[inline(always)]
+    pub fn normalize(self) -> Self {
+        self.scale(F8::splat(1.0) / self.dot(self).sqrt())
+    }
+
     /// `Vec3::normalize_or_zero`: times 1/√(v·v) where that is finite and positive, else 0.
     #[inline(always)]
     pub fn normalize_or_zero(self) -> Self {
@@ -294,6 +300,9 @@ mod tests {
             let (x, y) = (a[i], b[i]);
             assert_eq!(la.dot(lb).0[i].to_bits(), x.dot(y).to_bits(), "dot {i}");
             assert_eq!(bits(la.cross(lb).lane(i)), bits(x.cross(y)), "cross {i}");
+            if x.length_squared() > 0.0 && x.is_finite() {
+                assert_eq!(bits(la.normalize().lane(i)), bits(x.normalize()), "{i}");
+            }
             let n = x.normalize_or_zero();
             assert_eq!(
                 bits(la.normalize_or_zero().lane(i)),
