@@ -171,6 +171,37 @@ impl Whitted {
         samples: &mut [PixelSample],
         out: &mut [Vec3],
     ) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::core::cpu::has_avx2() {
+            // SAFETY: the processor has AVX2.
+            return unsafe { self.direct_in_lanes_avx2(rays, lanes, world, samples, out) };
+        }
+        self.direct_in_lanes_in(rays, lanes, world, samples, out)
+    }
+
+    /// [`Whitted::direct_in_lanes`] in AVX2 registers: the same operations.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn direct_in_lanes_avx2(
+        &self,
+        rays: &[Ray],
+        lanes: &HitLanes,
+        world: &World,
+        samples: &mut [PixelSample],
+        out: &mut [Vec3],
+    ) {
+        self.direct_in_lanes_in(rays, lanes, world, samples, out)
+    }
+
+    #[inline(always)]
+    fn direct_in_lanes_in(
+        &self,
+        rays: &[Ray],
+        lanes: &HitLanes,
+        world: &World,
+        samples: &mut [PixelSample],
+        out: &mut [Vec3],
+    ) {
         for (k, ray) in rays.iter().enumerate() {
             // A plain surface emits nothing.
             out[k] = if lanes.hit[k] { Vec3::ZERO } else { world.escaped(ray) };
