@@ -83,26 +83,16 @@ impl Integrator for Whitted {
         }
         // Light by light, the samples' shadow rays toward it as one packet.
         for light in world.lights() {
-            let mut lanes = [0usize; PACKET_LANES];
-            let mut terms = [Vec3::ZERO; PACKET_LANES];
-            let mut shadow_rays = [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES];
-            let mut n = 0;
+            let mut shadows = Shadows::default();
             for (k, hit) in hits.iter().enumerate() {
                 let (Some(isect), Some(sh)) = (hit, &at[k]) else {
                     continue;
                 };
                 if let Some((c, shadow)) = self.light_term(light, isect, sh, &mut samples[k]) {
-                    (lanes[n], terms[n], shadow_rays[n]) = (k, c, shadow);
-                    n += 1;
+                    shadows.push(k, c, shadow);
                 }
             }
-            let mut blocked = [false; PACKET_LANES];
-            world.occluded_packet(&shadow_rays[..n], &mut blocked[..n]);
-            for i in 0..n {
-                if !blocked[i] {
-                    out[lanes[i]] += terms[i];
-                }
-            }
+            shadows.add_unoccluded(world, out);
         }
         if !self.follows_specular(0, world) {
             return;
@@ -116,6 +106,47 @@ impl Integrator for Whitted {
                     depth: 0,
                 };
                 self.specular_lobes(isect, sh, &traced, world, &mut samples[k], &mut out[k]);
+            }
+        }
+    }
+}
+
+/// One light's terms of a packet's samples and the shadow rays that decide them, traced
+/// together.
+struct Shadows {
+    n: usize,
+    lanes: [usize; PACKET_LANES],
+    terms: [Vec3; PACKET_LANES],
+    rays: [Ray; PACKET_LANES],
+}
+
+impl Default for Shadows {
+    fn default() -> Self {
+        Shadows {
+            n: 0,
+            lanes: [0; PACKET_LANES],
+            terms: [Vec3::ZERO; PACKET_LANES],
+            rays: [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES],
+        }
+    }
+}
+
+impl Shadows {
+    /// Sample `lane`'s term `c`, counted unless `ray` is blocked.
+    fn push(&mut self, lane: usize, c: Vec3, ray: Ray) {
+        let n = self.n;
+        (self.lanes[n], self.terms[n], self.rays[n]) = (lane, c, ray);
+        self.n += 1;
+    }
+
+    /// Traces the shadow rays as one packet and adds each unblocked term to its sample.
+    fn add_unoccluded(&self, world: &World, out: &mut [Vec3]) {
+        let n = self.n;
+        let mut blocked = [false; PACKET_LANES];
+        world.occluded_packet(&self.rays[..n], &mut blocked[..n]);
+        for i in 0..n {
+            if !blocked[i] {
+                out[self.lanes[i]] += self.terms[i];
             }
         }
     }
@@ -218,10 +249,7 @@ impl Whitted {
             let cos = wi.dot(lanes.ns).abs();
             // The shadow ray's direction as `Ray::new` normalizes it.
             let dir = to_light.normalize();
-            let mut lane = [0usize; PACKET_LANES];
-            let mut terms = [Vec3::ZERO; PACKET_LANES];
-            let mut shadow_rays = [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES];
-            let mut n = 0;
+            let mut shadows = Shadows::default();
             for (k, material) in lanes.material.iter().enumerate().take(rays.len()) {
                 let Some(material) = material else {
                     continue;
@@ -238,18 +266,14 @@ impl Whitted {
                 }
                 let origin = lanes.point(k).offset_origin(to_light);
                 let pdf = 1.0;
-                terms[n] = f * radiance * cos.0[k] / pdf;
-                shadow_rays[n] = Ray { origin, dir, t_max: f32::INFINITY };
-                lane[n] = k;
-                n += 1;
+                let shadow = Ray {
+                    origin,
+                    dir,
+                    t_max: f32::INFINITY,
+                };
+                shadows.push(k, f * radiance * cos.0[k] / pdf, shadow);
             }
-            let mut blocked = [false; PACKET_LANES];
-            world.occluded_packet(&shadow_rays[..n], &mut blocked[..n]);
-            for i in 0..n {
-                if !blocked[i] {
-                    out[lane[i]] += terms[i];
-                }
-            }
+            shadows.add_unoccluded(world, out);
         }
     }
 

@@ -1,5 +1,8 @@
 //! The display model against the paper's geometry and closed-form facts.
 
+mod common;
+
+use common::{assert_packets_are_single_rays, scattered_films};
 use glam::{DVec3, UVec2, Vec2, Vec3};
 use parallax::display::cameras::{viewer_camera, DisplayCamera};
 use parallax::display::perceive::perceive;
@@ -443,32 +446,6 @@ fn a_display_read_back_from_its_report_is_the_same_display() {
     );
 }
 
-/// Film positions over the screen and past its edges, from a fixed LCG.
-fn scattered_films(n: usize, res: Vec2) -> Vec<Vec2> {
-    let mut state = 0x2545_f491_4f6c_dd1du64;
-    let mut next = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 40) as f32 / (1u64 << 24) as f32
-    };
-    (0..n)
-        .map(|_| {
-            Vec2::new(
-                next() * (res.x + 20.0) - 10.0,
-                next() * (res.y + 20.0) - 10.0,
-            )
-        })
-        .collect()
-}
-
-fn ray_bits(r: &Option<parallax::core::geometry::Ray>) -> Option<[u32; 7]> {
-    r.map(|r| {
-        let (o, d) = (r.origin, r.dir);
-        [o.x, o.y, o.z, d.x, d.y, d.z, r.t_max].map(f32::to_bits)
-    })
-}
-
 #[test]
 fn display_camera_rays_made_four_at_a_time_are_its_rays_one_at_a_time() {
     let paper = paper_display("", "0.158");
@@ -495,24 +472,8 @@ fn display_camera_rays_made_four_at_a_time_are_its_rays_one_at_a_time() {
         let films = scattered_films(2000, d.screen.resolution.as_vec2());
         for i in [0, 13, 40] {
             let cam = DisplayCamera::new(&d, i);
-            let one: Vec<_> = (films.iter())
-                .map(|&f| cam.generate_ray(&CameraSample::at(f)))
-                .collect();
-            // Packets of every length, as a pixel's last packet can be short.
-            for len in 1..=8 {
-                let mut made = vec![None; films.len()];
-                for (f, m) in films.chunks(len).zip(made.chunks_mut(len)) {
-                    let samples: Vec<_> = f.iter().map(|&f| CameraSample::at(f)).collect();
-                    cam.generate_rays(&samples, m);
-                }
-                for (k, (a, b)) in one.iter().zip(&made).enumerate() {
-                    assert_eq!(
-                        ray_bits(a),
-                        ray_bits(b),
-                        "placement {p}, projector {i}, sample {k}"
-                    );
-                }
-            }
+            let what = format!("placement {p}, projector {i}");
+            let one = assert_packets_are_single_rays(&cam, &films, &what);
             if p == 0 {
                 assert!(
                     one.iter().all(Option::is_some),

@@ -200,3 +200,37 @@ fn packets_find_the_same_hits_as_single_rays() {
         "{hits} of {rays_checked}"
     );
 }
+
+/// A pinhole's packets of rays are its rays made one at a time, bit for bit, for off-axis
+/// windows and film points in and beyond the film, the eye in the window's plane included
+/// (where one film point is the eye and has no ray).
+#[test]
+fn pinhole_rays_made_in_lanes_are_its_rays_one_at_a_time() {
+    use glam::{UVec2, Vec2};
+    use parallax::render::camera::Pinhole;
+    let res = UVec2::new(800, 600);
+    let window =
+        |eye, center, right, size| Pinhole::through_window(eye, center, right, Vec3::Y, size, res);
+    let cameras = [
+        window(
+            Vec3::new(-500.0, 0.0, 400.0),
+            Vec3::ZERO,
+            Vec3::X,
+            Vec2::new(400.0, 300.0),
+        ),
+        window(
+            Vec3::new(3.0, -2.0, 0.5),
+            Vec3::new(0.1, 0.2, -1.0),
+            Vec3::new(0.6, 0.0, 0.8),
+            Vec2::new(1.3, 0.7),
+        ),
+        window(Vec3::ZERO, Vec3::ZERO, Vec3::X, Vec2::ONE),
+    ];
+    let mut films = common::scattered_films(2000, res.as_vec2());
+    films.extend([Vec2::new(400.0, 300.0), Vec2::ZERO, res.as_vec2()]);
+    for (c, cam) in cameras.iter().enumerate() {
+        let one = common::assert_packets_are_single_rays(cam, &films, &format!("camera {c}"));
+        let none = one.iter().filter(|r| r.is_none()).count();
+        assert_eq!(none, (c == 2) as usize, "camera {c}: rays missing");
+    }
+}

@@ -448,68 +448,6 @@ impl Camera for Pinhole {
 mod tests {
     use super::*;
 
-    /// A pinhole's packets of rays (every length a pixel's packet can have) are its rays
-    /// made one at a time, bit for bit, for off-axis windows and film points in and beyond
-    /// the film, the eye in the window's plane included (where a film point can be the eye).
-    #[test]
-    fn pinhole_rays_made_in_lanes_are_its_rays_one_at_a_time() {
-        let res = UVec2::new(800, 600);
-        let cameras = [
-            Pinhole::through_window(
-                Vec3::new(-500.0, 0.0, 400.0),
-                Vec3::ZERO,
-                Vec3::X,
-                Vec3::Y,
-                Vec2::new(400.0, 300.0),
-                res,
-            ),
-            Pinhole::through_window(
-                Vec3::new(3.0, -2.0, 0.5),
-                Vec3::new(0.1, 0.2, -1.0),
-                Vec3::new(0.6, 0.0, 0.8),
-                Vec3::new(0.0, 1.0, 0.0),
-                Vec2::new(1.3, 0.7),
-                res,
-            ),
-            // The eye at the window's centre: film point (400, 300) has no ray.
-            Pinhole::through_window(Vec3::ZERO, Vec3::ZERO, Vec3::X, Vec3::Y, Vec2::ONE, res),
-        ];
-        let mut seed = 1u32;
-        let mut films: Vec<Vec2> = (0..997)
-            .map(|_| {
-                seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
-                let (x, y) = (
-                    (seed >> 16) as f32 / 65536.0,
-                    (seed & 0xffff) as f32 / 65536.0,
-                );
-                Vec2::new(x * 900.0 - 50.0, y * 700.0 - 50.0)
-            })
-            .collect();
-        films.extend([Vec2::new(400.0, 300.0), Vec2::ZERO, res.as_vec2()]);
-        let bits =
-            |r: &Option<Ray>| r.map(|r| [r.origin, r.dir].map(|v| v.to_array().map(f32::to_bits)));
-        for (c, cam) in cameras.iter().enumerate() {
-            let one: Vec<_> = films
-                .iter()
-                .map(|&f| cam.generate_ray(&CameraSample::at(f)))
-                .collect();
-            assert_eq!(
-                one.iter().filter(|r| r.is_none()).count(),
-                (c == 2) as usize
-            );
-            for len in 1..=8 {
-                let mut made = vec![None; films.len()];
-                for (f, m) in films.chunks(len).zip(made.chunks_mut(len)) {
-                    let samples: Vec<_> = f.iter().map(|&f| CameraSample::at(f)).collect();
-                    cam.generate_rays(&samples, m);
-                }
-                for (k, (a, b)) in one.iter().zip(&made).enumerate() {
-                    assert_eq!(bits(a), bits(b), "camera {c}, packets of {len}, film {k}");
-                }
-            }
-        }
-    }
-
     #[test]
     fn the_environment_camera_maps_raster_to_equal_angles() {
         let v = serde_json::json!({"from": [1, 2, 3], "to": [1, 2, 2], "up": [0, 1, 0]});

@@ -200,3 +200,52 @@ pub fn assert_scene_refused(dir: &Path, name: &str, text: &str, expect: &str) {
     );
     assert!(!out.exists(), "{name}: an image was written");
 }
+
+/// `n` film points scattered over a `res` film and 10 pixels beyond each edge.
+pub fn scattered_films(n: usize, res: glam::Vec2) -> Vec<glam::Vec2> {
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 40) as f32 / (1u64 << 24) as f32
+    };
+    (0..n)
+        .map(|_| {
+            glam::Vec2::new(
+                next() * (res.x + 20.0) - 10.0,
+                next() * (res.y + 20.0) - 10.0,
+            )
+        })
+        .collect()
+}
+
+/// Asserts that `cam`'s rays for `films` made in packets of every length 1-8 (a pixel's
+/// last packet can be short) are its rays made one at a time, bit for bit; returns those.
+pub fn assert_packets_are_single_rays(
+    cam: &dyn parallax::render::camera::Camera,
+    films: &[glam::Vec2],
+    what: &str,
+) -> Vec<Option<parallax::core::geometry::Ray>> {
+    use parallax::render::sampler::CameraSample;
+    let bits = |r: &Option<parallax::core::geometry::Ray>| {
+        r.map(|r| {
+            let (o, d) = (r.origin, r.dir);
+            [o.x, o.y, o.z, d.x, d.y, d.z, r.t_max].map(f32::to_bits)
+        })
+    };
+    let one: Vec<_> = (films.iter())
+        .map(|&f| cam.generate_ray(&CameraSample::at(f)))
+        .collect();
+    for len in 1..=8 {
+        let mut made = vec![None; films.len()];
+        for (f, m) in films.chunks(len).zip(made.chunks_mut(len)) {
+            let samples: Vec<_> = f.iter().map(|&f| CameraSample::at(f)).collect();
+            cam.generate_rays(&samples, m);
+        }
+        for (k, (a, b)) in one.iter().zip(&made).enumerate() {
+            assert_eq!(bits(a), bits(b), "{what}, packets of {len}, sample {k}");
+        }
+    }
+    one
+}
