@@ -235,7 +235,10 @@ impl Whitted {
     ) {
         for (k, ray) in rays.iter().enumerate() {
             // A plain surface emits nothing.
-            out[k] = if lanes.hit[k] { Vec3::ZERO } else { world.escaped(ray) };
+            out[k] = match lanes.material[k] {
+                Some(_) => Vec3::ZERO,
+                None => world.escaped(ray),
+            };
         }
         let wo_local = lanes.to_local(lanes.wo);
         let wo_n = lanes.wo.dot(lanes.n);

@@ -15,9 +15,7 @@ use glam::Vec3;
 
 /// The hits of a packet's rays, each on a plain triangle or a miss.
 pub struct HitLanes<'a> {
-    /// Lanes whose ray hit.
-    pub hit: M8,
-    /// Each hit's material.
+    /// Each hit's material (none where the ray missed).
     pub material: [Option<&'a Material>; N],
     /// The points, as `Intersection::point.p`.
     pub p: V8,
@@ -75,7 +73,6 @@ impl World {
                 return None;
             }
             material[k] = Some(self.plain_material(prim.material as usize)?);
-            g.hit[k] = true;
             (g.u.0[k], g.v.0[k]) = (hit.record.uv.x, hit.record.uv.y);
             g.set_corners(k, &tri.p);
             if let Some(normals) = self.vertex_normals(tri) {
@@ -90,7 +87,6 @@ impl World {
 /// A packet's triangle data, lane by lane, before the arithmetic.
 #[derive(Default)]
 struct Gathered {
-    hit: M8,
     shaded: M8,
     u: F8,
     v: F8,
@@ -155,7 +151,6 @@ impl Gathered {
         let ns = V8::select(usable, interpolated, n);
         let (s, t) = ns.any_orthonormal_pair();
         HitLanes {
-            hit: self.hit,
             material,
             p,
             p_error,
