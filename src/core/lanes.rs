@@ -55,12 +55,6 @@ impl F8 {
         self.map(f32::sqrt)
     }
 
-    /// `f32::max` per lane.
-    #[inline(always)]
-    pub fn max(self, o: Self) -> Self {
-        self.zip(o, f32::max)
-    }
-
     /// `f32::signum` per lane.
     #[inline(always)]
     pub fn signum(self) -> Self {
