@@ -63,8 +63,7 @@ impl Integrator for Whitted {
         let mut traced = [None; PACKET_LANES];
         let traced = &mut traced[..rays.len()];
         world.trace_packet(rays, traced);
-        let only_distant = world.lights().iter().all(|l| matches!(l, Light::Distant { .. }));
-        if only_distant && !self.follows_specular(0, world) {
+        if world.only_distant_lights() && !self.follows_specular(0, world) {
             if let Some(lanes) = world.plain_hit_lanes(rays, traced) {
                 return self.direct_in_lanes(rays, &lanes, world, samples, out);
             }
@@ -126,7 +125,12 @@ impl Default for Shadows {
             n: 0,
             lanes: [0; PACKET_LANES],
             terms: [Vec3::ZERO; PACKET_LANES],
-            rays: [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES],
+            // Placeholders, overwritten before they are traced (no normalization needed).
+            rays: [Ray {
+                origin: Vec3::ZERO,
+                dir: Vec3::Z,
+                t_max: f32::INFINITY,
+            }; PACKET_LANES],
         }
     }
 }

@@ -62,6 +62,8 @@ pub struct World {
     has_bump: bool,
     /// Some material may be anisotropic.
     has_anisotropic: bool,
+    /// Every light is distant (none is an area light, a point light or the environment).
+    only_distant_lights: bool,
     /// Per material, whether it is plain ([`crate::scene::hit_lanes`]): untextured, one
     /// isotropic lobe set, no mix.
     plain: Vec<bool>,
@@ -283,8 +285,10 @@ impl WorldBuilder {
             .iter()
             .any(SurfaceMaterial::may_be_anisotropic);
         let plain = self.materials.iter().map(is_plain).collect();
+        let only_distant_lights = (self.lights.iter()).all(|l| matches!(l, Light::Distant { .. }));
         World {
             plain,
+            only_distant_lights,
             accel: Accel::build(self.prims, accel),
             materials: self.materials,
             textures: self.textures,
@@ -315,6 +319,11 @@ impl World {
     /// Material `index`'s constant material, if it is plain ([`crate::scene::hit_lanes`]).
     pub(crate) fn plain_material(&self, index: usize) -> Option<&Material> {
         self.plain[index].then(|| &self.materials[index].base)
+    }
+
+    /// Whether every light is distant, found once when the world is built.
+    pub fn only_distant_lights(&self) -> bool {
+        self.only_distant_lights
     }
 
     /// All lights, area lights included.
