@@ -92,7 +92,13 @@ fn along(taps: &[f64; 11], src: &[f64], out: &mut [f64], cols: std::ops::Range<u
             .map(|k| (k, reflect101(c as isize + k as isize - 5, w)))
             .fold(0.0, |a, (k, j)| a + taps[k] * src[j]);
     }
-    let (blocks, rest) = blocks(interior);
+    // Wide blocks: each column's sum is a chain of 11 dependent additions, and only many
+    // columns side by side keep the adder busy.
+    let (blocks, rest) = blocks_of(ALONG_BLOCK, interior);
+    for c in blocks {
+        along_block::<ALONG_BLOCK>(taps, src, out, c);
+    }
+    let (blocks, rest) = blocks_of(BLOCK, rest);
     for c in blocks {
         along_block::<BLOCK>(taps, src, out, c);
     }
@@ -112,14 +118,27 @@ fn window_rows<'a>(
     slots.map(|slot| &ring[(slot * planes + plane) * w..][..w])
 }
 
-/// Columns a block of the window passes holds in registers: two AVX2 vectors of f64.
+/// Columns a block of the window passes down the columns holds in registers: two AVX2
+/// vectors of f64 per sum.
 const BLOCK: usize = 8;
+
+/// Columns a block of the pass along a row holds in registers: eight AVX2 vectors of f64.
+const ALONG_BLOCK: usize = 32;
 
 /// The first columns of the whole blocks of `cols`, and the columns left after them.
 fn blocks(cols: std::ops::Range<usize>) -> (impl Iterator<Item = usize>, std::ops::Range<usize>) {
-    let whole = cols.len() / BLOCK * BLOCK;
+    blocks_of(BLOCK, cols)
+}
+
+/// The first columns of the whole blocks of `size` columns in `cols`, and the columns left
+/// after them.
+fn blocks_of(
+    size: usize,
+    cols: std::ops::Range<usize>,
+) -> (impl Iterator<Item = usize>, std::ops::Range<usize>) {
+    let whole = cols.len() / size * size;
     let rest = cols.start + whole..cols.end;
-    ((cols.start..cols.start + whole).step_by(BLOCK), rest)
+    ((cols.start..cols.start + whole).step_by(size), rest)
 }
 
 /// [`along`] for the `N` interior columns from `c0`: from zero, tap by tap in order.
@@ -184,6 +203,22 @@ fn down_image_block<const N: usize>(
     dxy[c0..c0 + N].copy_from_slice(&c);
 }
 
+/// The SSIM map (Wang et al. 2004, eq. 13) with constants (C1, C2) of columns whose window
+/// statistics are [μx, μy, E x², E y², E xy], into `map`.
+#[inline(always)]
+fn ssim_map(stats: [&[f64]; 5], (c1, c2): (f64, f64), map: &mut [f64]) {
+    let [ux, uy, xx, yy, xy] = stats;
+    let columns = ux.iter().zip(uy).zip(xx).zip(yy).zip(xy);
+    for (m, ((((&ux, &uy), &xx), &yy), &xy)) in map.iter_mut().zip(columns) {
+        let (vx, vy, vxy) = (xx - ux * ux, yy - uy * uy, xy - ux * uy);
+        *m =
+            ((2.0 * ux * uy + c1) * (2.0 * vxy + c2)) / ((ux * ux + uy * uy + c1) * (vx + vy + c2));
+    }
+}
+
+/// Columns of the SSIM map made before they are summed.
+const MAP_CHUNK: usize = 64;
+
 /// MSE and SSIM per channel of several images against one reference, fed a row at a time from
 /// the top. The separable 11×11 window is applied down the columns first, so only the last 11
 /// rows of input (f32, as given) are held, then along the row; no whole image is held, and
@@ -217,7 +252,6 @@ pub struct RowMetrics {
     down_reference: Vec<[Vec<f64>; 2]>,
     image: [Vec<f64>; 3],
     down: [Vec<f64>; 3],
-    map: Vec<f64>,
 }
 
 /// f32 planes per ring slot: the reference's 3 channels, then each image's.
@@ -264,7 +298,6 @@ impl RowMetrics {
             down_reference: (0..3).map(|_| [zeros(), zeros()]).collect(),
             image: [zeros(), zeros(), zeros()],
             down: [zeros(), zeros(), zeros()],
-            map: zeros(),
         }
     }
 
@@ -413,17 +446,30 @@ impl RowMetrics {
     /// reference and the current image, summed in column order.
     #[inline(always)]
     fn row_ssim(&mut self, ch: usize) -> f64 {
-        let (c1, c2) = self.constants();
+        let constants = self.constants();
         let cols = self.columns();
         let [ux, xx, xy] = &self.image;
         let [uy, yy] = &self.reference[ch];
-        for c in cols.clone() {
-            let (ux, uy) = (ux[c], uy[c]);
-            let (vx, vy, vxy) = (xx[c] - ux * ux, yy[c] - uy * uy, xy[c] - ux * uy);
-            self.map[c] = ((2.0 * ux * uy + c1) * (2.0 * vxy + c2))
-                / ((ux * ux + uy * uy + c1) * (vx + vy + c2));
+        let stats = [
+            &ux[cols.clone()],
+            &uy[cols.clone()],
+            &xx[cols.clone()],
+            &yy[cols.clone()],
+            &xy[cols.clone()],
+        ];
+        // The map a chunk of columns at a time (which vectorizes), summed in column order.
+        // From -0.0, as `Iterator::sum`: adding it changes nothing.
+        let mut sum = -0.0;
+        let mut map = [0.0; MAP_CHUNK];
+        for start in (0..cols.len()).step_by(MAP_CHUNK) {
+            let end = (start + MAP_CHUNK).min(cols.len());
+            let map = &mut map[..end - start];
+            ssim_map(stats.map(|v| &v[start..end]), constants, map);
+            for &v in map.iter() {
+                sum += v;
+            }
         }
-        self.map[cols].iter().sum()
+        sum
     }
 
     fn constants(&self) -> (f64, f64) {
