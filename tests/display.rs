@@ -129,6 +129,42 @@ fn weights_from_shared_projector_directions_follow_the_model() {
     }
 }
 
+/// `weights_toward_each` (a few viewers side by side along a row of projectors) gives each
+/// viewer's `weights_toward`, bit for bit: for any number of viewers, widths from narrow to
+/// wide, and projectors off a row (the per-projector path).
+#[test]
+fn weights_of_viewers_side_by_side_are_each_viewers_own() {
+    let tilted = paper_display("", "0.158").replace("[1000, 0, -400]", "[1000, 0, -300]");
+    let mut scenes: Vec<String> = ["1e-3", "0.05", "0.158", "2", "1e3"]
+        .iter()
+        .map(|sigma| paper_display("", sigma))
+        .collect();
+    scenes.push(tilted);
+    for scene in &scenes {
+        let d = display(&format!("{{ {scene} }}"));
+        let m = d.projector_count();
+        let mut dirs = ProjectorDirections::default();
+        for (u, v) in [(0, 0), (17, 9), (39, 29), (799, 599)] {
+            let s = d.screen.pixel_center(u, v);
+            d.projector_directions(s, &mut dirs);
+            for n in [0, 1, 3, 4, 5, 9, 101] {
+                let viewers: Vec<DVec3> = (0..n)
+                    .map(|k| d.viewers[(k * 37) % d.viewers.len()] + DVec3::X * k as f64)
+                    .collect();
+                let mut each = vec![f64::NAN; n * m];
+                d.weights_toward_each(&dirs, s, &viewers, &mut each);
+                let mut one = vec![f64::NAN; m];
+                for (k, &e) in viewers.iter().enumerate() {
+                    d.weights_toward(&dirs, s, e, &mut one);
+                    let got = &each[k * m..(k + 1) * m];
+                    let bits = |w: &[f64]| w.iter().map(|w| w.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(got), bits(&one), "viewer {k} of {n} at ({u}, {v})");
+                }
+            }
+        }
+    }
+}
+
 /// The row path of `weights_toward` (products of ratios from the peak) against the
 /// per-projector exps of `weights`, over every pixel and viewer of the paper's display at
 /// 40×30, and for widths from very narrow to very wide: equal to rounding.

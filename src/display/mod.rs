@@ -196,43 +196,107 @@ impl Display {
         }
     }
 
+    /// [`Display::weights_toward`] for each of `viewers`, into `out` (one row of
+    /// [`Display::projector_count`] weights per viewer): the same bits, viewer by viewer. Along
+    /// a row of projectors a few viewers are computed side by side, so that their chains of
+    /// products and sums overlap instead of waiting on one another.
+    pub fn weights_toward_each(
+        &self,
+        to_projectors: &ProjectorDirections,
+        s: DVec3,
+        viewers: &[DVec3],
+        out: &mut [f64],
+    ) {
+        let m = self.projector_count();
+        assert_eq!(
+            out.len(),
+            viewers.len() * m,
+            "one row of weights per viewer"
+        );
+        if let (Some(row), AngleMap::Tan, true) = (to_projectors.row, self.diffuser.angle, m > 0) {
+            let groups = viewers
+                .chunks(VIEWER_LANES)
+                .zip(out.chunks_mut(VIEWER_LANES * m));
+            for (es, out) in groups {
+                let mut rows = out.chunks_exact_mut(m);
+                if let Ok(es) = <[DVec3; VIEWER_LANES]>::try_from(es) {
+                    let rows = std::array::from_fn(|_| rows.next().expect("a row per viewer"));
+                    self.row_weights_lanes(row, s, es, rows);
+                } else {
+                    for (&e, row_out) in es.iter().zip(rows) {
+                        self.row_weights_lanes(row, s, [e], [row_out]);
+                    }
+                }
+            }
+            return;
+        }
+        for (&e, out) in viewers.iter().zip(out.chunks_mut(m)) {
+            self.weights_toward(to_projectors, s, e, out);
+        }
+    }
+
     /// The weights along an evenly spaced row ρ_p = ρ₀ + p·δ (the η term, one value for every
     /// projector, cancels in the normalization): e_p = −(x₀ + p·b)², x₀ = (ρ₀ − ρ_v)/σρ,
     /// b = δ/σρ. From the peak p*, e_{p±1} − e_p changes by −2b² per step, so each weight is
     /// the previous times a ratio that is itself multiplied by exp(−2b²).
-    fn row_weights(&self, (rho0, step): (f64, f64), s: DVec3, e: DVec3, out: &mut [f64]) {
-        let m = out.len();
+    fn row_weights(&self, row: (f64, f64), s: DVec3, e: DVec3, out: &mut [f64]) {
+        self.row_weights_lanes(row, s, [e], [out]);
+    }
+
+    /// [`Display::row_weights`] for `L` viewers side by side, each with the operations of
+    /// one viewer alone in their order.
+    #[inline(always)]
+    fn row_weights_lanes<const L: usize>(
+        &self,
+        (rho0, step): (f64, f64),
+        s: DVec3,
+        es: [DVec3; L],
+        mut out: [&mut [f64]; L],
+    ) {
+        let m = out[0].len();
         let sigma = self.diffuser.sigma_rho;
-        let (rho_v, _) = self.diffuser.rho_eta(e - s);
-        let (a, b) = ((rho0 - rho_v) / sigma, step / sigma);
-        let peak = if b == 0.0 {
-            0
-        } else {
-            (-a / b).round().clamp(0.0, (m - 1) as f64) as usize
-        };
-        let x = a + peak as f64 * b;
-        let q = (-2.0 * b * b).exp();
-        out[peak] = 1.0;
-        // Below this a weight is 0 for every use (and the products would turn subnormal).
-        const TINY: f64 = 1e-300;
-        let mut walk = |range: &mut dyn Iterator<Item = usize>, mut ratio: f64| {
-            let mut w = 1.0;
-            for p in range {
-                w *= ratio;
-                ratio *= q;
-                out[p] = if w < TINY { 0.0 } else { w };
-                if w < TINY {
-                    w = 0.0;
+        let mut walks = es.map(|e| {
+            let (rho_v, _) = self.diffuser.rho_eta(e - s);
+            let (a, b) = ((rho0 - rho_v) / sigma, step / sigma);
+            let peak = if b == 0.0 {
+                0
+            } else {
+                (-a / b).round().clamp(0.0, (m - 1) as f64) as usize
+            };
+            let x = a + peak as f64 * b;
+            let q = (-2.0 * b * b).exp();
+            let up = Walk::new((-(2.0 * x * b + b * b)).exp(), q);
+            let down = Walk::new((2.0 * x * b - b * b).exp(), q);
+            (peak, up, down)
+        });
+        for (out, (peak, _, _)) in out.iter_mut().zip(&walks) {
+            out[*peak] = 1.0;
+        }
+        // Step t of every lane's walks away from its peak, lanes side by side.
+        for t in 1..m {
+            for (out, (peak, up, down)) in out.iter_mut().zip(&mut walks) {
+                if let Some(w) = out.get_mut(*peak + t) {
+                    *w = up.step();
+                }
+                if let Some(p) = peak.checked_sub(t) {
+                    out[p] = down.step();
                 }
             }
-        };
-        walk(&mut (peak + 1..m), (-(2.0 * x * b + b * b)).exp());
-        walk(&mut (0..peak).rev(), (2.0 * x * b - b * b).exp());
-        let sum: f64 = out.iter().sum();
-        for w in out.iter_mut() {
-            *w /= sum;
+        }
+        // From -0.0, as `Iterator::sum`.
+        let mut sums = [-0.0f64; L];
+        for p in 0..m {
+            for (sum, out) in sums.iter_mut().zip(&out) {
+                *sum += out[p];
+            }
+        }
+        for (out, sum) in out.iter_mut().zip(sums) {
+            for w in out.iter_mut() {
+                *w /= sum;
+            }
         }
     }
+
     /// The shared body of [`Display::weights`] and [`Display::weights_toward`].
     fn weights_from(
         &self,
@@ -322,6 +386,36 @@ pub struct ProjectorDirections {
     pub dirs: Vec<(f64, f64)>,
     /// (ρ₀, δ) where ρ_p = ρ₀ + p·δ to 1e-12 of the row's span and every η is the same.
     pub row: Option<(f64, f64)>,
+}
+
+/// Viewers whose weights along a row [`Display::weights_toward_each`] makes side by side.
+const VIEWER_LANES: usize = 4;
+
+/// Weights from a row's peak outward: each the one before times a ratio, which is itself
+/// multiplied by `q` at every step.
+struct Walk {
+    w: f64,
+    ratio: f64,
+    q: f64,
+}
+
+impl Walk {
+    fn new(ratio: f64, q: f64) -> Self {
+        Walk { w: 1.0, ratio, q }
+    }
+
+    /// The next weight out.
+    #[inline(always)]
+    fn step(&mut self) -> f64 {
+        // Below this a weight is 0 for every use (and the products would turn subnormal).
+        const TINY: f64 = 1e-300;
+        self.w *= self.ratio;
+        self.ratio *= self.q;
+        if self.w < TINY {
+            self.w = 0.0;
+        }
+        self.w
+    }
 }
 
 /// (ρ₀, δ) if `dirs` is an evenly spaced row with one η (see [`ProjectorDirections`]).

@@ -300,8 +300,8 @@ pub fn assemble_from_rows(
         m.saturating_sub(1)
     };
     d.projector_directions(point, &mut s.to_projectors);
-    for (k, (&e, w)) in d.viewers.iter().zip(s.weights.chunks_mut(m)).enumerate() {
-        d.weights_toward(&s.to_projectors, point, e, w);
+    d.weights_toward_each(&s.to_projectors, point, &d.viewers, &mut s.weights);
+    for (k, w) in s.weights.chunks(m).enumerate() {
         let keep = |w: f64| w >= opts.threshold;
         let Some(first) = w.iter().position(|&w| keep(w)) else {
             continue;
