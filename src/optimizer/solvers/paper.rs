@@ -47,8 +47,13 @@ impl Paper {
         }
         // Exact line search along -d: λ = dᵀg / dᵀBd, 0 where dᵀBd is ~0.
         p.b.mul(d, bd);
-        let dbd: f64 = d.iter().zip(bd.iter()).map(|(a, b)| a * b).sum();
-        let dg: f64 = d.iter().zip(g.iter()).map(|(a, b)| a * b).sum();
+        // Both dot products in one loop, each summed in order from -0.0 as `Iterator::sum`
+        // sums: two chains of additions side by side rather than one after the other.
+        let (mut dbd, mut dg) = (-0.0f64, -0.0f64);
+        for ((&di, &bdi), &gi) in d.iter().zip(bd.iter()).zip(g.iter()) {
+            dbd += di * bdi;
+            dg += di * gi;
+        }
         let lambda = if dbd <= CURVATURE_EPS { 0.0 } else { dg / dbd };
         // Step and projection onto the bounds, then the gradient at the new point.
         for (gi, bdi) in g.iter_mut().zip(bd.iter()) {
