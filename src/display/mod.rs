@@ -200,6 +200,7 @@ impl Display {
     /// [`Display::projector_count`] weights per viewer): the same bits, viewer by viewer. Along
     /// a row of projectors a few viewers are computed side by side, so that their chains of
     /// products and sums overlap instead of waiting on one another.
+    #[inline(always)]
     pub fn weights_toward_each(
         &self,
         to_projectors: &ProjectorDirections,

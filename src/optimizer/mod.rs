@@ -283,6 +283,38 @@ pub fn assemble(
 /// band of the image, as a shard reads them).
 pub fn assemble_from_rows(
     d: &Display,
+    films: (&[Film], u32),
+    x: u32,
+    y: u32,
+    opts: AssembleOptions,
+    s: &mut Scratch,
+) -> Problem {
+    #[cfg(target_arch = "x86_64")]
+    if crate::core::cpu::has_avx2() {
+        // SAFETY: the processor has AVX2.
+        return unsafe { assemble_avx2(d, films, x, y, opts, s) };
+    }
+    assemble_body(d, films, x, y, opts, s)
+}
+
+/// [`assemble_from_rows`] built for AVX2: the weights' divisions four at a time. The same
+/// IEEE operations as the baseline build (no fused multiply-add), so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn assemble_avx2(
+    d: &Display,
+    films: (&[Film], u32),
+    x: u32,
+    y: u32,
+    opts: AssembleOptions,
+    s: &mut Scratch,
+) -> Problem {
+    assemble_body(d, films, x, y, opts, s)
+}
+
+#[inline(always)]
+fn assemble_body(
+    d: &Display,
     (gts, first_row): (&[Film], u32),
     x: u32,
     y: u32,
