@@ -386,3 +386,48 @@ fn assemble_body(
         hi: d.bounds[1],
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn avx2_and_baseline_assembly_agree_bit_for_bit() {
+        if !crate::core::cpu::has_avx2() {
+            return;
+        }
+        let root = serde_json::json!({
+            "display": crate::tools::reproduce::paper_display([40, 30])
+        });
+        let scene = crate::scene::from_value(&root, std::path::Path::new("."), Default::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        let d = scene.display.expect("a display");
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(3);
+        let gts: Vec<Film> = (0..d.viewers.len())
+            .map(|_| {
+                let mut f = Film::new(d.screen.resolution);
+                for p in &mut f.pixels {
+                    *p = glam::Vec3::new(rng.random(), rng.random(), rng.random());
+                }
+                f
+            })
+            .collect();
+        for weight_band in [true, false] {
+            let opts = AssembleOptions {
+                weight_band,
+                ..Default::default()
+            };
+            let (mut a, mut b) = (Scratch::default(), Scratch::default());
+            for (x, y) in [(0, 0), (13, 7), (39, 29), (20, 15)] {
+                let base = assemble_body(&d, (&gts, 0), x, y, opts, &mut a);
+                // SAFETY: the processor has AVX2 (checked above).
+                let wide = unsafe { assemble_avx2(&d, (&gts, 0), x, y, opts, &mut b) };
+                // Debug prints every f64 so that it reads back exactly: equal text, equal bits.
+                assert_eq!(format!("{base:?}"), format!("{wide:?}"), "pixel ({x}, {y})");
+                let bits = |w: &[f64]| w.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a.weights), bits(&b.weights));
+            }
+        }
+    }
+}
