@@ -258,12 +258,21 @@ fn for_octants(rays: &[Ray], mut f: impl FnMut(&Group)) {
     for (o, r) in octants.iter_mut().zip(rays) {
         *o = packet::octant_inv((r.dir + Vec3::ZERO).into());
     }
-    let mut done = 0u32;
     let mut group = Group {
         n: 0,
-        lanes: [0; LANES],
+        lanes: std::array::from_fn(|i| i),
         bvh: [Accel::obvhs_ray(first_ray); LANES],
     };
+    // Most packets (a pixel's camera rays, shadow rays toward one light) are one octant.
+    if octants[1..rays.len()].iter().all(|&o| o == octants[0]) {
+        group.n = rays.len();
+        for (b, r) in group.bvh[1..].iter_mut().zip(&rays[1..]) {
+            *b = Accel::obvhs_ray(r);
+        }
+        f(&group);
+        return;
+    }
+    let mut done = 0u32;
     for first in 0..rays.len() {
         if done & (1 << first) != 0 {
             continue;
