@@ -64,8 +64,9 @@ impl Integrator for Whitted {
         let traced = &mut traced[..rays.len()];
         world.trace_packet(rays, traced);
         if world.only_distant_lights() && !self.follows_specular(0, world) {
-            if let Some(lanes) = world.plain_hit_lanes(rays, traced) {
-                return self.direct_in_lanes(rays, &lanes, world, samples, out);
+            let shade = |lanes: &HitLanes| self.direct_in_lanes(rays, lanes, world, samples, out);
+            if world.plain_hit_lanes(rays, traced, shade).is_some() {
+                return;
             }
         }
         let mut hits = [None; PACKET_LANES];

@@ -131,7 +131,9 @@ fn check(
     }
     let mut hits = [None; PACKET_LANES];
     world.trace_packet(rays, &mut hits[..rays.len()]);
-    world.plain_hit_lanes(rays, &hits[..rays.len()]).is_some()
+    world
+        .plain_hit_lanes(rays, &hits[..rays.len()], |_| ())
+        .is_some()
 }
 
 #[test]

@@ -54,9 +54,15 @@ impl HitLanes<'_> {
 }
 
 impl World {
-    /// `rays`' hits (at most [`N`], from [`World::trace_packet`]) as lanes, if every hit is
-    /// on a plain triangle; `None` otherwise.
-    pub fn plain_hit_lanes(&self, rays: &[Ray], hits: &[Option<Hit>]) -> Option<HitLanes<'_>> {
+    /// `rays`' hits (at most [`N`], from [`World::trace_packet`]) as lanes handed to `shade`,
+    /// if every hit is on a plain triangle; `None` (and `shade` not called) otherwise. The
+    /// lanes are lent rather than returned: they are most of a kilobyte.
+    pub fn plain_hit_lanes<R>(
+        &self,
+        rays: &[Ray],
+        hits: &[Option<Hit>],
+        shade: impl FnOnce(&HitLanes<'_>) -> R,
+    ) -> Option<R> {
         let mut g = Gathered::default();
         let mut material = [None; N];
         for (k, (hit, ray)) in hits.iter().zip(rays).enumerate() {
@@ -80,7 +86,7 @@ impl World {
                 g.set_normals(k, &normals);
             }
         }
-        Some(g.lanes(material))
+        Some(g.lanes(material, shade))
     }
 }
 
@@ -113,20 +119,29 @@ impl Gathered {
     /// vertex normals' barycentric mean normalized (the geometric normal where there is
     /// none, or it is zero; else the geometric normal turned to its side), and the frame
     /// `Frame::from_normal` makes around it.
-    fn lanes<'a>(&self, material: [Option<&'a Material>; N]) -> HitLanes<'a> {
+    /// Handed to `shade`.
+    fn lanes<'a, R>(
+        &self,
+        material: [Option<&'a Material>; N],
+        shade: impl FnOnce(&HitLanes<'a>) -> R,
+    ) -> R {
         #[cfg(target_arch = "x86_64")]
         if crate::core::cpu::has_avx2() {
             // SAFETY: the processor has AVX2.
-            return unsafe { self.lanes_avx2(material) };
+            return unsafe { self.lanes_avx2(material, shade) };
         }
-        self.lanes_in(material)
+        shade(&self.lanes_in(material))
     }
 
     /// [`Gathered::lanes`] in AVX2 registers: the same operations, eight lanes at once.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn lanes_avx2<'a>(&self, material: [Option<&'a Material>; N]) -> HitLanes<'a> {
-        self.lanes_in(material)
+    unsafe fn lanes_avx2<'a, R>(
+        &self,
+        material: [Option<&'a Material>; N],
+        shade: impl FnOnce(&HitLanes<'a>) -> R,
+    ) -> R {
+        shade(&self.lanes_in(material))
     }
 
     #[inline(always)]
