@@ -197,6 +197,9 @@ impl Counts {
 struct Row {
     /// [snapshot][projector][x] values.
     values: Vec<Vec<Vec<Vec3>>>,
+    /// The current pixel's values, [snapshot][projector]: written channel by channel as the
+    /// solver reports them, then moved into `values` whole ([`Row::store_pixel`]).
+    pixel: Vec<Vec3>,
     /// What each score set's viewers perceive, per snapshot.
     perceived: Vec<PerceivedRow>,
     objective: Vec<[f64; 3]>,
@@ -211,6 +214,7 @@ impl Row {
     fn new(ns: usize, m: usize, w: usize, viewers: impl Iterator<Item = usize>) -> Self {
         Row {
             values: vec![vec![vec![Vec3::ZERO; w]; m]; ns],
+            pixel: vec![Vec3::ZERO; ns * m],
             perceived: viewers.map(|n| PerceivedRow::new(ns, n, w)).collect(),
             objective: vec![[0.0; 3]; ns],
             kkt: vec![0.0; ns],
@@ -240,14 +244,24 @@ impl Row {
 
     /// Channel `ch` of pixel `x` takes channel `from`'s values at every snapshot, with their
     /// statistics `stats`.
-    fn repeat(&mut self, x: usize, ch: usize, from: usize, stats: &[(f64, f64)], sampled: bool) {
+    fn repeat(&mut self, ch: usize, from: usize, stats: &[(f64, f64)], sampled: bool) {
+        for v in &mut self.pixel {
+            v[ch] = v[from];
+        }
         for (k, st) in stats.iter().enumerate() {
-            for per_proj in &mut self.values[k] {
-                per_proj[x][ch] = per_proj[x][from];
-            }
             self.add(k, ch, *st, sampled);
         }
         self.counts.repeated += 1;
+    }
+
+    /// The current pixel's values into column `x` of `values`.
+    fn store_pixel(&mut self, x: usize) {
+        let m = self.pixel.len() / self.values.len().max(1);
+        for (per_proj, pixel) in self.values.iter_mut().zip(self.pixel.chunks(m.max(1))) {
+            for (row, &v) in per_proj.iter_mut().zip(pixel) {
+                row[x] = v;
+            }
+        }
     }
 }
 
@@ -312,8 +326,6 @@ struct Solved {
 /// Where in the image a pixel's solve is.
 #[derive(Clone, Copy)]
 struct PixelAt {
-    /// Column in the row.
-    x: usize,
     /// Row-major index in the films (which may start below the image's first row).
     local: usize,
     /// Whether the pixel is in the optimum's sample.
@@ -360,8 +372,9 @@ impl RowJob<'_> {
             for ((plan, row), warm) in self.runs.iter().zip(&mut rows).zip(&mut warms) {
                 let sampled = idx.is_multiple_of(plan.stride);
                 row.counts.sampled += sampled as usize;
-                let at = PixelAt { x, local, sampled };
+                let at = PixelAt { local, sampled };
                 let solved = self.solve_pixel(plan, row, &p, at, &starts, warm);
+                row.store_pixel(x);
                 self.perceive(row, &mut perceive, x);
                 *warm = solved.map(|s| Some(s.point));
             }
@@ -393,7 +406,7 @@ impl RowJob<'_> {
             solved[ch] = match plan_ch {
                 ChannelPlan::Repeat(from) => {
                     let t = Instant::now();
-                    row.repeat(at.x, ch, from, &solved[from].stats, at.sampled);
+                    row.repeat(ch, from, &solved[from].stats, at.sampled);
                     row.counts.solver_s += t.elapsed().as_secs_f64();
                     solved[from].clone()
                 }
@@ -443,10 +456,7 @@ impl RowJob<'_> {
         let m = self.d.projector_count();
         // This pixel's projector values, [snapshot][projector], converted once for all viewers.
         ps.values.clear();
-        for per_projector in &row.values {
-            ps.values
-                .extend(per_projector.iter().map(|v| v[x].as_dvec3()));
-        }
+        ps.values.extend(row.pixel.iter().map(|v| v.as_dvec3()));
         let bits = |v: &glam::DVec3| v.to_array().map(f64::to_bits);
         let snapshots = ps.values.len() / m;
         ps.repeats.clear();
@@ -488,14 +498,16 @@ impl RunPlan<'_> {
         (start, warm): (&[f64], Option<&[f64]>),
         closed: Option<f64>,
     ) -> Solved {
-        let (x, sampled) = (at.x, at.sampled);
+        let sampled = at.sampled;
         let mut c = start.to_vec();
+        debug_assert_eq!(c.len() * self.snapshots.len(), row.pixel.len());
         let mut stats = Vec::with_capacity(self.snapshots.len());
         // Converged solvers repeat their last point: its statistics are reused.
         let mut last: Option<(Vec<f64>, (f64, f64))> = None;
         let mut record = |k: usize, c: &[f64]| {
-            for (i, v) in c.iter().enumerate() {
-                row.values[k][i][x][ch] = *v as f32;
+            let m = c.len();
+            for (p, v) in row.pixel[k * m..(k + 1) * m].iter_mut().zip(c) {
+                p[ch] = *v as f32;
             }
             let st = match &last {
                 Some((prev, st)) if prev.as_slice() == c => *st,
