@@ -242,8 +242,8 @@ impl Row {
         self.kkt[k] = self.kkt[k].max(kkt);
     }
 
-    /// Channel `ch` of pixel `x` takes channel `from`'s values at every snapshot, with their
-    /// statistics `stats`.
+    /// Channel `ch` of the current pixel takes channel `from`'s values at every snapshot,
+    /// with their statistics `stats`.
     fn repeat(&mut self, ch: usize, from: usize, stats: &[(f64, f64)], sampled: bool) {
         for v in &mut self.pixel {
             v[ch] = v[from];
@@ -256,8 +256,10 @@ impl Row {
 
     /// The current pixel's values into column `x` of `values`.
     fn store_pixel(&mut self, x: usize) {
-        let m = self.pixel.len() / self.values.len().max(1);
-        for (per_proj, pixel) in self.values.iter_mut().zip(self.pixel.chunks(m.max(1))) {
+        let Some(m) = self.values.first().map(Vec::len).filter(|&m| m > 0) else {
+            return;
+        };
+        for (per_proj, pixel) in self.values.iter_mut().zip(self.pixel.chunks(m)) {
             for (row, &v) in per_proj.iter_mut().zip(pixel) {
                 row[x] = v;
             }

@@ -118,8 +118,7 @@ impl Gathered {
     /// The lanes' points, normals and frames: `Triangle::point_at`, `Triangle::normal`, the
     /// vertex normals' barycentric mean normalized (the geometric normal where there is
     /// none, or it is zero; else the geometric normal turned to its side), and the frame
-    /// `Frame::from_normal` makes around it.
-    /// Handed to `shade`.
+    /// `Frame::from_normal` makes around it, handed to `shade`.
     fn lanes<'a, R>(
         &self,
         material: [Option<&'a Material>; N],
