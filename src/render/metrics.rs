@@ -445,7 +445,7 @@ impl RowMetrics {
     /// The SSIM map of channel `ch` along the counted columns, from the statistics of the
     /// reference and the current image, summed in column order.
     #[inline(always)]
-    fn row_ssim(&mut self, ch: usize) -> f64 {
+    fn row_ssim(&self, ch: usize) -> f64 {
         let constants = self.constants();
         let cols = self.columns();
         let [ux, xx, xy] = &self.image;
