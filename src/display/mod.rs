@@ -214,7 +214,10 @@ impl Display {
             viewers.len() * m,
             "one row of weights per viewer"
         );
-        if let (Some(row), AngleMap::Tan, true) = (to_projectors.row, self.diffuser.angle, m > 0) {
+        if m == 0 {
+            return;
+        }
+        if let (Some(row), AngleMap::Tan) = (to_projectors.row, self.diffuser.angle) {
             let groups = viewers
                 .chunks(VIEWER_LANES)
                 .zip(out.chunks_mut(VIEWER_LANES * m));
