@@ -112,10 +112,20 @@ pub struct PixelSample<'a> {
 impl<'a> PixelSample<'a> {
     /// Starts sample `index` of `pixel`: its camera sample, and the stream positioned after it.
     pub fn start(sampler: &'a dyn Sampler, pixel: UVec2, index: u32) -> (CameraSample<'a>, Self) {
-        let mut cursor = sampler.start(pixel, index);
-        let film = pixel.as_vec2() + sampler.get_2d(&mut cursor);
-        let lens = Some((sampler, cursor));
-        cursor.dimension = CAMERA_DIMENSIONS;
+        let mut drawn = sampler.start(pixel, index);
+        let film = pixel.as_vec2() + sampler.get_2d(&mut drawn);
+        // Made anew, field by field, rather than copied: a copy of the whole cursor reads the
+        // dimension the sampler has just written within a wider load, which stalls until the
+        // store retires (at every sample).
+        let (dimension, state) = (drawn.dimension, drawn.state);
+        let at = |dimension| SampleCursor {
+            pixel,
+            index,
+            dimension,
+            state,
+        };
+        let lens = Some((sampler, at(dimension)));
+        let cursor = at(CAMERA_DIMENSIONS);
         (CameraSample { film, lens }, PixelSample { sampler, cursor })
     }
 
