@@ -4,7 +4,7 @@
 use super::eye_lanes::{self, Eye, LANES};
 use super::Display;
 use crate::core::geometry::Ray;
-use crate::render::camera::{rays_one_at_a_time, Camera, Pinhole};
+use crate::render::camera::{put, rays_one_at_a_time, Camera, Pinhole};
 use crate::render::sampler::CameraSample;
 use glam::{DVec3, UVec2};
 
@@ -60,21 +60,25 @@ impl Camera for DisplayCamera<'_> {
 
     /// Four samples at a time through [`eye_lanes::eyes`] where the CPU has AVX2: the same
     /// rays, bit for bit.
-    fn generate_rays(&self, samples: &[CameraSample], rays: &mut [Option<Ray>]) {
+    fn generate_rays(&self, samples: &[CameraSample], rays: &mut [Ray], made: &mut [bool]) {
         if !crate::core::cpu::has_avx2() {
-            return rays_one_at_a_time(self, samples, rays);
+            return rays_one_at_a_time(self, samples, rays, made);
         }
         #[cfg(target_arch = "x86_64")]
-        for (samples, rays) in samples.chunks(LANES).zip(rays.chunks_mut(LANES)) {
+        for ((samples, rays), made) in (samples.chunks(LANES))
+            .zip(rays.chunks_mut(LANES))
+            .zip(made.chunks_mut(LANES))
+        {
             // A short chunk repeats its last sample in the spare lanes.
             let films = std::array::from_fn(|i| samples[i.min(samples.len() - 1)].film);
             // SAFETY: AVX2 was checked above.
             let eyes = unsafe { eye_lanes::eyes(self.display, self.projector, &films) };
-            for ((sample, ray), eye) in samples.iter().zip(rays).zip(eyes) {
-                *ray = match eye {
+            for (((sample, ray), made), eye) in samples.iter().zip(rays).zip(made).zip(eyes) {
+                let r = match eye {
                     Eye::Decided(s, e) => e.and_then(|e| self.ray_between(s, e)),
                     Eye::Undecided => self.generate_ray(sample),
                 };
+                *made = put(r, ray);
             }
         }
     }

@@ -14,11 +14,18 @@ use glam::{UVec2, Vec2, Vec3};
 pub fn rays_one_at_a_time<C: Camera + ?Sized>(
     camera: &C,
     samples: &[CameraSample],
-    rays: &mut [Option<Ray>],
+    rays: &mut [Ray],
+    made: &mut [bool],
 ) {
-    for (sample, ray) in samples.iter().zip(rays) {
-        *ray = camera.generate_ray(sample);
+    for ((sample, ray), made) in samples.iter().zip(rays).zip(made) {
+        *made = put(camera.generate_ray(sample), ray);
     }
+}
+
+/// Writes `made` (if any) into `ray`; whether there was one.
+#[inline(always)]
+pub fn put(made: Option<Ray>, ray: &mut Ray) -> bool {
+    made.map(|r| *ray = r).is_some()
 }
 
 /// Turns a film position into a primary ray.
@@ -28,10 +35,15 @@ pub trait Camera: Send + Sync {
     /// counted).
     fn generate_ray(&self, sample: &CameraSample) -> Option<Ray>;
 
-    /// [`Camera::generate_ray`] for each of `samples` into `rays` (as long): a camera whose
-    /// rays are cheaper made together overrides it, with the same rays.
-    fn generate_rays(&self, samples: &[CameraSample], rays: &mut [Option<Ray>]) {
-        rays_one_at_a_time(self, samples, rays);
+    /// [`Camera::generate_ray`] for each of `samples`: its ray into `rays` and `true` into
+    /// `made` (both as long), or `false` where it has none (that lane of `rays` is left as it
+    /// was). A camera whose rays are cheaper made together overrides it, with the same rays.
+    ///
+    /// Rays go straight into the caller's packet rather than through `Option`s: copying
+    /// those into the packet loaded the camera's fresh stores at other offsets and widths,
+    /// which stalls until they retire.
+    fn generate_rays(&self, samples: &[CameraSample], rays: &mut [Ray], made: &mut [bool]) {
+        rays_one_at_a_time(self, samples, rays, made);
     }
 
     /// The differentials of `ray`, [`Camera::generate_ray`]'s ray for `sample`, unscaled;
@@ -416,9 +428,9 @@ impl Camera for Pinhole {
 
     /// Without a lens, a packet's rays made in lanes: the same operations per lane as
     /// [`Pinhole::generate_ray`].
-    fn generate_rays(&self, samples: &[CameraSample], rays: &mut [Option<Ray>]) {
+    fn generate_rays(&self, samples: &[CameraSample], rays: &mut [Ray], made: &mut [bool]) {
         if self.lens.is_some() || samples.len() > lanes::N {
-            return rays_one_at_a_time(self, samples, rays);
+            return rays_one_at_a_time(self, samples, rays, made);
         }
         let (mut x, mut y) = (F8::default(), F8::default());
         for (k, s) in samples.iter().enumerate() {
@@ -430,12 +442,15 @@ impl Camera for Pinhole {
             + V8::splat(self.down).scale(fy);
         let dir = target - V8::splat(self.origin);
         let unit = dir.normalize();
-        for (k, ray) in rays.iter_mut().enumerate() {
-            *ray = (dir.lane(k) != Vec3::ZERO).then(|| Ray {
-                origin: self.origin,
-                dir: unit.lane(k),
-                t_max: f32::INFINITY,
-            });
+        for (k, (ray, made)) in rays.iter_mut().zip(made).enumerate() {
+            *made = dir.lane(k) != Vec3::ZERO;
+            if *made {
+                *ray = Ray {
+                    origin: self.origin,
+                    dir: unit.lane(k),
+                    t_max: f32::INFINITY,
+                };
+            }
         }
     }
 

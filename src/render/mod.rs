@@ -106,10 +106,10 @@ impl RenderJob<'_> {
             for camera_sample in &mut cameras[..count] {
                 camera_sample.film -= shift;
             }
-            let mut made = [None; PACKET_LANES];
-            self.camera
-                .generate_rays(&cameras[..count], &mut made[..count]);
             let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES];
+            let mut made = [false; PACKET_LANES];
+            self.camera
+                .generate_rays(&cameras[..count], &mut rays[..count], &mut made[..count]);
             // Differentials only where textures filter over footprints: empty (and free)
             // otherwise.
             let mut diffs = Vec::new();
@@ -118,22 +118,22 @@ impl RenderJob<'_> {
             }
             let mut films = [Vec2::ZERO; PACKET_LANES];
             let mut n = 0;
-            for (i, (camera_sample, made)) in cameras[..count].iter().zip(made).enumerate() {
-                match made {
-                    Some(ray) => {
-                        if let Some(d) = diffs.get_mut(n) {
-                            *d = self.differential(camera_sample, &ray, spp);
-                        }
-                        // The lanes that made a ray move to the front, in order (n ≤ i).
-                        streams.swap(n, i);
-                        (rays[n], films[n]) = (ray, camera_sample.film);
-                        n += 1;
-                    }
-                    None => {
-                        counts.misses += 1;
-                        add(camera_sample.film, Vec3::ZERO);
-                    }
+            for (i, camera_sample) in cameras[..count].iter().enumerate() {
+                if !made[i] {
+                    counts.misses += 1;
+                    add(camera_sample.film, Vec3::ZERO);
+                    continue;
                 }
+                if let Some(d) = diffs.get_mut(n) {
+                    *d = self.differential(camera_sample, &rays[i], spp);
+                }
+                // The lanes that made a ray move to the front, in order (n ≤ i).
+                if n != i {
+                    streams.swap(n, i);
+                    rays[n] = rays[i];
+                }
+                films[n] = camera_sample.film;
+                n += 1;
             }
             let diffs = &diffs[..diffs.len().min(n)];
             let mut l = [Vec3::ZERO; PACKET_LANES];

@@ -7,7 +7,7 @@ use crate::display::Display;
 use crate::render::camera::Camera;
 use crate::render::sampler::CameraSample;
 use crate::{Error, Result};
-use glam::Vec2;
+use glam::{Vec2, Vec3};
 use std::time::Instant;
 
 /// Rays per packet, as the render makes them (one pixel's samples at 8 spp).
@@ -39,7 +39,8 @@ pub fn measure(d: &Display, projector: usize, spp: u32, repeats: u32) -> Result<
         .collect();
     let cam = DisplayCamera::new(d, projector);
     let mut one: Vec<Option<Ray>> = vec![None; films.len()];
-    let mut packets = one.clone();
+    let mut packets = vec![Ray::new(Vec3::ZERO, Vec3::Z); films.len()];
+    let mut made = vec![false; films.len()];
     let (mut one_s, mut packet_s) = (f64::INFINITY, f64::INFINITY);
     for _ in 0..repeats.max(1) {
         let t = Instant::now();
@@ -48,14 +49,16 @@ pub fn measure(d: &Display, projector: usize, spp: u32, repeats: u32) -> Result<
         }
         one_s = one_s.min(t.elapsed().as_secs_f64());
         let t = Instant::now();
-        for (s, r) in films.chunks(PACKET).zip(packets.chunks_mut(PACKET)) {
-            cam.generate_rays(s, r);
+        let lanes = packets.chunks_mut(PACKET).zip(made.chunks_mut(PACKET));
+        for (s, (r, m)) in films.chunks(PACKET).zip(lanes) {
+            cam.generate_rays(s, r, m);
         }
         packet_s = packet_s.min(t.elapsed().as_secs_f64());
     }
     let bits =
         |r: &Option<Ray>| r.map(|r| [r.origin, r.dir].map(|v| v.to_array().map(f32::to_bits)));
-    if !one.iter().map(bits).eq(packets.iter().map(bits)) {
+    let packets = packets.iter().zip(&made).map(|(r, &m)| m.then_some(*r));
+    if !one.iter().map(bits).eq(packets.map(|r| bits(&r))) {
         return Err(Error::msg(
             "bench cameras: packets made rays other than the single rays",
         ));

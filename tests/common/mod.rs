@@ -241,7 +241,14 @@ pub fn assert_packets_are_single_rays(
         let mut made = vec![None; films.len()];
         for (f, m) in films.chunks(len).zip(made.chunks_mut(len)) {
             let samples: Vec<_> = f.iter().map(|&f| CameraSample::at(f)).collect();
-            cam.generate_rays(&samples, m);
+            let mut rays =
+                vec![parallax::core::geometry::Ray::new(glam::Vec3::ZERO, glam::Vec3::Z); len];
+            let mut lanes = vec![false; len];
+            let n = samples.len();
+            cam.generate_rays(&samples, &mut rays[..n], &mut lanes[..n]);
+            for ((m, r), made) in m.iter_mut().zip(rays).zip(lanes) {
+                *m = made.then_some(r);
+            }
         }
         for (k, (a, b)) in one.iter().zip(&made).enumerate() {
             assert_eq!(bits(a), bits(b), "{what}, packets of {len}, sample {k}");
