@@ -846,7 +846,17 @@ impl Material {
 
     /// Non-delta BSDF value f(wo, wi), local frame. `reflect` says whether wo and wi lie on
     /// the same side of the geometric surface (pbrt's BSDF::f test).
+    #[inline]
     pub fn f(&self, wo: Vec3, wi: Vec3, reflect: bool) -> Vec3 {
+        // The commonest lobe (floors and walls) inline at the caller; the rest behind a call.
+        match *self {
+            Material::Matte { kd } if reflect => kd / PI,
+            _ => self.f_lobes(wo, wi, reflect),
+        }
+    }
+
+    /// [`Material::f`] for every material.
+    fn f_lobes(&self, wo: Vec3, wi: Vec3, reflect: bool) -> Vec3 {
         match *self {
             Material::Uber { .. } | Material::RoughGlass { .. } | Material::Translucent { .. } => {
                 Bsdf::of(self).f(wo, wi, reflect)
