@@ -4,7 +4,7 @@
 use super::eye_lanes::{self, Eye, LANES};
 use super::Display;
 use crate::core::geometry::Ray;
-use crate::render::camera::{put, rays_one_at_a_time, Camera, Pinhole};
+use crate::render::camera::{rays_one_at_a_time, store_ray, Camera, Pinhole};
 use crate::render::sampler::CameraSample;
 use glam::{DVec3, UVec2};
 
@@ -78,7 +78,7 @@ impl Camera for DisplayCamera<'_> {
                     Eye::Decided(s, e) => e.and_then(|e| self.ray_between(s, e)),
                     Eye::Undecided => self.generate_ray(sample),
                 };
-                *made = put(r, ray);
+                *made = store_ray(r, ray);
             }
         }
     }

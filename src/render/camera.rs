@@ -18,14 +18,15 @@ pub fn rays_one_at_a_time<C: Camera + ?Sized>(
     made: &mut [bool],
 ) {
     for ((sample, ray), made) in samples.iter().zip(rays).zip(made) {
-        *made = put(camera.generate_ray(sample), ray);
+        *made = store_ray(camera.generate_ray(sample), ray);
     }
 }
 
-/// Writes `made` (if any) into `ray`; whether there was one.
+/// Writes `ray` (if there is one) into `slot`; whether there was one. For
+/// [`Camera::generate_rays`] built on [`Camera::generate_ray`].
 #[inline(always)]
-pub fn put(made: Option<Ray>, ray: &mut Ray) -> bool {
-    made.map(|r| *ray = r).is_some()
+pub fn store_ray(ray: Option<Ray>, slot: &mut Ray) -> bool {
+    ray.map(|r| *slot = r).is_some()
 }
 
 /// Turns a film position into a primary ray.
