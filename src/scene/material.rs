@@ -855,7 +855,7 @@ impl Material {
         }
     }
 
-    /// [`Material::f`] for every material.
+    /// [`Material::f`] for every case but a matte reflection, which it answers itself.
     fn f_lobes(&self, wo: Vec3, wi: Vec3, reflect: bool) -> Vec3 {
         match *self {
             Material::Uber { .. } | Material::RoughGlass { .. } | Material::Translucent { .. } => {
@@ -868,7 +868,6 @@ impl Material {
             }
             Material::DiffuseTransmission { .. } | Material::RoughTransmission { .. } => Vec3::ZERO,
             _ if !reflect => Vec3::ZERO,
-            Material::Matte { kd } => kd / PI,
             Material::OrenNayar { kd, a, b } => kd / PI * oren_nayar(wo, wi, a, b),
             Material::Plastic { kd, ks, alpha } => {
                 let alpha = Vec2::splat(alpha);
