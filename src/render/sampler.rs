@@ -85,11 +85,8 @@ impl CameraSample<'_> {
     /// for a sample made with [`CameraSample::at`]).
     pub fn lens(&self) -> Vec2 {
         match self.lens {
-            Some((sampler, cursor)) => {
-                let mut c = cursor;
-                c.dimension = LENS_DIMENSION;
-                sampler.get_2d(&mut c)
-            }
+            // The cursor stands at the lens's first dimension ([`PixelSample::start`]).
+            Some((sampler, mut cursor)) => sampler.get_2d(&mut cursor),
             None => Vec2::splat(0.5),
         }
     }
@@ -117,14 +114,14 @@ impl<'a> PixelSample<'a> {
         // Made anew, field by field, rather than copied: a copy of the whole cursor reads the
         // dimension the sampler has just written within a wider load, which stalls until the
         // store retires (at every sample).
-        let (dimension, state) = (drawn.dimension, drawn.state);
+        let state = drawn.state;
         let at = |dimension| SampleCursor {
             pixel,
             index,
             dimension,
             state,
         };
-        let lens = Some((sampler, at(dimension)));
+        let lens = Some((sampler, at(LENS_DIMENSION)));
         let cursor = at(CAMERA_DIMENSIONS);
         (CameraSample { film, lens }, PixelSample { sampler, cursor })
     }
