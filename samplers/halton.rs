@@ -28,12 +28,15 @@ pub const PRIME_TABLE_SIZE: usize = 1000;
 /// The Halton sampler.
 pub struct Halton {
     spp: u32,
-    base_scales: [u64; 2],
     base_exponents: [u32; 2],
     sample_stride: u64,
-    /// Per axis, (sample_stride / base_scale) · multiplicative inverse: pbrt's per-pixel
-    /// offset factor, a constant of the sampler (two divisions per sample less).
-    offset_factors: [u64; 2],
+    /// Per axis and pixel coordinate modulo 128: that coordinate's term of pbrt's sample
+    /// offset (the inverse radical inverse times the axis's offset factor), modulo the
+    /// stride. The offset of a pixel is the two terms' sum modulo the stride.
+    offset_terms: [[u64; MAX_RESOLUTION as usize]; 2],
+    /// Divides a sample index by 3^base_exponents[1] (dimension 1's digits) with a
+    /// multiplication.
+    by_base_scale_y: ExactDivision,
     center: bool,
 }
 
@@ -62,28 +65,34 @@ impl Halton {
             multiplicative_inverse(base_scales[1] as i64, base_scales[0] as i64),
             multiplicative_inverse(base_scales[0] as i64, base_scales[1] as i64),
         ];
+        // pbrt's per-pixel offset factor, (sample_stride / base_scale) · multiplicative inverse.
+        let factors: [u64; 2] =
+            std::array::from_fn(|i| sample_stride / base_scales[i] * mult_inverse[i]);
+        let offset_terms = std::array::from_fn(|i| {
+            std::array::from_fn(|p| {
+                let digits = inverse_radical_inverse([2, 3][i], p as u64, base_exponents[i]);
+                digits * factors[i] % sample_stride
+            })
+        });
         Halton {
             spp,
-            base_scales,
             base_exponents,
             sample_stride,
-            offset_factors: std::array::from_fn(|i| {
-                sample_stride / base_scales[i] * mult_inverse[i]
-            }),
+            offset_terms,
+            by_base_scale_y: ExactDivision::new(base_scales[1]),
             center,
         }
     }
 
-    /// pbrt's GetIndexForSample: the global sequence index of sample `n` of `pixel`.
+    /// pbrt's GetIndexForSample: the global sequence index of sample `n` of `pixel`. pbrt
+    /// sums both axes' terms, then takes the sum modulo the stride; each term is kept
+    /// modulo the stride, so one subtraction does.
     pub fn global_index(&self, pixel: UVec2, n: u32) -> u64 {
-        let mut offset = 0u64;
-        if self.sample_stride > 1 {
-            let pm = [pixel.x % MAX_RESOLUTION, pixel.y % MAX_RESOLUTION];
-            for (i, (base, p)) in [(2, pm[0]), (3, pm[1])].into_iter().enumerate() {
-                let dim_offset = inverse_radical_inverse(base, p as u64, self.base_exponents[i]);
-                offset += dim_offset * self.offset_factors[i];
-            }
-            offset %= self.sample_stride;
+        let pm = [pixel.x % MAX_RESOLUTION, pixel.y % MAX_RESOLUTION];
+        let [x, y] = [0, 1].map(|i| self.offset_terms[i][pm[i] as usize]);
+        let mut offset = x + y;
+        if offset >= self.sample_stride {
+            offset -= self.sample_stride;
         }
         offset + n as u64 * self.sample_stride
     }
@@ -93,7 +102,7 @@ impl Halton {
         match dim {
             0 | 1 if self.center => 0.5,
             0 => radical_inverse(0, index >> self.base_exponents[0]),
-            1 => radical_inverse(1, index / self.base_scales[1]),
+            1 => radical_inverse(1, self.by_base_scale_y.of(index)),
             _ => scrambled_radical_inverse(dim as usize, index, permutation(dim as usize)),
         }
     }
@@ -118,6 +127,38 @@ impl Sampler for Halton {
             return hashed_value(c, dim, 0x4a17);
         }
         self.sample_dimension(c.state(), dim)
+    }
+}
+
+/// Division by a constant `d` (at most 2^32) as a multiplication: ⌊n·m / 2^64⌋ with
+/// m = ⌊2^64 / d⌋ + 1 is ⌊n / d⌋ for every n below 2^64 / d (m·d = 2^64 + e with 0 < e ≤ d,
+/// so the product's excess n·e / (d·2^64) stays below 1/d). Larger n divide.
+#[derive(Clone, Copy, Debug)]
+struct ExactDivision {
+    d: u64,
+    /// m, or 0 where d is 1 (n is its own quotient).
+    m: u64,
+    /// The multiplication serves every n below this.
+    below: u64,
+}
+
+impl ExactDivision {
+    fn new(d: u64) -> Self {
+        assert!((1..=1 << 32).contains(&d), "divisor out of range");
+        let m = if d > 1 { u64::MAX / d + 1 } else { 0 };
+        let below = if d > 1 { u64::MAX / d } else { 0 };
+        ExactDivision { d, m, below }
+    }
+
+    #[inline(always)]
+    fn of(&self, n: u64) -> u64 {
+        if n < self.below {
+            ((n as u128 * self.m as u128) >> 64) as u64
+        } else if self.d == 1 {
+            n
+        } else {
+            n / self.d
+        }
     }
 }
 
@@ -221,11 +262,74 @@ pub fn prime(i: usize) -> u64 {
 
 /// pbrt's RadicalInverse in the `base_index`-th prime, with pbrt's f32 arithmetic.
 pub fn radical_inverse(base_index: usize, a: u64) -> f32 {
-    if base_index == 0 {
-        return ((a.reverse_bits() as f64 * 2f64.powi(-64)) as f32).min(ONE_MINUS_EPSILON);
-    }
-    let (reversed, inv_base_n) = digits_reversed(base_index, a, |d| d);
+    let (reversed, inv_base_n) = match base_index {
+        0 => return ((a.reverse_bits() as f64 * 2f64.powi(-64)) as f32).min(ONE_MINUS_EPSILON),
+        1 => base3::reversed(a),
+        _ => digits_reversed(base_index, a, |d| d),
+    };
     (reversed as f32 * inv_base_n).min(ONE_MINUS_EPSILON)
+}
+
+/// [`reverse_in`] for base 3 (dimension 1 of every sample), five digits a step from tables:
+/// the same integer (modulo 2^64, as the digit loop wraps) and the same power of 1/3, which
+/// is pbrt's product of one f32 factor per digit.
+mod base3 {
+    use std::sync::OnceLock;
+
+    /// 3^5: the digits one table step takes.
+    const CHUNK: u64 = 243;
+    /// Base-3 digits of u64::MAX.
+    const MAX_DIGITS: usize = 41;
+
+    struct Tables {
+        /// The five digits of c < 243, reversed.
+        five: [u16; CHUNK as usize],
+        /// The digits of c < 243 (as many as it has), reversed, with 3^(their count) and
+        /// their count.
+        last: [(u16, u16, u8); CHUNK as usize],
+        /// (1/3)^n as the digit loop multiplies it up, for n digits.
+        inv_power: [f32; MAX_DIGITS + 1],
+    }
+
+    fn tables() -> &'static Tables {
+        static T: OnceLock<Tables> = OnceLock::new();
+        T.get_or_init(|| {
+            let digits = |mut c: u64, count: Option<u32>| {
+                let (mut reversed, mut scale, mut n) = (0u64, 1u64, 0);
+                while count.map_or(c != 0, |k| n < k) {
+                    (reversed, c, scale, n) = (reversed * 3 + c % 3, c / 3, scale * 3, n + 1);
+                }
+                (reversed as u16, scale as u16, n as u8)
+            };
+            let mut inv_power = [1.0f32; MAX_DIGITS + 1];
+            let inv_base = 1.0f32 / 3.0;
+            for n in 1..=MAX_DIGITS {
+                inv_power[n] = inv_power[n - 1] * inv_base;
+            }
+            Tables {
+                five: std::array::from_fn(|c| digits(c as u64, Some(5)).0),
+                last: std::array::from_fn(|c| digits(c as u64, None)),
+                inv_power,
+            }
+        })
+    }
+
+    /// `a`'s base-3 digits reversed, and (1/3)^(their count).
+    #[inline]
+    pub(super) fn reversed(mut a: u64) -> (u64, f32) {
+        let t = tables();
+        let (mut reversed, mut n) = (0u64, 0usize);
+        while a >= CHUNK {
+            let c = a % CHUNK;
+            a /= CHUNK;
+            reversed = reversed.wrapping_mul(CHUNK).wrapping_add(t.five[c as usize] as u64);
+            n += 5;
+        }
+        let (last, scale, count) = t.last[a as usize];
+        reversed = reversed.wrapping_mul(scale as u64).wrapping_add(last as u64);
+        n += count as usize;
+        (reversed, t.inv_power[n])
+    }
 }
 
 /// The digits of `a` in `base`, each mapped by `digit`, in reverse order as an integer, and
@@ -318,6 +422,89 @@ mod tests {
             for a in [0u64, 1, 7, 12345, 987_654_321, u64::MAX] {
                 let general = reverse_in(prime(i), a, |d| d * 3 + 1);
                 assert_eq!(digits_reversed(i, a, |d| d * 3 + 1), general, "base index {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn base_3_tables_reverse_as_the_digit_loop_does() {
+        let mut rng = Pcg32::pbrt_default();
+        let mut check = |a: u64| {
+            let (r, inv) = base3::reversed(a);
+            let (r0, inv0) = reverse_in(3, a, |d| d);
+            assert_eq!((r, inv.to_bits()), (r0, inv0.to_bits()), "a = {a}");
+        };
+        (0..100_000).for_each(&mut check);
+        // Around every power of 3 (where the digit count changes), and large values.
+        let mut p = 1u64;
+        while let Some(next) = p.checked_mul(3) {
+            (p.saturating_sub(3)..p + 3).for_each(&mut check);
+            p = next;
+        }
+        for _ in 0..10_000 {
+            check((rng.next_u32() as u64) << 32 | rng.next_u32() as u64);
+        }
+        check(u64::MAX);
+    }
+
+    /// pbrt's GetIndexForSample as written: both axes' terms summed, then the modulo.
+    fn pbrt_index(res: UVec2, pixel: UVec2, n: u32) -> u64 {
+        let (mut scale, mut exponent) = ([1u64; 2], [0u32; 2]);
+        for (i, base) in [2u64, 3].into_iter().enumerate() {
+            while scale[i] < res[i].min(MAX_RESOLUTION) as u64 {
+                (scale[i], exponent[i]) = (scale[i] * base, exponent[i] + 1);
+            }
+        }
+        let stride = scale[0] * scale[1];
+        let inverse = [
+            multiplicative_inverse(scale[1] as i64, scale[0] as i64),
+            multiplicative_inverse(scale[0] as i64, scale[1] as i64),
+        ];
+        let mut offset = 0;
+        if stride > 1 {
+            for i in 0..2 {
+                let p = (pixel[i] % MAX_RESOLUTION) as u64;
+                let digits = inverse_radical_inverse([2, 3][i], p, exponent[i]);
+                offset += digits * (stride / scale[i] * inverse[i]);
+            }
+            offset %= stride;
+        }
+        offset + n as u64 * stride
+    }
+
+    #[test]
+    fn sample_indices_and_first_dimensions_are_pbrts() {
+        for (w, h) in [(1, 1), (2, 3), (37, 21), (127, 200), (128, 128), (800, 600)] {
+            let res = UVec2::new(w, h);
+            let halton = Halton::new(8, res, false);
+            let pixels = (0..w.max(260)).step_by(3).flat_map(|x| (0..h.max(260)).step_by(5).map(move |y| (x, y)));
+            for (x, y) in pixels {
+                for n in [0, 1, 7, 1000] {
+                    let pixel = UVec2::new(x, y);
+                    let index = halton.global_index(pixel, n);
+                    assert_eq!(index, pbrt_index(res, pixel, n), "{res} {pixel} {n}");
+                    let scale_y = 3u64.pow(halton.base_exponents[1]);
+                    let dim1 = reverse_in(3, index / scale_y, |d| d);
+                    let expect = (dim1.0 as f32 * dim1.1).min(ONE_MINUS_EPSILON);
+                    assert_eq!(halton.sample_dimension(index, 1).to_bits(), expect.to_bits());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn exact_division_is_the_quotient() {
+        let mut rng = Pcg32::pbrt_default();
+        for d in [1u64, 2, 3, 9, 81, 243, 729, 1 << 20, 3u64.pow(20), 1 << 32] {
+            let div = ExactDivision::new(d);
+            let big = (rng.next_u32() as u64) << 32 | rng.next_u32() as u64;
+            let edges = [div.below.saturating_sub(1), div.below, div.below + 1, u64::MAX];
+            for n in (0..5000).chain(edges).chain([big]) {
+                assert_eq!(div.of(n), n / d, "{n} / {d}");
+            }
+            for _ in 0..5000 {
+                let n = ((rng.next_u32() as u64) << 32 | rng.next_u32() as u64) % div.below.max(1);
+                assert_eq!(div.of(n), n / d, "{n} / {d}");
             }
         }
     }
