@@ -27,6 +27,83 @@ pub fn weighted_sum(live: &[(usize, f64)], value: impl Fn(usize) -> DVec3) -> Ve
     Vec3::new(v.x as f32, v.y as f32, v.z as f32)
 }
 
+/// Values one block of [`weighted_sums`] keeps in registers: eight AVX2 vectors of f64.
+const SUMS_BLOCK: usize = 32;
+
+/// [`weighted_sum`] for `width` values per projector side by side (`columns[i·width + l]` is
+/// projector i's value l): `out[l] = Σ w_i·columns[i·width + l]` over the live weights in their
+/// order, from 0. Each value's products and sum are [`weighted_sum`]'s, so the same bits; side
+/// by side, one weight serves every value and the sums are independent chains.
+pub fn weighted_sums(live: &[(usize, f64)], columns: &[f64], width: usize, out: &mut [f64]) {
+    // Out-of-range columns or outputs panic at their slices.
+    #[cfg(target_arch = "x86_64")]
+    if crate::core::cpu::has_avx2() {
+        // SAFETY: the processor has AVX2.
+        return unsafe { weighted_sums_avx2(live, columns, width, out) };
+    }
+    weighted_sums_in(live, columns, width, out)
+}
+
+/// [`weighted_sums`] built for AVX2: the same IEEE operations (no fused multiply-add).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn weighted_sums_avx2(
+    live: &[(usize, f64)],
+    columns: &[f64],
+    width: usize,
+    out: &mut [f64],
+) {
+    weighted_sums_in(live, columns, width, out)
+}
+
+#[inline(always)]
+fn weighted_sums_in(live: &[(usize, f64)], columns: &[f64], width: usize, out: &mut [f64]) {
+    let mut start = 0;
+    while start < width {
+        let n = (width - start).min(SUMS_BLOCK);
+        let out = &mut out[start..start + n];
+        // Widths in whole vectors of four keep the sums in registers.
+        match n {
+            32 => block_sums::<32>(live, columns, (width, start), out),
+            28 => block_sums::<28>(live, columns, (width, start), out),
+            24 => block_sums::<24>(live, columns, (width, start), out),
+            20 => block_sums::<20>(live, columns, (width, start), out),
+            16 => block_sums::<16>(live, columns, (width, start), out),
+            12 => block_sums::<12>(live, columns, (width, start), out),
+            8 => block_sums::<8>(live, columns, (width, start), out),
+            4 => block_sums::<4>(live, columns, (width, start), out),
+            _ => {
+                for (l, o) in out.iter_mut().enumerate() {
+                    let column = |i: usize| columns[i * width + start + l];
+                    *o = live
+                        .iter()
+                        .map(|&(i, wi)| column(i) * wi)
+                        .fold(0.0, |a, b| a + b);
+                }
+            }
+        }
+        start += n;
+    }
+}
+
+/// [`weighted_sums_in`] for the `N` values from `start` of each projector's `width`.
+#[inline(always)]
+fn block_sums<const N: usize>(
+    live: &[(usize, f64)],
+    columns: &[f64],
+    (width, start): (usize, usize),
+    out: &mut [f64],
+) {
+    let mut sum = [0.0f64; N];
+    for &(i, wi) in live {
+        let c = &columns[i * width + start..][..N];
+        for (s, &v) in sum.iter_mut().zip(c) {
+            *s += v * wi;
+        }
+    }
+    out.copy_from_slice(&sum);
+}
+
 /// The image the viewer at display-space `e` (anywhere in front of the screen, on the viewer
 /// line or off it) perceives from `projectors` (one film per projector, screen-aligned).
 pub fn perceive(d: &Display, projectors: &[Film], e: DVec3) -> Result<Film> {
@@ -72,4 +149,49 @@ fn check(d: &Display, projectors: &[Film]) -> Result<()> {
         )));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::samplers::halton::Pcg32;
+
+    #[test]
+    fn sums_side_by_side_are_weighted_sums_bit_for_bit() {
+        let mut rng = Pcg32::pbrt_default();
+        let mut uniform = || rng.next_u32() as f64 / u32::MAX as f64;
+        for width in [0, 3, 4, 12, 27, 28, 32, 33, 45, 64, 70] {
+            for projectors in [0, 1, 5, 41] {
+                let columns: Vec<f64> = (0..projectors * width)
+                    .map(|i| {
+                        if i % 11 == 0 {
+                            -0.0
+                        } else {
+                            uniform() * 2.0 - 0.5
+                        }
+                    })
+                    .collect();
+                let weights: Vec<f64> = (0..projectors).map(|_| uniform()).collect();
+                let mut live = Vec::new();
+                live_weights(&weights, &mut live);
+                let mut out = vec![f64::NAN; width];
+                weighted_sums(&live, &columns, width, &mut out);
+                // Three columns at a time as weighted_sum sums them, before its cast to f32.
+                for l in (0..width).step_by(3) {
+                    let at = |i: usize, k: usize| match l + k < width {
+                        true => columns[i * width + l + k],
+                        false => 0.0,
+                    };
+                    let value = |i| DVec3::new(at(i, 0), at(i, 1), at(i, 2));
+                    let v: DVec3 = live.iter().map(|&(i, wi)| value(i) * wi).sum();
+                    assert_eq!(weighted_sum(&live, value), v.as_vec3());
+                    for k in 0..3.min(width - l) {
+                        let what =
+                            format!("width {width}, {projectors} projectors, value {}", l + k);
+                        assert_eq!(out[l + k].to_bits(), v[k].to_bits(), "{what}");
+                    }
+                }
+            }
+        }
+    }
 }

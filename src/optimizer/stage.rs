@@ -13,7 +13,7 @@ use super::{
 };
 use crate::core::error::{Error, Result};
 use crate::display::evaluate::{PerceivedRow, ScoreSet, ScoreSums, Scorer, Scores};
-use crate::display::perceive::{live_weights, weighted_sum};
+use crate::display::perceive::{live_weights, weighted_sums};
 use crate::display::Display;
 use crate::render::film::Film;
 use crate::render::metrics::SsimVariant;
@@ -456,31 +456,20 @@ impl RowJob<'_> {
     /// with the live weights [`RowJob::live_weights_at`] left in `ps`.
     fn perceive(&self, row: &mut Row, ps: &mut PerceiveScratch, x: usize) {
         let m = self.d.projector_count();
-        // This pixel's projector values, [snapshot][projector], converted once for all viewers.
-        ps.values.clear();
-        ps.values.extend(row.pixel.iter().map(|v| v.as_dvec3()));
-        let bits = |v: &glam::DVec3| v.to_array().map(f64::to_bits);
-        let snapshots = ps.values.len() / m;
-        ps.repeats.clear();
-        ps.repeats.push(false);
-        for s in 1..snapshots {
-            let (before, this) = ps.values[(s - 1) * m..(s + 1) * m].split_at(m);
-            let same = this.iter().map(bits).eq(before.iter().map(bits));
-            ps.repeats.push(same);
-        }
+        let snapshots = row.pixel.len() / m.max(1);
+        ps.distinct_snapshots(&row.pixel, m);
+        let width = ps.width();
         let mut lives = ps.lives.iter();
         for (set, out) in self.sets.iter().zip(&mut row.perceived) {
             let pixel = out.pixel(x);
             for k in 0..set.viewers.len() {
                 let live = lives.next().expect("one list per viewer");
+                weighted_sums(live, &ps.columns, width, &mut ps.sums);
                 let at = &mut pixel[k * snapshots..(k + 1) * snapshots];
-                let mut v = Vec3::ZERO;
-                for ((c, out), &repeat) in ps.values.chunks_exact(m).zip(at).zip(&ps.repeats) {
-                    // A snapshot that repeats the one before perceives the same.
-                    if !repeat {
-                        v = weighted_sum(live, |i| c[i]);
-                    }
-                    *out = v;
+                // A snapshot that repeats the one before perceives the same.
+                for (out, &j) in at.iter_mut().zip(&ps.distinct_of) {
+                    let v = &ps.sums[3 * j..3 * j + 3];
+                    *out = Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32);
                 }
             }
         }
@@ -571,9 +560,56 @@ struct PerceiveScratch {
     weights: Vec<f64>,
     /// Per scored viewer (through the sets): its live weights at the current pixel.
     lives: Vec<Vec<(usize, f64)>>,
-    values: Vec<glam::DVec3>,
-    /// Per snapshot: whether its values at this pixel are the previous snapshot's.
-    repeats: Vec<bool>,
+    /// The pixel's values of its distinct snapshots, [projector][distinct snapshot][channel]
+    /// in f64, each projector's padded with zeros to [`PerceiveScratch::width`].
+    columns: Vec<f64>,
+    /// Per snapshot, which distinct snapshot it is (a snapshot whose values repeat the one
+    /// before, bit for bit, is that one's).
+    distinct_of: Vec<usize>,
+    distinct: usize,
+    /// One viewer's sums over `columns`.
+    sums: Vec<f64>,
+}
+
+impl PerceiveScratch {
+    /// Values per projector in `columns`: three per distinct snapshot, in whole vectors of four.
+    fn width(&self) -> usize {
+        (3 * self.distinct).div_ceil(4) * 4
+    }
+
+    /// Finds the distinct snapshots of `pixel` ([snapshot][projector] over `m` projectors) and
+    /// lays their values out as `columns`.
+    fn distinct_snapshots(&mut self, pixel: &[Vec3], m: usize) {
+        let bits = |v: &Vec3| v.to_array().map(f32::to_bits);
+        let snapshots = pixel.len() / m.max(1);
+        self.distinct_of.clear();
+        self.distinct = 0;
+        for s in 0..snapshots {
+            let this = &pixel[s * m..(s + 1) * m];
+            let repeat = s > 0
+                && this
+                    .iter()
+                    .map(bits)
+                    .eq(pixel[(s - 1) * m..s * m].iter().map(bits));
+            if !repeat {
+                self.distinct += 1;
+            }
+            self.distinct_of.push(self.distinct - 1);
+        }
+        let width = self.width();
+        self.columns.clear();
+        self.columns.resize(m * width, 0.0);
+        self.sums.resize(width, 0.0);
+        for (s, &j) in self.distinct_of.iter().enumerate() {
+            if s > 0 && self.distinct_of[s - 1] == j {
+                continue;
+            }
+            for (i, v) in pixel[s * m..(s + 1) * m].iter().enumerate() {
+                let at = i * width + 3 * j;
+                self.columns[at..at + 3].copy_from_slice(&v.as_dvec3().to_array());
+            }
+        }
+    }
 }
 
 /// The stage's sums over rows, as rows arrive.
