@@ -433,6 +433,36 @@ impl Camera for Pinhole {
         if self.lens.is_some() || samples.len() > lanes::N {
             return rays_one_at_a_time(self, samples, rays, made);
         }
+        #[cfg(target_arch = "x86_64")]
+        if crate::core::cpu::has_avx2() {
+            // SAFETY: the processor has AVX2.
+            return unsafe { self.rays_in_lanes_avx2(samples, rays, made) };
+        }
+        self.rays_in_lanes(samples, rays, made)
+    }
+
+    fn ray_differential(&self, sample: &CameraSample, _: &Ray) -> Option<RayDifferential> {
+        one_pixel_over(self, sample)
+    }
+}
+
+impl Pinhole {
+    /// [`Pinhole::rays_in_lanes`] built for AVX2: the same IEEE operations (no fused
+    /// multiply-add), eight lanes in one register.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn rays_in_lanes_avx2(
+        &self,
+        samples: &[CameraSample],
+        rays: &mut [Ray],
+        made: &mut [bool],
+    ) {
+        self.rays_in_lanes(samples, rays, made)
+    }
+
+    /// Up to [`lanes::N`] rays without a lens, in lanes.
+    #[inline(always)]
+    fn rays_in_lanes(&self, samples: &[CameraSample], rays: &mut [Ray], made: &mut [bool]) {
         let (mut x, mut y) = (F8::default(), F8::default());
         for (k, s) in samples.iter().enumerate() {
             (x.0[k], y.0[k]) = (s.film.x, s.film.y);
@@ -453,10 +483,6 @@ impl Camera for Pinhole {
                 };
             }
         }
-    }
-
-    fn ray_differential(&self, sample: &CameraSample, _: &Ray) -> Option<RayDifferential> {
-        one_pixel_over(self, sample)
     }
 }
 
