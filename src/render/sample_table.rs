@@ -123,6 +123,30 @@ impl Sampler for SampleTable {
             c.take(2);
             return self.values[slot][k];
         }
+        self.inner_2d(c)
+    }
+
+    /// The film point from the table, without the cursor's round trip through the inner
+    /// sampler's start.
+    fn start_film(&self, pixel: UVec2, index: u32) -> (SampleCursor, Vec2) {
+        let mut c = self.start(pixel, index);
+        let film = match self.slot(pixel, index) {
+            Some(slot) => {
+                c.take(2);
+                self.values[slot][0]
+            }
+            None => self.inner_2d(&mut c),
+        };
+        (c, film)
+    }
+}
+
+impl SampleTable {
+    /// A 2D draw the table does not hold, from the inner sampler. Kept out of the table's
+    /// path, so that path saves no registers for these calls.
+    #[cold]
+    #[inline(never)]
+    fn inner_2d(&self, c: &mut SampleCursor) -> Vec2 {
         let mut inner = self.inner_cursor(c);
         let v = self.inner.get_2d(&mut inner);
         c.seek(inner.dimension());

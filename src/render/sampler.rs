@@ -109,8 +109,8 @@ pub struct PixelSample<'a> {
 impl<'a> PixelSample<'a> {
     /// Starts sample `index` of `pixel`: its camera sample, and the stream positioned after it.
     pub fn start(sampler: &'a dyn Sampler, pixel: UVec2, index: u32) -> (CameraSample<'a>, Self) {
-        let mut drawn = sampler.start(pixel, index);
-        let film = pixel.as_vec2() + sampler.get_2d(&mut drawn);
+        let (drawn, offset) = sampler.start_film(pixel, index);
+        let film = pixel.as_vec2() + offset;
         // Made anew, field by field, rather than copied: a copy of the whole cursor reads the
         // dimension the sampler has just written within a wider load, which stalls until the
         // store retires (at every sample).
@@ -184,6 +184,16 @@ pub trait Sampler: Send + Sync {
         let x = self.get_1d(cursor);
         let y = self.get_1d(cursor);
         Vec2::new(x, y)
+    }
+
+    /// Starts sample `index` of `pixel` and draws its film point (dimensions 0 and 1): the
+    /// cursor after them, and the values. By default [`Sampler::start`] then
+    /// [`Sampler::get_2d`]; a sampler may answer both in one call (every render makes it once
+    /// per sample).
+    fn start_film(&self, pixel: UVec2, index: u32) -> (SampleCursor, Vec2) {
+        let mut cursor = self.start(pixel, index);
+        let film = self.get_2d(&mut cursor);
+        (cursor, film)
     }
 }
 
