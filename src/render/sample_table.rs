@@ -126,18 +126,16 @@ impl Sampler for SampleTable {
         self.inner_2d(c)
     }
 
-    /// The film point from the table, without the cursor's round trip through the inner
-    /// sampler's start.
-    fn start_film(&self, pixel: UVec2, index: u32) -> (SampleCursor, Vec2) {
-        let mut c = self.start(pixel, index);
-        let film = match self.slot(pixel, index) {
-            Some(slot) => {
-                c.take(2);
-                self.values[slot][0]
+    /// The film point from the table, the inner sampler's word not computed yet.
+    fn start_film(&self, pixel: UVec2, index: u32) -> (u64, Vec2) {
+        match self.slot(pixel, index) {
+            Some(slot) => (UNSTARTED, self.values[slot][0]),
+            None => {
+                let mut c = self.start(pixel, index);
+                let film = self.inner_2d(&mut c);
+                (c.state(), film)
             }
-            None => self.inner_2d(&mut c),
-        };
-        (c, film)
+        }
     }
 }
 

@@ -109,12 +109,10 @@ pub struct PixelSample<'a> {
 impl<'a> PixelSample<'a> {
     /// Starts sample `index` of `pixel`: its camera sample, and the stream positioned after it.
     pub fn start(sampler: &'a dyn Sampler, pixel: UVec2, index: u32) -> (CameraSample<'a>, Self) {
-        let (drawn, offset) = sampler.start_film(pixel, index);
+        // The cursors are made from the sampler's word rather than returned whole: a copy of
+        // a cursor the sampler has just written in pieces stalls until those stores retire.
+        let (state, offset) = sampler.start_film(pixel, index);
         let film = pixel.as_vec2() + offset;
-        // Made anew, field by field, rather than copied: a copy of the whole cursor reads the
-        // dimension the sampler has just written within a wider load, which stalls until the
-        // store retires (at every sample).
-        let state = drawn.state;
         let at = |dimension| SampleCursor {
             pixel,
             index,
@@ -187,13 +185,14 @@ pub trait Sampler: Send + Sync {
     }
 
     /// Starts sample `index` of `pixel` and draws its film point (dimensions 0 and 1): the
-    /// cursor after them, and the values. By default [`Sampler::start`] then
-    /// [`Sampler::get_2d`]; a sampler may answer both in one call (every render makes it once
-    /// per sample).
-    fn start_film(&self, pixel: UVec2, index: u32) -> (SampleCursor, Vec2) {
+    /// sampler's word of the cursor after the draw ([`SampleCursor::state`]), and the point.
+    /// By default [`Sampler::start`] then [`Sampler::get_2d`]; a sampler may answer both in
+    /// one call (every render makes it once per sample). The word and the two values are
+    /// small enough to come back in registers.
+    fn start_film(&self, pixel: UVec2, index: u32) -> (u64, Vec2) {
         let mut cursor = self.start(pixel, index);
         let film = self.get_2d(&mut cursor);
-        (cursor, film)
+        (cursor.state(), film)
     }
 }
 
