@@ -103,17 +103,15 @@ pub unsafe fn traverse(
         if let Some(children) = same {
             // Every lane would find these children: one mask serves them all.
             let m = contrib.of(children);
-            for lane in Bits(lanes as u32) {
-                masks[lane] = m;
-            }
+            each_lane(lanes, |lane| masks[lane] = m);
             (prim_union, node_union) = (m & 0x00ff_ffff, m & 0xff00_0000);
         } else {
-            for lane in Bits(lanes as u32) {
+            each_lane(lanes, |lane| {
                 let m = contrib.of(q.hits(node, &rays[lane], tmax[lane]));
                 masks[lane] = m;
                 prim_union |= m & 0x00ff_ffff;
                 node_union |= m & 0xff00_0000;
-            }
+            });
         }
         let by_lane = LaneMasks::new(&masks);
         // The node's primitives first, highest bit first, as obvhs does.
@@ -177,6 +175,17 @@ impl LaneMasks {
         use std::arch::x86_64::*;
         let top = _mm256_sll_epi32(self.0, _mm_cvtsi32_si128(31 - bit as i32));
         _mm256_movemask_ps(_mm256_castsi256_ps(top)) as u8
+    }
+}
+
+/// Calls `f` with each lane set in `lanes`, lowest first: a loop of fixed length, which the
+/// compiler unrolls, where all eight are set (most nodes of a coherent packet).
+#[inline(always)]
+fn each_lane(lanes: u8, f: impl FnMut(usize)) {
+    if lanes == u8::MAX {
+        (0..LANES).for_each(f);
+    } else {
+        Bits(lanes as u32).for_each(f);
     }
 }
 
