@@ -193,9 +193,9 @@ fn each_lane(lanes: u8, f: impl FnMut(usize)) {
 #[inline(always)]
 fn lane_range(tmax: &[f32; LANES], lanes: u8) -> (f32, f32) {
     let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-    for lane in Bits(lanes as u32) {
-        (lo, hi) = (lo.min(tmax[lane]), hi.max(tmax[lane]));
-    }
+    each_lane(lanes, |lane| {
+        (lo, hi) = (lo.min(tmax[lane]), hi.max(tmax[lane]))
+    });
     (lo, hi)
 }
 
