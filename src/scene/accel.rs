@@ -83,7 +83,7 @@ impl PrimitiveTest for LaneTests<'_> {
             // SAFETY: lanes are built only where the CPU has AVX2.
             let r = unsafe { packet::triangle(&tri.p, soa, tmax) };
             (scalar, hit, t) = (lanes & r.scalar, lanes & r.hit, r.t);
-            for lane in packet::lanes(hit) {
+            packet::each_lane(hit, |lane| {
                 self.best[lane] = Some(Hit {
                     prim: id as u32,
                     record: HitRecord {
@@ -91,7 +91,7 @@ impl PrimitiveTest for LaneTests<'_> {
                         uv: glam::Vec2::new(r.u[lane], r.v[lane]),
                     },
                 });
-            }
+            });
         }
         for lane in packet::lanes(scalar) {
             if let Some(d) = self.scalar(lane, id, tmax[lane]) {

@@ -127,9 +127,7 @@ pub unsafe fn traverse(
             hit |= hits;
             match query {
                 Query::Nearest => {
-                    for lane in Bits(hits as u32) {
-                        tmax[lane] = t[lane];
-                    }
+                    each_lane(hits, |lane| tmax[lane] = t[lane]);
                 }
                 Query::Any => active &= !hits,
             }
@@ -181,7 +179,7 @@ impl LaneMasks {
 /// Calls `f` with each lane set in `lanes`, lowest first: a loop of fixed length, which the
 /// compiler unrolls, where all eight are set (most nodes of a coherent packet).
 #[inline(always)]
-fn each_lane(lanes: u8, f: impl FnMut(usize)) {
+pub fn each_lane(lanes: u8, f: impl FnMut(usize)) {
     if lanes == u8::MAX {
         (0..LANES).for_each(f);
     } else {
