@@ -187,8 +187,7 @@ pub trait Sampler: Send + Sync {
     /// Starts sample `index` of `pixel` and draws its film point (dimensions 0 and 1): the
     /// sampler's word of the cursor after the draw ([`SampleCursor::state`]), and the point.
     /// By default [`Sampler::start`] then [`Sampler::get_2d`]; a sampler may answer both in
-    /// one call (every render makes it once per sample). The word and the two values are
-    /// small enough to come back in registers.
+    /// one call (every render makes it once per sample).
     fn start_film(&self, pixel: UVec2, index: u32) -> (u64, Vec2) {
         let mut cursor = self.start(pixel, index);
         let film = self.get_2d(&mut cursor);
