@@ -458,13 +458,12 @@ impl RowJob<'_> {
         let m = self.d.projector_count();
         let snapshots = row.pixel.len() / m.max(1);
         ps.distinct_snapshots(&row.pixel, m);
-        let width = ps.width();
         let mut lives = ps.lives.iter();
         for (set, out) in self.sets.iter().zip(&mut row.perceived) {
             let pixel = out.pixel(x);
             for k in 0..set.viewers.len() {
                 let live = lives.next().expect("one list per viewer");
-                weighted_sums(live, &ps.columns, width, &mut ps.sums);
+                weighted_sums(live, &ps.columns, ps.width, &mut ps.sums);
                 let at = &mut pixel[k * snapshots..(k + 1) * snapshots];
                 // A snapshot that repeats the one before perceives the same.
                 for (out, &j) in at.iter_mut().zip(&ps.distinct_of) {
@@ -561,29 +560,25 @@ struct PerceiveScratch {
     /// Per scored viewer (through the sets): its live weights at the current pixel.
     lives: Vec<Vec<(usize, f64)>>,
     /// The pixel's values of its distinct snapshots, [projector][distinct snapshot][channel]
-    /// in f64, each projector's padded with zeros to [`PerceiveScratch::width`].
+    /// in f64, each projector's padded with zeros to `width`.
     columns: Vec<f64>,
+    /// Values per projector in `columns`: three per distinct snapshot, in whole vectors of four.
+    width: usize,
     /// Per snapshot, which distinct snapshot it is (a snapshot whose values repeat the one
     /// before, bit for bit, is that one's).
     distinct_of: Vec<usize>,
-    distinct: usize,
     /// One viewer's sums over `columns`.
     sums: Vec<f64>,
 }
 
 impl PerceiveScratch {
-    /// Values per projector in `columns`: three per distinct snapshot, in whole vectors of four.
-    fn width(&self) -> usize {
-        (3 * self.distinct).div_ceil(4) * 4
-    }
-
     /// Finds the distinct snapshots of `pixel` ([snapshot][projector] over `m` projectors) and
     /// lays their values out as `columns`.
     fn distinct_snapshots(&mut self, pixel: &[Vec3], m: usize) {
         let bits = |v: &Vec3| v.to_array().map(f32::to_bits);
         let snapshots = pixel.len() / m.max(1);
         self.distinct_of.clear();
-        self.distinct = 0;
+        let mut distinct = 0;
         for s in 0..snapshots {
             let this = &pixel[s * m..(s + 1) * m];
             let repeat = s > 0
@@ -592,11 +587,12 @@ impl PerceiveScratch {
                     .map(bits)
                     .eq(pixel[(s - 1) * m..s * m].iter().map(bits));
             if !repeat {
-                self.distinct += 1;
+                distinct += 1;
             }
-            self.distinct_of.push(self.distinct - 1);
+            self.distinct_of.push(distinct - 1);
         }
-        let width = self.width();
+        let width = (3 * distinct).div_ceil(4) * 4;
+        self.width = width;
         self.columns.clear();
         self.columns.resize(m * width, 0.0);
         self.sums.resize(width, 0.0);
