@@ -93,11 +93,11 @@ impl PrimitiveTest for LaneTests<'_> {
                 });
             });
         }
-        for lane in packet::lanes(scalar) {
+        packet::each_lane(scalar, |lane| {
             if let Some(d) = self.scalar(lane, id, tmax[lane]) {
                 (t[lane], hit) = (d, hit | 1 << lane);
             }
-        }
+        });
         (hit, t)
     }
 }

@@ -266,12 +266,6 @@ impl Stack {
     }
 }
 
-/// The lanes set in `mask`, lowest first.
-#[inline(always)]
-pub fn lanes(mask: u8) -> impl Iterator<Item = usize> {
-    Bits(mask as u32)
-}
-
 /// Set bits of a word, lowest first, as indices.
 struct Bits(u32);
 
