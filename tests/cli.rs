@@ -463,11 +463,17 @@ fn bench_exr_compares_every_compression_on_the_films_given() {
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| compression"))
         .collect();
-    assert_eq!(rows.len(), 5, "{text}");
+    assert_eq!(rows.len(), 6, "{text}");
+    let kb = |name: &str| -> f64 {
+        let row = rows.iter().find(|r| r.starts_with(name)).unwrap();
+        row.split('|').nth(3).unwrap().trim().parse().unwrap()
+    };
     // Uncompressed: 64 × 64 RGB floats and a header.
-    let none = rows.iter().find(|r| r.starts_with("| none")).unwrap();
-    let kb: f64 = none.split('|').nth(3).unwrap().trim().parse().unwrap();
-    assert!((49.0..60.0).contains(&kb), "{none}");
+    let none = kb("| none");
+    assert!((49.0..60.0).contains(&none), "{text}");
+    // The films' own writer compresses, as exr's ZIP does.
+    let films = kb("| ZIP, 16 lines, deflate level 1");
+    assert!(films < 0.8 * none, "{text}");
     let err = refused(&[
         "bench",
         "exr",

@@ -286,12 +286,17 @@ impl Film {
         })
     }
 
-    fn write_exr(&self, path: &Path, tags: &[(&str, String)]) -> Result<()> {
-        self.write_exr_compressed(path, tags, exr::prelude::Compression::ZIP16)
+    /// The film as an EXR file the way films are saved: ZIP over 16 lines, deflated at level 1
+    /// ([`crate::render::exr_writer`]).
+    pub fn write_exr(&self, path: &Path, tags: &[(&str, String)]) -> Result<()> {
+        let tags: Vec<(&str, &str)> = tags.iter().map(|(n, v)| (*n, v.as_str())).collect();
+        let bytes = super::exr_writer::encode(self.resolution, &self.pixels, &tags)
+            .map_err(|e| ParallaxError::io(path, e))?;
+        std::fs::write(path, bytes).map_err(|e| ParallaxError::io(path, e))
     }
 
-    /// The film as an EXR file compressed with `compression`, in scan lines written in
-    /// order (what `parallax bench exr` compares; films are saved with ZIP over 16 lines).
+    /// The film as an EXR file written by the `exr` crate with `compression`, in scan lines
+    /// written in order: what `parallax bench exr` compares with [`Film::write_exr`].
     pub fn write_exr_compressed(
         &self,
         path: &Path,

@@ -2,6 +2,7 @@
 //! fixed order, so the bytes do not depend on the thread count.
 
 pub mod camera;
+pub mod exr_writer;
 pub mod film;
 pub mod filter;
 pub mod integrator;

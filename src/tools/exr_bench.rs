@@ -1,6 +1,6 @@
 //! `parallax bench exr`: what each EXR compression costs films like a display run's: the time
 //! to write a film (compression included) and its size on disk, the measurement behind the
-//! films' encoding (ZIP over 16 scan lines).
+//! films' encoding (ZIP over 16 scan lines, deflated at level 1 by our own writer).
 
 use crate::core::error::{Error, Result};
 use crate::render::film::Film;
@@ -8,13 +8,15 @@ use exr::prelude::Compression;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// The lossless compressions compared, by the names the table shows.
-pub const COMPRESSIONS: [(&str, Compression); 5] = [
-    ("ZIP, 16 lines (the films')", Compression::ZIP16),
-    ("ZIP, 1 line", Compression::ZIP1),
-    ("RLE", Compression::RLE),
-    ("PIZ", Compression::PIZ),
-    ("none", Compression::Uncompressed),
+/// The lossless encodings compared, by the names the table shows: the films' own writer
+/// (`None`), then the `exr` crate's with each compression.
+pub const COMPRESSIONS: [(&str, Option<Compression>); 6] = [
+    ("ZIP, 16 lines, deflate level 1 (the films')", None),
+    ("ZIP, 16 lines, level 4 (exr)", Some(Compression::ZIP16)),
+    ("ZIP, 1 line, level 4 (exr)", Some(Compression::ZIP1)),
+    ("RLE (exr)", Some(Compression::RLE)),
+    ("PIZ (exr)", Some(Compression::PIZ)),
+    ("none (exr)", Some(Compression::Uncompressed)),
 ];
 
 /// One compression's cost.
@@ -53,15 +55,23 @@ pub fn measure(films: &[PathBuf], rounds: u32) -> Result<Vec<Row>> {
     rows
 }
 
-/// (ms per film, the best round; kB per film) for one compression.
-fn measure_one(films: &[Film], c: Compression, rounds: u32, dir: &Path) -> Result<(f64, f64)> {
+/// (ms per film, the best round; kB per film) for one encoding.
+fn measure_one(
+    films: &[Film],
+    c: Option<Compression>,
+    rounds: u32,
+    dir: &Path,
+) -> Result<(f64, f64)> {
     let (mut best, mut bytes) = (f64::INFINITY, 0);
     for _ in 0..rounds {
         let start = Instant::now();
         bytes = 0;
         for (i, film) in films.iter().enumerate() {
             let path = dir.join(format!("film_{i}.exr"));
-            film.write_exr_compressed(&path, &[], c)?;
+            match c {
+                None => film.write_exr(&path, &[])?,
+                Some(c) => film.write_exr_compressed(&path, &[], c)?,
+            }
             bytes += std::fs::metadata(&path)
                 .map_err(|e| Error::io(&path, e))?
                 .len();
