@@ -64,7 +64,8 @@ pub enum BenchCommand {
         #[command(flatten)]
         common: Common,
     },
-    /// The time to write EXR films with each lossless compression, and their sizes.
+    /// The time to write EXR films with the films' own writer and with each of exr's lossless
+    /// compressions, and their sizes.
     Exr {
         /// EXR films to write (for example a display run's gt/view_*.exr).
         #[arg(required = true)]

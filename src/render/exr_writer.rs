@@ -113,11 +113,15 @@ fn attribute(out: &mut Vec<u8>, name: &str, kind: &str, value: &[u8]) {
 /// little-endian, through OpenEXR's ZIP predictor and deflate; the raw bytes instead where
 /// that is not smaller, as OpenEXR readers expect.
 fn block(pixels: &[Vec3], w: usize, lines: std::ops::Range<usize>) -> Vec<u8> {
-    let mut raw = Vec::with_capacity(lines.len() * 3 * w * 4);
+    let mut raw = vec![0u8; lines.len() * 3 * w * 4];
+    let mut lines_out = raw.chunks_exact_mut(3 * w * 4);
     for y in lines {
         let row = &pixels[y * w..(y + 1) * w];
-        for (_, ch) in CHANNELS {
-            raw.extend(row.iter().flat_map(|p| p[ch].to_le_bytes()));
+        let line = lines_out.next().expect("one line of bytes per scan line");
+        for ((_, ch), out) in CHANNELS.iter().zip(line.chunks_exact_mut(w * 4)) {
+            for (bytes, p) in out.chunks_exact_mut(4).zip(row) {
+                bytes.copy_from_slice(&p[*ch].to_le_bytes());
+            }
         }
     }
     let packed = miniz_oxide::deflate::compress_to_vec_zlib(&predicted(&raw), DEFLATE_LEVEL);
@@ -134,11 +138,12 @@ fn predicted(raw: &[u8]) -> Vec<u8> {
     let half = raw.len().div_ceil(2);
     let mut split = vec![0u8; raw.len()];
     let (even, odd) = split.split_at_mut(half);
-    for (i, pair) in raw.chunks(2).enumerate() {
-        even[i] = pair[0];
-        if let Some(&b) = pair.get(1) {
-            odd[i] = b;
-        }
+    let pairs = raw.chunks_exact(2);
+    if let [last] = pairs.remainder() {
+        even[half - 1] = *last;
+    }
+    for ((e, o), pair) in even.iter_mut().zip(odd.iter_mut()).zip(pairs) {
+        (*e, *o) = (pair[0], pair[1]);
     }
     let mut out = Vec::with_capacity(split.len());
     out.extend(split.first());
