@@ -2,8 +2,8 @@
 //! 16 lines a block with OpenEXR's ZIP method, and text attributes for tags.
 //!
 //! The `exr` crate (which reads our films) writes this layout too, but deflates at level 4.
-//! On rendered films level 1 is 3-4 times faster for files 3-7% larger (`parallax bench exr`,
-//! docs/performance.md), and a run writes hundreds of films.
+//! Writing rendered films with level 1 takes 2.7 times less time for files 6% larger
+//! (`parallax bench exr`, docs/performance.md), and a run writes hundreds of films.
 
 use glam::{UVec2, Vec3};
 
@@ -32,7 +32,10 @@ pub fn encode(
     tags: &[(&str, &str)],
 ) -> Result<Vec<u8>, String> {
     let (w, h) = (resolution.x as usize, resolution.y as usize);
-    if w == 0 || h == 0 || i32::try_from(w.max(h)).is_err() {
+    // Sizes in the file are i32: the rows, and a block's bytes.
+    let block_bytes = w.checked_mul(3 * 4 * LINES_PER_BLOCK);
+    let fits = |v: usize| i32::try_from(v).is_ok();
+    if w == 0 || h == 0 || !fits(h) || !block_bytes.is_some_and(fits) {
         return Err(format!("cannot write a {w}×{h} image as EXR"));
     }
     assert_eq!(pixels.len(), w * h, "pixels do not match the resolution");
@@ -230,6 +233,8 @@ mod tests {
         let px = [Vec3::ONE];
         let one = UVec2::ONE;
         assert!(encode(UVec2::ZERO, &[], &[]).is_err());
+        // A block of 16 such lines would not fit the file's 32-bit sizes.
+        assert!(encode(UVec2::new(20_000_000, 1), &[], &[]).is_err());
         assert!(encode(one, &px, &[("", "x")]).is_err());
         assert!(encode(one, &px, &[("a name with spaces", "x")]).is_err());
         assert!(encode(one, &px, &[(&"n".repeat(32), "x")]).is_err());
