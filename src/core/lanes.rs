@@ -15,8 +15,44 @@ pub const N: usize = 8;
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct F8(pub [f32; N]);
 
-/// Eight lanes' yes or no.
-pub type M8 = [bool; N];
+/// Eight lanes' yes or no, as a comparison leaves them: all bits set for yes, none for no
+/// (so that comparisons, their combinations and selects vectorize without packing bools).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct M8(pub [u32; N]);
+
+impl M8 {
+    /// Sets lane `lane` to `yes`.
+    #[inline(always)]
+    pub fn set(&mut self, lane: usize, yes: bool) {
+        self.0[lane] = lane_mask(yes);
+    }
+}
+
+/// All bits for yes, none for no.
+#[inline(always)]
+fn lane_mask(yes: bool) -> u32 {
+    (yes as u32).wrapping_neg()
+}
+
+impl std::ops::BitAnd for M8 {
+    type Output = M8;
+    #[inline(always)]
+    fn bitand(self, o: M8) -> M8 {
+        let mut out = self.0;
+        for (v, o) in out.iter_mut().zip(o.0) {
+            *v &= o;
+        }
+        M8(out)
+    }
+}
+
+impl std::ops::Not for M8 {
+    type Output = M8;
+    #[inline(always)]
+    fn not(self) -> M8 {
+        M8(self.0.map(|v| !v))
+    }
+}
 
 impl F8 {
     /// Every lane `v`.
@@ -61,19 +97,35 @@ impl F8 {
         self.map(f32::signum)
     }
 
+    #[inline(always)]
+    fn compare(self, o: Self, f: impl Fn(f32, f32) -> bool) -> M8 {
+        M8(std::array::from_fn(|i| lane_mask(f(self.0[i], o.0[i]))))
+    }
+
     /// Lanes below `o`.
     #[inline(always)]
     pub fn lt(self, o: Self) -> M8 {
-        std::array::from_fn(|i| self.0[i] < o.0[i])
+        self.compare(o, |a, b| a < b)
+    }
+
+    /// Lanes above `o`.
+    #[inline(always)]
+    pub fn gt(self, o: Self) -> M8 {
+        self.compare(o, |a, b| a > b)
+    }
+
+    /// Lanes equal to `o` (IEEE: −0 equals 0, NaN equals nothing).
+    #[inline(always)]
+    pub fn eq(self, o: Self) -> M8 {
+        self.compare(o, |a, b| a == b)
     }
 
     /// `a` where `m`, else `b` (by bits, without a branch per lane).
     #[inline(always)]
     pub fn select(m: M8, a: Self, b: Self) -> Self {
-        let mut out = [0.0; N];
-        for i in 0..N {
-            let keep = (m[i] as u32).wrapping_neg();
-            out[i] = f32::from_bits((a.0[i].to_bits() & keep) | (b.0[i].to_bits() & !keep));
+        let mut out = a.0;
+        for ((v, b), keep) in out.iter_mut().zip(b.0).zip(m.0) {
+            *v = f32::from_bits((v.to_bits() & keep) | (b.to_bits() & !keep));
         }
         F8(out)
     }
@@ -188,7 +240,7 @@ impl V8 {
     pub fn normalize_or_zero(self) -> Self {
         let rcp = F8::splat(1.0) / self.dot(self).sqrt();
         // Finite and positive: 0 < rcp < ∞ (NaN fails both).
-        let ok: M8 = std::array::from_fn(|i| (rcp.0[i] > 0.0) & (rcp.0[i] < f32::INFINITY));
+        let ok = rcp.gt(F8::splat(0.0)) & rcp.lt(F8::splat(f32::INFINITY));
         V8::select(ok, self.scale(rcp), V8::default())
     }
 

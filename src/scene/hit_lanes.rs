@@ -82,7 +82,7 @@ impl World {
             (g.u.0[k], g.v.0[k]) = (hit.record.uv.x, hit.record.uv.y);
             g.set_corners(k, &tri.p);
             if let Some(normals) = self.vertex_normals(tri) {
-                g.shaded[k] = true;
+                g.shaded.set(k, true);
                 g.set_normals(k, &normals);
             }
         }
@@ -156,12 +156,11 @@ impl Gathered {
         let n = (p1 - p0).cross(p2 - p0).normalize_or_zero();
         let interpolated = mean(self.normal.map(v8)).normalize_or_zero();
         let zero = F8::default();
-        let usable: M8 = std::array::from_fn(|k| {
-            let z = |a: F8| a.0[k] == 0.0;
-            self.shaded[k] && !(z(interpolated.x) && z(interpolated.y) && z(interpolated.z))
-        });
+        let zero_length =
+            interpolated.x.eq(zero) & interpolated.y.eq(zero) & interpolated.z.eq(zero);
+        let usable = self.shaded & !zero_length;
         let behind = n.dot(interpolated).lt(zero);
-        let turned: M8 = std::array::from_fn(|k| usable[k] && behind[k]);
+        let turned = usable & behind;
         let ns = V8::select(usable, interpolated, n);
         let (s, t) = ns.any_orthonormal_pair();
         HitLanes {
