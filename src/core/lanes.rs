@@ -114,9 +114,10 @@ impl F8 {
         self.compare(o, |a, b| a > b)
     }
 
-    /// Lanes equal to `o` (IEEE: −0 equals 0, NaN equals nothing).
+    /// Lanes equal to `o` (IEEE: −0 equals 0, NaN equals nothing); named apart from
+    /// `PartialEq::eq`, which compares all lanes at once.
     #[inline(always)]
-    pub fn eq(self, o: Self) -> M8 {
+    pub fn equals(self, o: Self) -> M8 {
         self.compare(o, |a, b| a == b)
     }
 

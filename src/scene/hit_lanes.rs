@@ -157,7 +157,7 @@ impl Gathered {
         let interpolated = mean(self.normal.map(v8)).normalize_or_zero();
         let zero = F8::default();
         let zero_length =
-            interpolated.x.eq(zero) & interpolated.y.eq(zero) & interpolated.z.eq(zero);
+            interpolated.x.equals(zero) & interpolated.y.equals(zero) & interpolated.z.equals(zero);
         let usable = self.shaded & !zero_length;
         let behind = n.dot(interpolated).lt(zero);
         let turned = usable & behind;
