@@ -535,6 +535,18 @@ pub struct TriangleLanes {
     pub v: [f32; LANES],
 }
 
+#[cfg(target_arch = "x86_64")]
+impl TriangleLanes {
+    /// No lane hits, none for the scalar test.
+    const MISS: TriangleLanes = TriangleLanes {
+        hit: 0,
+        scalar: 0,
+        t: [0.0; LANES],
+        u: [0.0; LANES],
+        v: [0.0; LANES],
+    };
+}
+
 /// The watertight test of [`crate::scene::shape::Triangle::intersect`] on eight rays at
 /// once: the same IEEE operations in the same order per lane, so the same results bit for
 /// bit, except the lanes it hands back as `scalar`.
@@ -571,6 +583,10 @@ pub unsafe fn triangle(
     let any_neg = any_cmp::<_CMP_LT_OQ>(e0, e1, e2);
     let any_pos = any_cmp::<_CMP_GT_OQ>(e0, e1, e2);
     let outside = _mm256_and_ps(any_neg, any_pos);
+    // Every lane passes beside the triangle (most tests): nothing else decides.
+    if _mm256_movemask_ps(_mm256_andnot_ps(on_edge, outside)) == 0xff {
+        return TriangleLanes::MISS;
+    }
     let det = _mm256_add_ps(_mm256_add_ps(e0, e1), e2);
     let det_ok = _mm256_and_ps(
         _mm256_cmp_ps::<_CMP_NEQ_OQ>(det, zero),
@@ -599,6 +615,12 @@ pub unsafe fn triangle(
         inside_neg,
         _mm256_cmp_ps::<_CMP_LT_OQ>(det, zero),
     );
+    // No lane within the triangle and (0, tmax), none left to the scalar test: the error
+    // bound cannot make a hit.
+    let open = _mm256_andnot_ps(outside, _mm256_and_ps(det_ok, inside));
+    if _mm256_movemask_ps(_mm256_or_ps(open, on_edge)) == 0 {
+        return TriangleLanes::MISS;
+    }
     let inv = _mm256_div_ps(_mm256_set1_ps(1.0), det);
     let t = _mm256_mul_ps(t_scaled, inv);
     // pbrt-v3's bound on t's rounding error, as Triangle::t_error_bound computes it.
