@@ -237,7 +237,9 @@ struct Stack {
 impl Default for Stack {
     fn default() -> Self {
         Stack {
-            inline: [std::mem::MaybeUninit::uninit(); 96],
+            // A constant repeat: a run-time one copies the (undefined) value into every
+            // slot, which the compiler made a 760-byte memset per traversal.
+            inline: [const { std::mem::MaybeUninit::uninit() }; 96],
             len: 0,
             spill: Vec::new(),
         }
