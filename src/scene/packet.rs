@@ -529,11 +529,11 @@ pub struct TriangleLanes {
     pub hit: u8,
     /// Lanes the scalar test must decide.
     pub scalar: u8,
-    /// Hit distances.
+    /// Hit distances (meaningful in the `hit` lanes only).
     pub t: [f32; LANES],
-    /// Barycentrics of p1.
+    /// Barycentrics of p1 (likewise).
     pub u: [f32; LANES],
-    /// Barycentrics of p2.
+    /// Barycentrics of p2 (likewise).
     pub v: [f32; LANES],
 }
 
@@ -585,7 +585,7 @@ pub unsafe fn triangle(
     let any_neg = any_cmp::<_CMP_LT_OQ>(e0, e1, e2);
     let any_pos = any_cmp::<_CMP_GT_OQ>(e0, e1, e2);
     let outside = _mm256_and_ps(any_neg, any_pos);
-    // Every lane passes beside the triangle (most tests): nothing else decides.
+    // Every lane passes beside the triangle: nothing after this can make a hit.
     if _mm256_movemask_ps(_mm256_andnot_ps(on_edge, outside)) == 0xff {
         return TriangleLanes::MISS;
     }
