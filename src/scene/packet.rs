@@ -663,13 +663,7 @@ pub unsafe fn triangle(
     );
     let beyond_error = _mm256_cmp_ps::<_CMP_GT_OQ>(t, bound);
     let below_tmax = _mm256_cmp_ps::<_CMP_LT_OQ>(t, tmax_v);
-    let hit = _mm256_andnot_ps(
-        outside,
-        _mm256_and_ps(
-            _mm256_and_ps(det_ok, inside),
-            _mm256_and_ps(beyond_error, below_tmax),
-        ),
-    );
+    let hit = _mm256_and_ps(open, _mm256_and_ps(beyond_error, below_tmax));
     let scalar = _mm256_movemask_ps(on_edge) as u8;
     let mut out = TriangleLanes {
         hit: _mm256_movemask_ps(hit) as u8 & !scalar,
