@@ -119,17 +119,17 @@ pub struct Scorer<'a> {
 }
 
 impl<'a> Scorer<'a> {
-    /// Scores `snapshots` image sets of `resolution` for `set` over output rows `rows`; it
-    /// is fed [`Scorer::input_rows`].
+    /// Scores `images` image sets of `resolution` for `set` over output rows `rows`; it is
+    /// fed [`Scorer::input_rows`].
     pub fn new(
         set: ScoreSet<'a>,
         resolution: UVec2,
-        snapshots: usize,
+        images: usize,
         variant: SsimVariant,
         rows: std::ops::Range<usize>,
     ) -> Self {
         let metrics: Vec<RowMetrics> = (set.viewers.iter())
-            .map(|_| RowMetrics::for_rows(resolution, snapshots, variant, rows.clone()))
+            .map(|_| RowMetrics::for_rows(resolution, images, variant, rows.clone()))
             .collect();
         let first = rows.start.saturating_sub(5);
         Scorer {
@@ -149,18 +149,23 @@ impl<'a> Scorer<'a> {
         }
     }
 
-    /// The next input rows, top to bottom (viewers in parallel).
-    pub fn push(&mut self, rows: &[&PerceivedRow]) {
+    /// The next `rows` input rows, top to bottom (viewers in parallel): `image(dy, i, k)` is
+    /// row `dy` of image set `i` as viewer `k` perceives it.
+    pub fn push<'r>(
+        &mut self,
+        rows: usize,
+        image: impl Fn(usize, usize, usize) -> &'r [Vec3] + Sync,
+    ) {
         let y0 = self.next_row - self.films_from;
         let gts = self.set.gts;
         self.metrics.par_iter_mut().enumerate().for_each(|(k, m)| {
             let w = gts[k].resolution.x as usize;
-            for (dy, row) in rows.iter().enumerate() {
+            for dy in 0..rows {
                 let y = y0 + dy;
-                m.push_row(&gts[k].pixels[y * w..(y + 1) * w], |s| row.get(s, k));
+                m.push_row(&gts[k].pixels[y * w..(y + 1) * w], |i| image(dy, i, k));
             }
         });
-        self.next_row += rows.len();
+        self.next_row += rows;
     }
 
     /// The sums per viewer over the band, once every input row has been pushed.
@@ -180,6 +185,14 @@ pub struct ScoreSums {
 }
 
 impl ScoreSums {
+    /// The sums of image sets `images`, in that order.
+    pub fn pick(&self, images: &[usize]) -> ScoreSums {
+        let viewers = (self.viewers.iter())
+            .map(|sums| images.iter().map(|&i| sums[i]).collect())
+            .collect();
+        ScoreSums { viewers }
+    }
+
     /// Adds another band's sums (same viewers and snapshots).
     pub fn add(&mut self, o: &ScoreSums) {
         for (a, b) in self.viewers.iter_mut().zip(&o.viewers) {

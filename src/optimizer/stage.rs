@@ -735,8 +735,9 @@ pub fn run_band(
         .map(|opts| RunPlan::new(opts, pixels))
         .collect::<Result<Vec<_>>>()?;
     let mut states: Vec<RunState> = (plans.iter())
-        .map(|plan| RunState::new(plan, d, sets, variant, (&rows, first_row)))
+        .map(|plan| RunState::new(plan, d, &rows))
         .collect();
+    let mut scoring = Scoring::new(&plans, d, sets, variant, (&rows, first_row));
     let job = RowJob {
         d,
         gts,
@@ -764,15 +765,7 @@ pub fn run_band(
                 row
             })
             .collect();
-        for (r, state) in states.iter_mut().enumerate() {
-            for (i, scorer) in state.scorers.iter_mut().enumerate() {
-                let perceived: Vec<&PerceivedRow> = solved_batch
-                    .iter()
-                    .map(|runs| &runs[r].perceived[i])
-                    .collect();
-                scorer.push(&perceived);
-            }
-        }
+        scoring.push(&solved_batch);
         for (y, runs) in (batch..end).zip(&solved_batch) {
             if rows.contains(&y) {
                 for (state, row) in states.iter_mut().zip(runs) {
@@ -782,10 +775,76 @@ pub fn run_band(
         }
         *spare.lock().expect("no panic holds the lock") = solved_batch;
     }
-    let outputs = states.into_iter().zip(&job.runs);
+    let scores = scoring.finish();
+    let outputs = states.into_iter().zip(&job.runs).zip(scores);
     Ok(outputs
-        .map(|(s, plan)| s.finish(plan, rows.clone()))
+        .map(|((s, plan), scores)| s.finish(plan, rows.clone(), scores))
         .collect())
+}
+
+/// The scores of every run of a pass: one scorer per score set for all runs, so that the
+/// ground truth's window statistics are computed once, and each run's snapshot 0 (every
+/// run starts from the same projector images) is one image set, scored once.
+struct Scoring<'a> {
+    scorers: Vec<Scorer<'a>>,
+    /// Per image set the scorers hold: its run and that run's snapshot.
+    images: Vec<(usize, usize)>,
+    /// [run][snapshot]: its image set.
+    index: Vec<Vec<usize>>,
+}
+
+impl<'a> Scoring<'a> {
+    fn new(
+        plans: &[RunPlan],
+        d: &Display,
+        sets: &[ScoreSet<'a>],
+        variant: SsimVariant,
+        (rows, first_row): (&Range<u32>, u32),
+    ) -> Self {
+        let (mut images, mut index) = (Vec::new(), Vec::new());
+        for (r, plan) in plans.iter().enumerate() {
+            let of_run = (0..plan.snapshots.len()).map(|s| {
+                // Snapshot 0 is the start, recorded before any solver runs.
+                if s == 0 && r > 0 {
+                    return 0;
+                }
+                images.push((r, s));
+                images.len() - 1
+            });
+            index.push(of_run.collect());
+        }
+        let (res, scored) = (d.screen.resolution, rows.start as usize..rows.end as usize);
+        let scorers = (sets.iter())
+            .map(|&set| {
+                let scorer = Scorer::new(set, res, images.len(), variant, scored.clone());
+                scorer.with_films_from(first_row as usize)
+            })
+            .collect();
+        Scoring {
+            scorers,
+            images,
+            index,
+        }
+    }
+
+    /// A batch of solved rows, [row][run].
+    fn push(&mut self, batch: &[Vec<Row>]) {
+        let images = &self.images;
+        for (i, scorer) in self.scorers.iter_mut().enumerate() {
+            scorer.push(batch.len(), |dy, image, k| {
+                let (r, s) = images[image];
+                batch[dy][r].perceived[i].get(s, k)
+            });
+        }
+    }
+
+    /// Per run: its sums per score set.
+    fn finish(self) -> Vec<Vec<ScoreSums>> {
+        let sums: Vec<ScoreSums> = self.scorers.into_iter().map(Scorer::finish).collect();
+        (self.index.iter())
+            .map(|of_run| sums.iter().map(|s| s.pick(of_run)).collect())
+            .collect()
+    }
 }
 
 /// One run's results over a band of image rows, to be merged with the other bands'
@@ -902,25 +961,19 @@ pub fn merge_bands(
     })
 }
 
-/// One run's results as rows arrive: its kept values, its scorers and its sums.
-struct RunState<'a> {
+/// One run's results as rows arrive: its kept values and its sums (its scores are the
+/// pass's [`Scoring`]).
+struct RunState {
     snapshots: Vec<u32>,
     /// Per snapshot: whether its films are kept.
     kept: Vec<bool>,
     /// [kept snapshot][projector] values on the band's rows.
     values: Vec<Vec<Vec<Vec3>>>,
-    scorers: Vec<Scorer<'a>>,
     totals: Totals,
 }
 
-impl<'a> RunState<'a> {
-    fn new(
-        plan: &RunPlan,
-        d: &Display,
-        sets: &[ScoreSet<'a>],
-        variant: SsimVariant,
-        (rows, first_row): (&Range<u32>, u32),
-    ) -> Self {
+impl RunState {
+    fn new(plan: &RunPlan, d: &Display, rows: &Range<u32>) -> Self {
         let (res, m) = (d.screen.resolution, d.projector_count());
         let snapshots = plan.snapshots.clone();
         let keep = plan.opts.keep.as_ref();
@@ -930,13 +983,6 @@ impl<'a> RunState<'a> {
         let band_pixels = res.x as usize * rows.len();
         let values = (0..kept.iter().filter(|&&k| k).count())
             .map(|_| (0..m).map(|_| vec![Vec3::ZERO; band_pixels]).collect())
-            .collect();
-        let scored = rows.start as usize..rows.end as usize;
-        let scorers = (sets.iter())
-            .map(|&set| {
-                let scorer = Scorer::new(set, res, snapshots.len(), variant, scored.clone());
-                scorer.with_films_from(first_row as usize)
-            })
             .collect();
         let stats = (snapshots.iter())
             .map(|&iteration| SnapshotStats {
@@ -950,7 +996,6 @@ impl<'a> RunState<'a> {
             snapshots,
             kept,
             values,
-            scorers,
             totals: Totals {
                 stats,
                 counts: Counts::default(),
@@ -962,7 +1007,7 @@ impl<'a> RunState<'a> {
         self.totals.absorb(&mut self.values, &self.kept, dy, row);
     }
 
-    fn finish(self, plan: &RunPlan, rows: Range<u32>) -> BandOutput {
+    fn finish(self, plan: &RunPlan, rows: Range<u32>, scores: Vec<ScoreSums>) -> BandOutput {
         let kept = (self.snapshots.iter().zip(&self.kept))
             .filter(|(_, &k)| k)
             .map(|(&s, _)| s)
@@ -972,7 +1017,7 @@ impl<'a> RunState<'a> {
             snapshots: self.snapshots,
             kept,
             values: self.values,
-            scores: self.scorers.into_iter().map(Scorer::finish).collect(),
+            scores,
             stats: self.totals.stats,
             counts: self.totals.counts,
             stride: plan.stride,
