@@ -102,8 +102,25 @@ impl Problem {
         self.b.n()
     }
 
-    /// g = Bc − β (half the objective's gradient).
+    /// g = Bc − β (half the objective's gradient). With AVX2 where the processor has it, as
+    /// [`Problem::objective_and_kkt`]: the same bits.
     pub fn gradient(&self, ch: usize, c: &[f64], g: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::core::cpu::has_avx2() {
+            // SAFETY: the processor has AVX2.
+            return unsafe { self.gradient_avx2(ch, c, g) };
+        }
+        self.gradient_body(ch, c, g)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn gradient_avx2(&self, ch: usize, c: &[f64], g: &mut [f64]) {
+        self.gradient_body(ch, c, g)
+    }
+
+    #[inline(always)]
+    fn gradient_body(&self, ch: usize, c: &[f64], g: &mut [f64]) {
         self.b.mul(c, g);
         for (gi, bi) in g.iter_mut().zip(&self.beta[ch]) {
             *gi -= bi;
@@ -136,13 +153,33 @@ impl Problem {
         self.b.quad(c) - 2.0 * lin + self.gamma[ch]
     }
 
-    /// L(c) and the KKT residual from one product with B: L = cᵀg − βᵀc + γ with g = Bc − β.
-    pub fn objective_and_kkt(&self, ch: usize, c: &[f64]) -> (f64, f64) {
+    /// L(c) and the KKT residual from one product with B: L = cᵀg − βᵀc + γ with g = Bc − β;
+    /// `bc` is scratch of B's size, left holding Bc. With AVX2 where the processor has it: the
+    /// same IEEE operations in the same order (no fused multiply-add), so the same bits.
+    pub fn objective_and_kkt(&self, ch: usize, c: &[f64], bc: &mut [f64]) -> (f64, f64) {
+        #[cfg(target_arch = "x86_64")]
+        if crate::core::cpu::has_avx2() {
+            // SAFETY: the processor has AVX2.
+            return unsafe { self.objective_and_kkt_avx2(ch, c, bc) };
+        }
+        self.objective_and_kkt_body(ch, c, bc)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn objective_and_kkt_avx2(&self, ch: usize, c: &[f64], bc: &mut [f64]) -> (f64, f64) {
+        self.objective_and_kkt_body(ch, c, bc)
+    }
+
+    #[inline(always)]
+    fn objective_and_kkt_body(&self, ch: usize, c: &[f64], bc: &mut [f64]) -> (f64, f64) {
+        // Bc's rows are the row dot products (`Band::mul`), zero outside B's span.
+        self.b.mul(c, bc);
         let (mut l, mut kkt) = (self.gamma[ch], 0.0f64);
-        for (i, (x, b)) in c.iter().zip(&self.beta[ch]).enumerate() {
-            let g = self.b.row_dot(i, c) - b;
+        for ((&x, &b), &bc) in c.iter().zip(&self.beta[ch]).zip(bc.iter()) {
+            let g = bc - b;
             l += x * g - b * x;
-            kkt = kkt.max(self.kkt_term(*x, g));
+            kkt = kkt.max(self.kkt_term(x, g));
         }
         (l, kkt)
     }
@@ -391,6 +428,72 @@ fn assemble_body(
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// The objective, KKT residual and gradient from one product with B, in both builds,
+    /// against B's rows one dot product at a time, bit for bit: on pixels' problems (trimmed
+    /// spans, zero rows) at points on and between the bounds.
+    #[test]
+    fn objective_kkt_and_gradient_agree_with_row_products_in_both_builds() {
+        let root = serde_json::json!({
+            "display": crate::tools::reproduce::paper_display([40, 30])
+        });
+        let scene = crate::scene::from_value(&root, std::path::Path::new("."), Default::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        let d = scene.display.expect("a display");
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(5);
+        let gts: Vec<Film> = (0..d.viewers.len())
+            .map(|_| {
+                let mut f = Film::new(d.screen.resolution);
+                for p in &mut f.pixels {
+                    *p = glam::Vec3::new(rng.random(), rng.random(), rng.random());
+                }
+                f
+            })
+            .collect();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let mut s = Scratch::default();
+        for (x, y) in [(0, 0), (13, 7), (39, 29), (20, 15)] {
+            let p = assemble(&d, &gts, x, y, AssembleOptions::default(), &mut s);
+            let n = p.n();
+            for ch in 0..3 {
+                let c: Vec<f64> = (0..n)
+                    .map(|i| match i % 5 {
+                        0 => 0.0,
+                        1 => 1.0,
+                        _ => rng.random(),
+                    })
+                    .collect();
+                // The reference: row by row.
+                let g_rows: Vec<f64> = (0..n).map(|i| p.b.row_dot(i, &c) - p.beta[ch][i]).collect();
+                let (mut l, mut kkt) = (p.gamma[ch], 0.0f64);
+                for ((&x, &b), &g) in c.iter().zip(&p.beta[ch]).zip(&g_rows) {
+                    l += x * g - b * x;
+                    kkt = kkt.max(p.kkt_term(x, g));
+                }
+                let (mut g, mut bc) = (vec![0.0; n], vec![0.0; n]);
+                p.gradient_body(ch, &c, &mut g);
+                assert_eq!(bits(&g), bits(&g_rows), "pixel ({x}, {y})");
+                let (l_base, kkt_base) = p.objective_and_kkt_body(ch, &c, &mut bc);
+                assert_eq!(
+                    (l_base.to_bits(), kkt_base.to_bits()),
+                    (l.to_bits(), kkt.to_bits())
+                );
+                assert!(l > 0.0 && kkt > 0.0, "a point away from the optimum");
+                #[cfg(target_arch = "x86_64")]
+                if crate::core::cpu::has_avx2() {
+                    // SAFETY: the processor has AVX2 (checked just above).
+                    let (l_wide, kkt_wide) = unsafe { p.objective_and_kkt_avx2(ch, &c, &mut bc) };
+                    assert_eq!(
+                        (l_wide.to_bits(), kkt_wide.to_bits()),
+                        (l.to_bits(), kkt.to_bits())
+                    );
+                    // SAFETY: as above.
+                    unsafe { p.gradient_avx2(ch, &c, &mut g) };
+                    assert_eq!(bits(&g), bits(&g_rows));
+                }
+            }
+        }
+    }
 
     #[test]
     fn avx2_and_baseline_assembly_agree_bit_for_bit() {

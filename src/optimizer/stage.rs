@@ -494,6 +494,7 @@ impl RunPlan<'_> {
         let mut stats = Vec::with_capacity(self.snapshots.len());
         // Converged solvers repeat their last point: its statistics are reused.
         let mut last: Option<(Vec<f64>, (f64, f64))> = None;
+        let mut bc = vec![0.0; c.len()];
         let mut record = |k: usize, c: &[f64]| {
             let m = c.len();
             for (p, v) in row.pixel[k * m..(k + 1) * m].iter_mut().zip(c) {
@@ -502,7 +503,7 @@ impl RunPlan<'_> {
             let st = match &last {
                 Some((prev, st)) if prev.as_slice() == c => *st,
                 _ => {
-                    let st = p.objective_and_kkt(ch, c);
+                    let st = p.objective_and_kkt(ch, c, &mut bc);
                     last = Some((c.to_vec(), st));
                     st
                 }
