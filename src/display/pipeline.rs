@@ -78,8 +78,10 @@ pub fn check_memory_for_rows(d: &Display, runs: &[&RunOptions], rows: u32) -> Re
     let (mut kept, mut stream) = (0, 0u64);
     for opts in runs {
         let snapshots = stage::snapshot_list(&opts.stage);
-        kept += kept_snapshots(opts, &snapshots).len();
-        stream = stream.saturating_add(stage::stream_bytes(d, snapshots.len(), views));
+        let keeps = kept_snapshots(opts, &snapshots).len();
+        kept += keeps;
+        let sizes = (snapshots.len(), keeps);
+        stream = stream.saturating_add(stage::stream_bytes(d, sizes, views));
     }
     let films = (views + d.projectors.len() * (1 + kept)) as u64;
     let pixels = d.screen.resolution.x as u64 * rows as u64;

@@ -150,14 +150,15 @@ fn film_rows(d: &Display, gts: &[Film], solved: &Range<u32>) -> Range<u32> {
 /// Rows solved in parallel before their results are scattered into the films and scorers.
 const ROW_BATCH: usize = 16;
 
-/// Bytes the stage holds besides its input and kept films, for `snapshots` snapshots scored
-/// for `viewers` viewers: a batch of rows' projector values and perceived values, and each
-/// scored viewer's ring of input rows ([`crate::render::metrics::RowMetrics`]).
-pub fn stream_bytes(d: &Display, snapshots: usize, viewers: usize) -> u64 {
+/// Bytes the stage holds besides its input and kept films, for `snapshots` snapshots (`kept`
+/// of them kept) scored for `viewers` viewers: a batch of rows' projector values at the kept
+/// snapshots and perceived values at all, and each scored viewer's ring of input rows
+/// ([`crate::render::metrics::RowMetrics`]).
+pub fn stream_bytes(d: &Display, (snapshots, kept): (usize, usize), viewers: usize) -> u64 {
     let w = d.screen.resolution.x as u64;
     let (s, v, m) = (snapshots as u64, viewers as u64, d.projector_count() as u64);
     let pixel = std::mem::size_of::<Vec3>() as u64;
-    let batch = ROW_BATCH as u64 * s * (m + v) * w * pixel;
+    let batch = ROW_BATCH as u64 * (kept as u64 * m + s * v) * w * pixel;
     let rings = v * 11 * 3 * (1 + s) * w * std::mem::size_of::<f32>() as u64;
     batch.saturating_add(rings)
 }
@@ -195,8 +196,10 @@ impl Counts {
 
 /// One row's results, before they are scattered into films and scorers.
 struct Row {
-    /// [snapshot][projector][x] values.
+    /// [kept snapshot][projector][x] values: only the kept snapshots' go into films.
     values: Vec<Vec<Vec<Vec3>>>,
+    /// The kept snapshots' indices, ascending.
+    kept: Vec<usize>,
     /// The current pixel's values, [snapshot][projector]: written channel by channel as the
     /// solver reports them, then moved into `values` whole ([`Row::store_pixel`]).
     pixel: Vec<Vec3>,
@@ -209,11 +212,14 @@ struct Row {
 }
 
 impl Row {
-    /// An empty row of `w` pixels, `ns` snapshots and `m` projectors, perceived by `viewers`
-    /// per score set.
-    fn new(ns: usize, m: usize, w: usize, viewers: impl Iterator<Item = usize>) -> Self {
+    /// An empty row of `w` pixels, `kept.len()` snapshots (`kept[k]`: whether snapshot k's
+    /// values are kept) and `m` projectors, perceived by `viewers` per score set.
+    fn new(kept: &[bool], m: usize, w: usize, viewers: impl Iterator<Item = usize>) -> Self {
+        let ns = kept.len();
+        let kept: Vec<usize> = (0..ns).filter(|&k| kept[k]).collect();
         Row {
-            values: vec![vec![vec![Vec3::ZERO; w]; m]; ns],
+            values: vec![vec![vec![Vec3::ZERO; w]; m]; kept.len()],
+            kept,
             pixel: vec![Vec3::ZERO; ns * m],
             perceived: viewers.map(|n| PerceivedRow::new(ns, n, w)).collect(),
             objective: vec![[0.0; 3]; ns],
@@ -254,13 +260,13 @@ impl Row {
         self.counts.repeated += 1;
     }
 
-    /// The current pixel's values into column `x` of `values`.
+    /// The current pixel's values at the kept snapshots into column `x` of `values`.
     fn store_pixel(&mut self, x: usize) {
         let Some(m) = self.values.first().map(Vec::len).filter(|&m| m > 0) else {
             return;
         };
-        for (per_proj, pixel) in self.values.iter_mut().zip(self.pixel.chunks(m)) {
-            for (row, &v) in per_proj.iter_mut().zip(pixel) {
+        for (per_proj, &k) in self.values.iter_mut().zip(&self.kept) {
+            for (row, &v) in per_proj.iter_mut().zip(&self.pixel[k * m..(k + 1) * m]) {
                 row[x] = v;
             }
         }
@@ -272,6 +278,8 @@ struct RunPlan<'a> {
     opts: &'a StageOptions,
     solver: Box<dyn Solver>,
     snapshots: Vec<u32>,
+    /// Per snapshot: whether its films are kept.
+    kept: Vec<bool>,
     /// Every `stride`-th pixel gets the exact solve.
     stride: usize,
     skip_uniform: bool,
@@ -287,10 +295,16 @@ impl<'a> RunPlan<'a> {
                 skip_fixed_points: opts.skip_fixed_points,
             },
         )?;
+        let snapshots = snapshot_list(opts);
+        let keep = opts.keep.as_ref();
+        let kept = (snapshots.iter())
+            .map(|it| keep.is_none_or(|k| k.contains(it)))
+            .collect();
         Ok(RunPlan {
             opts,
             solver,
-            snapshots: snapshot_list(opts),
+            snapshots,
+            kept,
             stride: pixels.div_ceil(opts.optimum_pixels.max(1)).max(1),
             skip_uniform: opts
                 .skip_uniform
@@ -350,7 +364,7 @@ impl RowJob<'_> {
                 rows
             }
             None => (self.runs.iter())
-                .map(|r| Row::new(r.snapshots.len(), m, w, viewers()))
+                .map(|r| Row::new(&r.kept, m, w, viewers()))
                 .collect(),
         };
         let mut scratch = Scratch::default();
@@ -616,19 +630,17 @@ struct Totals {
 }
 
 impl Totals {
-    /// The band's `dy`-th row's values into `values` ([kept snapshot][projector]; `kept[k]`:
-    /// whether snapshot k is kept) and its sums into these.
-    fn absorb(&mut self, values: &mut [Vec<Vec<Vec3>>], kept: &[bool], dy: usize, row: &Row) {
-        let mut kept_values = values.iter_mut();
-        for (k, per_proj) in row.values.iter().enumerate() {
-            if kept[k] {
-                let set = kept_values.next().expect("values per kept snapshot");
-                for (f, vals) in set.iter_mut().zip(per_proj) {
-                    let w = vals.len();
-                    f[dy * w..(dy + 1) * w].copy_from_slice(vals);
-                }
+    /// The band's `dy`-th row's values into `values` ([kept snapshot][projector]) and its
+    /// sums into these.
+    fn absorb(&mut self, values: &mut [Vec<Vec<Vec3>>], dy: usize, row: &Row) {
+        debug_assert_eq!(values.len(), row.values.len());
+        for (set, per_proj) in values.iter_mut().zip(&row.values) {
+            for (f, vals) in set.iter_mut().zip(per_proj) {
+                let w = vals.len();
+                f[dy * w..(dy + 1) * w].copy_from_slice(vals);
             }
-            let s = &mut self.stats[k];
+        }
+        for (k, s) in self.stats.iter_mut().enumerate() {
             for ch in 0..3 {
                 s.objective[ch] += row.objective[k][ch];
                 s.sample_objective[ch] += row.sample_objective[k][ch];
@@ -976,11 +988,7 @@ struct RunState {
 impl RunState {
     fn new(plan: &RunPlan, d: &Display, rows: &Range<u32>) -> Self {
         let (res, m) = (d.screen.resolution, d.projector_count());
-        let snapshots = plan.snapshots.clone();
-        let keep = plan.opts.keep.as_ref();
-        let kept: Vec<bool> = (snapshots.iter())
-            .map(|it| keep.is_none_or(|k| k.contains(it)))
-            .collect();
+        let (snapshots, kept) = (plan.snapshots.clone(), plan.kept.clone());
         let band_pixels = res.x as usize * rows.len();
         let values = (0..kept.iter().filter(|&&k| k).count())
             .map(|_| (0..m).map(|_| vec![Vec3::ZERO; band_pixels]).collect())
@@ -1005,7 +1013,7 @@ impl RunState {
     }
 
     fn absorb(&mut self, dy: usize, row: &Row) {
-        self.totals.absorb(&mut self.values, &self.kept, dy, row);
+        self.totals.absorb(&mut self.values, dy, row);
     }
 
     fn finish(self, plan: &RunPlan, rows: Range<u32>, scores: Vec<ScoreSums>) -> BandOutput {
