@@ -1,7 +1,7 @@
 //! What a viewer perceives (paper, eqs. 4-5): v(s) = Σ_i w_i(e, s)·c_i(s), with the weights
 //! normalized over projectors at every pixel.
 
-use super::Display;
+use super::{Display, ProjectorDirections};
 use crate::core::error::{Error, Result};
 use crate::render::film::Film;
 use glam::{DVec3, Vec3};
@@ -123,8 +123,13 @@ pub fn perceive(d: &Display, projectors: &[Film], e: DVec3) -> Result<Film> {
         .for_each(|(y, row)| {
             let mut wts = vec![0.0; d.projector_count()];
             let mut live: Vec<(usize, f64)> = Vec::with_capacity(wts.len());
+            let mut dirs = ProjectorDirections::default();
             for (x, out) in row.iter_mut().enumerate() {
-                d.weights(d.screen.pixel_center(x as u32, y as u32), e, &mut wts);
+                // The weights the optimizer stage perceives with (along a row of projectors,
+                // two exps a side rather than one per projector).
+                let s = d.screen.pixel_center(x as u32, y as u32);
+                d.projector_directions(s, &mut dirs);
+                d.weights_toward(&dirs, s, e, &mut wts);
                 live_weights(&wts, &mut live);
                 let idx = y * w + x;
                 *out = weighted_sum(&live, |i| projectors[i].pixels[idx].as_dvec3());
