@@ -429,18 +429,16 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
-    /// The objective, KKT residual and gradient from one product with B, in both builds,
-    /// against B's rows one dot product at a time, bit for bit: on pixels' problems (trimmed
-    /// spans, zero rows) at points on and between the bounds.
-    #[test]
-    fn objective_kkt_and_gradient_agree_with_row_products_in_both_builds() {
+    /// The paper's display at 40×30 with random ground truths, and the generator that made
+    /// them (seeded with `seed`), to go on drawing from.
+    fn paper_display_with_noise(seed: u64) -> (Display, Vec<Film>, rand_pcg::Pcg32) {
         let root = serde_json::json!({
             "display": crate::tools::reproduce::paper_display([40, 30])
         });
         let scene = crate::scene::from_value(&root, std::path::Path::new("."), Default::default())
             .unwrap_or_else(|e| panic!("{e}"));
         let d = scene.display.expect("a display");
-        let mut rng = rand_pcg::Pcg32::seed_from_u64(5);
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(seed);
         let gts: Vec<Film> = (0..d.viewers.len())
             .map(|_| {
                 let mut f = Film::new(d.screen.resolution);
@@ -450,6 +448,15 @@ mod tests {
                 f
             })
             .collect();
+        (d, gts, rng)
+    }
+
+    /// The objective, KKT residual and gradient from one product with B, in both builds,
+    /// against B's rows one dot product at a time, bit for bit: on pixels' problems (trimmed
+    /// spans, zero rows) at points on and between the bounds.
+    #[test]
+    fn objective_kkt_and_gradient_agree_with_row_products_in_both_builds() {
+        let (d, gts, mut rng) = paper_display_with_noise(5);
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         let mut s = Scratch::default();
         for (x, y) in [(0, 0), (13, 7), (39, 29), (20, 15)] {
@@ -500,22 +507,7 @@ mod tests {
         if !crate::core::cpu::has_avx2() {
             return;
         }
-        let root = serde_json::json!({
-            "display": crate::tools::reproduce::paper_display([40, 30])
-        });
-        let scene = crate::scene::from_value(&root, std::path::Path::new("."), Default::default())
-            .unwrap_or_else(|e| panic!("{e}"));
-        let d = scene.display.expect("a display");
-        let mut rng = rand_pcg::Pcg32::seed_from_u64(3);
-        let gts: Vec<Film> = (0..d.viewers.len())
-            .map(|_| {
-                let mut f = Film::new(d.screen.resolution);
-                for p in &mut f.pixels {
-                    *p = glam::Vec3::new(rng.random(), rng.random(), rng.random());
-                }
-                f
-            })
-            .collect();
+        let (d, gts, _) = paper_display_with_noise(3);
         for weight_band in [true, false] {
             let opts = AssembleOptions {
                 weight_band,
