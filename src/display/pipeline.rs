@@ -75,14 +75,14 @@ pub fn check_memory_for_rows(d: &Display, runs: &[&RunOptions], rows: u32) -> Re
         0
     };
     let views = d.viewers.len() + held;
-    let (mut kept, mut stream) = (0, 0u64);
-    for opts in runs {
-        let snapshots = stage::snapshot_list(&opts.stage);
-        let keeps = kept_snapshots(opts, &snapshots).len();
-        kept += keeps;
-        let sizes = (snapshots.len(), keeps);
-        stream = stream.saturating_add(stage::stream_bytes(d, sizes, views));
-    }
+    let sizes: Vec<(usize, usize)> = (runs.iter())
+        .map(|opts| {
+            let snapshots = stage::snapshot_list(&opts.stage);
+            (snapshots.len(), kept_snapshots(opts, &snapshots).len())
+        })
+        .collect();
+    let kept: usize = sizes.iter().map(|&(_, kept)| kept).sum();
+    let stream = stage::stream_bytes(d, &sizes, views);
     let films = (views + d.projectors.len() * (1 + kept)) as u64;
     let pixels = d.screen.resolution.x as u64 * rows as u64;
     let film_bytes = films

@@ -150,16 +150,22 @@ fn film_rows(d: &Display, gts: &[Film], solved: &Range<u32>) -> Range<u32> {
 /// Rows solved in parallel before their results are scattered into the films and scorers.
 const ROW_BATCH: usize = 16;
 
-/// Bytes the stage holds besides its input and kept films, for `snapshots` snapshots (`kept`
-/// of them kept) scored for `viewers` viewers: a batch of rows' projector values at the kept
-/// snapshots and perceived values at all, and each scored viewer's ring of input rows
-/// ([`crate::render::metrics::RowMetrics`]).
-pub fn stream_bytes(d: &Display, (snapshots, kept): (usize, usize), viewers: usize) -> u64 {
+/// Bytes the stage holds besides its input and kept films, for runs sharing one pass with
+/// (snapshots, kept snapshots) each in `runs`, scored for `viewers` viewers: a batch of rows'
+/// projector values at the kept snapshots and perceived values at all, and each scored
+/// viewer's ring of input rows ([`crate::render::metrics::RowMetrics`]), one for every run's
+/// images (snapshot 0 shared).
+pub fn stream_bytes(d: &Display, runs: &[(usize, usize)], viewers: usize) -> u64 {
     let w = d.screen.resolution.x as u64;
-    let (s, v, m) = (snapshots as u64, viewers as u64, d.projector_count() as u64);
+    let (v, m) = (viewers as u64, d.projector_count() as u64);
     let pixel = std::mem::size_of::<Vec3>() as u64;
-    let batch = ROW_BATCH as u64 * (kept as u64 * m + s * v) * w * pixel;
-    let rings = v * 11 * 3 * (1 + s) * w * std::mem::size_of::<f32>() as u64;
+    let per_row: u64 = (runs.iter())
+        .map(|&(s, kept)| kept as u64 * m + s as u64 * v)
+        .sum();
+    let batch = ROW_BATCH as u64 * per_row * w * pixel;
+    let snapshots: u64 = runs.iter().map(|&(s, _)| s as u64).sum();
+    let images = snapshots.saturating_sub(runs.len().saturating_sub(1) as u64);
+    let rings = v * 11 * 3 * (1 + images) * w * std::mem::size_of::<f32>() as u64;
     batch.saturating_add(rings)
 }
 
