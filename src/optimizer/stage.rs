@@ -983,9 +983,6 @@ pub fn merge_bands(
 /// One run's results as rows arrive: its kept values and its sums (its scores are the
 /// pass's [`Scoring`]).
 struct RunState {
-    snapshots: Vec<u32>,
-    /// Per snapshot: whether its films are kept.
-    kept: Vec<bool>,
     /// [kept snapshot][projector] values on the band's rows.
     values: Vec<Vec<Vec<Vec3>>>,
     totals: Totals,
@@ -994,12 +991,11 @@ struct RunState {
 impl RunState {
     fn new(plan: &RunPlan, d: &Display, rows: &Range<u32>) -> Self {
         let (res, m) = (d.screen.resolution, d.projector_count());
-        let (snapshots, kept) = (plan.snapshots.clone(), plan.kept.clone());
         let band_pixels = res.x as usize * rows.len();
-        let values = (0..kept.iter().filter(|&&k| k).count())
+        let values = (0..plan.kept.iter().filter(|&&k| k).count())
             .map(|_| (0..m).map(|_| vec![Vec3::ZERO; band_pixels]).collect())
             .collect();
-        let stats = (snapshots.iter())
+        let stats = (plan.snapshots.iter())
             .map(|&iteration| SnapshotStats {
                 iteration,
                 objective: [0.0; 3],
@@ -1008,8 +1004,6 @@ impl RunState {
             })
             .collect();
         RunState {
-            snapshots,
-            kept,
             values,
             totals: Totals {
                 stats,
@@ -1023,13 +1017,13 @@ impl RunState {
     }
 
     fn finish(self, plan: &RunPlan, rows: Range<u32>, scores: Vec<ScoreSums>) -> BandOutput {
-        let kept = (self.snapshots.iter().zip(&self.kept))
+        let kept = (plan.snapshots.iter().zip(&plan.kept))
             .filter(|(_, &k)| k)
             .map(|(&s, _)| s)
             .collect();
         BandOutput {
             rows,
-            snapshots: self.snapshots,
+            snapshots: plan.snapshots.clone(),
             kept,
             values: self.values,
             scores,
