@@ -102,29 +102,30 @@ impl Problem {
         self.b.n()
     }
 
-    /// g = Bc − β (half the objective's gradient). With AVX2 where the processor has it, as
-    /// [`Problem::objective_and_kkt`]: the same bits.
+    /// g = Bc − β (half the objective's gradient).
     pub fn gradient(&self, ch: usize, c: &[f64], g: &mut [f64]) {
+        self.product(c, g);
+        for (gi, bi) in g.iter_mut().zip(&self.beta[ch]) {
+            *gi -= bi;
+        }
+    }
+
+    /// out = Bc ([`Band::mul`]) in a function built for AVX2 where the processor has it:
+    /// the same IEEE operations in the same order (no fused multiply-add), so the same bits.
+    /// For callers outside the solvers' own AVX2 builds.
+    fn product(&self, c: &[f64], out: &mut [f64]) {
         #[cfg(target_arch = "x86_64")]
         if crate::core::cpu::has_avx2() {
             // SAFETY: the processor has AVX2.
-            return unsafe { self.gradient_avx2(ch, c, g) };
+            return unsafe { self.product_avx2(c, out) };
         }
-        self.gradient_body(ch, c, g)
+        self.b.mul(c, out)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn gradient_avx2(&self, ch: usize, c: &[f64], g: &mut [f64]) {
-        self.gradient_body(ch, c, g)
-    }
-
-    #[inline(always)]
-    fn gradient_body(&self, ch: usize, c: &[f64], g: &mut [f64]) {
-        self.b.mul(c, g);
-        for (gi, bi) in g.iter_mut().zip(&self.beta[ch]) {
-            *gi -= bi;
-        }
+    unsafe fn product_avx2(&self, c: &[f64], out: &mut [f64]) {
+        self.b.mul(c, out)
     }
 
     /// L(a) − L(b) = (a − b)ᵀ(B(a + b) − 2β), over the rows where a and b differ only: where
@@ -154,27 +155,10 @@ impl Problem {
     }
 
     /// L(c) and the KKT residual from one product with B: L = cᵀg − βᵀc + γ with g = Bc − β;
-    /// `bc` is scratch of B's size, left holding Bc. With AVX2 where the processor has it: the
-    /// same IEEE operations in the same order (no fused multiply-add), so the same bits.
+    /// `bc` is scratch of B's size, left holding Bc.
     pub fn objective_and_kkt(&self, ch: usize, c: &[f64], bc: &mut [f64]) -> (f64, f64) {
-        #[cfg(target_arch = "x86_64")]
-        if crate::core::cpu::has_avx2() {
-            // SAFETY: the processor has AVX2.
-            return unsafe { self.objective_and_kkt_avx2(ch, c, bc) };
-        }
-        self.objective_and_kkt_body(ch, c, bc)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn objective_and_kkt_avx2(&self, ch: usize, c: &[f64], bc: &mut [f64]) -> (f64, f64) {
-        self.objective_and_kkt_body(ch, c, bc)
-    }
-
-    #[inline(always)]
-    fn objective_and_kkt_body(&self, ch: usize, c: &[f64], bc: &mut [f64]) -> (f64, f64) {
-        // Bc's rows are the row dot products (`Band::mul`), zero outside B's span.
-        self.b.mul(c, bc);
+        // Bc's rows are the row dot products, zero outside B's span.
+        self.product(c, bc);
         let (mut l, mut kkt) = (self.gamma[ch], 0.0f64);
         for ((&x, &b), &bc) in c.iter().zip(&self.beta[ch]).zip(bc.iter()) {
             let g = bc - b;
@@ -451,9 +435,9 @@ mod tests {
         (d, gts, rng)
     }
 
-    /// The objective, KKT residual and gradient from one product with B, in both builds,
-    /// against B's rows one dot product at a time, bit for bit: on pixels' problems (trimmed
-    /// spans, zero rows) at points on and between the bounds.
+    /// The product with B in both builds, and the objective, KKT residual and gradient made
+    /// from it, against B's rows one dot product at a time, bit for bit: on pixels' problems
+    /// (trimmed spans, zero rows) at points on and between the bounds.
     #[test]
     fn objective_kkt_and_gradient_agree_with_row_products_in_both_builds() {
         let (d, gts, mut rng) = paper_display_with_noise(5);
@@ -471,33 +455,31 @@ mod tests {
                     })
                     .collect();
                 // The reference: row by row.
-                let g_rows: Vec<f64> = (0..n).map(|i| p.b.row_dot(i, &c) - p.beta[ch][i]).collect();
+                let rows: Vec<f64> = (0..n).map(|i| p.b.row_dot(i, &c)).collect();
+                let g_rows: Vec<f64> = rows.iter().zip(&p.beta[ch]).map(|(r, b)| r - b).collect();
                 let (mut l, mut kkt) = (p.gamma[ch], 0.0f64);
                 for ((&x, &b), &g) in c.iter().zip(&p.beta[ch]).zip(&g_rows) {
                     l += x * g - b * x;
                     kkt = kkt.max(p.kkt_term(x, g));
                 }
-                let (mut g, mut bc) = (vec![0.0; n], vec![0.0; n]);
-                p.gradient_body(ch, &c, &mut g);
-                assert_eq!(bits(&g), bits(&g_rows), "pixel ({x}, {y})");
-                let (l_base, kkt_base) = p.objective_and_kkt_body(ch, &c, &mut bc);
-                assert_eq!(
-                    (l_base.to_bits(), kkt_base.to_bits()),
-                    (l.to_bits(), kkt.to_bits())
-                );
-                assert!(l > 0.0 && kkt > 0.0, "a point away from the optimum");
+                let mut bc = vec![0.0; n];
+                p.b.mul(&c, &mut bc);
+                assert_eq!(bits(&bc), bits(&rows), "pixel ({x}, {y})");
                 #[cfg(target_arch = "x86_64")]
                 if crate::core::cpu::has_avx2() {
                     // SAFETY: the processor has AVX2 (checked just above).
-                    let (l_wide, kkt_wide) = unsafe { p.objective_and_kkt_avx2(ch, &c, &mut bc) };
-                    assert_eq!(
-                        (l_wide.to_bits(), kkt_wide.to_bits()),
-                        (l.to_bits(), kkt.to_bits())
-                    );
-                    // SAFETY: as above.
-                    unsafe { p.gradient_avx2(ch, &c, &mut g) };
-                    assert_eq!(bits(&g), bits(&g_rows));
+                    unsafe { p.product_avx2(&c, &mut bc) };
+                    assert_eq!(bits(&bc), bits(&rows), "pixel ({x}, {y}), AVX2");
                 }
+                let mut g = vec![0.0; n];
+                p.gradient(ch, &c, &mut g);
+                assert_eq!(bits(&g), bits(&g_rows));
+                let (l_got, kkt_got) = p.objective_and_kkt(ch, &c, &mut bc);
+                assert_eq!(
+                    (l_got.to_bits(), kkt_got.to_bits()),
+                    (l.to_bits(), kkt.to_bits())
+                );
+                assert!(l > 0.0 && kkt > 0.0, "a point away from the optimum");
             }
         }
     }
