@@ -96,17 +96,19 @@ impl RenderJob<'_> {
         for start in (0..spp).step_by(PACKET_LANES) {
             let end = (start + PACKET_LANES as u32).min(spp);
             let count = (end - start) as usize;
-            let mut started = (start..end).map(|i| PixelSample::start(self.sampler, pixel, i));
-            let (camera0, samples0) = started.next().expect("start < end");
-            let mut cameras = [camera0; PACKET_LANES];
-            let mut streams: [PixelSample; PACKET_LANES] =
-                std::array::from_fn(|_| samples0.clone());
-            for (i, (camera_sample, samples)) in started.enumerate() {
-                (cameras[i + 1], streams[i + 1]) = (camera_sample, samples);
-            }
-            for camera_sample in &mut cameras[..count] {
-                camera_sample.film -= shift;
-            }
+            let mut starts = [(0, Vec2::ZERO); PACKET_LANES];
+            self.sampler.start_films(pixel, start, &mut starts[..count]);
+            let mut cameras = [CameraSample::at(Vec2::ZERO); PACKET_LANES];
+            // Lanes past `count` repeat the last sample; they are never traced.
+            let mut streams: [PixelSample; PACKET_LANES] = std::array::from_fn(|i| {
+                let j = i.min(count - 1);
+                let index = start + j as u32;
+                let (camera_sample, samples) =
+                    PixelSample::started(self.sampler, pixel, index, starts[j]);
+                cameras[i] = camera_sample;
+                cameras[i].film -= shift;
+                samples
+            });
             let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); PACKET_LANES];
             let mut made = [false; PACKET_LANES];
             self.camera

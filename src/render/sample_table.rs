@@ -126,6 +126,20 @@ impl Sampler for SampleTable {
         self.inner_2d(c)
     }
 
+    /// The film points of a run of samples from one slice of the table.
+    fn start_films(&self, pixel: UVec2, first: u32, out: &mut [(u64, Vec2)]) {
+        let last = first + out.len().saturating_sub(1) as u32;
+        let (Some(slot), Some(_)) = (self.slot(pixel, first), self.slot(pixel, last)) else {
+            for (i, o) in (first..).zip(out.iter_mut()) {
+                *o = self.start_film(pixel, i);
+            }
+            return;
+        };
+        for (o, v) in out.iter_mut().zip(&self.values[slot..]) {
+            *o = (UNSTARTED, v[0]);
+        }
+    }
+
     /// The film point from the table, the inner sampler's word not computed yet.
     fn start_film(&self, pixel: UVec2, index: u32) -> (u64, Vec2) {
         match self.slot(pixel, index) {
@@ -198,6 +212,28 @@ mod tests {
                 let p = UVec2::new(x, y);
                 let (a, b) = (draws(&table, p, i), draws(plain.as_ref(), p, i));
                 assert_eq!(a, b, "{name}: pixel {p} sample {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_run_of_starts_is_each_start() {
+        let res = UVec2::new(9, 5);
+        for ((name, plain), (_, inner)) in samplers(res).into_iter().zip(samplers(res)) {
+            let table = SampleTable::new(inner, res);
+            // Runs inside the table, running past its samples, and at a pixel outside it.
+            for (x, y, first, n) in [(0, 0, 0, 8), (8, 4, 5, 5), (4, 2, 2, 4), (9, 1, 0, 3)] {
+                let p = UVec2::new(x, y);
+                for s in [&table as &dyn Sampler, plain.as_ref()] {
+                    let mut run = vec![(0, Vec2::ZERO); n];
+                    s.start_films(p, first, &mut run);
+                    for (i, &(word, film)) in (first..).zip(&run) {
+                        let (w, f) = s.start_film(p, i);
+                        let same = w == word
+                            && f.to_array().map(f32::to_bits) == film.to_array().map(f32::to_bits);
+                        assert!(same, "{name}: pixel {p} sample {i}");
+                    }
+                }
             }
         }
     }

@@ -109,9 +109,19 @@ pub struct PixelSample<'a> {
 impl<'a> PixelSample<'a> {
     /// Starts sample `index` of `pixel`: its camera sample, and the stream positioned after it.
     pub fn start(sampler: &'a dyn Sampler, pixel: UVec2, index: u32) -> (CameraSample<'a>, Self) {
+        Self::started(sampler, pixel, index, sampler.start_film(pixel, index))
+    }
+
+    /// [`PixelSample::start`] of a sample already started: `film` is what
+    /// [`Sampler::start_film`] returned for it.
+    pub fn started(
+        sampler: &'a dyn Sampler,
+        pixel: UVec2,
+        index: u32,
+        (state, offset): (u64, Vec2),
+    ) -> (CameraSample<'a>, Self) {
         // The cursors are made from the sampler's word rather than returned whole: a copy of
         // a cursor the sampler has just written in pieces stalls until those stores retire.
-        let (state, offset) = sampler.start_film(pixel, index);
         let film = pixel.as_vec2() + offset;
         let at = |dimension| SampleCursor {
             pixel,
@@ -192,6 +202,15 @@ pub trait Sampler: Send + Sync {
         let mut cursor = self.start(pixel, index);
         let film = self.get_2d(&mut cursor);
         (cursor.state(), film)
+    }
+
+    /// [`Sampler::start_film`] for samples `first`, `first + 1`, … of `pixel`, one per entry
+    /// of `out`. A sampler may answer them in one call (a render starts a packet's samples
+    /// together).
+    fn start_films(&self, pixel: UVec2, first: u32, out: &mut [(u64, Vec2)]) {
+        for (i, o) in (first..).zip(out.iter_mut()) {
+            *o = self.start_film(pixel, i);
+        }
     }
 }
 

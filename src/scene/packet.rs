@@ -31,10 +31,12 @@ pub fn available() -> bool {
 
 /// obvhs' octant code of a direction: bit 2, 1, 0 set where x, y, z are not negative
 /// (its `ray_get_octant_inv4`, one byte of it).
+#[inline(always)]
 pub fn octant_inv(dir: glam::Vec3A) -> u32 {
-    (if dir.x < 0.0 { 0 } else { 4 })
-        | (if dir.y < 0.0 { 0 } else { 2 })
-        | (if dir.z < 0.0 { 0 } else { 1 })
+    // The three `< 0` tests in one comparison: bit 0, 1, 2 for x, y, z, reversed and
+    // inverted by the table.
+    const FROM_NEGATIVE: [u8; 8] = [7, 3, 5, 1, 6, 2, 4, 0];
+    FROM_NEGATIVE[dir.cmplt(glam::Vec3A::ZERO).bitmask() as usize & 7] as u32
 }
 
 /// What a query does at a primitive: test the rays `lanes` (a bit mask) against primitive
@@ -727,4 +729,25 @@ unsafe fn any_cmp<const OP: i32>(
         _mm256_or_ps(_mm256_cmp_ps::<OP>(a, z), _mm256_cmp_ps::<OP>(b, z)),
         _mm256_cmp_ps::<OP>(c, z),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn octant_codes_are_obvhs_sign_tests() {
+        let values = [-2.0, -0.0, 0.0, 3.0, f32::NAN, -f32::NAN, f32::INFINITY];
+        for &x in &values {
+            for &y in &values {
+                for &z in &values {
+                    let d = glam::Vec3A::new(x, y, z);
+                    let by_test = (if x < 0.0 { 0 } else { 4 })
+                        | (if y < 0.0 { 0 } else { 2 })
+                        | (if z < 0.0 { 0 } else { 1 });
+                    assert_eq!(octant_inv(d), by_test, "{d}");
+                }
+            }
+        }
+    }
 }
