@@ -14,10 +14,26 @@ pub const SKIP: f64 = 1e-12;
 /// least [`SKIP`] of the largest. The largest is >= 1/M, so the rest change the sum by less
 /// than M·SKIP relative, far below f32 resolution.
 pub fn live_weights(weights: &[f64], live: &mut Vec<(usize, f64)>) {
-    let max = weights.iter().fold(0.0f64, |a, &b| a.max(b));
+    let max = largest(weights);
     live.clear();
     let kept = weights.iter().copied().enumerate();
     live.extend(kept.filter(|&(_, wi)| wi >= SKIP * max));
+}
+
+/// The largest of `weights` and 0 (NaNs passed over), as `fold(0.0, f64::max)` finds it. A
+/// maximum is one of its inputs whatever the order, so eight running maxima side by side,
+/// which do not wait on one another, find the same value (or a zero of the other sign, where
+/// every weight is zero: `x >= SKIP * max` treats both alike).
+fn largest(weights: &[f64]) -> f64 {
+    let mut top = [0.0f64; 8];
+    let mut chunks = weights.chunks_exact(8);
+    for chunk in &mut chunks {
+        for (t, &w) in top.iter_mut().zip(chunk) {
+            *t = t.max(w);
+        }
+    }
+    let rest = chunks.remainder().iter();
+    rest.chain(&top).fold(0.0f64, |a, &b| a.max(b))
 }
 
 /// v = Σ_i w_i·c_i over the live weights (eq. 4), with c_i = `value(i)`, summed in f64.
@@ -160,6 +176,24 @@ fn check(d: &Display, projectors: &[Film]) -> Result<()> {
 mod tests {
     use super::*;
     use crate::samplers::halton::Pcg32;
+
+    #[test]
+    fn the_largest_weight_is_the_running_maximum() {
+        let mut rng = Pcg32::pbrt_default();
+        for n in [0, 1, 7, 8, 9, 16, 41, 101] {
+            for round in 0..20 {
+                let mut w: Vec<f64> = (0..n).map(|_| rng.next_u32() as f64 * 1e-9).collect();
+                if round % 4 == 1 {
+                    w.iter_mut().step_by(3).for_each(|v| *v = f64::NAN);
+                }
+                if round % 4 == 2 {
+                    w.iter_mut().for_each(|v| *v = -*v);
+                }
+                let running = w.iter().fold(0.0f64, |a, &b| a.max(b));
+                assert_eq!(largest(&w), running, "{n} weights: {w:?}");
+            }
+        }
+    }
 
     #[test]
     fn sums_side_by_side_are_weighted_sums_bit_for_bit() {
