@@ -178,7 +178,7 @@ mod tests {
     use crate::samplers::halton::Pcg32;
 
     #[test]
-    fn the_largest_weight_is_the_running_maximum() {
+    fn the_live_weights_are_those_within_skip_of_the_running_maximum() {
         let mut rng = Pcg32::pbrt_default();
         for n in [0, 1, 7, 8, 9, 16, 41, 101] {
             for round in 0..20 {
@@ -191,6 +191,15 @@ mod tests {
                 }
                 let running = w.iter().fold(0.0f64, |a, &b| a.max(b));
                 assert_eq!(largest(&w), running, "{n} weights: {w:?}");
+                // The live weights are those the definition keeps, in order.
+                let kept = w.iter().copied().enumerate();
+                let expected: Vec<_> = kept.filter(|&(_, v)| v >= SKIP * running).collect();
+                let mut live = vec![(7, 1.0); 3];
+                live_weights(&w, &mut live);
+                let bits = |l: &[(usize, f64)]| -> Vec<_> {
+                    l.iter().map(|&(i, v)| (i, v.to_bits())).collect()
+                };
+                assert_eq!(bits(&live), bits(&expected), "{n} weights: {w:?}");
             }
         }
     }
