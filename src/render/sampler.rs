@@ -112,8 +112,8 @@ impl<'a> PixelSample<'a> {
         Self::started(sampler, pixel, index, sampler.start_film(pixel, index))
     }
 
-    /// [`PixelSample::start`] of a sample already started: `film` is what
-    /// [`Sampler::start_film`] returned for it.
+    /// [`PixelSample::start`] of a sample already started: `(state, offset)` is what
+    /// [`Sampler::start_film`] (or [`Sampler::start_films`]) returned for it.
     pub fn started(
         sampler: &'a dyn Sampler,
         pixel: UVec2,
