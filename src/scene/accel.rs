@@ -214,8 +214,12 @@ impl Accel {
 
     fn lane_tests<'a>(&'a self, rays: &'a [Ray], group: &Group) -> LaneTests<'a> {
         // Lanes past the group's rays repeat its last ray, so that every lane is a real ray.
-        let lanes = &group.lanes[..group.n];
-        let picked: [&Ray; LANES] = std::array::from_fn(|i| &rays[lanes[i.min(group.n - 1)]]);
+        let (lanes, last) = (&group.lanes[..group.n], group.n - 1);
+        // A packet of one octant (most) keeps its lanes in order.
+        let picked: [&Ray; LANES] = match group.n == rays.len() {
+            true => std::array::from_fn(|i| &rays[i.min(last)]),
+            false => std::array::from_fn(|i| &rays[lanes[i.min(last)]]),
+        };
         LaneTests {
             prims: &self.prims,
             rays: picked,
