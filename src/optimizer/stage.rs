@@ -218,11 +218,16 @@ struct Row {
 }
 
 impl Row {
-    /// An empty row of `w` pixels, `kept.len()` snapshots (`kept[k]`: whether snapshot k's
-    /// values are kept) and `m` projectors, perceived by `viewers` per score set.
-    fn new(kept: &[bool], m: usize, w: usize, viewers: impl Iterator<Item = usize>) -> Self {
-        let ns = kept.len();
-        let kept: Vec<usize> = (0..ns).filter(|&k| kept[k]).collect();
+    /// An empty row of `w` pixels, `ns` snapshots of which those at `kept` keep their
+    /// values, and `m` projectors, perceived by `viewers` per score set.
+    fn new(
+        ns: usize,
+        kept: &[usize],
+        m: usize,
+        w: usize,
+        viewers: impl Iterator<Item = usize>,
+    ) -> Self {
+        let kept = kept.to_vec();
         Row {
             values: vec![vec![vec![Vec3::ZERO; w]; m]; kept.len()],
             kept,
@@ -284,8 +289,8 @@ struct RunPlan<'a> {
     opts: &'a StageOptions,
     solver: Box<dyn Solver>,
     snapshots: Vec<u32>,
-    /// Per snapshot: whether its films are kept.
-    kept: Vec<bool>,
+    /// The indices of the snapshots whose films are kept, ascending.
+    kept: Vec<usize>,
     /// Every `stride`-th pixel gets the exact solve.
     stride: usize,
     skip_uniform: bool,
@@ -303,8 +308,8 @@ impl<'a> RunPlan<'a> {
         )?;
         let snapshots = snapshot_list(opts);
         let keep = opts.keep.as_ref();
-        let kept = (snapshots.iter())
-            .map(|it| keep.is_none_or(|k| k.contains(it)))
+        let kept = (0..snapshots.len())
+            .filter(|&i| keep.is_none_or(|k| k.contains(&snapshots[i])))
             .collect();
         Ok(RunPlan {
             opts,
@@ -370,7 +375,7 @@ impl RowJob<'_> {
                 rows
             }
             None => (self.runs.iter())
-                .map(|r| Row::new(&r.kept, m, w, viewers()))
+                .map(|r| Row::new(r.snapshots.len(), &r.kept, m, w, viewers()))
                 .collect(),
         };
         let mut scratch = Scratch::default();
@@ -992,7 +997,7 @@ impl RunState {
     fn new(plan: &RunPlan, d: &Display, rows: &Range<u32>) -> Self {
         let (res, m) = (d.screen.resolution, d.projector_count());
         let band_pixels = res.x as usize * rows.len();
-        let values = (0..plan.kept.iter().filter(|&&k| k).count())
+        let values = (0..plan.kept.len())
             .map(|_| (0..m).map(|_| vec![Vec3::ZERO; band_pixels]).collect())
             .collect();
         let stats = (plan.snapshots.iter())
@@ -1017,10 +1022,7 @@ impl RunState {
     }
 
     fn finish(self, plan: &RunPlan, rows: Range<u32>, scores: Vec<ScoreSums>) -> BandOutput {
-        let kept = (plan.snapshots.iter().zip(&plan.kept))
-            .filter(|(_, &k)| k)
-            .map(|(&s, _)| s)
-            .collect();
+        let kept = plan.kept.iter().map(|&k| plan.snapshots[k]).collect();
         BandOutput {
             rows,
             snapshots: plan.snapshots.clone(),
