@@ -14,6 +14,8 @@ use crate::core::params::Params;
 use crate::render::sampler::PixelSample;
 use crate::core::lanes::V8;
 use crate::scene::hit_lanes::HitLanes;
+use crate::scene::lobe_lanes::f_lanes;
+use crate::scene::material::Material;
 use crate::scene::world::{Intersection, World, PACKET_LANES};
 use glam::Vec3;
 
@@ -258,6 +260,11 @@ impl Whitted {
             // The shadow ray's direction as `Ray::new` normalizes it.
             let dir = to_light.normalize();
             let mut shadows = Shadows::default();
+            // Where every hit has one material, its BSDF in lanes if it has that form.
+            let fs = match one_material(&lanes.material[..rays.len()]) {
+                Some(m) => f_lanes(m, wo_local, wi_local, reflect),
+                None => None,
+            };
             for (k, material) in lanes.material.iter().enumerate().take(rays.len()) {
                 let Some(material) = material else {
                     continue;
@@ -268,7 +275,10 @@ impl Whitted {
                 if radiance == Vec3::ZERO {
                     continue;
                 }
-                let f = material.f(wo_local.lane(k), wi_local.lane(k), reflect[k]);
+                let f = match &fs {
+                    Some(fs) => fs[k],
+                    None => material.f(wo_local.lane(k), wi_local.lane(k), reflect[k]),
+                };
                 if self.skips.skip_shadow_rays && f == Vec3::ZERO {
                     continue;
                 }
@@ -473,3 +483,11 @@ impl Bounce {
         }
     }
 }
+
+/// The one material of every hit (misses aside), if they share one.
+fn one_material<'a>(materials: &[Option<&'a Material>]) -> Option<&'a Material> {
+    let mut hits = materials.iter().flatten();
+    let first = *hits.next()?;
+    hits.all(|m| std::ptr::eq(*m, first)).then_some(first)
+}
+

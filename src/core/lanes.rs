@@ -46,6 +46,18 @@ impl std::ops::BitAnd for M8 {
     }
 }
 
+impl std::ops::BitOr for M8 {
+    type Output = M8;
+    #[inline(always)]
+    fn bitor(self, o: M8) -> M8 {
+        let mut out = self.0;
+        for (v, o) in out.iter_mut().zip(o.0) {
+            *v |= o;
+        }
+        M8(out)
+    }
+}
+
 impl std::ops::Not for M8 {
     type Output = M8;
     #[inline(always)]
@@ -91,6 +103,24 @@ impl F8 {
         self.map(f32::sqrt)
     }
 
+    /// `f32::max` per lane (the other value where one is NaN).
+    #[inline(always)]
+    pub fn max(self, o: Self) -> Self {
+        self.zip(o, f32::max)
+    }
+
+    /// `f32::clamp` per lane (NaN stays NaN).
+    #[inline(always)]
+    pub fn clamp(self, lo: f32, hi: f32) -> Self {
+        self.map(|v| v.clamp(lo, hi))
+    }
+
+    /// Lanes neither infinite nor NaN.
+    #[inline(always)]
+    pub fn finite(self) -> M8 {
+        self.abs().lt(F8::splat(f32::INFINITY))
+    }
+
     /// `f32::signum` per lane.
     #[inline(always)]
     pub fn signum(self) -> Self {
@@ -106,6 +136,18 @@ impl F8 {
     #[inline(always)]
     pub fn lt(self, o: Self) -> M8 {
         self.compare(o, |a, b| a < b)
+    }
+
+    /// Lanes at or below `o`.
+    #[inline(always)]
+    pub fn le(self, o: Self) -> M8 {
+        self.compare(o, |a, b| a <= b)
+    }
+
+    /// Lanes at or above `o`.
+    #[inline(always)]
+    pub fn ge(self, o: Self) -> M8 {
+        self.compare(o, |a, b| a >= b)
     }
 
     /// Lanes above `o`.

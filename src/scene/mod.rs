@@ -9,6 +9,7 @@ pub mod bsdf;
 pub mod envmap;
 pub mod hit_lanes;
 pub mod light;
+pub mod lobe_lanes;
 pub mod material;
 pub mod packet;
 pub mod procedural;
