@@ -94,27 +94,28 @@ fn along(taps: &[f64; 11], src: &[f64], out: &mut [f64], cols: std::ops::Range<u
     }
     // Wide blocks: each column's sum is a chain of 11 dependent additions, and only many
     // columns side by side keep the adder busy.
+    // SAFETY: interior columns have their five neighbours each side within `src`.
     let (blocks, rest) = blocks_of(ALONG_BLOCK, interior);
     for c in blocks {
-        along_block::<ALONG_BLOCK>(taps, src, out, c);
+        unsafe { along_block::<ALONG_BLOCK>(taps, src, out, c) };
     }
     let (blocks, rest) = blocks_of(BLOCK, rest);
     for c in blocks {
-        along_block::<BLOCK>(taps, src, out, c);
+        unsafe { along_block::<BLOCK>(taps, src, out, c) };
     }
     for c in rest {
-        along_block::<1>(taps, src, out, c);
+        unsafe { along_block::<1>(taps, src, out, c) };
     }
 }
 
 /// Plane `plane`'s rows of `w` values in ring `slots` of `ring` (`planes` planes a slot): an
 /// output row's window rows of that plane.
-fn window_rows<'a>(
-    ring: &'a [f32],
+fn window_rows<'a, T>(
+    ring: &'a [T],
     (w, planes): (usize, usize),
     slots: &[usize; 11],
     plane: usize,
-) -> [&'a [f32]; 11] {
+) -> [&'a [T]; 11] {
     slots.map(|slot| &ring[(slot * planes + plane) * w..][..w])
 }
 
@@ -142,13 +143,18 @@ fn blocks_of(
 }
 
 /// [`along`] for the `N` interior columns from `c0`: from zero, tap by tap in order.
+///
+/// # Safety
+/// `src` holds columns `c0 - 5..c0 + N + 5`.
 #[inline(always)]
-fn along_block<const N: usize>(taps: &[f64; 11], src: &[f64], out: &mut [f64], c0: usize) {
+unsafe fn along_block<const N: usize>(taps: &[f64; 11], src: &[f64], out: &mut [f64], c0: usize) {
+    debug_assert!(c0 >= 5 && c0 + N + 5 <= src.len());
     let mut sum = [0.0f64; N];
     for (k, &t) in taps.iter().enumerate() {
-        let src = &src[c0 + k - 5..][..N];
-        for (s, &v) in sum.iter_mut().zip(src) {
-            *s += t * v;
+        // Unchecked, as the window down the columns.
+        let src = src.as_ptr().add(c0 + k - 5);
+        for (j, s) in sum.iter_mut().enumerate() {
+            *s += t * *src.add(j);
         }
     }
     out[c0..c0 + N].copy_from_slice(&sum);
@@ -178,20 +184,24 @@ fn down_reference_block<const N: usize>(
 
 /// The window down the columns of an image against the reference, for the `N` columns from
 /// `c0`: [x, x², xy] summed tap by tap in order over the image's window rows `xs` and the
-/// reference's `ys`.
+/// reference's `ys` (already f64).
+///
+/// # Safety
+/// Every row of `xs` and `ys` holds columns `c0..c0 + N`.
 #[inline(always)]
-fn down_image_block<const N: usize>(
+unsafe fn down_image_block<const N: usize>(
     taps: &[f64; 11],
-    (xs, ys): (&[&[f32]; 11], &[&[f32]; 11]),
+    (xs, ys): (&[&[f32]; 11], &[&[f64]; 11]),
     [dx, dxx, dxy]: [&mut [f64]; 3],
     c0: usize,
 ) {
     let (mut a, mut b, mut c) = ([0.0f64; N], [0.0f64; N], [0.0f64; N]);
     for k in 0..11 {
         let t = taps[k];
-        let (xr, yr) = (&xs[k][c0..c0 + N], &ys[k][c0..c0 + N]);
+        // Unchecked: a check per row and block cost a third of this loop's instructions.
+        let (xr, yr) = (xs[k].as_ptr().add(c0), ys[k].as_ptr().add(c0));
         for j in 0..N {
-            let (x, y) = (xr[j] as f64, yr[j] as f64);
+            let (x, y) = (*xr.add(j) as f64, *yr.add(j));
             let tx = t * x;
             a[j] += tx;
             b[j] += tx * x;
@@ -239,6 +249,9 @@ pub struct RowMetrics {
     avx2: bool,
     /// The last rows of input, per ring slot: 3 reference planes, then 3 per image.
     ring: Vec<f32>,
+    /// The reference's planes of each ring slot again as f64, converted once rather than
+    /// for every image.
+    reference64: Vec<f64>,
     /// Per ring slot and image: whether that row of the image is the previous image's, bit
     /// for bit (a solver that has converged repeats its snapshots).
     repeats: Vec<bool>,
@@ -289,6 +302,7 @@ impl RowMetrics {
             count,
             avx2: has_avx2(),
             ring: vec![0.0; WINDOW * planes(count) * w],
+            reference64: vec![0.0; WINDOW * 3 * w],
             repeats: vec![false; WINDOW * count],
             rows_in: first,
             rows_out: rows.start,
@@ -323,6 +337,13 @@ impl RowMetrics {
             }
         };
         store(0, reference);
+        for ch in 0..3 {
+            let start = (slot * 3 + ch) * w;
+            let dst = &mut self.reference64[start..start + w];
+            for (d, p) in dst.iter_mut().zip(reference) {
+                *d = p[ch] as f64;
+            }
+        }
         for i in 0..self.count {
             store(3 + 3 * i, image(i));
         }
@@ -427,14 +448,16 @@ impl RowMetrics {
     fn image_statistics(&mut self, slots: &[usize; 11], i: usize, ch: usize) {
         let (taps, size) = (self.taps, (self.w, planes(self.count)));
         let xs = window_rows(&self.ring, size, slots, 3 + 3 * i + ch);
-        let ys = window_rows(&self.ring, size, slots, ch);
+        let ys = window_rows(&self.reference64, (self.w, 3), slots, ch);
         let [dx, dxx, dxy] = &mut self.down;
+        assert!(xs.iter().all(|r| r.len() == self.w) && ys.iter().all(|r| r.len() == self.w));
         let (blocks, rest) = blocks(0..self.w);
+        // SAFETY: every row holds the `w` columns, and the blocks lie within them.
         for c in blocks {
-            down_image_block::<BLOCK>(&taps, (&xs, &ys), [dx, dxx, dxy], c);
+            unsafe { down_image_block::<BLOCK>(&taps, (&xs, &ys), [dx, dxx, dxy], c) };
         }
         for c in rest {
-            down_image_block::<1>(&taps, (&xs, &ys), [dx, dxx, dxy], c);
+            unsafe { down_image_block::<1>(&taps, (&xs, &ys), [dx, dxx, dxy], c) };
         }
         let cols = self.columns();
         for q in 0..3 {
