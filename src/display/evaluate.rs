@@ -100,8 +100,13 @@ impl PerceivedRow {
             for s in 0..ns {
                 let start = (s * self.viewers + k) * self.w + x0;
                 let out = &mut self.values[start..start + len];
+                // Pixel after pixel of the block: one value every `n`, the last within the
+                // stage (checked once rather than for every value).
+                let staged = &self.stage[k * ns + s..];
+                assert!((len - 1) * n < staged.len());
                 for (j, v) in out.iter_mut().enumerate() {
-                    *v = self.stage[j * n + k * ns + s];
+                    // SAFETY: j < len, so j·n ≤ (len − 1)·n, which the assert bounds.
+                    *v = unsafe { *staged.get_unchecked(j * n) };
                 }
             }
         }
