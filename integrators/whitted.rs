@@ -490,4 +490,3 @@ fn one_material<'a>(materials: &[Option<&'a Material>]) -> Option<&'a Material> 
     let first = *hits.next()?;
     hits.all(|m| std::ptr::eq(*m, first)).then_some(first)
 }
-
