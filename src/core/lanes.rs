@@ -34,29 +34,23 @@ fn lane_mask(yes: bool) -> u32 {
     (yes as u32).wrapping_neg()
 }
 
-impl std::ops::BitAnd for M8 {
-    type Output = M8;
-    #[inline(always)]
-    fn bitand(self, o: M8) -> M8 {
-        let mut out = self.0;
-        for (v, o) in out.iter_mut().zip(o.0) {
-            *v &= o;
+macro_rules! mask_op {
+    ($trait:ident, $f:ident, $op:tt) => {
+        impl std::ops::$trait for M8 {
+            type Output = M8;
+            #[inline(always)]
+            fn $f(self, o: M8) -> M8 {
+                let mut out = self.0;
+                for (v, o) in out.iter_mut().zip(o.0) {
+                    *v $op o;
+                }
+                M8(out)
+            }
         }
-        M8(out)
-    }
+    };
 }
-
-impl std::ops::BitOr for M8 {
-    type Output = M8;
-    #[inline(always)]
-    fn bitor(self, o: M8) -> M8 {
-        let mut out = self.0;
-        for (v, o) in out.iter_mut().zip(o.0) {
-            *v |= o;
-        }
-        M8(out)
-    }
-}
+mask_op!(BitAnd, bitand, &=);
+mask_op!(BitOr, bitor, |=);
 
 impl std::ops::Not for M8 {
     type Output = M8;
