@@ -260,6 +260,7 @@ impl Whitted {
             // The shadow ray's direction as `Ray::new` normalizes it.
             let dir = to_light.normalize();
             let mut shadows = Shadows::default();
+            let origins = lanes.offset_origins(to_light);
             // Where every hit has one material, its BSDF in lanes if it has that form.
             let fs = match one_material(&lanes.material[..rays.len()]) {
                 Some(m) => f_lanes(m, wo_local, wi_local, reflect),
@@ -282,10 +283,9 @@ impl Whitted {
                 if self.skips.skip_shadow_rays && f == Vec3::ZERO {
                     continue;
                 }
-                let origin = lanes.point(k).offset_origin(to_light);
                 let pdf = 1.0;
                 let shadow = Ray {
-                    origin,
+                    origin: origins.lane(k),
                     dir,
                     t_max: f32::INFINITY,
                 };

@@ -115,6 +115,41 @@ impl F8 {
         self.abs().lt(F8::splat(f32::INFINITY))
     }
 
+    /// `f32::next_up` per lane, without a branch (std's, written as selects).
+    #[inline(always)]
+    pub fn next_up(self) -> Self {
+        self.step(1, f32::INFINITY)
+    }
+
+    /// `f32::next_down` per lane, without a branch.
+    #[inline(always)]
+    pub fn next_down(self) -> Self {
+        self.step(0x8000_0001, f32::NEG_INFINITY)
+    }
+
+    /// The next float toward `end` (±∞): `tiny` (the least subnormal of that sign) from
+    /// a zero, `end` and NaN kept.
+    #[inline(always)]
+    fn step(self, tiny: u32, end: f32) -> Self {
+        let up = end > 0.0;
+        let mut out = self.0;
+        for v in &mut out {
+            let bits = v.to_bits();
+            let abs = bits & 0x7fff_ffff;
+            // Away from zero where the value's sign is the direction's, else toward it.
+            let outward = (bits == abs) == up;
+            let stepped = if outward {
+                bits.wrapping_add(1)
+            } else {
+                bits.wrapping_sub(1)
+            };
+            let next = if abs == 0 { tiny } else { stepped };
+            let keep = v.is_nan() || *v == end;
+            *v = if keep { *v } else { f32::from_bits(next) };
+        }
+        F8(out)
+    }
+
     /// `f32::signum` per lane.
     #[inline(always)]
     pub fn signum(self) -> Self {
@@ -370,6 +405,39 @@ mod tests {
 
     fn bits(v: Vec3) -> [u32; 3] {
         v.to_array().map(f32::to_bits)
+    }
+
+    #[test]
+    fn next_floats_are_stds() {
+        let specials = [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            f32::MIN_POSITIVE,
+            -f32::MIN_POSITIVE,
+            f32::from_bits(1),
+            -f32::from_bits(1),
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            123.456,
+            -7.5e-30,
+            3.0e30,
+        ];
+        for chunk in specials.chunks_exact(N) {
+            let v = F8(chunk.try_into().unwrap());
+            for (i, &x) in chunk.iter().enumerate() {
+                assert_eq!(v.next_up().0[i].to_bits(), x.next_up().to_bits(), "up {x}");
+                assert_eq!(
+                    v.next_down().0[i].to_bits(),
+                    x.next_down().to_bits(),
+                    "down {x}"
+                );
+            }
+        }
     }
 
     #[test]

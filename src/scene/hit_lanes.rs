@@ -43,6 +43,30 @@ impl HitLanes<'_> {
         }
     }
 
+    /// Each lane's [`SurfacePoint::offset_origin`] toward `w`: the point moved past its
+    /// error box along the normal, on `w`'s side, then one float further from the point.
+    #[inline(always)]
+    pub fn offset_origins(&self, w: Vec3) -> V8 {
+        let d = self.n.abs().dot(self.p_error);
+        let offset = self.n.scale(d);
+        let zero = F8::splat(0.0);
+        let behind = V8::splat(w).dot(self.n).lt(zero);
+        let offset = V8::select(behind, -offset, offset);
+        let po = self.p + offset;
+        let away = |x: F8, o: F8| {
+            F8::select(
+                o.gt(zero),
+                x.next_up(),
+                F8::select(o.lt(zero), x.next_down(), x),
+            )
+        };
+        V8 {
+            x: away(po.x, offset.x),
+            y: away(po.y, offset.y),
+            z: away(po.z, offset.z),
+        }
+    }
+
     /// Directions `w` (world) in each lane's shading frame (`Frame::to_local`).
     pub fn to_local(&self, w: V8) -> V8 {
         V8 {
@@ -172,6 +196,53 @@ impl Gathered {
             t,
             ns,
             wo: v8(self.wo),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn offset_origins_are_each_points_offset_origin_bit_for_bit() {
+        let mut rng = rand_pcg::Pcg32::seed_from_u64(11);
+        let mut v = |scale: f32| {
+            Vec3::new(
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+                rng.random_range(-1.0..1.0),
+            ) * scale
+        };
+        for round in 0..200 {
+            let mut p: [Vec3; N] = std::array::from_fn(|_| v(100.0));
+            let mut p_error: [Vec3; N] = std::array::from_fn(|_| v(1e-4).abs());
+            let mut n: [Vec3; N] = std::array::from_fn(|_| v(1.0).normalize());
+            // Normals along an axis (offsets of zero), points at zero, no error.
+            (n[0], n[1], n[2]) = (Vec3::X, -Vec3::Y, Vec3::new(0.0, -0.0, 1.0));
+            (p[3], p_error[4]) = (Vec3::ZERO, Vec3::ZERO);
+            let lanes = HitLanes {
+                material: [None; N],
+                p: V8::from_lanes(&p),
+                p_error: V8::from_lanes(&p_error),
+                n: V8::from_lanes(&n),
+                s: V8::default(),
+                t: V8::default(),
+                ns: V8::default(),
+                wo: V8::default(),
+            };
+            let w = if round % 5 == 0 {
+                Vec3::Z
+            } else {
+                v(1.0).normalize()
+            };
+            let got = lanes.offset_origins(w);
+            for k in 0..N {
+                let want = lanes.point(k).offset_origin(w);
+                let bits = |v: Vec3| v.to_array().map(f32::to_bits);
+                assert_eq!(bits(got.lane(k)), bits(want), "lane {k}, w {w}");
+            }
         }
     }
 }
