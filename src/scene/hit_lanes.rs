@@ -53,13 +53,6 @@ impl HitLanes<'_> {
         let behind = V8::splat(w).dot(self.n).lt(zero);
         let offset = V8::select(behind, -offset, offset);
         let po = self.p + offset;
-        let away = |x: F8, o: F8| {
-            F8::select(
-                o.gt(zero),
-                x.next_up(),
-                F8::select(o.lt(zero), x.next_down(), x),
-            )
-        };
         V8 {
             x: away(po.x, offset.x),
             y: away(po.y, offset.y),
@@ -68,6 +61,7 @@ impl HitLanes<'_> {
     }
 
     /// Directions `w` (world) in each lane's shading frame (`Frame::to_local`).
+    #[inline(always)]
     pub fn to_local(&self, w: V8) -> V8 {
         V8 {
             x: w.dot(self.s),
@@ -75,6 +69,19 @@ impl HitLanes<'_> {
             z: w.dot(self.ns),
         }
     }
+}
+
+/// `x` moved one float the way `o` points: up where `o` is positive, down where it is
+/// negative, kept where it is zero. A function rather than a closure, so that it is inlined
+/// into the AVX2 callers (the closure was compiled apart, for SSE).
+#[inline(always)]
+fn away(x: F8, o: F8) -> F8 {
+    let zero = F8::splat(0.0);
+    F8::select(
+        o.gt(zero),
+        x.next_up(),
+        F8::select(o.lt(zero), x.next_down(), x),
+    )
 }
 
 impl World {
@@ -169,16 +176,16 @@ impl Gathered {
 
     #[inline(always)]
     fn lanes_in<'a>(&self, material: [Option<&'a Material>; N]) -> HitLanes<'a> {
-        let v8 = |[x, y, z]: [F8; 3]| V8 { x, y, z };
-        let [p0, p1, p2] = self.corner.map(v8);
+        // Plain functions, not closures or array maps, so that all of it is inlined into
+        // the AVX2 caller.
+        let [p0, p1, p2] = vectors(&self.corner);
         let (u, v) = (self.u, self.v);
-        let b0 = F8::splat(1.0) - u - v;
-        let mean = |[a0, a1, a2]: [V8; 3]| a0.scale(b0) + a1.scale(u) + a2.scale(v);
-        let p = mean([p0, p1, p2]);
-        let err = p0.scale(b0).abs() + p1.scale(u).abs() + p2.scale(v).abs();
+        let b = [F8::splat(1.0) - u - v, u, v];
+        let p = barycentric(&[p0, p1, p2], &b);
+        let err = p0.scale(b[0]).abs() + p1.scale(u).abs() + p2.scale(v).abs();
         let p_error = err.scale(F8::splat(gamma(7.0)));
         let n = (p1 - p0).cross(p2 - p0).normalize_or_zero();
-        let interpolated = mean(self.normal.map(v8)).normalize_or_zero();
+        let interpolated = barycentric(&vectors(&self.normal), &b).normalize_or_zero();
         let zero = F8::default();
         let zero_length =
             interpolated.x.equals(zero) & interpolated.y.equals(zero) & interpolated.z.equals(zero);
@@ -195,9 +202,25 @@ impl Gathered {
             s,
             t,
             ns,
-            wo: v8(self.wo),
+            wo: vector(self.wo),
         }
     }
+}
+
+#[inline(always)]
+fn vector([x, y, z]: [F8; 3]) -> V8 {
+    V8 { x, y, z }
+}
+
+#[inline(always)]
+fn vectors(v: &[[F8; 3]; 3]) -> [V8; 3] {
+    [vector(v[0]), vector(v[1]), vector(v[2])]
+}
+
+/// The barycentric mean `a0 b0 + a1 b1 + a2 b2`, summed in that order.
+#[inline(always)]
+fn barycentric(a: &[V8; 3], b: &[F8; 3]) -> V8 {
+    a[0].scale(b[0]) + a[1].scale(b[1]) + a[2].scale(b[2])
 }
 
 #[cfg(test)]
