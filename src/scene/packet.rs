@@ -96,26 +96,24 @@ pub unsafe fn traverse(
         let node = bvh.nodes.get_unchecked(index as usize);
         let q = Decoded::new(node, neg);
         let contrib = HitBits::new(node, inv);
-        let mut masks = [0u32; LANES];
-        let (mut prim_union, mut node_union) = (0u32, 0u32);
         // Below a node the bounds did not decide they rarely do: not tried there.
         let same = try_bounds
             .then(|| q.same_for_all(node, &bounds, lane_range(&tmax, lanes), &contrib))
             .flatten();
-        if let Some(children) = same {
+        let (by_lane, union) = match same {
             // Every lane would find these children: one mask serves them all.
-            let m = contrib.of(children);
-            each_lane(lanes, |lane| masks[lane] = m);
-            (prim_union, node_union) = (m & 0x00ff_ffff, m & 0xff00_0000);
-        } else {
-            each_lane(lanes, |lane| {
-                let m = contrib.of(q.hits(node, &rays[lane], tmax[lane]));
-                masks[lane] = m;
-                prim_union |= m & 0x00ff_ffff;
-                node_union |= m & 0xff00_0000;
-            });
-        }
-        let by_lane = LaneMasks::new(&masks);
+            Some(children) => {
+                let m = contrib.of(children);
+                (LaneMasks::splat(m, lanes), m)
+            }
+            None => {
+                let by_lane =
+                    contrib.of_lanes(lanes, |lane| q.entered(node, &rays[lane], tmax[lane]));
+                let union = by_lane.union();
+                (by_lane, union)
+            }
+        };
+        let (mut prim_union, node_union) = (union & 0x00ff_ffff, union & 0xff00_0000);
         // The node's primitives first, highest bit first, as obvhs does.
         while prim_union != 0 {
             let bit = 31 - prim_union.leading_zeros();
@@ -161,11 +159,22 @@ struct LaneMasks(std::arch::x86_64::__m256i);
 
 #[cfg(target_arch = "x86_64")]
 impl LaneMasks {
+    /// `m` for the `lanes`, zero for the others.
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn new(masks: &[u32; LANES]) -> Self {
+    unsafe fn splat(m: u32, lanes: u8) -> Self {
         use std::arch::x86_64::*;
-        LaneMasks(_mm256_loadu_si256(masks.as_ptr() as *const __m256i))
+        LaneMasks(_mm256_and_si256(
+            _mm256_set1_epi32(m as i32),
+            bit_lanes(lanes as u32),
+        ))
+    }
+
+    /// The OR of every lane's mask.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn union(&self) -> u32 {
+        or_across(self.0)
     }
 
     /// The lanes whose mask has `bit` set (bit i for lane i).
@@ -323,17 +332,59 @@ impl HitBits {
     #[inline]
     unsafe fn of(&self, children: u32) -> u32 {
         use std::arch::x86_64::*;
-        let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-        let set = _mm256_and_si256(_mm256_set1_epi32(children as i32), bit);
-        let picked = _mm256_and_si256(self.0, _mm256_cmpeq_epi32(set, bit));
-        let half = _mm_or_si128(
-            _mm256_castsi256_si128(picked),
-            _mm256_extracti128_si256::<1>(picked),
-        );
-        let quarter = _mm_or_si128(half, _mm_shuffle_epi32::<0b01_00_11_10>(half));
-        let word = _mm_or_si128(quarter, _mm_shuffle_epi32::<0b10_11_00_01>(quarter));
-        _mm_cvtsi128_si32(word) as u32
+        or_across(_mm256_and_si256(self.0, bit_lanes(children)))
     }
+
+    /// Every lane's hit mask at once: lane `l` of the result is [`HitBits::of`] the children
+    /// `entered(l)` sets (all bits of a child's word where entered) for the `lanes`, zero for
+    /// the others. The eight ORs across words are one transposing reduction instead of eight.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn of_lanes(
+        &self,
+        lanes: u8,
+        mut entered: impl FnMut(usize) -> std::arch::x86_64::__m256,
+    ) -> LaneMasks {
+        use std::arch::x86_64::*;
+        let mut picked = [_mm256_setzero_si256(); LANES];
+        each_lane(lanes, |lane| {
+            picked[lane] = _mm256_and_si256(self.0, _mm256_castps_si256(entered(lane)));
+        });
+        // Pairs, then quads, of lanes ORed within each 128-bit half...
+        let pair = |a, b| _mm256_or_si256(_mm256_unpacklo_epi32(a, b), _mm256_unpackhi_epi32(a, b));
+        let quad = |a, b| _mm256_or_si256(_mm256_unpacklo_epi64(a, b), _mm256_unpackhi_epi64(a, b));
+        let [p0, p1, p2, p3, p4, p5, p6, p7] = picked;
+        let low = quad(pair(p0, p1), pair(p2, p3));
+        let high = quad(pair(p4, p5), pair(p6, p7));
+        // ...then the halves: lanes 0-3 from `low`, 4-7 from `high`.
+        LaneMasks(_mm256_or_si256(
+            _mm256_permute2x128_si256::<0x20>(low, high),
+            _mm256_permute2x128_si256::<0x31>(low, high),
+        ))
+    }
+}
+
+/// All bits of word `i` set where bit `i` of `bits` is, for `i` below 8.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn bit_lanes(bits: u32) -> std::arch::x86_64::__m256i {
+    use std::arch::x86_64::*;
+    let bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    let set = _mm256_and_si256(_mm256_set1_epi32(bits as i32), bit);
+    _mm256_cmpeq_epi32(set, bit)
+}
+
+/// The OR of a vector's eight words.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn or_across(v: std::arch::x86_64::__m256i) -> u32 {
+    use std::arch::x86_64::*;
+    let half = _mm_or_si128(_mm256_castsi256_si128(v), _mm256_extracti128_si256::<1>(v));
+    let quarter = _mm_or_si128(half, _mm_shuffle_epi32::<0b01_00_11_10>(half));
+    let word = _mm_or_si128(quarter, _mm_shuffle_epi32::<0b10_11_00_01>(quarter));
+    _mm_cvtsi128_si32(word) as u32
 }
 
 /// A node's quantized child planes as floats, the near and far plane per axis already picked
@@ -369,11 +420,16 @@ impl Decoded {
         d
     }
 
-    /// Which of the eight children `ray` enters below `tmax`: obvhs' `intersect_ray_simd`,
-    /// eight lanes at once instead of two times four.
+    /// Which of the eight children `ray` enters below `tmax` (all bits set where it does):
+    /// obvhs' `intersect_ray_simd`, eight lanes at once instead of two times four.
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn hits(&self, node: &CwBvhNode, ray: &BvhRay, tmax: f32) -> u32 {
+    unsafe fn entered(
+        &self,
+        node: &CwBvhNode,
+        ray: &BvhRay,
+        tmax: f32,
+    ) -> std::arch::x86_64::__m256 {
         use std::arch::x86_64::*;
         let adj_dir_inv = node.compute_extent() * ray.inv_direction;
         let adj_origin = (glam::Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
@@ -389,7 +445,7 @@ impl Decoded {
         let exit = _mm256_min_ps(t_far[0], _mm256_min_ps(t_far[1], t_far[2]));
         let entry = _mm256_max_ps(entry, _mm256_set1_ps(ENTRY_FLOOR));
         let exit = _mm256_min_ps(exit, _mm256_set1_ps(tmax));
-        _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LE_OQ>(entry, exit)) as u32
+        _mm256_cmp_ps::<_CMP_LE_OQ>(entry, exit)
     }
 }
 
