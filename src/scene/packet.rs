@@ -84,6 +84,7 @@ pub unsafe fn traverse(
     debug_assert!(rays.iter().all(|r| octant_inv(r.direction) == inv));
     let neg = [inv & 4 == 0, inv & 2 == 0, inv & 1 == 0];
     let bounds = Bounds::new(rays);
+    let soa = RayLanes::new(rays);
     let mut active = all;
     // (node, lanes whose parent test hit it): depth first, highest priority on top.
     let mut stack = Stack::default();
@@ -107,8 +108,8 @@ pub unsafe fn traverse(
                 (LaneMasks::splat(m, lanes), m)
             }
             None => {
-                let by_lane =
-                    contrib.of_lanes(lanes, |lane| q.entered(node, &rays[lane], tmax[lane]));
+                let slabs = soa.slabs(node);
+                let by_lane = contrib.of_lanes(lanes, |lane| q.entered(&slabs, lane, tmax[lane]));
                 let union = by_lane.union();
                 (by_lane, union)
             }
@@ -229,6 +230,61 @@ impl Bounds {
             ];
         }
         b
+    }
+}
+
+/// The packet's origins and inverse directions by axis, then lane (structure of arrays), so
+/// that a node's slab terms for every lane take one vector operation each.
+struct RayLanes {
+    origin: [[f32; LANES]; 3],
+    inv_dir: [[f32; LANES]; 3],
+}
+
+/// A node's slab terms per axis and lane: obvhs' `adj_dir_inv` (the quantization step times
+/// the inverse direction) and `adj_origin` ((node origin − ray origin) × inverse direction).
+struct Slabs {
+    scale: [[f32; LANES]; 3],
+    offset: [[f32; LANES]; 3],
+}
+
+impl RayLanes {
+    /// Lanes past the rays repeat the first ray; no lane past them is tested.
+    fn new(rays: &[BvhRay]) -> Self {
+        let mut l = RayLanes {
+            origin: [[0.0; LANES]; 3],
+            inv_dir: [[0.0; LANES]; 3],
+        };
+        for lane in 0..LANES {
+            let r = rays.get(lane).unwrap_or(&rays[0]);
+            for a in 0..3 {
+                l.origin[a][lane] = r.origin[a];
+                l.inv_dir[a][lane] = r.inv_direction[a];
+            }
+        }
+        l
+    }
+
+    /// `node`'s slab terms for every lane: per component the same product and difference
+    /// obvhs' `Vec3A` arithmetic takes, so the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn slabs(&self, node: &CwBvhNode) -> Slabs {
+        use std::arch::x86_64::*;
+        let extent = node.compute_extent();
+        let mut s = Slabs {
+            scale: [[0.0; LANES]; 3],
+            offset: [[0.0; LANES]; 3],
+        };
+        for a in 0..3 {
+            let inv = _mm256_loadu_ps(self.inv_dir[a].as_ptr());
+            let origin = _mm256_loadu_ps(self.origin[a].as_ptr());
+            let scale = _mm256_mul_ps(_mm256_set1_ps(extent[a]), inv);
+            let d = _mm256_sub_ps(_mm256_set1_ps(node.p[a]), origin);
+            _mm256_storeu_ps(s.scale[a].as_mut_ptr(), scale);
+            _mm256_storeu_ps(s.offset[a].as_mut_ptr(), _mm256_mul_ps(d, inv));
+        }
+        s
     }
 }
 
@@ -420,24 +476,17 @@ impl Decoded {
         d
     }
 
-    /// Which of the eight children `ray` enters below `tmax` (all bits set where it does):
-    /// obvhs' `intersect_ray_simd`, eight lanes at once instead of two times four.
+    /// Which of the eight children ray `lane` enters below `tmax` (all bits set where it
+    /// does): obvhs' `intersect_ray_simd`, eight children at once instead of two times four.
     #[target_feature(enable = "avx2")]
     #[inline]
-    unsafe fn entered(
-        &self,
-        node: &CwBvhNode,
-        ray: &BvhRay,
-        tmax: f32,
-    ) -> std::arch::x86_64::__m256 {
+    unsafe fn entered(&self, slabs: &Slabs, lane: usize, tmax: f32) -> std::arch::x86_64::__m256 {
         use std::arch::x86_64::*;
-        let adj_dir_inv = node.compute_extent() * ray.inv_direction;
-        let adj_origin = (glam::Vec3A::from(node.p) - ray.origin) * ray.inv_direction;
         let mut t_near = [_mm256_setzero_ps(); 3];
         let mut t_far = [_mm256_setzero_ps(); 3];
         for a in 0..3 {
-            let scale = _mm256_set1_ps(adj_dir_inv[a]);
-            let offset = _mm256_set1_ps(adj_origin[a]);
+            let scale = _mm256_set1_ps(slabs.scale[a][lane]);
+            let offset = _mm256_set1_ps(slabs.offset[a][lane]);
             t_near[a] = _mm256_add_ps(_mm256_mul_ps(self.near[a], scale), offset);
             t_far[a] = _mm256_add_ps(_mm256_mul_ps(self.far[a], scale), offset);
         }
