@@ -161,11 +161,11 @@ unsafe fn along_block<const N: usize>(taps: &[f64; 11], src: &[f64], out: &mut [
 }
 
 /// The window down the columns of the reference, for the `N` columns from `c0`: [y, y²]
-/// summed tap by tap in order over its window `rows`.
+/// summed tap by tap in order over its window `rows` (already f64).
 #[inline(always)]
 fn down_reference_block<const N: usize>(
     taps: &[f64; 11],
-    rows: &[&[f32]; 11],
+    rows: &[&[f64]; 11],
     [dy, dyy]: [&mut [f64]; 2],
     c0: usize,
 ) {
@@ -173,7 +173,7 @@ fn down_reference_block<const N: usize>(
     for (&t, row) in taps.iter().zip(rows) {
         let ys = &row[c0..c0 + N];
         for j in 0..N {
-            let y = ys[j] as f64;
+            let y = ys[j];
             a[j] += t * y;
             b[j] += t * (y * y);
         }
@@ -231,7 +231,7 @@ const MAP_CHUNK: usize = 64;
 
 /// MSE and SSIM per channel of several images against one reference, fed a row at a time from
 /// the top. The separable 11×11 window is applied down the columns first, so only the last 11
-/// rows of input (f32, as given) are held, then along the row; no whole image is held, and
+/// rows of input (the images f32, as given; the reference as f64) are held, then along the row; no whole image is held, and
 /// every sum runs in image order, so the numbers do not depend on how rows arrive in batches.
 ///
 /// Rows are kept as planes (one per channel) so that the passes run along contiguous columns,
@@ -247,10 +247,10 @@ pub struct RowMetrics {
     count: usize,
     /// Whether the passes run in their AVX2 build (the processor has it).
     avx2: bool,
-    /// The last rows of input, per ring slot: 3 reference planes, then 3 per image.
+    /// The images' last rows of input, per ring slot: 3 planes per image.
     ring: Vec<f32>,
-    /// The reference's planes of each ring slot again as f64, converted once rather than
-    /// for every image.
+    /// The reference's last rows, per ring slot: its 3 planes as f64, converted once
+    /// rather than for every image it is scored against.
     reference64: Vec<f64>,
     /// Per ring slot and image: whether that row of the image is the previous image's, bit
     /// for bit (a solver that has converged repeats its snapshots).
@@ -267,9 +267,9 @@ pub struct RowMetrics {
     down: [Vec<f64>; 3],
 }
 
-/// f32 planes per ring slot: the reference's 3 channels, then each image's.
+/// f32 planes per ring slot: each image's 3 channels.
 fn planes(count: usize) -> usize {
-    3 * (1 + count)
+    3 * count
 }
 
 impl RowMetrics {
@@ -336,7 +336,6 @@ impl RowMetrics {
                 }
             }
         };
-        store(0, reference);
         for ch in 0..3 {
             let start = (slot * 3 + ch) * w;
             let dst = &mut self.reference64[start..start + w];
@@ -345,7 +344,7 @@ impl RowMetrics {
             }
         }
         for i in 0..self.count {
-            store(3 + 3 * i, image(i));
+            store(3 * i, image(i));
         }
         let bits = |v: &Vec3| v.to_array().map(f32::to_bits);
         for i in 0..self.count {
@@ -406,7 +405,7 @@ impl RowMetrics {
             std::array::from_fn(|k| reflect101(row as isize + k as isize - 5, h) % WINDOW);
         let (taps, cols) = (self.taps, self.columns());
         for ch in 0..3 {
-            let rows = window_rows(&self.ring, (self.w, planes(self.count)), &slots, ch);
+            let rows = window_rows(&self.reference64, (self.w, 3), &slots, ch);
             let [dy, dyy] = &mut self.down_reference[ch];
             let (blocks, rest) = blocks(0..self.w);
             for c in blocks {
@@ -447,7 +446,7 @@ impl RowMetrics {
     #[inline(always)]
     fn image_statistics(&mut self, slots: &[usize; 11], i: usize, ch: usize) {
         let (taps, size) = (self.taps, (self.w, planes(self.count)));
-        let xs = window_rows(&self.ring, size, slots, 3 + 3 * i + ch);
+        let xs = window_rows(&self.ring, size, slots, 3 * i + ch);
         let ys = window_rows(&self.reference64, (self.w, 3), slots, ch);
         let [dx, dxx, dxy] = &mut self.down;
         assert!(xs.iter().all(|r| r.len() == self.w) && ys.iter().all(|r| r.len() == self.w));
@@ -668,7 +667,11 @@ mod tests {
                 .iter()
                 .map(|img| img.iter().map(|p| p.y).collect())
                 .collect();
-            let window: [&[f32]; 11] = std::array::from_fn(|k| &rows[k][..]);
+            let rows64: Vec<Vec<f64>> = rows
+                .iter()
+                .map(|r| r.iter().map(|&y| y as f64).collect())
+                .collect();
+            let window: [&[f64]; 11] = std::array::from_fn(|k| &rows64[k][..]);
             let (mut dy, mut dyy) = (vec![f64::NAN; w], vec![f64::NAN; w]);
             let (blocks, rest) = blocks(0..w);
             for c in blocks {
