@@ -12,3 +12,15 @@ pub fn has_avx2() -> bool {
         false
     }
 }
+
+/// Whether this processor runs AVX2 code with fused multiply-adds (FMA3).
+pub fn has_avx2_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        has_avx2() && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}

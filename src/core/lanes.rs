@@ -384,6 +384,60 @@ impl Neg for V8 {
     }
 }
 
+/// Splits `px` into its channels: `planes[c][i] = px[i][c]` for the pixels both hold (the
+/// shortest of the four lengths). With AVX2 eight pixels at a time, in registers.
+pub fn split_channels(px: &[Vec3], planes: [&mut [f32]; 3]) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::core::cpu::has_avx2() {
+        // SAFETY: the processor has AVX2.
+        return unsafe { split_channels_avx2(px, planes) };
+    }
+    split_channels_in(px, planes, 0);
+}
+
+/// [`split_channels`] from pixel `from` on, one value at a time.
+#[inline(always)]
+fn split_channels_in(px: &[Vec3], [x, y, z]: [&mut [f32]; 3], from: usize) {
+    let n = px.len().min(x.len()).min(y.len()).min(z.len());
+    for i in from..n {
+        (x[i], y[i], z[i]) = (px[i].x, px[i].y, px[i].z);
+    }
+}
+
+/// [`split_channels`] in AVX2: eight pixels are three loads of eight values; each channel's
+/// eight sit in distinct lanes of the three (x0 x1 x2 in lanes 0 3 6 of the first, ...), so
+/// two blends gather them and one permute puts them in order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn split_channels_avx2(px: &[Vec3], [x, y, z]: [&mut [f32]; 3]) {
+    use std::arch::x86_64::*;
+    let n = px.len().min(x.len()).min(y.len()).min(z.len());
+    // Per channel: the lanes of the second and third load it takes (blend masks), and the
+    // permute that orders the gathered lanes.
+    let order = |i: [i32; 8]| _mm256_setr_epi32(i[0], i[1], i[2], i[3], i[4], i[5], i[6], i[7]);
+    let (ox, oy, oz) = (
+        order([0, 3, 6, 1, 4, 7, 2, 5]),
+        order([1, 4, 7, 2, 5, 0, 3, 6]),
+        order([2, 5, 0, 3, 6, 1, 4, 7]),
+    );
+    let src = px.as_ptr() as *const f32;
+    let whole = n / 8 * 8;
+    for i in (0..whole).step_by(8) {
+        // SAFETY: pixels i..i + 8 are within `px` (24 values) and every plane.
+        let a = _mm256_loadu_ps(src.add(3 * i));
+        let b = _mm256_loadu_ps(src.add(3 * i + 8));
+        let c = _mm256_loadu_ps(src.add(3 * i + 16));
+        // x: lanes 0 3 6 of a, 1 4 7 of b, 2 5 of c; y: 1 4 7 / 2 5 / 0 3 6; z: 2 5 / 0 3 6 / 1 4 7.
+        let gx = _mm256_blend_ps::<0b0010_0100>(_mm256_blend_ps::<0b1001_0010>(a, b), c);
+        let gy = _mm256_blend_ps::<0b0100_1001>(_mm256_blend_ps::<0b0010_0100>(a, b), c);
+        let gz = _mm256_blend_ps::<0b1001_0010>(_mm256_blend_ps::<0b0100_1001>(a, b), c);
+        _mm256_storeu_ps(x.as_mut_ptr().add(i), _mm256_permutevar8x32_ps(gx, ox));
+        _mm256_storeu_ps(y.as_mut_ptr().add(i), _mm256_permutevar8x32_ps(gy, oy));
+        _mm256_storeu_ps(z.as_mut_ptr().add(i), _mm256_permutevar8x32_ps(gz, oz));
+    }
+    split_channels_in(px, [x, y, z], whole);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -466,6 +520,23 @@ mod tests {
                 (bits(ss), bits(tt)),
                 "{i}"
             );
+        }
+    }
+    #[test]
+    fn split_channels_puts_each_channel_in_its_plane() {
+        for n in [0usize, 1, 7, 8, 9, 16, 23, 41] {
+            let px: Vec<Vec3> = (0..n)
+                .map(|i| Vec3::new(i as f32, 1000.0 + i as f32, -(i as f32) - 0.5))
+                .collect();
+            let (mut x, mut y, mut z) = (vec![f32::NAN; n], vec![f32::NAN; n], vec![f32::NAN; n]);
+            split_channels(&px, [&mut x, &mut y, &mut z]);
+            for (i, p) in px.iter().enumerate() {
+                assert_eq!([x[i], y[i], z[i]], p.to_array(), "n {n}, pixel {i}");
+            }
+            // The scalar path gives the same planes.
+            let (mut sx, mut sy, mut sz) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            split_channels_in(&px, [&mut sx, &mut sy, &mut sz], 0);
+            assert_eq!((sx, sy, sz), (x, y, z), "n {n}");
         }
     }
 }

@@ -1,6 +1,7 @@
 //! Image metrics per channel: MSE and PSNR (peak 1), computed in f64.
 
-use crate::core::cpu::has_avx2;
+use crate::core::cpu::has_avx2_fma;
+use crate::core::lanes::split_channels;
 use crate::render::film::Film;
 use glam::{DVec3, UVec2, Vec3};
 
@@ -76,8 +77,9 @@ fn reflect101(i: isize, n: usize) -> usize {
 const WINDOW: usize = 11;
 
 /// The window along a row: `out[c] = Σ_k taps[k]·src[c + k − 5]` for the columns `cols`
-/// (reflect-101 at the borders), each summed tap by tap in order. The interior runs in blocks
-/// of columns whose sums stay in registers across the taps, which vectorizes.
+/// (reflect-101 at the borders), each summed tap by tap in order by fused multiply-adds. The
+/// interior runs in blocks of columns whose sums stay in registers across the taps, which
+/// vectorizes.
 #[inline(always)]
 fn along(taps: &[f64; 11], src: &[f64], out: &mut [f64], cols: std::ops::Range<usize>) {
     let w = src.len();
@@ -90,7 +92,7 @@ fn along(taps: &[f64; 11], src: &[f64], out: &mut [f64], cols: std::ops::Range<u
     for c in left.chain(right) {
         out[c] = (0..11)
             .map(|k| (k, reflect101(c as isize + k as isize - 5, w)))
-            .fold(0.0, |a, (k, j)| a + taps[k] * src[j]);
+            .fold(0.0, |a, (k, j)| taps[k].mul_add(src[j], a));
     }
     // Wide blocks: each column's sum is a chain of 11 dependent additions, and only many
     // columns side by side keep the adder busy.
@@ -154,14 +156,15 @@ unsafe fn along_block<const N: usize>(taps: &[f64; 11], src: &[f64], out: &mut [
         // Unchecked, as the window down the columns.
         let src = src.as_ptr().add(c0 + k - 5);
         for (j, s) in sum.iter_mut().enumerate() {
-            *s += t * *src.add(j);
+            *s = t.mul_add(*src.add(j), *s);
         }
     }
     out[c0..c0 + N].copy_from_slice(&sum);
 }
 
 /// The window down the columns of the reference, for the `N` columns from `c0`: [y, y²]
-/// summed tap by tap in order over its window `rows` (already f64).
+/// summed tap by tap in order over its window `rows` (already f64), y² as (t·y)·y added in
+/// one fused multiply-add.
 #[inline(always)]
 fn down_reference_block<const N: usize>(
     taps: &[f64; 11],
@@ -174,8 +177,9 @@ fn down_reference_block<const N: usize>(
         let ys = &row[c0..c0 + N];
         for j in 0..N {
             let y = ys[j];
-            a[j] += t * y;
-            b[j] += t * (y * y);
+            let ty = t * y;
+            a[j] += ty;
+            b[j] = ty.mul_add(y, b[j]);
         }
     }
     dy[c0..c0 + N].copy_from_slice(&a);
@@ -184,7 +188,8 @@ fn down_reference_block<const N: usize>(
 
 /// The window down the columns of an image against the reference, for the `N` columns from
 /// `c0`: [x, x², xy] summed tap by tap in order over the image's window rows `xs` and the
-/// reference's `ys` (already f64).
+/// reference's `ys` (already f64); x² and xy as (t·x)·x and (t·x)·y, each added in one
+/// fused multiply-add, so that an image equal to the reference has the reference's sums.
 ///
 /// # Safety
 /// Every row of `xs` and `ys` holds columns `c0..c0 + N`.
@@ -204,8 +209,8 @@ unsafe fn down_image_block<const N: usize>(
             let (x, y) = (*xr.add(j) as f64, *yr.add(j));
             let tx = t * x;
             a[j] += tx;
-            b[j] += tx * x;
-            c[j] += tx * y;
+            b[j] = tx.mul_add(x, b[j]);
+            c[j] = tx.mul_add(y, c[j]);
         }
     }
     dx[c0..c0 + N].copy_from_slice(&a);
@@ -245,7 +250,7 @@ pub struct RowMetrics {
     variant: SsimVariant,
     taps: [f64; 11],
     count: usize,
-    /// Whether the passes run in their AVX2 build (the processor has it).
+    /// Whether the passes run in their AVX2 and FMA build (the processor has both).
     avx2: bool,
     /// The images' last rows of input, per ring slot: 3 planes per image.
     ring: Vec<f32>,
@@ -300,7 +305,7 @@ impl RowMetrics {
             variant,
             taps: gaussian_taps(),
             count,
-            avx2: has_avx2(),
+            avx2: has_avx2_fma(),
             ring: vec![0.0; WINDOW * planes(count) * w],
             reference64: vec![0.0; WINDOW * 3 * w],
             repeats: vec![false; WINDOW * count],
@@ -328,13 +333,10 @@ impl RowMetrics {
         let (w, slot) = (self.w, self.rows_in % WINDOW);
         let base = slot * planes(self.count) * w;
         let mut store = |plane: usize, px: &[Vec3]| {
-            for ch in 0..3 {
-                let start = base + (plane + ch) * w;
-                let dst = &mut self.ring[start..start + w];
-                for (d, p) in dst.iter_mut().zip(px) {
-                    *d = p[ch];
-                }
-            }
+            let slot = &mut self.ring[base + plane * w..base + (plane + 3) * w];
+            let (x, rest) = slot.split_at_mut(w);
+            let (y, z) = rest.split_at_mut(w);
+            split_channels(&px[..w], [x, y, z]);
         };
         for ch in 0..3 {
             let start = (slot * 3 + ch) * w;
@@ -352,10 +354,27 @@ impl RowMetrics {
             self.repeats[slot * self.count + i] = same;
         }
         if self.rows.contains(&self.rows_in) {
-            for i in 0..self.count {
-                for (a, b) in image(i).iter().zip(reference) {
-                    let d = a.as_dvec3() - b.as_dvec3();
-                    self.squared_error[i] += d * d;
+            // Four images pixel by pixel: each image's sum keeps its order, and the four
+            // chains of additions run side by side instead of one after another.
+            for (i0, sums) in (0..self.count)
+                .step_by(4)
+                .zip(self.squared_error.chunks_mut(4))
+            {
+                let rows: [&[Vec3]; 4] = std::array::from_fn(|j| match i0 + j < self.count {
+                    true => &image(i0 + j)[..w],
+                    false => &reference[..w],
+                });
+                let mut acc: [DVec3; 4] =
+                    std::array::from_fn(|j| sums.get(j).copied().unwrap_or_default());
+                for (x, b) in reference[..w].iter().enumerate() {
+                    let b = b.as_dvec3();
+                    for (sum, row) in acc.iter_mut().zip(&rows) {
+                        let d = row[x].as_dvec3() - b;
+                        *sum += d * d;
+                    }
+                }
+                for (sum, a) in sums.iter_mut().zip(acc) {
+                    *sum = a;
                 }
             }
         }
@@ -373,12 +392,13 @@ impl RowMetrics {
     }
 
     /// SSIM map of output row `row`, added to the sums if the variant counts that row: with
-    /// AVX2 where the processor has it. Both paths do the same IEEE operations in the same
-    /// order (no fused multiply-add), so they give the same bits.
+    /// AVX2 and FMA where the processor has them. Both paths do the same IEEE operations in
+    /// the same order, the window's products summed by fused multiply-adds (`f64::mul_add`,
+    /// one rounding each; in software where the processor has no FMA), so the same bits.
     fn emit(&mut self, row: usize) {
         #[cfg(target_arch = "x86_64")]
         if self.avx2 {
-            // SAFETY: `avx2` is set only where the processor supports AVX2 (`has_avx2`).
+            // SAFETY: `avx2` is set only where the processor has AVX2 and FMA (`has_avx2_fma`).
             unsafe { self.emit_avx2(row) };
             return;
         }
@@ -386,7 +406,7 @@ impl RowMetrics {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     unsafe fn emit_avx2(&mut self, row: usize) {
         self.emit_scalar(row);
     }
@@ -658,8 +678,8 @@ mod tests {
             along(&taps, &src, &mut out, 0..w);
             for (c, &v) in out.iter().enumerate() {
                 let plain = (0..11)
-                    .map(|k| taps[k] * src[reflect101(c as isize + k as isize - 5, w)])
-                    .fold(0.0, |a, b| a + b);
+                    .map(|k| (taps[k], src[reflect101(c as isize + k as isize - 5, w)]))
+                    .fold(0.0, |a, (t, x)| t.mul_add(x, a));
                 assert_eq!(v.to_bits(), plain.to_bits(), "width {w}, column {c}");
             }
             // Down the columns: 11 rows of one plane, each column summed tap by tap.
@@ -684,8 +704,9 @@ mod tests {
                 let (mut a, mut b) = (0.0f64, 0.0f64);
                 for k in 0..11 {
                     let y = rows[k][c] as f64;
-                    a += taps[k] * y;
-                    b += taps[k] * (y * y);
+                    let ty = taps[k] * y;
+                    a += ty;
+                    b = ty.mul_add(y, b);
                 }
                 assert_eq!(
                     [dy[c].to_bits(), dyy[c].to_bits()],
@@ -697,7 +718,7 @@ mod tests {
 
     #[test]
     fn avx2_and_scalar_scoring_agree_bit_for_bit() {
-        if !has_avx2() {
+        if !has_avx2_fma() {
             return; // nothing to compare on this processor
         }
         let (w, h) = (37usize, 23usize);
