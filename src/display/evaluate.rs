@@ -104,10 +104,19 @@ impl PerceivedRow {
                 // stage (checked once rather than for every value).
                 let staged = &self.stage[k * ns + s..];
                 assert!((len - 1) * n < staged.len());
-                for (j, v) in out.iter_mut().enumerate() {
-                    // SAFETY: j < len, so j·n ≤ (len − 1)·n, which the assert bounds.
-                    *v = unsafe { *staged.get_unchecked(j * n) };
+                let (src, dst) = (staged.as_ptr(), out.as_mut_ptr());
+                for j in 0..len - 1 {
+                    // A value and the float after it in one 16-byte move: that float lands
+                    // in the next value, which the next step writes in full.
+                    // SAFETY: j ≤ len − 2 and n ≥ 1, so j·n + 1 ≤ (len − 1)·n, within `staged`
+                    // (the assert), and j + 1 < len: both 16 bytes lie within their slices.
+                    // Vec3 is three f32, at any alignment.
+                    unsafe {
+                        let v = src.add(j * n).cast::<[f32; 4]>().read_unaligned();
+                        dst.add(j).cast::<[f32; 4]>().write_unaligned(v);
+                    }
                 }
+                out[len - 1] = staged[(len - 1) * n];
             }
         }
     }
