@@ -25,6 +25,20 @@ impl Band {
         }
     }
 
+    /// A zero matrix like [`Band::zeros`], in this one's memory.
+    pub fn into_zeros(self, n: usize, b: usize) -> Self {
+        let b = b.min(n.saturating_sub(1));
+        let mut data = self.data;
+        data.clear();
+        data.resize(n * (2 * b + 1), 0.0);
+        Band {
+            n,
+            b,
+            data,
+            span: (0, n),
+        }
+    }
+
     /// Narrows the products to the rows with a nonzero diagonal entry; call it once the
     /// matrix is built, and only on positive semi-definite matrices.
     pub fn trim(&mut self) {

@@ -266,6 +266,16 @@ pub struct Scratch {
     /// `vals` holding its normalized weights from that projector on).
     rows: Vec<(usize, usize, f64, std::ops::Range<usize>)>,
     vals: Vec<f64>,
+    /// A problem done with ([`Scratch::recycle`]), whose memory the next assembly reuses.
+    spare: Option<Problem>,
+}
+
+impl Scratch {
+    /// Gives back a problem [`assemble`] made, once it is solved: the next pixel's is built
+    /// in its memory instead of four fresh allocations.
+    pub fn recycle(&mut self, p: Problem) {
+        self.spare = Some(p);
+    }
 }
 
 /// How [`assemble`] builds B.
@@ -375,8 +385,14 @@ fn assemble_body(
         s.rows
             .push((k, lo, d.viewer_weights[k], start..s.vals.len()));
     }
-    let mut b = Band::zeros(m, band);
-    let mut beta = [vec![0.0; m], vec![0.0; m], vec![0.0; m]];
+    let (mut b, mut beta) = match s.spare.take() {
+        Some(p) => (p.b.into_zeros(m, band), p.beta),
+        None => (Band::zeros(m, band), Default::default()),
+    };
+    for beta in &mut beta {
+        beta.clear();
+        beta.resize(m, 0.0);
+    }
     let mut gamma = [0.0; 3];
     let idx = ((y - first_row) * d.screen.resolution.x + x) as usize;
     for (k, lo, mu, range) in &s.rows {

@@ -381,6 +381,8 @@ impl RowJob<'_> {
         let mut scratch = Scratch::default();
         let mut perceive = PerceiveScratch::default();
         let mut warms: Vec<[Option<Vec<f64>>; 3]> = vec![[None, None, None]; self.runs.len()];
+        // The pixel's start per channel, refilled pixel by pixel in the same memory.
+        let mut starts: [Vec<f64>; 3] = Default::default();
         for x in 0..w {
             let t = Instant::now();
             let films = (self.gts, self.first_row);
@@ -389,12 +391,10 @@ impl RowJob<'_> {
             rows[0].counts.assembly_s += t.elapsed().as_secs_f64();
             let idx = y as usize * w + x;
             let local = (y - self.first_row) as usize * w + x;
-            let starts: [Vec<f64>; 3] = std::array::from_fn(|ch| {
-                self.initial
-                    .iter()
-                    .map(|f| f.pixels[local][ch] as f64)
-                    .collect()
-            });
+            for (ch, start) in starts.iter_mut().enumerate() {
+                start.clear();
+                start.extend(self.initial.iter().map(|f| f.pixels[local][ch] as f64));
+            }
             self.live_weights_at(&scratch, &mut perceive, x, y);
             for ((plan, row), warm) in self.runs.iter().zip(&mut rows).zip(&mut warms) {
                 let sampled = idx.is_multiple_of(plan.stride);
@@ -405,6 +405,7 @@ impl RowJob<'_> {
                 self.perceive(row, &mut perceive, x);
                 *warm = solved.map(|s| Some(s.point));
             }
+            scratch.recycle(p);
         }
         for row in &mut rows {
             row.perceived.iter_mut().for_each(PerceivedRow::flush);
