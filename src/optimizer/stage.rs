@@ -518,19 +518,22 @@ impl RunPlan<'_> {
         let mut c = start.to_vec();
         debug_assert_eq!(c.len() * self.snapshots.len(), row.pixel.len());
         let mut stats = Vec::with_capacity(self.snapshots.len());
-        // Converged solvers repeat their last point: its statistics are reused.
-        let mut last: Option<(Vec<f64>, (f64, f64))> = None;
+        // Converged solvers repeat their last point: its statistics are reused (the point
+        // kept in one buffer, rewritten in place).
+        let (mut last, mut last_point): (Option<(f64, f64)>, Vec<f64>) = (None, Vec::new());
         let mut bc = vec![0.0; c.len()];
         let mut record = |k: usize, c: &[f64]| {
             let m = c.len();
             for (p, v) in row.pixel[k * m..(k + 1) * m].iter_mut().zip(c) {
                 p[ch] = *v as f32;
             }
-            let st = match &last {
-                Some((prev, st)) if prev.as_slice() == c => *st,
+            let st = match last {
+                Some(st) if last_point.as_slice() == c => st,
                 _ => {
                     let st = p.objective_and_kkt(ch, c, &mut bc);
-                    last = Some((c.to_vec(), st));
+                    last_point.clear();
+                    last_point.extend_from_slice(c);
+                    last = Some(st);
                     st
                 }
             };
