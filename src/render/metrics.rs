@@ -231,13 +231,15 @@ fn ssim_map(stats: [&[f64]; 5], (c1, c2): (f64, f64), map: &mut [f64]) {
     }
 }
 
-/// Columns of the SSIM map made before they are summed.
+/// Columns of the SSIM map made before they are summed (a multiple of 4, for
+/// [`RowMetrics::row_ssim`]'s partial sums).
 const MAP_CHUNK: usize = 64;
 
 /// MSE and SSIM per channel of several images against one reference, fed a row at a time from
 /// the top. The separable 11×11 window is applied down the columns first, so only the last 11
-/// rows of input (the images f32, as given; the reference as f64) are held, then along the row; no whole image is held, and
-/// every sum runs in image order, so the numbers do not depend on how rows arrive in batches.
+/// rows of input (the images f32, as given; the reference as f64) are held, then along the
+/// row; no whole image is held, and every sum runs in a fixed order (rows in image order), so
+/// the numbers do not depend on how rows arrive in batches.
 ///
 /// Rows are kept as planes (one per channel) so that the passes run along contiguous columns,
 /// which the compiler vectorizes; each value is still summed tap by tap in order.
@@ -485,7 +487,7 @@ impl RowMetrics {
     }
 
     /// The SSIM map of channel `ch` along the counted columns, from the statistics of the
-    /// reference and the current image, summed in column order.
+    /// reference and the current image, summed in four interleaved partial sums.
     #[inline(always)]
     fn row_ssim(&self, ch: usize) -> f64 {
         let constants = self.constants();
@@ -499,19 +501,28 @@ impl RowMetrics {
             &yy[cols.clone()],
             &xy[cols.clone()],
         ];
-        // The map a chunk of columns at a time (which vectorizes), summed in column order.
-        // From -0.0, as `Iterator::sum`: adding it changes nothing.
-        let mut sum = -0.0;
+        // The map a chunk of columns at a time (which vectorizes), summed into four partial
+        // sums, column 4j + k into sum k in column order, then (s0 + s1) + (s2 + s3): one
+        // vector of additions instead of a chain of one addition per column. From -0.0, as
+        // `Iterator::sum`: adding it changes nothing.
+        let mut sums = [-0.0f64; 4];
         let mut map = [0.0; MAP_CHUNK];
         for start in (0..cols.len()).step_by(MAP_CHUNK) {
             let end = (start + MAP_CHUNK).min(cols.len());
             let map = &mut map[..end - start];
             ssim_map(stats.map(|v| &v[start..end]), constants, map);
-            for &v in map.iter() {
-                sum += v;
+            // MAP_CHUNK is a multiple of 4, so a chunk's column k mod 4 is the row's.
+            let mut quads = map.chunks_exact(4);
+            for quad in &mut quads {
+                for (sum, &v) in sums.iter_mut().zip(quad) {
+                    *sum += v;
+                }
+            }
+            for (sum, &v) in sums.iter_mut().zip(quads.remainder()) {
+                *sum += v;
             }
         }
-        sum
+        (sums[0] + sums[1]) + (sums[2] + sums[3])
     }
 
     fn constants(&self) -> (f64, f64) {
