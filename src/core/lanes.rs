@@ -522,6 +522,7 @@ mod tests {
             );
         }
     }
+
     #[test]
     fn split_channels_puts_each_channel_in_its_plane() {
         for n in [0usize, 1, 7, 8, 9, 16, 23, 41] {
