@@ -16,13 +16,13 @@ pub struct Band {
 impl Band {
     /// A zero matrix.
     pub fn zeros(n: usize, b: usize) -> Self {
-        let b = b.min(n.saturating_sub(1));
-        Band {
-            n,
-            b,
-            data: vec![0.0; n * (2 * b + 1)],
-            span: (0, n),
-        }
+        let empty = Band {
+            n: 0,
+            b: 0,
+            data: Vec::new(),
+            span: (0, 0),
+        };
+        empty.into_zeros(n, b)
     }
 
     /// A zero matrix like [`Band::zeros`], in this one's memory.
