@@ -126,11 +126,12 @@ fn packets_find_the_same_hits_as_single_rays() {
         hits += check(&world, &rays, "incoherent");
         rays_checked += rays.len();
     }
-    // Axis-aligned rays, with +0 and -0 components (the octant and the 1/0 slabs).
+    // Axis-aligned rays, with +0 and -0 components (the octant and the 1/0 slabs), or
+    // components of either sign below f32::EPSILON (obvhs' clamped inverse).
     for _ in 0..300 {
         let axis = [Vec3::X, Vec3::Y, Vec3::Z][rng.random_range(0..3)];
         let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
-        let zero = if rng.random_bool(0.5) { 0.0 } else { -0.0 };
+        let zero = [0.0, -0.0, 1e-9, -1e-9][rng.random_range(0..4)];
         let dir = axis * sign + (Vec3::ONE - axis) * zero;
         let rays: Vec<Ray> = (0..PACKET_LANES)
             .map(|_| {

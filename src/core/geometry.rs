@@ -2,8 +2,11 @@
 
 use glam::Vec3;
 
-/// A ray with a unit direction; hits are searched for in (0, t_max).
+/// A ray with a unit direction; hits are searched for in (0, t_max). Laid out as seven
+/// floats in field order, which the packet traversal's gather reads
+/// ([`crate::scene::packet::PacketRays`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct Ray {
     /// Where the ray starts.
     pub origin: Vec3,

@@ -196,36 +196,54 @@ impl Accel {
         &self,
         rays: &[Ray],
         query: Query,
-        mut take: impl FnMut(usize, &LaneTests, usize, bool),
+        take: impl FnMut(usize, &LaneTests, usize, bool),
     ) -> bool {
         let Some(bvh) = self.bvh.as_ref().filter(|_| self.packets) else {
             return false;
         };
-        for_octants(rays, |group| {
-            let mut tests = self.lane_tests(rays, group);
+        if !rays.is_empty() {
             // SAFETY: `packets` is on only where the CPU has AVX2.
-            let hit = unsafe { packet::traverse(bvh, &group.bvh[..group.n], query, &mut tests) };
-            for (i, &lane) in group.lanes[..group.n].iter().enumerate() {
-                take(lane, &tests, i, hit & (1 << i) != 0);
-            }
-        });
+            unsafe { self.trace_packet_avx2(bvh, rays, query, take) };
+        }
         true
     }
 
-    fn lane_tests<'a>(&'a self, rays: &'a [Ray], group: &Group) -> LaneTests<'a> {
-        // Lanes past the group's rays repeat its last ray, so that every lane is a real ray.
-        let (lanes, last) = (&group.lanes[..group.n], group.n - 1);
-        // A packet of one octant (most) keeps its lanes in order.
-        let picked: [&Ray; LANES] = match group.n == rays.len() {
-            true => std::array::from_fn(|i| &rays[i.min(last)]),
-            false => std::array::from_fn(|i| &rays[lanes[i.min(last)]]),
+    /// [`Accel::trace_packet`]'s work, built for AVX2 so that the packet's gather and its
+    /// tests' setup inline.
+    #[target_feature(enable = "avx2")]
+    unsafe fn trace_packet_avx2(
+        &self,
+        bvh: &CwBvh,
+        rays: &[Ray],
+        query: Query,
+        mut take: impl FnMut(usize, &LaneTests, usize, bool),
+    ) {
+        let mut trace = |group: &Group, lanes: &packet::PacketRays| {
+            let mut tests = self.lane_tests(group, lanes);
+            let hit = packet::traverse(bvh, lanes, query, &mut tests);
+            for (i, &lane) in group.lanes[..group.n].iter().enumerate() {
+                take(lane, &tests, i, hit & (1 << i) != 0);
+            }
         };
+        // Most packets (a pixel's camera rays, shadow rays toward one light) are one octant:
+        // gathered once.
+        let whole = Group::whole(rays);
+        match packet::PacketRays::new(&whole.rays, whole.n) {
+            Some(lanes) => trace(&whole, &lanes),
+            None => for_octants(rays, |group| {
+                let lanes = packet::PacketRays::new(&group.rays, group.n);
+                trace(group, &lanes.expect("a group is one octant"));
+            }),
+        }
+    }
+
+    fn lane_tests<'a>(&'a self, group: &Group<'a>, lanes: &packet::PacketRays) -> LaneTests<'a> {
         LaneTests {
             prims: &self.prims,
-            rays: picked,
+            rays: group.rays,
             sheared: [None; LANES],
             // SAFETY: packets run only where the CPU has AVX2.
-            lanes: unsafe { packet::ShearedLanes::new(&picked) },
+            lanes: unsafe { packet::ShearedLanes::new(lanes) },
             best: [None; LANES],
         }
     }
@@ -245,52 +263,47 @@ impl Accel {
     }
 }
 
-/// Rays of one octant: where they are in the packet, and prepared for obvhs.
-struct Group {
+/// Rays of one packet: where they are in the packet's slice, and the rays themselves, lanes
+/// past `n` repeating the last so that every lane is a real ray.
+struct Group<'a> {
     n: usize,
     lanes: [usize; LANES],
-    bvh: [obvhs::ray::Ray; LANES],
+    rays: [&'a Ray; LANES],
 }
 
-/// Calls `f` once per octant present in `rays`, with the lanes of that octant (in order)
-/// prepared for obvhs.
-fn for_octants(rays: &[Ray], mut f: impl FnMut(&Group)) {
-    let Some(first_ray) = rays.first() else {
-        return;
-    };
+impl<'a> Group<'a> {
+    /// Every ray of `rays` (at least one), in order.
+    fn whole(rays: &'a [Ray]) -> Self {
+        let last = rays.len() - 1;
+        Group {
+            n: rays.len(),
+            lanes: std::array::from_fn(|i| i),
+            rays: std::array::from_fn(|i| &rays[i.min(last)]),
+        }
+    }
+}
+
+/// Calls `f` once per octant present in `rays`, with the lanes of that octant, in order.
+fn for_octants<'a>(rays: &'a [Ray], mut f: impl FnMut(&Group<'a>)) {
     let mut octants = [0u32; LANES];
     for (o, r) in octants.iter_mut().zip(rays) {
         *o = packet::octant_inv((r.dir + Vec3::ZERO).into());
-    }
-    let mut group = Group {
-        n: 0,
-        lanes: std::array::from_fn(|i| i),
-        bvh: [Accel::obvhs_ray(first_ray); LANES],
-    };
-    // Most packets (a pixel's camera rays, shadow rays toward one light) are one octant.
-    if octants[1..rays.len()].iter().all(|&o| o == octants[0]) {
-        group.n = rays.len();
-        for (b, r) in group.bvh[1..].iter_mut().zip(&rays[1..]) {
-            *b = Accel::obvhs_ray(r);
-        }
-        f(&group);
-        return;
     }
     let mut done = 0u32;
     for first in 0..rays.len() {
         if done & (1 << first) != 0 {
             continue;
         }
-        group.n = 0;
+        let (mut n, mut lanes) = (0, [first; LANES]);
         for i in first..rays.len() {
             if done & (1 << i) == 0 && octants[i] == octants[first] {
                 done |= 1 << i;
-                group.lanes[group.n] = i;
-                group.bvh[group.n] = Accel::obvhs_ray(&rays[i]);
-                group.n += 1;
+                (lanes[n], n) = (i, n + 1);
             }
         }
-        f(&group);
+        let last = lanes[n - 1];
+        let rays = std::array::from_fn(|i| &rays[if i < n { lanes[i] } else { last }]);
+        f(&Group { n, lanes, rays });
     }
 }
 

@@ -16,7 +16,6 @@
 use crate::core::geometry::Ray;
 use obvhs::cwbvh::node::CwBvhNode;
 use obvhs::cwbvh::CwBvh;
-use obvhs::ray::Ray as BvhRay;
 
 /// Most rays in one packet.
 pub const LANES: usize = 8;
@@ -56,9 +55,8 @@ pub enum Query {
     Any,
 }
 
-/// Traverses `bvh` with `rays` (at most [`LANES`], one octant) for `query`, calling `prims`
-/// as obvhs calls its closure. Returns the mask of lanes that hit (their hits are what
-/// `prims` recorded).
+/// Traverses `bvh` with `rays` (one octant) for `query`, calling `prims` as obvhs calls its
+/// closure. Returns the mask of lanes that hit (their hits are what `prims` recorded).
 ///
 /// # Safety
 /// The CPU must have AVX2 ([`available`]).
@@ -66,25 +64,19 @@ pub enum Query {
 #[target_feature(enable = "avx2")]
 pub unsafe fn traverse(
     bvh: &CwBvh,
-    rays: &[BvhRay],
+    rays: &PacketRays,
     query: Query,
     prims: &mut impl PrimitiveTest,
 ) -> u8 {
-    debug_assert!(rays.len() <= LANES);
-    let mut tmax = [f32::INFINITY; LANES];
-    for (t, r) in tmax.iter_mut().zip(rays) {
-        *t = r.tmax;
-    }
-    let all = ((1u32 << rays.len()) - 1) as u8;
+    let mut tmax = rays.tmax;
+    let all = ((1u32 << rays.n) - 1) as u8;
     let mut hit = 0u8;
-    if bvh.nodes.is_empty() || rays.is_empty() {
+    if bvh.nodes.is_empty() || rays.n == 0 {
         return hit;
     }
-    let inv = octant_inv(rays[0].direction);
-    debug_assert!(rays.iter().all(|r| octant_inv(r.direction) == inv));
+    let inv = rays.octant;
     let neg = [inv & 4 == 0, inv & 2 == 0, inv & 1 == 0];
     let bounds = Bounds::new(rays);
-    let soa = RayLanes::new(rays);
     let mut active = all;
     // (node, lanes whose parent test hit it): depth first, highest priority on top.
     let mut stack = Stack::default();
@@ -108,7 +100,7 @@ pub unsafe fn traverse(
                 (LaneMasks::splat(m, lanes), m)
             }
             None => {
-                let slabs = soa.slabs(node);
+                let slabs = rays.slabs(node);
                 let by_lane = contrib.of_lanes(lanes, |lane| q.entered(&slabs, lane, tmax[lane]));
                 let union = by_lane.union();
                 (by_lane, union)
@@ -217,56 +209,168 @@ struct Bounds {
 }
 
 impl Bounds {
-    fn new(rays: &[BvhRay]) -> Self {
-        let mut b = Bounds {
-            origin: [rays[0].origin; 2],
-            inv_dir: [rays[0].inv_direction; 2],
-        };
-        for r in &rays[1..] {
-            b.origin = [b.origin[0].min(r.origin), b.origin[1].max(r.origin)];
-            b.inv_dir = [
-                b.inv_dir[0].min(r.inv_direction),
-                b.inv_dir[1].max(r.inv_direction),
+    /// Over every lane: those past the rays repeat a ray.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn new(rays: &PacketRays) -> Self {
+        let range = |v: &[[f32; LANES]; 3]| {
+            let r = [
+                lane_min_max(&v[0]),
+                lane_min_max(&v[1]),
+                lane_min_max(&v[2]),
             ];
+            [
+                glam::Vec3A::new(r[0].0, r[1].0, r[2].0),
+                glam::Vec3A::new(r[0].1, r[1].1, r[2].1),
+            ]
+        };
+        Bounds {
+            origin: range(&rays.origin),
+            inv_dir: range(&rays.inv_dir),
         }
-        b
     }
 }
 
-/// The packet's origins and inverse directions by axis, then lane (structure of arrays), so
-/// that a node's slab terms for every lane take one vector operation each.
-struct RayLanes {
+/// The least and greatest of eight values (none NaN).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn lane_min_max(v: &[f32; LANES]) -> (f32, f32) {
+    use std::arch::x86_64::*;
+    let v = _mm256_loadu_ps(v.as_ptr());
+    let (lo, hi) = (_mm256_castps256_ps128(v), _mm256_extractf128_ps::<1>(v));
+    let (min, max) = (_mm_min_ps(lo, hi), _mm_max_ps(lo, hi));
+    let (min, max) = (
+        _mm_min_ps(min, _mm_movehl_ps(min, min)),
+        _mm_max_ps(max, _mm_movehl_ps(max, max)),
+    );
+    (
+        _mm_cvtss_f32(_mm_min_ps(min, _mm_movehdup_ps(min))),
+        _mm_cvtss_f32(_mm_max_ps(max, _mm_movehdup_ps(max))),
+    )
+}
+
+/// Eight rays' seven floats each (origin, direction, `t_max`) as seven vectors of eight
+/// lanes, and a vector of zeros: one masked load per ray and an 8 × 8 transpose.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn transposed(rays: &[&Ray; LANES]) -> [std::arch::x86_64::__m256; 8] {
+    use std::arch::x86_64::*;
+    // A `Ray` is seven floats (`repr(C)`); the masked load reads nothing past them.
+    let seven = _mm256_setr_epi32(-1, -1, -1, -1, -1, -1, -1, 0);
+    let r = rays.map(|r| _mm256_maskload_ps(std::ptr::from_ref(r).cast::<f32>(), seven));
+    // Pairs of rows interleaved, then quads, then the 128-bit halves exchanged.
+    let (lo, hi) = (_mm256_unpacklo_ps, _mm256_unpackhi_ps);
+    let t = [
+        lo(r[0], r[1]),
+        hi(r[0], r[1]),
+        lo(r[2], r[3]),
+        hi(r[2], r[3]),
+        lo(r[4], r[5]),
+        hi(r[4], r[5]),
+        lo(r[6], r[7]),
+        hi(r[6], r[7]),
+    ];
+    let (even, odd) = (
+        |a, b| _mm256_shuffle_ps::<0x44>(a, b),
+        |a, b| _mm256_shuffle_ps::<0xee>(a, b),
+    );
+    let u = [
+        even(t[0], t[2]),
+        odd(t[0], t[2]),
+        even(t[1], t[3]),
+        odd(t[1], t[3]),
+        even(t[4], t[6]),
+        odd(t[4], t[6]),
+        even(t[5], t[7]),
+        odd(t[5], t[7]),
+    ];
+    let (first, second) = (
+        |a, b| _mm256_permute2f128_ps::<0x20>(a, b),
+        |a, b| _mm256_permute2f128_ps::<0x31>(a, b),
+    );
+    [
+        first(u[0], u[4]),
+        first(u[1], u[5]),
+        first(u[2], u[6]),
+        first(u[3], u[7]),
+        second(u[0], u[4]),
+        second(u[1], u[5]),
+        second(u[2], u[6]),
+        second(u[3], u[7]),
+    ]
+}
+
+/// Up to eight rays as lanes (structure of arrays), gathered once per packet for the node
+/// tests ([`PacketRays::slabs`]) and the triangle tests ([`ShearedLanes`]). Lanes past the
+/// rays repeat the last one; no lane past them is tested.
+pub struct PacketRays {
+    n: usize,
     origin: [[f32; LANES]; 3],
+    /// The directions as given: the triangle test shears by them.
+    dir: [[f32; LANES]; 3],
+    /// obvhs' inverse directions: `Ray::new`'s `safe_inverse` of each direction + 0.
     inv_dir: [[f32; LANES]; 3],
+    /// Each ray's `t_max`; ∞ past the rays.
+    tmax: [f32; LANES],
+    /// The rays' shared octant code ([`octant_inv`]).
+    octant: u32,
 }
 
-/// A node's slab terms per axis and lane: obvhs' `adj_dir_inv` (the quantization step times
-/// the inverse direction) and `adj_origin` ((node origin − ray origin) × inverse direction).
-struct Slabs {
-    scale: [[f32; LANES]; 3],
-    offset: [[f32; LANES]; 3],
-}
-
-impl RayLanes {
-    /// Lanes past the rays repeat the first ray; no lane past them is tested.
-    fn new(rays: &[BvhRay]) -> Self {
-        let mut l = RayLanes {
-            origin: [[0.0; LANES]; 3],
-            inv_dir: [[0.0; LANES]; 3],
+#[cfg(target_arch = "x86_64")]
+impl PacketRays {
+    /// The first `n` of `rays` (the rest copies of them), with obvhs' inverse directions in
+    /// one vector division per axis: the same IEEE operations as its `safe_inverse`, so the
+    /// same bits. None unless every ray is in the same octant.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub unsafe fn new(rays: &[&Ray; LANES], n: usize) -> Option<Self> {
+        use std::arch::x86_64::*;
+        let [ox, oy, oz, dx, dy, dz, t_max, _] = transposed(rays);
+        let store = |v: __m256| {
+            let mut a = [0.0; LANES];
+            _mm256_storeu_ps(a.as_mut_ptr(), v);
+            a
         };
-        for lane in 0..LANES {
-            let r = rays.get(lane).unwrap_or(&rays[0]);
-            for a in 0..3 {
-                l.origin[a][lane] = r.origin[a];
-                l.inv_dir[a][lane] = r.inv_direction[a];
-            }
+        let past = _mm256_castsi256_ps(bit_lanes(!((1u32 << n) - 1)));
+        let tmax = _mm256_blendv_ps(t_max, _mm256_set1_ps(f32::INFINITY), past);
+        let zero = _mm256_setzero_ps();
+        let mut negative = [0; 3];
+        let mut inv_dir = [zero; 3];
+        for (a, d) in [dx, dy, dz].into_iter().enumerate() {
+            // + 0 turns -0 into +0, as `Accel`'s rays for obvhs do.
+            let d = _mm256_add_ps(d, zero);
+            negative[a] = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(d, zero));
+            // safe_inverse: ±1/ε (exactly ±2^23) where |d| ≤ ε, else 1/d.
+            let small = _mm256_cmp_ps::<_CMP_LE_OQ>(abs(d), _mm256_set1_ps(f32::EPSILON));
+            let sign = _mm256_and_ps(d, _mm256_set1_ps(-0.0));
+            let clamped = _mm256_or_ps(sign, _mm256_set1_ps(1.0 / f32::EPSILON));
+            let inv = _mm256_div_ps(_mm256_set1_ps(1.0), d);
+            inv_dir[a] = _mm256_blendv_ps(inv, clamped, small);
         }
-        l
+        if negative.iter().any(|&m| m != 0 && m != 0xff) {
+            return None;
+        }
+        // octant_inv's table, from the shared signs.
+        const FROM_NEGATIVE: [u32; 8] = [7, 3, 5, 1, 6, 2, 4, 0];
+        let code = (negative[0] & 1) | (negative[1] & 1) << 1 | (negative[2] & 1) << 2;
+        Some(PacketRays {
+            n,
+            origin: [ox, oy, oz].map(store),
+            dir: [dx, dy, dz].map(store),
+            inv_dir: inv_dir.map(store),
+            tmax: store(tmax),
+            octant: FROM_NEGATIVE[code as usize],
+        })
     }
 
     /// `node`'s slab terms for every lane: per component the same product and difference
     /// obvhs' `Vec3A` arithmetic takes, so the same bits.
-    #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[inline]
     unsafe fn slabs(&self, node: &CwBvhNode) -> Slabs {
@@ -286,6 +390,13 @@ impl RayLanes {
         }
         s
     }
+}
+
+/// A node's slab terms per axis and lane: obvhs' `adj_dir_inv` (the quantization step times
+/// the inverse direction) and `adj_origin` ((node origin − ray origin) × inverse direction).
+struct Slabs {
+    scale: [[f32; LANES]; 3],
+    offset: [[f32; LANES]; 3],
 }
 
 /// A node to visit, the lanes whose parent test hit it, and whether to try the packet's
@@ -580,24 +691,20 @@ pub struct ShearedLanes {
 
 #[cfg(target_arch = "x86_64")]
 impl ShearedLanes {
-    /// The lanes of `rays` (a packet of fewer rays fills the rest with copies of its own)
-    /// sheared as [`crate::scene::shape::ShearedRay::new`] does, with the same IEEE operations
-    /// lane by lane; none unless every ray has the same axis permutation.
+    /// The lanes of `rays` sheared as [`crate::scene::shape::ShearedRay::new`] does, with
+    /// the same IEEE operations lane by lane; none unless every ray has the same axis
+    /// permutation.
     ///
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
-    pub unsafe fn new(rays: &[&Ray; LANES]) -> Option<Self> {
+    pub unsafe fn new(rays: &PacketRays) -> Option<Self> {
         use std::arch::x86_64::*;
-        let mut c = [[0f32; LANES]; 6];
-        for (i, r) in rays.iter().enumerate() {
-            let [ox, oy, oz] = r.origin.to_array();
-            let [dx, dy, dz] = r.dir.to_array();
-            for (k, v) in [ox, oy, oz, dx, dy, dz].into_iter().enumerate() {
-                c[k][i] = v;
-            }
-        }
-        let [ox, oy, oz, dx, dy, dz] = c.map(|v| _mm256_loadu_ps(v.as_ptr()));
+        let load = |v: &[f32; LANES]| _mm256_loadu_ps(v.as_ptr());
+        let ([ox, oy, oz], [dx, dy, dz]) = (
+            rays.origin.each_ref().map(load),
+            rays.dir.each_ref().map(load),
+        );
         // ShearedRay::axes lane by lane: z is x where |x| is largest, else y if |y| > |z|.
         let abs = |v: __m256| _mm256_andnot_ps(_mm256_set1_ps(-0.0), v);
         let (ax, ay, az) = (abs(dx), abs(dy), abs(dz));
@@ -839,6 +946,58 @@ unsafe fn any_cmp<const OP: i32>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use obvhs::ray::Ray as BvhRay;
+
+    /// The gathered lanes hold each ray's fields, obvhs' inverse direction bit for bit
+    /// (its `safe_inverse` branch included), ∞ past the rays, and the shared octant.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn packet_rays_hold_the_rays_and_obvhs_inverses() {
+        if !available() {
+            return;
+        }
+        let e = f32::EPSILON;
+        let values = [-2.0, -0.0, 0.0, 0.7, 1e-9, -1e-9, e, -e, 1.5 * e, -1e-40];
+        let mut checked = 0;
+        for (i, &x) in values.iter().enumerate() {
+            for (j, &y) in values.iter().enumerate() {
+                let rays: Vec<Ray> = (0..LANES)
+                    .map(|k| Ray {
+                        origin: glam::Vec3::new(k as f32, -(i as f32), j as f32 * 0.5),
+                        dir: glam::Vec3::new(x, y, values[(i + j + k) % values.len()]),
+                        t_max: if k % 3 == 0 { f32::INFINITY } else { k as f32 },
+                    })
+                    .collect();
+                for n in 1..=LANES {
+                    let refs = std::array::from_fn(|k| &rays[k.min(n - 1)]);
+                    // SAFETY: the CPU has AVX2, checked above.
+                    let packet = unsafe { PacketRays::new(&refs, n) };
+                    let octants: Vec<u32> = refs
+                        .iter()
+                        .map(|r| octant_inv((r.dir + glam::Vec3::ZERO).into()))
+                        .collect();
+                    let Some(p) = packet else {
+                        assert!(octants.iter().any(|&o| o != octants[0]));
+                        continue;
+                    };
+                    assert!(octants.iter().all(|&o| o == p.octant));
+                    for (k, r) in refs.iter().enumerate() {
+                        let dir = glam::Vec3A::from(r.dir + glam::Vec3::ZERO);
+                        let b = BvhRay::new(r.origin.into(), dir, 0.0, r.t_max);
+                        for a in 0..3 {
+                            assert_eq!(p.origin[a][k].to_bits(), b.origin[a].to_bits());
+                            assert_eq!(p.dir[a][k].to_bits(), r.dir[a].to_bits());
+                            assert_eq!(p.inv_dir[a][k].to_bits(), b.inv_direction[a].to_bits());
+                        }
+                        let tmax = if k < n { r.t_max } else { f32::INFINITY };
+                        assert_eq!(p.tmax[k].to_bits(), tmax.to_bits());
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 100, "{checked}");
+    }
 
     #[test]
     fn octant_codes_are_obvhs_sign_tests() {
