@@ -438,6 +438,57 @@ unsafe fn split_channels_avx2(px: &[Vec3], [x, y, z]: [&mut [f32]; 3]) {
     split_channels_in(px, [x, y, z], whole);
 }
 
+/// The 8 × 8 transpose of eight rows of eight floats: lane `i` of output `j` is lane `j` of
+/// row `i`. Pairs of rows interleaved, then quads, then the 128-bit halves exchanged.
+///
+/// # Safety
+/// The CPU must have AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub unsafe fn transpose8(r: [std::arch::x86_64::__m256; 8]) -> [std::arch::x86_64::__m256; 8] {
+    use std::arch::x86_64::*;
+    let (lo, hi) = (_mm256_unpacklo_ps, _mm256_unpackhi_ps);
+    let t = [
+        lo(r[0], r[1]),
+        hi(r[0], r[1]),
+        lo(r[2], r[3]),
+        hi(r[2], r[3]),
+        lo(r[4], r[5]),
+        hi(r[4], r[5]),
+        lo(r[6], r[7]),
+        hi(r[6], r[7]),
+    ];
+    let (even, odd) = (
+        |a, b| _mm256_shuffle_ps::<0x44>(a, b),
+        |a, b| _mm256_shuffle_ps::<0xee>(a, b),
+    );
+    let u = [
+        even(t[0], t[2]),
+        odd(t[0], t[2]),
+        even(t[1], t[3]),
+        odd(t[1], t[3]),
+        even(t[4], t[6]),
+        odd(t[4], t[6]),
+        even(t[5], t[7]),
+        odd(t[5], t[7]),
+    ];
+    let (first, second) = (
+        |a, b| _mm256_permute2f128_ps::<0x20>(a, b),
+        |a, b| _mm256_permute2f128_ps::<0x31>(a, b),
+    );
+    [
+        first(u[0], u[4]),
+        first(u[1], u[5]),
+        first(u[2], u[6]),
+        first(u[3], u[7]),
+        second(u[0], u[4]),
+        second(u[1], u[5]),
+        second(u[2], u[6]),
+        second(u[3], u[7]),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -455,6 +506,25 @@ mod tests {
             Vec3::new(f32::NAN, 0.5, 0.5),
             Vec3::new(-0.6, 0.0, 0.8),
         ]
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn transpose8_exchanges_rows_and_lanes() {
+        use std::arch::x86_64::*;
+        if !crate::core::cpu::has_avx2() {
+            return;
+        }
+        let m: [[f32; 8]; 8] =
+            std::array::from_fn(|i| std::array::from_fn(|j| (10 * i + j) as f32));
+        // SAFETY: the CPU has AVX2, checked above.
+        let out = unsafe { transpose8(m.map(|r| _mm256_loadu_ps(r.as_ptr()))) };
+        for (j, col) in out.iter().enumerate() {
+            let mut v = [0f32; 8];
+            // SAFETY: as above.
+            unsafe { _mm256_storeu_ps(v.as_mut_ptr(), *col) };
+            assert_eq!(v, std::array::from_fn(|i| m[i][j]), "output {j}");
+        }
     }
 
     fn bits(v: Vec3) -> [u32; 3] {

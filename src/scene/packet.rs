@@ -261,46 +261,7 @@ unsafe fn transposed(rays: &[&Ray; LANES]) -> [std::arch::x86_64::__m256; 8] {
     // A `Ray` is seven floats (`repr(C)`); the masked load reads nothing past them.
     let seven = _mm256_setr_epi32(-1, -1, -1, -1, -1, -1, -1, 0);
     let r = rays.map(|r| _mm256_maskload_ps(std::ptr::from_ref(r).cast::<f32>(), seven));
-    // Pairs of rows interleaved, then quads, then the 128-bit halves exchanged.
-    let (lo, hi) = (_mm256_unpacklo_ps, _mm256_unpackhi_ps);
-    let t = [
-        lo(r[0], r[1]),
-        hi(r[0], r[1]),
-        lo(r[2], r[3]),
-        hi(r[2], r[3]),
-        lo(r[4], r[5]),
-        hi(r[4], r[5]),
-        lo(r[6], r[7]),
-        hi(r[6], r[7]),
-    ];
-    let (even, odd) = (
-        |a, b| _mm256_shuffle_ps::<0x44>(a, b),
-        |a, b| _mm256_shuffle_ps::<0xee>(a, b),
-    );
-    let u = [
-        even(t[0], t[2]),
-        odd(t[0], t[2]),
-        even(t[1], t[3]),
-        odd(t[1], t[3]),
-        even(t[4], t[6]),
-        odd(t[4], t[6]),
-        even(t[5], t[7]),
-        odd(t[5], t[7]),
-    ];
-    let (first, second) = (
-        |a, b| _mm256_permute2f128_ps::<0x20>(a, b),
-        |a, b| _mm256_permute2f128_ps::<0x31>(a, b),
-    );
-    [
-        first(u[0], u[4]),
-        first(u[1], u[5]),
-        first(u[2], u[6]),
-        first(u[3], u[7]),
-        second(u[0], u[4]),
-        second(u[1], u[5]),
-        second(u[2], u[6]),
-        second(u[3], u[7]),
-    ]
+    crate::core::lanes::transpose8(r)
 }
 
 /// Up to eight rays as lanes (structure of arrays), gathered once per packet for the node
