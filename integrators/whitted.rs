@@ -259,13 +259,15 @@ impl Whitted {
             let cos = wi.dot(lanes.ns).abs();
             // The shadow ray's direction as `Ray::new` normalizes it.
             let dir = to_light.normalize();
-            let mut shadows = Shadows::default();
             let origins = lanes.offset_origins(to_light);
             // Where every hit has one material, its BSDF in lanes if it has that form.
             let fs = match one_material(&lanes.material[..rays.len()]) {
                 Some(m) => f_lanes(m, wo_local, wi_local, reflect),
                 None => None,
             };
+            // Each lane's term, counted unless its shadow ray (from `origins` along `dir`)
+            // is blocked.
+            let (mut live, mut terms) = (0u8, [Vec3::ZERO; PACKET_LANES]);
             for (k, material) in lanes.material.iter().enumerate().take(rays.len()) {
                 let Some(material) = material else {
                     continue;
@@ -284,14 +286,15 @@ impl Whitted {
                     continue;
                 }
                 let pdf = 1.0;
-                let shadow = Ray {
-                    origin: origins.lane(k),
-                    dir,
-                    t_max: f32::INFINITY,
-                };
-                shadows.push(k, f * radiance * cos.0[k] / pdf, shadow);
+                terms[k] = f * radiance * cos.0[k] / pdf;
+                live |= 1 << k;
             }
-            shadows.add_unoccluded(world, out);
+            let blocked = world.occluded_lanes(&origins, dir, live);
+            for (k, term) in terms.iter().enumerate() {
+                if live & !blocked & (1 << k) != 0 {
+                    out[k] += *term;
+                }
+            }
         }
     }
 

@@ -8,6 +8,7 @@ mod common;
 use common::repo;
 use glam::Vec3;
 use parallax::core::geometry::Ray;
+use parallax::core::lanes::V8;
 use parallax::scene::world::{Intersection, World, PACKET_LANES};
 use parallax::scene::{load, LoadOptions};
 use rand::{Rng, SeedableRng};
@@ -199,6 +200,68 @@ fn packets_find_the_same_hits_as_single_rays() {
     assert!(
         hits > rays_checked / 3 && hits < rays_checked,
         "{hits} of {rays_checked}"
+    );
+}
+
+/// Shadow rays traced from lanes of origins ([`World::occluded_lanes`], as the Whitted
+/// integrator's lane shading traces them) are blocked exactly where single rays are, for any
+/// set of live lanes.
+#[test]
+fn shadow_rays_from_lanes_are_blocked_as_single_rays() {
+    let world = world();
+    let mut rng = Pcg64::seed_from_u64(23);
+    let light_dir = Vec3::new(400.0, 0.0, 200.0).normalize();
+    let (mut blocked, mut open) = (0, 0);
+    for round in 0..2000 {
+        let origin = Vec3::new(400.0, 0.0, 0.0);
+        let target = Vec3::new(
+            rng.random_range(-300.0..200.0),
+            rng.random_range(-300.0..300.0),
+            rng.random_range(-100.0..150.0),
+        );
+        let base = (target - origin).normalize();
+        // The hits of a pixel's camera rays, left toward the light; a miss starts anywhere.
+        let points: [Vec3; PACKET_LANES] = std::array::from_fn(|_| {
+            match world.intersect(&Ray::new(origin, base + unit(&mut rng) * 2e-3)) {
+                Some(h) => h.point.spawn(light_dir).origin,
+                None => unit(&mut rng) * 300.0,
+            }
+        });
+        let dir = if round % 5 == 0 {
+            unit(&mut rng)
+        } else {
+            light_dir
+        };
+        let live: u8 = if round % 3 == 0 {
+            u8::MAX
+        } else {
+            rng.random()
+        };
+        let got = world.occluded_lanes(&V8::from_lanes(&points), dir, live);
+        for (k, &p) in points.iter().enumerate() {
+            let ray = Ray {
+                origin: p,
+                dir,
+                t_max: f32::INFINITY,
+            };
+            let want = live & (1 << k) != 0 && world.occluded(&ray);
+            assert_eq!(
+                got & (1 << k) != 0,
+                want,
+                "round {round}, lane {k}, live {live:#b}"
+            );
+            if live & (1 << k) != 0 {
+                (blocked, open) = if want {
+                    (blocked + 1, open)
+                } else {
+                    (blocked, open + 1)
+                };
+            }
+        }
+    }
+    assert!(
+        blocked > 500 && open > 500,
+        "{blocked} blocked, {open} open"
     );
 }
 

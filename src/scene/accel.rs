@@ -2,6 +2,7 @@
 //! by every render of that world.
 
 use crate::core::geometry::Ray;
+use crate::core::lanes::V8;
 use crate::scene::packet::{self, PrimitiveTest, Query, LANES};
 use crate::scene::shape::{Geometry, HitRecord, Primitive, ShearedRay};
 use glam::Vec3;
@@ -50,7 +51,7 @@ pub struct Accel {
 /// test needs it, and its nearest hit so far.
 struct LaneTests<'a> {
     prims: &'a [Primitive],
-    rays: [&'a Ray; LANES],
+    rays: &'a packet::PacketRays,
     /// Each lane's ray prepared for the scalar tests, made at its first.
     sheared: [Option<ShearedRay>; LANES],
     /// The lanes as one structure of arrays, where they share an axis permutation.
@@ -58,10 +59,24 @@ struct LaneTests<'a> {
     best: [Option<Hit>; LANES],
 }
 
-impl LaneTests<'_> {
+impl<'a> LaneTests<'a> {
+    /// The tests of `rays`' lanes.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn new(prims: &'a [Primitive], rays: &'a packet::PacketRays) -> Self {
+        LaneTests {
+            prims,
+            rays,
+            sheared: [None; LANES],
+            lanes: packet::ShearedLanes::new(rays),
+            best: [None; LANES],
+        }
+    }
+
     fn scalar(&mut self, lane: usize, id: usize, tmax: f32) -> Option<f32> {
-        let ray = self.rays[lane];
-        let sheared = self.sheared[lane].get_or_insert_with(|| ShearedRay::new(ray));
+        let rays = self.rays;
+        let sheared = self.sheared[lane].get_or_insert_with(|| ShearedRay::new(&rays.ray(lane)));
         let record = self.prims[id]
             .geometry
             .intersect(&sheared.with_t_max(tmax))?;
@@ -219,7 +234,7 @@ impl Accel {
         mut take: impl FnMut(usize, &LaneTests, usize, bool),
     ) {
         let mut trace = |group: &Group, lanes: &packet::PacketRays| {
-            let mut tests = self.lane_tests(group, lanes);
+            let mut tests = LaneTests::new(&self.prims, lanes);
             let hit = packet::traverse(bvh, lanes, query, &mut tests);
             for (i, &lane) in group.lanes[..group.n].iter().enumerate() {
                 take(lane, &tests, i, hit & (1 << i) != 0);
@@ -237,15 +252,41 @@ impl Accel {
         }
     }
 
-    fn lane_tests<'a>(&'a self, group: &Group<'a>, lanes: &packet::PacketRays) -> LaneTests<'a> {
-        LaneTests {
-            prims: &self.prims,
-            rays: group.rays,
-            sheared: [None; LANES],
-            // SAFETY: packets run only where the CPU has AVX2.
-            lanes: unsafe { packet::ShearedLanes::new(lanes) },
-            best: [None; LANES],
+    /// Which of the rays from lane k of `origins` along `dir` (unlimited), for the lanes set
+    /// in `live`, are blocked: bit k set where [`Accel::occluded`] says so. Traced as one
+    /// packet where packets run, gathered from the lanes as they are.
+    pub fn occluded_lanes(&self, origins: &V8, dir: Vec3, live: u8) -> u8 {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(bvh) = self.bvh.as_ref().filter(|_| self.packets && live != 0) {
+            // SAFETY: `packets` is on only where the CPU has AVX2.
+            if let Some(blocked) = unsafe { self.occluded_lanes_avx2(bvh, origins, dir, live) } {
+                return blocked;
+            }
         }
+        let mut blocked = 0;
+        packet::each_lane(live, |k| {
+            let ray = Ray {
+                origin: origins.lane(k),
+                dir,
+                t_max: f32::INFINITY,
+            };
+            blocked |= (self.occluded(&ray) as u8) << k;
+        });
+        blocked
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn occluded_lanes_avx2(
+        &self,
+        bvh: &CwBvh,
+        origins: &V8,
+        dir: Vec3,
+        live: u8,
+    ) -> Option<u8> {
+        let lanes = packet::PacketRays::toward(origins, dir, live)?;
+        let mut tests = LaneTests::new(&self.prims, &lanes);
+        Some(packet::traverse(bvh, &lanes, Query::Any, &mut tests))
     }
 
     /// Whether anything lies along `ray` within (0, t_max): stops at the first hit.

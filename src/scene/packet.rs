@@ -69,9 +69,9 @@ pub unsafe fn traverse(
     prims: &mut impl PrimitiveTest,
 ) -> u8 {
     let mut tmax = rays.tmax;
-    let all = ((1u32 << rays.n) - 1) as u8;
+    let all = rays.live;
     let mut hit = 0u8;
-    if bvh.nodes.is_empty() || rays.n == 0 {
+    if bvh.nodes.is_empty() || all == 0 {
         return hit;
     }
     let inv = rays.octant;
@@ -265,16 +265,17 @@ unsafe fn transposed(rays: &[&Ray; LANES]) -> [std::arch::x86_64::__m256; 8] {
 }
 
 /// Up to eight rays as lanes (structure of arrays), gathered once per packet for the node
-/// tests ([`PacketRays::slabs`]) and the triangle tests ([`ShearedLanes`]). Lanes past the
-/// rays repeat the last one; no lane past them is tested.
+/// tests ([`PacketRays::slabs`]) and the triangle tests ([`ShearedLanes`]). Lanes not live
+/// repeat a live one and are never tested.
 pub struct PacketRays {
-    n: usize,
+    /// The lanes that hold a ray to trace (bit k for lane k).
+    live: u8,
     origin: [[f32; LANES]; 3],
     /// The directions as given: the triangle test shears by them.
     dir: [[f32; LANES]; 3],
     /// obvhs' inverse directions: `Ray::new`'s `safe_inverse` of each direction + 0.
     inv_dir: [[f32; LANES]; 3],
-    /// Each ray's `t_max`; ∞ past the rays.
+    /// Each ray's `t_max`; ∞ where not live.
     tmax: [f32; LANES],
     /// The rays' shared octant code ([`octant_inv`]).
     octant: u32,
@@ -282,28 +283,74 @@ pub struct PacketRays {
 
 #[cfg(target_arch = "x86_64")]
 impl PacketRays {
-    /// The first `n` of `rays` (the rest copies of them), with obvhs' inverse directions in
-    /// one vector division per axis: the same IEEE operations as its `safe_inverse`, so the
-    /// same bits. None unless every ray is in the same octant.
+    /// The first `n` of `rays` (the rest copies of them). None unless every ray is in the
+    /// same octant.
     ///
     /// # Safety
     /// The CPU must have AVX2.
     #[target_feature(enable = "avx2")]
     #[inline]
     pub unsafe fn new(rays: &[&Ray; LANES], n: usize) -> Option<Self> {
-        use std::arch::x86_64::*;
         let [ox, oy, oz, dx, dy, dz, t_max, _] = transposed(rays);
+        Self::from_columns([ox, oy, oz], [dx, dy, dz], t_max, ((1u32 << n) - 1) as u8)
+    }
+
+    /// Rays of unlimited length from lane k of `origins` along `dir`, for the `live` lanes
+    /// (at least one). One direction is one octant, so never None.
+    ///
+    /// # Safety
+    /// The CPU must have AVX2.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    pub unsafe fn toward(
+        origins: &crate::core::lanes::V8,
+        dir: glam::Vec3,
+        live: u8,
+    ) -> Option<Self> {
+        use std::arch::x86_64::*;
+        debug_assert!(live != 0);
+        let mut o = [origins.x.0, origins.y.0, origins.z.0];
+        if live != u8::MAX {
+            // Lanes not live take the first live lane's origin, so the bounds stay tight.
+            let first = live.trailing_zeros() as usize;
+            for k in (0..LANES).filter(|&k| live & (1 << k) == 0) {
+                for a in &mut o {
+                    a[k] = a[first];
+                }
+            }
+        }
+        let load = |v: &[f32; LANES]| _mm256_loadu_ps(v.as_ptr());
+        let d = dir.to_array().map(|c| _mm256_set1_ps(c));
+        Self::from_columns(
+            o.each_ref().map(load),
+            d,
+            _mm256_set1_ps(f32::INFINITY),
+            live,
+        )
+    }
+
+    /// The packet from its lanes, with obvhs' inverse directions in one vector division per
+    /// axis: the same IEEE operations as its `safe_inverse`, so the same bits.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn from_columns(
+        origin: [std::arch::x86_64::__m256; 3],
+        dir: [std::arch::x86_64::__m256; 3],
+        t_max: std::arch::x86_64::__m256,
+        live: u8,
+    ) -> Option<Self> {
+        use std::arch::x86_64::*;
         let store = |v: __m256| {
             let mut a = [0.0; LANES];
             _mm256_storeu_ps(a.as_mut_ptr(), v);
             a
         };
-        let past = _mm256_castsi256_ps(bit_lanes(!((1u32 << n) - 1)));
-        let tmax = _mm256_blendv_ps(t_max, _mm256_set1_ps(f32::INFINITY), past);
+        let dead = _mm256_castsi256_ps(bit_lanes(!live as u32));
+        let tmax = _mm256_blendv_ps(t_max, _mm256_set1_ps(f32::INFINITY), dead);
         let zero = _mm256_setzero_ps();
         let mut negative = [0; 3];
         let mut inv_dir = [zero; 3];
-        for (a, d) in [dx, dy, dz].into_iter().enumerate() {
+        for (a, d) in dir.into_iter().enumerate() {
             // + 0 turns -0 into +0, as `Accel`'s rays for obvhs do.
             let d = _mm256_add_ps(d, zero);
             negative[a] = _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_LT_OQ>(d, zero));
@@ -321,13 +368,23 @@ impl PacketRays {
         const FROM_NEGATIVE: [u32; 8] = [7, 3, 5, 1, 6, 2, 4, 0];
         let code = (negative[0] & 1) | (negative[1] & 1) << 1 | (negative[2] & 1) << 2;
         Some(PacketRays {
-            n,
-            origin: [ox, oy, oz].map(store),
-            dir: [dx, dy, dz].map(store),
+            live,
+            origin: origin.map(store),
+            dir: dir.map(store),
             inv_dir: inv_dir.map(store),
             tmax: store(tmax),
             octant: FROM_NEGATIVE[code as usize],
         })
+    }
+
+    /// Lane `k`'s ray, as it was given.
+    pub fn ray(&self, k: usize) -> Ray {
+        let v = |c: &[[f32; LANES]; 3]| glam::Vec3::new(c[0][k], c[1][k], c[2][k]);
+        Ray {
+            origin: v(&self.origin),
+            dir: v(&self.dir),
+            t_max: self.tmax[k],
+        }
     }
 
     /// `node`'s slab terms for every lane: per component the same product and difference

@@ -495,6 +495,12 @@ impl World {
         self.accel.occluded_packet(rays, out)
     }
 
+    /// Which rays from lane k of `origins` along `dir` (unlimited), for the lanes set in
+    /// `live`, are blocked (bit k): the same as [`World::occluded`] on each.
+    pub fn occluded_lanes(&self, origins: &crate::core::lanes::V8, dir: Vec3, live: u8) -> u8 {
+        self.accel.occluded_lanes(origins, dir, live)
+    }
+
     fn intersection(
         &self,
         ray: &Ray,
