@@ -240,12 +240,12 @@ impl Whitted {
         samples: &mut [PixelSample],
         out: &mut [Vec3],
     ) {
+        // A plain surface emits nothing; a ray that hit none takes the environment's light.
+        out.fill(Vec3::ZERO);
         for (k, ray) in rays.iter().enumerate() {
-            // A plain surface emits nothing.
-            out[k] = match lanes.material[k] {
-                Some(_) => Vec3::ZERO,
-                None => world.escaped(ray),
-            };
+            if lanes.material[k].is_none() {
+                out[k] = world.escaped(ray);
+            }
         }
         let wo_local = lanes.to_local(lanes.wo);
         let wo_n = lanes.wo.dot(lanes.n);
