@@ -79,6 +79,15 @@ fn unit(rng: &mut Pcg64) -> Vec3 {
     }
 }
 
+/// Where camera-like rays aim: a point among the scene's floor, wall and killeroos.
+fn scene_target(rng: &mut Pcg64) -> Vec3 {
+    Vec3::new(
+        rng.random_range(-300.0..200.0),
+        rng.random_range(-300.0..300.0),
+        rng.random_range(-100.0..150.0),
+    )
+}
+
 #[test]
 fn packets_find_the_same_hits_as_single_rays() {
     if !parallax::scene::packet::available() {
@@ -90,11 +99,7 @@ fn packets_find_the_same_hits_as_single_rays() {
     // Camera-like packets: one origin near the camera, directions jittered by a pixel or so.
     for _ in 0..3000 {
         let origin = Vec3::new(400.0, 0.0, 0.0) + unit(&mut rng) * rng.random_range(0.0..50.0);
-        let target = Vec3::new(
-            rng.random_range(-300.0..200.0),
-            rng.random_range(-300.0..300.0),
-            rng.random_range(-100.0..150.0),
-        );
+        let target = scene_target(&mut rng);
         let n = rng.random_range(1..=PACKET_LANES);
         let spread = [1e-4, 1e-3, 1e-2][rng.random_range(0..3)];
         let rays: Vec<Ray> = (0..n)
@@ -169,11 +174,7 @@ fn packets_find_the_same_hits_as_single_rays() {
     let light_dir = Vec3::new(400.0, 0.0, 200.0).normalize();
     for _ in 0..1500 {
         let origin = Vec3::new(400.0, 0.0, 0.0);
-        let target = Vec3::new(
-            rng.random_range(-300.0..200.0),
-            rng.random_range(-300.0..300.0),
-            rng.random_range(-100.0..150.0),
-        );
+        let target = scene_target(&mut rng);
         let base = (target - origin).normalize();
         let toward_point = rng.random_bool(0.5);
         let shadow: Vec<Ray> = (0..PACKET_LANES)
@@ -214,11 +215,7 @@ fn shadow_rays_from_lanes_are_blocked_as_single_rays() {
     let (mut blocked, mut open) = (0, 0);
     for round in 0..2000 {
         let origin = Vec3::new(400.0, 0.0, 0.0);
-        let target = Vec3::new(
-            rng.random_range(-300.0..200.0),
-            rng.random_range(-300.0..300.0),
-            rng.random_range(-100.0..150.0),
-        );
+        let target = scene_target(&mut rng);
         let base = (target - origin).normalize();
         // The hits of a pixel's camera rays, left toward the light; a miss starts anywhere.
         let points: [Vec3; PACKET_LANES] = std::array::from_fn(|_| {
