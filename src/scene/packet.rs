@@ -32,10 +32,16 @@ pub fn available() -> bool {
 /// (its `ray_get_octant_inv4`, one byte of it).
 #[inline(always)]
 pub fn octant_inv(dir: glam::Vec3A) -> u32 {
-    // The three `< 0` tests in one comparison: bit 0, 1, 2 for x, y, z, reversed and
-    // inverted by the table.
+    // The three `< 0` tests in one comparison.
+    octant_of_negative(dir.cmplt(glam::Vec3A::ZERO).bitmask())
+}
+
+/// The octant code of the `< 0` tests' bits (bit 0, 1, 2 for x, y, z), reversed and
+/// inverted by a table.
+#[inline(always)]
+fn octant_of_negative(negative: u32) -> u32 {
     const FROM_NEGATIVE: [u8; 8] = [7, 3, 5, 1, 6, 2, 4, 0];
-    FROM_NEGATIVE[dir.cmplt(glam::Vec3A::ZERO).bitmask() as usize & 7] as u32
+    FROM_NEGATIVE[negative as usize & 7] as u32
 }
 
 /// What a query does at a primitive: test the rays `lanes` (a bit mask) against primitive
@@ -364,8 +370,7 @@ impl PacketRays {
         if negative.iter().any(|&m| m != 0 && m != 0xff) {
             return None;
         }
-        // octant_inv's table, from the shared signs.
-        const FROM_NEGATIVE: [u32; 8] = [7, 3, 5, 1, 6, 2, 4, 0];
+        // The shared signs, as octant_inv's bits.
         let code = (negative[0] & 1) | (negative[1] & 1) << 1 | (negative[2] & 1) << 2;
         Some(PacketRays {
             live,
@@ -373,7 +378,7 @@ impl PacketRays {
             dir: dir.map(store),
             inv_dir: inv_dir.map(store),
             tmax: store(tmax),
-            octant: FROM_NEGATIVE[code as usize],
+            octant: octant_of_negative(code as u32),
         })
     }
 
