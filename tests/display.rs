@@ -483,7 +483,7 @@ fn a_display_read_back_from_its_report_is_the_same_display() {
 }
 
 #[test]
-fn display_camera_rays_made_four_at_a_time_are_its_rays_one_at_a_time() {
+fn display_camera_rays_made_in_lanes_are_its_rays_one_at_a_time() {
     let paper = paper_display("", "0.158");
     let placements = [
         paper.clone(),
@@ -522,7 +522,7 @@ fn display_camera_rays_made_four_at_a_time_are_its_rays_one_at_a_time() {
 
 #[test]
 fn eye_lanes_decide_the_papers_samples_as_the_scalar_camera() {
-    use parallax::display::eye_lanes::{eyes, Eye};
+    use parallax::display::eye_lanes::eye_lanes;
     if !parallax::core::cpu::has_avx2() {
         return;
     }
@@ -532,18 +532,22 @@ fn eye_lanes_decide_the_papers_samples_as_the_scalar_camera() {
     let mut decided = 0;
     for f in films.chunks_exact(4) {
         // SAFETY: AVX2 checked above.
-        let lanes = unsafe { eyes(&d, d.projectors[7], &[f[0], f[1], f[2], f[3]]) };
-        for (film, lane) in f.iter().zip(lanes) {
-            let s = d.screen.point(film.x as f64, film.y as f64);
-            if let Eye::Decided(ls, e) = lane {
-                decided += 1;
-                assert_eq!(
-                    ls.to_array().map(f64::to_bits),
-                    s.to_array().map(f64::to_bits)
-                );
-                let bits = |e: Option<DVec3>| e.map(|e| e.to_array().map(f64::to_bits));
-                assert_eq!(bits(e), bits(cam.eye_for(s)), "film {film}");
+        let l = unsafe { eye_lanes(&d, d.projectors[7], &[f[0], f[1], f[2], f[3]]) };
+        for (i, film) in f.iter().enumerate() {
+            if l.decided & (1 << i) == 0 {
+                continue;
             }
+            decided += 1;
+            let s = d.screen.point(film.x as f64, film.y as f64);
+            let lane = DVec3::new(l.s[0][i], l.s[1][i], 0.0);
+            assert_eq!(
+                lane.to_array().map(f64::to_bits),
+                s.to_array().map(f64::to_bits)
+            );
+            let found = l.found & (1 << i) != 0;
+            let e = found.then(|| DVec3::new(l.e[0][i], l.e[1][i], l.e[2][i]));
+            let bits = |e: Option<DVec3>| e.map(|e| e.to_array().map(f64::to_bits));
+            assert_eq!(bits(e), bits(cam.eye_for(s)), "film {film}");
         }
     }
     assert_eq!(

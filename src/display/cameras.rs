@@ -1,9 +1,10 @@
 //! The display's cameras: a viewer's off-axis pinhole (ground truth) and the display camera of
 //! one projector (paper, section II-B).
 
-use super::eye_lanes::{self, Eye, LANES};
+use super::eye_lanes::{self, LANES};
 use super::Display;
 use crate::core::geometry::Ray;
+use crate::core::lanes::{self, F8, V8};
 use crate::render::camera::{rays_one_at_a_time, store_ray, Camera, Pinhole};
 use crate::render::sampler::CameraSample;
 use glam::{DVec3, UVec2};
@@ -58,27 +59,83 @@ impl Camera for DisplayCamera<'_> {
         self.ray_between(s, self.eye_for(s)?)
     }
 
-    /// Four samples at a time through [`eye_lanes::eyes`] where the CPU has AVX2: the same
-    /// rays, bit for bit.
+    /// Eight samples at a time in lanes where the CPU has AVX2 ([`eye_lanes::eye_lanes`],
+    /// then the rays e → s): the same rays, bit for bit.
     fn generate_rays(&self, samples: &[CameraSample], rays: &mut [Ray], made: &mut [bool]) {
         if !crate::core::cpu::has_avx2() {
             return rays_one_at_a_time(self, samples, rays, made);
         }
         #[cfg(target_arch = "x86_64")]
-        for ((samples, rays), made) in (samples.chunks(LANES))
-            .zip(rays.chunks_mut(LANES))
-            .zip(made.chunks_mut(LANES))
+        for ((samples, rays), made) in (samples.chunks(lanes::N))
+            .zip(rays.chunks_mut(lanes::N))
+            .zip(made.chunks_mut(lanes::N))
         {
-            // A short chunk repeats its last sample in the spare lanes.
-            let films = std::array::from_fn(|i| samples[i.min(samples.len() - 1)].film);
             // SAFETY: AVX2 was checked above.
-            let eyes = unsafe { eye_lanes::eyes(self.display, self.projector, &films) };
-            for (((sample, ray), made), eye) in samples.iter().zip(rays).zip(made).zip(eyes) {
-                let r = match eye {
-                    Eye::Decided(s, e) => e.and_then(|e| self.ray_between(s, e)),
-                    Eye::Undecided => self.generate_ray(sample),
+            unsafe { self.rays_in_lanes_avx2(samples, rays, made) };
+        }
+    }
+}
+
+impl DisplayCamera<'_> {
+    /// Up to [`lanes::N`] rays: their eyes in two calls of [`eye_lanes::eye_lanes`], then
+    /// [`DisplayCamera::ray_between`]'s f32 arithmetic in lanes (the same IEEE operations in
+    /// its order). Lanes the eyes leave undecided go the scalar way.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn rays_in_lanes_avx2(
+        &self,
+        samples: &[CameraSample],
+        rays: &mut [Ray],
+        made: &mut [bool],
+    ) {
+        // A short chunk repeats its last sample in the spare lanes.
+        let film = |i: usize| samples[i.min(samples.len() - 1)].film;
+        let (d, p) = (self.display, self.projector);
+        let halves = [0, LANES].map(|at| {
+            let films = std::array::from_fn(|i| film(at + i));
+            eye_lanes::eye_lanes(d, p, &films)
+        });
+        // Both halves' f64 lanes as eight f32 lanes (`as f32`, as ray_between converts).
+        let f8 = |a: &[f64; LANES], b: &[f64; LANES]| {
+            let mut v = [0.0; lanes::N];
+            for i in 0..LANES {
+                (v[i], v[i + LANES]) = (a[i] as f32, b[i] as f32);
+            }
+            F8(v)
+        };
+        let [lo, hi] = &halves;
+        let (sx, sy) = (f8(&lo.s[0], &hi.s[0]), f8(&lo.s[1], &hi.s[1]));
+        let e = V8 {
+            x: f8(&lo.e[0], &hi.e[0]),
+            y: f8(&lo.e[1], &hi.e[1]),
+            z: f8(&lo.e[2], &hi.e[2]),
+        };
+        // Screen::to_world: center + right·x + up·y + normal·z, s on the screen (z = 0).
+        let screen = &d.screen;
+        let to_world = |x: F8, y: F8, z: F8| {
+            V8::splat(screen.center)
+                + V8::splat(screen.right).scale(x)
+                + V8::splat(screen.up).scale(y)
+                + V8::splat(screen.normal).scale(z)
+        };
+        let origin = to_world(e.x, e.y, e.z);
+        let dir = to_world(sx, sy, F8::splat(0.0)) - origin;
+        let long = dir.dot(dir).gt(F8::splat(0.0));
+        let unit = dir.normalize();
+        for (k, ((sample, ray), made)) in samples.iter().zip(rays).zip(made).enumerate() {
+            let (bits, bit) = (&halves[k / LANES], 1 << (k % LANES));
+            *made = match (bits.decided & bit != 0, bits.found & bit != 0) {
+                (false, _) => store_ray(self.generate_ray(sample), ray),
+                (true, false) => false,
+                (true, true) => long.0[k] != 0,
+            };
+            // Written only here, not through an Option: that copy cost a quarter of the time.
+            if *made && bits.decided & bit != 0 {
+                *ray = Ray {
+                    origin: origin.lane(k),
+                    dir: unit.lane(k),
+                    t_max: f32::INFINITY,
                 };
-                *made = store_ray(r, ray);
             }
         }
     }

@@ -17,27 +17,39 @@ use glam::{DVec3, Vec2};
 /// Lanes per call.
 pub const LANES: usize = 4;
 
-/// What one lane found.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Eye {
-    /// The screen point s and the viewer-line point e that sees it lit (`None`: the cone
-    /// misses the line on the viewers' side).
-    Decided(DVec3, Option<DVec3>),
-    /// Not covered here: the scalar path decides.
-    Undecided,
+/// The eyes of four film samples, as lanes: lane `i` is decided where bit `i` of `decided`
+/// is set; its screen point is (s.x, s.y, 0), and where bit `i` of `found` is set too its
+/// eye (`None` from the scalar code where it is not).
+#[derive(Clone, Copy, Debug)]
+pub struct EyeLanes {
+    /// The screen points' x and y.
+    pub s: [[f64; LANES]; 2],
+    /// The eyes' x, y and z (meaningful in the lanes `found` sets).
+    pub e: [[f64; LANES]; 3],
+    /// The lanes computed here.
+    pub decided: u8,
+    /// The decided lanes whose cone meets the viewer line on the viewers' side.
+    pub found: u8,
 }
 
 /// The eyes of the four raster positions `films` for the projector at display-space
-/// `projector`; every lane [`Eye::Undecided`] unless the diffuser is conical.
+/// `projector`; no lane decided unless the diffuser is conical.
 ///
 /// # Safety
 /// The CPU must have AVX2 ([`crate::core::cpu::has_avx2`]).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-pub unsafe fn eyes(d: &Display, projector: DVec3, films: &[Vec2; LANES]) -> [Eye; LANES] {
+#[inline]
+pub unsafe fn eye_lanes(d: &Display, projector: DVec3, films: &[Vec2; LANES]) -> EyeLanes {
     use std::arch::x86_64::*;
+    let mut out = EyeLanes {
+        s: [[0.0; LANES]; 2],
+        e: [[0.0; LANES]; 3],
+        decided: 0,
+        found: 0,
+    };
     if d.diffuser.model != DiffuserModel::Conical {
-        return [Eye::Undecided; LANES];
+        return out;
     }
     let set1 = |v: f64| _mm256_set1_pd(v);
     let lanes = |f: fn(&Vec2) -> f32| {
@@ -90,9 +102,8 @@ pub unsafe fn eyes(d: &Display, projector: DVec3, films: &[Vec2; LANES]) -> [Eye
     let yz2 = _mm256_add_pd(_mm256_mul_pd(q0y, q0y), _mm256_mul_pd(q0z, q0z));
     let qc = _mm256_sub_pd(_mm256_mul_pd(q0x, q0x), _mm256_mul_pd(r2, yz2));
     let roots = two_roots(qa, qb, qc);
-    let mut out = [Eye::Undecided; LANES];
-    let decided = _mm256_movemask_pd(roots.decided);
-    if decided == 0 {
+    out.decided = _mm256_movemask_pd(roots.decided) as u8;
+    if out.decided == 0 {
         return out;
     }
     // Each root's q, whether it is on the viewers' side with ρ's sign, and its distance from
@@ -121,16 +132,9 @@ pub unsafe fn eyes(d: &Display, projector: DVec3, films: &[Vec2; LANES]) -> [Eye
         _mm256_add_pd(sy, pick(q1[1], q2[1])),
         _mm256_add_pd(_mm256_setzero_pd(), pick(q1[2], q2[2])),
     ];
-    let found = _mm256_movemask_pd(_mm256_or_pd(valid1, valid2));
+    out.found = _mm256_movemask_pd(_mm256_or_pd(valid1, valid2)) as u8 & out.decided;
     let lane = |v: __m256d| std::mem::transmute::<__m256d, [f64; LANES]>(v);
-    let (sx, sy, e) = (lane(sx), lane(sy), e.map(lane));
-    for (i, o) in out.iter_mut().enumerate() {
-        if decided & (1 << i) != 0 {
-            let s = DVec3::new(sx[i], sy[i], 0.0);
-            let eye = (found & (1 << i) != 0).then(|| DVec3::new(e[0][i], e[1][i], e[2][i]));
-            *o = Eye::Decided(s, eye);
-        }
-    }
+    (out.s, out.e) = ([lane(sx), lane(sy)], e.map(lane));
     out
 }
 
