@@ -12,7 +12,7 @@ use crate::core::params::Params;
 use crate::render::sampler::{
     hashed_value, samples_per_pixel, SampleCursor, Sampler, SamplerContext, ONE_MINUS_EPSILON,
 };
-use glam::UVec2;
+use glam::{UVec2, Vec2};
 use std::sync::OnceLock;
 
 /// Type name in scene files.
@@ -97,7 +97,8 @@ impl Halton {
         offset + n as u64 * self.sample_stride
     }
 
-    /// pbrt's SampleDimension.
+    /// pbrt's SampleDimension. Inlined, so that a constant `dim` leaves only its own arm.
+    #[inline(always)]
     pub fn sample_dimension(&self, index: u64, dim: u32) -> f32 {
         match dim {
             0 | 1 if self.center => 0.5,
@@ -127,6 +128,17 @@ impl Sampler for Halton {
             return hashed_value(c, dim, 0x4a17);
         }
         self.sample_dimension(c.state(), dim)
+    }
+
+    /// Dimensions 0 and 1 straight from the global index: `get_2d`'s values, without its two
+    /// calls through the trait object (every sample of a render makes this one).
+    fn start_film(&self, pixel: UVec2, index: u32) -> (u64, Vec2) {
+        let global = self.global_index(pixel, index);
+        let film = Vec2::new(
+            self.sample_dimension(global, 0),
+            self.sample_dimension(global, 1),
+        );
+        (global, film)
     }
 }
 
@@ -488,6 +500,21 @@ mod tests {
                     let expect = (dim1.0 as f32 * dim1.1).min(ONE_MINUS_EPSILON);
                     assert_eq!(halton.sample_dimension(index, 1).to_bits(), expect.to_bits());
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn film_points_are_the_first_two_dimensions_drawn() {
+        for (w, h, center) in [(1, 1, false), (37, 21, false), (800, 600, false), (9, 7, true)] {
+            let halton = Halton::new(8, UVec2::new(w, h), center);
+            for (x, y, n) in [(0, 0, 0), (w - 1, h - 1, 7), (w / 2, h / 3, 3), (5, 2, 1000)] {
+                let pixel = UVec2::new(x, y);
+                let mut cursor = halton.start(pixel, n);
+                let film = halton.get_2d(&mut cursor);
+                let (state, direct) = halton.start_film(pixel, n);
+                assert_eq!(state, cursor.state());
+                assert_eq!(direct.to_array().map(f32::to_bits), film.to_array().map(f32::to_bits));
             }
         }
     }
