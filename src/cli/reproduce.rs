@@ -84,7 +84,7 @@ fn run_reproduce(
         eprintln!("warning: {w}");
     }
     let pbrt = reference.join("killeroo-rgb.pbrt");
-    let scene = scene::from_value(&value, reference, LoadOptions::default())
+    let scene = scene::from_owned(value, reference, LoadOptions::default())
         .map_err(|e| e.in_file(&pbrt))?;
     let d = scene
         .display

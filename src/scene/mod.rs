@@ -200,7 +200,7 @@ pub fn load(path: &Path, opts: LoadOptions) -> Result<Scene> {
     let base = path.parent().unwrap_or(Path::new("."));
     if path.extension().is_some_and(|e| e == "pbrt") {
         let (value, warnings) = crate::import::pbrt::to_json_with_sampler(path, opts.sampler)?;
-        let mut scene = from_value(&value, base, opts).map_err(|e| e.in_file(path))?;
+        let mut scene = from_owned(value, base, opts).map_err(|e| e.in_file(path))?;
         scene.warnings.splice(0..0, warnings);
         return Ok(scene);
     }
@@ -219,11 +219,26 @@ pub fn parse_json(text: &str) -> Result<Value> {
 
 /// Loads a scene from JSON text; relative asset paths resolve against `base`.
 pub fn from_str(text: &str, base: &Path, opts: LoadOptions) -> Result<Scene> {
-    from_value(&parse_json(text)?, base, opts)
+    from_owned(parse_json(text)?, base, opts)
 }
 
 /// Loads a scene from a parsed JSON value (what `from_str` and the pbrt-v3 reader produce).
 pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene> {
+    let mut scene = build(root, base, opts)?;
+    scene.source.0 = root.clone();
+    Ok(scene)
+}
+
+/// [`from_value`] of a value the scene may keep: no copy of it (a mesh-heavy scene's JSON is
+/// most of a render's set-up).
+pub fn from_owned(root: Value, base: &Path, opts: LoadOptions) -> Result<Scene> {
+    let mut scene = build(&root, base, opts)?;
+    scene.source.0 = root;
+    Ok(scene)
+}
+
+/// The scene `root` describes, its source JSON left for the caller to fill in.
+fn build(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene> {
     let top = Params::new(root, "")?;
     let empty = Value::Object(Map::new());
 
@@ -319,7 +334,7 @@ pub fn from_value(root: &Value, base: &Path, opts: LoadOptions) -> Result<Scene>
     top.finish()?;
     Ok(Scene {
         world: builder.build_with(opts.skips.accel()),
-        source: (root.clone(), opts),
+        source: (Value::Null, opts),
         fingerprint: OnceLock::new(),
         camera,
         sampler: sampler_plugin,

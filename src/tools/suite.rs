@@ -140,7 +140,7 @@ fn load_with(
         resolution: Some(res),
         ..Default::default()
     };
-    scene::from_value(&value, base, opts).map_err(|e| e.in_file(path))
+    scene::from_owned(value, base, opts).map_err(|e| e.in_file(path))
 }
 
 fn timed_render(s: &scene::Scene) -> (Film, f64) {
