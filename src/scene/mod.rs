@@ -660,3 +660,27 @@ fn read_shape(p: &Params, ctx: &mut Context) -> Result<()> {
     };
     create(p, &mut shape)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scene_kept_or_copied_has_one_fingerprint() {
+        let json = r#"{"camera": {"type": "perspective", "from": [0, 0, 5], "to": [0, 0, 0]},
+            "shapes": [{"type": "quad", "size": [4, 4], "material": {"type": "matte"}}],
+            "lights": [{"type": "distant", "direction": [0, 0, 1], "radiance": [1, 1, 1]}]}"#;
+        let load = |opts| {
+            let copied = from_value(&parse_json(json).unwrap(), Path::new("."), opts).unwrap();
+            let kept = from_str(json, Path::new("."), opts).unwrap();
+            (copied.fingerprint(), kept.fingerprint())
+        };
+        let (copied, kept) = load(LoadOptions::default());
+        assert_eq!(copied, kept);
+        let other = LoadOptions {
+            spp: Some(3),
+            ..Default::default()
+        };
+        assert_ne!(load(other).1, kept, "the overrides are part of it");
+    }
+}
