@@ -129,7 +129,8 @@ impl DisplayCamera<'_> {
                 (true, false) => false,
                 (true, true) => long.0[k] != 0,
             };
-            // Written only here, not through an Option: that copy cost a quarter of the time.
+            // Written here, not through an Option: that form took a fifth longer in
+            // `parallax bench cameras`.
             if *made && bits.decided & bit != 0 {
                 *ray = Ray {
                     origin: origin.lane(k),

@@ -17,9 +17,9 @@ use glam::{DVec3, Vec2};
 /// Lanes per call.
 pub const LANES: usize = 4;
 
-/// The eyes of four film samples, as lanes: lane `i` is decided where bit `i` of `decided`
-/// is set; its screen point is (s.x, s.y, 0), and where bit `i` of `found` is set too its
-/// eye (`None` from the scalar code where it is not).
+/// The eyes of four film samples, as lanes. Lane `i` is decided where bit `i` of `decided`
+/// is set: its screen point is (s.x, s.y, 0), and its eye is `e` where bit `i` of `found` is
+/// set too (where it is not, the scalar code finds no eye either).
 #[derive(Clone, Copy, Debug)]
 pub struct EyeLanes {
     /// The screen points' x and y.
