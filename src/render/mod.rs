@@ -71,10 +71,15 @@ impl RenderJob<'_> {
     pub fn pixel(&self, pixel: UVec2) -> (Vec3, SampleCounts) {
         let spp = self.sampler.samples_per_pixel();
         let mut sum = [0f64; 3];
-        let counts = self.samples(pixel, Vec2::ZERO, |_, l| {
-            sum[0] += l.x as f64;
-            sum[1] += l.y as f64;
-            sum[2] += l.z as f64;
+        let counts = self.samples(pixel, Vec2::ZERO, |_, ls| {
+            // Summed in locals, so that the chain of additions stays in registers.
+            let mut s = sum;
+            for l in ls {
+                s[0] += l.x as f64;
+                s[1] += l.y as f64;
+                s[2] += l.z as f64;
+            }
+            sum = s;
         });
         let n = spp as f64;
         let mean = Vec3::new(
@@ -86,9 +91,15 @@ impl RenderJob<'_> {
     }
 
     /// Traces sample pixel `pixel`'s samples, each at film position (its raster position less
-    /// `shift`), and gives `add` each one's position and radiance (black where non-finite or
-    /// where the camera had no ray), in sample order; returns those counts.
-    fn samples(&self, pixel: UVec2, shift: Vec2, mut add: impl FnMut(Vec2, Vec3)) -> SampleCounts {
+    /// `shift`), and gives `add` their positions and radiances (black where non-finite or
+    /// where the camera had no ray), in sample order, a run of samples at a time; returns
+    /// those counts.
+    fn samples(
+        &self,
+        pixel: UVec2,
+        shift: Vec2,
+        mut add: impl FnMut(&[Vec2], &[Vec3]),
+    ) -> SampleCounts {
         let spp = self.sampler.samples_per_pixel();
         let mut counts = SampleCounts::default();
         // The pixel's samples in packets: camera rays made, traced together, then shaded
@@ -124,7 +135,7 @@ impl RenderJob<'_> {
             for (i, camera_sample) in cameras[..count].iter().enumerate() {
                 if !made[i] {
                     counts.misses += 1;
-                    add(camera_sample.film, Vec3::ZERO);
+                    add(&[camera_sample.film], &[Vec3::ZERO]);
                     continue;
                 }
                 if let Some(d) = diffs.get_mut(n) {
@@ -147,14 +158,13 @@ impl RenderJob<'_> {
                 &mut streams[..n],
                 &mut l[..n],
             );
-            for (l, &film) in l[..n].iter().zip(&films) {
-                if l.is_finite() {
-                    add(film, *l);
-                } else {
+            for l in &mut l[..n] {
+                if !l.is_finite() {
                     counts.dropped += 1;
-                    add(film, Vec3::ZERO);
+                    *l = Vec3::ZERO;
                 }
             }
+            add(&films[..n], &l[..n]);
         }
         counts
     }
@@ -226,8 +236,10 @@ impl RenderJob<'_> {
             for y in origin.y..end.y {
                 for x in origin.x..end.x {
                     let q = start + UVec2::new(x, y);
-                    let c = self.samples(q, shift.as_vec2(), |p, l| {
-                        sums.add(p, film_options.clamped(l))
+                    let c = self.samples(q, shift.as_vec2(), |ps, ls| {
+                        for (&p, &l) in ps.iter().zip(ls) {
+                            sums.add(p, film_options.clamped(l));
+                        }
                     });
                     counts.dropped += c.dropped;
                     counts.misses += c.misses;
