@@ -49,9 +49,11 @@ impl SampleTable {
     /// Tabulates `inner` (made for `resolution`) over every pixel sample of that size.
     pub fn new(inner: Box<dyn Sampler>, resolution: UVec2) -> Self {
         let spp = inner.samples_per_pixel();
+        // The film point as the render starts a sample (`start_film`), then the next two
+        // dimensions from the cursor the render makes of its word.
         let draws = |pixel: UVec2, i: u32| {
-            let mut c = inner.start(pixel, i);
-            let film = inner.get_2d(&mut c);
+            let (state, film) = inner.start_film(pixel, i);
+            let mut c = SampleCursor::new(pixel, i, state);
             c.seek(CAMERA_DIMENSIONS);
             [film, inner.get_2d(&mut c)]
         };
