@@ -110,16 +110,9 @@ impl DisplayCamera<'_> {
             y: f8(&lo.e[1], &hi.e[1]),
             z: f8(&lo.e[2], &hi.e[2]),
         };
-        // Screen::to_world: center + right·x + up·y + normal·z, s on the screen (z = 0).
-        let screen = &d.screen;
-        let to_world = |x: F8, y: F8, z: F8| {
-            V8::splat(screen.center)
-                + V8::splat(screen.right).scale(x)
-                + V8::splat(screen.up).scale(y)
-                + V8::splat(screen.normal).scale(z)
-        };
-        let origin = to_world(e.x, e.y, e.z);
-        let dir = to_world(sx, sy, F8::splat(0.0)) - origin;
+        // s lies on the screen (z = 0).
+        let origin = d.screen.to_world_lanes(e.x, e.y, e.z);
+        let dir = d.screen.to_world_lanes(sx, sy, F8::splat(0.0)) - origin;
         let long = dir.dot(dir).gt(F8::splat(0.0));
         let unit = dir.normalize();
         for (k, ((sample, ray), made)) in samples.iter().zip(rays).zip(made).enumerate() {

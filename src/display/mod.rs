@@ -18,6 +18,7 @@ pub mod pipeline;
 pub mod report;
 pub mod shard;
 
+use crate::core::lanes::{F8, V8};
 use glam::{DVec2, DVec3, UVec2, Vec3};
 
 /// How a direction's horizontal coordinate ρ is measured (paper, eq. 2).
@@ -114,6 +115,16 @@ impl Screen {
     /// Display space to world.
     pub fn to_world(&self, p: DVec3) -> Vec3 {
         self.center + self.right * p.x as f32 + self.up * p.y as f32 + self.normal * p.z as f32
+    }
+
+    /// [`Screen::to_world`] of eight points already converted to f32, lane by lane: the
+    /// same operations in the same order, so the same bits.
+    #[inline(always)]
+    pub fn to_world_lanes(&self, x: F8, y: F8, z: F8) -> V8 {
+        V8::splat(self.center)
+            + V8::splat(self.right).scale(x)
+            + V8::splat(self.up).scale(y)
+            + V8::splat(self.normal).scale(z)
     }
 }
 
